@@ -1,0 +1,74 @@
+# clothmpc: model predictive control of robotic cloth manipulation.
+# A workspace of small packages (core/*), the host (host/*) and plug-ins (plugins/*), each with
+# its own CMakeLists.txt. Dependencies run one way: sdk <- core <- host; plug-ins see the SDK
+# (and core/mesh, re-exported on purpose).
+cmake_minimum_required(VERSION 3.25)
+project(clothmpc VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+# The host looks for plug-ins in ../lib/clothmpc/plugins relative to its binary, in the build
+# tree exactly as in an installation.
+set(CLOTHMPC_PLUGIN_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/lib/clothmpc/plugins")
+set(CLOTHMPC_PLUGIN_INSTALL_DIR "lib/clothmpc/plugins")
+
+option(CLOTHMPC_BUILD_TESTS "Build the test suite" ON)
+option(CLOTHMPC_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+
+# Every dependency is required: nothing is optional, nothing is skipped.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(NLopt REQUIRED)
+if(CLOTHMPC_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+endif()
+if(CLOTHMPC_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+include(cmake/clothmpc_workspace.cmake)
+include(cmake/clothmpc_plugin.cmake)
+
+# Core packages, in dependency order.
+add_subdirectory(core/sdk)
+add_subdirectory(core/common)
+add_subdirectory(core/config)
+add_subdirectory(core/mesh)
+add_subdirectory(core/reference)
+add_subdirectory(core/mpc)
+# Host.
+add_subdirectory(host/loader)
+add_subdirectory(host/runner)
+add_subdirectory(host/app)
+# Plug-ins: every folder plugins/<kind>_<name>/ is a member of the workspace.
+file(GLOB plugin_manifests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/plugins/*/CMakeLists.txt")
+foreach(manifest IN LISTS plugin_manifests)
+  get_filename_component(plugin_dir "${manifest}" DIRECTORY)
+  add_subdirectory("${plugin_dir}")
+endforeach()
+if(CLOTHMPC_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+
+# Installation: the SDK headers, the CMake package for third-party plug-ins, the host binary
+# and every plug-in under lib/clothmpc/plugins.
+include(CMakePackageConfigHelpers)
+install(EXPORT clothmpcTargets NAMESPACE clothmpc:: DESTINATION lib/cmake/clothmpc)
+configure_package_config_file(cmake/clothmpcConfig.cmake.in
+  "${PROJECT_BINARY_DIR}/clothmpcConfig.cmake" INSTALL_DESTINATION lib/cmake/clothmpc)
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/clothmpcConfigVersion.cmake"
+  COMPATIBILITY SameMajorVersion)
+install(FILES "${PROJECT_BINARY_DIR}/clothmpcConfig.cmake"
+  "${PROJECT_BINARY_DIR}/clothmpcConfigVersion.cmake" cmake/clothmpc_plugin.cmake
+  DESTINATION lib/cmake/clothmpc)
+install(DIRECTORY configs/ DESTINATION share/clothmpc/configs)

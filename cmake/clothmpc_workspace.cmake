@@ -1,0 +1,40 @@
+# Workspace helpers: every package and test is declared through these, so flags live in one
+# place (style.md, "CMake").
+include_guard(GLOBAL)
+include(GoogleTest)
+
+function(clothmpc_set_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+endfunction()
+
+# clothmpc_add_package(<pkg> SOURCES ... [PUBLIC ...] [PRIVATE ...])
+# A static, position-independent library clothmpc_<pkg> (alias clothmpc::<pkg>) whose public
+# headers live in <pkg>/include/clothmpc/<pkg>/.
+function(clothmpc_add_package pkg)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(clothmpc_${pkg} STATIC ${ARG_SOURCES})
+  add_library(clothmpc::${pkg} ALIAS clothmpc_${pkg})
+  target_include_directories(clothmpc_${pkg} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:include>)
+  target_link_libraries(clothmpc_${pkg} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
+  set_target_properties(clothmpc_${pkg} PROPERTIES POSITION_INDEPENDENT_CODE ON
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  target_compile_features(clothmpc_${pkg} PUBLIC cxx_std_17)
+  clothmpc_set_warnings(clothmpc_${pkg})
+endfunction()
+
+# clothmpc_add_test(<name> SOURCES ... [LINK ...] [LABELS ...])
+# One GoogleTest executable; its tests are discovered when ctest runs (not at build time).
+function(clothmpc_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LINK} GTest::gtest_main GTest::gmock)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
+  clothmpc_set_warnings(${name})
+  target_compile_definitions(${name} PRIVATE
+    CLOTHMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CLOTHMPC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+    PROPERTIES LABELS "${ARG_LABELS}" ENVIRONMENT "CLOTHMPC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()

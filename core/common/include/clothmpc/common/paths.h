@@ -1,0 +1,18 @@
+#ifndef CLOTHMPC_COMMON_PATHS_H_
+#define CLOTHMPC_COMMON_PATHS_H_
+
+#include <filesystem>
+
+namespace clothmpc {
+
+/// The clothmpc project root (configs/, trajectories): $CLOTHMPC_PROJECT_DIR if set, else the
+/// compiled-in source directory.
+std::filesystem::path ProjectDir();
+
+/// The authors' data pack: $CLOTHMPC_DATA if set, else <project>/../shared/data if it exists,
+/// else an empty path (a user's machine has no data pack).
+std::filesystem::path DataDir();
+
+}  // namespace clothmpc
+
+#endif  // CLOTHMPC_COMMON_PATHS_H_

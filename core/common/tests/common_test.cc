@@ -1,0 +1,89 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "clothmpc/common/atomic_file.h"
+#include "clothmpc/common/csv.h"
+#include "clothmpc/common/error.h"
+
+namespace clothmpc {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+fs::path TempDir() {
+  fs::path d = fs::temp_directory_path() / ("clothmpc_common_test_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+void Write(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+
+TEST(AtomicFile, WritesAndReplacesWholeFile) {
+  const fs::path p = TempDir() / "out.txt";
+  WriteFileAtomically(p, "first");
+  WriteFileAtomically(p, "second");
+  std::ifstream in(p);
+  std::string s;
+  std::getline(in, s);
+  EXPECT_EQ(s, "second");
+  // No temporary left behind.
+  int others = 0;
+  for (const auto& e : fs::directory_iterator(p.parent_path())) {
+    if (e.path().filename().string().rfind(".out.txt.tmp", 0) == 0) ++others;
+  }
+  EXPECT_EQ(others, 0);
+}
+
+TEST(AtomicFile, MissingFolderIsAClearError) {
+  try {
+    WriteFileAtomically("/nonexistent_dir_clothmpc/x.json", "{}");
+    FAIL() << "expected RuntimeError";
+  } catch (const RuntimeError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/nonexistent_dir_clothmpc/x.json"));
+  }
+}
+
+TEST(Csv, ReadsNumbersAndCrlf) {
+  const fs::path p = TempDir() / "a.csv";
+  Write(p, "1,2,3\r\n4,5,6\r\n");
+  const NumericTable t = ReadNumericCsv(p);
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_DOUBLE_EQ(t.rows[1][2], 6.0);
+}
+
+TEST(Csv, PinsWidthAndNumberErrorsWithLine) {
+  const fs::path p = TempDir() / "b.csv";
+  Write(p, "1,2,3\n4,5\n");
+  try {
+    ReadNumericCsv(p);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), p.string() + ":2: 2 columns, expected 3");
+  }
+  Write(p, "1,2,3\n4,x,6\n");
+  try {
+    ReadNumericCsv(p);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), p.string() + ":2: column 2 = \"x\"; expected a number");
+  }
+  Write(p, "1,nan,3\n");
+  EXPECT_THROW(ReadNumericCsv(p), InputError);
+  CsvOptions allow;
+  allow.allow_nan = true;
+  EXPECT_TRUE(std::isnan(ReadNumericCsv(p, allow).rows[0][1]));
+}
+
+TEST(Csv, DirectoryAndEmptyFile) {
+  EXPECT_THROW(ReadNumericCsv(TempDir()), InputError);
+  const fs::path p = TempDir() / "empty.csv";
+  Write(p, "");
+  EXPECT_THROW(ReadNumericCsv(p), InputError);
+}
+
+}  // namespace
+}  // namespace clothmpc

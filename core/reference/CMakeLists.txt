@@ -1,0 +1,1 @@
+# (package under construction in this commit series)

@@ -1,0 +1,11 @@
+# The plug-in SDK: the C ABI and the header-only C++ adapter. All a third party needs.
+add_library(clothmpc_sdk INTERFACE)
+add_library(clothmpc::sdk ALIAS clothmpc_sdk)
+target_include_directories(clothmpc_sdk INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(clothmpc_sdk INTERFACE nlohmann_json::nlohmann_json)
+target_compile_features(clothmpc_sdk INTERFACE cxx_std_17)
+set_target_properties(clothmpc_sdk PROPERTIES EXPORT_NAME sdk)
+install(TARGETS clothmpc_sdk EXPORT clothmpcTargets)
+install(DIRECTORY include/ DESTINATION include)
