@@ -1,0 +1,218 @@
+#include "clothmpc/config/config.h"
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "clothmpc/common/error.h"
+
+namespace clothmpc::config {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string DisplayPath(const fs::path& p) { return p.lexically_normal().string(); }
+
+std::string ReadWholeFile(const fs::path& path, const std::string& referrer) {
+  const std::string where = referrer.empty() ? "" : referrer + ": ";
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    throw InputError(where + DisplayPath(path) + ": no such file");
+  }
+  if (fs::is_directory(path, ec)) {
+    throw InputError(where + DisplayPath(path) + ": is a directory, expected a JSON file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw InputError(where + DisplayPath(path) + ": cannot open (" + std::strerror(errno) + ")");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(DisplayPath(path) + ": read error");
+  return text.str();
+}
+
+json ParseJson(const std::string& text, const fs::path& path) {
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+    throw InputError(DisplayPath(path) + ": empty file; expected a JSON object");
+  }
+  try {
+    json value = json::parse(text);
+    if (!value.is_object()) {
+      throw InputError(DisplayPath(path) + ": top level is " + std::string(value.type_name()) +
+                       "; expected a JSON object");
+    }
+    return value;
+  } catch (const json::parse_error& e) {
+    // nlohmann reports the byte offset; turn it into line:column for the reader.
+    size_t line = 1, col = 1;
+    const size_t end = std::min<size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
+    for (size_t i = 0; i < end; ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    std::string what = e.what();
+    // Drop nlohmann's "[json.exception.parse_error.101] parse error at line L, column C: ".
+    const size_t colon = what.find(": ");
+    if (colon != std::string::npos) what = what.substr(colon + 2);
+    throw InputError(DisplayPath(path) + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                     ": invalid JSON: " + what);
+  }
+}
+
+void RecordOrigins(const json& value, const std::string& pointer, const std::string& file,
+                   std::map<std::string, std::string>& origin) {
+  // A value replaced at `pointer` hides whatever the base had below it.
+  const std::string prefix = pointer + "/";
+  for (auto it = origin.lower_bound(prefix); it != origin.end() &&
+                                             it->first.compare(0, prefix.size(), prefix) == 0;) {
+    it = origin.erase(it);
+  }
+  origin[pointer] = file;
+  if (value.is_object()) {
+    for (auto it = value.begin(); it != value.end(); ++it) {
+      RecordOrigins(it.value(), pointer + "/" + EscapeToken(it.key()), file,
+                    origin);
+    }
+  } else if (value.is_array()) {
+    for (size_t i = 0; i < value.size(); ++i) {
+      RecordOrigins(value[i], pointer + "/" + std::to_string(i), file, origin);
+    }
+  }
+}
+
+void MergeInto(json& base, const json& over, const std::string& pointer, const std::string& file,
+               std::map<std::string, std::string>& origin) {
+  for (auto it = over.begin(); it != over.end(); ++it) {
+    const std::string child = pointer + "/" + EscapeToken(it.key());
+    if (it.value().is_object() && base.contains(it.key()) && base[it.key()].is_object()) {
+      origin[child] = file;
+      MergeInto(base[it.key()], it.value(), child, file, origin);
+    } else {
+      base[it.key()] = it.value();
+      RecordOrigins(it.value(), child, file, origin);
+    }
+  }
+}
+
+Document LoadChain(const fs::path& path, std::vector<fs::path>& chain,
+                   const std::string& referrer) {
+  const std::string text = ReadWholeFile(path, referrer);
+  json own = ParseJson(text, path);
+  const std::string file = DisplayPath(path);
+  Document doc;
+  doc.path = path;
+  if (own.contains("extends")) {
+    const json& ext = own["extends"];
+    if (!ext.is_string() || ext.get<std::string>().empty()) {
+      throw InputError(file + ": /extends = " + ValueText(ext) +
+                       "; expected the path of a base config (a string)");
+    }
+    const fs::path base_path = (path.parent_path() / ext.get<std::string>()).lexically_normal();
+    std::error_code ec;
+    const fs::path canonical = fs::weakly_canonical(base_path, ec);
+    for (const fs::path& seen : chain) {
+      if (seen == canonical) {
+        std::string cycle;
+        for (const fs::path& p : chain) cycle += DisplayPath(p) + " -> ";
+        throw InputError(file + ": /extends = " + ValueText(ext) + "; cyclic extends chain: " +
+                         cycle + DisplayPath(base_path));
+      }
+    }
+    chain.push_back(canonical);
+    Document base = LoadChain(base_path, chain, file + ": /extends");
+    chain.pop_back();
+    own.erase("extends");
+    doc.value = std::move(base.value);
+    doc.origin = std::move(base.origin);
+    doc.origin[""] = file;
+    MergeInto(doc.value, own, "", file, doc.origin);
+  } else {
+    doc.value = std::move(own);
+    RecordOrigins(doc.value, "", file, doc.origin);
+  }
+  return doc;
+}
+
+}  // namespace
+
+std::string Document::OriginOf(const std::string& pointer) const {
+  std::string p = pointer;
+  while (true) {
+    auto it = origin.find(p);
+    if (it != origin.end()) return it->second;
+    if (p.empty()) return DisplayPath(path);
+    p = p.substr(0, p.find_last_of('/'));
+  }
+}
+
+fs::path Document::DirOf(const std::string& pointer) const {
+  const std::string file = OriginOf(pointer);
+  if (file == "--set") return fs::current_path();
+  return fs::path(file).parent_path();
+}
+
+Document Load(const fs::path& path) {
+  std::error_code ec;
+  std::vector<fs::path> chain{fs::weakly_canonical(path, ec)};
+  Document doc = LoadChain(path, chain, "");
+  doc.path = path;
+  return doc;
+}
+
+void ApplySet(Document& doc, const std::string& assignment) {
+  const size_t eq = assignment.find('=');
+  if (assignment.empty() || assignment[0] != '/' || eq == std::string::npos || eq == 1) {
+    throw InputError("--set " + assignment +
+                     ": expected /json/pointer=value, e.g. --set /controller/horizon_steps=20");
+  }
+  const std::string pointer = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::parse_error&) {
+    value = text;  // a bare word: take it as a string
+  }
+  try {
+    doc.value[json::json_pointer(pointer)] = value;
+  } catch (const json::exception& e) {
+    throw InputError("--set " + assignment + ": cannot set " + pointer + " (" + e.what() + ")");
+  }
+  RecordOrigins(value, pointer, "--set", doc.origin);
+}
+
+std::string EscapeToken(const std::string& key) {
+  std::string out;
+  for (char ch : key) {
+    if (ch == '~') {
+      out += "~0";
+    } else if (ch == '/') {
+      out += "~1";
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
+std::string ValueText(const json& value) {
+  std::string s = value.dump(-1, ' ', false, json::error_handler_t::replace);
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+std::string FormatIssue(const Document& doc, const std::string& pointer,
+                        const std::string& value_text, const std::string& allowed) {
+  const std::string where = doc.OriginOf(pointer) + ": " + (pointer.empty() ? "/" : pointer);
+  if (value_text.empty()) return where + " is missing; " + allowed;
+  return where + " = " + value_text + "; " + allowed;
+}
+
+}  // namespace clothmpc::config
