@@ -1,0 +1,234 @@
+#include "clothmpc/loader/components.h"
+
+#include "clothmpc/common/error.h"
+
+namespace clothmpc::loader {
+
+namespace {
+constexpr size_t kErrorCapacity = 2048;
+}
+
+Component::Component(std::shared_ptr<const Plugin> plugin, const nlohmann::json& entry,
+                     const nlohmann::json& context, const clothmpc_host_api* host)
+    : plugin_(std::move(plugin)), buffer_(kErrorCapacity, '\0') {
+  error_.message = buffer_.data();
+  error_.capacity = static_cast<uint32_t>(buffer_.size());
+  const auto* header = static_cast<const clothmpc_vtable_header*>(plugin_->vtable);
+  const std::string entry_text = entry.dump();
+  const std::string context_text = context.dump();
+  buffer_[0] = '\0';
+  instance_ = header->create(entry_text.c_str(), context_text.c_str(), host, &error_);
+  if (instance_ == nullptr) {
+    const std::string why = buffer_[0] != '\0' ? buffer_.data() : "no message";
+    throw InputError(plugin_->name + " failed to create: " + why);
+  }
+}
+
+Component::~Component() {
+  if (instance_ != nullptr) {
+    static_cast<const clothmpc_vtable_header*>(plugin_->vtable)->destroy(instance_);
+  }
+}
+
+void Component::Check(clothmpc_status status, const char* call) const {
+  if (status == CLOTHMPC_OK) return;
+  const std::string why = buffer_[0] != '\0' ? buffer_.data() : "no message";
+  buffer_[0] = '\0';
+  throw RuntimeError(plugin_->name + ": " + call + ": " + why);
+}
+
+// --- model --------------------------------------------------------------------------------
+
+ModelComponent::ModelComponent(std::shared_ptr<const Plugin> plugin, const nlohmann::json& entry,
+                               const nlohmann::json& context, const clothmpc_host_api* host)
+    : Component(plugin, entry, context, host),
+      vt_(static_cast<const clothmpc_model_vtable*>(plugin->vtable)) {
+  info_.struct_size = sizeof(info_);
+  Check(vt_->get_info(self(), &info_, error()), "get_info");
+}
+
+void ModelComponent::Reset(const Eigen::VectorXd& state) {
+  Check(vt_->reset(self(), state.data(), static_cast<uint32_t>(state.size()), error()), "reset");
+}
+
+Eigen::VectorXd ModelComponent::State() const {
+  Eigen::VectorXd x(6 * num_nodes());
+  Check(vt_->get_state(self(), x.data(), static_cast<uint32_t>(x.size()), error()), "get_state");
+  return x;
+}
+
+void ModelComponent::Step(const clothmpc_grasp& grasp, double dt_s) {
+  Check(vt_->step(self(), &grasp, dt_s, error()), "step");
+}
+
+void ModelComponent::SetExternalForce(const Eigen::VectorXd& force_N) {
+  Check(vt_->set_external_force(self(), force_N.data(), static_cast<uint32_t>(force_N.size()),
+                                error()),
+        "set_external_force");
+}
+
+std::vector<std::string> ModelComponent::ParamNames() const {
+  std::vector<std::string> names;
+  for (uint32_t i = 0; i < static_cast<uint32_t>(info_.num_params); ++i) {
+    const char* n = vt_->param_name(self(), i);
+    names.emplace_back(n ? n : ("param" + std::to_string(i)));
+  }
+  return names;
+}
+
+Eigen::VectorXd ModelComponent::Params() const {
+  Eigen::VectorXd p(info_.num_params);
+  Check(vt_->get_params(self(), p.data(), static_cast<uint32_t>(p.size()), error()),
+        "get_params");
+  return p;
+}
+
+void ModelComponent::SetParams(const Eigen::VectorXd& values) {
+  Check(vt_->set_params(self(), values.data(), static_cast<uint32_t>(values.size()), error()),
+        "set_params");
+}
+
+ModelComponent::Linear ModelComponent::GetLinear() const {
+  if (!is_linear() || vt_->get_linear == nullptr) {
+    throw RuntimeError(name() + " is not a linear model; the COM must be linear");
+  }
+  const int ns = 6 * num_nodes();
+  Linear lin;
+  lin.A.resize(ns, ns);
+  lin.B.resize(ns, 6);
+  lin.C.resize(6, ns);
+  lin.f.resize(ns);
+  clothmpc_linear_model out{};
+  out.struct_size = sizeof(out);
+  out.A = lin.A.data();
+  out.B = lin.B.data();
+  out.C = lin.C.data();
+  out.f = lin.f.data();
+  Check(vt_->get_linear(self(), &out, error()), "get_linear");
+  lin.ts_s = out.ts_s;
+  return lin;
+}
+
+// --- solver -------------------------------------------------------------------------------
+
+SolverComponent::SolverComponent(std::shared_ptr<const Plugin> plugin,
+                                 const nlohmann::json& entry, const nlohmann::json& context,
+                                 const clothmpc_host_api* host)
+    : Component(plugin, entry, context, host),
+      vt_(static_cast<const clothmpc_solver_vtable*>(plugin->vtable)) {}
+
+void SolverComponent::Solve(const clothmpc_problem& problem, clothmpc_solution& solution) {
+  Check(vt_->solve(self(), &problem, &solution, error()), "solve");
+}
+
+// --- observer -----------------------------------------------------------------------------
+
+ObserverComponent::ObserverComponent(std::shared_ptr<const Plugin> plugin,
+                                     const nlohmann::json& entry, const nlohmann::json& context,
+                                     const clothmpc_host_api* host)
+    : Component(plugin, entry, context, host),
+      vt_(static_cast<const clothmpc_observer_vtable*>(plugin->vtable)) {
+  info_.struct_size = sizeof(info_);
+  Check(vt_->get_info(self(), &info_, error()), "get_info");
+}
+
+void ObserverComponent::Reset(const Eigen::VectorXd& state, int n_rows, int n_cols, double t_s) {
+  Check(vt_->reset(self(), state.data(), static_cast<uint32_t>(state.size()), n_rows, n_cols, t_s,
+                   error()),
+        "reset");
+}
+
+void ObserverComponent::Predict(const clothmpc_grasp& applied, double t_s) {
+  Check(vt_->predict(self(), &applied, t_s, error()), "predict");
+}
+
+int ObserverComponent::Correct(const clothmpc_measurement& m, double t_now_s,
+                               clothmpc_measurement* filtered) {
+  int32_t outcome = CLOTHMPC_FEEDBACK_INVALID;
+  Check(vt_->correct(self(), &m, t_now_s, filtered, &outcome, error()), "correct");
+  return outcome;
+}
+
+Eigen::VectorXd ObserverComponent::Estimate(int state_size) const {
+  Eigen::VectorXd x(state_size);
+  Check(vt_->get_estimate(self(), x.data(), static_cast<uint32_t>(x.size()), error()),
+        "get_estimate");
+  return x;
+}
+
+// --- robot --------------------------------------------------------------------------------
+
+RobotComponent::RobotComponent(std::shared_ptr<const Plugin> plugin, const nlohmann::json& entry,
+                               const nlohmann::json& context, const clothmpc_host_api* host)
+    : Component(plugin, entry, context, host),
+      vt_(static_cast<const clothmpc_robot_vtable*>(plugin->vtable)) {}
+
+void RobotComponent::Reset(const clothmpc_robot_command& initial) {
+  Check(vt_->reset(self(), &initial, error()), "reset");
+}
+
+void RobotComponent::Command(const clothmpc_robot_command& command) {
+  Check(vt_->command(self(), &command, error()), "command");
+}
+
+void RobotComponent::Advance(double dt_s) { Check(vt_->advance(self(), dt_s, error()), "advance"); }
+
+clothmpc_robot_state RobotComponent::State() const {
+  clothmpc_robot_state s{};
+  s.struct_size = sizeof(s);
+  Check(vt_->get_state(self(), &s, error()), "get_state");
+  return s;
+}
+
+// --- sensor -------------------------------------------------------------------------------
+
+SensorComponent::SensorComponent(std::shared_ptr<const Plugin> plugin,
+                                 const nlohmann::json& entry, const nlohmann::json& context,
+                                 const clothmpc_host_api* host)
+    : Component(plugin, entry, context, host),
+      vt_(static_cast<const clothmpc_sensor_vtable*>(plugin->vtable)) {
+  info_.struct_size = sizeof(info_);
+  Check(vt_->get_info(self(), &info_, error()), "get_info");
+}
+
+void SensorComponent::Sense(const clothmpc_cloth_view& truth, const clothmpc_pose* X_WT) {
+  Check(vt_->sense(self(), &truth, X_WT, error()), "sense");
+}
+
+bool SensorComponent::Poll(double t_now_s, clothmpc_measurement& out) {
+  int32_t available = 0;
+  Check(vt_->poll(self(), t_now_s, &out, &available, error()), "poll");
+  return available != 0;
+}
+
+// --- effect -------------------------------------------------------------------------------
+
+EffectComponent::EffectComponent(std::shared_ptr<const Plugin> plugin,
+                                 const nlohmann::json& entry, const nlohmann::json& context,
+                                 const clothmpc_host_api* host)
+    : Component(plugin, entry, context, host),
+      vt_(static_cast<const clothmpc_effect_vtable*>(plugin->vtable)) {
+  info_.struct_size = sizeof(info_);
+  Check(vt_->get_info(self(), &info_, error()), "get_info");
+}
+
+Eigen::VectorXd EffectComponent::Force(const clothmpc_cloth_view& cloth) {
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(3 * cloth.n_rows * cloth.n_cols);
+  Check(vt_->force(self(), &cloth, f.data(), static_cast<uint32_t>(f.size()), error()), "force");
+  return f;
+}
+
+clothmpc_grasp EffectComponent::TransformGrasp(const clothmpc_grasp& commanded, double t_s) {
+  clothmpc_grasp out = commanded;
+  Check(vt_->transform_grasp(self(), &commanded, t_s, &out, error()), "transform_grasp");
+  return out;
+}
+
+Eigen::VectorXd EffectComponent::TransformOutput(const clothmpc_cloth_view& cloth) {
+  Eigen::VectorXd x(6 * cloth.n_rows * cloth.n_cols);
+  Check(vt_->transform_output(self(), &cloth, x.data(), static_cast<uint32_t>(x.size()), error()),
+        "transform_output");
+  return x;
+}
+
+}  // namespace clothmpc::loader
