@@ -1,0 +1,323 @@
+#include "clothmpc/mpc/problem.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "clothmpc/common/error.h"
+
+namespace clothmpc::mpc {
+
+namespace {
+
+// Variable index of step j, coordinate c (c = 2 * axis + corner, corner 0 = L, 1 = R).
+inline int Var(int j, int c) { return 6 * j + c; }
+
+}  // namespace
+
+CornerProblem::CornerProblem(const LinearModel& com, const ProblemOptions& options)
+    : options_(options) {
+  const int hp = options_.horizon_steps;
+  if (hp < 1) throw InputError("horizon_steps = " + std::to_string(hp) + "; expected >= 1");
+  n_ = 6 * hp;
+  num_nodes_ = com.num_nodes();
+  upper_left_ = num_nodes_ - com.n_cols;
+  upper_right_ = num_nodes_ - 1;
+  out_ = Condense(com, com.C, hp);
+
+  // Γ'𝒬Γ = Σ_c q_c G_c with 𝒬 = blkdiag(diag(q)) repeated over the horizon, so an adaptive
+  // Q_a (eq. adaptive_Q) rebuilds H with six axpys instead of a triple product.
+  G_.assign(6, Eigen::MatrixXd::Zero(n_, n_));
+  for (int c = 0; c < 6; ++c) {
+    Eigen::MatrixXd rows(hp, n_);
+    for (int i = 0; i < hp; ++i) rows.row(i) = out_.Gamma.row(6 * i + c);
+    G_[c].noalias() = rows.transpose() * rows;
+  }
+  // D'𝓡D: slew rate Δu_i = u_i - u_{i-1} (eq. objfun_Du), or plain u.
+  Eigen::VectorXd rdiag(n_);
+  for (int j = 0; j < hp; ++j) rdiag.segment<6>(6 * j) = options_.r;
+  if (options_.penalty == Penalty::kDeltaU) {
+    Eigen::MatrixXd D = Eigen::MatrixXd::Identity(n_, n_);
+    for (int j = 1; j < hp; ++j) D.block<6, 6>(6 * j, 6 * (j - 1)) = -Eigen::Matrix<double, 6, 6>::Identity();
+    DRD_ = D.transpose() * rdiag.asDiagonal() * D;
+  } else {
+    DRD_ = rdiag.asDiagonal();
+  }
+  if (options_.adaptive_q == AdaptiveQ::kOff) BuildHessian(options_.q);
+
+  num_link_ = options_.link == Link::kEquality ? hp : 0;
+  if (options_.state_bounds.enabled) {
+    state_ = Condense(com, Eigen::MatrixXd::Identity(6 * num_nodes_, 6 * num_nodes_), hp);
+    const bool speed = options_.state_bounds.speed_max_m_per_s > 0;
+    num_state_rows_ = hp * num_nodes_ * (speed ? 6 : 3);
+  }
+
+  var_lb_ = Eigen::VectorXd::Constant(n_, -options_.max_step_m);
+  var_ub_ = Eigen::VectorXd::Constant(n_, options_.max_step_m);
+  var_group_.resize(n_);
+  for (int v = 0; v < n_; ++v) var_group_[v] = (v % 6) / 2;  // axis x, y, z
+  con_lb_.resize(num_constraints());
+  con_ub_.resize(num_constraints());
+  for (int i = 0; i < num_link_; ++i) {
+    con_lb_[i] = -options_.link_tolerance_m2;
+    con_ub_[i] = options_.link_tolerance_m2;
+  }
+}
+
+void CornerProblem::BuildHessian(const Vec6& q) {
+  H_ = DRD_;
+  for (int c = 0; c < 6; ++c) H_ += q[c] * G_[c];
+  H_ *= 2.0;
+}
+
+void CornerProblem::Update(const Eigen::VectorXd& x0, const Vec6& u_prev,
+                           const std::vector<Vec6>& window, const Eigen::Matrix3d& R_WL) {
+  const int hp = options_.horizon_steps;
+  if (x0.size() != 6 * num_nodes_ || static_cast<int>(window.size()) != hp + 1) {
+    throw RuntimeError("CornerProblem::Update: state of " + std::to_string(x0.size()) +
+                       " entries and window of " + std::to_string(window.size()) +
+                       " rows; expected " + std::to_string(6 * num_nodes_) + " and " +
+                       std::to_string(hp + 1));
+  }
+  window_ = window;
+  Vec6 q = options_.q;
+  if (options_.adaptive_q != AdaptiveQ::kOff) {
+    // eq. (adaptive_Q): β = |r_{k+Hp} - y_k| / (||r_{k+Hp} - y_k|| + ε).
+    // Lower corners: nodes 0 and n_cols - 1 (= upper_right - upper_left).
+    const int lr = upper_right_ - upper_left_;
+    const int n = num_nodes_;
+    Vec6 y;
+    y << x0[0], x0[lr], x0[n], x0[n + lr], x0[2 * n], x0[2 * n + lr];
+    const Vec6 d = window[hp] - y;
+    Vec6 beta;
+    if (options_.adaptive_q == AdaptiveQ::kJoint) {
+      beta = d.cwiseAbs() / (d.norm() + 2.2e-16);
+    } else {
+      const Eigen::Vector3d dl(d[0], d[2], d[4]), dr(d[1], d[3], d[5]);
+      const double nl = dl.norm() + 1e-6, nr = dr.norm() + 1e-6;
+      beta << std::abs(d[0]) / nl, std::abs(d[1]) / nr, std::abs(d[2]) / nl, std::abs(d[3]) / nr,
+          std::abs(d[4]) / nl, std::abs(d[5]) / nr;
+    }
+    q = q.cwiseProduct(beta);
+    BuildHessian(q);
+  }
+  // e_free = Φ x0 + c - R: the tracking error when every input is zero.
+  free_outputs_ = out_.Phi * x0 + out_.c;
+  Eigen::VectorXd e = free_outputs_;
+  for (int i = 1; i <= hp; ++i) e.segment<6>(6 * (i - 1)) -= window[i];
+  Eigen::VectorXd qe = e;
+  for (int i = 0; i < hp; ++i) qe.segment<6>(6 * i) = qe.segment<6>(6 * i).cwiseProduct(q);
+  g_.noalias() = 2.0 * out_.Gamma.transpose() * qe;
+  c0_ = e.dot(qe);
+  if (options_.penalty == Penalty::kDeltaU) {
+    // (DU - e0)'𝓡(DU - e0), e0 = [u_{-1}; 0; ...]: D'𝓡e0 = [r ⊙ u_{-1}; 0; ...].
+    g_.head<6>() -= 2.0 * options_.r.cwiseProduct(u_prev);
+    c0_ += u_prev.dot(options_.r.cwiseProduct(u_prev));
+  }
+  const int n = num_nodes_;
+  d0_ = Eigen::Vector3d(x0[upper_right_] - x0[upper_left_], x0[n + upper_right_] - x0[n + upper_left_],
+                        x0[2 * n + upper_right_] - x0[2 * n + upper_left_]);
+
+  if (options_.state_bounds.enabled) {
+    // Positions in world: p_W = R_WL p_L per node (the model rotates absolute positions).
+    const StateBounds& sb = options_.state_bounds;
+    const bool speed = sb.speed_max_m_per_s > 0;
+    const int per_step = n * (speed ? 6 : 3);
+    state_G_.resize(num_state_rows_, n_);
+    state_h_.resize(num_state_rows_);
+    state_lo_.resize(num_state_rows_);
+    state_hi_.resize(num_state_rows_);
+    const Eigen::VectorXd free = state_.Phi * x0 + state_.c;
+    const int ns = 6 * n;
+    for (int i = 0; i < hp; ++i) {
+      for (int k = 0; k < n; ++k) {
+        for (int a = 0; a < 3; ++a) {
+          const int row = i * per_step + 3 * k + a;
+          state_G_.row(row).setZero();
+          state_h_[row] = 0;
+          for (int b = 0; b < 3; ++b) {
+            state_G_.row(row) += R_WL(a, b) * state_.Gamma.row(i * ns + b * n + k);
+            state_h_[row] += R_WL(a, b) * free[i * ns + b * n + k];
+          }
+          state_lo_[row] = sb.position_min_W[a];
+          state_hi_[row] = sb.position_max_W[a];
+          if (speed) {
+            const int vrow = i * per_step + 3 * n + 3 * k + a;
+            state_G_.row(vrow) = state_.Gamma.row(i * ns + 3 * n + a * n + k);
+            state_h_[vrow] = free[i * ns + 3 * n + a * n + k];
+            state_lo_[vrow] = -sb.speed_max_m_per_s;
+            state_hi_[vrow] = sb.speed_max_m_per_s;
+          }
+        }
+      }
+    }
+    con_lb_.tail(num_state_rows_) = state_lo_ - state_h_;
+    con_ub_.tail(num_state_rows_) = state_hi_ - state_h_;
+  }
+}
+
+Eigen::VectorXd CornerProblem::ReferenceGuess() const {
+  const int hp = options_.horizon_steps;
+  Eigen::VectorXd w(n_);
+  for (int j = 0; j < hp; ++j) {
+    w.segment<6>(6 * j) = (window_[j + 1] - window_[j]).cwiseMax(-options_.max_step_m).cwiseMin(options_.max_step_m);
+  }
+  return w;
+}
+
+double CornerProblem::Objective(const Eigen::VectorXd& w) const {
+  return 0.5 * w.dot(H_ * w) + g_.dot(w) + c0_;
+}
+
+Eigen::VectorXd CornerProblem::Gradient(const Eigen::VectorXd& w) const { return H_ * w + g_; }
+
+Eigen::VectorXd CornerProblem::Constraints(const Eigen::VectorXd& w) const {
+  Eigen::VectorXd g(num_constraints());
+  Eigen::Vector3d a = d0_;
+  const double l2 = options_.link_length_m * options_.link_length_m;
+  for (int i = 0; i < num_link_; ++i) {
+    // a_i = d0 + Σ_{j<=i-1} (u_R,j - u_L,j): the corner distance after step i (1-based i+1).
+    for (int ax = 0; ax < 3; ++ax) a[ax] += w[Var(i, 2 * ax + 1)] - w[Var(i, 2 * ax)];
+    g[i] = a.squaredNorm() - l2;
+  }
+  if (num_state_rows_ > 0) g.tail(num_state_rows_) = state_G_ * w;
+  return g;
+}
+
+Eigen::MatrixXd CornerProblem::Jacobian(const Eigen::VectorXd& w) const {
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(num_constraints(), n_);
+  Eigen::Vector3d a = d0_;
+  for (int i = 0; i < num_link_; ++i) {
+    for (int ax = 0; ax < 3; ++ax) a[ax] += w[Var(i, 2 * ax + 1)] - w[Var(i, 2 * ax)];
+    for (int j = 0; j <= i; ++j) {
+      for (int ax = 0; ax < 3; ++ax) {
+        J(i, Var(j, 2 * ax + 1)) = 2.0 * a[ax];
+        J(i, Var(j, 2 * ax)) = -2.0 * a[ax];
+      }
+    }
+  }
+  if (num_state_rows_ > 0) J.bottomRows(num_state_rows_) = state_G_;
+  return J;
+}
+
+Eigen::MatrixXd CornerProblem::LagrangianHessian(const Eigen::VectorXd& w, double obj_factor,
+                                                 const Eigen::VectorXd& lambda) const {
+  (void)w;
+  Eigen::MatrixXd Hl = obj_factor * H_;
+  if (num_link_ > 0) {
+    // ∇² of λ_i ||a_i||²: 2 λ_i S_i'S_i; the pair (step j, step j', same axis) appears in every
+    // constraint i > max(j, j') (0-based constraint i covers steps 0..i): weight
+    // 2 Λ(max(j, j')) s s' with Λ(m) = Σ_{i >= m} λ_i and s = +1 (R), -1 (L).
+    const int hp = options_.horizon_steps;
+    std::vector<double> tail(hp + 1, 0.0);
+    for (int i = hp - 1; i >= 0; --i) tail[i] = tail[i + 1] + (i < num_link_ ? lambda[i] : 0.0);
+    for (int j = 0; j < hp; ++j) {
+      for (int jp = 0; jp < hp; ++jp) {
+        const double weight = 2.0 * tail[std::max(j, jp)];
+        for (int ax = 0; ax < 3; ++ax) {
+          Hl(Var(j, 2 * ax + 1), Var(jp, 2 * ax + 1)) += weight;
+          Hl(Var(j, 2 * ax), Var(jp, 2 * ax)) += weight;
+          Hl(Var(j, 2 * ax + 1), Var(jp, 2 * ax)) -= weight;
+          Hl(Var(j, 2 * ax), Var(jp, 2 * ax + 1)) -= weight;
+        }
+      }
+    }
+  }
+  return Hl;
+}
+
+Eigen::VectorXd CornerProblem::PredictOutputs(const Eigen::VectorXd& w) const {
+  return free_outputs_ + out_.Gamma * w;
+}
+
+double CornerProblem::MaxLinkError(const Eigen::VectorXd& w) const {
+  Eigen::Vector3d a = d0_;
+  double worst = 0;
+  for (int i = 0; i < options_.horizon_steps; ++i) {
+    for (int ax = 0; ax < 3; ++ax) a[ax] += w[Var(i, 2 * ax + 1)] - w[Var(i, 2 * ax)];
+    worst = std::max(worst, std::abs(a.norm() - options_.link_length_m));
+  }
+  return worst;
+}
+
+double CornerProblem::MaxViolation(const Eigen::VectorXd& w) const {
+  double v = 0;
+  for (int i = 0; i < n_; ++i) v = std::max({v, var_lb_[i] - w[i], w[i] - var_ub_[i]});
+  const Eigen::VectorXd g = Constraints(w);
+  for (int i = 0; i < g.size(); ++i) v = std::max({v, con_lb_[i] - g[i], g[i] - con_ub_[i]});
+  return v;
+}
+
+namespace {
+
+CornerProblem& P(void* user) { return *static_cast<CornerProblem*>(user); }
+
+int32_t EvalF(void* user, const double* w, double* f) {
+  *f = P(user).Objective(Eigen::Map<const Eigen::VectorXd>(w, P(user).num_vars()));
+  return std::isfinite(*f) ? 0 : 1;
+}
+int32_t EvalGrad(void* user, const double* w, double* grad) {
+  const int n = P(user).num_vars();
+  Eigen::Map<Eigen::VectorXd>(grad, n) = P(user).Gradient(Eigen::Map<const Eigen::VectorXd>(w, n));
+  return 0;
+}
+int32_t EvalG(void* user, const double* w, double* g) {
+  const int n = P(user).num_vars();
+  Eigen::Map<Eigen::VectorXd>(g, P(user).num_constraints()) =
+      P(user).Constraints(Eigen::Map<const Eigen::VectorXd>(w, n));
+  return 0;
+}
+int32_t EvalJac(void* user, const double* w, double* jac) {
+  const int n = P(user).num_vars(), m = P(user).num_constraints();
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  Eigen::Map<RowMajor>(jac, m, n) = P(user).Jacobian(Eigen::Map<const Eigen::VectorXd>(w, n));
+  return 0;
+}
+int32_t EvalHess(void* user, const double* w, double obj_factor, const double* lambda,
+                 double* hess) {
+  const int n = P(user).num_vars(), m = P(user).num_constraints();
+  const Eigen::VectorXd lam = m > 0 ? Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(lambda, m))
+                                    : Eigen::VectorXd();
+  Eigen::Map<Eigen::MatrixXd>(hess, n, n) =
+      P(user).LagrangianHessian(Eigen::Map<const Eigen::VectorXd>(w, n), obj_factor, lam);
+  return 0;
+}
+
+}  // namespace
+
+int32_t CornerProblem::ShouldStop(void* user) {
+  const CornerProblem& p = P(user);
+  return p.stop_fn_ != nullptr ? p.stop_fn_(p.stop_user_) : 0;
+}
+
+clothmpc_problem CornerProblem::View(const double* initial_guess, double time_limit_s,
+                                     int32_t (*should_stop)(void*), void* stop_user) {
+  clothmpc_problem p{};
+  p.struct_size = sizeof(p);
+  p.num_vars = n_;
+  p.num_constraints = num_constraints();
+  p.var_lb = var_lb_.data();
+  p.var_ub = var_ub_.data();
+  p.con_lb = con_lb_.data();
+  p.con_ub = con_ub_.data();
+  p.initial_guess = initial_guess;
+  p.initial_multipliers = nullptr;
+  p.var_group = var_group_.data();
+  p.num_groups = 3;
+  // The Lagrangian Hessian is block-diagonal per axis: the local-frame dynamics are separable
+  // per axis (blkdiag(kx, ky, kz) ⊗ L̃), Q and R are diagonal, and the link is a sum over axes.
+  p.flags = (options_.adaptive_q == AdaptiveQ::kOff ? CLOTHMPC_PROBLEM_HESSIAN_CONSTANT : 0u) |
+            CLOTHMPC_PROBLEM_GROUP_SEPARABLE | CLOTHMPC_PROBLEM_CONSTRAINTS_QUADRATIC;
+  p.time_limit_s = time_limit_s;
+  p.user = this;
+  p.eval_f = &EvalF;
+  p.eval_grad_f = &EvalGrad;
+  p.eval_g = &EvalG;
+  p.eval_jac_g = &EvalJac;
+  p.eval_hess_lag = &EvalHess;
+  stop_fn_ = should_stop;
+  stop_user_ = stop_user;
+  p.should_stop = should_stop != nullptr ? &ShouldStop : nullptr;
+  return p;
+}
+
+}  // namespace clothmpc::mpc
