@@ -1,1 +1,6 @@
-# (package under construction in this commit series)
+# runner: the experiment (schema, validation, components) and the closed loop with the
+# real-time scheduler, KPIs and run output.
+clothmpc_add_package(runner SOURCES src/experiment_schema.cc src/experiment.cc
+  src/closed_loop.cc src/output.cc
+  PUBLIC clothmpc::loader clothmpc::config clothmpc::mpc clothmpc::reference clothmpc::mesh
+  PRIVATE clothmpc::common Threads::Threads)

@@ -1,0 +1,282 @@
+// clothmpc: the command-line host. Exit status: 0 ok, 1 runtime failure, 2 bad input.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "clothmpc/common/error.h"
+#include "clothmpc/config/schema.h"
+#include "clothmpc/loader/registry.h"
+#include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/experiment.h"
+#include "clothmpc/sdk/abi.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace clothmpc {
+namespace {
+
+constexpr const char* kVersion = "0.1.0";
+
+const char* kUsage =
+    "clothmpc: model predictive control of robotic cloth manipulation\n"
+    "\n"
+    "usage:\n"
+    "  clothmpc run CONFIG [--set /json/pointer=value]... [--out DIR] [--quiet]\n"
+    "  clothmpc validate CONFIG [--set /json/pointer=value]...\n"
+    "  clothmpc plugins [--json] [--describe NAME] [--load FILE]\n"
+    "  clothmpc schema\n"
+    "  clothmpc --version\n"
+    "\n"
+    "Each command takes --help. Exit status: 0 ok, 1 runtime failure, 2 bad input.\n"
+    "Plug-ins are searched in <binary>/../lib/clothmpc/plugins, then $CLOTHMPC_PLUGIN_PATH,\n"
+    "then the config's plugin_path. The authors' data pack is found at $CLOTHMPC_DATA, else\n"
+    "../shared/data next to the project.\n";
+
+const char* kRunHelp =
+    "usage: clothmpc run CONFIG [--set /json/pointer=value]... [--out DIR] [--quiet]\n"
+    "\n"
+    "Runs one closed-loop experiment. The config is validated completely before anything\n"
+    "runs; nothing is written for a bad config (exit 2). DIR (default: /output/dir, else\n"
+    "runs/<config name>) receives config.resolved.json, log.csv and kpis.json, each written\n"
+    "atomically. --set overrides one value (JSON, or a bare string), e.g.\n"
+    "  clothmpc run configs/default.json --set /controller/horizon_steps=20\n"
+    "  clothmpc run configs/default.json --set /solver/plugin=solver/nlopt\n";
+
+const char* kValidateHelp =
+    "usage: clothmpc validate CONFIG [--set /json/pointer=value]...\n"
+    "\n"
+    "Checks a config as `run` would (schema, plug-ins, files, component creation) and\n"
+    "prints the resolved config with every default filled. Writes nothing.\n";
+
+const char* kPluginsHelp =
+    "usage: clothmpc plugins [--json] [--describe NAME] [--load FILE]\n"
+    "\n"
+    "Lists every plug-in on the search path: kind, name, version, ABI, file.\n"
+    "  --describe NAME  its parameters with defaults and units\n"
+    "  --load FILE      load one file and check it (exit 2 with the reason if it is broken)\n"
+    "Files on the search path that fail to load are reported on stderr (exit 2).\n";
+
+struct Args {
+  std::vector<std::string> positional;
+  std::vector<std::string> sets;
+  std::string out;
+  std::string describe;
+  std::string load;
+  bool json = false;
+  bool quiet = false;
+  bool help = false;
+};
+
+Args Parse(int argc, char** argv, int first) {
+  Args a;
+  for (int i = first; i < argc; ++i) {
+    const std::string s = argv[i];
+    auto value = [&](const std::string& flag) {
+      if (i + 1 >= argc) throw InputError(flag + " needs a value; see --help");
+      return std::string(argv[++i]);
+    };
+    if (s == "--help" || s == "-h") {
+      a.help = true;
+    } else if (s == "--set") {
+      a.sets.push_back(value(s));
+    } else if (s.rfind("--set=", 0) == 0) {
+      a.sets.push_back(s.substr(6));
+    } else if (s == "--out") {
+      a.out = value(s);
+    } else if (s == "--describe") {
+      a.describe = value(s);
+    } else if (s == "--load") {
+      a.load = value(s);
+    } else if (s == "--json") {
+      a.json = true;
+    } else if (s == "--quiet" || s == "-q") {
+      a.quiet = true;
+    } else if (!s.empty() && s[0] == '-') {
+      throw InputError("unknown option " + s + "; see --help");
+    } else {
+      a.positional.push_back(s);
+    }
+  }
+  return a;
+}
+
+std::string OneConfig(const Args& a, const char* command) {
+  if (a.positional.size() != 1) {
+    throw InputError(std::string("clothmpc ") + command + " takes exactly one CONFIG; see --help");
+  }
+  return a.positional[0];
+}
+
+int Run(const Args& a) {
+  if (a.help) {
+    std::cout << kRunHelp;
+    return 0;
+  }
+  const fs::path config = OneConfig(a, "run");
+  runner::ValidatedConfig cfg = runner::LoadAndValidate(config, a.sets);
+  std::unique_ptr<runner::Experiment> ex = runner::Build(std::move(cfg));
+  const json& v = ex->cfg.doc.value;
+  fs::path out = a.out;
+  if (out.empty()) out = v["output"]["dir"].get<std::string>();
+  if (out.empty()) out = fs::path("runs") / config.stem();
+  const std::string progress = v["output"]["progress"];
+  runner::RunOptions options;
+  options.progress = !a.quiet && (progress == "on" || (progress == "auto" && ::isatty(2)));
+  if (!a.quiet) {
+    std::cout << "clothmpc run " << config.string() << "\n  " << ex->trajectory.name << " ("
+              << ex->trajectory.size() << " rows), COM " << ex->com->name() << " "
+              << ex->com->n_rows() << "x" << ex->com->n_cols() << ", SOM " << ex->som->name() << " "
+              << ex->som->n_rows() << "x" << ex->som->n_cols() << ", solver " << ex->solver->name()
+              << ", Ts " << ex->ts_s * 1e3 << " ms, Hp " << ex->problem_options.horizon_steps
+              << ", clock " << v["clock"].get<std::string>() << std::endl;
+  }
+  const runner::RunResult result = runner::RunClosedLoop(*ex, options);
+  runner::WriteRun(out, *ex, result);
+  const runner::Kpis& k = result.kpis;
+  if (!a.quiet) {
+    std::printf("  KPI1 %.4f mm   KPI2 %.3f ms mean, %.3f ms max   steps %d   timeouts %d   "
+                "fallback steps %d   solver failures %d\n",
+                k.kpi1_m * 1e3, k.kpi2_s * 1e3, k.kpi2_max_s * 1e3, k.steps, k.timeouts,
+                k.fallback_steps, k.solver_failures);
+    std::printf("  max link error %.3g m   max step %.4f m   %.1fx real time\n",
+                k.max_link_error_m, k.max_step_m, k.real_time_factor);
+    std::printf("  wrote %s/{config.resolved.json, log.csv, kpis.json}\n", out.string().c_str());
+  }
+  return 0;
+}
+
+int Validate(const Args& a) {
+  if (a.help) {
+    std::cout << kValidateHelp;
+    return 0;
+  }
+  const fs::path config = OneConfig(a, "validate");
+  runner::ValidatedConfig cfg = runner::LoadAndValidate(config, a.sets);
+  std::unique_ptr<runner::Experiment> ex = runner::Build(std::move(cfg));
+  std::cout << ex->cfg.doc.value.dump(2) << "\n";
+  std::cerr << config.string() << ": valid\n";
+  return 0;
+}
+
+void DescribeSchema(const json& schema, const std::string& prefix, std::ostream& out) {
+  if (!schema.contains("properties")) return;
+  for (auto it = schema["properties"].begin(); it != schema["properties"].end(); ++it) {
+    const json& p = it.value();
+    const std::string name = prefix + "/" + it.key();
+    out << "  " << name;
+    if (p.contains("x-component")) {
+      out << "  (a " << p["x-component"].get<std::string>() << " entry {\"plugin\": ...})";
+    } else {
+      out << "  " << config::DescribeAllowed(p).substr(std::string("expected ").size());
+    }
+    if (p.contains("default") && !p["default"].is_object()) out << "; default " << p["default"].dump();
+    out << "\n";
+    if (p.contains("description")) out << "      " << p["description"].get<std::string>() << "\n";
+    DescribeSchema(p, name, out);
+  }
+}
+
+int Plugins(const Args& a) {
+  if (a.help) {
+    std::cout << kPluginsHelp;
+    return 0;
+  }
+  if (!a.load.empty()) {
+    const auto p = loader::LoadPluginFile(a.load);
+    std::cout << loader::KindName(p->kind) << "\t" << p->name << "\t" << p->version << "\tABI "
+              << p->abi_major << "." << p->abi_minor << "\t" << p->file.string() << "\n";
+    return 0;
+  }
+  loader::Registry registry;
+  registry.Scan(loader::SearchPath());
+  if (!a.describe.empty()) {
+    for (const auto& p : registry.plugins()) {
+      if (p->name != a.describe) continue;
+      std::cout << p->name << " " << p->version << " (" << loader::KindName(p->kind) << ", ABI "
+                << p->abi_major << "." << p->abi_minor << ")\n  " << p->summary << "\n  file "
+                << p->file.string() << "\nparameters (JSON pointer inside the entry):\n";
+      std::ostringstream body;
+      DescribeSchema(p->schema, "", body);
+      std::cout << (body.str().empty() ? "  (none)\n" : body.str());
+      return 0;
+    }
+    const int kind = loader::KindFromName(a.describe.substr(0, a.describe.find('/')));
+    throw InputError("\"" + a.describe + "\" is not a known plug-in; " +
+                     (kind ? registry.KnownText(kind) : std::string("names are kind/name")) + ".");
+  }
+  if (a.json) {
+    json list = json::array();
+    for (const auto& p : registry.plugins()) {
+      list.push_back({{"kind", loader::KindName(p->kind)},
+                      {"name", p->name},
+                      {"version", p->version},
+                      {"abi", std::to_string(p->abi_major) + "." + std::to_string(p->abi_minor)},
+                      {"file", p->file.string()},
+                      {"summary", p->summary}});
+    }
+    std::cout << list.dump(2) << "\n";
+  } else {
+    std::printf("%-9s %-24s %-8s %-5s %s\n", "KIND", "NAME", "VERSION", "ABI", "FILE");
+    for (const auto& p : registry.plugins()) {
+      std::printf("%-9s %-24s %-8s %d.%-3d %s\n", loader::KindName(p->kind).c_str(), p->name.c_str(),
+                  p->version.c_str(), p->abi_major, p->abi_minor, p->file.string().c_str());
+    }
+  }
+  for (const std::string& s : registry.shadowed()) std::cerr << "shadowed (a plug-in of the same name was found first): " << s << "\n";
+  for (const auto& [file, why] : registry.failures()) std::cerr << why << "\n";
+  return registry.failures().empty() ? 0 : 2;
+}
+
+int Schema(const Args& a) {
+  if (a.help) {
+    std::cout << "usage: clothmpc schema\n\nPrints the config contract: every fixed path with "
+                 "its type, default and meaning.\n";
+    return 0;
+  }
+  DescribeSchema(runner::ExperimentSchema(), "", std::cout);
+  return 0;
+}
+
+int Main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  const std::string command = argv[1];
+  if (command == "--help" || command == "-h" || command == "help") {
+    std::cout << kUsage;
+    return 0;
+  }
+  if (command == "--version") {
+    std::cout << "clothmpc " << kVersion << " (plug-in ABI " << CLOTHMPC_ABI_MAJOR << "."
+              << CLOTHMPC_ABI_MINOR << ")\n";
+    return 0;
+  }
+  const Args args = Parse(argc, argv, 2);
+  if (command == "run") return Run(args);
+  if (command == "validate") return Validate(args);
+  if (command == "plugins") return Plugins(args);
+  if (command == "schema") return Schema(args);
+  throw InputError("unknown command \"" + command + "\"; commands: run, validate, plugins, schema");
+}
+
+}  // namespace
+}  // namespace clothmpc
+
+int main(int argc, char** argv) {
+  try {
+    return clothmpc::Main(argc, argv);
+  } catch (const clothmpc::InputError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "clothmpc: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,73 @@
+// The closed loop of the paper's control scheme (Fig. "closed-loop control scheme"), one
+// control step in the order of the README's architecture section: reference window ->
+// estimate -> controller -> robot -> grasp -> SOM -> sensor -> observer -> log.
+#ifndef CLOTHMPC_RUNNER_CLOSED_LOOP_H_
+#define CLOTHMPC_RUNNER_CLOSED_LOOP_H_
+
+#include <filesystem>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "clothmpc/runner/experiment.h"
+
+namespace clothmpc::runner {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Vec7 = Eigen::Matrix<double, 7, 1>;  ///< x, y, z, qx, qy, qz, qw
+
+/// One row of log.csv.
+struct StepLog {
+  double t_s = 0;            ///< time at the end of the step (the state y belongs to)
+  int step = 0;              ///< control step k
+  Vec6 reference;            ///< r_{k+1}, interleaved [xL xR yL yR zL zR]
+  Vec6 output;               ///< the plant's lower corners y_{k+1}
+  Vec6 command;              ///< absolute corner command sent at step k (world)
+  Vec6 input_local;          ///< the applied displacement in its local frame
+  Vec7 tcp_desired, tcp_actual;
+  double compute_s = 0;      ///< solve time finished during this step (0 when none)
+  int sequence_id = -1;      ///< which solve's sequence was applied (-1: the initial hold)
+  int sequence_index = 0;    ///< which element of it
+  int solver_status = -1;    ///< status of the solve that finished during this step
+  int iterations = 0;
+  double link_error_m = 0;   ///< | ||command_R - command_L|| - L |
+  bool fallback = false;     ///< no new sequence arrived for this step
+};
+
+struct Kpis {
+  double kpi1_m = 0;       ///< eq. (KPI1): ½(||e_L|| + ||e_R||), e = per-coordinate RMSE
+  double kpi2_s = 0;       ///< eq. (KPI2): mean compute time per solve
+  double kpi2_max_s = 0;
+  int steps = 0;
+  int solves = 0;
+  int timeouts = 0;        ///< solves dropped for running past the hard limit
+  int solver_failures = 0; ///< solves that returned no usable solution
+  int fallback_steps = 0;  ///< steps that played an older sequence (or held)
+  double max_link_error_m = 0;
+  double max_step_m = 0;   ///< largest |component| of an applied local displacement
+  double rmse_m[6] = {0, 0, 0, 0, 0, 0};
+  double wall_time_s = 0;
+  double real_time_factor = 0;  ///< simulated time / wall time
+};
+
+struct RunResult {
+  std::vector<StepLog> log;
+  Kpis kpis;
+};
+
+struct RunOptions {
+  bool progress = false;
+};
+
+/// Runs the experiment to the end of its reference. @throws RuntimeError on plug-in failure.
+RunResult RunClosedLoop(Experiment& ex, const RunOptions& options);
+
+/// Writes config.resolved.json, log.csv and kpis.json into `dir` (created), each atomically.
+void WriteRun(const std::filesystem::path& dir, const Experiment& ex, const RunResult& result);
+
+/// KPIs from a log (eq. KPI1 over every logged step).
+void ComputeTrackingKpis(const std::vector<StepLog>& log, Kpis& kpis);
+
+}  // namespace clothmpc::runner
+
+#endif  // CLOTHMPC_RUNNER_CLOSED_LOOP_H_

@@ -1,0 +1,60 @@
+// One experiment: a validated config, the plug-ins it names, the reference, the components.
+// Everything that can be wrong with the input is found here, before anything is written.
+#ifndef CLOTHMPC_RUNNER_EXPERIMENT_H_
+#define CLOTHMPC_RUNNER_EXPERIMENT_H_
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "clothmpc/config/config.h"
+#include "clothmpc/loader/components.h"
+#include "clothmpc/loader/registry.h"
+#include "clothmpc/mpc/controller.h"
+#include "clothmpc/reference/trajectory.h"
+
+namespace clothmpc::runner {
+
+/// The host's schema of the config contract.
+const nlohmann::json& ExperimentSchema();
+
+/// A loaded, validated config with every default filled and the registry it was checked with.
+struct ValidatedConfig {
+  config::Document doc;
+  loader::Registry registry;
+};
+
+/// Loads CONFIG, applies the --set overrides, scans the plug-in search path (including the
+/// config's plugin_path) and validates everything.
+/// @throws InputError with one line per problem (`FILE: /pointer = value; allowed`).
+ValidatedConfig LoadAndValidate(const std::filesystem::path& config_path,
+                                const std::vector<std::string>& sets);
+
+/// Everything a closed-loop run needs, created from a validated config.
+struct Experiment {
+  ValidatedConfig cfg;
+  reference::Trajectory trajectory;
+  double ts_s = 0;
+  double cloth_width_m = 0;
+  nlohmann::json context;  ///< the base context handed to every plug-in
+  mpc::ProblemOptions problem_options;
+  mpc::WarmStart warm_start = mpc::WarmStart::kShifted;
+  int lead = 0;       ///< reference alignment offset (matlab = 1)
+  int num_steps = 0;  ///< control steps to run
+  std::unique_ptr<loader::ModelComponent> com, som;
+  std::unique_ptr<loader::SolverComponent> solver;
+  std::unique_ptr<loader::ObserverComponent> observer;
+  std::unique_ptr<loader::RobotComponent> robot;
+  std::unique_ptr<loader::SensorComponent> sensor;
+};
+
+/// Creates the components. Creation failures are input errors naming the config entry.
+/// @throws InputError.
+std::unique_ptr<Experiment> Build(ValidatedConfig cfg);
+
+}  // namespace clothmpc::runner
+
+#endif  // CLOTHMPC_RUNNER_EXPERIMENT_H_

@@ -1,0 +1,167 @@
+#include "clothmpc/runner/experiment.h"
+
+#include <cmath>
+
+#include "clothmpc/common/error.h"
+#include "clothmpc/common/paths.h"
+#include "clothmpc/config/schema.h"
+
+namespace clothmpc::runner {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string JoinIssues(const std::vector<config::Issue>& issues) {
+  std::string s;
+  for (const config::Issue& i : issues) s += (s.empty() ? "" : "\n") + i.message;
+  return s;
+}
+
+mpc::Vec6 PerAxis(const json& v) {
+  mpc::Vec6 out;
+  if (v.is_number()) {
+    out.setConstant(v.get<double>());
+  } else {
+    for (int a = 0; a < 3; ++a) out[2 * a] = out[2 * a + 1] = v[a].get<double>();
+  }
+  return out;
+}
+
+}  // namespace
+
+ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<std::string>& sets) {
+  ValidatedConfig out;
+  out.doc = config::Load(config_path);
+  for (const std::string& s : sets) config::ApplySet(out.doc, s);
+  // The plug-in path first, so that the plug-ins it names can be validated.
+  std::vector<fs::path> extra;
+  if (out.doc.value.contains("plugin_path")) {
+    const json& pp = out.doc.value["plugin_path"];
+    if (pp.is_array()) {
+      for (size_t i = 0; i < pp.size(); ++i) {
+        if (!pp[i].is_string()) continue;  // the schema reports it below
+        const fs::path p = pp[i].get<std::string>();
+        extra.push_back(p.is_absolute() ? p : out.doc.DirOf("/plugin_path/" + std::to_string(i)) / p);
+      }
+    }
+  }
+  out.registry.Scan(loader::SearchPath(extra));
+  config::Validator validator([&](const std::string& kind, const std::string& name,
+                                  std::string* allowed) -> const json* {
+    const loader::Plugin* p = out.registry.Find(loader::KindFromName(kind), name);
+    if (p == nullptr) {
+      *allowed = out.registry.KnownText(loader::KindFromName(kind));
+      return nullptr;
+    }
+    return &p->schema;
+  });
+  const std::vector<config::Issue> issues = validator.Validate(out.doc, ExperimentSchema());
+  if (!issues.empty()) throw InputError(JoinIssues(issues));
+  return out;
+}
+
+std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {
+  auto ex = std::make_unique<Experiment>();
+  ex->cfg = std::move(cfg);
+  const config::Document& doc = ex->cfg.doc;
+  const json& v = doc.value;
+  const json& ctl = v["controller"];
+  ex->ts_s = ctl["ts_s"].get<double>();
+
+  // Reference.
+  const json& ref = v["reference"];
+  try {
+    if (ref["trajectory"].is_number_integer()) {
+      ex->trajectory = reference::ResolveNumbered(ref["trajectory"].get<int>(),
+                                                  ref["source"].get<std::string>(), ProjectDir(),
+                                                  DataDir());
+    } else {
+      fs::path p = ref["trajectory"].get<std::string>();
+      if (!p.is_absolute()) p = doc.DirOf("/reference/trajectory") / p;
+      ex->trajectory = reference::LoadTrajectoryFile(p);
+    }
+  } catch (const InputError& e) {
+    throw InputError(config::FormatIssue(doc, "/reference/trajectory",
+                                         config::ValueText(ref["trajectory"]), e.what()));
+  }
+  if (ex->trajectory.size() < 2) {
+    throw InputError(config::FormatIssue(doc, "/reference/trajectory",
+                                         config::ValueText(ref["trajectory"]),
+                                         "the trajectory needs at least 2 rows"));
+  }
+  const reference::Row& r0 = ex->trajectory.rows[0];
+  ex->cloth_width_m = Eigen::Vector3d(r0[1] - r0[0], r0[3] - r0[2], r0[5] - r0[4]).norm();
+  ex->lead = ref["alignment"] == "matlab" ? 1 : 0;
+  const double hold_steps = ref["extra_hold_s"].get<double>() / ex->ts_s;
+  ex->num_steps = ex->trajectory.size() - 1 + static_cast<int>(std::lround(hold_steps));
+
+  // Controller options.
+  mpc::ProblemOptions& o = ex->problem_options;
+  o.horizon_steps = ctl["horizon_steps"].get<int>();
+  o.penalty = ctl["penalty"] == "u" ? mpc::Penalty::kU : mpc::Penalty::kDeltaU;
+  o.adaptive_q = ctl["adaptive_q"] == "joint"        ? mpc::AdaptiveQ::kJoint
+                 : ctl["adaptive_q"] == "per_corner" ? mpc::AdaptiveQ::kPerCorner
+                                                     : mpc::AdaptiveQ::kOff;
+  o.q = PerAxis(ctl["q"]);
+  o.r = ctl["kappa"].is_number() ? mpc::Vec6(o.q * std::pow(10.0, ctl["kappa"].get<double>()))
+                                 : PerAxis(ctl["r"]);
+  o.max_step_m = ctl["max_step_m"].get<double>();
+  o.link = ctl["rigid_link"].get<bool>() ? mpc::Link::kEquality : mpc::Link::kOff;
+  o.link_tolerance_m2 = ctl["link_tolerance_m2"].get<double>();
+  o.link_length_m = ex->cloth_width_m;
+  const json& sb = ctl["state_bounds"];
+  o.state_bounds.enabled = sb["enabled"].get<bool>();
+  for (int a = 0; a < 3; ++a) {
+    o.state_bounds.position_min_W[a] = sb["position_min_m"][a].get<double>();
+    o.state_bounds.position_max_W[a] = sb["position_max_m"][a].get<double>();
+  }
+  o.state_bounds.speed_max_m_per_s = sb["speed_max_m_per_s"].get<double>();
+  ex->warm_start = ctl["warm_start"] == "reference" ? mpc::WarmStart::kReference
+                                                    : mpc::WarmStart::kShifted;
+
+  // The context every plug-in gets (sdk::Context).
+  const fs::path data = DataDir();
+  ex->context = {{"ts_s", ex->ts_s},
+                 {"seed", v["seed"]},
+                 {"data_dir", data.string()},
+                 {"config_dir", doc.path.parent_path().string()},
+                 {"project_dir", ProjectDir().string()},
+                 {"cloth_width_m", ex->cloth_width_m}};
+
+  auto context_for = [&](const std::string& role, int salt) {
+    json c = ex->context;
+    c["role"] = role;
+    c["seed"] = v["seed"].get<uint64_t>() * 1000003ull + static_cast<uint64_t>(salt);
+    return c;
+  };
+  auto create = [&](auto& slot, auto tag, int kind, const std::string& pointer, const std::string& role,
+                    int salt) {
+    using T = typename decltype(tag)::type;
+    const json& entry = v[json::json_pointer(pointer)];
+    try {
+      slot = loader::Create<T>(ex->cfg.registry, kind, entry, context_for(role, salt));
+    } catch (const InputError& e) {
+      throw InputError(config::FormatIssue(doc, pointer + "/plugin",
+                                           config::ValueText(entry["plugin"]), e.what()));
+    }
+  };
+  struct ModelTag { using type = loader::ModelComponent; };
+  struct SolverTag { using type = loader::SolverComponent; };
+  struct ObserverTag { using type = loader::ObserverComponent; };
+  struct RobotTag { using type = loader::RobotComponent; };
+  struct SensorTag { using type = loader::SensorComponent; };
+  create(ex->som, ModelTag{}, CLOTHMPC_KIND_MODEL, "/som", "som", 1);
+  create(ex->com, ModelTag{}, CLOTHMPC_KIND_MODEL, "/com", "com", 2);
+  if (!ex->com->is_linear()) {
+    throw InputError(config::FormatIssue(doc, "/com/plugin", config::ValueText(v["com"]["plugin"]),
+                                         "the COM must be a linear model (get_linear)"));
+  }
+  create(ex->solver, SolverTag{}, CLOTHMPC_KIND_SOLVER, "/solver", "solver", 3);
+  create(ex->observer, ObserverTag{}, CLOTHMPC_KIND_OBSERVER, "/observer", "observer", 4);
+  create(ex->robot, RobotTag{}, CLOTHMPC_KIND_ROBOT, "/robot", "robot", 5);
+  create(ex->sensor, SensorTag{}, CLOTHMPC_KIND_SENSOR, "/sensor", "sensor", 6);
+  return ex;
+}
+
+}  // namespace clothmpc::runner

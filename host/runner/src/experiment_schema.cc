@@ -1,0 +1,88 @@
+// The host's own schema: the fixed paths of the config contract (README "Config reference").
+#include "clothmpc/runner/experiment.h"
+
+namespace clothmpc::runner {
+
+const nlohmann::json& ExperimentSchema() {
+  static const nlohmann::json schema = nlohmann::json::parse(R"json({
+  "type": "object",
+  "properties": {
+    "description": {"type": "string", "default": "", "description": "free text"},
+    "plugin_path": {"type": "array", "items": {"type": "string"}, "default": [],
+      "description": "extra plug-in folders, searched after the binary's folder and $CLOTHMPC_PLUGIN_PATH"},
+    "seed": {"type": "integer", "minimum": 0, "default": 0,
+      "description": "seed of every random generator (noise, sensors); components get derived seeds"},
+    "clock": {"enum": ["deterministic", "wall"], "default": "deterministic",
+      "description": "deterministic: every solve is waited for, runs are reproducible; wall: the optimiser runs on its own thread against the real clock, as on the robot"},
+    "reference": {"type": "object", "default": {}, "required": ["trajectory"], "properties": {
+      "trajectory": {"type": ["integer", "string"],
+        "description": "a number N (configs/trajectories/trajN.json or the data pack's ref_N{L,R}.csv) or the path of a clothmpc-trajectory/1 file"},
+      "source": {"enum": ["auto", "project", "data_pack"], "default": "auto",
+        "description": "where a numbered trajectory is taken from; auto = the project's file first"},
+      "alignment": {"enum": ["cpp", "matlab"], "default": "cpp",
+        "description": "cpp: y_1 is compared with r_{k+1} (mpc_rt_node); matlab: a one-sample lead, y_1 with r_{k+2} (method-notes §2.2)"},
+      "extra_hold_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s",
+        "description": "time to keep running on the last reference row"}
+    }},
+    "com": {"x-component": "model", "description": "the control-oriented model (linear)"},
+    "som": {"x-component": "model", "description": "the plant: the simulation-oriented model (or the linear SOM)"},
+    "bsom": {"x-component": "model", "description": "the backup model of the observer/bsom"},
+    "solver": {"x-component": "solver"},
+    "controller": {"type": "object", "default": {}, "properties": {
+      "ts_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.02, "unit": "s",
+        "description": "sampling time T_s"},
+      "horizon_steps": {"type": "integer", "minimum": 1, "maximum": 500, "default": 25,
+        "description": "prediction horizon H_p"},
+      "q": {"type": ["number", "array"], "items": {"type": "number", "minimum": 0}, "minItems": 3, "maxItems": 3,
+        "minimum": 0, "default": 1.0,
+        "description": "output weight: a scalar (qI, structure W1) or per axis [qx, qy, qz] (W2, W3)"},
+      "r": {"type": ["number", "array"], "items": {"type": "number", "minimum": 0}, "minItems": 3, "maxItems": 3,
+        "minimum": 0, "default": 0.2,
+        "description": "input (or slew-rate) weight: a scalar (rI) or per axis [rx, ry, rz]"},
+      "kappa": {"type": ["number", "null"], "default": null,
+        "description": "structure W3: R = Q 10^kappa (then r is ignored)"},
+      "penalty": {"enum": ["du", "u"], "default": "du",
+        "description": "penalise the slew rate Δu (eq. objfun_Du) or the input u"},
+      "adaptive_q": {"enum": ["off", "joint", "per_corner"], "default": "off",
+        "description": "Q_a of eq. (adaptive_Q): one norm over the 6-vector (MATLAB) or one per corner (C++)"},
+      "max_step_m": {"type": "number", "exclusiveMinimum": 0, "default": 0.01, "unit": "m",
+        "description": "box bound on each corner displacement per step (ubound)"},
+      "rigid_link": {"type": "boolean", "default": true,
+        "description": "single arm: ||p_UR - p_UL||^2 = L^2 at every predicted step (eq. optprob_onearm); false = two arms"},
+      "link_tolerance_m2": {"type": "number", "minimum": 0, "default": 0.0, "unit": "m^2",
+        "description": "gbound: the link holds within ±this"},
+      "state_bounds": {"type": "object", "default": {}, "properties": {
+        "enabled": {"type": "boolean", "default": false, "description": "impose the paper's state set X"},
+        "position_min_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
+          "default": [-2.0, -2.0, -2.0], "unit": "m", "description": "world box, every COM node"},
+        "position_max_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
+          "default": [2.0, 2.0, 2.0], "unit": "m"},
+        "speed_max_m_per_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "m/s",
+          "description": "bound on each local velocity component; 0 = none"}
+      }},
+      "warm_start": {"enum": ["shifted", "reference"], "default": "shifted",
+        "description": "shifted: the previous solution shifted by one step; reference: the authors' guess (reference increments)"},
+      "timeout_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s",
+        "description": "hard limit of one solve in wall-clock mode; 0 = T_s H_p / 4 as the paper"},
+      "time_align_sequences": {"type": "boolean", "default": false,
+        "description": "play a late sequence from the element of the current step instead of from its first (the authors play it from the first)"},
+      "tcp_offset_m": {"type": "number", "default": 0.09, "unit": "m",
+        "description": "Δh of eq. (2_localoffset): the rigid piece between the TCP and the corner line"}
+    }},
+    "observer": {"x-component": "observer", "default": {"plugin": "observer/none"}},
+    "robot": {"x-component": "robot", "default": {"plugin": "robot/ideal"}},
+    "sensor": {"x-component": "sensor", "default": {"plugin": "sensor/ideal"}},
+    "disturbances": {"type": "object", "default": {}, "properties": {},
+      "description": "disturbance schedule (camera blocking, pushes, wind; see the control-scheme issue)"},
+    "output": {"type": "object", "default": {}, "properties": {
+      "dir": {"type": "string", "default": "", "description": "run folder; --out overrides; default runs/<config name>"},
+      "progress": {"enum": ["auto", "on", "off"], "default": "auto",
+        "description": "progress line on stderr (auto: when stderr is a terminal)"}
+    }}
+  },
+  "required": ["reference", "com", "som", "solver"]
+})json");
+  return schema;
+}
+
+}  // namespace clothmpc::runner

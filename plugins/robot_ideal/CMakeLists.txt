@@ -1,0 +1,1 @@
+clothmpc_add_plugin(robot ideal SOURCES src/robot_ideal.cc)
