@@ -167,6 +167,7 @@ class Loop {
     req.window_W = reference::Window(ex_.trajectory, k + ex_.lead, controller_->horizon() + 1);
     const Eigen::VectorXd est = ex_.observer->Estimate(est_grid_.state_size());
     req.x_com_W = mesh::ToGrid(est, est_grid_, com_grid_);
+    if (options_.record_requests != nullptr) options_.record_requests->push_back(req);
     return req;
   }
 

@@ -57,6 +57,9 @@ struct RunResult {
 
 struct RunOptions {
   bool progress = false;
+  /// When set, every request handed to the optimiser is appended here (benchmarks replay
+  /// them; tests inspect them).
+  std::vector<mpc::PlanRequest>* record_requests = nullptr;
 };
 
 /// Runs the experiment to the end of its reference. @throws RuntimeError on plug-in failure.
