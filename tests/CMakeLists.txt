@@ -10,3 +10,8 @@ foreach(manifest IN LISTS test_manifests)
     add_subdirectory("${test_dir}")
   endif()
 endforeach()
+
+# The out-of-tree plug-in: install, build it against the installed SDK, run the host with it.
+add_test(NAME third_party_plugin
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/third_party_plugin/run_test.sh" "${PROJECT_BINARY_DIR}" "${PROJECT_SOURCE_DIR}")
+set_tests_properties(third_party_plugin PROPERTIES LABELS "integration" TIMEOUT 600)

@@ -108,6 +108,7 @@ class Loop {
     model.n_cols = com_grid_.n_cols;
     controller_ = std::make_unique<mpc::Controller>(model, ex.problem_options, ex.warm_start);
     command_ = UpperCorners(x_som0, som_grid_);
+    initial_error_ = LowerCorners(x_som0, som_grid_) - r0;
     tcp_offset_m_ = ex.cfg.doc.value["controller"]["tcp_offset_m"].get<double>();
     time_align_ = ex.cfg.doc.value["controller"]["time_align_sequences"].get<bool>();
     const double timeout = ex.cfg.doc.value["controller"]["timeout_s"].get<double>();
@@ -144,7 +145,7 @@ class Loop {
     result_.kpis.wall_time_s = Seconds(Clock::now() - t_start);
     result_.kpis.real_time_factor =
         result_.kpis.wall_time_s > 0 ? ex_.num_steps * ex_.ts_s / result_.kpis.wall_time_s : 0;
-    ComputeTrackingKpis(result_.log, result_.kpis);
+    ComputeTrackingKpis(initial_error_, result_.log, result_.kpis);
     if (options_.progress) std::fprintf(stderr, "\n");
     return std::move(result_);
   }
@@ -412,16 +413,16 @@ class Loop {
   Eigen::VectorXd w_, lambda_;
   std::vector<double> meas_pos_, meas_vel_, filt_pos_, filt_vel_;
   Clock::time_point started_;
+  Vec6 initial_error_ = Vec6::Zero();
   RunResult result_;
 };
 
 }  // namespace
 
-void ComputeTrackingKpis(const std::vector<StepLog>& log, Kpis& kpis) {
-  if (log.empty()) return;
-  Vec6 sq = Vec6::Zero();
+void ComputeTrackingKpis(const Vec6& initial_error, const std::vector<StepLog>& log, Kpis& kpis) {
+  Vec6 sq = initial_error.cwiseAbs2();
   for (const StepLog& r : log) sq += (r.output - r.reference).cwiseAbs2();
-  const Vec6 e = (sq / static_cast<double>(log.size())).cwiseSqrt();
+  const Vec6 e = (sq / static_cast<double>(log.size() + 1)).cwiseSqrt();
   for (int i = 0; i < 6; ++i) kpis.rmse_m[i] = e[i];
   // eq. (KPI1): e = RMSE(y - r), split per corner (interleaved: L = 0, 2, 4; R = 1, 3, 5).
   const double eL = Eigen::Vector3d(e[0], e[2], e[4]).norm();

@@ -68,8 +68,10 @@ RunResult RunClosedLoop(Experiment& ex, const RunOptions& options);
 /// Writes config.resolved.json, log.csv and kpis.json into `dir` (created), each atomically.
 void WriteRun(const std::filesystem::path& dir, const Experiment& ex, const RunResult& result);
 
-/// KPIs from a log (eq. KPI1 over every logged step).
-void ComputeTrackingKpis(const std::vector<StepLog>& log, Kpis& kpis);
+/// Tracking KPIs (eq. KPI1) over every sample of the run: the initial error `initial_error`
+/// (y_0 - r_0, t = 0) and each logged step. The authors' MATLAB KPI includes the initial
+/// sample; with it sim_lin_traj6 gives 1.18560 mm, without it 1.18645 mm.
+void ComputeTrackingKpis(const Vec6& initial_error, const std::vector<StepLog>& log, Kpis& kpis);
 
 }  // namespace clothmpc::runner
 

@@ -1,0 +1,8 @@
+# A plug-in written outside the clothmpc tree, against the installed SDK only: exactly what
+# the README's "Write a plug-in" section tells a newcomer to do.
+cmake_minimum_required(VERSION 3.22)
+project(rigid_sheet_plugin LANGUAGES CXX)
+
+find_package(clothmpc 0.1 REQUIRED)   # the SDK headers, clothmpc::sdk, clothmpc_add_plugin()
+
+clothmpc_add_plugin(model rigid_sheet SOURCES src/rigid_sheet.cc)

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs clothmpc into a temporary prefix, builds tests/third_party_plugin against it with
+# find_package(clothmpc), and runs the installed host with the new plug-in as the plant.
+# Usage: run_test.sh <clothmpc build dir> <source dir>
+set -euo pipefail
+build="$1"; src="$2"
+work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT
+cmake --install "$build" --prefix "$work/prefix" >/dev/null
+cmake -S "$src/tests/third_party_plugin" -B "$work/plugin" -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
+cmake --build "$work/plugin" -j2 >/dev/null
+export CLOTHMPC_PLUGIN_PATH="$work/plugin"
+list="$("$work/prefix/bin/clothmpc" plugins)"
+echo "$list"
+echo "$list" | grep -q "model     model/rigid_sheet" || { echo "FAIL: model/rigid_sheet not listed"; exit 1; }
+echo "$list" | grep -q "$work/prefix/lib/clothmpc/plugins/libclothmpc_model_linear_com.so" \
+  || { echo "FAIL: the installed host does not find the installed plug-ins"; exit 1; }
+cat > "$work/config.json" <<JSON
+{"extends": "$src/configs/default.json",
+ "som": {"plugin": "model/rigid_sheet", "n_rows": 4, "n_cols": 4},
+ "reference": {"trajectory": "$src/configs/trajectories/traj8.json"}}
+JSON
+"$work/prefix/bin/clothmpc" run "$work/config.json" --out "$work/run" -q
+test -s "$work/run/kpis.json" || { echo "FAIL: no kpis.json"; exit 1; }
+grep -q '"som": "model/rigid_sheet"' "$work/run/kpis.json" || { echo "FAIL: plant was not the plug-in"; exit 1; }
+echo "third-party plug-in built out of tree and ran: $(grep kpi1_m "$work/run/kpis.json")"
