@@ -1,11 +1,19 @@
 #include "clothmpc/mpc/controller.h"
 
 #include "clothmpc/mesh/mesh.h"
+#include "clothmpc/mpc/tcp_pose_problem.h"
 
 namespace clothmpc::mpc {
 
-Controller::Controller(const LinearModel& com, const ProblemOptions& options, WarmStart warm_start)
-    : problem_(com, options), warm_start_(warm_start), num_nodes_(com.num_nodes()) {}
+Controller::Controller(const LinearModel& com, const ProblemOptions& options, WarmStart warm_start,
+                       Parametrisation parametrisation)
+    : horizon_(options.horizon_steps), warm_start_(warm_start), num_nodes_(com.num_nodes()) {
+  if (parametrisation == Parametrisation::kTcpPose) {
+    problem_ = std::make_unique<TcpPoseProblem>(com, options);
+  } else {
+    problem_ = std::make_unique<CornerProblem>(com, options);
+  }
+}
 
 clothmpc_problem Controller::Prepare(const PlanRequest& request, double time_limit_s,
                                      int32_t (*should_stop)(void*), void* stop_user) {
@@ -21,35 +29,23 @@ clothmpc_problem Controller::Prepare(const PlanRequest& request, double time_lim
   std::vector<Vec6> window;
   window.reserve(request.window_W.size());
   for (const Vec6& r : request.window_W) window.push_back(mesh::RotateCorners(r, R_LW));
-  problem_.Update(x, request.u_prev_local, window, R_WL_);
-
-  const int hp = horizon();
-  if (warm_start_ == WarmStart::kShifted && have_previous_) {
-    // Shift by one step and express the old local inputs in the new local frame.
-    const Eigen::Matrix3d R = R_LW * previous_R_WL_;
-    guess_.resize(6 * hp);
-    for (int j = 0; j < hp; ++j) {
-      const int from = std::min(j + 1, hp - 1);
-      guess_.segment<6>(6 * j) = mesh::RotateCorners(previous_w_.segment<6>(6 * from), R);
-    }
-    const double ub = problem_.options().max_step_m;
-    guess_ = guess_.cwiseMax(-ub).cwiseMin(ub);
-  } else {
-    guess_ = problem_.ReferenceGuess();
-  }
-  return problem_.View(guess_.data(), time_limit_s, should_stop, stop_user);
+  problem_->Update(x, request.u_prev_local, window, R_WL_);
+  // Warm start: the previous solution shifted by one step, its local vectors expressed in the
+  // new local frame; or the authors' reference increments.
+  guess_ = warm_start_ == WarmStart::kShifted && have_previous_
+               ? problem_->ShiftedGuess(previous_w_, R_LW * previous_R_WL_)
+               : problem_->ReferenceGuess();
+  return problem_->View(guess_.data(), time_limit_s, should_stop, stop_user);
 }
 
 Sequence Controller::Accept(const double* w_raw) {
-  const int hp = horizon();
-  const Eigen::Map<const Eigen::VectorXd> w(w_raw, 6 * hp);
+  const Eigen::Map<const Eigen::VectorXd> w(w_raw, problem_->num_vars());
   Sequence s;
   s.id = solves_++;
   s.made_at_step = step_;
+  s.inputs_local = problem_->Inputs(w);
   mesh::CornerPair p = command_W_;
-  for (int j = 0; j < hp; ++j) {
-    const Vec6 u = w.segment<6>(6 * j);
-    s.inputs_local.push_back(u);
+  for (const Vec6& u : s.inputs_local) {
     const mesh::CornerPair d = mesh::Deinterleave(u);
     p.left_W += R_WL_ * d.left_W;
     p.right_W += R_WL_ * d.right_W;

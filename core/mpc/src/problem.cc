@@ -114,6 +114,10 @@ void CornerProblem::Update(const Eigen::VectorXd& x0, const Vec6& u_prev,
     c0_ += u_prev.dot(options_.r.cwiseProduct(u_prev));
   }
   const int n = num_nodes_;
+  const int lr = upper_right_ - upper_left_;
+  y0_ << x0[0], x0[lr], x0[n], x0[n + lr], x0[2 * n], x0[2 * n + lr];
+  p_upper0_ << x0[upper_left_], x0[upper_right_], x0[n + upper_left_], x0[n + upper_right_],
+      x0[2 * n + upper_left_], x0[2 * n + upper_right_];
   d0_ = Eigen::Vector3d(x0[upper_right_] - x0[upper_left_], x0[n + upper_right_] - x0[n + upper_left_],
                         x0[2 * n + upper_right_] - x0[2 * n + upper_left_]);
 
@@ -162,6 +166,27 @@ Eigen::VectorXd CornerProblem::ReferenceGuess() const {
     w.segment<6>(6 * j) = (window_[j + 1] - window_[j]).cwiseMax(-options_.max_step_m).cwiseMin(options_.max_step_m);
   }
   return w;
+}
+
+Eigen::VectorXd CornerProblem::ShiftedGuess(const Eigen::VectorXd& previous_w,
+                                            const Eigen::Matrix3d& R_new_old) const {
+  const int hp = options_.horizon_steps;
+  Eigen::VectorXd w(n_);
+  for (int j = 0; j < hp; ++j) {
+    const int from = std::min(j + 1, hp - 1);
+    Eigen::Matrix<double, 6, 1> u = previous_w.segment<6>(6 * from);
+    // Rotate per corner: [xL xR yL yR zL zR] -> two 3-vectors.
+    const Eigen::Vector3d l(u[0], u[2], u[4]), r(u[1], u[3], u[5]);
+    const Eigen::Vector3d lr = R_new_old * l, rr = R_new_old * r;
+    w.segment<6>(6 * j) << lr.x(), rr.x(), lr.y(), rr.y(), lr.z(), rr.z();
+  }
+  return w.cwiseMax(-options_.max_step_m).cwiseMin(options_.max_step_m);
+}
+
+std::vector<Vec6> CornerProblem::Inputs(const Eigen::VectorXd& w) const {
+  std::vector<Vec6> u(options_.horizon_steps);
+  for (int j = 0; j < options_.horizon_steps; ++j) u[j] = w.segment<6>(6 * j);
+  return u;
 }
 
 double CornerProblem::Objective(const Eigen::VectorXd& w) const {

@@ -5,6 +5,7 @@
 #include "clothmpc/mpc/condensing.h"
 #include "clothmpc/mpc/controller.h"
 #include "clothmpc/mpc/problem.h"
+#include "clothmpc/mpc/tcp_pose_problem.h"
 
 namespace clothmpc::mpc {
 namespace {
@@ -186,6 +187,48 @@ TEST(Problem, StateBoundRowsArePredictedPositions) {
   const int row = 1 * 27 + 3 * 4 + 1;
   // g + h is the world position; con bounds are shifted by h, so compare through the bounds.
   EXPECT_NEAR(g[row] + (o.state_bounds.position_min_W.y() - view.con_lb[row]), (R * p_local).y(), 1e-12);
+}
+
+TEST(TcpPose, LinkHoldsByConstructionAndDerivativesAreExact) {
+  const int hp = 5;
+  Fixture f(hp);
+  ProblemOptions o;
+  o.horizon_steps = hp;
+  o.link_length_m = 0.3;
+  o.r = Vec6::Constant(0.2);
+  TcpPoseProblem prob(f.model, o);
+  prob.Update(f.x0, f.u_prev, f.window, Eigen::Matrix3d::Identity());
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01(0, 1);
+  Eigen::VectorXd w(5 * hp);
+  for (int i = 0; i < w.size(); ++i) w[i] = (i % 5 < 3 ? 0.004 : 0.02) * n01(rng);
+  // The corners the variables command stay L apart at every step (up to round-off).
+  Vec6 p(f.x0[6], f.x0[8], f.x0[15], f.x0[17], f.x0[24], f.x0[26]);
+  for (const Vec6& u : prob.Inputs(w)) {
+    p += u;
+    EXPECT_NEAR(Eigen::Vector3d(p[1] - p[0], p[3] - p[2], p[5] - p[4]).norm(), 0.3, 1e-14);
+  }
+  // The cost is the corner problem's cost of the commanded displacements.
+  ProblemOptions free = o;
+  free.link = Link::kOff;
+  CornerProblem corners(f.model, free);
+  corners.Update(f.x0, f.u_prev, f.window, Eigen::Matrix3d::Identity());
+  Eigen::VectorXd U(6 * hp);
+  const std::vector<Vec6> inputs = prob.Inputs(w);
+  for (int j = 0; j < hp; ++j) U.segment<6>(6 * j) = inputs[j];
+  EXPECT_NEAR(prob.Objective(w), corners.Objective(U), 1e-15);
+  const Eigen::VectorXd g = prob.Gradient(w);
+  const Eigen::MatrixXd H = prob.Hessian(w);
+  const double h = 1e-6;
+  for (int v = 0; v < w.size(); ++v) {
+    Eigen::VectorXd wp = w, wm = w;
+    wp[v] += h;
+    wm[v] -= h;
+    // Central differences, O(h^2) truncation on a cost of size ~1e-2.
+    EXPECT_NEAR(g[v], (prob.Objective(wp) - prob.Objective(wm)) / (2 * h), 1e-8) << v;
+    EXPECT_LT((H.col(v) - (prob.Gradient(wp) - prob.Gradient(wm)) / (2 * h)).norm(), 1e-6) << v;
+  }
+  EXPECT_LT((H - H.transpose()).norm(), 1e-12);
 }
 
 }  // namespace

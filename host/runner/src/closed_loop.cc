@@ -106,7 +106,8 @@ class Loop {
     model.ts_s = lin.ts_s > 0 ? lin.ts_s : ex.ts_s;
     model.n_rows = com_grid_.n_rows;
     model.n_cols = com_grid_.n_cols;
-    controller_ = std::make_unique<mpc::Controller>(model, ex.problem_options, ex.warm_start);
+    controller_ = std::make_unique<mpc::Controller>(model, ex.problem_options, ex.warm_start,
+                                                    ex.parametrisation);
     command_ = UpperCorners(x_som0, som_grid_);
     initial_error_ = LowerCorners(x_som0, som_grid_) - r0;
     tcp_offset_m_ = ex.cfg.doc.value["controller"]["tcp_offset_m"].get<double>();
@@ -129,8 +130,7 @@ class Loop {
     meas_vel_.resize(3 * meas_nodes);
     filt_pos_.resize(3 * meas_nodes);
     filt_vel_.resize(3 * meas_nodes);
-    const int n = controller_->horizon() * 6;
-    w_.resize(n);
+    w_.resize(controller_->problem().num_vars());
     lambda_.resize(std::max(1, controller_->problem().num_constraints()));
   }
 

@@ -119,6 +119,19 @@ std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {
   o.state_bounds.speed_max_m_per_s = sb["speed_max_m_per_s"].get<double>();
   ex->warm_start = ctl["warm_start"] == "reference" ? mpc::WarmStart::kReference
                                                     : mpc::WarmStart::kShifted;
+  if (ctl["parametrisation"] == "tcp_pose") {
+    ex->parametrisation = mpc::Parametrisation::kTcpPose;
+    if (!ctl["rigid_link"].get<bool>()) {
+      throw InputError(config::FormatIssue(doc, "/controller/parametrisation", "\"tcp_pose\"",
+                                           "the TCP-pose variables are the single arm; set "
+                                           "/controller/rigid_link to true or use \"corners\""));
+    }
+    if (o.state_bounds.enabled) {
+      throw InputError(config::FormatIssue(doc, "/controller/state_bounds/enabled", "true",
+                                           "state bounds need /controller/parametrisation = "
+                                           "\"corners\""));
+    }
+  }
 
   // The context every plug-in gets (sdk::Context).
   const fs::path data = DataDir();

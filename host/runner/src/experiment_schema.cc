@@ -47,6 +47,8 @@ const nlohmann::json& ExperimentSchema() {
         "description": "Q_a of eq. (adaptive_Q): one norm over the 6-vector (MATLAB) or one per corner (C++)"},
       "max_step_m": {"type": "number", "exclusiveMinimum": 0, "default": 0.01, "unit": "m",
         "description": "box bound on each corner displacement per step (ubound)"},
+      "parametrisation": {"enum": ["corners", "tcp_pose"], "default": "corners",
+        "description": "corners: the paper's per-step corner displacements (link as an equality); tcp_pose: centre displacement + yaw/pitch turn per step, the link holds by construction (needs rigid_link)"},
       "rigid_link": {"type": "boolean", "default": true,
         "description": "single arm: ||p_UR - p_UL||^2 = L^2 at every predicted step (eq. optprob_onearm); false = two arms"},
       "link_tolerance_m2": {"type": "number", "minimum": 0, "default": 0.0, "unit": "m^2",

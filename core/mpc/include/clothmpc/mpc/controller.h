@@ -4,6 +4,7 @@
 #ifndef CLOTHMPC_MPC_CONTROLLER_H_
 #define CLOTHMPC_MPC_CONTROLLER_H_
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -12,6 +13,10 @@
 #include "clothmpc/mpc/problem.h"
 
 namespace clothmpc::mpc {
+
+/// The decision variables: the paper's per-step corner displacements (with the rigid link as
+/// an equality when on), or clothmpc's TCP-pose variables (link by construction).
+enum class Parametrisation { kCorners, kTcpPose };
 
 enum class WarmStart {
   kShifted,   ///< previous solution shifted by one step, rotated into the new local frame
@@ -37,7 +42,8 @@ struct Sequence {
 
 class Controller {
  public:
-  Controller(const LinearModel& com, const ProblemOptions& options, WarmStart warm_start);
+  Controller(const LinearModel& com, const ProblemOptions& options, WarmStart warm_start,
+             Parametrisation parametrisation = Parametrisation::kCorners);
 
   /// Rotates the request into the local frame of its command, updates the problem and returns
   /// its C view. Pointers in the view stay valid until the next Prepare.
@@ -51,12 +57,13 @@ class Controller {
   /// Forgets the warm start (e.g. after a failed solve).
   void ResetWarmStart() { have_previous_ = false; }
 
-  const CornerProblem& problem() const { return problem_; }
+  const MpcProblem& problem() const { return *problem_; }
   const Eigen::Matrix3d& R_WL() const { return R_WL_; }
-  int horizon() const { return problem_.options().horizon_steps; }
+  int horizon() const { return horizon_; }
 
  private:
-  CornerProblem problem_;
+  std::unique_ptr<MpcProblem> problem_;
+  int horizon_;
   WarmStart warm_start_;
   int num_nodes_;
   Eigen::Matrix3d R_WL_ = Eigen::Matrix3d::Identity();

@@ -45,8 +45,30 @@ struct ProblemOptions {
   StateBounds state_bounds;
 };
 
+/// What the controller needs of an open-loop problem, whatever its decision variables.
+class MpcProblem {
+ public:
+  virtual ~MpcProblem() = default;
+  /// Per-step data, all in the local frame (see CornerProblem::Update).
+  virtual void Update(const Eigen::VectorXd& x0_local, const Vec6& u_prev_local,
+                      const std::vector<Vec6>& window_local, const Eigen::Matrix3d& R_WL) = 0;
+  virtual int num_vars() const = 0;
+  virtual int num_constraints() const = 0;
+  /// The authors' initial guess (reference increments), in this problem's variables.
+  virtual Eigen::VectorXd ReferenceGuess() const = 0;
+  /// The previous solution shifted by one step; R_new_old rotates the old local frame into
+  /// the new one.
+  virtual Eigen::VectorXd ShiftedGuess(const Eigen::VectorXd& previous_w,
+                                       const Eigen::Matrix3d& R_new_old) const = 0;
+  /// The per-step corner displacements (local frame) that variables w command.
+  virtual std::vector<Vec6> Inputs(const Eigen::VectorXd& w) const = 0;
+  /// A C view for a solver plug-in. `initial_guess` must outlive the solve.
+  virtual clothmpc_problem View(const double* initial_guess, double time_limit_s,
+                                int32_t (*should_stop)(void*), void* stop_user) = 0;
+};
+
 /// The condensed problem for one step. Owns every buffer the C callbacks read.
-class CornerProblem {
+class CornerProblem final : public MpcProblem {
  public:
   /// Builds the horizon-invariant parts (prediction matrices, Hessian pieces) once.
   CornerProblem(const LinearModel& com, const ProblemOptions& options);
@@ -56,19 +78,26 @@ class CornerProblem {
   /// R_WL (local -> world rotation) and the world position of the local origin (zero: the
   /// model rotates absolute positions).
   void Update(const Eigen::VectorXd& x0_local, const Vec6& u_prev_local,
-              const std::vector<Vec6>& window_local, const Eigen::Matrix3d& R_WL);
+              const std::vector<Vec6>& window_local, const Eigen::Matrix3d& R_WL) override;
 
-  int num_vars() const { return 6 * options_.horizon_steps; }
-  int num_constraints() const { return num_link_ + num_state_rows_; }
+  int num_vars() const override { return 6 * options_.horizon_steps; }
+  int num_constraints() const override { return num_link_ + num_state_rows_; }
   const ProblemOptions& options() const { return options_; }
 
   /// The authors' initial guess: reference increments [r_1 - r_0, ..., r_Hp - r_{Hp-1}]
   /// (the C++ variant; MATLAB ends with a zero), so the guess starts on the reference.
-  Eigen::VectorXd ReferenceGuess() const;
+  Eigen::VectorXd ReferenceGuess() const override;
+  Eigen::VectorXd ShiftedGuess(const Eigen::VectorXd& previous_w,
+                               const Eigen::Matrix3d& R_new_old) const override;
+  std::vector<Vec6> Inputs(const Eigen::VectorXd& w) const override;
 
-  /// A C view for a solver plug-in. `initial_guess` must outlive the solve.
   clothmpc_problem View(const double* initial_guess, double time_limit_s,
-                        int32_t (*should_stop)(void*), void* stop_user);
+                        int32_t (*should_stop)(void*), void* stop_user) override;
+
+  /// Lower corners y_0 of the last x_0 (local frame).
+  Vec6 InitialOutputs() const { return y0_; }
+  /// Upper corners of the last x_0, interleaved (local frame).
+  Vec6 InitialInputs() const { return p_upper0_; }
 
   // Evaluation (also used by tests and by the fast solver's reference checks).
   double Objective(const Eigen::VectorXd& w) const;
@@ -108,6 +137,7 @@ class CornerProblem {
   std::vector<Vec6> window_;
   int upper_left_ = 0, upper_right_ = 0, num_nodes_ = 0;
   Eigen::VectorXd free_outputs_;    // Φ x0 + c
+  Vec6 y0_ = Vec6::Zero(), p_upper0_ = Vec6::Zero();
   int32_t (*stop_fn_)(void*) = nullptr;
   void* stop_user_ = nullptr;
   // Buffers the C view points at.

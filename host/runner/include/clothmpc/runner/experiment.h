@@ -42,6 +42,7 @@ struct Experiment {
   nlohmann::json context;  ///< the base context handed to every plug-in
   mpc::ProblemOptions problem_options;
   mpc::WarmStart warm_start = mpc::WarmStart::kShifted;
+  mpc::Parametrisation parametrisation = mpc::Parametrisation::kCorners;
   int lead = 0;       ///< reference alignment offset (matlab = 1)
   int num_steps = 0;  ///< control steps to run
   std::unique_ptr<loader::ModelComponent> com, som;
