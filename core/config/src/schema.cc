@@ -118,7 +118,8 @@ std::string DescribeAllowed(const json& schema) {
   if (types.size() > 1) {
     std::string s = "expected ";
     for (size_t i = 0; i < types.size(); ++i) {
-      s += (i == 0 ? "" : (i + 1 == types.size() ? " or " : ", ")) + Article(types[i]);
+      s += (i == 0 ? "" : (i + 1 == types.size() ? " or " : ", ")) +
+           (types[i] == "null" ? std::string("null") : Article(types[i]));
     }
     return s + unit_text;
   }
