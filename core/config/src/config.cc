@@ -91,7 +91,14 @@ void MergeInto(json& base, const json& over, const std::string& pointer, const s
                std::map<std::string, std::string>& origin) {
   for (auto it = over.begin(); it != over.end(); ++it) {
     const std::string child = pointer + "/" + EscapeToken(it.key());
-    if (it.value().is_object() && base.contains(it.key()) && base[it.key()].is_object()) {
+    // A component entry that names a different plug-in replaces the base entry: the keys of
+    // the old plug-in mean nothing to the new one.
+    const bool switches_plugin = it.value().is_object() && base.contains(it.key()) &&
+                                 base[it.key()].is_object() && it.value().contains("plugin") &&
+                                 base[it.key()].contains("plugin") &&
+                                 it.value()["plugin"] != base[it.key()]["plugin"];
+    if (!switches_plugin && it.value().is_object() && base.contains(it.key()) &&
+        base[it.key()].is_object()) {
       origin[child] = file;
       MergeInto(base[it.key()], it.value(), child, file, origin);
     } else {
@@ -181,7 +188,14 @@ void ApplySet(Document& doc, const std::string& assignment) {
     value = text;  // a bare word: take it as a string
   }
   try {
-    doc.value[json::json_pointer(pointer)] = value;
+    const json::json_pointer ptr(pointer);
+    // Switching a component's plug-in starts its entry afresh (see MergeInto).
+    if (ptr.back() == "plugin" && !ptr.parent_pointer().empty() &&
+        doc.value.contains(ptr.parent_pointer()) && doc.value[ptr.parent_pointer()].is_object() &&
+        doc.value[ptr.parent_pointer()].value("plugin", json()) != value) {
+      doc.value[ptr.parent_pointer()] = json::object();
+    }
+    doc.value[ptr] = value;
   } catch (const json::exception& e) {
     throw InputError("--set " + assignment + ": cannot set " + pointer + " (" + e.what() + ")");
   }

@@ -69,6 +69,20 @@ TEST_F(ConfigTest, ExtendsMergesRecursivelyAndRemembersOrigins) {
   EXPECT_EQ(doc.OriginOf("/controller/ts_s"), child.string());
 }
 
+TEST_F(ConfigTest, SwitchingAPluginReplacesTheEntryInsteadOfMerging) {
+  Write("base.json", R"({"solver": {"plugin": "solver/ipopt", "tol": 1e-8}, "com": {"plugin": "model/a", "k": 1}})");
+  Document doc = Load(Write("child.json", R"({"extends": "base.json", "solver": {"plugin": "solver/nlopt"},
+                                               "com": {"plugin": "model/a", "n": 2}})"));
+  EXPECT_EQ(doc.value["solver"], json::parse(R"({"plugin": "solver/nlopt"})"));
+  EXPECT_EQ(doc.value["com"], json::parse(R"({"plugin": "model/a", "k": 1, "n": 2})"));
+  ApplySet(doc, "/com/plugin=model/b");
+  EXPECT_EQ(doc.value["com"], json::parse(R"({"plugin": "model/b"})"));
+  ApplySet(doc, "/com/plugin=model/b");  // same plug-in: nothing else changes
+  ApplySet(doc, "/com/n=3");
+  ApplySet(doc, "/com/plugin=model/b");
+  EXPECT_EQ(doc.value["com"]["n"], 3);
+}
+
 TEST_F(ConfigTest, CyclicExtendsIsPinned) {
   const fs::path a = Write("a.json", R"({"extends": "b.json"})");
   Write("b.json", R"({"extends": "a.json"})");

@@ -78,7 +78,9 @@ std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {
                                                   DataDir());
     } else {
       fs::path p = ref["trajectory"].get<std::string>();
-      if (!p.is_absolute()) p = doc.DirOf("/reference/trajectory") / p;
+      if (!p.is_absolute()) p = (doc.DirOf("/reference/trajectory") / p).lexically_normal();
+      std::error_code ec;
+      if (!fs::exists(p, ec)) throw InputError("no such file (resolved to " + p.string() + ")");
       ex->trajectory = reference::LoadTrajectoryFile(p);
     }
   } catch (const InputError& e) {

@@ -1,0 +1,6 @@
+# solver/ipopt: the MPC open-loop problem solved by Ipopt (interior point, exact Hessian), as the
+# authors did through CasADi (method-notes §2.1).
+clothmpc_add_plugin(solver ipopt
+  SOURCES src/plugin.cc src/ipopt_solver.cc src/dense_tnlp.cc src/settings.cc
+  LINK PkgConfig::IPOPT)
+clothmpc_set_warnings(clothmpc_solver_ipopt)

@@ -1,0 +1,33 @@
+// The component entry of solver/ipopt, read and checked (the schema is in plugin.cc).
+#ifndef CLOTHMPC_PLUGINS_SOLVER_IPOPT_SETTINGS_H_
+#define CLOTHMPC_PLUGINS_SOLVER_IPOPT_SETTINGS_H_
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace clothmpc::solver_ipopt {
+
+/// The plug-in's name, used as the prefix of every message.
+inline constexpr const char* kPluginName = "solver/ipopt";
+
+/// Settings of one solver/ipopt instance. Defaults are the authors' (method-notes §2.1):
+/// Ipopt's own defaults, silent.
+struct IpoptSettings {
+  double tol = 1e-8;
+  int max_iter = 3000;
+  int print_level = 0;
+  std::string hessian_approximation = "exact";  ///< "exact" | "limited-memory"
+  bool warm_start = true;
+  /// Further Ipopt options, name -> number/integer/string, passed verbatim (checked later,
+  /// against Ipopt's registry, by the solver).
+  nlohmann::json options = nlohmann::json::object();
+
+  /// Reads a component entry; "plugin" is ignored, missing keys keep their defaults.
+  /// @throws sdk::Error naming the key, its value and what is allowed.
+  static IpoptSettings FromJson(const nlohmann::json& config);
+};
+
+}  // namespace clothmpc::solver_ipopt
+
+#endif  // CLOTHMPC_PLUGINS_SOLVER_IPOPT_SETTINGS_H_

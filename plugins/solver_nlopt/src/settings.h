@@ -1,0 +1,33 @@
+// The component entry of solver/nlopt, read and checked (the schema is in plugin.cc).
+#ifndef CLOTHMPC_PLUGINS_SOLVER_NLOPT_SETTINGS_H_
+#define CLOTHMPC_PLUGINS_SOLVER_NLOPT_SETTINGS_H_
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "algorithms.h"
+
+namespace clothmpc::solver_nlopt {
+
+/// The plug-in's name, used as the prefix of every message.
+inline constexpr const char* kPluginName = "solver/nlopt";
+
+/// Settings of one solver/nlopt instance.
+struct NloptSettings {
+  std::string algorithm = "slsqp";
+  std::string local_algorithm = "slsqp";  ///< AUGLAG family only
+  double xtol_rel = 1e-10;
+  double ftol_rel = 1e-12;
+  double ftol_abs = 0.0;
+  double constraint_tol = 1e-10;  ///< absolute, per constraint, handed to NLopt
+  int maxeval = 2000;             ///< objective evaluations; 0: no limit
+
+  /// Reads a component entry; "plugin" is ignored, missing keys keep their defaults.
+  /// @throws sdk::Error naming the key, its value and what is allowed.
+  static NloptSettings FromJson(const nlohmann::json& config);
+};
+
+}  // namespace clothmpc::solver_nlopt
+
+#endif  // CLOTHMPC_PLUGINS_SOLVER_NLOPT_SETTINGS_H_

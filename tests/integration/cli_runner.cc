@@ -1,0 +1,51 @@
+#include "cli_runner.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace clothmpc::testing {
+namespace fs = std::filesystem;
+
+std::string ReadFile(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+nlohmann::json ReadJson(const fs::path& p) { return nlohmann::json::parse(ReadFile(p)); }
+
+void WriteFile(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() /
+                     ("clothmpc_it_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+CliResult RunCli(const std::string& args, const std::string& env) {
+  static int counter = 0;
+  const fs::path dir = FreshDir("cli" + std::to_string(counter++));
+  const std::string cmd = "cd '" CLOTHMPC_SOURCE_DIR "' && env " + env + " '" CLOTHMPC_BIN "' " +
+                          args + " > '" + (dir / "out").string() + "' 2> '" +
+                          (dir / "err").string() + "'";
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = ReadFile(dir / "out");
+  r.err = ReadFile(dir / "err");
+  fs::remove_all(dir);
+  return r;
+}
+
+fs::path DataPack() {
+  if (const char* env = std::getenv("CLOTHMPC_DATA")) return env;
+  return fs::path(CLOTHMPC_SOURCE_DIR) / ".." / "shared" / "data";
+}
+
+}  // namespace clothmpc::testing

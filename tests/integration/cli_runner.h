@@ -1,0 +1,34 @@
+// Runs the clothmpc binary as a user would and captures its exit status and output.
+#ifndef CLOTHMPC_TESTS_INTEGRATION_CLI_RUNNER_H_
+#define CLOTHMPC_TESTS_INTEGRATION_CLI_RUNNER_H_
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace clothmpc::testing {
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+/// Runs `clothmpc <args>` from the source directory (so configs/... resolve) with `env`
+/// prefixed (e.g. "CLOTHMPC_PLUGIN_PATH=/x").
+CliResult RunCli(const std::string& args, const std::string& env = "");
+
+/// A fresh, empty temporary folder for one test.
+std::filesystem::path FreshDir(const std::string& name);
+
+std::string ReadFile(const std::filesystem::path& p);
+nlohmann::json ReadJson(const std::filesystem::path& p);
+void WriteFile(const std::filesystem::path& p, const std::string& text);
+
+/// The authors' data pack ($CLOTHMPC_DATA, else <source>/../shared/data).
+std::filesystem::path DataPack();
+
+}  // namespace clothmpc::testing
+
+#endif  // CLOTHMPC_TESTS_INTEGRATION_CLI_RUNNER_H_

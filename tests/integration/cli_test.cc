@@ -1,0 +1,246 @@
+// The clothmpc CLI end to end: plug-in listing, broken plug-ins, every bad-config class with
+// its pinned one-line message and exit 2 (and nothing written), a default run and its files,
+// determinism, and the real-time fallback with a deliberately late solver.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include "cli_runner.h"
+
+namespace clothmpc::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// Reads log.csv into column-name -> values.
+std::map<std::string, std::vector<double>> ReadLog(const fs::path& p) {
+  std::istringstream in(ReadFile(p));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream hs(line);
+  for (std::string f; std::getline(hs, f, ',');) names.push_back(f);
+  std::map<std::string, std::vector<double>> cols;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    size_t i = 0;
+    for (std::string f; std::getline(ls, f, ','); ++i) cols[names.at(i)].push_back(std::stod(f));
+  }
+  return cols;
+}
+
+TEST(Cli, PluginsListsEveryBuiltPluginWithItsKind) {
+  const CliResult r = RunCli("plugins --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json list = nlohmann::json::parse(r.out);
+  std::set<std::string> names;
+  for (const auto& p : list) {
+    names.insert(p["name"].get<std::string>());
+    EXPECT_EQ(p["name"].get<std::string>().rfind(p["kind"].get<std::string>() + "/", 0), 0u);
+    EXPECT_EQ(p["abi"], "1.0");
+  }
+  for (const char* expected : {"model/linear_com", "solver/ipopt", "solver/nlopt", "observer/none",
+                               "robot/ideal", "sensor/ideal"}) {
+    EXPECT_TRUE(names.count(expected)) << expected << " missing from `clothmpc plugins`";
+  }
+  const CliResult table = RunCli("plugins");
+  EXPECT_THAT(table.out, HasSubstr("solver    solver/ipopt"));
+}
+
+TEST(Cli, DescribeShowsParametersWithDefaultsAndUnits) {
+  const CliResult r = RunCli("plugins --describe sensor/ideal");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("/latency_s  a number >= 0 [s]; default 0"));
+  const CliResult bad = RunCli("plugins --describe solver/ipopot");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("\"solver/ipopot\" is not a known plug-in; known solvers: "));
+}
+
+TEST(Cli, BrokenPluginFilesAreRejectedWithExit2) {
+  const std::string file = std::string(CLOTHMPC_BAD_PLUGIN_DIR) + "/libclothmpc_fixture_wrong_abi.so";
+  const CliResult r = RunCli("plugins --load " + file);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "plugin " + file + ": ABI 2.0, host speaks 1.x; rebuild it against clothmpc SDK 1.\n");
+  const CliResult scan = RunCli("plugins", std::string("CLOTHMPC_PLUGIN_PATH=") + CLOTHMPC_BAD_PLUGIN_DIR);
+  EXPECT_EQ(scan.exit_code, 2);
+  EXPECT_THAT(scan.err, HasSubstr("libclothmpc_fixture_missing_symbol.so: no symbol clothmpc_plugin_entry"));
+  EXPECT_THAT(scan.out, HasSubstr("solver/throws_on_create"));
+}
+
+TEST(Cli, PluginThatThrowsOnCreateIsAnInputError) {
+  const fs::path dir = FreshDir("throws");
+  WriteFile(dir / "c.json", std::string(R"({"extends": ")") + CLOTHMPC_SOURCE_DIR +
+                                "/configs/default.json\", \"plugin_path\": [\"" +
+                                CLOTHMPC_BAD_PLUGIN_DIR +
+                                "\"], \"solver\": {\"plugin\": \"solver/throws_on_create\"}}");
+  const CliResult r = RunCli("run " + (dir / "c.json").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("c.json: /solver/plugin = \"solver/throws_on_create\"; "
+                               "solver/throws_on_create failed to create: licence server unreachable"));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+// Each class of bad config: the config text (extending the default), the expected stderr.
+struct BadConfig {
+  std::string name;
+  std::string body;      // keys after "extends"
+  std::string expected;  // exact stderr after the file name prefix
+};
+
+class BadConfigs : public ::testing::TestWithParam<BadConfig> {};
+
+TEST_P(BadConfigs, OneLineExit2AndNothingWritten) {
+  const BadConfig& c = GetParam();
+  const fs::path dir = FreshDir("bad_" + c.name);
+  const fs::path cfg = dir / "bad.json";
+  WriteFile(cfg, std::string(R"({"extends": ")") + CLOTHMPC_SOURCE_DIR + "/configs/default.json\"" +
+                     (c.body.empty() ? "" : ", " + c.body) + "}");
+  const fs::path out = dir / "out";
+  const CliResult r = RunCli("run " + cfg.string() + " --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  // The missing-file message ends with the resolved path, which holds the test's pid.
+  if (c.name == "missing_file") {
+    EXPECT_EQ(r.err.rfind(cfg.string() + ": " + c.expected, 0), 0u) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("bad_missing_file/no_such_traj.json)\n"));
+  } else {
+    EXPECT_EQ(r.err, cfg.string() + ": " + c.expected + "\n");
+  }
+  EXPECT_FALSE(fs::exists(out)) << "a rejected config must not create its run folder";
+  const CliResult v = RunCli("validate " + cfg.string());
+  EXPECT_EQ(v.exit_code, 2);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryClass, BadConfigs,
+    ::testing::Values(
+        BadConfig{"unknown_key", R"("controller": {"horizon": 20})",
+                  "/controller/horizon = 20; unknown key (did you mean \"horizon_steps\"?); allowed keys: "
+                  "adaptive_q, horizon_steps, kappa, link_tolerance_m2, max_step_m, parametrisation, "
+                  "penalty, q, r, rigid_link, state_bounds, tcp_offset_m, time_align_sequences, timeout_s, ts_s, warm_start"},
+        BadConfig{"wrong_type", R"("controller": {"horizon_steps": "25"})",
+                  "/controller/horizon_steps = \"25\"; expected an integer in [1, 500]"},
+        BadConfig{"out_of_range", R"("controller": {"horizon_steps": 0})",
+                  "/controller/horizon_steps = 0; expected an integer in [1, 500]"},
+        BadConfig{"wrong_units", R"("controller": {"ts_s": 20})",
+                  "/controller/ts_s = 20; expected a number in (0, 1] [s]"},
+        BadConfig{"bad_enum", R"("clock": "fast")",
+                  "/clock = \"fast\"; expected one of \"deterministic\", \"wall\""},
+        BadConfig{"unknown_plugin", R"("solver": {"plugin": "solver/ipopot"})",
+                  "/solver/plugin = \"solver/ipopot\" is not a known plug-in; known solvers: "
+                  "solver/ipopt, solver/nlopt."},
+        BadConfig{"plugin_key", R"("solver": {"plugin": "solver/ipopt", "tolerance": 1})",
+                  "/solver/tolerance = 1; unknown key (did you mean \"tol\"?); allowed keys: "
+                  "hessian_approximation, max_iter, options, print_level, tol, warm_start"},
+        BadConfig{"missing_file", R"("reference": {"trajectory": "no_such_traj.json"})",
+                  "/reference/trajectory = \"no_such_traj.json\"; no such file (resolved to /tmp/"}));
+
+TEST(Cli, InvalidJsonAndCyclesAndMissingConfig) {
+  const fs::path dir = FreshDir("json");
+  WriteFile(dir / "broken.json", "{\n  \"seed\": 1,\n  oops\n}\n");
+  CliResult r = RunCli("run " + (dir / "broken.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr((dir / "broken.json").string() + ":3:3: invalid JSON"));
+  WriteFile(dir / "a.json", R"({"extends": "b.json"})");
+  WriteFile(dir / "b.json", R"({"extends": "a.json"})");
+  r = RunCli("run " + (dir / "a.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("cyclic extends chain"));
+  r = RunCli("run " + (dir / "none.json").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, (dir / "none.json").string() + ": no such file\n");
+  r = RunCli("run " + dir.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("is a directory"));
+  r = RunCli("run configs/default.json --set /controller/horizon_steps=-1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "--set: /controller/horizon_steps = -1; expected an integer in [1, 500]\n");
+}
+
+TEST(Cli, DefaultRunWritesItsFilesAndHoldsEveryConstraint) {
+  const fs::path out = FreshDir("default") / "run";
+  const CliResult r = RunCli("run configs/default.json --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("KPI1 "));
+  const nlohmann::json k = ReadJson(out / "kpis.json");
+  for (const char* key : {"kpi1_m", "kpi2_s", "kpi2_max_s", "steps", "timeouts", "fallback_steps",
+                          "max_link_error_m", "max_step_m"}) {
+    EXPECT_TRUE(k.contains(key)) << key;
+  }
+  EXPECT_EQ(k["steps"], 699);
+  EXPECT_EQ(k["timeouts"], 0);
+  EXPECT_EQ(k["fallback_steps"], 0);
+  const nlohmann::json resolved = ReadJson(out / "config.resolved.json");
+  EXPECT_EQ(resolved["controller"]["tcp_offset_m"], 0.09);  // defaults are filled
+  const auto log = ReadLog(out / "log.csv");
+  ASSERT_EQ(log.at("step").size(), 699u);
+  // Constraints on every logged step: the rigid link (Ipopt's tolerance: well below 1 µm) and
+  // the box on each local displacement (exact up to round-off).
+  for (double e : log.at("link_error_m")) EXPECT_LT(e, 1e-6);
+  for (const char* c : {"xL", "xR", "yL", "yR", "zL", "zR"}) {
+    for (double u : log.at(std::string("u_local_") + c + "_m")) EXPECT_LE(std::abs(u), 0.05 + 1e-12);
+  }
+}
+
+TEST(Cli, DeterministicRunsAreIdentical) {
+  const fs::path d = FreshDir("determinism");
+  ASSERT_EQ(RunCli("run configs/default.json -q --out " + (d / "a").string()).exit_code, 0);
+  ASSERT_EQ(RunCli("run configs/default.json -q --out " + (d / "b").string()).exit_code, 0);
+  auto a = ReadLog(d / "a" / "log.csv"), b = ReadLog(d / "b" / "log.csv");
+  a.erase("compute_s");  // wall time of each solve: the only column allowed to differ
+  b.erase("compute_s");
+  EXPECT_TRUE(a == b);
+}
+
+// The real-time scheme with a solver that is late on purpose (Ts 20 ms, hard limit
+// Ts Hp / 4 = 125 ms): the loop keeps playing the last sequence, the inputs stay within the
+// per-step bound and continuous, and a solve past the limit is dropped and counted.
+std::string WallConfig(const fs::path& dir, double sleep_s) {
+  WriteFile(dir / "short.json", R"({"format": "clothmpc-trajectory/1",
+    "start": {"left_m": [-0.15, -0.4, -0.05], "right_m": [0.15, -0.4, -0.05]},
+    "segments": [{"hold": 5}, {"move_m": [0.0, -0.03, 0.03], "steps": 40}, {"hold": 10}]})");
+  WriteFile(dir / "wall.json", std::string(R"({"extends": ")") + CLOTHMPC_SOURCE_DIR +
+                                   "/configs/default.json\", \"clock\": \"wall\", \"plugin_path\": [\"" +
+                                   CLOTHMPC_TEST_PLUGIN_DIR + "\"], \"reference\": {\"trajectory\": \"short.json\"}," +
+                                   "\"solver\": {\"plugin\": \"solver/sleepy\", \"sleep_s\": " +
+                                   std::to_string(sleep_s) + "}}");
+  return (dir / "wall.json").string();
+}
+
+TEST(Cli, LateSolverFallsBackOnTheLastSequence) {
+  const fs::path dir = FreshDir("late");
+  const CliResult r = RunCli("run " + WallConfig(dir, 0.06) + " -q --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json k = ReadJson(dir / "out" / "kpis.json");
+  EXPECT_EQ(k["timeouts"], 0);              // 60 ms < the 125 ms hard limit
+  EXPECT_GT(k["fallback_steps"], 20);       // ~2 of every 3 steps play an older sequence
+  EXPECT_LE(k["max_step_m"].get<double>(), 0.05 + 1e-12);
+  const auto log = ReadLog(dir / "out" / "log.csv");
+  // Playing on: the fallback steps use later elements of the same sequence.
+  int replayed = 0;
+  for (size_t i = 0; i < log.at("step").size(); ++i) {
+    if (log.at("fallback")[i] == 1 && log.at("sequence_index")[i] > 0) ++replayed;
+  }
+  EXPECT_GT(replayed, 10);
+  // Continuity: no corner jumps by more than the per-step bound (per axis, plus round-off).
+  for (const char* c : {"xL", "xR", "yL", "yR", "zL", "zR"}) {
+    const std::vector<double>& cmd = log.at(std::string("cmd_") + c + "_m");
+    for (size_t i = 1; i < cmd.size(); ++i) EXPECT_LE(std::abs(cmd[i] - cmd[i - 1]), 0.05 * std::sqrt(3.0) + 1e-9);
+  }
+}
+
+TEST(Cli, SolvesPastTheHardLimitAreDroppedAndTheRobotHolds) {
+  const fs::path dir = FreshDir("timeout");
+  const CliResult r = RunCli("run " + WallConfig(dir, 0.3) + " -q --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json k = ReadJson(dir / "out" / "kpis.json");
+  EXPECT_GT(k["timeouts"], 0);
+  EXPECT_EQ(k["fallback_steps"], k["steps"]);  // no sequence ever arrived
+  EXPECT_EQ(k["max_step_m"], 0.0);             // so the corners held still
+}
+
+}  // namespace
+}  // namespace clothmpc::testing
