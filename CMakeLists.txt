@@ -46,6 +46,7 @@ add_subdirectory(core/config)
 add_subdirectory(core/mesh)
 add_subdirectory(core/reference)
 add_subdirectory(core/mpc)
+add_subdirectory(core/recording)
 # Host.
 add_subdirectory(host/loader)
 add_subdirectory(host/runner)

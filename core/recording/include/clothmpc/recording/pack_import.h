@@ -1,0 +1,59 @@
+// The authors' open-loop recordings (data pack cloth_id/<session>/<n>_traj<T>_<trial>_mesh.csv:
+// camera frame, raw vision order, NaN depth) into the canonical format, with the authors'
+// processing (ConvertVisionTrajData.m; method-notes §6, data README §3), every step named and
+// optional.
+#ifndef CLOTHMPC_RECORDING_PACK_IMPORT_H_
+#define CLOTHMPC_RECORDING_PACK_IMPORT_H_
+
+#include <filesystem>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "clothmpc/recording/recording.h"
+
+namespace clothmpc::recording {
+
+struct PackProcessing {
+  bool reorder = true;    ///< raw vision order -> canonical (the authors' rule)
+  bool nan_fill = true;   ///< NaN depth -> mean of the valid 4-neighbours
+  bool transform = true;  ///< camera -> world with the last calibration row
+  bool drop_swapped = false;  ///< drop frames whose corners the reorder rule swapped
+  /// Replace node jumps >= outlier_threshold_m between frames by the neighbours' mean. The
+  /// authors computed it but did not use it for the recorded rewards (method-notes §6).
+  bool outliers = false;
+  double outlier_threshold_m = 0.04;
+  /// "three_tap" ((0.6, 1, 0.6)/2.2: the recipe that reproduces the authors' rewards),
+  /// "gaussian" (σ = 2 samples, ±5 taps: the later script), or "none".
+  std::string smoothing = "three_tap";
+  double resample_ts_s = 0.0;  ///< uniform resampling step (0 = keep the camera's times)
+  int resize_n = 0;            ///< bilinear resize to n x n (0 = keep)
+  bool trim = true;            ///< trim to the moving span, then pad static samples
+  double trim_threshold_m = 0.001;
+  int trim_pad = 50;
+};
+
+/// Pose of the camera in world (T_C^W) from the LAST row of a campose CSV
+/// (rec_ns,px,py,pz,qx,qy,qz,qw).
+Eigen::Isometry3d ReadCameraPose(const std::filesystem::path& campose_csv);
+
+/// A raw mesh CSV (rec_ns,stamp_ns,seq,n,x0..,y0..,z0..): times from stamp_ns, relative to the
+/// first sample; positions in the file's order and frame.
+/// @throws InputError "FILE:LINE: ..." (missing columns, wrong node count, non-monotonic time).
+Recording ReadPackMesh(const std::filesystem::path& mesh_csv);
+
+/// The authors' reorder rule (data README "Raw vision order") applied to one frame in place
+/// (3N). Returns true when the rule took a branch that swaps corners (the flaw of the
+/// authors' pipeline at strong in-plane rotations).
+bool ReorderFrame(Eigen::Ref<Eigen::VectorXd> frame, int n);
+
+/// Runs the chosen processing on a raw recording; `camera_pose` is used by `transform`.
+Recording Process(const Recording& raw, const Eigen::Isometry3d& camera_pose,
+                  const PackProcessing& steps);
+
+/// Finds the calibration of a pack recording: <dir>/<n>_calibration_campose.csv of the same n.
+std::filesystem::path CameraPoseFileFor(const std::filesystem::path& mesh_csv, int n);
+
+}  // namespace clothmpc::recording
+
+#endif  // CLOTHMPC_RECORDING_PACK_IMPORT_H_

@@ -1,0 +1,367 @@
+#include "clothmpc/recording/pack_import.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "clothmpc/common/csv.h"
+#include "clothmpc/common/error.h"
+
+namespace clothmpc::recording {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream in(line);
+  for (std::string s; std::getline(in, s, ',');) f.push_back(s);
+  return f;
+}
+
+std::string Trimmed(std::string s) {
+  while (!s.empty() && (s.back() == '\r' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+// Uses the enum of branches: bit 0 transposed, bit 1 rows reversed, bit 2 columns reversed.
+constexpr int kTransposed = 1, kRowsReversed = 2, kColsReversed = 4;
+
+}  // namespace
+
+Eigen::Isometry3d ReadCameraPose(const fs::path& campose_csv) {
+  CsvOptions o;
+  o.has_header = true;
+  const NumericTable t = ReadNumericCsv(campose_csv, o);
+  const std::vector<std::string> want{"rec_ns", "px", "py", "pz", "qx", "qy", "qz", "qw"};
+  if (t.header != want) {
+    throw InputError(campose_csv.string() + ":1: expected the columns rec_ns,px,py,pz,qx,qy,qz,qw");
+  }
+  const std::vector<double>& r = t.rows.back();  // the calibration's final average (data README)
+  Eigen::Quaterniond q(r[7], r[4], r[5], r[6]);
+  if (!(q.norm() > 0.5)) {
+    throw InputError(campose_csv.string() + ":" + std::to_string(t.rows.size() + 1) +
+                     ": quaternion of norm " + std::to_string(q.norm()) + "; expected about 1");
+  }
+  q.normalize();
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = q.toRotationMatrix();
+  X.translation() = Eigen::Vector3d(r[1], r[2], r[3]);
+  return X;
+}
+
+Recording ReadPackMesh(const fs::path& mesh_csv) {
+  std::error_code ec;
+  if (fs::is_directory(mesh_csv, ec)) throw InputError(mesh_csv.string() + ": is a directory");
+  std::ifstream in(mesh_csv);
+  if (!in) throw InputError(mesh_csv.string() + ": cannot open (" + std::strerror(errno) + ")");
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(mesh_csv.string() + ": empty file");
+  const std::vector<std::string> header = Split(Trimmed(line));
+  if (header.size() < 4 + 12 || header[0] != "rec_ns" || header[1] != "stamp_ns" ||
+      header[2] != "seq" || header[3] != "n" || (header.size() - 4) % 3 != 0) {
+    throw InputError(mesh_csv.string() + ":1: expected the columns rec_ns,stamp_ns,seq,n,x0..,y0..,z0..");
+  }
+  const int N = static_cast<int>(header.size() - 4) / 3;
+  const int n = static_cast<int>(std::lround(std::sqrt(N)));
+  if (n * n != N) {
+    throw InputError(mesh_csv.string() + ":1: " + std::to_string(N) + " nodes is not a square mesh");
+  }
+  Recording r;
+  r.grid = {n, n};
+  std::vector<std::vector<double>> frames;
+  long long first_stamp = 0, last_stamp = 0;
+  size_t line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    line = Trimmed(line);
+    if (line.empty()) continue;
+    const std::vector<std::string> f = Split(line);
+    const std::string where = mesh_csv.string() + ":" + std::to_string(line_no) + ": ";
+    if (f.size() != header.size()) {
+      throw InputError(where + std::to_string(f.size()) + " columns, expected " +
+                       std::to_string(header.size()) + " (4 + " + std::to_string(N) + " nodes x 3)");
+    }
+    char* end = nullptr;
+    errno = 0;
+    const long long stamp = std::strtoll(f[1].c_str(), &end, 10);
+    if (*end != '\0' || errno != 0) throw InputError(where + "stamp_ns = \"" + f[1] + "\"; expected an integer [ns]");
+    const long size = std::strtol(f[3].c_str(), &end, 10);
+    if (*end != '\0' || size != n) {
+      throw InputError(where + "n = " + f[3] + ", but the header has " + std::to_string(N) + " nodes (n = " + std::to_string(n) + ")");
+    }
+    if (!frames.empty() && stamp <= last_stamp) {
+      throw InputError(where + "stamp_ns = " + f[1] + " is not after the previous sample; time must increase strictly");
+    }
+    if (frames.empty()) first_stamp = stamp;
+    last_stamp = stamp;
+    std::vector<double> values(3 * N);
+    for (int c = 0; c < 3 * N; ++c) {
+      const std::string& s = f[4 + c];
+      values[c] = std::strtod(s.c_str(), &end);
+      if (s.empty() || *end != '\0') {
+        throw InputError(where + header[4 + c] + " = \"" + s + "\"; expected a number or nan");
+      }
+      if (std::isinf(values[c])) throw InputError(where + header[4 + c] + " = " + s + "; expected a finite number or nan");
+    }
+    frames.push_back(std::move(values));
+    r.t_s.push_back(static_cast<double>(stamp - first_stamp) * 1e-9);
+  }
+  if (frames.size() < 2) throw InputError(mesh_csv.string() + ": fewer than 2 frames");
+  r.positions.resize(3 * N, static_cast<Eigen::Index>(frames.size()));
+  for (size_t t = 0; t < frames.size(); ++t) {
+    r.positions.col(static_cast<Eigen::Index>(t)) = Eigen::Map<const Eigen::VectorXd>(frames[t].data(), 3 * N);
+  }
+  r.meta["source"] = mesh_csv.string();
+  r.meta["frame"] = "camera (raw vision order)";
+  return r;
+}
+
+
+namespace {
+
+// The authors' rule (update_som.cpp, ConvertVisionTrajData.m; data README): returns the branch.
+int Reorder(Eigen::Ref<Eigen::VectorXd> frame, int n) {
+  const int N = n * n;
+  Eigen::MatrixXd X(n, n), Y(n, n), Z(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      X(i, j) = frame[j * n + i];
+      Y(i, j) = frame[N + j * n + i];
+      Z(i, j) = frame[2 * N + j * n + i];
+    }
+  }
+  int branch = 0;
+  const double range_all = X.maxCoeff() - X.minCoeff();
+  if (X.col(0).maxCoeff() - X.col(0).minCoeff() < 0.4 * range_all) {
+    X.transposeInPlace();
+    Y.transposeInPlace();
+    Z.transposeInPlace();
+    branch |= kTransposed;
+  }
+  if (X(n - 1, 0) < X(0, 0)) {
+    X = X.colwise().reverse().eval();
+    Y = Y.colwise().reverse().eval();
+    Z = Z.colwise().reverse().eval();
+    branch |= kRowsReversed;
+  }
+  if (Y(0, n - 1) > Y(0, 0)) {
+    X = X.rowwise().reverse().eval();
+    Y = Y.rowwise().reverse().eval();
+    Z = Z.rowwise().reverse().eval();
+    branch |= kColsReversed;
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      frame[j * n + i] = X(i, j);
+      frame[N + j * n + i] = Y(i, j);
+      frame[2 * N + j * n + i] = Z(i, j);
+    }
+  }
+  return branch;
+}
+
+void FillNan(Eigen::Ref<Eigen::VectorXd> frame, int n) {
+  const int N = n * n;
+  for (int pass = 0; pass < n; ++pass) {
+    bool any = false;
+    for (int a = 0; a < 3; ++a) {
+      for (int k = 0; k < N; ++k) {
+        if (!std::isnan(frame[a * N + k])) continue;
+        const int r = k / n, c = k % n;
+        double sum = 0;
+        int count = 0;
+        for (auto [dr, dc] : {std::pair{-1, 0}, {1, 0}, {0, -1}, {0, 1}}) {
+          const int rr = r + dr, cc = c + dc;
+          if (rr < 0 || rr >= n || cc < 0 || cc >= n) continue;
+          const double v = frame[a * N + rr * n + cc];
+          if (!std::isnan(v)) {
+            sum += v;
+            ++count;
+          }
+        }
+        if (count > 0) {
+          frame[a * N + k] = sum / count;
+        } else {
+          any = true;
+        }
+      }
+    }
+    if (!any) return;
+  }
+}
+
+Eigen::MatrixXd SmoothTime(const Eigen::MatrixXd& p, const std::vector<double>& kernel) {
+  const int half = static_cast<int>(kernel.size() / 2);
+  const Eigen::Index T = p.cols();
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(p.rows(), T);
+  double norm = 0;
+  for (double k : kernel) norm += k;
+  for (Eigen::Index t = 0; t < T; ++t) {
+    for (int j = -half; j <= half; ++j) {
+      const Eigen::Index s = std::clamp<Eigen::Index>(t + j, 0, T - 1);  // edges padded by repetition
+      out.col(t) += kernel[j + half] / norm * p.col(s);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+bool ReorderFrame(Eigen::Ref<Eigen::VectorXd> frame, int n) {
+  return Reorder(frame, n) != (kTransposed | kColsReversed);
+}
+
+Recording Process(const Recording& raw, const Eigen::Isometry3d& X_WC, const PackProcessing& s) {
+  Recording r = raw;
+  const int n = r.grid.n_rows;
+  const int N = r.grid.num_nodes();
+  nlohmann::json steps = nlohmann::json::array();
+  if (s.reorder) {
+    std::vector<int> branch(r.num_frames());
+    std::map<int, int> count;
+    for (int t = 0; t < r.num_frames(); ++t) count[branch[t] = Reorder(r.positions.col(t), n)]++;
+    int usual = 0, most = -1;
+    for (auto [b, c] : count) {
+      if (c > most) {
+        usual = b;
+        most = c;
+      }
+    }
+    int odd = 0;
+    for (int b : branch) odd += b != usual;
+    steps.push_back({{"step", "reorder"}, {"frames_with_another_branch", odd}});
+    if (s.drop_swapped && odd > 0) {
+      Recording kept = r;
+      kept.t_s.clear();
+      std::vector<int> keep;
+      for (int t = 0; t < r.num_frames(); ++t) {
+        if (branch[t] == usual) keep.push_back(t);
+      }
+      kept.positions.resize(3 * N, static_cast<Eigen::Index>(keep.size()));
+      for (size_t i = 0; i < keep.size(); ++i) {
+        kept.positions.col(static_cast<Eigen::Index>(i)) = r.positions.col(keep[i]);
+        kept.t_s.push_back(r.t_s[keep[i]]);
+      }
+      r = std::move(kept);
+      steps.push_back({{"step", "drop_swapped"}, {"dropped", odd}});
+    }
+  }
+  if (s.nan_fill) {
+    int filled = 0;
+    for (int t = 0; t < r.num_frames(); ++t) {
+      filled += static_cast<int>(r.positions.col(t).array().isNaN().count());
+      FillNan(r.positions.col(t), n);
+    }
+    steps.push_back({{"step", "nan_fill"}, {"values_filled", filled}});
+  }
+  if (r.positions.array().isNaN().any()) {
+    throw InputError(raw.meta.value("source", std::string("recording")) +
+                     ": NaN positions remain (enable nan_fill, or the frame has no valid neighbours)");
+  }
+  if (s.transform) {
+    for (int t = 0; t < r.num_frames(); ++t) {
+      for (int k = 0; k < N; ++k) {
+        const Eigen::Vector3d p(r.positions(k, t), r.positions(N + k, t), r.positions(2 * N + k, t));
+        const Eigen::Vector3d w = X_WC * p;
+        r.positions(k, t) = w.x();
+        r.positions(N + k, t) = w.y();
+        r.positions(2 * N + k, t) = w.z();
+      }
+    }
+    steps.push_back({{"step", "transform"}, {"p_W", "R p_C + t (last calibration row)"}});
+  }
+  if (s.outliers) {
+    int replaced = 0;
+    for (int t = 1; t + 1 < r.num_frames(); ++t) {
+      for (int k = 0; k < N; ++k) {
+        const Eigen::Vector3d prev(r.positions(k, t - 1), r.positions(N + k, t - 1), r.positions(2 * N + k, t - 1));
+        const Eigen::Vector3d cur(r.positions(k, t), r.positions(N + k, t), r.positions(2 * N + k, t));
+        if ((cur - prev).norm() >= s.outlier_threshold_m) {
+          for (int a = 0; a < 3; ++a) {
+            r.positions(a * N + k, t) = 0.5 * (r.positions(a * N + k, t - 1) + r.positions(a * N + k, t + 1));
+          }
+          ++replaced;
+        }
+      }
+    }
+    steps.push_back({{"step", "outliers"}, {"threshold_m", s.outlier_threshold_m}, {"replaced", replaced}});
+  }
+  if (s.smoothing == "three_tap") {
+    r.positions = SmoothTime(r.positions, {0.6, 1.0, 0.6});
+    steps.push_back({{"step", "smoothing"}, {"kernel", "(0.6, 1, 0.6)/2.2"}});
+  } else if (s.smoothing == "gaussian") {
+    std::vector<double> k;
+    for (int j = -5; j <= 5; ++j) k.push_back(std::exp(-j * j / (2.0 * 2.0 * 2.0)));
+    r.positions = SmoothTime(r.positions, k);
+    steps.push_back({{"step", "smoothing"}, {"kernel", "gaussian sigma 2 samples, +-5 taps"}});
+  } else if (s.smoothing != "none") {
+    throw InputError("smoothing = \"" + s.smoothing + "\"; expected one of \"three_tap\", \"gaussian\", \"none\"");
+  }
+  if (s.resample_ts_s > 0) {
+    const double t_end = r.t_s.back();
+    const int T = static_cast<int>(std::floor(t_end / s.resample_ts_s + 1e-9)) + 1;
+    Eigen::MatrixXd p(3 * N, T);
+    std::vector<double> times(T);
+    size_t seg = 0;
+    for (int i = 0; i < T; ++i) {
+      const double t = i * s.resample_ts_s;
+      while (seg + 2 < r.t_s.size() && r.t_s[seg + 1] < t) ++seg;
+      const double a = std::clamp((t - r.t_s[seg]) / (r.t_s[seg + 1] - r.t_s[seg]), 0.0, 1.0);
+      p.col(i) = (1 - a) * r.positions.col(static_cast<Eigen::Index>(seg)) + a * r.positions.col(static_cast<Eigen::Index>(seg + 1));
+      times[i] = t;
+    }
+    r.positions = std::move(p);
+    r.t_s = std::move(times);
+    steps.push_back({{"step", "resample"}, {"ts_s", s.resample_ts_s}});
+  }
+  if (s.resize_n > 0 && s.resize_n != n) {
+    r = ToGrid(r, {s.resize_n, s.resize_n});
+    steps.push_back({{"step", "resize"}, {"n", s.resize_n}, {"method", "bilinear over (row, col)"}});
+  }
+  if (s.trim) {
+    const double dt = r.UniformStep();
+    if (dt <= 0) throw InputError("trim needs uniform samples: set a resampling step (resample_ts_s)");
+    const int n3 = 3 * r.grid.num_nodes(), nodes = r.grid.num_nodes();
+    int first = -1, last = -1;
+    for (int t = 1; t < r.num_frames(); ++t) {
+      double mean = 0;
+      for (int k = 0; k < nodes; ++k) {
+        mean += Eigen::Vector3d(r.positions(k, t) - r.positions(k, t - 1),
+                                r.positions(nodes + k, t) - r.positions(nodes + k, t - 1),
+                                r.positions(2 * nodes + k, t) - r.positions(2 * nodes + k, t - 1)).norm();
+      }
+      mean /= nodes;
+      if (mean > s.trim_threshold_m) {
+        if (first < 0) first = t;
+        last = t;
+      }
+    }
+    if (first < 0) throw InputError("trim: the cloth never moves more than trim_threshold_m per sample");
+    const int start = first - 1, stop = last;  // keep the last still frame before the motion
+    const int kept = stop - start + 1, T = kept + 2 * s.trim_pad;
+    Eigen::MatrixXd p(n3, T);
+    for (int i = 0; i < T; ++i) {
+      const int src = std::clamp(i - s.trim_pad, 0, kept - 1) + start;
+      p.col(i) = r.positions.col(src);
+    }
+    r.positions = std::move(p);
+    r.t_s.resize(T);
+    for (int i = 0; i < T; ++i) r.t_s[i] = i * dt;
+    steps.push_back({{"step", "trim"}, {"threshold_m", s.trim_threshold_m}, {"pad", s.trim_pad},
+                     {"kept_from_s", start * dt}, {"kept_to_s", stop * dt}});
+  }
+  r.meta["processing"] = steps;
+  r.meta["frame"] = s.transform ? "world" : "camera";
+  return r;
+}
+
+fs::path CameraPoseFileFor(const fs::path& mesh_csv, int n) {
+  return mesh_csv.parent_path() / ("n" + std::to_string(n) + "_calibration_campose.csv");
+}
+
+}  // namespace clothmpc::recording

@@ -1,0 +1,212 @@
+#include "clothmpc/recording/recording.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "clothmpc/common/atomic_file.h"
+#include "clothmpc/common/csv.h"
+#include "clothmpc/common/error.h"
+
+namespace clothmpc::recording {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  // Shortest text that reads back the same.
+  for (int p = 9; p < 17; ++p) {
+    char t[32];
+    std::snprintf(t, sizeof(t), "%.*g", p, v);
+    if (std::strtod(t, nullptr) == v) return t;
+  }
+  return buf;
+}
+
+std::vector<std::string> MeshHeader(int n) {
+  std::vector<std::string> h{"t_s"};
+  for (const char* a : {"x", "y", "z"}) {
+    for (int k = 0; k < n; ++k) h.push_back(a + std::to_string(k));
+  }
+  return h;
+}
+
+// Checks a table's time column: finite, strictly increasing. Line numbers count the header.
+void CheckTimes(const fs::path& file, const NumericTable& t) {
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    if (i > 0 && !(t.rows[i][0] > t.rows[i - 1][0])) {
+      throw InputError(file.string() + ":" + std::to_string(i + 2) + ": t_s = " +
+                       Num(t.rows[i][0]) + " is not after the previous sample (" +
+                       Num(t.rows[i - 1][0]) + "); time must increase strictly");
+    }
+  }
+}
+
+std::optional<Track> ReadTrack(const fs::path& file, const std::vector<std::string>& columns) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return std::nullopt;
+  CsvOptions o;
+  o.has_header = true;
+  const NumericTable t = ReadNumericCsv(file, o);
+  if (t.header != columns) {
+    std::string want;
+    for (const std::string& c : columns) want += (want.empty() ? "" : ",") + c;
+    throw InputError(file.string() + ":1: header does not match; expected " + want);
+  }
+  CheckTimes(file, t);
+  Track track;
+  track.values.resize(static_cast<Eigen::Index>(t.rows.size()), static_cast<Eigen::Index>(columns.size() - 1));
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    track.t_s.push_back(t.rows[i][0]);
+    for (size_t c = 1; c < columns.size(); ++c) track.values(i, c - 1) = t.rows[i][c];
+  }
+  return track;
+}
+
+std::string TrackCsv(const std::vector<std::string>& columns, const Track& t) {
+  std::ostringstream out;
+  for (size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << columns[c];
+  out << "\n";
+  for (size_t i = 0; i < t.t_s.size(); ++i) {
+    out << Num(t.t_s[i]);
+    for (Eigen::Index c = 0; c < t.values.cols(); ++c) out << "," << Num(t.values(i, c));
+    out << "\n";
+  }
+  return out.str();
+}
+
+const std::vector<std::string> kGraspColumns{"t_s", "xL", "yL", "zL", "xR", "yR", "zR"};
+const std::vector<std::string> kTcpColumns{"t_s", "x", "y", "z", "qx", "qy", "qz", "qw"};
+
+}  // namespace
+
+double Recording::UniformStep() const {
+  if (t_s.size() < 2) return 0.0;
+  const double dt = (t_s.back() - t_s.front()) / (t_s.size() - 1);
+  for (size_t i = 1; i < t_s.size(); ++i) {
+    if (std::abs(t_s[i] - t_s[i - 1] - dt) > std::max(1e-9, 1e-6 * dt)) return 0.0;
+  }
+  return dt;
+}
+
+Eigen::VectorXd Recording::State(int t) const {
+  const int n3 = 3 * grid.num_nodes();
+  Eigen::VectorXd x(2 * n3);
+  x.head(n3) = positions.col(t);
+  if (t == 0) {
+    x.tail(n3).setZero();
+  } else {
+    x.tail(n3) = (positions.col(t) - positions.col(t - 1)) / (t_s[t] - t_s[t - 1]);
+  }
+  return x;
+}
+
+Recording Read(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    throw InputError(dir.string() + ": not a recording folder (expected meta.json and mesh.csv)");
+  }
+  Recording r;
+  const fs::path meta_file = dir / "meta.json";
+  {
+    std::ifstream in(meta_file);
+    if (!in) throw InputError(meta_file.string() + ": cannot open (a recording needs meta.json)");
+    try {
+      in >> r.meta;
+    } catch (const json::exception& e) {
+      throw InputError(meta_file.string() + ": invalid JSON: " + e.what());
+    }
+  }
+  auto meta_int = [&](const char* key) {
+    if (!r.meta.contains(key) || !r.meta[key].is_number_integer() || r.meta[key].get<int>() < 2) {
+      throw InputError(meta_file.string() + ": /" + key + " = " +
+                       (r.meta.contains(key) ? r.meta[key].dump() : std::string("(missing)")) +
+                       "; expected an integer >= 2");
+    }
+    return r.meta[key].get<int>();
+  };
+  if (r.meta.value("format", "") != "clothmpc-recording/1") {
+    throw InputError(meta_file.string() + ": /format = " + r.meta.value("format", json("(missing)")).dump() +
+                     "; expected \"clothmpc-recording/1\"");
+  }
+  if (r.meta.value("frame", "world") != "world") {
+    throw InputError(meta_file.string() + ": /frame = " + r.meta["frame"].dump() + "; expected \"world\"");
+  }
+  r.grid = {meta_int("n_rows"), meta_int("n_cols")};
+  const int n = r.grid.num_nodes();
+  const fs::path mesh_file = dir / "mesh.csv";
+  CsvOptions o;
+  o.has_header = true;
+  const NumericTable t = ReadNumericCsv(mesh_file, o);
+  const std::vector<std::string> want = MeshHeader(n);
+  if (t.header.size() != want.size()) {
+    throw InputError(mesh_file.string() + ":1: " + std::to_string(t.header.size()) +
+                     " columns, expected " + std::to_string(want.size()) + " (t_s + " +
+                     std::to_string(n) + " nodes x 3 for the " + std::to_string(r.grid.n_rows) +
+                     "x" + std::to_string(r.grid.n_cols) + " mesh of meta.json)");
+  }
+  for (size_t c = 0; c < want.size(); ++c) {
+    if (t.header[c] != want[c]) {
+      throw InputError(mesh_file.string() + ":1: column " + std::to_string(c + 1) + " is \"" +
+                       t.header[c] + "\", expected \"" + want[c] + "\"");
+    }
+  }
+  CheckTimes(mesh_file, t);
+  r.positions.resize(3 * n, static_cast<Eigen::Index>(t.rows.size()));
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    r.t_s.push_back(t.rows[i][0]);
+    for (int c = 0; c < 3 * n; ++c) r.positions(c, static_cast<Eigen::Index>(i)) = t.rows[i][c + 1];
+  }
+  if (r.num_frames() < 2) throw InputError(mesh_file.string() + ": fewer than 2 frames");
+  r.grasp = ReadTrack(dir / "grasp.csv", kGraspColumns);
+  r.tcp = ReadTrack(dir / "tcp.csv", kTcpColumns);
+  return r;
+}
+
+void Write(const fs::path& dir, const Recording& r) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw RuntimeError(dir.string() + ": cannot create folder: " + ec.message());
+  const int n = r.grid.num_nodes();
+  std::ostringstream mesh;
+  const std::vector<std::string> header = MeshHeader(n);
+  for (size_t c = 0; c < header.size(); ++c) mesh << (c ? "," : "") << header[c];
+  mesh << "\n";
+  for (int t = 0; t < r.num_frames(); ++t) {
+    mesh << Num(r.t_s[t]);
+    for (int c = 0; c < 3 * n; ++c) mesh << "," << Num(r.positions(c, t));
+    mesh << "\n";
+  }
+  WriteFileAtomically(dir / "mesh.csv", mesh.str());
+  if (r.grasp) WriteFileAtomically(dir / "grasp.csv", TrackCsv(kGraspColumns, *r.grasp));
+  if (r.tcp) WriteFileAtomically(dir / "tcp.csv", TrackCsv(kTcpColumns, *r.tcp));
+  json meta = r.meta;
+  meta["format"] = "clothmpc-recording/1";
+  meta["n_rows"] = r.grid.n_rows;
+  meta["n_cols"] = r.grid.n_cols;
+  meta["frame"] = "world";
+  meta["units"] = "m, s";
+  meta["frames"] = r.num_frames();
+  WriteFileAtomically(dir / "meta.json", meta.dump(2) + "\n");
+}
+
+Recording ToGrid(const Recording& r, const mesh::Grid& to) {
+  if (r.grid == to) return r;
+  Recording out = r;
+  out.grid = to;
+  const int nf = r.grid.num_nodes(), nt = to.num_nodes();
+  out.positions.resize(3 * nt, r.num_frames());
+  Eigen::VectorXd state(6 * nf);
+  for (int t = 0; t < r.num_frames(); ++t) {
+    state.head(3 * nf) = r.positions.col(t);
+    state.tail(3 * nf).setZero();
+    out.positions.col(t) = mesh::ToGrid(state, r.grid, to).head(3 * nt);
+  }
+  return out;
+}
+
+}  // namespace clothmpc::recording

@@ -1,0 +1,196 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "clothmpc/common/csv.h"
+#include "clothmpc/common/error.h"
+#include "clothmpc/recording/metrics.h"
+#include "clothmpc/recording/pack_import.h"
+#include "clothmpc/recording/recording.h"
+
+namespace clothmpc::recording {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+fs::path DataPack() {
+  if (const char* env = std::getenv("CLOTHMPC_DATA")) return env;
+  return fs::path(CLOTHMPC_SOURCE_DIR) / ".." / "shared" / "data";
+}
+
+fs::path Temp(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("clothmpc_rec_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+Recording Small() {
+  Recording r;
+  r.grid = {2, 3};
+  r.positions = Eigen::MatrixXd::Random(18, 4);
+  r.t_s = {0.0, 0.1, 0.2, 0.35};
+  Track g;
+  g.t_s = {0.0, 0.05};
+  g.values = Eigen::MatrixXd::Random(2, 6);
+  r.grasp = g;
+  r.meta["source"] = "test";
+  return r;
+}
+
+TEST(Recording, WriteReadRoundTripIsExact) {
+  const fs::path d = Temp("roundtrip");
+  const Recording r = Small();
+  Write(d, r);
+  const Recording back = Read(d);
+  EXPECT_EQ(back.grid, r.grid);
+  EXPECT_EQ(back.t_s, r.t_s);
+  EXPECT_EQ(back.positions, r.positions);  // shortest round-trip text: bit-exact
+  ASSERT_TRUE(back.grasp.has_value());
+  EXPECT_EQ(back.grasp->values, r.grasp->values);
+  EXPECT_FALSE(back.tcp.has_value());
+  EXPECT_EQ(back.meta["source"], "test");
+  // Velocity of frame 2 by backward difference.
+  EXPECT_NEAR(back.State(2)[18 + 4], (r.positions(4, 2) - r.positions(4, 1)) / 0.1, 1e-9);
+}
+
+TEST(Recording, BadFilesGiveFileLineErrors) {
+  const fs::path d = Temp("bad");
+  Write(d, Small());
+  std::string mesh;
+  {
+    std::ifstream in(d / "mesh.csv");
+    std::getline(in, mesh);  // header
+  }
+  // Non-monotonic time on line 3.
+  std::ofstream(d / "mesh.csv") << mesh << "\n0" << std::string(18 * 2, ',').substr(0, 0);
+  {
+    std::ofstream out(d / "mesh.csv");
+    out << mesh << "\n";
+    for (double t : {0.0, 0.2, 0.1}) {
+      out << t;
+      for (int c = 0; c < 18; ++c) out << ",0";
+      out << "\n";
+    }
+  }
+  try {
+    Read(d);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), (d / "mesh.csv").string() +
+                                         ":4: t_s = 0.1 is not after the previous sample (0.2); time must increase strictly");
+  }
+  // A wrong node count: meta says 2x3, the file has 2x2 columns.
+  {
+    std::ofstream out(d / "mesh.csv");
+    out << "t_s,x0,x1,x2,x3,y0,y1,y2,y3,z0,z1,z2,z3\n0,0,0,0,0,0,0,0,0,0,0,0,0\n";
+  }
+  try {
+    Read(d);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), (d / "mesh.csv").string() +
+                                         ":1: 13 columns, expected 19 (t_s + 6 nodes x 3 for the 2x3 mesh of meta.json)");
+  }
+  // A truncated row.
+  {
+    std::ofstream out(d / "mesh.csv");
+    out << mesh << "\n0";
+    for (int c = 0; c < 18; ++c) out << ",0";
+    out << "\n0.1,0,0\n";
+  }
+  try {
+    Read(d);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), (d / "mesh.csv").string() + ":3: 3 columns, expected 19");
+  }
+  EXPECT_THROW(Read(Temp("nothing")), InputError);
+}
+
+TEST(PackImport, ReorderRuleOnTheUsualEmissionOrder) {
+  // The vision node emits column by column from the top-left of the image: raw index
+  // c*n + (row from top). Camera x grows to the right, camera y grows downwards.
+  const int n = 3, N = 9;
+  Eigen::VectorXd raw(3 * N);
+  for (int c = 0; c < n; ++c) {
+    for (int rt = 0; rt < n; ++rt) {
+      raw[c * n + rt] = 0.1 * c;          // x: column
+      raw[N + c * n + rt] = 0.1 * rt;     // y: down the image
+      raw[2 * N + c * n + rt] = 1.0;      // depth
+    }
+  }
+  EXPECT_FALSE(ReorderFrame(raw, n));
+  // Canonical: node k = r*n + c, r from the bottom (largest camera y).
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < n; ++c) {
+      EXPECT_DOUBLE_EQ(raw[r * n + c], 0.1 * c);
+      EXPECT_DOUBLE_EQ(raw[N + r * n + c], 0.1 * (n - 1 - r));
+    }
+  }
+}
+
+TEST(PackImport, CameraToWorldReproducesTheAuthorsOnlineStates) {
+  // Data README: reorder + NaN fill + transform reproduce 100 % of the rows of the online
+  // world-frame state n4_traj8_1_somstate.csv within 1e-5 m.
+  const fs::path dir = DataPack() / "cloth_id" / "train_2021_06_23";
+  ASSERT_TRUE(fs::exists(dir)) << "the authors' data pack is missing (looked at " << DataPack() << ")";
+  const Recording raw = ReadPackMesh(dir / "n4_traj8_1_mesh.csv");
+  PackProcessing steps;
+  steps.smoothing = "none";
+  steps.trim = false;
+  const Recording world = Process(raw, ReadCameraPose(CameraPoseFileFor(dir / "x", 4)), steps);
+  CsvOptions o;
+  o.has_header = true;
+  o.allow_nan = true;
+  const NumericTable som = ReadNumericCsv(dir / "n4_traj8_1_somstate.csv", o);
+  int matched = 0, with_nan = 0;
+  for (const std::vector<double>& row : som.rows) {
+    const Eigen::Map<const Eigen::VectorXd> p(row.data() + 4, 48);
+    // update_som publishes only NaN-free states, but the dump has a few rows whose NaN the
+    // online node kept (unfilled corners); they cannot be compared.
+    if (p.array().isNaN().any()) {
+      ++with_nan;
+      continue;
+    }
+    double best = 1e9;
+    for (int t = 0; t < world.num_frames(); ++t) best = std::min(best, (world.positions.col(t) - p).cwiseAbs().maxCoeff());
+    matched += best < 1e-5;
+  }
+  EXPECT_EQ(matched + with_nan, static_cast<int>(som.rows.size()));
+  EXPECT_LT(with_nan, static_cast<int>(som.rows.size()) / 20);
+  RecordProperty("rows_with_nan", with_nan);
+}
+
+TEST(PackImport, ProcessingResamplesTrimsAndPads) {
+  const fs::path dir = DataPack() / "cloth_id" / "valid_2021_05_27";
+  ASSERT_TRUE(fs::exists(dir)) << "the authors' data pack is missing (looked at " << DataPack() << ")";
+  const Recording raw = ReadPackMesh(dir / "n10_traj8_1_mesh.csv");
+  PackProcessing steps;
+  steps.resample_ts_s = 0.015;
+  steps.resize_n = 13;
+  const Recording r = Process(raw, ReadCameraPose(CameraPoseFileFor(dir / "x", 10)), steps);
+  EXPECT_EQ(r.grid.n_rows, 13);
+  EXPECT_NEAR(r.UniformStep(), 0.015, 1e-12);
+  // 50 static samples at both ends.
+  EXPECT_EQ((r.positions.col(0) - r.positions.col(49)).norm(), 0.0);
+  EXPECT_EQ((r.positions.col(r.num_frames() - 1) - r.positions.col(r.num_frames() - 50)).norm(), 0.0);
+  EXPECT_GT((r.positions.col(50) - r.positions.col(51)).norm(), 0.0);
+  // World frame: the cloth hangs in front of the robot (y about -0.4) with z up.
+  EXPECT_NEAR(r.positions.row(169).mean(), -0.4, 0.2);
+}
+
+TEST(Metrics, RewardWeighsRowsLikeTheAuthors) {
+  const mesh::Grid g{2, 2};
+  Eigen::MatrixXd real = Eigen::MatrixXd::Zero(12, 2), model = real;
+  model(0, 0) = 0.01;  // node 0 (bottom row, w = 1), x, 1 cm at one of two frames
+  model(2, 1) = 0.02;  // node 2 (top row, w = 1/2), x, 2 cm
+  // -(1 * 1^2/2 + 0.25 * 2^2/2) cm^2
+  EXPECT_NEAR(RowWeightedReward(real, model, g), -(0.5 + 0.5), 1e-12);
+}
+
+}  // namespace
+}  // namespace clothmpc::recording
