@@ -11,3 +11,7 @@ clothmpc_add_test(integration_paper_test SOURCES paper_numbers_test.cc cli_runne
   LINK nlohmann_json::nlohmann_json LABELS "integration;data_pack")
 add_dependencies(integration_paper_test clothmpc)
 target_compile_definitions(integration_paper_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+clothmpc_add_test(integration_learnt_rewards_test SOURCES learnt_rewards_test.cc
+  LINK clothmpc::runner clothmpc::recording clothmpc::common LABELS "integration;data_pack")
+add_dependencies(integration_learnt_rewards_test clothmpc_model_linear_com)

@@ -1,6 +1,7 @@
 // clothmpc: the command-line host. Exit status: 0 ok, 1 runtime failure, 2 bad input.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -13,6 +14,8 @@
 #include "clothmpc/loader/registry.h"
 #include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/runner/experiment.h"
+#include "clothmpc/runner/replay.h"
+#include "clothmpc/recording/pack_import.h"
 #include "clothmpc/sdk/abi.h"
 
 namespace fs = std::filesystem;
@@ -30,6 +33,8 @@ const char* kUsage =
     "  clothmpc run CONFIG [--set /json/pointer=value]... [--out DIR] [--quiet]\n"
     "  clothmpc validate CONFIG [--set /json/pointer=value]...\n"
     "  clothmpc plugins [--json] [--describe NAME] [--load FILE]\n"
+    "  clothmpc import SOURCE --out DIR [--ts S] [--resize N] [--smoothing K] [...]\n"
+    "  clothmpc replay CONFIG --recording DIR [--model /som] [--set ...] [--out DIR]\n"
     "  clothmpc schema\n"
     "  clothmpc --version\n"
     "\n"
@@ -62,8 +67,43 @@ const char* kPluginsHelp =
     "  --load FILE      load one file and check it (exit 2 with the reason if it is broken)\n"
     "Files on the search path that fail to load are reported on stderr (exit 2).\n";
 
+const char* kImportHelp =
+    "usage: clothmpc import SOURCE --out DIR [options]\n"
+    "\n"
+    "Converts the authors' open-loop recordings (data pack cloth_id/<session>/<n>_traj<T>_<k>_mesh.csv:\n"
+    "camera frame, raw vision order) into the canonical recording format (meta.json + mesh.csv).\n"
+    "SOURCE is one mesh CSV, or a session folder (every *_traj*_mesh.csv, into DIR/<name>/).\n"
+    "The camera pose is the last row of <n>_calibration_campose.csv next to it (--campose FILE\n"
+    "overrides). Processing (method-notes §6), each step named and optional:\n"
+    "  --no-reorder        keep the raw vision order\n"
+    "  --no-nan-fill       keep NaN depths (the import then fails)\n"
+    "  --no-transform      stay in the camera frame\n"
+    "  --drop-swapped      drop frames whose corners the reorder rule swapped\n"
+    "  --outliers          replace node jumps >= 4 cm between frames (unused by the authors)\n"
+    "  --smoothing K       three_tap (default; reproduces the authors' rewards), gaussian, none\n"
+    "  --ts S              resample to a uniform step S [s] (default 0: keep the camera times)\n"
+    "  --resize N          bilinear resize to N x N\n"
+    "  --no-trim           keep the still start and end (default: trim, pad 50 still samples;\n"
+    "                      needs --ts)\n";
+
+const char* kReplayHelp =
+    "usage: clothmpc replay CONFIG --recording DIR [--model /som] [--set ...] [--out DIR]\n"
+    "\n"
+    "Drives the model of the config entry --model (default /som) open loop with the recorded\n"
+    "upper corners, from frame 0 at rest (the authors' sim_ol_theta_realcloth), at the\n"
+    "recording's step, and writes replay.json (the authors' row-weighted reward, lower-corner\n"
+    "and whole-mesh RMSE, per-node RMSE) and replay.csv (per frame) into DIR (default\n"
+    "runs/replay_<recording name>).\n";
+
 struct Args {
   std::vector<std::string> positional;
+  std::string recording;
+  std::string model = "/som";
+  std::string campose;
+  std::string smoothing = "three_tap";
+  double ts = 0;
+  int resize = 0;
+  std::vector<std::string> switches;
   std::vector<std::string> sets;
   std::string out;
   std::string describe;
@@ -93,6 +133,27 @@ Args Parse(int argc, char** argv, int first) {
       a.describe = value(s);
     } else if (s == "--load") {
       a.load = value(s);
+    } else if (s == "--recording") {
+      a.recording = value(s);
+    } else if (s == "--model") {
+      a.model = value(s);
+    } else if (s == "--campose") {
+      a.campose = value(s);
+    } else if (s == "--smoothing") {
+      a.smoothing = value(s);
+    } else if (s == "--ts") {
+      const std::string v = value(s);
+      char* end = nullptr;
+      a.ts = std::strtod(v.c_str(), &end);
+      if (*end != '\0' || !(a.ts >= 0) || a.ts > 1) throw InputError("--ts " + v + ": expected a step in [0, 1] s");
+    } else if (s == "--resize") {
+      const std::string v = value(s);
+      char* end = nullptr;
+      a.resize = static_cast<int>(std::strtol(v.c_str(), &end, 10));
+      if (*end != '\0' || a.resize < 2 || a.resize > 100) throw InputError("--resize " + v + ": expected an integer in [2, 100]");
+    } else if (s == "--no-reorder" || s == "--no-nan-fill" || s == "--no-transform" ||
+               s == "--drop-swapped" || s == "--outliers" || s == "--no-trim") {
+      a.switches.push_back(s);
     } else if (s == "--json") {
       a.json = true;
     } else if (s == "--quiet" || s == "-q") {
@@ -233,6 +294,86 @@ int Plugins(const Args& a) {
   return registry.failures().empty() ? 0 : 2;
 }
 
+bool Has(const Args& a, const char* flag) {
+  return std::find(a.switches.begin(), a.switches.end(), flag) != a.switches.end();
+}
+
+int Import(const Args& a) {
+  if (a.help) {
+    std::cout << kImportHelp;
+    return 0;
+  }
+  if (a.positional.size() != 1 || a.out.empty()) throw InputError("clothmpc import takes one SOURCE and --out DIR; see --help");
+  recording::PackProcessing steps;
+  steps.reorder = !Has(a, "--no-reorder");
+  steps.nan_fill = !Has(a, "--no-nan-fill");
+  steps.transform = !Has(a, "--no-transform");
+  steps.drop_swapped = Has(a, "--drop-swapped");
+  steps.outliers = Has(a, "--outliers");
+  steps.trim = !Has(a, "--no-trim");
+  if (a.smoothing != "three_tap" && a.smoothing != "gaussian" && a.smoothing != "none") {
+    throw InputError("--smoothing " + a.smoothing + ": expected three_tap, gaussian or none");
+  }
+  steps.smoothing = a.smoothing;
+  steps.resample_ts_s = a.ts;
+  steps.resize_n = a.resize;
+  if (steps.trim && steps.resample_ts_s <= 0) throw InputError("trimming needs a uniform step: give --ts S, or --no-trim");
+  const fs::path source = a.positional[0];
+  std::vector<std::pair<fs::path, fs::path>> jobs;  // mesh csv -> output folder
+  std::error_code ec;
+  if (fs::is_directory(source, ec)) {
+    for (const auto& e : fs::directory_iterator(source)) {
+      const std::string f = e.path().filename().string();
+      if (f.find("_traj") != std::string::npos && f.size() > 9 && f.substr(f.size() - 9) == "_mesh.csv") {
+        jobs.emplace_back(e.path(), fs::path(a.out) / f.substr(0, f.size() - 9));
+      }
+    }
+    std::sort(jobs.begin(), jobs.end());
+    if (jobs.empty()) throw InputError(source.string() + ": no <n>_traj<T>_<k>_mesh.csv files in this folder");
+  } else {
+    jobs.emplace_back(source, fs::path(a.out));
+  }
+  // Read and process everything first: a bad file stops the import before anything is written.
+  std::vector<std::pair<fs::path, recording::Recording>> done;
+  for (const auto& [mesh_csv, out] : jobs) {
+    const recording::Recording raw = recording::ReadPackMesh(mesh_csv);
+    const fs::path campose = a.campose.empty() ? recording::CameraPoseFileFor(mesh_csv, raw.grid.n_rows) : fs::path(a.campose);
+    const Eigen::Isometry3d X_WC = steps.transform ? recording::ReadCameraPose(campose) : Eigen::Isometry3d::Identity();
+    recording::Recording r = recording::Process(raw, X_WC, steps);
+    r.meta["camera_pose_file"] = campose.string();
+    done.emplace_back(out, std::move(r));
+  }
+  for (const auto& [out, r] : done) {
+    recording::Write(out, r);
+    std::cout << out.string() << ": " << r.num_frames() << " frames, " << r.grid.n_rows << "x" << r.grid.n_cols
+              << (r.UniformStep() > 0 ? ", step " + std::to_string(r.UniformStep()) + " s" : std::string(", camera times")) << "\n";
+  }
+  return 0;
+}
+
+int Replay(const Args& a) {
+  if (a.help) {
+    std::cout << kReplayHelp;
+    return 0;
+  }
+  const fs::path config = OneConfig(a, "replay");
+  if (a.recording.empty()) throw InputError("clothmpc replay needs --recording DIR; see --help");
+  const recording::Recording rec = recording::Read(a.recording);
+  const double dt = rec.UniformStep();
+  if (dt <= 0) throw InputError(a.recording + ": samples are not uniform in time; import it with --ts S");
+  runner::ValidatedConfig cfg = runner::LoadAndValidate(config, a.sets, false);
+  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, a.model, dt);
+  const runner::ReplayResult r = runner::Replay(*model, rec);
+  const fs::path out = a.out.empty() ? fs::path("runs") / ("replay_" + fs::path(a.recording).filename().string()) : fs::path(a.out);
+  runner::WriteReplay(out, r, {{"config", config.string()}, {"model", model->name()}, {"recording", a.recording},
+                               {"ts_s", dt}, {"n_rows", r.grid.n_rows}, {"n_cols", r.grid.n_cols}});
+  std::printf("%s on %s (%dx%d, %d frames, Ts %.0f ms): reward %.4f cm^2, lower-corner RMSE %.2f cm\n",
+              model->name().c_str(), a.recording.c_str(), r.grid.n_rows, r.grid.n_cols,
+              static_cast<int>(r.t_s.size()), dt * 1e3, r.reward, r.lower_corner_rmse_m * 100);
+  std::printf("  wrote %s/{replay.json, replay.csv}\n", out.string().c_str());
+  return 0;
+}
+
 int Schema(const Args& a) {
   if (a.help) {
     std::cout << "usage: clothmpc schema\n\nPrints the config contract: every fixed path with "
@@ -263,7 +404,9 @@ int Main(int argc, char** argv) {
   if (command == "validate") return Validate(args);
   if (command == "plugins") return Plugins(args);
   if (command == "schema") return Schema(args);
-  throw InputError("unknown command \"" + command + "\"; commands: run, validate, plugins, schema");
+  if (command == "import") return Import(args);
+  if (command == "replay") return Replay(args);
+  throw InputError("unknown command \"" + command + "\"; commands: run, validate, plugins, import, replay, schema");
 }
 
 }  // namespace

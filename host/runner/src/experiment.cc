@@ -1,6 +1,7 @@
 #include "clothmpc/runner/experiment.h"
 
 #include <cmath>
+#include <functional>
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/common/paths.h"
@@ -30,7 +31,8 @@ mpc::Vec6 PerAxis(const json& v) {
 
 }  // namespace
 
-ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<std::string>& sets) {
+ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<std::string>& sets,
+                                bool require_closed_loop_keys) {
   ValidatedConfig out;
   out.doc = config::Load(config_path);
   for (const std::string& s : sets) config::ApplySet(out.doc, s);
@@ -56,9 +58,43 @@ ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<s
     }
     return &p->schema;
   });
-  const std::vector<config::Issue> issues = validator.Validate(out.doc, ExperimentSchema());
+  json schema = ExperimentSchema();
+  if (!require_closed_loop_keys) {
+    // A replay needs only the model entry: drop every "required" of the host's schema.
+    std::function<void(json&)> relax = [&](json& s) {
+      if (!s.is_object()) return;
+      s.erase("required");
+      if (s.contains("properties")) {
+        for (auto& [k, sub] : s["properties"].items()) relax(sub);
+      }
+    };
+    relax(schema);
+  }
+  const std::vector<config::Issue> issues = validator.Validate(out.doc, schema);
   if (!issues.empty()) throw InputError(JoinIssues(issues));
   return out;
+}
+
+std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
+                                                    const std::string& pointer, double ts_s) {
+  const config::Document& doc = cfg.doc;
+  const json::json_pointer ptr(pointer);
+  if (!doc.value.contains(ptr) || !doc.value[ptr].is_object() || !doc.value[ptr].contains("plugin")) {
+    throw InputError(config::FormatIssue(doc, pointer, "", "required: a model entry {\"plugin\": \"model/<name>\", ...}"));
+  }
+  const json& entry = doc.value[ptr];
+  const json context = {{"ts_s", ts_s},
+                        {"seed", doc.value.value("seed", 0)},
+                        {"data_dir", DataDir().string()},
+                        {"config_dir", doc.path.parent_path().string()},
+                        {"project_dir", ProjectDir().string()},
+                        {"cloth_width_m", 0.0},
+                        {"role", "replay"}};
+  try {
+    return loader::Create<loader::ModelComponent>(cfg.registry, CLOTHMPC_KIND_MODEL, entry, context);
+  } catch (const InputError& e) {
+    throw InputError(config::FormatIssue(doc, pointer + "/plugin", config::ValueText(entry["plugin"]), e.what()));
+  }
 }
 
 std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {

@@ -31,7 +31,13 @@ struct ValidatedConfig {
 /// config's plugin_path) and validates everything.
 /// @throws InputError with one line per problem (`FILE: /pointer = value; allowed`).
 ValidatedConfig LoadAndValidate(const std::filesystem::path& config_path,
-                                const std::vector<std::string>& sets);
+                                const std::vector<std::string>& sets,
+                                bool require_closed_loop_keys = true);
+
+/// Creates the model of the entry at `pointer` (e.g. "/som") with Ts = ts_s (for replays).
+/// @throws InputError naming the entry.
+std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
+                                                    const std::string& pointer, double ts_s);
 
 /// Everything a closed-loop run needs, created from a validated config.
 struct Experiment {
