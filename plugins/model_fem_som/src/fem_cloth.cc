@@ -1,0 +1,315 @@
+#include "fem_cloth.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+namespace clothmpc::fem_som {
+
+namespace {
+
+using Triplet = Eigen::Triplet<double>;
+using Sparse = Eigen::SparseMatrix<double>;
+
+// Bilinear quad, local node a at (ξ_a, η_a): N_a = ¼(1 + ξ_a ξ)(1 + η_a η).
+constexpr double kXi[4] = {-1, 1, 1, -1};
+constexpr double kEta[4] = {-1, -1, 1, 1};
+
+struct GaussData {
+  double N[4], dxi[4], deta[4];
+};
+
+std::array<GaussData, 4> MakeGauss() {
+  std::array<GaussData, 4> g{};
+  const double q = 1.0 / std::sqrt(3.0);
+  const double pts[4][2] = {{-q, -q}, {q, -q}, {q, q}, {-q, q}};
+  for (int p = 0; p < 4; ++p) {
+    for (int a = 0; a < 4; ++a) {
+      const double xi = pts[p][0], eta = pts[p][1];
+      g[p].N[a] = 0.25 * (1 + kXi[a] * xi) * (1 + kEta[a] * eta);
+      g[p].dxi[a] = 0.25 * kXi[a] * (1 + kEta[a] * eta);
+      g[p].deta[a] = 0.25 * kEta[a] * (1 + kXi[a] * xi);
+    }
+  }
+  return g;
+}
+
+Eigen::Vector3d Node(const Eigen::VectorXd& phi, int n, int k) {
+  return {phi[k], phi[n + k], phi[2 * n + k]};
+}
+
+}  // namespace
+
+FemCloth::FemCloth(int n_rows, int n_cols, const Eigen::VectorXd& reference,
+                   std::vector<int> fixed, const FemParameters& p)
+    : n_rows_(n_rows), n_cols_(n_cols), reference_(reference), fixed_(std::move(fixed)), p_(p) {
+  if (n_rows < 3 || n_cols < 3) throw std::invalid_argument("the FEM cloth needs at least 3x3 nodes");
+  if (reference.size() != 3 * num_nodes()) throw std::invalid_argument("reference of the wrong size");
+  is_fixed_.assign(num_nodes(), 0);
+  for (int k : fixed_) is_fixed_[k] = 1;
+  phi_ = reference_;
+  phi_dot_ = Eigen::VectorXd::Zero(3 * num_nodes());
+  BuildOperators();
+}
+
+void FemCloth::BuildOperators() {
+  const int n = num_nodes();
+  const std::array<GaussData, 4> gauss = MakeGauss();
+  mass_ = Eigen::VectorXd::Zero(n);
+  std::vector<Triplet> lap;
+  // Per-node accumulators of the quasi-isometry constraints: pair -> coefficient.
+  std::vector<std::map<std::pair<int, int>, double>> str_xi(n), str_eta(n), angle(n);
+  struct GpRecord {
+    int nodes[4];
+    double dS;
+    const GaussData* g;
+  };
+  std::vector<GpRecord> records;
+  for (int r = 0; r + 1 < n_rows_; ++r) {
+    for (int c = 0; c + 1 < n_cols_; ++c) {
+      const int nodes[4] = {r * n_cols_ + c, r * n_cols_ + c + 1, (r + 1) * n_cols_ + c + 1,
+                            (r + 1) * n_cols_ + c};
+      for (const GaussData& g : gauss) {
+        Eigen::Vector3d px = Eigen::Vector3d::Zero(), pe = Eigen::Vector3d::Zero();
+        for (int a = 0; a < 4; ++a) {
+          px += g.dxi[a] * Node(reference_, n, nodes[a]);
+          pe += g.deta[a] * Node(reference_, n, nodes[a]);
+        }
+        // Reference metric: E, F, G; dS = sqrt(EG - F²) (Gauss weights are 1).
+        const double E = px.dot(px), F = px.dot(pe), G = pe.dot(pe);
+        const double det = E * G - F * F;
+        if (!(det > 0)) throw std::invalid_argument("degenerate reference element (zero area)");
+        const double dS = std::sqrt(det);
+        for (int a = 0; a < 4; ++a) {
+          mass_[nodes[a]] += g.N[a] * dS;  // row sum of the consistent mass
+          for (int b = 0; b < 4; ++b) {
+            // Surface gradient through the metric inverse: [Nξ Nη] g⁻¹ [Nξ; Nη].
+            const double v = (G * g.dxi[a] * g.dxi[b] - F * (g.dxi[a] * g.deta[b] + g.deta[a] * g.dxi[b]) +
+                              E * g.deta[a] * g.deta[b]) / det;
+            lap.emplace_back(nodes[a], nodes[b], v * dS);
+          }
+        }
+        GpRecord rec;
+        std::copy(nodes, nodes + 4, rec.nodes);
+        rec.dS = dS;
+        rec.g = &g;
+        records.push_back(rec);
+      }
+    }
+  }
+  L_.resize(n, n);
+  L_.setFromTriplets(lap.begin(), lap.end());
+  const Eigen::VectorXd minv = mass_.cwiseInverse();
+  Kben_ = Sparse(L_.transpose() * minv.asDiagonal() * L_);
+
+  // Constraints (method-notes §3.1): stretch along ξ and η at interior nodes, angle at
+  // interior nodes and the four corners, the squared length of every boundary edge.
+  for (const GpRecord& rec : records) {
+    for (int l = 0; l < 4; ++l) {
+      const int node = rec.nodes[l];
+      const double w = rec.g->N[l] * rec.dS;
+      for (int a = 0; a < 4; ++a) {
+        for (int b = 0; b < 4; ++b) {
+          const std::pair<int, int> key{rec.nodes[a], rec.nodes[b]};
+          str_xi[node][key] += w * rec.g->dxi[a] * rec.g->dxi[b];
+          str_eta[node][key] += w * rec.g->deta[a] * rec.g->deta[b];
+          angle[node][key] += w * 0.5 * (rec.g->dxi[a] * rec.g->deta[b] + rec.g->deta[a] * rec.g->dxi[b]);
+        }
+      }
+    }
+  }
+  auto add = [&](const std::map<std::pair<int, int>, double>& terms, double weight) {
+    QuadraticConstraint c;
+    bool touches_free = false;
+    for (const auto& [pair, coef] : terms) {
+      c.pairs.push_back({pair.first, pair.second});
+      c.coef.push_back(coef * weight);
+      touches_free = touches_free || !is_fixed_[pair.first] || !is_fixed_[pair.second];
+    }
+    if (touches_free) constraints_.push_back(std::move(c));
+  };
+  auto interior = [&](int k) {
+    const int r = k / n_cols_, c = k % n_cols_;
+    return r > 0 && r + 1 < n_rows_ && c > 0 && c + 1 < n_cols_;
+  };
+  auto corner = [&](int k) {
+    return k == 0 || k == n_cols_ - 1 || k == n - n_cols_ || k == n - 1;
+  };
+  for (int k = 0; k < n; ++k) {
+    if (interior(k)) {
+      add(str_xi[k], 1.0 / mass_[k]);
+      add(str_eta[k], 1.0 / mass_[k]);
+    }
+    if (interior(k) || corner(k)) add(angle[k], 1.0 / mass_[k]);
+  }
+  auto edge = [&](int i, int j) {
+    add({{{i, i}, 1.0}, {{j, j}, 1.0}, {{i, j}, -1.0}, {{j, i}, -1.0}}, 1.0);
+  };
+  for (int c = 0; c + 1 < n_cols_; ++c) {
+    edge(c, c + 1);
+    edge((n_rows_ - 1) * n_cols_ + c, (n_rows_ - 1) * n_cols_ + c + 1);
+  }
+  for (int r = 0; r + 1 < n_rows_; ++r) {
+    edge(r * n_cols_, (r + 1) * n_cols_);
+    edge(r * n_cols_ + n_cols_ - 1, (r + 1) * n_cols_ + n_cols_ - 1);
+  }
+  // Targets and scales. A target that is zero (the angles of a rectangular mesh) is measured
+  // against the mean stretch target, not ignored as the authors' relative test does.
+  double typical = 0;
+  int count = 0;
+  for (QuadraticConstraint& c : constraints_) {
+    c.target = Evaluate(c, reference_);
+    if (std::abs(c.target) > 1e-12) {
+      typical += std::abs(c.target);
+      ++count;
+    }
+  }
+  typical = count > 0 ? typical / count : 1.0;
+  for (QuadraticConstraint& c : constraints_) c.scale = std::abs(c.target) > 1e-6 ? std::abs(c.target) : typical;
+  SetParameters(p_);
+}
+
+void FemCloth::SetParameters(const FemParameters& p) {
+  p_ = p;
+  const Sparse M = Sparse(mass_.asDiagonal());
+  D_ = p_.alpha_per_s * M + p_.beta_s * Kben_;
+  K_ = p_.bending * Kben_;
+  factorised_h_ = -1;
+}
+
+void FemCloth::SetState(const Eigen::VectorXd& positions, const Eigen::VectorXd& velocities) {
+  phi_ = positions;
+  phi_dot_ = velocities;
+}
+
+double FemCloth::Evaluate(const QuadraticConstraint& c, const Eigen::VectorXd& phi) const {
+  const int n = num_nodes();
+  double v = 0;
+  for (size_t i = 0; i < c.pairs.size(); ++i) {
+    v += c.coef[i] * Node(phi, n, c.pairs[i][0]).dot(Node(phi, n, c.pairs[i][1]));
+  }
+  return v;
+}
+
+double FemCloth::MaxConstraintErrorPercent() const {
+  double worst = 0;
+  for (const QuadraticConstraint& c : constraints_) {
+    worst = std::max(worst, 100.0 * std::abs(Evaluate(c, phi_) - c.target) / c.scale);
+  }
+  return worst;
+}
+
+double FemCloth::Energy() const {
+  const int n = num_nodes();
+  double e = 0;
+  for (int k = 0; k < n; ++k) {
+    e += 0.5 * p_.rho_kg_per_m2 * mass_[k] * Node(phi_dot_, n, k).squaredNorm();
+    e += p_.delta_kg_per_m2 * mass_[k] * p_.gravity_m_per_s2 * phi_[2 * n + k];
+  }
+  return e;
+}
+
+void FemCloth::Factorise(double h) {
+  const Sparse M = Sparse(mass_.asDiagonal());
+  const Sparse A = p_.rho_kg_per_m2 * M + h * D_ + h * h * K_;
+  implicit_.compute(A);  // factorised once per mesh and step size
+  if (implicit_.info() != Eigen::Success) throw std::runtime_error("FEM implicit matrix is not positive definite");
+  factorised_h_ = h;
+}
+
+void FemCloth::Step(const Eigen::VectorXd& targets, double dt, const Eigen::VectorXd& external_force) {
+  const int sub = std::max(1, p_.substeps);
+  const double h = dt / sub;
+  const int n = num_nodes();
+  Eigen::VectorXd start(3 * fixed_.size());
+  for (size_t i = 0; i < fixed_.size(); ++i) {
+    for (int a = 0; a < 3; ++a) start[3 * i + a] = phi_[a * n + fixed_[i]];
+  }
+  for (int s = 1; s <= sub; ++s) {
+    const Eigen::VectorXd t = start + (targets - start) * (static_cast<double>(s) / sub);
+    SubStep(t, h, external_force);
+  }
+}
+
+void FemCloth::SubStep(const Eigen::VectorXd& targets, double h, const Eigen::VectorXd& f_ext) {
+  if (std::abs(h - factorised_h_) > 1e-15) Factorise(h);
+  const int n = num_nodes();
+  const Eigen::VectorXd phi_prev = phi_;
+  const Sparse M = Sparse(mass_.asDiagonal());
+  const Sparse B = p_.rho_kg_per_m2 * M + h * D_;
+  // 1. Unconstrained implicit Euler per coordinate (method-notes §3.1 step 1):
+  //    (ρM + hD + h²K) φ* = h² F_g + h ρ M φ̇ + (ρM + hD) φ.
+  for (int a = 0; a < 3; ++a) {
+    Eigen::VectorXd rhs = B * phi_.segment(a * n, n) +
+                          h * p_.rho_kg_per_m2 * mass_.cwiseProduct(phi_dot_.segment(a * n, n));
+    if (a == 2) rhs -= h * h * p_.delta_kg_per_m2 * p_.gravity_m_per_s2 * mass_;
+    if (f_ext.size() == 3 * n) rhs += h * h * f_ext.segment(a * n, n);
+    phi_.segment(a * n, n) = implicit_.solve(rhs);
+  }
+  // 2. The grasp: the fixed nodes are where the robot holds them.
+  for (size_t i = 0; i < fixed_.size(); ++i) {
+    for (int a = 0; a < 3; ++a) phi_[a * n + fixed_[i]] = targets[3 * i + a];
+  }
+  // 3. Projection onto the constraints.
+  Project(h);
+  phi_dot_ = (phi_ - phi_prev) / h;
+}
+
+void FemCloth::Project(double /*h*/) {
+  const int n = num_nodes(), m = num_constraints();
+  Eigen::VectorXd minv(3 * n);
+  for (int a = 0; a < 3; ++a) {
+    for (int k = 0; k < n; ++k) minv[a * n + k] = is_fixed_[k] ? 0.0 : 1.0 / mass_[k];
+  }
+  last_iterations_ = 0;
+  std::vector<Triplet> jt;
+  for (int it = 0; it < p_.max_projection_iterations; ++it) {
+    Eigen::VectorXd r(m);
+    double worst = 0;
+    for (int i = 0; i < m; ++i) {
+      r[i] = Evaluate(constraints_[i], phi_) - constraints_[i].target;
+      worst = std::max(worst, 100.0 * std::abs(r[i]) / constraints_[i].scale);
+    }
+    // At least one iteration; then stop at the tolerance (method-notes §3.1 step 2).
+    if (it > 0 && worst <= p_.tolerance_percent) break;
+    jt.clear();
+    for (int i = 0; i < m; ++i) {
+      const QuadraticConstraint& c = constraints_[i];
+      for (size_t q = 0; q < c.pairs.size(); ++q) {
+        const int a = c.pairs[q][0], b = c.pairs[q][1];
+        for (int d = 0; d < 3; ++d) {
+          // ∂(coef φ_a·φ_b)/∂φ_a = coef φ_b, and /∂φ_b = coef φ_a.
+          jt.emplace_back(i, d * n + a, c.coef[q] * phi_[d * n + b]);
+          jt.emplace_back(i, d * n + b, c.coef[q] * phi_[d * n + a]);
+        }
+      }
+    }
+    Sparse J(m, 3 * n);
+    J.setFromTriplets(jt.begin(), jt.end());
+    const Sparse JW = J * minv.asDiagonal();
+    Sparse S = JW * J.transpose();
+    // The flat start makes S singular (out-of-plane motion has no first-order effect on the
+    // constraints; and some are redundant): a tiny Levenberg shift handles it, so no
+    // repeated first step from rest is needed.
+    double diag_mean = 0;
+    for (int i = 0; i < m; ++i) diag_mean += S.coeff(i, i);
+    diag_mean /= std::max(1, m);
+    for (int i = 0; i < m; ++i) S.coeffRef(i, i) += 1e-10 * diag_mean + 1e-300;
+    if (!schur_analysed_) {
+      schur_.analyzePattern(S);
+      schur_analysed_ = true;
+    }
+    schur_.factorize(S);
+    if (schur_.info() != Eigen::Success) {
+      schur_.analyzePattern(S);
+      schur_.factorize(S);
+      if (schur_.info() != Eigen::Success) throw std::runtime_error("FEM projection: factorisation failed");
+    }
+    const Eigen::VectorXd y = schur_.solve(r);
+    phi_ -= JW.transpose() * y;
+    ++last_iterations_;
+  }
+}
+
+}  // namespace clothmpc::fem_som

@@ -1,0 +1,93 @@
+// The inextensible FEM cloth the paper ran as its SOM (Coltraro et al.; method-notes §3.1):
+// bilinear quads on the n_r x n_c mesh, lumped mass, the surface Laplacian and the bending
+// operator K_ben = L' M^-1 L, Rayleigh damping D = α M + β K_ben, gravity scaled by the
+// "aerodynamic" virtual-mass density δ, and quasi-isometry constraints (stretch and angle per
+// node, boundary edge lengths, grasp) enforced by projection after an implicit Euler step.
+#ifndef CLOTHMPC_MODEL_FEM_SOM_FEM_CLOTH_H_
+#define CLOTHMPC_MODEL_FEM_SOM_FEM_CLOTH_H_
+
+#include <array>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+namespace clothmpc::fem_som {
+
+struct FemParameters {
+  double rho_kg_per_m2 = 0.2;    ///< ρ, surface density (inertia)
+  double delta_kg_per_m2 = 0.2;  ///< δ, gravitational mass density (δ < ρ: air slows the fall)
+  double bending = 0.0;          ///< θ, bending stiffness (K = θ K_ben)
+  double alpha_per_s = 1.5;      ///< α, mass-proportional damping
+  double beta_s = 0.0;           ///< β, bending-proportional damping
+  double gravity_m_per_s2 = 9.8;
+  double tolerance_percent = 0.1;  ///< projection stops at 100 max|err/ref| <= this
+  int max_projection_iterations = 50;
+  int substeps = 1;              ///< internal steps per control step (the paper: 1)
+};
+
+/// One quadratic constraint c(φ) = Σ coef φ_a·φ_b over node pairs (a, b).
+struct QuadraticConstraint {
+  std::vector<std::array<int, 2>> pairs;
+  std::vector<double> coef;
+  double target = 0;  ///< c(φ_0)
+  double scale = 1;   ///< reference for the relative stopping test
+};
+
+class FemCloth {
+ public:
+  /// `reference` (3N, blocks x, y, z) is the undeformed configuration: mass, Laplacian and the
+  /// constraint targets are computed on it. `fixed` are the grasped nodes.
+  FemCloth(int n_rows, int n_cols, const Eigen::VectorXd& reference, std::vector<int> fixed,
+           const FemParameters& p);
+
+  int num_nodes() const { return n_rows_ * n_cols_; }
+  int num_constraints() const { return static_cast<int>(constraints_.size()); }
+  const FemParameters& parameters() const { return p_; }
+  void SetParameters(const FemParameters& p);
+
+  /// Positions and velocities (3N each).
+  void SetState(const Eigen::VectorXd& positions, const Eigen::VectorXd& velocities);
+  const Eigen::VectorXd& positions() const { return phi_; }
+  const Eigen::VectorXd& velocities() const { return phi_dot_; }
+  const Eigen::VectorXd& lumped_mass() const { return mass_; }  ///< area per node [m²]
+
+  /// One control step of dt: `substeps` implicit steps, the grasped nodes moving linearly to
+  /// `fixed_targets` (3 per fixed node, in the order of `fixed`). `external_force` (3N) [N]
+  /// acts during the whole step (empty = none).
+  void Step(const Eigen::VectorXd& fixed_targets, double dt, const Eigen::VectorXd& external_force);
+
+  /// max over constraints of |c(φ) - c(φ_0)| / scale, in percent.
+  double MaxConstraintErrorPercent() const;
+  int last_projection_iterations() const { return last_iterations_; }
+  /// Kinetic + gravitational potential energy [J] (inertia ρ, gravity δ).
+  double Energy() const;
+
+ private:
+  void BuildOperators();
+  void Factorise(double h);
+  void SubStep(const Eigen::VectorXd& targets, double h, const Eigen::VectorXd& external_force);
+  void Project(double h);
+  double Evaluate(const QuadraticConstraint& c, const Eigen::VectorXd& phi) const;
+
+  int n_rows_, n_cols_;
+  Eigen::VectorXd reference_;
+  std::vector<int> fixed_;
+  std::vector<char> is_fixed_;
+  FemParameters p_;
+  Eigen::VectorXd mass_;  // lumped ∫ N_i dS
+  Eigen::SparseMatrix<double> L_, Kben_;
+  std::vector<QuadraticConstraint> constraints_;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> implicit_;  // ρM + h D + h² K
+  double factorised_h_ = -1;
+  Eigen::SparseMatrix<double> D_, K_;
+  Eigen::VectorXd phi_, phi_dot_;
+  int last_iterations_ = 0;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> schur_;
+  bool schur_analysed_ = false;
+};
+
+}  // namespace clothmpc::fem_som
+
+#endif  // CLOTHMPC_MODEL_FEM_SOM_FEM_CLOTH_H_

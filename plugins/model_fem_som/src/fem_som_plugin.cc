@@ -1,0 +1,127 @@
+// model/fem_som: the paper's simulation-oriented model, Coltraro's inextensible FEM cloth
+// (method-notes §3.1), as an SDK model plug-in. The grasped corners are fixed nodes moved by
+// the grasp; the reset state is the undeformed reference (mass, operators, constraint
+// targets are computed on it).
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "clothmpc/mesh/mesh.h"
+#include "clothmpc/sdk/plugin.h"
+#include "fem_cloth.h"
+
+namespace clothmpc::fem_som {
+namespace {
+
+constexpr const char* kSchema = R"json({
+  "type": "object",
+  "description": "Inextensible FEM cloth (Coltraro; the paper's SOM, method-notes §3.1)",
+  "properties": {
+    "n_rows": {"type": "integer", "minimum": 3, "maximum": 60, "default": 10, "description": "nodes per column"},
+    "n_cols": {"type": "integer", "minimum": 0, "maximum": 60, "default": 0, "description": "nodes per row; 0 = n_rows"},
+    "rho_kg_per_m2": {"type": "number", "exclusiveMinimum": 0, "default": 0.2, "unit": "kg/m^2", "description": "ρ, surface density (inertia)"},
+    "delta_kg_per_m2": {"type": "number", "minimum": 0, "default": 0.2, "unit": "kg/m^2", "description": "δ, gravitational mass density; δ < ρ models the air slowing the fall"},
+    "bending": {"type": "number", "minimum": 0, "default": 0.0, "description": "θ, bending stiffness (K = θ Lᵀ M⁻¹ L)"},
+    "alpha_per_s": {"type": "number", "minimum": 0, "default": 1.5, "unit": "1/s", "description": "α, mass-proportional Rayleigh damping"},
+    "beta_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s", "description": "β, bending-proportional Rayleigh damping"},
+    "gravity_m_per_s2": {"type": "number", "minimum": 0, "default": 9.8, "unit": "m/s^2"},
+    "tolerance_percent": {"type": "number", "exclusiveMinimum": 0, "default": 0.1, "unit": "%", "description": "projection stops when every constraint is within this of its reference value"},
+    "max_projection_iterations": {"type": "integer", "minimum": 1, "default": 50},
+    "substeps": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 1, "description": "internal implicit steps per control step (the paper: 1)"}
+  }
+})json";
+
+class FemSom final : public sdk::Model {
+ public:
+  FemSom(const nlohmann::json& c, const sdk::Context& context)
+      : n_rows_(c.value("n_rows", 10)), n_cols_(c.value("n_cols", 0)), ts_(context.ts_s) {
+    if (n_cols_ == 0) n_cols_ = n_rows_;
+    if (n_rows_ < 3 || n_cols_ < 3) {
+      throw sdk::Error("model/fem_som: /n_rows = " + std::to_string(n_rows_) + "; expected an integer >= 3");
+    }
+    p_.rho_kg_per_m2 = c.value("rho_kg_per_m2", 0.2);
+    p_.delta_kg_per_m2 = c.value("delta_kg_per_m2", 0.2);
+    p_.bending = c.value("bending", 0.0);
+    p_.alpha_per_s = c.value("alpha_per_s", 1.5);
+    p_.beta_s = c.value("beta_s", 0.0);
+    p_.gravity_m_per_s2 = c.value("gravity_m_per_s2", 9.8);
+    p_.tolerance_percent = c.value("tolerance_percent", 0.1);
+    p_.max_projection_iterations = c.value("max_projection_iterations", 50);
+    p_.substeps = c.value("substeps", 1);
+    if (!(p_.rho_kg_per_m2 > 0)) throw sdk::Error("model/fem_som: /rho_kg_per_m2 must be > 0");
+    force_ = Eigen::VectorXd::Zero(3 * num_nodes());
+    if (context.cloth_width_m > 0) {
+      const mesh::Grid g{n_rows_, n_cols_};
+      Reset(mesh::FlatMesh(g, context.cloth_width_m, context.cloth_width_m, Eigen::Vector3d::Zero(), 0.0).data());
+    }
+  }
+
+  int n_rows() const override { return n_rows_; }
+  int n_cols() const override { return n_cols_; }
+  double ts_s() const override { return ts_; }
+
+  void Reset(const double* state) override {
+    const int n = num_nodes();
+    const Eigen::Map<const Eigen::VectorXd> x(state, 6 * n);
+    cloth_ = std::make_unique<FemCloth>(n_rows_, n_cols_, x.head(3 * n),
+                                        std::vector<int>{n - n_cols_, n - 1}, p_);
+    cloth_->SetState(x.head(3 * n), x.tail(3 * n));
+  }
+
+  void GetState(double* state) const override {
+    Require();
+    const int n = num_nodes();
+    Eigen::Map<Eigen::VectorXd> x(state, 6 * n);
+    x.head(3 * n) = cloth_->positions();
+    x.tail(3 * n) = cloth_->velocities();
+  }
+
+  void Step(const clothmpc_grasp& g, double dt_s) override {
+    Require();
+    if (!(dt_s > 0)) throw sdk::Error("model/fem_som: step of " + std::to_string(dt_s) + " s; expected > 0");
+    Eigen::VectorXd targets(6);
+    targets << g.left_W[0], g.left_W[1], g.left_W[2], g.right_W[0], g.right_W[1], g.right_W[2];
+    cloth_->Step(targets, dt_s, force_);
+    force_.setZero();
+    if (!cloth_->positions().allFinite()) throw sdk::Error("model/fem_som: the simulation diverged (non-finite positions)");
+  }
+
+  void SetExternalForce(const double* f) override {
+    force_ = Eigen::Map<const Eigen::VectorXd>(f, 3 * num_nodes());
+  }
+
+  std::vector<std::string> ParamNames() const override {
+    return {"rho_kg_per_m2", "delta_kg_per_m2", "alpha_per_s", "beta_s", "bending"};
+  }
+  std::vector<double> GetParams() const override {
+    return {p_.rho_kg_per_m2, p_.delta_kg_per_m2, p_.alpha_per_s, p_.beta_s, p_.bending};
+  }
+  void SetParams(const std::vector<double>& v) override {
+    if (!(v[0] > 0) || v[1] < 0 || v[2] < 0 || v[3] < 0 || v[4] < 0) {
+      throw sdk::Error("model/fem_som: parameters must be rho > 0 and the others >= 0");
+    }
+    p_.rho_kg_per_m2 = v[0];
+    p_.delta_kg_per_m2 = v[1];
+    p_.alpha_per_s = v[2];
+    p_.beta_s = v[3];
+    p_.bending = v[4];
+    if (cloth_) cloth_->SetParameters(p_);
+  }
+
+ private:
+  void Require() const {
+    if (!cloth_) throw sdk::Error("model/fem_som: reset the model first (no cloth width in the context)");
+  }
+  int n_rows_, n_cols_;
+  double ts_;
+  FemParameters p_;
+  std::unique_ptr<FemCloth> cloth_;
+  Eigen::VectorXd force_;
+};
+
+}  // namespace
+}  // namespace clothmpc::fem_som
+
+CLOTHMPC_EXPORT_MODEL(clothmpc::fem_som::FemSom, "model/fem_som", "0.1.0",
+                      "inextensible FEM cloth (Coltraro), the paper's SOM", clothmpc::fem_som::kSchema)

@@ -1,0 +1,132 @@
+// Physics of the inextensible FEM cloth (method-notes §3.1), each with a stated tolerance.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "clothmpc/mesh/mesh.h"
+#include "fem_cloth.h"
+
+namespace clothmpc::fem_som {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Cloth {
+  mesh::Grid grid;
+  Eigen::VectorXd x0;
+  FemCloth fem;
+  explicit Cloth(int n, FemParameters p = {})
+      : grid{n, n},
+        x0(mesh::InitialStateFromLowerCorners(grid, {-0.15, -0.4, -0.05}, {0.15, -0.4, -0.05})),
+        fem(n, n, x0.head(3 * n * n), {n * n - n, n * n - 1}, p) {}
+  Eigen::VectorXd Grasp(double dy, double dz = 0) const {
+    const int N = grid.num_nodes();
+    Eigen::VectorXd t(6);
+    for (int i = 0; i < 2; ++i) {
+      const int k = i == 0 ? grid.upper_left() : grid.upper_right();
+      t.segment<3>(3 * i) << x0[k], x0[N + k] + dy, x0[2 * N + k] + dz;
+    }
+    return t;
+  }
+};
+
+TEST(FemSom, FlatStartNeedsNoRepeatedFirstStep) {
+  Cloth c(10);
+  c.fem.Step(c.Grasp(0), 0.02, {});
+  EXPECT_TRUE(c.fem.positions().allFinite());
+  EXPECT_LE(c.fem.MaxConstraintErrorPercent(), 0.1 + 1e-9);
+  // Held by its two upper corners only, the top edge starts to sag between them (the vertical
+  // sheet itself is already stretched out and cannot lengthen).
+  const int top_middle = 9 * 10 + 4;
+  EXPECT_LT(c.fem.positions()[200 + top_middle], c.x0[200 + top_middle] - 5e-5);
+}
+
+TEST(FemSom, ConstraintsHoldOverASwing) {
+  for (int n : {10, 13}) {
+    Cloth c(n);
+    double worst = 0;
+    // 10 s for n 10; 2 s for n 13 (the suite's time budget; the benchmark runs longer).
+    for (int k = 1; k <= (n == 10 ? 500 : 100); ++k) {
+      const double t = 0.02 * k;
+      c.fem.Step(c.Grasp(0.08 * std::sin(2 * kPi * 0.5 * t), 0.03 * std::sin(2 * kPi * 0.3 * t)), 0.02, {});
+      worst = std::max(worst, c.fem.MaxConstraintErrorPercent());
+    }
+    // The projection stops at 0.1 % (relative to each constraint's reference value).
+    EXPECT_LE(worst, 0.1 + 1e-6) << "n " << n;
+    // Boundary edges therefore keep their length to 0.05 % (the constraint is the square).
+    const int N = n * n;
+    for (int cidx = 0; cidx + 1 < n; ++cidx) {
+      const Eigen::Vector3d a(c.fem.positions()[cidx], c.fem.positions()[N + cidx], c.fem.positions()[2 * N + cidx]);
+      const Eigen::Vector3d b(c.fem.positions()[cidx + 1], c.fem.positions()[N + cidx + 1], c.fem.positions()[2 * N + cidx + 1]);
+      EXPECT_NEAR((a - b).norm(), 0.3 / (n - 1), 0.3 / (n - 1) * 6e-4) << "n " << n;
+    }
+  }
+}
+
+TEST(FemSom, EnergyDecaysWithDampingAndNoInput) {
+  Cloth c(10);
+  for (int k = 1; k <= 50; ++k) c.fem.Step(c.Grasp(0.1 * std::sin(kPi * k / 50.0)), 0.02, {});
+  const double e0 = c.fem.Energy();
+  auto kinetic = [&] {
+    const double v2 = c.fem.velocities().cwiseAbs2().reshaped(100, 3).rowwise().sum().dot(c.fem.lumped_mass());
+    return 0.5 * 0.2 * v2;
+  };
+  const double ke0 = kinetic();
+  double ke_late = 0;
+  for (int k = 1; k <= 250; ++k) {
+    c.fem.Step(c.Grasp(0), 0.02, {});
+    if (k > 150) ke_late = std::max(ke_late, kinetic());
+  }
+  // Held still, the damped cloth (α = 1.5 /s) loses its motion: 3 to 5 s after the swing the
+  // kinetic energy stays below 5 % of what it was when the grasp stopped, and the total
+  // energy ends below where the hold began. What remains is the jitter of the projection,
+  // which stops anywhere within its 0.1 % tolerance each step (~1e-6 J here).
+  EXPECT_LT(ke_late, 0.05 * ke0) << "kinetic energy at the stop: " << ke0;
+  EXPECT_LT(c.fem.Energy(), e0);
+}
+
+TEST(FemSom, HangingRestShapeIsSymmetric) {
+  Cloth c(10);
+  for (int k = 0; k < 250; ++k) c.fem.Step(c.Grasp(0), 0.02, {});
+  const int n = 10, N = 100;
+  const Eigen::VectorXd& p = c.fem.positions();
+  for (int r = 0; r < n; ++r) {
+    for (int col = 0; col < n; ++col) {
+      const int k = r * n + col, m = r * n + (n - 1 - col);
+      // Mirror about x = 0: x flips sign, z equal. The projection stops at 0.1 % of each
+      // constraint, which leaves up to ~0.1 % of the 0.3 m cloth (0.3 mm) of asymmetry;
+      // measured 0.2 mm.
+      EXPECT_NEAR(p[k], -p[m], 3e-4);
+      EXPECT_NEAR(p[2 * N + k], p[2 * N + m], 3e-4);
+    }
+  }
+}
+
+TEST(FemSom, StepConvergesWhenTheInternalStepHalves) {
+  auto run = [](int substeps) {
+    FemParameters p;
+    p.substeps = substeps;
+    p.tolerance_percent = 1e-4;  // so that the projection error does not mask the time error
+    Cloth c(7, p);
+    for (int k = 1; k <= 25; ++k) c.fem.Step(c.Grasp(0.05 * std::sin(kPi * k / 25.0)), 0.02, {});
+    return Eigen::VectorXd(c.fem.positions());
+  };
+  const Eigen::VectorXd x1 = run(1), x2 = run(2), x4 = run(4), x8 = run(8);
+  const double e1 = (x1 - x2).norm(), e2 = (x2 - x4).norm(), e3 = (x4 - x8).norm();
+  // Implicit Euler is first order: each halving roughly halves the change.
+  EXPECT_LT(e2, 0.75 * e1);
+  EXPECT_LT(e3, 0.75 * e2);
+}
+
+TEST(FemSom, SmallestMeshAndExternalForce) {
+  Cloth c(3);
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(27);
+  f.segment(9, 9).setConstant(0.05);  // +y on every node
+  c.fem.Step(c.Grasp(0), 0.02, f);
+  Cloth d(3);
+  d.fem.Step(d.Grasp(0), 0.02, {});
+  EXPECT_GT(c.fem.positions()[9 + 0], d.fem.positions()[9 + 0]);
+}
+
+}  // namespace
+}  // namespace clothmpc::fem_som
