@@ -1,0 +1,56 @@
+# model/bullet_som: a Bullet soft-body cloth as the simulation-oriented model (SOM, paper
+# Sec. IV-B). The Bullet code is a static PIC library that the plug-in, its tests and its
+# benchmark link.
+#
+# Bullet comes from Debian (libbullet-dev 3.24), which ships a single- and a double-precision
+# build side by side. The double one (BulletConfig-float64.cmake, libraries *-float64,
+# -DBT_USE_DOUBLE_PRECISION) is required: states and grasps must round-trip exactly.
+find_package(Bullet REQUIRED CONFIGS BulletConfig-float64.cmake)
+if(NOT BULLET_DEFINITIONS MATCHES "BT_USE_DOUBLE_PRECISION")
+  message(FATAL_ERROR "model/bullet_som needs the double-precision Bullet (BulletConfig-float64.cmake); found BULLET_DEFINITIONS = '${BULLET_DEFINITIONS}'")
+endif()
+# BulletConfig gives paths relative to BULLET_ROOT_DIR; resolve the four libraries the soft
+# body needs into one imported target.
+set(clothmpc_bullet_libs "")
+foreach(lib BulletSoftBody BulletDynamics BulletCollision LinearMath)
+  find_library(CLOTHMPC_BULLET_${lib}_LIBRARY NAMES ${lib}-float64
+    PATHS "${BULLET_ROOT_DIR}/${BULLET_LIBRARY_DIRS}" NO_DEFAULT_PATH REQUIRED)
+  list(APPEND clothmpc_bullet_libs "${CLOTHMPC_BULLET_${lib}_LIBRARY}")
+endforeach()
+if(NOT TARGET clothmpc_bullet_float64)
+  add_library(clothmpc_bullet_float64 INTERFACE IMPORTED)
+  target_include_directories(clothmpc_bullet_float64 SYSTEM INTERFACE
+    "${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIR}")
+  target_compile_definitions(clothmpc_bullet_float64 INTERFACE BT_USE_DOUBLE_PRECISION)
+  target_link_libraries(clothmpc_bullet_float64 INTERFACE ${clothmpc_bullet_libs})
+endif()
+
+add_library(clothmpc_bullet_som_core STATIC src/bullet_cloth.cc)
+target_include_directories(clothmpc_bullet_som_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# Bullet is PRIVATE: bullet_cloth.h hides it behind a pimpl.
+target_link_libraries(clothmpc_bullet_som_core PUBLIC clothmpc::sdk clothmpc::mesh Eigen3::Eigen
+  PRIVATE clothmpc_bullet_float64)
+set_target_properties(clothmpc_bullet_som_core PROPERTIES POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_compile_features(clothmpc_bullet_som_core PUBLIC cxx_std_17)
+clothmpc_set_warnings(clothmpc_bullet_som_core)
+
+clothmpc_add_plugin(model bullet_som SOURCES src/bullet_som_plugin.cc
+  LINK clothmpc_bullet_som_core)
+clothmpc_set_warnings(clothmpc_model_bullet_som)
+
+if(CLOTHMPC_BUILD_TESTS)
+  clothmpc_add_test(model_bullet_som_test SOURCES tests/bullet_som_test.cc
+    LINK clothmpc_bullet_som_core ${CMAKE_DL_LIBS})
+  # The C-vtable tests dlopen the built plug-in by its path.
+  target_compile_definitions(model_bullet_som_test PRIVATE
+    CLOTHMPC_BULLET_SOM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_model_bullet_som>")
+  add_dependencies(model_bullet_som_test clothmpc_model_bullet_som)
+endif()
+
+if(CLOTHMPC_BUILD_BENCHMARKS)
+  add_executable(model_bullet_som_benchmark benchmarks/bullet_som_benchmark.cc)
+  target_link_libraries(model_bullet_som_benchmark PRIVATE clothmpc_bullet_som_core
+    benchmark::benchmark)
+  clothmpc_set_warnings(model_bullet_som_benchmark)
+endif()

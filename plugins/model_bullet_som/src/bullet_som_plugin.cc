@@ -1,0 +1,306 @@
+// model/bullet_som: a Bullet soft-body cloth (btSoftBody in a btSoftRigidDynamicsWorld) that
+// plays the real cloth in simulation, the simulation-oriented model (SOM) of the paper,
+// Sec. IV-B. Parses and checks the component entry and adapts BulletCloth to the SDK.
+//
+// ## Which Bullet parameter is which physical property
+//
+// | config key / parameter | Bullet field | physical property | unit | range (default) |
+// |---|---|---|---|---|
+// | `mass_kg` (param) | `Node::m_im = N / mass_kg` on every free node | total mass of the cloth, M/N per node (corners included in N; their share is carried by the gripper) | kg | > 0 (0.018: 0.3 m x 0.3 m at 0.2 kg/m^2) |
+// | `gravity_m_per_s2` | `btSoftBodyWorldInfo::m_gravity = (0, 0, -g)` (and the world's) | gravity along world -z | m/s^2 | >= 0 (9.81) |
+// | `structural_stiffness` (param) | `Material::m_kLST` of the row and column links | stretch resistance: fraction of a link's length error removed per position iteration (position-based, not a spring constant) | 1 | (0, 1] (1) |
+// | `shear_stiffness` (param) | `m_kLST` of the two diagonals of every quad | in-plane shear resistance | 1 | (0, 1] (0.5) |
+// | `bending_stiffness` (param) | `m_kLST` of the links two nodes apart along rows and columns | bending (and compression) resistance | 1 | (0, 1] (0.05) |
+// | `shear_links`, `bending_links` | whether those links exist | | bool | (true, true) |
+// | `damping_per_s` (param) | `m_cfg.kDP = 1 - exp(-gamma h)` every internal step h | velocity damping rate gamma: without other forces \|v\| decays as exp(-gamma t), whatever T_s and `substeps` | 1/s | >= 0 (1.0) |
+// | `drag_coefficient` (param) | `m_cfg.kDG` | air drag coefficient C_d (dimensionless in the *LiftDrag models; in V_TwoSided, F_TwoSided the force grows with \|v\|^3 and kDG carries s/m) | 1 | >= 0 (1.2: flat plate broadside) |
+// | `lift_coefficient` (param) | `m_cfg.kLF` | air lift coefficient | 1 | >= 0 (0) |
+// | `aero_model` | `m_cfg.aeromodel` | which aerodynamic law (see below) | enum | V_Point ... F_OneSided (F_TwoSidedLiftDrag) |
+// | `air_density_kg_per_m3` | `btSoftBodyWorldInfo::air_density` | density of the air | kg/m^3 | >= 0 (1.2) |
+// | `substeps` | `stepSimulation(h, 1, h)` called `substeps` times per step, h = dt/substeps | internal time step | 1 | >= 1 (20) |
+// | `position_iterations` | `m_cfg.piterations` | link (position) solver sweeps per internal step: more = stiffer | 1 | >= 1 (4) |
+// | `velocity_iterations` | `m_cfg.viterations` | velocity solver sweeps per internal step | 1 | >= 0 (0) |
+// | `drift_iterations` | `m_cfg.diterations` | drift-correction sweeps per internal step | 1 | >= 0 (0) |
+// | (fixed) | `m_cfg.kMT = 0`, no `setPose` | no pose matching | | |
+// | (fixed) | `m_cfg.collisions = 0` | no contacts, no self-collision | | |
+// | (fixed) | `m_cfg.kPR = kVC = 0` | no pressure / volume (a cloth) | | |
+//
+// Aerodynamics (measured on Bullet 3.24, rho = air density, v = node or face velocity,
+// n = normal flipped to face v, A = area): V_TwoSided per node F = -1/2 rho kDG A_node
+// (v.n)|v|^2 v/|v| (A_node = mean over its triangles of twice their area); F_TwoSided per
+// triangle F = -rho kDG 2A (v.n)|v|^2 v/|v| shared by its nodes; F_TwoSidedLiftDrag per
+// triangle the textbook drag F = -1/2 rho kDG A |v|^2 cos(angle) v/|v| (plus a lift scaled by
+// kLF; not measured here, the default kLF is 0); V_TwoSidedLiftDrag the same per node with
+// A = A_node/2; V_Point, V_OneSided and F_OneSided act on one side of the cloth only. Areas are
+// those of the rest shape. The grasped corners feel no force.
+//
+// Defaults and why: a 0.3 m x 0.3 m cloth of 0.2 kg/m^2 (the paper's rho, method-notes §3.1)
+// weighs 0.018 kg. structural_stiffness 1 with 20 substeps x 4 position iterations keeps it
+// nearly inextensible like the paper's SOM (hanging: 0.2% stretch at n 10, 0.4% at n 13; in a
+// 0.5 m/s swing <= 1.9% up to Ts 25 ms) at >= 10x real time for n 10 and 13. The textbook
+// flat-plate drag (F_TwoSidedLiftDrag, C_d 1.2, air 1.2 kg/m^3) is a real effect for so light a
+// cloth (its broadside terminal speed is 1.7 m/s). damping_per_s 1.0 lets a swing die out in
+// a few periods; the paper's SOM damps far more (alpha/rho = 7.5 1/s, method-notes §3.1),
+// clothilde-sim 2 1/s (§3.3). Large n needs more position iterations: at n 25 the defaults
+// stretch 3% hanging (10 iterations: 1.2%).
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "bullet_cloth.h"
+#include "clothmpc/sdk/plugin.h"
+
+namespace clothmpc::bullet_som {
+namespace {
+
+constexpr const char* kName = "model/bullet_som";
+
+// The JSON schema of the component entry (the host strips "plugin" before validating it).
+// Its defaults equal Params{} and Options{} (pinned by a test).
+constexpr const char* kSchema = R"json({
+  "type": "object",
+  "description": "Bullet soft-body cloth (btSoftBody, position-based links) as the simulation-oriented model (paper Sec. IV-B). The grasped upper corners are kinematic and follow the grasp along a straight line in every step.",
+  "additionalProperties": false,
+  "properties": {
+    "n_rows": {"type": "integer", "minimum": 3, "maximum": 1000, "default": 10,
+               "description": "nodes per column of the mesh (n for a square mesh)"},
+    "n_cols": {"type": "integer", "minimum": 0, "maximum": 1000, "default": 0,
+               "description": "nodes per row; 0 = n_rows (square mesh); else >= 3"},
+    "mass_kg": {"type": "number", "exclusiveMinimum": 0, "default": 0.018, "unit": "kg",
+                "description": "total mass of the cloth, spread equally over all nodes (M/N each); default 0.3 m x 0.3 m at 0.2 kg/m^2. Learnable."},
+    "gravity_m_per_s2": {"type": "number", "minimum": 0, "default": 9.81, "unit": "m/s^2",
+                         "description": "gravity, along world -z"},
+    "substeps": {"type": "integer", "minimum": 1, "maximum": 100000, "default": 20,
+                 "description": "internal Bullet steps per model step, each of dt/substeps (exactly one btSoftRigidDynamicsWorld::stepSimulation(h, 1, h) each)"},
+    "shear_links": {"type": "boolean", "default": true,
+                    "description": "add both diagonals of every quad (shear links)"},
+    "bending_links": {"type": "boolean", "default": true,
+                      "description": "add links between nodes two apart along rows and columns (bending links)"},
+    "structural_stiffness": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 1.0,
+                             "description": "Bullet Material m_kLST of the row/column links: fraction of the length error removed per position iteration. Learnable."},
+    "shear_stiffness": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.5,
+                        "description": "m_kLST of the diagonal links. Learnable."},
+    "bending_stiffness": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.05,
+                          "description": "m_kLST of the distance-2 links. Learnable."},
+    "damping_per_s": {"type": "number", "minimum": 0, "default": 1.0, "unit": "1/s",
+                      "description": "velocity damping rate gamma; Bullet's kDP = 1 - exp(-gamma h) per internal step h, so it does not depend on Ts or substeps. Learnable."},
+    "drag_coefficient": {"type": "number", "minimum": 0, "default": 1.2,
+                         "description": "Bullet kDG: the drag coefficient C_d of the *LiftDrag aerodynamic models (1.2: a flat plate broadside to the flow); in V_TwoSided/F_TwoSided the force grows with |v|^3 and kDG carries s/m. Learnable."},
+    "lift_coefficient": {"type": "number", "minimum": 0, "default": 0.0,
+                         "description": "Bullet kLF: the lift coefficient. Learnable."},
+    "aero_model": {"type": "string", "default": "F_TwoSidedLiftDrag",
+                   "enum": ["V_Point", "V_TwoSided", "V_TwoSidedLiftDrag", "V_OneSided", "F_TwoSided", "F_TwoSidedLiftDrag", "F_OneSided"],
+                   "description": "Bullet aerodynamic model (m_cfg.aeromodel): V_* per node, F_* per triangle; *TwoSided act on both sides of the cloth; *LiftDrag use the textbook drag 1/2 rho C_d A |v|^2"},
+    "air_density_kg_per_m3": {"type": "number", "minimum": 0, "default": 1.2, "unit": "kg/m^3",
+                              "description": "density of the air (btSoftBodyWorldInfo::air_density); 0 = vacuum"},
+    "position_iterations": {"type": "integer", "minimum": 1, "maximum": 10000, "default": 4,
+                            "description": "Bullet m_cfg.piterations: link solver sweeps per internal step"},
+    "velocity_iterations": {"type": "integer", "minimum": 0, "maximum": 10000, "default": 0,
+                            "description": "Bullet m_cfg.viterations: velocity solver sweeps per internal step"},
+    "drift_iterations": {"type": "integer", "minimum": 0, "maximum": 10000, "default": 0,
+                         "description": "Bullet m_cfg.diterations: drift solver sweeps per internal step"}
+  }
+})json";
+
+constexpr const char* kSummary =
+    "Bullet soft-body cloth (btSoftBody) as the simulation-oriented model (Luque et al. "
+    "Sec. IV-B); kinematic grasped corners, Bullet damping and aerodynamics";
+
+std::string Num(double v) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.12g", v);
+  return buffer;
+}
+
+[[noreturn]] void ConfigFail(const std::string& key, const nlohmann::json& value,
+                             const std::string& allowed) {
+  throw sdk::Error(std::string(kName) + ": /" + key + " = " + value.dump() + "; expected " +
+                   allowed);
+}
+
+// Defensive checks of the entry: the host validates it against kSchema, but the plug-in must
+// not trust that (a test or another host may create it).
+struct EntryReader {
+  const nlohmann::json& entry;
+
+  const nlohmann::json* Find(const std::string& key) const {
+    const auto it = entry.find(key);
+    return it == entry.end() ? nullptr : &*it;
+  }
+
+  int Integer(const std::string& key, int fallback, int minimum, int maximum) const {
+    const nlohmann::json* v = Find(key);
+    if (v == nullptr) return fallback;
+    const std::string allowed =
+        "an integer in [" + std::to_string(minimum) + ", " + std::to_string(maximum) + "]";
+    if (!v->is_number_integer()) ConfigFail(key, *v, allowed);
+    const long long i = v->get<long long>();
+    if (i < minimum || i > maximum) ConfigFail(key, *v, allowed);
+    return static_cast<int>(i);
+  }
+
+  // A number in [minimum, maximum] (open at the minimum when `exclusive`); maximum may be inf.
+  double Number(const std::string& key, double fallback, double minimum, bool exclusive,
+                double maximum = HUGE_VAL) const {
+    const nlohmann::json* v = Find(key);
+    if (v == nullptr) return fallback;
+    std::string allowed;
+    if (std::isfinite(maximum)) {
+      allowed = std::string("a number in ") + (exclusive ? "(" : "[") + Num(minimum) + ", " +
+                Num(maximum) + "]";
+    } else {
+      allowed = std::string("a number ") + (exclusive ? "> " : ">= ") + Num(minimum);
+    }
+    if (!v->is_number()) ConfigFail(key, *v, allowed);
+    const double x = v->get<double>();
+    if (!std::isfinite(x) || (exclusive ? !(x > minimum) : !(x >= minimum)) || x > maximum) {
+      ConfigFail(key, *v, allowed);
+    }
+    return x;
+  }
+
+  bool Boolean(const std::string& key, bool fallback) const {
+    const nlohmann::json* v = Find(key);
+    if (v == nullptr) return fallback;
+    if (!v->is_boolean()) ConfigFail(key, *v, "true or false");
+    return v->get<bool>();
+  }
+
+  AeroModel Aero(const std::string& key, AeroModel fallback) const {
+    const nlohmann::json* v = Find(key);
+    if (v == nullptr) return fallback;
+    const std::vector<std::string>& names = AeroModelNames();
+    std::string allowed = "one of";
+    for (size_t i = 0; i < names.size(); ++i) allowed += (i ? ", \"" : " \"") + names[i] + "\"";
+    if (!v->is_string()) ConfigFail(key, *v, allowed);
+    for (size_t i = 0; i < names.size(); ++i) {
+      if (v->get<std::string>() == names[i]) return static_cast<AeroModel>(i);
+    }
+    ConfigFail(key, *v, allowed);
+  }
+};
+
+struct Built {
+  Options options;
+  Params params;
+};
+
+Built ReadEntry(const nlohmann::json& entry) {
+  if (!entry.is_object()) {
+    throw sdk::Error(std::string(kName) + ": the component entry is " + entry.dump() +
+                     "; expected a JSON object");
+  }
+  static const std::set<std::string> kKnown = {
+      "plugin",          "n_rows",           "n_cols",           "mass_kg",
+      "gravity_m_per_s2", "substeps",        "shear_links",      "bending_links",
+      "structural_stiffness", "shear_stiffness", "bending_stiffness", "damping_per_s",
+      "drag_coefficient", "lift_coefficient", "aero_model",      "air_density_kg_per_m3",
+      "position_iterations", "velocity_iterations", "drift_iterations"};
+  for (auto it = entry.begin(); it != entry.end(); ++it) {
+    if (kKnown.count(it.key()) == 0) {
+      std::string known;
+      for (const std::string& k : kKnown) {
+        if (k == "plugin") continue;
+        known += (known.empty() ? "" : ", ") + k;
+      }
+      throw sdk::Error(std::string(kName) + ": /" + it.key() + " is not a known key; known: " +
+                       known);
+    }
+  }
+  const EntryReader read{entry};
+  const Options d;
+  const Params dp;
+  Built b;
+  b.options.grid.n_rows = read.Integer("n_rows", d.grid.n_rows, 3, 1000);
+  const int n_cols = read.Integer("n_cols", 0, 0, 1000);
+  if (n_cols != 0 && n_cols < 3) {
+    ConfigFail("n_cols", entry.at("n_cols"), "0 (= n_rows) or an integer in [3, 1000]");
+  }
+  b.options.grid.n_cols = n_cols == 0 ? b.options.grid.n_rows : n_cols;
+  b.options.substeps = read.Integer("substeps", d.substeps, 1, 100000);
+  b.options.shear_links = read.Boolean("shear_links", d.shear_links);
+  b.options.bending_links = read.Boolean("bending_links", d.bending_links);
+  b.options.aero_model = read.Aero("aero_model", d.aero_model);
+  b.options.air_density_kg_per_m3 =
+      read.Number("air_density_kg_per_m3", d.air_density_kg_per_m3, 0.0, false);
+  b.options.gravity_m_per_s2 = read.Number("gravity_m_per_s2", d.gravity_m_per_s2, 0.0, false);
+  b.options.position_iterations =
+      read.Integer("position_iterations", d.position_iterations, 1, 10000);
+  b.options.velocity_iterations =
+      read.Integer("velocity_iterations", d.velocity_iterations, 0, 10000);
+  b.options.drift_iterations = read.Integer("drift_iterations", d.drift_iterations, 0, 10000);
+
+  b.params.mass_kg = read.Number("mass_kg", dp.mass_kg, 0.0, true);
+  b.params.structural_stiffness =
+      read.Number("structural_stiffness", dp.structural_stiffness, 0.0, true, 1.0);
+  b.params.shear_stiffness = read.Number("shear_stiffness", dp.shear_stiffness, 0.0, true, 1.0);
+  b.params.bending_stiffness =
+      read.Number("bending_stiffness", dp.bending_stiffness, 0.0, true, 1.0);
+  b.params.damping_per_s = read.Number("damping_per_s", dp.damping_per_s, 0.0, false);
+  b.params.drag_coefficient = read.Number("drag_coefficient", dp.drag_coefficient, 0.0, false);
+  b.params.lift_coefficient = read.Number("lift_coefficient", dp.lift_coefficient, 0.0, false);
+  return b;
+}
+
+/// The Bullet cloth behind the SDK model interface. World-frame state in and out.
+class BulletSomModel final : public sdk::Model {
+ public:
+  /// Reads the component entry (see kSchema) and the context (ts_s, cloth_width_m).
+  /// @throws sdk::Error naming the key and the value.
+  BulletSomModel(const nlohmann::json& config, const sdk::Context& context)
+      : BulletSomModel(ReadEntry(config), context) {}
+
+  int n_rows() const override { return cloth_.grid().n_rows; }
+  int n_cols() const override { return cloth_.grid().n_cols; }
+  double ts_s() const override { return ts_s_; }
+
+  void Reset(const double* state) override {
+    cloth_.Reset(Eigen::Map<const Eigen::VectorXd>(state, 6 * cloth_.num_nodes()));
+  }
+
+  void GetState(double* state) const override { cloth_.GetState(state); }
+
+  void Step(const clothmpc_grasp& grasp, double dt_s) override {
+    if (grasp.struct_size < sizeof(clothmpc_grasp)) {
+      throw sdk::Error(std::string(kName) + ": step: grasp struct_size = " +
+                       std::to_string(grasp.struct_size) + ", expected >= " +
+                       std::to_string(sizeof(clothmpc_grasp)));
+    }
+    mesh::CornerPair corners;
+    corners.left_W = Eigen::Map<const Eigen::Vector3d>(grasp.left_W);
+    corners.right_W = Eigen::Map<const Eigen::Vector3d>(grasp.right_W);
+    cloth_.Step(corners, dt_s);
+  }
+
+  void SetExternalForce(const double* force_N) override {
+    cloth_.SetExternalForce(Eigen::Map<const Eigen::VectorXd>(force_N, 3 * cloth_.num_nodes()));
+  }
+
+  std::vector<std::string> ParamNames() const override { return bullet_som::ParamNames(); }
+  std::vector<double> GetParams() const override { return ToVector(cloth_.params()); }
+  void SetParams(const std::vector<double>& values) override {
+    cloth_.SetParams(FromVector(values));
+  }
+
+ private:
+  BulletSomModel(const Built& built, const sdk::Context& context)
+      : cloth_(built.options, built.params), ts_s_(context.ts_s) {
+    // Before any reset: the flat vertical square of the reference width, yaw 0, centred at
+    // the origin (as model/linear_com).
+    if (context.cloth_width_m > 0.0) cloth_.ResetFlat(context.cloth_width_m);
+  }
+
+  BulletCloth cloth_;
+  double ts_s_ = 0.0;  // only reported: any dt > 0 may be stepped
+};
+
+}  // namespace
+}  // namespace clothmpc::bullet_som
+
+CLOTHMPC_EXPORT_MODEL(clothmpc::bullet_som::BulletSomModel, "model/bullet_som", "0.1.0",
+                      clothmpc::bullet_som::kSummary, clothmpc::bullet_som::kSchema)
