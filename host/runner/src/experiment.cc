@@ -1,6 +1,7 @@
 #include "clothmpc/runner/experiment.h"
 
 #include <cmath>
+#include <cstring>
 #include <functional>
 
 #include "clothmpc/common/error.h"
@@ -49,6 +50,17 @@ ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<s
     }
   }
   out.registry.Scan(loader::SearchPath(extra));
+  // /bsom is the observer's backup model: an observer whose schema takes a "model" entry gets
+  // /bsom there unless it names its own.
+  json& v = out.doc.value;
+  if (v.contains("bsom") && v.contains("observer") && v["observer"].is_object() &&
+      !v["observer"].contains("model") && v["observer"].value("plugin", json()).is_string()) {
+    const loader::Plugin* obs = out.registry.Find(CLOTHMPC_KIND_OBSERVER, v["observer"]["plugin"].get<std::string>());
+    if (obs != nullptr && obs->schema.contains("properties") && obs->schema["properties"].contains("model")) {
+      v["observer"]["model"] = v["bsom"];
+      out.doc.origin["/observer/model"] = out.doc.OriginOf("/bsom");
+    }
+  }
   config::Validator validator([&](const std::string& kind, const std::string& name,
                                   std::string* allowed) -> const json* {
     const loader::Plugin* p = out.registry.Find(loader::KindFromName(kind), name);
@@ -73,6 +85,49 @@ ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<s
   const std::vector<config::Issue> issues = validator.Validate(out.doc, schema);
   if (!issues.empty()) throw InputError(JoinIssues(issues));
   return out;
+}
+
+HostServices::HostServices(const loader::Registry* registry, json context)
+    : registry_(registry), context_(std::move(context)) {
+  api_.struct_size = sizeof(api_);
+  api_.host = this;
+  api_.create_component = &CreateComponent;
+  api_.destroy_component = &DestroyComponent;
+}
+
+clothmpc_status HostServices::CreateComponent(void* host, int32_t kind, const char* entry_json,
+                                              const void** vtable, clothmpc_instance** instance,
+                                              clothmpc_error* error) {
+  auto* self = static_cast<HostServices*>(host);
+  auto fail = [&](const std::string& why) {
+    if (error != nullptr && error->message != nullptr && error->capacity > 0) {
+      const size_t n = std::min<size_t>(why.size(), error->capacity - 1);
+      std::memcpy(error->message, why.data(), n);
+      error->message[n] = '\0';
+    }
+    return CLOTHMPC_ERROR;
+  };
+  try {
+    const json entry = json::parse(entry_json ? entry_json : "{}");
+    const loader::Plugin& p = self->registry_->Get(kind, entry.at("plugin").get<std::string>());
+    json context = self->context_;
+    context["role"] = "nested";
+    const std::string context_text = context.dump();
+    const auto* header = static_cast<const clothmpc_vtable_header*>(p.vtable);
+    clothmpc_instance* made = header->create(entry_json, context_text.c_str(), self->api(), error);
+    if (made == nullptr) return CLOTHMPC_ERROR;  // the plug-in wrote its message
+    *instance = made;
+    *vtable = p.vtable;
+    return CLOTHMPC_OK;
+  } catch (const std::exception& e) {
+    return fail(e.what());
+  }
+}
+
+void HostServices::DestroyComponent(void*, const void* vtable, clothmpc_instance* instance) {
+  if (vtable != nullptr && instance != nullptr) {
+    static_cast<const clothmpc_vtable_header*>(vtable)->destroy(instance);
+  }
 }
 
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
@@ -180,6 +235,7 @@ std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {
                  {"project_dir", ProjectDir().string()},
                  {"cloth_width_m", ex->cloth_width_m}};
 
+  ex->host = std::make_unique<HostServices>(&ex->cfg.registry, ex->context);
   auto context_for = [&](const std::string& role, int salt) {
     json c = ex->context;
     c["role"] = role;
@@ -191,7 +247,7 @@ std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {
     using T = typename decltype(tag)::type;
     const json& entry = v[json::json_pointer(pointer)];
     try {
-      slot = loader::Create<T>(ex->cfg.registry, kind, entry, context_for(role, salt));
+      slot = loader::Create<T>(ex->cfg.registry, kind, entry, context_for(role, salt), ex->host->api());
     } catch (const InputError& e) {
       throw InputError(config::FormatIssue(doc, pointer + "/plugin",
                                            config::ValueText(entry["plugin"]), e.what()));

@@ -180,6 +180,54 @@ class Effect {
   std::vector<std::string> param_name_cache_;
 };
 
+/// A model created through the host from a component entry (e.g. the backup model of a B-SOM
+/// observer), owned by the plug-in that asked for it. Calls throw Error with the model's
+/// message.
+class HostModel {
+ public:
+  HostModel(const clothmpc_host_api* host, const nlohmann::json& entry) : host_(host) {
+    if (host_ == nullptr || host_->create_component == nullptr) {
+      throw Error("this host cannot create nested components");
+    }
+    const std::string text = entry.dump();
+    const void* vt = nullptr;
+    if (host_->create_component(host_->host, CLOTHMPC_KIND_MODEL, text.c_str(), &vt, &self_,
+                                Err()) != CLOTHMPC_OK) {
+      throw Error(message_);
+    }
+    vt_ = static_cast<const clothmpc_model_vtable*>(vt);
+    info_.struct_size = sizeof(info_);
+    Check(vt_->get_info(self_, &info_, Err()));
+  }
+  HostModel(const HostModel&) = delete;
+  HostModel& operator=(const HostModel&) = delete;
+  ~HostModel() {
+    if (self_ != nullptr) host_->destroy_component(host_->host, vt_, self_);
+  }
+  const clothmpc_model_info& info() const { return info_; }
+  int num_nodes() const { return info_.n_rows * info_.n_cols; }
+  void Reset(const double* state) { Check(vt_->reset(self_, state, 6 * num_nodes(), Err())); }
+  void GetState(double* state) const { Check(vt_->get_state(self_, state, 6 * num_nodes(), Err())); }
+  void Step(const clothmpc_grasp& grasp, double dt_s) { Check(vt_->step(self_, &grasp, dt_s, Err())); }
+
+ private:
+  clothmpc_error* Err() const {
+    error_.message = message_;
+    error_.capacity = sizeof(message_);
+    message_[0] = '\0';
+    return &error_;
+  }
+  void Check(clothmpc_status s) const {
+    if (s != CLOTHMPC_OK) throw Error(message_);
+  }
+  const clothmpc_host_api* host_;
+  const clothmpc_model_vtable* vt_ = nullptr;
+  clothmpc_instance* self_ = nullptr;
+  clothmpc_model_info info_{};
+  mutable char message_[1024] = {0};
+  mutable clothmpc_error error_{};
+};
+
 namespace detail {
 
 template <class Base, class T>

@@ -39,9 +39,27 @@ ValidatedConfig LoadAndValidate(const std::filesystem::path& config_path,
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s);
 
+/// What the host offers plug-ins during create (clothmpc_host_api): nested components, e.g.
+/// the backup model of a B-SOM observer, created from the same registry and context.
+class HostServices {
+ public:
+  HostServices(const loader::Registry* registry, nlohmann::json context);
+  const clothmpc_host_api* api() const { return &api_; }
+
+ private:
+  static clothmpc_status CreateComponent(void* host, int32_t kind, const char* entry_json,
+                                         const void** vtable, clothmpc_instance** instance,
+                                         clothmpc_error* error);
+  static void DestroyComponent(void* host, const void* vtable, clothmpc_instance* instance);
+  const loader::Registry* registry_;
+  nlohmann::json context_;
+  clothmpc_host_api api_{};
+};
+
 /// Everything a closed-loop run needs, created from a validated config.
 struct Experiment {
   ValidatedConfig cfg;
+  std::unique_ptr<HostServices> host;  ///< outlives every component
   reference::Trajectory trajectory;
   double ts_s = 0;
   double cloth_width_m = 0;
