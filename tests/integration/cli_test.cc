@@ -242,5 +242,31 @@ TEST(Cli, SolvesPastTheHardLimitAreDroppedAndTheRobotHolds) {
   EXPECT_EQ(k["max_step_m"], 0.0);             // so the corners held still
 }
 
+TEST(Cli, ImportAndReplayARealRecording) {
+  const fs::path mesh = DataPack() / "cloth_id" / "train_2021_06_23" / "n4_traj8_1_mesh.csv";
+  ASSERT_TRUE(fs::exists(mesh)) << "the authors' data pack is missing (looked at " << DataPack() << ")";
+  const fs::path d = FreshDir("import");
+  CliResult r = RunCli("import " + mesh.string() + " --out " + (d / "rec").string() + " --ts 0.01");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(d / "rec" / "meta.json"));
+  WriteFile(d / "m.json", R"({"som": {"plugin": "model/linear_com", "n_rows": 4, "local_frame": false,
+    "stiffness_n_per_m": [-274.747294335556, -166.119775584399, -449.759628676822],
+    "damping_n_s_per_m": [-4.31674533450308, -3.75355665824581, -5.17736138187628],
+    "delta_l0z_m": 0.0127994627533413}})");
+  r = RunCli("replay " + (d / "m.json").string() + " --recording " + (d / "rec").string() + " --out " + (d / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = ReadJson(d / "out" / "replay.json");
+  // LearntMdl_Data.csv, set 10, traj 8 trial 1, 10 ms: the authors' reward -21.6083 cm².
+  EXPECT_NEAR(j["reward_cm2"].get<double>(), -21.6083, 0.05 * 21.6083);
+  EXPECT_TRUE(fs::exists(d / "out" / "node_error.csv"));
+  // Bad input: exit 2 and nothing written.
+  r = RunCli("import " + (d / "nope.csv").string() + " --out " + (d / "bad").string() + " --ts 0.01");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(fs::exists(d / "bad"));
+  r = RunCli("import " + mesh.string() + " --out " + (d / "bad").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "trimming needs a uniform step: give --ts S, or --no-trim\n");
+}
+
 }  // namespace
 }  // namespace clothmpc::testing

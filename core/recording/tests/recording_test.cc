@@ -111,6 +111,33 @@ TEST(Recording, BadFilesGiveFileLineErrors) {
   EXPECT_THROW(Read(Temp("nothing")), InputError);
 }
 
+TEST(PackImport, BadPackFilesGiveFileLineErrors) {
+  const fs::path d = Temp("packbad");
+  fs::create_directories(d);
+  std::string header = "rec_ns,stamp_ns,seq,n";
+  for (const char* a : {"x", "y", "z"})
+    for (int k = 0; k < 16; ++k) header += std::string(",") + a + std::to_string(k);
+  auto row = [](long long stamp, int n, int values) {
+    std::string s = "1," + std::to_string(stamp) + ",1," + std::to_string(n);
+    for (int c = 0; c < values; ++c) s += ",0.1";
+    return s + "\n";
+  };
+  auto expect = [&](const std::string& body, const std::string& message) {
+    std::ofstream(d / "m.csv") << header << "\n" << body;
+    try {
+      ReadPackMesh(d / "m.csv");
+      FAIL() << message;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), (d / "m.csv").string() + message);
+    }
+  };
+  expect(row(10, 4, 48) + row(5, 4, 48), ":3: stamp_ns = 5 is not after the previous sample; time must increase strictly");
+  expect(row(10, 4, 48) + row(20, 4, 40), ":3: 44 columns, expected 52 (4 + 16 nodes x 3)");
+  expect(row(10, 5, 48), ":2: n = 5, but the header has 16 nodes (n = 4)");
+  std::ofstream(d / "h.csv") << "rec_ns,stamp_ns,x0\n";
+  EXPECT_THROW(ReadPackMesh(d / "h.csv"), InputError);
+}
+
 TEST(PackImport, ReorderRuleOnTheUsualEmissionOrder) {
   // The vision node emits column by column from the top-left of the image: raw index
   // c*n + (row from top). Camera x grows to the right, camera y grows downwards.

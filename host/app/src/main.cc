@@ -92,7 +92,8 @@ const char* kReplayHelp =
     "Drives the model of the config entry --model (default /som) open loop with the recorded\n"
     "upper corners, from frame 0 at rest (the authors' sim_ol_theta_realcloth), at the\n"
     "recording's step, and writes replay.json (the authors' row-weighted reward, lower-corner\n"
-    "and whole-mesh RMSE, per-node RMSE) and replay.csv (per frame) into DIR (default\n"
+    "and whole-mesh RMSE, per-node RMSE), replay.csv (lower corners per frame) and\n"
+    "node_error.csv (every node's error per frame) into DIR (default\n"
     "runs/replay_<recording name>).\n";
 
 struct Args {
@@ -370,7 +371,7 @@ int Replay(const Args& a) {
   std::printf("%s on %s (%dx%d, %d frames, Ts %.0f ms): reward %.4f cm^2, lower-corner RMSE %.2f cm\n",
               model->name().c_str(), a.recording.c_str(), r.grid.n_rows, r.grid.n_cols,
               static_cast<int>(r.t_s.size()), dt * 1e3, r.reward, r.lower_corner_rmse_m * 100);
-  std::printf("  wrote %s/{replay.json, replay.csv}\n", out.string().c_str());
+  std::printf("  wrote %s/{replay.json, replay.csv, node_error.csv}\n", out.string().c_str());
   return 0;
 }
 

@@ -75,6 +75,24 @@ void WriteReplay(const std::filesystem::path& dir, const ReplayResult& r, const 
     csv << buf;
   }
   WriteFileAtomically(dir / "replay.csv", csv.str());
+  // Per node over time: the 3D error of every node at every frame (node_error.csv).
+  std::ostringstream nodes;
+  nodes << "t_s";
+  for (int k = 0; k < n; ++k) nodes << ",node" << k << "_m";
+  nodes << "\n";
+  for (size_t t = 0; t < r.t_s.size(); ++t) {
+    std::snprintf(buf, sizeof(buf), "%.6f", r.t_s[t]);
+    nodes << buf;
+    const Eigen::Index c = static_cast<Eigen::Index>(t);
+    for (int k = 0; k < n; ++k) {
+      const double e = Eigen::Vector3d(r.real(k, c) - r.model(k, c), r.real(n + k, c) - r.model(n + k, c),
+                                       r.real(2 * n + k, c) - r.model(2 * n + k, c)).norm();
+      std::snprintf(buf, sizeof(buf), ",%.6g", e);
+      nodes << buf;
+    }
+    nodes << "\n";
+  }
+  WriteFileAtomically(dir / "node_error.csv", nodes.str());
   nlohmann::json j = about;
   j["reward_cm2"] = r.reward;
   j["lower_corner_rmse_m"] = r.lower_corner_rmse_m;

@@ -29,8 +29,9 @@ struct ReplayResult {
 /// Replays `model` (already created with the recording's step as its Ts) on `rec`.
 ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& rec);
 
-/// Writes replay.json (the totals) and replay.csv (per frame: t, real and model lower
-/// corners, their error) atomically into `dir`.
+/// Writes replay.json (the totals: reward, lower-corner and mesh RMSE, per-node RMSE),
+/// replay.csv (per frame: t, real and model lower corners, their error) and node_error.csv
+/// (per frame, the 3D error of every node) atomically into `dir`.
 void WriteReplay(const std::filesystem::path& dir, const ReplayResult& r, const nlohmann::json& about);
 
 }  // namespace clothmpc::runner
