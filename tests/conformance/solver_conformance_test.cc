@@ -385,6 +385,8 @@ std::vector<SolverCase> SolverCases() {
       {"ipopt_scaled", CLOTHMPC_SOLVER_IPOPT_PATH,
        R"({"plugin": "solver/ipopt", "options": {"obj_scaling_factor": 1e6}})"},
       {"nlopt_slsqp", CLOTHMPC_SOLVER_NLOPT_PATH, R"({"plugin": "solver/nlopt"})"},
+      // clothmpc's own structure-exploiting SQP (plugins/solver_sqp).
+      {"sqp", CLOTHMPC_SOLVER_SQP_PATH, R"({"plugin": "solver/sqp"})"},
   };
 }
 

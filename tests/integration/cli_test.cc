@@ -43,8 +43,9 @@ TEST(Cli, PluginsListsEveryBuiltPluginWithItsKind) {
     EXPECT_EQ(p["name"].get<std::string>().rfind(p["kind"].get<std::string>() + "/", 0), 0u);
     EXPECT_EQ(p["abi"], "1.0");
   }
-  for (const char* expected : {"model/linear_com", "solver/ipopt", "solver/nlopt", "observer/none",
-                               "robot/ideal", "sensor/ideal"}) {
+  for (const char* expected : {"model/linear_com", "model/fem_som", "model/bullet_som", "solver/ipopt",
+                               "solver/nlopt", "solver/sqp", "observer/none", "robot/ideal",
+                               "sensor/ideal"}) {
     EXPECT_TRUE(names.count(expected)) << expected << " missing from `clothmpc plugins`";
   }
   const CliResult table = RunCli("plugins");
@@ -131,7 +132,7 @@ INSTANTIATE_TEST_SUITE_P(
                   "/clock = \"fast\"; expected one of \"deterministic\", \"wall\""},
         BadConfig{"unknown_plugin", R"("solver": {"plugin": "solver/ipopot"})",
                   "/solver/plugin = \"solver/ipopot\" is not a known plug-in; known solvers: "
-                  "solver/ipopt, solver/nlopt."},
+                  "solver/ipopt, solver/nlopt, solver/sqp."},
         BadConfig{"plugin_key", R"("solver": {"plugin": "solver/ipopt", "tolerance": 1})",
                   "/solver/tolerance = 1; unknown key (did you mean \"tol\"?); allowed keys: "
                   "hessian_approximation, max_iter, options, print_level, tol, warm_start"},

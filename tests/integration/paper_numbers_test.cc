@@ -32,7 +32,7 @@ TEST_P(SimLinTraj6, ReproducesTheAuthorsKpi1) {
 }
 
 INSTANTIATE_TEST_SUITE_P(EverySolver, SimLinTraj6,
-                         ::testing::Values("solver/ipopt", "solver/nlopt"),
+                         ::testing::Values("solver/ipopt", "solver/nlopt", "solver/sqp"),
                          [](const auto& info) { return info.param.substr(info.param.find('/') + 1); });
 
 TEST(Default, ShipsTheSameNumbersAsTheLut) {

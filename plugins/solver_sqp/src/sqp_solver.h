@@ -1,0 +1,94 @@
+// solver/sqp: a structure-exploiting SQP method for the condensed MPC problem (method-notes
+// §2.1): min f(w) s.t. var_lb <= w <= var_ub, con_lb <= g(w) <= con_ub.
+//
+// Each iteration evaluates the Lagrangian Hessian W = ∇²f + Σ λ_i ∇²g_i (or ∇²f only), factors
+// it block by block in the problem's variable groups (GROUP_SEPARABLE: one 2Hp x 2Hp block per
+// axis for the MPC), solves the QP sub-problem (box + linearised rows) with the dual active-set
+// method of block_qp.h warm-started from the last active set, and steps along the QP direction
+// with an ℓ1 merit line search (with a second-order correction against the Maratos effect of
+// the curved rigid-link constraint).
+//
+// Stopping rule, on the scaled KKT residual (all three terms <= tol):
+//   stationarity  max_j |r_j| / σ over the variables not at a bound with a multiplier of the
+//                 right sign, r = ∇f + J'λ, σ = max(‖∇f‖∞, ‖J'λ‖∞, ‖W w‖∞): a relative
+//                 gradient residual (the MPC's costs are ~1e-6..1e-3, so absolute measures say
+//                 nothing). ‖W w‖∞ is the size of the terms that cancel in ∇f = H w + g: when
+//                 the optimum is unconstrained (∇f -> 0), or the tracking is perfect (f ~ 0),
+//                 a gradient at their rounding level counts as zero;
+//   feasibility   max_i violation_i / max(1, |violated bound|) (absolute in the rows' units:
+//                 m² for the rigid link);
+//   complementarity  for each inequality row, min(|λ_i| ‖J_i‖∞ / σ, slack_i / max(1, |bound|)),
+//                 and |λ_i| ‖J_i‖∞ / σ for a multiplier of the wrong sign.
+// The box always holds exactly: every iterate is projected into it.
+#ifndef CLOTHMPC_PLUGINS_SOLVER_SQP_SQP_SOLVER_H_
+#define CLOTHMPC_PLUGINS_SOLVER_SQP_SQP_SOLVER_H_
+
+#include <vector>
+
+#include "block_qp.h"
+#include "clothmpc/sdk/plugin.h"
+#include "settings.h"
+
+namespace clothmpc::solver_sqp {
+
+/// The scaled KKT residual of a point (see the file comment).
+struct KktResidual {
+  double stationarity = 0.0;
+  double feasibility = 0.0;
+  double complementarity = 0.0;
+  double max() const;
+};
+
+/// What the last solve did, beyond clothmpc_solution (for tests and benchmarks).
+struct SolveStats {
+  int iterations = 0;
+  int qp_changes = 0;         ///< active-set changes summed over the QP sub-problems
+  int hessian_fallbacks = 0;  ///< blocks factored as ∇²f or with a diagonal shift
+  int second_order_corrections = 0;
+  int backtracks = 0;
+  int groups = 0;              ///< blocks the Hessian was factored in (1: dense)
+  bool factor_reused = false;  ///< a constant Hessian's factor was kept from the last solve
+  KktResidual kkt;             ///< at the returned point
+};
+
+/// Solves clothmpc problems; keeps the last multipliers and active set for the next solve.
+/// Called from one thread at a time (ABI contract).
+class SqpSolver final : public sdk::Solver {
+ public:
+  /// Reads `tol`, `max_iter`, `hessian`, `active_set_warm_start`.
+  /// @throws sdk::Error naming the key on an unknown key or a bad value.
+  SqpSolver(const nlohmann::json& config, const sdk::Context& context);
+
+  /// Fills every field of `solution`. Non-convergence, time limits and cancellation are
+  /// statuses; throws sdk::Error only for a malformed problem/solution or a failing host
+  /// callback.
+  void Solve(const clothmpc_problem& problem, clothmpc_solution& solution) override;
+
+  const SolveStats& last_stats() const { return stats_; }
+  const SqpSettings& settings() const { return settings_; }
+
+ private:
+  SqpSettings settings_;
+  SolveStats stats_;
+
+  // Warm-start memory of the last converged solve (cleared by any other outcome).
+  int memory_n_ = -1, memory_m_ = -1;
+  std::vector<double> memory_lambda_;
+  std::vector<ActiveItem> memory_active_;
+
+  // The factor of a Hessian that does not change (∇²f with HESSIAN_CONSTANT when λ plays no
+  // part) is kept across solves while the host's matrix stays bit-identical.
+  std::vector<double> cached_hessian_;
+  std::vector<int32_t> cached_groups_;
+  // The last var_group whose Hessian was found block-diagonal (GROUP_SEPARABLE verified).
+  std::vector<int32_t> verified_groups_;
+
+  std::vector<double> jac_, hess_, hess_obj_;  // work buffers
+  Partition partition_;
+  BlockCholesky chol_;
+  DualActiveSetQp qp_;
+};
+
+}  // namespace clothmpc::solver_sqp
+
+#endif  // CLOTHMPC_PLUGINS_SOLVER_SQP_SQP_SOLVER_H_

@@ -1,0 +1,11 @@
+# bench_mpc: one MPC solve (Prepare + solve + Accept) per solver plug-in x n x Hp x rigid link x
+# warm/cold, on the requests recorded from the default closed loop (see mpc_benchmark.cc).
+if(CLOTHMPC_BUILD_BENCHMARKS)
+  add_executable(bench_mpc mpc_benchmark.cc)
+  target_link_libraries(bench_mpc PRIVATE clothmpc::runner benchmark::benchmark)
+  target_compile_definitions(bench_mpc PRIVATE CLOTHMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  clothmpc_set_warnings(bench_mpc)
+  # The plug-ins the recorded closed loop and the replays load from <bin>/../lib/clothmpc/plugins.
+  add_dependencies(bench_mpc clothmpc_solver_sqp clothmpc_solver_ipopt clothmpc_solver_nlopt
+    clothmpc_model_linear_com clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
+endif()
