@@ -387,6 +387,10 @@ std::vector<SolverCase> SolverCases() {
       {"nlopt_slsqp", CLOTHMPC_SOLVER_NLOPT_PATH, R"({"plugin": "solver/nlopt"})"},
       // clothmpc's own structure-exploiting SQP (plugins/solver_sqp).
       {"sqp", CLOTHMPC_SOLVER_SQP_PATH, R"({"plugin": "solver/sqp"})"},
+      {"sqp_objective_hessian", CLOTHMPC_SOLVER_SQP_PATH,
+       R"({"plugin": "solver/sqp", "hessian": "objective"})"},
+      {"sqp_no_warm_start", CLOTHMPC_SOLVER_SQP_PATH,
+       R"({"plugin": "solver/sqp", "active_set_warm_start": false})"},
   };
 }
 
@@ -832,5 +836,19 @@ INSTANTIATE_TEST_SUITE_P(AllSolvers, SolverMisuse, ::testing::ValuesIn(SolverCas
                          [](const ::testing::TestParamInfo<SolverCase>& info) {
                            return info.param.name;
                          });
+
+}  // namespace
+
+namespace {
+
+TEST(SolverSettings, SqpRejectsBadKeys) {
+  EXPECT_EQ(CreateError(CLOTHMPC_SOLVER_SQP_PATH, R"({"tolerance": 1e-6})"),
+            "solver/sqp: unknown key /tolerance; known keys: active_set_warm_start, hessian, "
+            "max_iter, tol.");
+  EXPECT_EQ(CreateError(CLOTHMPC_SOLVER_SQP_PATH, R"({"tol": 0})"),
+            "solver/sqp: /tol = 0; expected a number in (0, 1).");
+  EXPECT_EQ(CreateError(CLOTHMPC_SOLVER_SQP_PATH, R"({"hessian": "bfgs"})"),
+            "solver/sqp: /hessian = \"bfgs\"; expected one of \"exact\", \"objective\".");
+}
 
 }  // namespace
