@@ -263,7 +263,13 @@ class Loop {
       f.positions = filt_pos_.data();
       f.velocities = filt_vel_.data();
       f.capacity_nodes = static_cast<uint32_t>(filt_pos_.size() / 3);
-      ex_.observer->Correct(m, t_next, &f);
+      switch (ex_.observer->Correct(m, t_next, &f)) {
+        case CLOTHMPC_FEEDBACK_ACCEPTED: ++result_.kpis.feedback_accepted; break;
+        case CLOTHMPC_FEEDBACK_LATE: ++result_.kpis.feedback_late; break;
+        case CLOTHMPC_FEEDBACK_FAR: ++result_.kpis.feedback_far; break;
+        case CLOTHMPC_FEEDBACK_PASSED: ++result_.kpis.feedback_passed; break;
+        default: ++result_.kpis.feedback_invalid; break;
+      }
     }
 
     row.t_s = t_next;

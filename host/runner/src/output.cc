@@ -61,6 +61,11 @@ nlohmann::json KpisJson(const Kpis& k) {
   j["fallback_steps"] = k.fallback_steps;
   j["max_link_error_m"] = k.max_link_error_m;
   j["max_step_m"] = k.max_step_m;
+  j["feedback_accepted"] = k.feedback_accepted;
+  j["feedback_late"] = k.feedback_late;
+  j["feedback_far"] = k.feedback_far;
+  j["feedback_invalid"] = k.feedback_invalid;
+  j["feedback_passed"] = k.feedback_passed;
   nlohmann::json rmse;
   for (int i = 0; i < 6; ++i) rmse[std::string(kCorner[i]) + "_m"] = k.rmse_m[i];
   j["rmse"] = rmse;

@@ -45,6 +45,11 @@ struct Kpis {
   int fallback_steps = 0;  ///< steps that played an older sequence (or held)
   double max_link_error_m = 0;
   double max_step_m = 0;   ///< largest |component| of an applied local displacement
+  int feedback_accepted = 0;  ///< measurements the observer took (Algorithm 1: blended)
+  int feedback_late = 0;      ///< discarded: older than Δt_max
+  int feedback_far = 0;       ///< discarded: farther than Δd_max from the estimate
+  int feedback_invalid = 0;   ///< discarded: NaN, wrong frame or size
+  int feedback_passed = 0;    ///< passed on by a filter observer
   double rmse_m[6] = {0, 0, 0, 0, 0, 0};
   double wall_time_s = 0;
   double real_time_factor = 0;  ///< simulated time / wall time

@@ -1,0 +1,28 @@
+# observer/bsom: the paper's backup model with the vision feedback of Algorithm 1
+# (Sec. IV-C; method-notes §2.3, §2.4). Its include/ folder holds the header-only helpers that
+# the filter plug-ins observer/ema, observer/sma and observer/wma share with it (entry checks,
+# measurement checks, the moving-average engine, nested components).
+add_library(clothmpc_observer_common INTERFACE)
+add_library(clothmpc::observer_common ALIAS clothmpc_observer_common)
+target_include_directories(clothmpc_observer_common INTERFACE
+  ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(clothmpc_observer_common INTERFACE clothmpc::sdk Eigen3::Eigen)
+
+clothmpc_add_plugin(observer bsom SOURCES src/bsom_observer.cc
+  LINK clothmpc::observer_common clothmpc::mesh)
+clothmpc_set_warnings(clothmpc_observer_bsom)
+
+if(CLOTHMPC_BUILD_TESTS)
+  # Algorithm 1 case by case, through the host's loader and nested-component services, with
+  # the real model/linear_com as the backup model.
+  clothmpc_add_test(observer_bsom_test SOURCES tests/observer_bsom_test.cc
+    LINK clothmpc::runner clothmpc::loader clothmpc::mesh clothmpc::common)
+  target_compile_definitions(observer_bsom_test PRIVATE
+    CLOTHMPC_BSOM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_observer_bsom>"
+    CLOTHMPC_EMA_PLUGIN_PATH="$<TARGET_FILE:clothmpc_observer_ema>"
+    CLOTHMPC_NONE_PLUGIN_PATH="$<TARGET_FILE:clothmpc_observer_none>"
+    CLOTHMPC_LINEAR_COM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_model_linear_com>"
+    CLOTHMPC_FEM_SOM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_model_fem_som>")
+  add_dependencies(observer_bsom_test clothmpc_observer_bsom clothmpc_observer_ema
+    clothmpc_observer_none clothmpc_model_linear_com clothmpc_model_fem_som)
+endif()
