@@ -176,46 +176,7 @@ void ConstraintThunk(unsigned /*m*/, double* result, unsigned n, const double* x
 using OptPtr = std::unique_ptr<nlopt_opt_s, decltype(&nlopt_destroy)>;
 
 void CheckProblem(const sdk::ProblemView& view, const clothmpc_solution& solution) {
-  const clothmpc_problem& p = view.raw();
-  if (solution.struct_size < sizeof(clothmpc_solution)) {
-    throw sdk::Error(Prefix() + "solution struct of " + std::to_string(solution.struct_size) +
-                     " bytes, expected " + std::to_string(sizeof(clothmpc_solution)) + ".");
-  }
-  const int n = p.num_vars, m = p.num_constraints;
-  if (m < 0) throw sdk::Error(Prefix() + "num_constraints = " + std::to_string(m) + " < 0.");
-  auto require = [](bool present, const char* what) {
-    if (!present) throw sdk::Error(Prefix() + "problem." + what + " is NULL.");
-  };
-  require(solution.w != nullptr, "solution.w");
-  require(p.var_lb != nullptr, "var_lb");
-  require(p.var_ub != nullptr, "var_ub");
-  require(p.initial_guess != nullptr, "initial_guess");
-  require(p.eval_f != nullptr, "eval_f");
-  require(p.eval_grad_f != nullptr, "eval_grad_f");
-  if (m > 0) {
-    require(p.con_lb != nullptr, "con_lb");
-    require(p.con_ub != nullptr, "con_ub");
-    require(p.eval_g != nullptr, "eval_g");
-    require(p.eval_jac_g != nullptr, "eval_jac_g");
-  }
-  for (int i = 0; i < n; ++i) {
-    if (!(p.var_lb[i] <= p.var_ub[i])) {
-      throw sdk::Error(Prefix() + "var_lb[" + std::to_string(i) + "] = " +
-                       FormatNumber(p.var_lb[i]) + " > var_ub[" + std::to_string(i) +
-                       "] = " + FormatNumber(p.var_ub[i]) + ".");
-    }
-    if (!std::isfinite(p.initial_guess[i])) {
-      throw sdk::Error(Prefix() + "initial_guess[" + std::to_string(i) + "] = " +
-                       FormatNumber(p.initial_guess[i]) + " is not finite.");
-    }
-  }
-  for (int i = 0; i < m; ++i) {
-    if (!(p.con_lb[i] <= p.con_ub[i])) {
-      throw sdk::Error(Prefix() + "con_lb[" + std::to_string(i) + "] = " +
-                       FormatNumber(p.con_lb[i]) + " > con_ub[" + std::to_string(i) +
-                       "] = " + FormatNumber(p.con_ub[i]) + ".");
-    }
-  }
+  view.CheckUsable(solution, Prefix(), /*needs_hessian=*/false);  // NLopt needs no Hessian
 }
 
 // Largest violation of the box and of con_lb <= g(w) <= con_ub at w (absolute); leaves g(w)

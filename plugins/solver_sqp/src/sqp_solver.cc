@@ -25,12 +25,6 @@ constexpr double kRelaxations[] = {1.0, 0.5, 0.1, 0.01};
 
 std::string Prefix() { return std::string(kPluginName) + ": "; }
 
-std::string FormatNumber(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
 
 double Violation(double lo, double hi, double value) {
   return std::max({0.0, lo - value, value - hi});
@@ -38,50 +32,12 @@ double Violation(double lo, double hi, double value) {
 
 // Misuse by the host: always checked, values in the message.
 void CheckProblem(const sdk::ProblemView& view, const clothmpc_solution& solution) {
+  view.CheckUsable(solution, Prefix(), true);
   const clothmpc_problem& p = view.raw();
-  if (solution.struct_size < sizeof(clothmpc_solution)) {
-    throw sdk::Error(Prefix() + "solution struct of " + std::to_string(solution.struct_size) +
-                     " bytes, expected " + std::to_string(sizeof(clothmpc_solution)) + ".");
-  }
   const long long n = p.num_vars, m = p.num_constraints;
-  if (m < 0) throw sdk::Error(Prefix() + "num_constraints = " + std::to_string(m) + " < 0.");
   if (n > 100000 || m > 10000000 || n * n > 200000000LL || n * m > 200000000LL) {
     throw sdk::Error(Prefix() + "problem of " + std::to_string(n) + " variables and " +
                      std::to_string(m) + " constraints is too large for dense structures.");
-  }
-  auto require = [](bool present, const char* what) {
-    if (!present) throw sdk::Error(Prefix() + "problem." + what + " is NULL.");
-  };
-  require(solution.w != nullptr, "solution.w");
-  require(p.var_lb != nullptr, "var_lb");
-  require(p.var_ub != nullptr, "var_ub");
-  require(p.initial_guess != nullptr, "initial_guess");
-  require(p.eval_f != nullptr, "eval_f");
-  require(p.eval_grad_f != nullptr, "eval_grad_f");
-  require(p.eval_hess_lag != nullptr, "eval_hess_lag");
-  if (m > 0) {
-    require(p.con_lb != nullptr, "con_lb");
-    require(p.con_ub != nullptr, "con_ub");
-    require(p.eval_g != nullptr, "eval_g");
-    require(p.eval_jac_g != nullptr, "eval_jac_g");
-  }
-  for (long long i = 0; i < n; ++i) {
-    if (!(p.var_lb[i] <= p.var_ub[i])) {
-      throw sdk::Error(Prefix() + "var_lb[" + std::to_string(i) +
-                       "] = " + FormatNumber(p.var_lb[i]) + " > var_ub[" + std::to_string(i) +
-                       "] = " + FormatNumber(p.var_ub[i]) + ".");
-    }
-    if (!std::isfinite(p.initial_guess[i])) {
-      throw sdk::Error(Prefix() + "initial_guess[" + std::to_string(i) +
-                       "] = " + FormatNumber(p.initial_guess[i]) + " is not finite.");
-    }
-  }
-  for (long long i = 0; i < m; ++i) {
-    if (!(p.con_lb[i] <= p.con_ub[i])) {
-      throw sdk::Error(Prefix() + "con_lb[" + std::to_string(i) +
-                       "] = " + FormatNumber(p.con_lb[i]) + " > con_ub[" + std::to_string(i) +
-                       "] = " + FormatNumber(p.con_ub[i]) + ".");
-    }
   }
   if ((p.flags & CLOTHMPC_PROBLEM_GROUP_SEPARABLE) != 0 && p.var_group != nullptr) {
     if (p.num_groups < 1) {

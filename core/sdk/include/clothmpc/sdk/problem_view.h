@@ -3,6 +3,8 @@
 #ifndef CLOTHMPC_SDK_PROBLEM_VIEW_H_
 #define CLOTHMPC_SDK_PROBLEM_VIEW_H_
 
+#include <cmath>
+#include <sstream>
 #include <string>
 
 #include "clothmpc/sdk/abi.h"
@@ -45,6 +47,60 @@ class ProblemView {
     Check(p_.eval_hess_lag(p_.user, w, obj_factor, lambda, hess), "eval_hess_lag");
   }
   bool ShouldStop() const { return p_.should_stop != nullptr && p_.should_stop(p_.user) != 0; }
+
+  /// Checks what every solver needs of the host (misuse: always on, values in the message,
+  /// prefixed by `who`, e.g. "solver/ipopt: "): the solution struct, the pointers the solver
+  /// will read, var_lb <= var_ub, a finite initial guess, con_lb <= con_ub.
+  /// @throws Error naming the first problem found.
+  void CheckUsable(const clothmpc_solution& solution, const std::string& who,
+                   bool needs_hessian) const {
+    if (solution.struct_size < sizeof(clothmpc_solution)) {
+      throw Error(who + "solution struct of " + std::to_string(solution.struct_size) +
+                  " bytes, expected " + std::to_string(sizeof(clothmpc_solution)) + ".");
+    }
+    const long long n = p_.num_vars, m = p_.num_constraints;
+    if (m < 0) throw Error(who + "num_constraints = " + std::to_string(m) + " < 0.");
+    auto require = [&](bool present, const char* what) {
+      if (!present) throw Error(who + "problem." + what + " is NULL.");
+    };
+    require(solution.w != nullptr, "solution.w");
+    require(p_.var_lb != nullptr, "var_lb");
+    require(p_.var_ub != nullptr, "var_ub");
+    require(p_.initial_guess != nullptr, "initial_guess");
+    require(p_.eval_f != nullptr, "eval_f");
+    require(p_.eval_grad_f != nullptr, "eval_grad_f");
+    if (needs_hessian) require(p_.eval_hess_lag != nullptr, "eval_hess_lag");
+    if (m > 0) {
+      require(p_.con_lb != nullptr, "con_lb");
+      require(p_.con_ub != nullptr, "con_ub");
+      require(p_.eval_g != nullptr, "eval_g");
+      require(p_.eval_jac_g != nullptr, "eval_jac_g");
+    }
+    for (long long i = 0; i < n; ++i) {
+      if (!(p_.var_lb[i] <= p_.var_ub[i])) {
+        throw Error(who + "var_lb[" + std::to_string(i) + "] = " + Number(p_.var_lb[i]) +
+                    " > var_ub[" + std::to_string(i) + "] = " + Number(p_.var_ub[i]) + ".");
+      }
+      if (!std::isfinite(p_.initial_guess[i])) {
+        throw Error(who + "initial_guess[" + std::to_string(i) + "] = " +
+                    Number(p_.initial_guess[i]) + " is not finite.");
+      }
+    }
+    for (long long i = 0; i < m; ++i) {
+      if (!(p_.con_lb[i] <= p_.con_ub[i])) {
+        throw Error(who + "con_lb[" + std::to_string(i) + "] = " + Number(p_.con_lb[i]) +
+                    " > con_ub[" + std::to_string(i) + "] = " + Number(p_.con_ub[i]) + ".");
+      }
+    }
+  }
+
+  /// 17 significant digits: enough to tell any two doubles apart in a message.
+  static std::string Number(double v) {
+    std::ostringstream s;
+    s.precision(17);
+    s << v;
+    return s.str();
+  }
 
  private:
   static void Check(int32_t rc, const char* what) {
