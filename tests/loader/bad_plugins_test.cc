@@ -54,7 +54,7 @@ TEST(BadPlugins, VtableSmallerThanTheHosts) {
   EXPECT_EQ(LoadError("small_vtable"),
             "plugin " + File("small_vtable") + ": solver vtable of 8 bytes, expected " +
                 std::to_string(sizeof(clothmpc_solver_vtable)) +
-                "; rebuild it against clothmpc SDK 1.0");
+                "; rebuild it against clothmpc SDK 1.1");
 }
 
 TEST(BadPlugins, NameDoesNotMatchKind) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <stdexcept>
 
@@ -154,6 +155,20 @@ void FemCloth::BuildOperators() {
     edge(r * n_cols_, (r + 1) * n_cols_);
     edge(r * n_cols_ + n_cols_ - 1, (r + 1) * n_cols_ + n_cols_ - 1);
   }
+  // Order the constraints along the mesh (by the middle of the nodes each touches) so that
+  // J M⁻¹ Jᵀ is banded: the projection factorises it in its natural order.
+  auto centre = [](const QuadraticConstraint& c) {
+    int lo = c.pairs.front()[0], hi = lo;
+    for (const auto& p : c.pairs) {
+      lo = std::min({lo, p[0], p[1]});
+      hi = std::max({hi, p[0], p[1]});
+    }
+    return lo + hi;
+  };
+  std::stable_sort(constraints_.begin(), constraints_.end(),
+                   [&](const QuadraticConstraint& a, const QuadraticConstraint& b) {
+                     return centre(a) < centre(b);
+                   });
   // Targets and scales. A target that is zero (the angles of a rectangular mesh) is measured
   // against the mean stretch target, not ignored as the authors' relative test does.
   double typical = 0;
@@ -167,6 +182,7 @@ void FemCloth::BuildOperators() {
   }
   typical = count > 0 ? typical / count : 1.0;
   for (QuadraticConstraint& c : constraints_) c.scale = std::abs(c.target) > 1e-6 ? std::abs(c.target) : typical;
+  BuildProjectionPattern();
   SetParameters(p_);
 }
 
@@ -256,58 +272,152 @@ void FemCloth::SubStep(const Eigen::VectorXd& targets, double h, const Eigen::Ve
   phi_dot_ = (phi_ - phi_prev) / h;
 }
 
-void FemCloth::Project(double /*h*/) {
+void FemCloth::BuildProjectionPattern() {
   const int n = num_nodes(), m = num_constraints();
-  Eigen::VectorXd minv(3 * n);
-  for (int a = 0; a < 3; ++a) {
-    for (int k = 0; k < n; ++k) minv[a * n + k] = is_fixed_[k] ? 0.0 : 1.0 / mass_[k];
-  }
-  last_iterations_ = 0;
-  std::vector<Triplet> jt;
-  for (int it = 0; it < p_.max_projection_iterations; ++it) {
-    Eigen::VectorXd r(m);
-    double worst = 0;
-    for (int i = 0; i < m; ++i) {
-      r[i] = Evaluate(constraints_[i], phi_) - constraints_[i].target;
-      worst = std::max(worst, 100.0 * std::abs(r[i]) / constraints_[i].scale);
+  // Slots: the distinct (row, node) pairs of every constraint.
+  std::vector<std::vector<int>> column_slots(n);  // node -> slots in its column
+  slot_row_.clear();
+  slot_node_.clear();
+  fill_terms_.clear();
+  for (int i = 0; i < m; ++i) {
+    std::map<int, int> slot_of;
+    auto slot = [&](int node) {
+      auto it = slot_of.find(node);
+      if (it != slot_of.end()) return it->second;
+      const int s = static_cast<int>(slot_row_.size());
+      slot_row_.push_back(i);
+      slot_node_.push_back(node);
+      column_slots[node].push_back(s);
+      slot_of.emplace(node, s);
+      return s;
+    };
+    // ∂(coef φ_a·φ_b)/∂φ_a = coef φ_b, and /∂φ_b = coef φ_a: one term per (slot, other
+    // node) with the coefficients of (a, b) and (b, a) summed.
+    const QuadraticConstraint& c = constraints_[i];
+    std::map<std::pair<int, int>, double> terms;
+    for (size_t q = 0; q < c.pairs.size(); ++q) {
+      const int a = c.pairs[q][0], b = c.pairs[q][1];
+      terms[{slot(a), b}] += c.coef[q];
+      terms[{slot(b), a}] += c.coef[q];
     }
-    // At least one iteration; then stop at the tolerance (method-notes §3.1 step 2).
-    if (it > 0 && worst <= p_.tolerance_percent) break;
-    jt.clear();
-    for (int i = 0; i < m; ++i) {
-      const QuadraticConstraint& c = constraints_[i];
-      for (size_t q = 0; q < c.pairs.size(); ++q) {
-        const int a = c.pairs[q][0], b = c.pairs[q][1];
-        for (int d = 0; d < 3; ++d) {
-          // ∂(coef φ_a·φ_b)/∂φ_a = coef φ_b, and /∂φ_b = coef φ_a.
-          jt.emplace_back(i, d * n + a, c.coef[q] * phi_[d * n + b]);
-          jt.emplace_back(i, d * n + b, c.coef[q] * phi_[d * n + a]);
+    for (const auto& [key, coef] : terms) {
+      if (coef != 0.0) fill_terms_.push_back({key.first, key.second, coef});
+    }
+  }
+  for (auto& v : jac_) v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(slot_row_.size()));
+  node_weight_.resize(n);
+  for (int k = 0; k < n; ++k) node_weight_[k] = is_fixed_[k] ? 0.0 : 1.0 / mass_[k];
+
+  // S = Σ_d J_d W J_dᵀ: entry (i, j) collects, over the free nodes k both rows touch,
+  // w_k Σ_d J_d(i, k) J_d(j, k). Only the lower triangle is stored (SimplicialLDLT reads it).
+  // Only the lower band is stored; the bandwidth comes from the constraint order.
+  int bandwidth = 0;
+  for (int k = 0; k < n; ++k) {
+    if (is_fixed_[k]) continue;
+    for (int sa : column_slots[k]) {
+      for (int sb : column_slots[k]) bandwidth = std::max(bandwidth, slot_row_[sa] - slot_row_[sb]);
+    }
+  }
+  schur_.Resize(m, bandwidth);
+  schur_terms_.clear();
+  for (int k = 0; k < n; ++k) {
+    if (is_fixed_[k]) continue;
+    for (int sa : column_slots[k]) {
+      for (int sb : column_slots[k]) {
+        if (slot_row_[sa] >= slot_row_[sb]) {
+          schur_terms_.push_back({sa, sb, k, schur_.Index(slot_row_[sa], slot_row_[sb])});
         }
       }
     }
-    Sparse J(m, 3 * n);
-    J.setFromTriplets(jt.begin(), jt.end());
-    const Sparse JW = J * minv.asDiagonal();
-    Sparse S = JW * J.transpose();
-    // The flat start makes S singular (out-of-plane motion has no first-order effect on the
-    // constraints; and some are redundant): a tiny Levenberg shift handles it, so no
-    // repeated first step from rest is needed.
-    double diag_mean = 0;
-    for (int i = 0; i < m; ++i) diag_mean += S.coeff(i, i);
-    diag_mean /= std::max(1, m);
-    for (int i = 0; i < m; ++i) S.coeffRef(i, i) += 1e-10 * diag_mean + 1e-300;
-    if (!schur_analysed_) {
-      schur_.analyzePattern(S);
-      schur_analysed_ = true;
+  }
+  schur_diagonal_.resize(m);
+  for (int i = 0; i < m; ++i) schur_diagonal_[i] = schur_.Index(i, i);
+}
+
+void FemCloth::FillJacobian() {
+  const int n = num_nodes();
+  double *Jx = jac_[0].data(), *Jy = jac_[1].data(), *Jz = jac_[2].data();
+  std::fill(Jx, Jx + jac_[0].size(), 0.0);
+  std::fill(Jy, Jy + jac_[1].size(), 0.0);
+  std::fill(Jz, Jz + jac_[2].size(), 0.0);
+  const double *x = phi_.data(), *y = x + n, *z = y + n;
+  for (const FillTerm& t : fill_terms_) {
+    Jx[t.slot] += t.coef * x[t.other_node];
+    Jy[t.slot] += t.coef * y[t.other_node];
+    Jz[t.slot] += t.coef * z[t.other_node];
+  }
+}
+
+void FemCloth::AssembleSchur() {
+  const int m = num_constraints();
+  double* S = schur_.values();
+  std::fill(S, S + schur_.num_values(), 0.0);
+  const double *Jx = jac_[0].data(), *Jy = jac_[1].data(), *Jz = jac_[2].data();
+  for (const SchurTerm& t : schur_terms_) {
+    S[t.entry] += node_weight_[t.node] *
+                  (Jx[t.slot_a] * Jx[t.slot_b] + Jy[t.slot_a] * Jy[t.slot_b] + Jz[t.slot_a] * Jz[t.slot_b]);
+  }
+  // The flat start makes S singular (out-of-plane motion has no first-order effect on the
+  // constraints; and some are redundant): a tiny Levenberg shift handles it, so no repeated
+  // first step from rest is needed.
+  double diag_mean = 0;
+  for (int i = 0; i < m; ++i) diag_mean += S[schur_diagonal_[i]];
+  diag_mean /= std::max(1, m);
+  for (int i = 0; i < m; ++i) S[schur_diagonal_[i]] += 1e-10 * diag_mean + 1e-300;
+  if (!schur_.Factorise()) throw std::runtime_error("FEM projection: factorisation failed");
+  ++factorisations_;
+}
+
+double FemCloth::Residual(Eigen::VectorXd& r) {
+  const int n = num_nodes(), m = num_constraints();
+  const int slots = static_cast<int>(slot_row_.size());
+  FillJacobian();
+  // The constraints are homogeneous quadratics, so c(φ) = ½ J(φ) φ (Euler): the residual
+  // comes from the Jacobian already filled.
+  r.setZero();
+  for (int d = 0; d < 3; ++d) {
+    const double* x = phi_.data() + d * n;
+    const double* J = jac_[d].data();
+    for (int s = 0; s < slots; ++s) r[slot_row_[s]] += 0.5 * J[s] * x[slot_node_[s]];
+  }
+  double worst = 0;
+  for (int i = 0; i < m; ++i) {
+    r[i] -= constraints_[i].target;
+    worst = std::max(worst, 100.0 * std::abs(r[i]) / constraints_[i].scale);
+  }
+  return worst;
+}
+
+void FemCloth::NewtonStep(const Eigen::VectorXd& r) {
+  const int n = num_nodes();
+  const int slots = static_cast<int>(slot_row_.size());
+  Eigen::VectorXd y = r;
+  schur_.Solve(y);
+  // φ ← φ − M⁻¹ Jᵀ y, per axis.
+  for (int d = 0; d < 3; ++d) {
+    double* x = phi_.data() + d * n;
+    const double* J = jac_[d].data();
+    for (int s = 0; s < slots; ++s) {
+      const int k = slot_node_[s];
+      x[k] -= node_weight_[k] * J[s] * y[slot_row_[s]];
     }
-    schur_.factorize(S);
-    if (schur_.info() != Eigen::Success) {
-      schur_.analyzePattern(S);
-      schur_.factorize(S);
-      if (schur_.info() != Eigen::Success) throw std::runtime_error("FEM projection: factorisation failed");
-    }
-    const Eigen::VectorXd y = schur_.solve(r);
-    phi_ -= JW.transpose() * y;
+  }
+}
+
+void FemCloth::Project(double /*h*/) {
+  const int m = num_constraints();
+  last_iterations_ = 0;
+  Eigen::VectorXd r(m);
+  double worst = Residual(r);
+  for (int it = 0; it < p_.max_projection_iterations; ++it) {
+    // At least one iteration; then stop at the tolerance (method-notes §3.1 step 2).
+    if (it > 0 && worst <= p_.tolerance_percent) break;
+    // Newton on the constraints with J M⁻¹ Jᵀ rebuilt at the current φ every iteration: a
+    // factor kept from an earlier iteration (simplified Newton) was tried and rejected
+    // (README "FEM SOM speed"): the error then does not fall even twofold per iteration.
+    AssembleSchur();
+    NewtonStep(r);
+    worst = Residual(r);
     ++last_iterations_;
   }
 }

@@ -13,6 +13,8 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include "band_ldlt.h"
+
 namespace clothmpc::fem_som {
 
 struct FemParameters {
@@ -61,6 +63,8 @@ class FemCloth {
   /// max over constraints of |c(φ) - c(φ_0)| / scale, in percent.
   double MaxConstraintErrorPercent() const;
   int last_projection_iterations() const { return last_iterations_; }
+  /// Numeric factorisations of J M⁻¹ Jᵀ so far (one per projection iteration).
+  int schur_factorisations() const { return factorisations_; }
   /// Kinetic + gravitational potential energy [J] (inertia ρ, gravity δ).
   double Energy() const;
 
@@ -70,6 +74,28 @@ class FemCloth {
   void SubStep(const Eigen::VectorXd& targets, double h, const Eigen::VectorXd& external_force);
   void Project(double h);
   double Evaluate(const QuadraticConstraint& c, const Eigen::VectorXd& phi) const;
+  void BuildProjectionPattern();
+  void FillJacobian();
+  void AssembleSchur();
+  double Residual(Eigen::VectorXd& r);  // fills J at φ and r = c(φ) - c0; returns the % error
+  void NewtonStep(const Eigen::VectorXd& r);
+
+  // The projection's fixed sparsity (built once per mesh, filled in place every iteration).
+  // A "slot" is one structural non-zero (constraint row, node) of the per-axis Jacobian J_d
+  // (J = [J_x J_y J_z], the same pattern for the three axes).
+  struct FillTerm {
+    int slot, other_node;
+    double coef;
+  };
+  struct SchurTerm {
+    int slot_a, slot_b, node, entry;  // S[entry] += w_node Σ_d J_d[slot_a] J_d[slot_b]
+  };
+  std::vector<int> slot_row_, slot_node_;
+  std::vector<FillTerm> fill_terms_;
+  std::vector<SchurTerm> schur_terms_;
+  std::vector<int> schur_diagonal_;  // storage index of S(i, i)
+  std::array<Eigen::VectorXd, 3> jac_;  // J_d values per slot
+  Eigen::VectorXd node_weight_;        // M⁻¹ per node, 0 for grasped nodes
 
   int n_rows_, n_cols_;
   Eigen::VectorXd reference_;
@@ -84,8 +110,8 @@ class FemCloth {
   Eigen::SparseMatrix<double> D_, K_;
   Eigen::VectorXd phi_, phi_dot_;
   int last_iterations_ = 0;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> schur_;
-  bool schur_analysed_ = false;
+  BandLdlt schur_;  // J M⁻¹ Jᵀ, the lower band
+  int factorisations_ = 0;
 };
 
 }  // namespace clothmpc::fem_som

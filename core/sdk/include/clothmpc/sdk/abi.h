@@ -34,7 +34,7 @@ extern "C" {
 #endif
 
 #define CLOTHMPC_ABI_MAJOR 1
-#define CLOTHMPC_ABI_MINOR 0
+#define CLOTHMPC_ABI_MINOR 1
 
 /** The symbol every plug-in exports. */
 #define CLOTHMPC_ENTRY_SYMBOL "clothmpc_plugin_entry"
@@ -97,7 +97,11 @@ typedef struct clothmpc_cloth_view {
 
 typedef enum clothmpc_frame {
   CLOTHMPC_FRAME_WORLD = 0,
-  CLOTHMPC_FRAME_CAMERA = 1 /**< optical: x right, y down, z depth */
+  CLOTHMPC_FRAME_CAMERA = 1, /**< optical: x right, y down, z depth; canonical node order */
+  /** What a vision node publishes (method-notes §2.5): camera optical frame, the node's own
+   *  order (column-major over the image, see README "Vision"), NaN where depth is missing, no
+   *  velocities. The host's vision chain reorders, fills, calibrates and changes the base. */
+  CLOTHMPC_FRAME_CAMERA_RAW = 2
 } clothmpc_frame;
 
 /** A measured mesh. Buffers are owned by whoever fills the struct (documented per call). */
