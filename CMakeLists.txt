@@ -47,6 +47,7 @@ add_subdirectory(core/mesh)
 add_subdirectory(core/reference)
 add_subdirectory(core/mpc)
 add_subdirectory(core/recording)
+add_subdirectory(core/vision)
 # Host.
 add_subdirectory(host/loader)
 add_subdirectory(host/runner)

@@ -1,0 +1,123 @@
+#include "grid_recovery.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace clothmpc::rgbd_sim {
+
+RecoveredMesh RecoverGrid(const DepthImage& img, const Intrinsics& cam,
+                          const RecoveryOptions& o) {
+  RecoveredMesh out;
+  // 1-2. The mask's extreme pixels.
+  int best[4][2] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
+  long score[4] = {std::numeric_limits<long>::max(), std::numeric_limits<long>::min(),
+                   std::numeric_limits<long>::max(), std::numeric_limits<long>::min()};
+  for (int v = img.v0; v < img.v1; ++v) {
+    for (int u = img.u0; u < img.u1; ++u) {
+      if (img.label[img.index(u, v)] != kCloth) continue;
+      ++out.cloth_pixels;
+      const long sum = u + v, diff = u - v;
+      if (sum < score[0]) { score[0] = sum; best[0][0] = u; best[0][1] = v; }   // top-left
+      if (diff > score[1]) { score[1] = diff; best[1][0] = u; best[1][1] = v; } // top-right
+      if (diff < score[2]) { score[2] = diff; best[2][0] = u; best[2][1] = v; } // bottom-left
+      if (sum > score[3]) { score[3] = sum; best[3][0] = u; best[3][1] = v; }   // bottom-right
+    }
+  }
+  if (out.cloth_pixels < 4) return out;
+  const double su[4] = {-0.5, 0.5, -0.5, 0.5}, sv[4] = {-0.5, -0.5, 0.5, 0.5};
+  for (int i = 0; i < 4; ++i) {
+    out.corners_px[i] = Eigen::Vector2d(best[i][0] + su[i], best[i][1] + sv[i]);
+  }
+  const Eigen::Vector2d &TL = out.corners_px[0], &TR = out.corners_px[1],
+                        &BL = out.corners_px[2], &BR = out.corners_px[3];
+  out.n_rows = o.n_rows;
+  out.n_cols = o.n_cols;
+  out.p_C.resize(3, o.n_rows * o.n_cols);
+  const auto is_cloth = [&](int u, int v) {
+    return u >= img.u0 && u < img.u1 && v >= img.v0 && v < img.v1 &&
+           img.label[img.index(u, v)] == kCloth;
+  };
+  const auto bilinear = [&](double s, double t) -> Eigen::Vector2d {
+    return (1 - s) * (1 - t) * TL + s * (1 - t) * TR + (1 - s) * t * BL + s * t * BR;
+  };
+  // 3a. The four boundary curves at the nodes' parameters: the chord point moved to the
+  // mask's outermost pixel on its image row (left, right edges) or column (top, bottom),
+  // half a pixel outwards; the chord point itself when that row/column has no mask pixel.
+  std::vector<Eigen::Vector2d> left(o.n_rows), right(o.n_rows), top(o.n_cols), bottom(o.n_cols);
+  for (int a = 0; a < o.n_rows; ++a) {
+    const double t = static_cast<double>(a) / (o.n_rows - 1);
+    left[a] = bilinear(0, t);
+    right[a] = bilinear(1, t);
+    if (a == 0 || a == o.n_rows - 1) continue;
+    const int v = static_cast<int>(std::lround(left[a].y()));
+    for (int u = img.u0; u < img.u1; ++u) {
+      if (is_cloth(u, v)) { left[a].x() = u - 0.5; break; }
+    }
+    const int v2 = static_cast<int>(std::lround(right[a].y()));
+    for (int u = img.u1 - 1; u >= img.u0; --u) {
+      if (is_cloth(u, v2)) { right[a].x() = u + 0.5; break; }
+    }
+  }
+  for (int b = 0; b < o.n_cols; ++b) {
+    const double s = static_cast<double>(b) / (o.n_cols - 1);
+    top[b] = bilinear(s, 0);
+    bottom[b] = bilinear(s, 1);
+    if (b == 0 || b == o.n_cols - 1) continue;
+    const int u = static_cast<int>(std::lround(top[b].x()));
+    for (int v = img.v0; v < img.v1; ++v) {
+      if (is_cloth(u, v)) { top[b].y() = v - 0.5; break; }
+    }
+    const int u2 = static_cast<int>(std::lround(bottom[b].x()));
+    for (int v = img.v1 - 1; v >= img.v0; --v) {
+      if (is_cloth(u2, v)) { bottom[b].y() = v + 0.5; break; }
+    }
+  }
+  // The sampling pixel is the node's pixel pulled half a pixel towards the mesh's centre, so
+  // that a boundary node (half a pixel outside its extreme mask pixel) samples that pixel.
+  const Eigen::Vector2d centre = 0.25 * (TL + TR + BL + BR);
+  std::vector<float> window;
+  window.reserve((2 * o.window_half_px + 1) * (2 * o.window_half_px + 1));
+  for (int b = 0; b < o.n_cols; ++b) {
+    const double s = static_cast<double>(b) / (o.n_cols - 1);
+    for (int a = 0; a < o.n_rows; ++a) {
+      const double t = static_cast<double>(a) / (o.n_rows - 1);
+      // 3b. Coons patch of the four boundary curves (bilinear when the edges are straight).
+      const Eigen::Vector2d uv = (1 - t) * top[b] + t * bottom[b] + (1 - s) * left[a] +
+                                 s * right[a] - bilinear(s, t);
+      const Eigen::Vector2d toward = centre - uv;
+      const Eigen::Vector2d pull(toward.x() > 0 ? 0.5 : (toward.x() < 0 ? -0.5 : 0.0),
+                                 toward.y() > 0 ? 0.5 : (toward.y() < 0 ? -0.5 : 0.0));
+      // 4. Median depth of the valid cloth pixels around it.
+      const int uc = static_cast<int>(std::lround(uv.x() + pull.x()));
+      const int vc = static_cast<int>(std::lround(uv.y() + pull.y()));
+      window.clear();
+      for (int v = std::max(0, vc - o.window_half_px);
+           v <= std::min(img.height - 1, vc + o.window_half_px); ++v) {
+        for (int u = std::max(0, uc - o.window_half_px);
+             u <= std::min(img.width - 1, uc + o.window_half_px); ++u) {
+          const int i = img.index(u, v);
+          if (img.label[i] == kCloth && std::isfinite(img.depth_m[i])) window.push_back(img.depth_m[i]);
+        }
+      }
+      const int k = a + b * o.n_rows;
+      if (window.empty()) {
+        out.p_C.col(k).setConstant(std::numeric_limits<double>::quiet_NaN());
+        ++out.nan_nodes;
+        continue;
+      }
+      const size_t mid = window.size() / 2;
+      std::nth_element(window.begin(), window.begin() + mid, window.end());
+      double z = window[mid];
+      if (window.size() % 2 == 0) {
+        z = 0.5 * (z + *std::max_element(window.begin(), window.begin() + mid));
+      }
+      // 5. Deproject at the sub-pixel position.
+      out.p_C.col(k) = cam.Deproject(uv.x(), uv.y(), z);
+    }
+  }
+  return out;
+}
+
+}  // namespace clothmpc::rgbd_sim
