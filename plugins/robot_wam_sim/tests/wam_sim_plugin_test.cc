@@ -1,0 +1,290 @@
+// robot/wam_sim through its C vtable: dlopen the built plug-in, as the host loads it.
+#include <dlfcn.h>
+
+#include <cmath>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "clothmpc/sdk/abi.h"
+#include "wam_sim_config.h"
+#include "wam_test_util.h"
+
+namespace clothmpc::wam {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+class WamSimPlugin : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    handle_ = dlopen(CLOTHMPC_WAM_SIM_PLUGIN_PATH, RTLD_NOW | RTLD_LOCAL);
+    ASSERT_NE(handle_, nullptr) << dlerror();
+    auto entry =
+        reinterpret_cast<clothmpc_plugin_entry_fn>(dlsym(handle_, CLOTHMPC_ENTRY_SYMBOL));
+    ASSERT_NE(entry, nullptr);
+    descriptor_ = entry();
+    vt_ = static_cast<const clothmpc_robot_vtable*>(descriptor_->vtable);
+    error_.message = message_;
+    error_.capacity = sizeof(message_);
+  }
+  // Never dlclose (style.md: an instance keeps its library alive).
+
+  clothmpc_instance* Create(const nlohmann::json& config, double width = 0.3) {
+    message_[0] = '\0';
+    const std::string c = config.dump();
+    const std::string ctx =
+        nlohmann::json{{"ts_s", testing::kTs}, {"cloth_width_m", width}, {"role", "robot"}}.dump();
+    return vt_->create(c.c_str(), ctx.c_str(), nullptr, &error_);
+  }
+
+  static clothmpc_robot_command Cmd(const mesh::CornerPair& corners, double t) {
+    clothmpc_robot_command c{};
+    c.struct_size = sizeof(c);
+    const Eigen::Isometry3d X = mesh::TcpFromCorners(corners, testing::kTcpOffset);
+    const Eigen::Quaterniond q(X.linear());
+    c.X_WT.struct_size = sizeof(c.X_WT);
+    for (int i = 0; i < 3; ++i) c.X_WT.p_W[i] = X.translation()[i];
+    c.X_WT.q_xyzw[0] = q.x();
+    c.X_WT.q_xyzw[1] = q.y();
+    c.X_WT.q_xyzw[2] = q.z();
+    c.X_WT.q_xyzw[3] = q.w();
+    c.grasp.struct_size = sizeof(c.grasp);
+    for (int i = 0; i < 3; ++i) {
+      c.grasp.left_W[i] = corners.left_W[i];
+      c.grasp.right_W[i] = corners.right_W[i];
+    }
+    c.t_s = t;
+    return c;
+  }
+
+  clothmpc_robot_state State(clothmpc_instance* self) {
+    clothmpc_robot_state s{};
+    s.struct_size = sizeof(s);
+    EXPECT_EQ(vt_->get_state(self, &s, &error_), CLOTHMPC_OK) << message_;
+    return s;
+  }
+
+  static mesh::CornerPair Start() {
+    return testing::InitialUpperCorners(testing::Numbered(10).rows[0]);
+  }
+
+  void* handle_ = nullptr;
+  const clothmpc_plugin_descriptor* descriptor_ = nullptr;
+  const clothmpc_robot_vtable* vt_ = nullptr;
+  char message_[1024] = {0};
+  clothmpc_error error_{};
+};
+
+TEST_F(WamSimPlugin, DescriptorNamesARobotWithAValidSchema) {
+  EXPECT_STREQ(descriptor_->name, "robot/wam_sim");
+  EXPECT_EQ(descriptor_->kind, CLOTHMPC_KIND_ROBOT);
+  EXPECT_EQ(descriptor_->abi_major, CLOTHMPC_ABI_MAJOR);
+  EXPECT_EQ(vt_->struct_size, sizeof(clothmpc_robot_vtable));
+  const nlohmann::json schema = nlohmann::json::parse(descriptor_->params_schema_json);
+  EXPECT_EQ(schema["type"], "object");
+  EXPECT_EQ(schema["additionalProperties"], false);
+  for (auto it = schema["properties"].begin(); it != schema["properties"].end(); ++it) {
+    EXPECT_TRUE(it.value().contains("description")) << it.key();
+    EXPECT_TRUE(it.value().contains("default")) << it.key();
+  }
+}
+
+// The schema's defaults, filled in by the host, must read back as the built-in defaults.
+TEST_F(WamSimPlugin, SchemaDefaultsEqualTheBuiltInDefaults) {
+  const nlohmann::json schema = nlohmann::json::parse(descriptor_->params_schema_json);
+  nlohmann::json filled = nlohmann::json::object();
+  for (auto it = schema["properties"].begin(); it != schema["properties"].end(); ++it) {
+    filled[it.key()] = it.value()["default"];
+    if (it.value().contains("properties")) {
+      for (auto p = it.value()["properties"].begin(); p != it.value()["properties"].end(); ++p) {
+        filled[it.key()][p.key()] = p.value()["default"];
+      }
+    }
+  }
+  const EntryOptions a = ReadEntry(filled), b;
+  const WamSimOptions& x = a.sim;
+  const WamSimOptions& y = b.sim;
+  EXPECT_EQ(x.geometry.d_m, y.geometry.d_m);
+  EXPECT_EQ(x.geometry.lower_rad, y.geometry.lower_rad);
+  EXPECT_EQ(x.geometry.upper_rad, y.geometry.upper_rad);
+  EXPECT_TRUE(x.geometry.X_WB.isApprox(y.geometry.X_WB, 0));
+  EXPECT_TRUE(x.geometry.X_FT.isApprox(y.geometry.X_FT, 0));
+  EXPECT_EQ(x.rest_rad, y.rest_rad);
+  EXPECT_EQ(x.servo.natural_frequency_rad_s, y.servo.natural_frequency_rad_s);
+  EXPECT_EQ(x.servo.damping_ratio, y.servo.damping_ratio);
+  EXPECT_EQ(x.servo.max_velocity_rad_s, y.servo.max_velocity_rad_s);
+  EXPECT_EQ(x.servo.max_acceleration_rad_s2, y.servo.max_acceleration_rad_s2);
+  EXPECT_EQ(x.servo.substep_s, y.servo.substep_s);
+  EXPECT_EQ(x.servo.command_duration_s, y.servo.command_duration_s);
+  EXPECT_EQ(x.safety.box_min_m, y.safety.box_min_m);
+  EXPECT_EQ(x.safety.box_max_m, y.safety.box_max_m);
+  EXPECT_EQ(x.safety.max_reach_m, y.safety.max_reach_m);
+  EXPECT_EQ(x.safety.max_speed_m_s, y.safety.max_speed_m_s);
+  EXPECT_EQ(x.safety.max_angular_speed_rad_s, y.safety.max_angular_speed_rad_s);
+  EXPECT_EQ(x.ik.position_tolerance_m, y.ik.position_tolerance_m);
+  EXPECT_EQ(x.ik.orientation_tolerance_rad, y.ik.orientation_tolerance_rad);
+  EXPECT_EQ(x.ik.max_iterations, y.ik.max_iterations);
+  EXPECT_EQ(x.ik.damping, y.ik.damping);
+  EXPECT_EQ(x.ik.max_step_rad, y.ik.max_step_rad);
+  EXPECT_EQ(x.ik.nullspace_gain, y.ik.nullspace_gain);
+  EXPECT_EQ(x.ik.limit_margin_fraction, y.ik.limit_margin_fraction);
+  EXPECT_EQ(x.ik.limit_gain, y.ik.limit_gain);
+  EXPECT_TRUE(x.pushes.empty());
+  EXPECT_EQ(a.tcp_offset_m, b.tcp_offset_m);
+  EXPECT_EQ(a.width_m, b.width_m);
+}
+
+TEST_F(WamSimPlugin, BadConfigsGiveOneLineNamingTheKeyTheValueAndWhatIsAllowed) {
+  struct Case {
+    nlohmann::json config;
+    std::string expected;
+  };
+  const Case cases[] = {
+      {{{"natural_frequency", 5}},
+       "robot/wam_sim: /natural_frequency = 5; unknown key; allowed keys: base_position_m, "},
+      {{{"ik", {{"damping", -1}}}},
+       "robot/wam_sim: /ik/damping = -1; expected a number in [0, 10]"},
+      {{{"natural_frequency_rad_s", {1, 2, 3}}},
+       "robot/wam_sim: /natural_frequency_rad_s = [1,2,3]; expected a number in (0, 10000] or "
+       "an array of 7 [rad/s]"},
+      {{{"damping_ratio", {1, 1, 1, 0, 1, 1, 1}}},
+       "robot/wam_sim: /damping_ratio/3 = 0; expected a number in (0, 100] [1]"},
+      {{{"workspace", {{"min_m", {0, 0, 0}}, {"max_m", {1, -1, 1}}}}},
+       "robot/wam_sim: /workspace/max_m/1 = -1.0; expected a number above /workspace/min_m/1 = 0 [m]"},
+      {{{"rest_posture_rad", {0, 0, 0, 3.5, 0, 0, 0}}},
+       "robot/wam_sim: /rest_posture_rad/3 = 3.5; expected a number within the joint limits "
+       "[-0.9, 3.1] [rad]"},
+      {{{"pushes", {{{"kind", "joint"}, {"t_start_s", 1}, {"duration_s", 0},
+                     {"joint_acceleration_rad_s2", {0, 0, 0, 1, 0, 0, 0}}}}}},
+       "robot/wam_sim: /pushes/0/duration_s = 0; expected a number > 0 [s]"},
+      {{{"pushes", {{{"kind", "tcp"}, {"t_start_s", 1}, {"duration_s", 1},
+                     {"displacement_m", {0, 0, -0.01}}},
+                    {{"kind", "elbow"}, {"t_start_s", 1}, {"duration_s", 1}}}}},
+       "robot/wam_sim: /pushes/1/kind = \"elbow\"; expected \"joint\" or \"tcp\""},
+      {{{"pushes", {{{"kind", "tcp"}, {"t_start_s", 1}, {"duration_s", 1},
+                     {"joint_acceleration_rad_s2", {0, 0, 0, 1, 0, 0, 0}}}}}},
+       "robot/wam_sim: /pushes/0/displacement_m = null; required for kind \"tcp\"; expected an "
+       "array of 3 numbers [m]"},
+      {{{"pushes", {{{"kind", "joint"}, {"t_start_s", 1}, {"duration_s", 1},
+                     {"joint_acceleration_rad_s2", {0, 0, 0, 1, 0, 0}}}}}},
+       "robot/wam_sim: /pushes/0/joint_acceleration_rad_s2 = [0,0,0,1,0,0]; expected an array "
+       "of 7 finite numbers [rad/s^2]"},
+  };
+  for (const Case& c : cases) {
+    clothmpc_instance* self = Create(c.config);
+    EXPECT_EQ(self, nullptr) << c.config.dump();
+    EXPECT_THAT(std::string(message_), StartsWith(c.expected)) << c.config.dump();
+    EXPECT_EQ(std::string(message_).find('\n'), std::string::npos);
+  }
+}
+
+TEST_F(WamSimPlugin, ResetCommandAdvanceStateThroughTheVtable) {
+  clothmpc_instance* self = Create(nlohmann::json::object());
+  ASSERT_NE(self, nullptr) << message_;
+  const mesh::CornerPair start = Start();
+  clothmpc_robot_command c0 = Cmd(start, 0.0);
+  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_OK) << message_;
+  clothmpc_robot_state s = State(self);
+  EXPECT_EQ(s.num_joints, 7);
+  EXPECT_EQ(s.stale, 0);
+  EXPECT_EQ(s.clipped_total, 0);
+  // At rest exactly on the initial pose: the rigid piece puts the corners where commanded.
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(s.grasp.left_W[i], start.left_W[i], 1e-9);
+    EXPECT_NEAR(s.grasp.right_W[i], start.right_W[i], 1e-9);
+  }
+  // Move the corners 2 cm along -y over 20 steps, then hold 2 s: the state follows.
+  mesh::CornerPair c = start;
+  for (int k = 0; k < 120; ++k) {
+    if (k < 20) {
+      c.left_W.y() -= 0.001;
+      c.right_W.y() -= 0.001;
+    }
+    const clothmpc_robot_command cmd = Cmd(c, k * testing::kTs);
+    ASSERT_EQ(vt_->command(self, &cmd, &error_), CLOTHMPC_OK) << message_;
+    ASSERT_EQ(vt_->advance(self, testing::kTs, &error_), CLOTHMPC_OK) << message_;
+  }
+  s = State(self);
+  EXPECT_NEAR(s.t_s, 120 * testing::kTs, 1e-9);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(s.grasp.left_W[i], c.left_W[i], 1e-6);
+    EXPECT_NEAR(s.grasp.right_W[i], c.right_W[i], 1e-6);
+  }
+  const Eigen::Vector3d l(s.grasp.left_W), r(s.grasp.right_W);
+  EXPECT_NEAR((r - l).norm(), 0.3, 1e-12);  // the context's cloth_width_m
+  vt_->destroy(self);
+}
+
+TEST_F(WamSimPlugin, WidthFromTheConfigOverridesTheContext) {
+  clothmpc_instance* self = Create({{"width_m", 0.25}}, 0.3);
+  ASSERT_NE(self, nullptr) << message_;
+  clothmpc_robot_command c0 = Cmd(Start(), 0.0);
+  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_OK) << message_;
+  const clothmpc_robot_state s = State(self);
+  const Eigen::Vector3d l(s.grasp.left_W), r(s.grasp.right_W);
+  EXPECT_NEAR((r - l).norm(), 0.25, 1e-12);
+  vt_->destroy(self);
+}
+
+TEST_F(WamSimPlugin, ATcpPushDisplacesTheGraspByItsAmountAtThePeak) {
+  const nlohmann::json config = {
+      {"pushes", {{{"kind", "tcp"}, {"t_start_s", 0.5}, {"duration_s", 0.2},
+                   {"displacement_m", {0.0, 0.01, -0.02}}}}}};
+  clothmpc_instance* self = Create(config);
+  ASSERT_NE(self, nullptr) << message_;
+  clothmpc_robot_command c0 = Cmd(Start(), 0.0);
+  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_OK) << message_;
+  const clothmpc_robot_state before = State(self);
+  for (int k = 0; k < 30; ++k) {  // to t = 0.6 s, the peak
+    const clothmpc_robot_command cmd = Cmd(Start(), k * testing::kTs);
+    ASSERT_EQ(vt_->command(self, &cmd, &error_), CLOTHMPC_OK);
+    ASSERT_EQ(vt_->advance(self, testing::kTs, &error_), CLOTHMPC_OK);
+  }
+  const clothmpc_robot_state peak = State(self);
+  const Eigen::Vector3d d(0.0, 0.01, -0.02);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(peak.grasp.left_W[i] - before.grasp.left_W[i], d[i], 1e-9);
+    EXPECT_NEAR(peak.grasp.right_W[i] - before.grasp.right_W[i], d[i], 1e-9);
+    EXPECT_NEAR(peak.X_WT.p_W[i] - before.X_WT.p_W[i], d[i], 1e-9);
+  }
+  vt_->destroy(self);
+}
+
+TEST_F(WamSimPlugin, UnreachableResetIsAnErrorLine) {
+  clothmpc_instance* self = Create(
+      {{"workspace", {{"min_m", {-3, -3, -3}}, {"max_m", {3, 3, 3}}, {"max_reach_m", 2.0}}}});
+  ASSERT_NE(self, nullptr) << message_;
+  mesh::CornerPair far = Start();
+  far.left_W.y() = far.right_W.y() = -1.3;
+  clothmpc_robot_command c0 = Cmd(far, 0.0);
+  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_ERROR);
+  EXPECT_THAT(std::string(message_),
+              StartsWith("robot/wam_sim: reset: the initial TCP pose p_W = (0.0000, -1.3000, "
+                         "0.3400) m, q_xyzw = ("));
+  EXPECT_THAT(std::string(message_), HasSubstr("is unreachable: IK residual"));
+  vt_->destroy(self);
+}
+
+TEST_F(WamSimPlugin, OutOfWorkspaceCommandsAreCountedInTheState) {
+  clothmpc_instance* self = Create(nlohmann::json::object());
+  ASSERT_NE(self, nullptr) << message_;
+  clothmpc_robot_command c0 = Cmd(Start(), 0.0);
+  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_OK) << message_;
+  mesh::CornerPair up = Start();
+  up.left_W.z() += 1.0;  // 1 m up: too fast and above the box
+  up.right_W.z() += 1.0;
+  for (int k = 0; k < 3; ++k) {
+    const clothmpc_robot_command cmd = Cmd(up, k * testing::kTs);
+    ASSERT_EQ(vt_->command(self, &cmd, &error_), CLOTHMPC_OK) << message_;
+    ASSERT_EQ(vt_->advance(self, testing::kTs, &error_), CLOTHMPC_OK);
+  }
+  EXPECT_EQ(State(self).clipped_total, 3);
+  vt_->destroy(self);
+}
+
+}  // namespace
+}  // namespace clothmpc::wam
