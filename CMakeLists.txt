@@ -48,6 +48,7 @@ add_subdirectory(core/reference)
 add_subdirectory(core/mpc)
 add_subdirectory(core/recording)
 add_subdirectory(core/vision)
+add_subdirectory(core/learn)
 # Host.
 add_subdirectory(host/loader)
 add_subdirectory(host/runner)

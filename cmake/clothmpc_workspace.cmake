@@ -36,5 +36,16 @@ function(clothmpc_add_test name)
     CLOTHMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     CLOTHMPC_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS "${ARG_LABELS}" ENVIRONMENT "CLOTHMPC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    PROPERTIES ENVIRONMENT "CLOTHMPC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  # Labels are set after discovery from the list of discovered tests: a list handed through
+  # gtest_discover_tests' PROPERTIES is flattened, and every label after the first would be
+  # read as a property name.
+  if(ARG_LABELS)
+    set(script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+    file(WRITE "${script}"
+      "foreach(t IN LISTS ${name}_TESTS)\n"
+      "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${ARG_LABELS}\")\n"
+      "endforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+  endif()
 endfunction()

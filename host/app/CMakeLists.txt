@@ -2,5 +2,10 @@
 add_executable(clothmpc src/main.cc)
 target_link_libraries(clothmpc PRIVATE clothmpc::runner clothmpc::config clothmpc::loader clothmpc::common)
 clothmpc_set_warnings(clothmpc)
+# clothmpc report: the error decomposition of the paper's Sec. V-F (plot: tools/plot/run_report.py).
+target_sources(clothmpc PRIVATE src/report_command.cc)
+# clothmpc learn: model identification with REPS or NLopt learners (core/learn).
+target_sources(clothmpc PRIVATE src/learn_command.cc)
+target_link_libraries(clothmpc PRIVATE clothmpc::learn)
 # Plug-ins use only their own copies of what they link; the host must not re-export symbols.
 install(TARGETS clothmpc RUNTIME DESTINATION bin)

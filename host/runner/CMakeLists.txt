@@ -4,4 +4,4 @@ clothmpc_add_package(runner SOURCES src/experiment_schema.cc src/experiment.cc
   src/closed_loop.cc src/output.cc src/replay.cc
   PUBLIC clothmpc::loader clothmpc::config clothmpc::mpc clothmpc::reference clothmpc::mesh
   clothmpc::recording
-  PRIVATE clothmpc::common Threads::Threads)
+  PRIVATE clothmpc::common clothmpc::vision Threads::Threads)

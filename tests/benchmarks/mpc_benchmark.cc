@@ -2,7 +2,7 @@
 // Accept) on the requests of the paper's closed loop, for every solver plug-in x COM size n x
 // horizon Hp x rigid link on/off x warm/cold start.
 //
-// The requests are recorded once per n from the default closed loop (configs/default.json:
+// The requests are recorded once per n from the default closed loop (configs/sim_lin.json:
 // traj 6, n 4, Ts 20 ms, Hp 25, rigid link; n 7 is configs/paper/sim_lin_traj6.json with
 // /com/n_rows = /som/n_rows = 7 and the authors' LUT from the data pack) with
 // RunOptions::record_requests. Each configuration replays 400 consecutive requests (steps
@@ -73,7 +73,7 @@ const Recording& Record(int n) {
   if (found != cache.end()) return *found->second;
   const fs::path configs = fs::path(CLOTHMPC_SOURCE_DIR) / "configs";
   runner::ValidatedConfig cfg =
-      n == 4 ? runner::LoadAndValidate(configs / "default.json", {})
+      n == 4 ? runner::LoadAndValidate(configs / "sim_lin.json", {})
              : runner::LoadAndValidate(
                    configs / "paper" / "sim_lin_traj6.json",
                    {"/com/n_rows=" + std::to_string(n), "/som/n_rows=" + std::to_string(n)});

@@ -15,3 +15,22 @@ target_compile_definitions(integration_paper_test PRIVATE CLOTHMPC_BIN="$<TARGET
 clothmpc_add_test(integration_learnt_rewards_test SOURCES learnt_rewards_test.cc
   LINK clothmpc::runner clothmpc::recording clothmpc::common LABELS "integration;data_pack")
 add_dependencies(integration_learnt_rewards_test clothmpc_model_linear_com)
+
+clothmpc_add_test(integration_scheme_test SOURCES scheme_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json LABELS "integration;scheme")
+add_dependencies(integration_scheme_test clothmpc)
+target_compile_definitions(integration_scheme_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+# clothmpc report (the error decomposition of Sec. V-F): a synthetic run folder with closed
+# forms; and the real pipeline on sim_lin_traj6 (data pack), the same source compiled with
+# CLOTHMPC_REPORT_PIPELINE.
+clothmpc_add_test(integration_report_test SOURCES report_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json Eigen3::Eigen LABELS "integration;report")
+add_dependencies(integration_report_test clothmpc)
+target_compile_definitions(integration_report_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+clothmpc_add_test(integration_report_pipeline_test SOURCES report_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json Eigen3::Eigen LABELS "integration;report;data_pack")
+add_dependencies(integration_report_pipeline_test clothmpc clothmpc_model_linear_com clothmpc_solver_ipopt
+  clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
+target_compile_definitions(integration_report_pipeline_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
+  CLOTHMPC_REPORT_PIPELINE=1)

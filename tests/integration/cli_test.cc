@@ -75,7 +75,7 @@ TEST(Cli, BrokenPluginFilesAreRejectedWithExit2) {
 TEST(Cli, PluginThatThrowsOnCreateIsAnInputError) {
   const fs::path dir = FreshDir("throws");
   WriteFile(dir / "c.json", std::string(R"({"extends": ")") + CLOTHMPC_SOURCE_DIR +
-                                "/configs/default.json\", \"plugin_path\": [\"" +
+                                "/configs/sim_lin.json\", \"plugin_path\": [\"" +
                                 CLOTHMPC_BAD_PLUGIN_DIR +
                                 "\"], \"solver\": {\"plugin\": \"solver/throws_on_create\"}}");
   const CliResult r = RunCli("run " + (dir / "c.json").string() + " --out " + (dir / "out").string());
@@ -98,7 +98,7 @@ TEST_P(BadConfigs, OneLineExit2AndNothingWritten) {
   const BadConfig& c = GetParam();
   const fs::path dir = FreshDir("bad_" + c.name);
   const fs::path cfg = dir / "bad.json";
-  WriteFile(cfg, std::string(R"({"extends": ")") + CLOTHMPC_SOURCE_DIR + "/configs/default.json\"" +
+  WriteFile(cfg, std::string(R"({"extends": ")") + CLOTHMPC_SOURCE_DIR + "/configs/sim_lin.json\"" +
                      (c.body.empty() ? "" : ", " + c.body) + "}");
   const fs::path out = dir / "out";
   const CliResult r = RunCli("run " + cfg.string() + " --out " + out.string());
@@ -156,14 +156,14 @@ TEST(Cli, InvalidJsonAndCyclesAndMissingConfig) {
   r = RunCli("run " + dir.string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("is a directory"));
-  r = RunCli("run configs/default.json --set /controller/horizon_steps=-1");
+  r = RunCli("run configs/sim_lin.json --set /controller/horizon_steps=-1");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err, "--set: /controller/horizon_steps = -1; expected an integer in [1, 500]\n");
 }
 
 TEST(Cli, DefaultRunWritesItsFilesAndHoldsEveryConstraint) {
   const fs::path out = FreshDir("default") / "run";
-  const CliResult r = RunCli("run configs/default.json --out " + out.string());
+  const CliResult r = RunCli("run configs/sim_lin.json --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("KPI1 "));
   const nlohmann::json k = ReadJson(out / "kpis.json");
@@ -188,8 +188,8 @@ TEST(Cli, DefaultRunWritesItsFilesAndHoldsEveryConstraint) {
 
 TEST(Cli, DeterministicRunsAreIdentical) {
   const fs::path d = FreshDir("determinism");
-  ASSERT_EQ(RunCli("run configs/default.json -q --out " + (d / "a").string()).exit_code, 0);
-  ASSERT_EQ(RunCli("run configs/default.json -q --out " + (d / "b").string()).exit_code, 0);
+  ASSERT_EQ(RunCli("run configs/sim_lin.json -q --out " + (d / "a").string()).exit_code, 0);
+  ASSERT_EQ(RunCli("run configs/sim_lin.json -q --out " + (d / "b").string()).exit_code, 0);
   auto a = ReadLog(d / "a" / "log.csv"), b = ReadLog(d / "b" / "log.csv");
   a.erase("compute_s");  // wall time of each solve: the only column allowed to differ
   b.erase("compute_s");
@@ -204,7 +204,7 @@ std::string WallConfig(const fs::path& dir, double sleep_s) {
     "start": {"left_m": [-0.15, -0.4, -0.05], "right_m": [0.15, -0.4, -0.05]},
     "segments": [{"hold": 5}, {"move_m": [0.0, -0.03, 0.03], "steps": 40}, {"hold": 10}]})");
   WriteFile(dir / "wall.json", std::string(R"({"extends": ")") + CLOTHMPC_SOURCE_DIR +
-                                   "/configs/default.json\", \"clock\": \"wall\", \"plugin_path\": [\"" +
+                                   "/configs/sim_lin.json\", \"clock\": \"wall\", \"plugin_path\": [\"" +
                                    CLOTHMPC_TEST_PLUGIN_DIR + "\"], \"reference\": {\"trajectory\": \"short.json\"}," +
                                    "\"solver\": {\"plugin\": \"solver/sleepy\", \"sleep_s\": " +
                                    std::to_string(sleep_s) + "}}");

@@ -2,7 +2,10 @@
 // on trajectory 6 must give KPI1 = 1.1856 mm within 1 % with every solver plug-in.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <sstream>
+#include <vector>
 
 #include "cli_runner.h"
 
@@ -35,13 +38,33 @@ INSTANTIATE_TEST_SUITE_P(EverySolver, SimLinTraj6,
                          ::testing::Values("solver/ipopt", "solver/nlopt", "solver/sqp"),
                          [](const auto& info) { return info.param.substr(info.param.find('/') + 1); });
 
-TEST(Default, ShipsTheSameNumbersAsTheLut) {
-  // configs/default.json writes the LUT row out, so it must run the same experiment without
-  // the data pack: identical KPI1 to the paper config.
-  const fs::path d = FreshDir("default_vs_paper");
-  ASSERT_EQ(RunCli("run configs/default.json -q --out " + (d / "default").string()).exit_code, 0);
-  ASSERT_EQ(RunCli("run configs/paper/sim_lin_traj6.json -q --out " + (d / "paper").string()).exit_code, 0);
-  EXPECT_EQ(ReadJson(d / "default" / "kpis.json")["kpi1_m"], ReadJson(d / "paper" / "kpis.json")["kpi1_m"]);
+TEST(Default, ShipsTheAuthorsLutRow) {
+  // configs/default.json writes the LUT row (n 4, Ts 20 ms) out for its COM and B-SOM so that
+  // it runs without the data pack: the numbers must be the authors'.
+  const fs::path lut = DataPack() / "model" / "ThetaMdl_LUT.csv";
+  ASSERT_TRUE(fs::exists(lut)) << "the authors' data pack is missing (looked at " << DataPack() << ")";
+  std::vector<double> row;
+  {
+    std::istringstream in(ReadFile(lut));
+    std::string line;
+    while (std::getline(in, line)) {
+      std::vector<double> v;
+      std::stringstream ls(line);
+      std::string cell;
+      while (std::getline(ls, cell, ',')) v.push_back(std::stod(cell));
+      if (v.size() == 9 && v[0] == 4 && std::abs(v[1] - 0.02) < 1e-12) row = v;
+    }
+  }
+  ASSERT_EQ(row.size(), 9u) << "no n 4, Ts 0.02 row in " << lut;
+  const nlohmann::json cfg = ReadJson(fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "default.json");
+  for (const char* slot : {"com", "bsom"}) {
+    const nlohmann::json& m = cfg[slot];
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_DOUBLE_EQ(m["stiffness_n_per_m"][a].get<double>(), row[2 + a]) << slot;
+      EXPECT_DOUBLE_EQ(m["damping_n_s_per_m"][a].get<double>(), row[5 + a]) << slot;
+    }
+    EXPECT_DOUBLE_EQ(m["delta_l0z_m"].get<double>(), row[8]) << slot;
+  }
 }
 
 }  // namespace

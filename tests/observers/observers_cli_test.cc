@@ -20,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-// The B-SOM of configs/default.json's COM and SOM (learned θ, n = 4, Ts = 20 ms).
+// The B-SOM of configs/sim_lin.json's COM and SOM (learned θ, n = 4, Ts = 20 ms).
 const char* kBsom =
     R"({"plugin":"model/linear_com","n_rows":4,)"
     R"("stiffness_n_per_m":[-41.7998405537012,-39.1879707090799,-91.4967890838762],)"
@@ -54,14 +54,14 @@ struct RunOutcome {
 RunOutcome RunDefault(const std::string& name, const std::string& sets) {
   RunOutcome r;
   r.dir = FreshDir("observers_" + name);
-  const CliResult c = RunCli("run configs/default.json -q --out " + r.dir.string() + sets);
+  const CliResult c = RunCli("run configs/sim_lin.json -q --out " + r.dir.string() + sets);
   r.exit_code = c.exit_code;
   r.err = c.err;
   if (c.exit_code == 0) r.kpis = ReadJson(r.dir / "kpis.json");
   return r;
 }
 
-// KPI1 of configs/default.json as shipped (observer/none, the plant state every step), run once.
+// KPI1 of configs/sim_lin.json as shipped (observer/none, the plant state every step), run once.
 double DefaultKpi1() {
   static const double kpi1 = [] {
     const RunOutcome r = RunDefault("default", "");
@@ -76,18 +76,23 @@ std::vector<std::vector<std::string>> LogWithoutTimes(const fs::path& file) {
   std::istringstream in(ReadFile(file));
   std::string line;
   std::vector<std::vector<std::string>> rows;
-  int skip = -1;
+  // compute_s is wall time; the vis_ columns are the measurement stream itself, which the
+  // compared runs receive differently by design.
+  std::vector<bool> skip;
   while (std::getline(in, line)) {
     std::vector<std::string> fields;
     std::stringstream ls(line);
     for (std::string f; std::getline(ls, f, ',');) fields.push_back(f);
     if (rows.empty()) {
-      for (size_t i = 0; i < fields.size(); ++i) {
-        if (fields[i] == "compute_s") skip = static_cast<int>(i);
+      for (const std::string& name : fields) {
+        skip.push_back(name == "compute_s" || name.rfind("vis_", 0) == 0);
       }
     }
-    if (skip >= 0 && skip < static_cast<int>(fields.size())) fields.erase(fields.begin() + skip);
-    rows.push_back(std::move(fields));
+    std::vector<std::string> kept;
+    for (size_t i = 0; i < fields.size(); ++i) {
+      if (i >= skip.size() || !skip[i]) kept.push_back(fields[i]);
+    }
+    rows.push_back(std::move(kept));
   }
   return rows;
 }
@@ -189,25 +194,25 @@ TEST(ObserversCli, TheEmaRunsAsTheObserver) {
 
 TEST(ObserversCli, BadValuesAreRejectedWithExit2AndNothingWritten) {
   const fs::path out = FreshDir("observers_bad") / "run";
-  CliResult r = RunCli("run configs/default.json --out " + out.string() +
+  CliResult r = RunCli("run configs/sim_lin.json --out " + out.string() +
                        Set("/observer", R"({"plugin":"observer/bsom","vision_weight":1.5})"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err, "--set: /observer/vision_weight = 1.5; expected a number in [0, 1]\n");
-  r = RunCli("run configs/default.json --out " + out.string() +
+  r = RunCli("run configs/sim_lin.json --out " + out.string() +
              Set("/observer", R"({"plugin":"observer/bsom","delay_rounding":"round"})"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err,
             "--set: /observer/delay_rounding = \"round\"; expected one of \"floor\", \"ceil\"\n");
-  r = RunCli("run configs/default.json --out " + out.string() +
+  r = RunCli("run configs/sim_lin.json --out " + out.string() +
              Set("/observer", R"({"plugin":"observer/bsom","history_steps":5})"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("observer/bsom: /history_steps = 5 is smaller than "
                                "/max_delay_steps = 12"));
-  r = RunCli("run configs/default.json --out " + out.string() +
+  r = RunCli("run configs/sim_lin.json --out " + out.string() +
              Set("/observer", R"({"plugin":"observer/bsom","filter":{"plugin":"observer/none"}})"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("observer/none is an estimator"));
-  r = RunCli("run configs/default.json --out " + out.string() +
+  r = RunCli("run configs/sim_lin.json --out " + out.string() +
              Set("/observer", R"({"plugin":"observer/ema","alpha":0})"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err, "--set: /observer/alpha = 0; expected a number in (0, 1]\n");

@@ -16,7 +16,7 @@ echo "$list" | grep -q "model     model/rigid_sheet" || { echo "FAIL: model/rigi
 echo "$list" | grep -q "$work/prefix/lib/clothmpc/plugins/libclothmpc_model_linear_com.so" \
   || { echo "FAIL: the installed host does not find the installed plug-ins"; exit 1; }
 cat > "$work/config.json" <<JSON
-{"extends": "$src/configs/default.json",
+{"extends": "$src/configs/sim_lin.json",
  "som": {"plugin": "model/rigid_sheet", "n_rows": 4, "n_cols": 4},
  "reference": {"trajectory": "$src/configs/trajectories/traj8.json"}}
 JSON

@@ -17,6 +17,8 @@
 #include "clothmpc/runner/replay.h"
 #include "clothmpc/recording/pack_import.h"
 #include "clothmpc/sdk/abi.h"
+#include "learn_command.h"
+#include "report_command.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -35,6 +37,8 @@ const char* kUsage =
     "  clothmpc plugins [--json] [--describe NAME] [--load FILE]\n"
     "  clothmpc import SOURCE --out DIR [--ts S] [--resize N] [--smoothing K] [...]\n"
     "  clothmpc replay CONFIG --recording DIR [--model /som] [--set ...] [--out DIR]\n"
+    "  clothmpc report RUN_DIR [--corner left|right|both] [--no-plot | --plot] [--json]\n"
+    "  clothmpc learn model CONFIG|--all [--set ...] [-j N] [--out DIR] [--quiet]\n"
     "  clothmpc schema\n"
     "  clothmpc --version\n"
     "\n"
@@ -400,6 +404,8 @@ int Main(int argc, char** argv) {
               << CLOTHMPC_ABI_MINOR << ")\n";
     return 0;
   }
+  if (command == "report") return app::ReportCommand(argc, argv, 2);  // parses its own options
+  if (command == "learn") return app::LearnCommand(argc, argv, 2);  // parses its own options
   const Args args = Parse(argc, argv, 2);
   if (command == "run") return Run(args);
   if (command == "validate") return Validate(args);

@@ -14,6 +14,8 @@
 #include "clothmpc/common/error.h"
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/mesh/mesh.h"
+#include "clothmpc/config/schema.h"
+#include "clothmpc/vision/vision.h"
 
 namespace clothmpc::runner {
 namespace {
@@ -85,6 +87,54 @@ int32_t ShouldStop(void* user) {
   return (c.abort != nullptr && c.abort->load()) || Clock::now() >= c.deadline;
 }
 
+Eigen::Isometry3d PoseOf(const clothmpc_pose& p) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::Quaterniond(p.q_xyzw[3], p.q_xyzw[0], p.q_xyzw[1], p.q_xyzw[2])
+                   .normalized()
+                   .toRotationMatrix();
+  X.translation() = Eigen::Vector3d(p.p_W[0], p.p_W[1], p.p_W[2]);
+  return X;
+}
+
+nlohmann::json MatrixRows(const Eigen::Matrix4d& T) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int i = 0; i < 4; ++i) rows.push_back({T(i, 0), T(i, 1), T(i, 2), T(i, 3)});
+  return rows;
+}
+
+// The wind of /disturbances/wind: pressure drag on each node's share of the cloth, along the
+// local normal, F_i = ½ ρ C_d a_i (w·n)|w·n| n, with a_i = area / N and n from central
+// differences of the current mesh (the cloth's own velocity is neglected: a steady wind much
+// faster than the cloth).
+struct Wind {
+  bool enabled = false;
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  double t_start_s = 0, t_end_s = 0, pressure_factor = 0;  // ½ ρ C_d
+
+  bool ActiveAt(double t) const { return enabled && t >= t_start_s && t < t_end_s; }
+
+  Eigen::VectorXd Force(const Eigen::VectorXd& x, const mesh::Grid& g, double area_m2) const {
+    const int n = g.num_nodes();
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(3 * n);
+    const double a_i = area_m2 / n;
+    for (int r = 0; r < g.n_rows; ++r) {
+      for (int c = 0; c < g.n_cols; ++c) {
+        const int k = r * g.n_cols + c;
+        auto node = [&](int rr, int cc) { return mesh::NodePosition(x, n, rr * g.n_cols + cc); };
+        const Eigen::Vector3d tc = node(r, std::min(c + 1, g.n_cols - 1)) - node(r, std::max(c - 1, 0));
+        const Eigen::Vector3d tr = node(std::min(r + 1, g.n_rows - 1), c) - node(std::max(r - 1, 0), c);
+        const Eigen::Vector3d nn = tc.cross(tr);
+        if (!(nn.norm() > 1e-12)) continue;
+        const Eigen::Vector3d nrm = nn.normalized();
+        const double wn = velocity.dot(nrm);
+        const Eigen::Vector3d F = pressure_factor * a_i * wn * std::abs(wn) * nrm;
+        for (int a = 0; a < 3; ++a) f[a * n + k] = F[a];
+      }
+    }
+    return f;
+  }
+};
+
 class Loop {
  public:
   Loop(Experiment& ex, const RunOptions& options) : ex_(ex), options_(options) {
@@ -123,13 +173,30 @@ class Loop {
     est_grid_ = oi.n_rows > 0   ? mesh::Grid{oi.n_rows, oi.n_cols}
                 : si.n_rows > 0 ? mesh::Grid{si.n_rows, si.n_cols}
                                 : som_grid_;
-    ex.observer->Reset(mesh::ToGrid(x_som0, som_grid_, est_grid_), est_grid_.n_rows,
-                       est_grid_.n_cols, 0.0);
+    observer_is_estimator_ = oi.role == CLOTHMPC_OBSERVER_ESTIMATOR;
+    const nlohmann::json& dist = ex.cfg.doc.value["disturbances"];
+    Eigen::VectorXd est0 = mesh::ToGrid(x_som0, som_grid_, est_grid_);
+    const int ne = est_grid_.num_nodes();
+    for (int a = 0; a < 3; ++a) {
+      est0.segment(a * ne, ne).array() += dist["observer_offset_m"][a].get<double>();
+    }
+    ex.observer->Reset(est0, est_grid_.n_rows, est_grid_.n_cols, 0.0);
     const int meas_nodes = si.n_rows > 0 ? si.n_rows * si.n_cols : som_grid_.num_nodes();
     meas_pos_.resize(3 * meas_nodes);
     meas_vel_.resize(3 * meas_nodes);
     filt_pos_.resize(3 * meas_nodes);
     filt_vel_.resize(3 * meas_nodes);
+    world_pos_.resize(3 * meas_nodes);
+    world_vel_.resize(3 * meas_nodes);
+    const nlohmann::json& w = dist["wind"];
+    wind_.velocity = {w["velocity_m_per_s"][0].get<double>(), w["velocity_m_per_s"][1].get<double>(),
+                      w["velocity_m_per_s"][2].get<double>()};
+    wind_.enabled = wind_.velocity.norm() > 0;
+    wind_.t_start_s = w["t_start_s"].get<double>();
+    wind_.t_end_s = w["t_end_s"].get<double>();
+    wind_.pressure_factor =
+        0.5 * w["air_density_kg_per_m3"].get<double>() * w["drag_coefficient"].get<double>();
+    if (si.frame != CLOTHMPC_FRAME_WORLD) SetUpVision(x_som0, init);
     w_.resize(controller_->problem().num_vars());
     lambda_.resize(std::max(1, controller_->problem().num_constraints()));
   }
@@ -151,6 +218,93 @@ class Loop {
   }
 
  private:
+  // The camera's pose for the vision chain (README "Vision"): given, the authors' default,
+  // or calibrated as their calibration node does, from a second instance of the same sensor
+  // (without the disturbance schedule) looking at the cloth hanging at its start pose while
+  // the robot holds it, for /vision/calibration/duration_s.
+  void SetUpVision(const Eigen::VectorXd& x_som0, const clothmpc_robot_command& init) {
+    const config::Document& doc = ex_.cfg.doc;
+    const nlohmann::json& vj = doc.value["vision"];
+    const nlohmann::json& cj = vj["calibration"];
+    vision::VisionChainOptions o;
+    o.calibration.gate = cj["gate"].get<double>();
+    o.calibration.orthonormalise = cj["orthonormalise"].get<bool>();
+    o.tcp.tcp_offset_m = tcp_offset_m_;
+    o.tcp.offset_axis =
+        cj["offset_axis"] == "cloth_z" ? vision::OffsetAxis::kClothZ : vision::OffsetAxis::kCameraY;
+    const nlohmann::json& pose = vj["camera_pose"];
+    nlohmann::json info = {{"camera_pose", pose}};
+    if (pose.is_object()) {
+      Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+      for (int i = 0; i < 3; ++i) {
+        T(i, 3) = pose["position_m"][i].get<double>();
+        for (int j = 0; j < 3; ++j) T(i, j) = pose["rotation_rows"][i][j].get<double>();
+      }
+      o.T_WC = T;
+    } else if (pose == "default") {
+      o.T_WC = vision::DefaultT_WC();
+    } else if (pose != "calibrate") {
+      throw InputError(config::FormatIssue(doc, "/vision/camera_pose", config::ValueText(pose),
+                                           "\"calibrate\", \"default\" or {\"position_m\": [x, y, z], "
+                                           "\"rotation_rows\": [[..], [..], [..]]}"));
+    }
+    vision_ = std::make_unique<vision::VisionChain>(o);
+    if (pose == "calibrate") {
+      nlohmann::json entry = doc.value["sensor"];
+      entry.erase("occluders");
+      nlohmann::json context = ex_.context;
+      context["role"] = "calibration";
+      context["seed"] = doc.value["seed"].get<uint64_t>() * 1000003ull + 7ull;
+      auto camera = loader::Create<loader::SensorComponent>(ex_.cfg.registry, CLOTHMPC_KIND_SENSOR,
+                                                            entry, context, ex_.host->api());
+      const double duration = cj["duration_s"].get<double>();
+      const int steps = static_cast<int>(std::ceil(duration / ex_.ts_s - 1e-9));
+      ex_.robot->Reset(init);
+      int accepted = 0, rejected = 0, unusable = 0;
+      for (int k = 0; k <= steps; ++k) {
+        const clothmpc_robot_state rs = ex_.robot->State();
+        clothmpc_cloth_view view{};
+        view.struct_size = sizeof(view);
+        view.n_rows = som_grid_.n_rows;
+        view.n_cols = som_grid_.n_cols;
+        view.state = x_som0.data();
+        view.t_s = k * ex_.ts_s;
+        camera->Sense(view, &rs.X_WT);
+        while (true) {
+          clothmpc_measurement m{};
+          m.struct_size = sizeof(m);
+          m.positions = meas_pos_.data();
+          m.velocities = meas_vel_.data();
+          m.capacity_nodes = static_cast<uint32_t>(meas_pos_.size() / 3);
+          if (!camera->Poll(view.t_s, m)) break;
+          const vision::CalibrationStep c = vision_->Calibrate(m, PoseOf(rs.X_WT));
+          if (!c.usable) {
+            ++unusable;
+          } else if (c.outcome == vision::CalibrationOutcome::kRejectedGate) {
+            ++rejected;
+          } else {
+            ++accepted;
+          }
+        }
+        ex_.robot->Advance(ex_.ts_s);
+      }
+      if (accepted == 0) {
+        throw RuntimeError("vision calibration: no usable sample in " + std::to_string(duration) +
+                           " s (" + std::to_string(unusable) + " unusable, " +
+                           std::to_string(rejected) + " gated); check /sensor and "
+                           "/vision/calibration/duration_s, or set /vision/camera_pose");
+      }
+      vision_->FinishCalibration();
+      ex_.robot->Reset(init);  // the run starts from rest at the initial command
+      info["calibration"] = {{"accepted", accepted},
+                             {"rejected", rejected},
+                             {"unusable", unusable},
+                             {"max_tcp_motion_m", vision_->calibration().max_tcp_motion_m()}};
+    }
+    info["T_WC"] = MatrixRows(vision_->camera_pose());
+    result_.kpis.vision = info;
+  }
+
   clothmpc_robot_command RobotCommand(const mesh::CornerPair& corners, double t) const {
     clothmpc_robot_command c{};
     c.struct_size = sizeof(c);
@@ -168,6 +322,17 @@ class Loop {
     req.window_W = reference::Window(ex_.trajectory, k + ex_.lead, controller_->horizon() + 1);
     const Eigen::VectorXd est = ex_.observer->Estimate(est_grid_.state_size());
     req.x_com_W = mesh::ToGrid(est, est_grid_, com_grid_);
+    if (!observer_is_estimator_) {
+      // The COM's upper corners are its input: with a filter (or no observer) the measured
+      // corners lag the command on a real arm, and the MPC would keep adding displacements
+      // to a command that is already ahead (wind-up). The B-SOM holds them at the command by
+      // construction (method-notes §2.3, u_bef), so here they are set to the command too.
+      const int n = com_grid_.num_nodes();
+      for (const auto& [node, p] : {std::pair<int, Eigen::Vector3d>{com_grid_.upper_left(), command_.left_W},
+                                    std::pair<int, Eigen::Vector3d>{com_grid_.upper_right(), command_.right_W}}) {
+        for (int a = 0; a < 3; ++a) req.x_com_W[a * n + node] = p[a];
+      }
+    }
     if (options_.record_requests != nullptr) options_.record_requests->push_back(req);
     return req;
   }
@@ -241,6 +406,14 @@ class Loop {
     ex_.robot->Command(cmd);
     ex_.robot->Advance(ex_.ts_s);
     const clothmpc_robot_state rs = ex_.robot->State();
+    if (wind_.ActiveAt(k * ex_.ts_s)) {
+      ex_.som->SetExternalForce(wind_.Force(ex_.som->State(), som_grid_,
+                                            ex_.cloth_width_m * ex_.cloth_width_m));
+      wind_on_ = true;
+    } else if (wind_on_) {
+      ex_.som->SetExternalForce(Eigen::VectorXd::Zero(3 * som_grid_.num_nodes()));
+      wind_on_ = false;
+    }
     ex_.som->Step(rs.grasp, ex_.ts_s);
     ex_.observer->Predict(cmd.grasp, t_next);
     const Eigen::VectorXd x = ex_.som->State();
@@ -258,12 +431,40 @@ class Loop {
       m.velocities = meas_vel_.data();
       m.capacity_nodes = static_cast<uint32_t>(meas_pos_.size() / 3);
       if (!ex_.sensor->Poll(t_next, m)) break;
+      clothmpc_measurement world{};
+      const clothmpc_measurement* feed = &m;
+      if (vision_) {
+        // The authors' update_som (method-notes §2.5): reorder, fill, camera -> world, velocity.
+        const vision::VisionSample vs = vision_->Process(m);
+        if (!vs.usable) {
+          ++result_.kpis.vision_unusable;
+          row.vision_outcome = CLOTHMPC_FEEDBACK_INVALID;
+          continue;
+        }
+        world.struct_size = sizeof(world);
+        world.positions = world_pos_.data();
+        world.velocities = world_vel_.data();
+        world.capacity_nodes = static_cast<uint32_t>(world_pos_.size() / 3);
+        vision::VisionChain::Write(vs, world);
+        feed = &world;
+      }
+      if (feed->frame == CLOTHMPC_FRAME_WORLD && feed->n_rows >= 2 && feed->n_cols >= 2) {
+        const int nm = feed->n_rows * feed->n_cols;
+        const Eigen::Map<const Eigen::VectorXd> pos(feed->positions, 3 * nm);
+        for (int a = 0; a < 3; ++a) {
+          last_vision_[2 * a] = pos[a * nm];
+          last_vision_[2 * a + 1] = pos[a * nm + feed->n_cols - 1];
+        }
+        last_vision_capture_s_ = feed->capture_time_s;
+      }
       clothmpc_measurement f{};
       f.struct_size = sizeof(f);
       f.positions = filt_pos_.data();
       f.velocities = filt_vel_.data();
       f.capacity_nodes = static_cast<uint32_t>(filt_pos_.size() / 3);
-      switch (ex_.observer->Correct(m, t_next, &f)) {
+      const int outcome = ex_.observer->Correct(*feed, t_next, &f);
+      row.vision_outcome = outcome;
+      switch (outcome) {
         case CLOTHMPC_FEEDBACK_ACCEPTED: ++result_.kpis.feedback_accepted; break;
         case CLOTHMPC_FEEDBACK_LATE: ++result_.kpis.feedback_late; break;
         case CLOTHMPC_FEEDBACK_FAR: ++result_.kpis.feedback_far; break;
@@ -271,6 +472,14 @@ class Loop {
         default: ++result_.kpis.feedback_invalid; break;
       }
     }
+    row.vision = last_vision_;
+    row.vision_capture_s = last_vision_capture_s_;
+    {
+      const Eigen::VectorXd est = ex_.observer->Estimate(est_grid_.state_size());
+      row.estimate = LowerCorners(est, est_grid_);
+    }
+    row.robot_clipped_total = rs.clipped_total;
+    result_.kpis.robot_clipped = rs.clipped_total;
 
     row.t_s = t_next;
     row.step = k;
@@ -417,7 +626,13 @@ class Loop {
   double hard_limit_s_ = 0;
   double solve_time_sum_ = 0;
   Eigen::VectorXd w_, lambda_;
-  std::vector<double> meas_pos_, meas_vel_, filt_pos_, filt_vel_;
+  std::vector<double> meas_pos_, meas_vel_, filt_pos_, filt_vel_, world_pos_, world_vel_;
+  bool observer_is_estimator_ = false;
+  std::unique_ptr<vision::VisionChain> vision_;
+  Vec6 last_vision_ = Vec6::Constant(std::numeric_limits<double>::quiet_NaN());
+  double last_vision_capture_s_ = std::numeric_limits<double>::quiet_NaN();
+  Wind wind_;
+  bool wind_on_ = false;
   Clock::time_point started_;
   Vec6 initial_error_ = Vec6::Zero();
   RunResult result_;

@@ -30,6 +30,40 @@ mpc::Vec6 PerAxis(const json& v) {
   return out;
 }
 
+// Appends /disturbances/<what> (a list) to /<slot>/<key> when the component's schema has
+// that key; otherwise one line saying which component would model it.
+void InjectDisturbance(ValidatedConfig& out, const std::string& what, const std::string& slot,
+                       int kind, const std::string& key, const std::string& needs) {
+  json& v = out.doc.value;
+  if (!v.contains("disturbances") || !v["disturbances"].is_object()) return;
+  const json& list = v["disturbances"].value(what, json::array());
+  if (!list.is_array() || list.empty()) return;  // the schema reports a non-list
+  const std::string from = "/disturbances/" + what;
+  std::string plugin = "(none)";
+  const loader::Plugin* p = nullptr;
+  if (v.contains(slot) && v[slot].is_object() && v[slot].value("plugin", json()).is_string()) {
+    plugin = v[slot]["plugin"].get<std::string>();
+    p = out.registry.Find(kind, plugin);
+  } else if (!v.contains(slot)) {
+    plugin = slot == "sensor" ? "sensor/ideal" : "robot/ideal";  // the host's defaults
+    p = out.registry.Find(kind, plugin);
+  }
+  if (p == nullptr) return;  // an unknown plug-in: the validator says so
+  if (!p->schema.contains("properties") || !p->schema["properties"].contains(key)) {
+    throw InputError(config::FormatIssue(out.doc, from, config::ValueText(list),
+                                         "needs " + needs + "; /" + slot + "/plugin is \"" +
+                                             plugin + "\", which takes no \"" + key + "\""));
+  }
+  json& target = v[slot][key];
+  if (target.is_null()) target = json::array();
+  if (!target.is_array()) return;  // the plug-in's schema reports it
+  for (size_t i = 0; i < list.size(); ++i) {
+    out.doc.origin["/" + slot + "/" + key + "/" + std::to_string(target.size())] =
+        out.doc.OriginOf(from + "/" + std::to_string(i));
+    target.push_back(list[i]);
+  }
+}
+
 }  // namespace
 
 ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<std::string>& sets,
@@ -61,6 +95,12 @@ ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<s
       out.doc.origin["/observer/model"] = out.doc.OriginOf("/bsom");
     }
   }
+  // /disturbances that a component models are handed to it before validation, so that its
+  // own schema checks them: camera blocking -> /sensor/occluders, pushes -> /robot/pushes.
+  InjectDisturbance(out, "camera_block", "sensor", CLOTHMPC_KIND_SENSOR, "occluders",
+                    "a sensor that models occluders (e.g. sensor/rgbd_sim)");
+  InjectDisturbance(out, "push", "robot", CLOTHMPC_KIND_ROBOT, "pushes",
+                    "a robot that models pushes (e.g. robot/wam_sim)");
   config::Validator validator([&](const std::string& kind, const std::string& name,
                                   std::string* allowed) -> const json* {
     const loader::Plugin* p = out.registry.Find(loader::KindFromName(kind), name);

@@ -74,8 +74,44 @@ const nlohmann::json& ExperimentSchema() {
     "observer": {"x-component": "observer", "default": {"plugin": "observer/none"}},
     "robot": {"x-component": "robot", "default": {"plugin": "robot/ideal"}},
     "sensor": {"x-component": "sensor", "default": {"plugin": "sensor/ideal"}},
-    "disturbances": {"type": "object", "default": {}, "properties": {},
-      "description": "disturbance schedule (camera blocking, pushes, wind; see the control-scheme issue)"},
+    "vision": {"type": "object", "default": {}, "description": "the host's vision chain (core/vision, method-notes §2.5), used when the sensor delivers camera-frame meshes", "properties": {
+      "camera_pose": {"type": ["string", "object"], "default": "calibrate",
+        "description": "calibrate: estimate T_WC before the run as the authors' calibration node; default: the authors' fallback T_RC; or {position_m, rotation_rows}",
+        "properties": {
+          "position_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "unit": "m"},
+          "rotation_rows": {"type": "array", "minItems": 3, "maxItems": 3, "items": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}}
+        }, "required": ["position_m", "rotation_rows"]},
+      "calibration": {"type": "object", "default": {}, "properties": {
+        "duration_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 120, "default": 2.0, "unit": "s",
+          "description": "how long the camera looks at the hanging cloth before the run (the authors: ~20 s at 20 Hz; 2 s at the vision node's 10 Hz = 20 samples)"},
+        "gate": {"type": "number", "exclusiveMinimum": 0, "default": 0.025,
+          "description": "a sample is averaged in only if (Σ|T - T_i|)/12 < gate (the authors' calibration node)"},
+        "orthonormalise": {"type": "boolean", "default": true,
+          "description": "project the mean rotation onto the nearest rotation before inverting (false = the authors' T_C^W exactly)"},
+        "offset_axis": {"enum": ["camera_y", "cloth_z"], "default": "camera_y",
+          "description": "the 9 cm TCP shift along camera y (the authors'; exact for a level camera) or along the cloth's up axis"}
+      }}
+    }},
+    "disturbances": {"type": "object", "default": {},
+      "description": "the paper's disturbances (Sec. V-E) and more; each is handed to the component that models it (README \"Disturbances\")",
+      "properties": {
+        "camera_block": {"type": "array", "default": [],
+          "description": "occluders between camera and cloth, appended to /sensor/occluders (needs a sensor that models them: sensor/rgbd_sim)",
+          "items": {"type": "object", "additionalProperties": true}},
+        "push": {"type": "array", "default": [],
+          "description": "pushes on the arm (kind joint) or on the rigid piece (kind tcp), appended to /robot/pushes (needs robot/wam_sim)",
+          "items": {"type": "object", "additionalProperties": true}},
+        "wind": {"type": "object", "default": {}, "description": "a uniform wind on the cloth: pressure drag along the cloth normal, F_i = ½ ρ C_d a_i (w·n)|w·n| n, applied through the SOM's external force",
+          "properties": {
+            "velocity_m_per_s": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "default": [0.0, 0.0, 0.0], "unit": "m/s", "description": "wind velocity (world)"},
+            "t_start_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s"},
+            "t_end_s": {"type": "number", "minimum": 0, "default": 1e9, "unit": "s"},
+            "drag_coefficient": {"type": "number", "minimum": 0, "default": 1.2, "description": "C_d of a flat plate"},
+            "air_density_kg_per_m3": {"type": "number", "minimum": 0, "default": 1.2, "unit": "kg/m^3"}
+          }},
+        "observer_offset_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "default": [0.0, 0.0, 0.0], "unit": "m",
+          "description": "initial offset of the observer's estimate (every node), e.g. a B-SOM that does not start where the cloth is"}
+      }},
     "output": {"type": "object", "default": {}, "properties": {
       "dir": {"type": "string", "default": "", "description": "run folder; --out overrides; default runs/<config name>"},
       "progress": {"enum": ["auto", "on", "off"], "default": "auto",

@@ -33,7 +33,11 @@ std::string LogCsv(const std::vector<StepLog>& log) {
   for (const char* prefix : {"tcp_des_", "tcp_act_"}) {
     for (const char* c : {"x_m", "y_m", "z_m", "qx", "qy", "qz", "qw"}) out << "," << prefix << c;
   }
-  out << ",compute_s,sequence_id,sequence_index,solver_status,iterations,link_error_m,fallback\n";
+  out << ",compute_s,sequence_id,sequence_index,solver_status,iterations,link_error_m,fallback";
+  for (const char* prefix : {"vis_", "est_"}) {
+    for (const char* c : kCorner) out << "," << prefix << c << "_m";
+  }
+  out << ",vis_capture_s,vis_outcome,robot_clipped_total\n";
   for (const StepLog& r : log) {
     out << Num(r.t_s) << "," << r.step;
     for (const Vec6* v : {&r.reference, &r.output, &r.command, &r.input_local}) {
@@ -44,7 +48,12 @@ std::string LogCsv(const std::vector<StepLog>& log) {
     }
     out << "," << Num(r.compute_s) << "," << r.sequence_id << "," << r.sequence_index << ","
         << r.solver_status << "," << r.iterations << "," << Num(r.link_error_m) << ","
-        << (r.fallback ? 1 : 0) << "\n";
+        << (r.fallback ? 1 : 0);
+    for (const Vec6* v : {&r.vision, &r.estimate}) {
+      for (int i = 0; i < 6; ++i) out << "," << Num((*v)[i]);
+    }
+    out << "," << Num(r.vision_capture_s) << "," << r.vision_outcome << ","
+        << r.robot_clipped_total << "\n";
   }
   return out.str();
 }
@@ -66,6 +75,9 @@ nlohmann::json KpisJson(const Kpis& k) {
   j["feedback_far"] = k.feedback_far;
   j["feedback_invalid"] = k.feedback_invalid;
   j["feedback_passed"] = k.feedback_passed;
+  j["vision_unusable"] = k.vision_unusable;
+  j["robot_clipped"] = k.robot_clipped;
+  if (!k.vision.empty()) j["vision"] = k.vision;
   nlohmann::json rmse;
   for (int i = 0; i < 6; ++i) rmse[std::string(kCorner[i]) + "_m"] = k.rmse_m[i];
   j["rmse"] = rmse;

@@ -48,6 +48,8 @@ constexpr const char* kSchema = R"json({
       "description": "Δt_max / T_s: a sample whose delay rounds to more steps is discarded (LATE); 12 in mpc_rt_node, 10 in mpc_cl_node (method-notes §7 item 8)"},
     "max_distance_m": {"type": "number", "exclusiveMinimum": 0, "default": 0.03, "unit": "m",
       "description": "Δd_max: a sample whose mean absolute position difference to the B-SOM over the 3N position entries exceeds it is discarded (FAR; method-notes §7 item 9)"},
+    "max_node_distance_m": {"type": "number", "minimum": 0, "default": 0.0, "unit": "m",
+      "description": "a second gate beyond the paper: a sample any node of which lies farther (Euclidean) than this from the B-SOM's is discarded (FAR). The mean gate lets a partly occluded mesh through when only a corner is wrong; 0 = off (the authors')"},
     "delay_rounding": {"enum": ["floor", "ceil"], "default": "floor",
       "description": "steps to bring a sample forward: floor(Δt/T_s) as the authors' code, or ceil(Δt/T_s) as the paper writes (method-notes §7 item 8)"},
     "history_steps": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 12,
@@ -72,10 +74,12 @@ class BsomObserver final : public sdk::Observer {
   BsomObserver(const nlohmann::json& config, const sdk::Context& context) {
     const EntryReader read(kName, config,
                            {"model", "vision_weight", "max_delay_steps", "max_distance_m",
+                            "max_node_distance_m",
                             "delay_rounding", "history_steps", "filter"});
     vision_weight_ = read.Number("vision_weight", 0.2, 0.0, false, 1.0, false);
     max_delay_steps_ = read.Integer("max_delay_steps", 12, 0, 1000);
     max_distance_m_ = read.NumberAbove("max_distance_m", 0.03, 0.0, true);
+    max_node_distance_m_ = read.Number("max_node_distance_m", 0.0, 0.0, false, 1e9, false);
     ceil_ = read.Enum("delay_rounding", "floor", {"floor", "ceil"}) == "ceil";
     history_steps_ = read.Integer("history_steps", 12, 1, 1000);
     if (history_steps_ < max_delay_steps_) {
@@ -217,6 +221,15 @@ class BsomObserver final : public sdk::Observer {
     const Eigen::Index n3 = 3 * static_cast<Eigen::Index>(grid_.num_nodes());
     const double distance = (x_v.head(n3) - x_som_.head(n3)).cwiseAbs().mean();
     if (distance > max_distance_m_) return Count(CLOTHMPC_FEEDBACK_FAR);
+    if (max_node_distance_m_ > 0) {
+      const int nn = n3 / 3;
+      for (int k = 0; k < nn; ++k) {
+        const double d = std::sqrt(std::pow(x_v[k] - x_som_[k], 2) +
+                                   std::pow(x_v[nn + k] - x_som_[nn + k], 2) +
+                                   std::pow(x_v[2 * nn + k] - x_som_[2 * nn + k], 2));
+        if (d > max_node_distance_m_) return Count(CLOTHMPC_FEEDBACK_FAR);
+      }
+    }
 
     // §2.4 step 5 (line 19, eq. 4_xsom_update) on the whole state: positions, grasped corners
     // and velocities (method-notes §7 item 11).
@@ -343,6 +356,7 @@ class BsomObserver final : public sdk::Observer {
   double vision_weight_ = 0.2;
   int max_delay_steps_ = 12;
   double max_distance_m_ = 0.03;
+  double max_node_distance_m_ = 0.0;  // 0 = off
   bool ceil_ = false;
   int history_steps_ = 12;
   // The backup model.

@@ -1,6 +1,6 @@
 // observer/bsom, Algorithm 1 case by case (paper Sec. IV-C; method-notes §2.4), through the
 // host's loader and its nested-component services (runner::HostServices), with the real
-// model/linear_com as the backup model (the parameters of configs/default.json).
+// model/linear_com as the backup model (the parameters of configs/sim_lin.json).
 //
 // Tolerances: states are O(1) (positions ~0.5 m, velocities ~0.1 m/s). Where the B-SOM's result
 // is compared with the model plug-in stepping itself, the two compute the same sums in a
@@ -54,7 +54,7 @@ json Context() {
           {"project_dir", ""}, {"role", "observer"}, {"cloth_width_m", 0.3}};
 }
 
-// The linear B-SOM of configs/default.json (learned θ for n = 4, Ts = 20 ms).
+// The linear B-SOM of configs/sim_lin.json (learned θ for n = 4, Ts = 20 ms).
 json LinearModel() {
   return {{"plugin", "model/linear_com"},
           {"n_rows", 4},
@@ -471,7 +471,7 @@ TEST_F(BsomTest, RejectsBadValuesNamingTheKeyAndTheValue) {
        "capture)"},
       {{{"vison_weight", 0.2}},
        "/vison_weight is not a known key; known: delay_rounding, filter, history_steps, "
-       "max_delay_steps, max_distance_m, model, vision_weight"},
+       "max_delay_steps, max_distance_m, max_node_distance_m, model, vision_weight"},
       {{{"model", {{"plugin", "solver/ipopt"}}}},
        "/model = {\"plugin\":\"solver/ipopt\"}; expected a component entry {\"plugin\": "
        "\"model/<name>\", ...}"},

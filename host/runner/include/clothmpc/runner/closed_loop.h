@@ -5,7 +5,10 @@
 #define CLOTHMPC_RUNNER_CLOSED_LOOP_H_
 
 #include <filesystem>
+#include <limits>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include <Eigen/Core>
 
@@ -32,6 +35,13 @@ struct StepLog {
   int iterations = 0;
   double link_error_m = 0;   ///< | ||command_R - command_L|| - L |
   bool fallback = false;     ///< no new sequence arrived for this step
+  /// Lower corners of the latest usable measurement (world, after the vision chain); NaN
+  /// until the first. They stay at the last value between samples.
+  Vec6 vision = Vec6::Constant(std::numeric_limits<double>::quiet_NaN());
+  double vision_capture_s = std::numeric_limits<double>::quiet_NaN();
+  int vision_outcome = -1;   ///< outcome of the last measurement of this step (-1: none)
+  Vec6 estimate = Vec6::Constant(std::numeric_limits<double>::quiet_NaN());  ///< observer's
+  int robot_clipped_total = 0;
 };
 
 struct Kpis {
@@ -50,6 +60,10 @@ struct Kpis {
   int feedback_far = 0;       ///< discarded: farther than Δd_max from the estimate
   int feedback_invalid = 0;   ///< discarded: NaN, wrong frame or size
   int feedback_passed = 0;    ///< passed on by a filter observer
+  int vision_unusable = 0;    ///< camera samples the vision chain rejected (NaN after the fill, ...)
+  int robot_clipped = 0;      ///< robot commands clipped (workspace, speed) or unreachable
+  /// The vision chain's calibration (empty when the sensor delivers world frame).
+  nlohmann::json vision = nlohmann::json::object();
   double rmse_m[6] = {0, 0, 0, 0, 0, 0};
   double wall_time_s = 0;
   double real_time_factor = 0;  ///< simulated time / wall time

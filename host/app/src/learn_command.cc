@@ -1,0 +1,652 @@
+// `clothmpc learn model CONFIG` and `clothmpc learn model --all`: the authors' identification
+// of the linear COM (method-notes §4.2) for any model plug-in with a parameter list: open-loop
+// rollouts on real recordings (runner::Replay, the authors' sim_ol_theta_realcloth), the
+// row-weighted reward, REPS (core/learn, §4.1) or an NLopt learner.
+#include "learn_command.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "clothmpc/common/atomic_file.h"
+#include "clothmpc/common/csv.h"
+#include "clothmpc/common/error.h"
+#include "clothmpc/common/paths.h"
+#include "clothmpc/config/config.h"
+#include "clothmpc/config/schema.h"
+#include "clothmpc/learn/nlopt_learner.h"
+#include "clothmpc/learn/reps.h"
+#include "clothmpc/loader/components.h"
+#include "clothmpc/recording/pack_import.h"
+#include "clothmpc/recording/recording.h"
+#include "clothmpc/runner/experiment.h"
+#include "clothmpc/runner/replay.h"
+
+namespace clothmpc::app {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+const char* kLearnHelp =
+    "usage: clothmpc learn model CONFIG [--set /json/pointer=value]... [-j N] [--out DIR] [--quiet]\n"
+    "       clothmpc learn model --all [--set ...]... [-j N] [--out DIR] [--quiet]\n"
+    "\n"
+    "Identifies the parameters of a model plug-in from real recordings (method-notes §4.2): each\n"
+    "candidate θ is replayed open loop on every recording (frame 0 at rest, driven by the\n"
+    "recorded upper corners) and scored by the authors' row-weighted reward, averaged over the\n"
+    "recordings. Learners (/learner): reps (the authors' episodic REPS, §4.1), bobyqa, subplex\n"
+    "(NLopt local) and crs2 (NLopt global). -j N rolls out N samples in parallel (REPS).\n"
+    "DIR (default /output_dir, else runs/learn_<config name>) receives config.resolved.json,\n"
+    "epochs/ (REPS: every epoch's samples, rewards, mean and covariance) or evaluations.csv,\n"
+    "lut_row.csv (n, Ts, θ: the format of the data pack's model/ThetaMdl_LUT.csv) and\n"
+    "result.json, each written atomically. A killed REPS run resumes from its last complete\n"
+    "epoch when started again with the same config and DIR.\n"
+    "--all learns the whole LUT (configs/learn/linear_com_n{4,7}_ts{10,15,20,25}.json; --set\n"
+    "applies to each) into DIR (default runs/learn_lut) and writes ThetaMdl_LUT.csv and\n"
+    "report.{md,csv}: per row the parameters and the open-loop lower-corner RMSE of ours and of\n"
+    "the authors' LUT on the validation session valid_2021_05_27 (never used for fitting).\n";
+
+// ---------------------------------------------------------------------------------------------
+// The config of a learning run (configs/learn/*.json), validated like the experiment configs.
+// ---------------------------------------------------------------------------------------------
+
+const json& LearnSchema() {
+  static const json schema = json::parse(R"json({
+  "type": "object", "required": ["model", "recordings", "n", "ts_s", "parameters"],
+  "properties": {
+    "description": {"type": "string", "default": "", "description": "free text"},
+    "plugin_path": {"type": "array", "items": {"type": "string"}, "default": [], "description": "extra plug-in folders"},
+    "model": {"x-component": "model", "description": "the model whose parameters are learned (n_rows/n_cols default to n)"},
+    "recordings": {"type": "array", "minItems": 1, "items": {"type": "string"},
+      "description": "canonical recording folders (meta.json) or pack mesh CSVs (*_mesh.csv, imported with /import at ts_s); \"data:PATH\" is relative to the data pack, other relative paths to this file"},
+    "n": {"type": "integer", "minimum": 2, "maximum": 50, "description": "mesh side of the model; recordings are reduced (nested) or resampled to it"},
+    "ts_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "unit": "s", "description": "the model's step and the recordings' resampling step"},
+    "import": {"type": "object", "default": {}, "description": "processing of pack mesh CSVs (method-notes §6)", "properties": {
+      "smoothing": {"type": "string", "enum": ["three_tap", "gaussian", "none"], "default": "three_tap", "description": "three_tap reproduces the authors' recorded rewards"},
+      "outliers": {"type": "boolean", "default": false, "description": "the 4 cm outlier replacement (unused by the authors)"},
+      "trim": {"type": "boolean", "default": true, "description": "trim to the moving span, pad 50 still samples"}}},
+    "learner": {"type": "string", "enum": ["reps", "bobyqa", "subplex", "crs2"], "default": "reps"},
+    "reps": {"type": "object", "default": {}, "properties": {
+      "epsilon": {"type": "number", "exclusiveMinimum": 0, "default": 0.5, "description": "KL bound of the dual"},
+      "min_reward": {"type": "number", "default": -1000, "description": "rewards are saturated below at this (minRwd)"},
+      "extra_exploration": {"type": "boolean", "default": true, "description": "sample from Σ + λI, λ = mean singular value of Σ / 5 (UseLambda)"},
+      "reuse_samples": {"type": "boolean", "default": true, "description": "update with this and the previous epoch's samples"},
+      "evaluate_mean": {"type": "boolean", "default": true, "description": "roll out the updated mean once per epoch (the authors' RWMW)"}}},
+    "nlopt": {"type": "object", "default": {}, "properties": {
+      "max_evaluations": {"type": "integer", "minimum": 1, "default": 2500},
+      "xtol_rel": {"type": "number", "exclusiveMinimum": 0, "default": 1e-6},
+      "target_reward": {"type": ["number", "null"], "default": null, "description": "stop once a reward >= this is found (learner comparison)"},
+      "population": {"type": "integer", "minimum": 0, "default": 0, "description": "CRS2 population (0 = NLopt's 10 (d + 1))"}}},
+    "parameters": {"type": "object", "required": ["scale", "mean", "variance", "lower", "upper"],
+      "description": "the learner works on θ_norm with θ = θ_norm ⊙ scale (the authors' ThMask)", "properties": {
+      "scale": {"type": "array", "items": {"type": "number"}, "description": "θ = θ_norm ⊙ scale, one per model parameter"},
+      "mean": {"type": "array", "items": {"type": "number"}, "description": "μ0 (normalised)"},
+      "variance": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "description": "Σ0 = diag(variance) (normalised)"},
+      "lower": {"type": "array", "items": {"type": "number"}, "description": "box (normalised): REPS redraws samples outside it, NLopt searches in it"},
+      "upper": {"type": "array", "items": {"type": "number"}}}},
+    "epochs": {"type": "integer", "minimum": 1, "default": 40, "description": "REPS epochs"},
+    "samples": {"type": "integer", "minimum": 2, "default": 50, "description": "REPS samples per epoch (M)"},
+    "seed": {"type": "integer", "minimum": 0, "default": 1},
+    "output_dir": {"type": "string", "default": "", "description": "\"\" = runs/learn_<config name>"}
+  }})json");
+  return schema;
+}
+
+std::string JoinIssues(const std::vector<config::Issue>& issues) {
+  std::string s;
+  for (const config::Issue& i : issues) s += (s.empty() ? "" : "\n") + i.message;
+  return s;
+}
+
+std::string Issue(const config::Document& doc, const std::string& pointer, const std::string& allowed) {
+  const json::json_pointer p(pointer);
+  return config::FormatIssue(doc, pointer, doc.value.contains(p) ? config::ValueText(doc.value[p]) : "", allowed);
+}
+
+// Everything a learning run needs, checked before anything is written.
+struct Problem {
+  runner::ValidatedConfig cfg;
+  fs::path config_path;
+  int n = 0;
+  double ts_s = 0;
+  std::vector<std::string> recording_names;
+  std::vector<recording::Recording> recordings;  ///< on the n x n grid, step ts_s
+  std::vector<std::string> param_names;
+  Eigen::VectorXd scale, mean0, variance0, lower, upper;
+  fs::path out;
+};
+
+recording::PackProcessing ImportSteps(const json& imp, double ts_s) {
+  recording::PackProcessing steps;  // the authors' first recipe by default (learnt_rewards_test)
+  steps.smoothing = imp["smoothing"].get<std::string>();
+  steps.outliers = imp["outliers"].get<bool>();
+  steps.trim = imp["trim"].get<bool>();
+  steps.resample_ts_s = ts_s;
+  return steps;
+}
+
+// A pack mesh CSV through the authors' processing, or a canonical recording folder.
+recording::Recording LoadRecording(const fs::path& path, const recording::PackProcessing& steps,
+                                   double ts_s) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    recording::Recording r = recording::Read(path);
+    if (std::abs(r.UniformStep() - ts_s) > 1e-9) {
+      throw InputError("its step is " + std::to_string(r.UniformStep()) + " s, expected ts_s = " +
+                       std::to_string(ts_s) + " s (import it with --ts, or give the pack's *_mesh.csv)");
+    }
+    return r;
+  }
+  const std::string f = path.filename().string();
+  if (f.size() > 9 && f.substr(f.size() - 9) == "_mesh.csv" && fs::is_regular_file(path, ec)) {
+    const recording::Recording raw = recording::ReadPackMesh(path);
+    return recording::Process(raw, recording::ReadCameraPose(recording::CameraPoseFileFor(path, raw.grid.n_rows)), steps);
+  }
+  throw InputError("not found, or neither a recording folder (meta.json) nor a pack mesh CSV (*_mesh.csv)");
+}
+
+fs::path ResolveRecording(const config::Document& doc, const std::string& pointer, const std::string& s) {
+  if (s.rfind("data:", 0) == 0) {
+    const fs::path data = DataDir();
+    if (data.empty()) {
+      throw InputError(Issue(doc, pointer, "the authors' data pack is not found ($CLOTHMPC_DATA, else ../shared/data next to the project)"));
+    }
+    return data / s.substr(5);
+  }
+  const fs::path p = s;
+  return p.is_absolute() ? p : doc.DirOf(pointer) / p;
+}
+
+Eigen::VectorXd Numbers(const json& a) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(a.size()));
+  for (size_t i = 0; i < a.size(); ++i) v[static_cast<Eigen::Index>(i)] = a[i].get<double>();
+  return v;
+}
+
+Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>& sets, const std::string& out_flag) {
+  Problem p;
+  p.config_path = config_path;
+  config::Document& doc = p.cfg.doc;
+  doc = config::Load(config_path);
+  for (const std::string& s : sets) config::ApplySet(doc, s);
+  json& v = doc.value;
+  std::vector<fs::path> extra;
+  if (v.contains("plugin_path") && v["plugin_path"].is_array()) {
+    for (size_t i = 0; i < v["plugin_path"].size(); ++i) {
+      if (!v["plugin_path"][i].is_string()) continue;  // the schema reports it
+      const fs::path pp = v["plugin_path"][i].get<std::string>();
+      extra.push_back(pp.is_absolute() ? pp : doc.DirOf("/plugin_path/" + std::to_string(i)) / pp);
+    }
+  }
+  p.cfg.registry.Scan(loader::SearchPath(extra));
+  // The model's mesh is n x n unless the entry says otherwise (then it must agree).
+  std::vector<config::Issue> issues;
+  if (v.contains("n") && v["n"].is_number_integer() && v.contains("model") && v["model"].is_object()) {
+    for (const char* key : {"n_rows", "n_cols"}) {
+      if (!v["model"].contains(key)) {
+        v["model"][key] = v["n"];
+        doc.origin[std::string("/model/") + key] = doc.OriginOf("/n");
+      } else if (v["model"][key] != v["n"]) {
+        issues.push_back({"/model/" + std::string(key),
+                          Issue(doc, "/model/" + std::string(key), "expected the learning run's n = " + v["n"].dump())});
+      }
+    }
+  }
+  config::Validator validator([&](const std::string& kind, const std::string& name, std::string* allowed) -> const json* {
+    const loader::Plugin* plugin = p.cfg.registry.Find(loader::KindFromName(kind), name);
+    if (plugin == nullptr) {
+      *allowed = p.cfg.registry.KnownText(loader::KindFromName(kind));
+      return nullptr;
+    }
+    return &plugin->schema;
+  });
+  for (const config::Issue& i : validator.Validate(doc, LearnSchema())) issues.push_back(i);
+  if (!issues.empty()) throw InputError(JoinIssues(issues));
+
+  p.n = v["n"].get<int>();
+  p.ts_s = v["ts_s"].get<double>();
+  // The model (also checks that it can be created at this step) and its parameter list.
+  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(p.cfg, "/model", p.ts_s);
+  p.param_names = model->ParamNames();
+  const size_t d = p.param_names.size();
+  if (d == 0) throw InputError(Issue(doc, "/model/plugin", "a model plug-in with learnable parameters (this one has none)"));
+  std::string names;
+  for (const std::string& s : p.param_names) names += (names.empty() ? "" : ", ") + s;
+  for (const char* key : {"scale", "mean", "variance", "lower", "upper"}) {
+    const std::string ptr = std::string("/parameters/") + key;
+    if (v["parameters"][key].size() != d) {
+      issues.push_back({ptr, Issue(doc, ptr, "expected " + std::to_string(d) + " numbers, one per parameter of " + model->name() + " (" + names + ")")});
+    }
+  }
+  if (!issues.empty()) throw InputError(JoinIssues(issues));
+  p.scale = Numbers(v["parameters"]["scale"]);
+  p.mean0 = Numbers(v["parameters"]["mean"]);
+  p.variance0 = Numbers(v["parameters"]["variance"]);
+  p.lower = Numbers(v["parameters"]["lower"]);
+  p.upper = Numbers(v["parameters"]["upper"]);
+  for (size_t i = 0; i < d; ++i) {
+    const Eigen::Index k = static_cast<Eigen::Index>(i);
+    const std::string at = "/" + std::to_string(i);
+    if (p.scale[k] == 0) issues.push_back({"", Issue(doc, "/parameters/scale" + at, "expected a non-zero number")});
+    if (!(p.lower[k] < p.upper[k])) issues.push_back({"", Issue(doc, "/parameters/upper" + at, "expected a number > /parameters/lower" + at + " = " + std::to_string(p.lower[k]))});
+    if (!(p.mean0[k] >= p.lower[k] && p.mean0[k] <= p.upper[k])) {
+      issues.push_back({"", Issue(doc, "/parameters/mean" + at, "expected a number in [lower, upper] = [" + std::to_string(p.lower[k]) + ", " + std::to_string(p.upper[k]) + "]")});
+    }
+  }
+  if (!issues.empty()) throw InputError(JoinIssues(issues));
+  // The recordings, imported and brought to the model's grid once.
+  const recording::PackProcessing steps = ImportSteps(v["import"], p.ts_s);
+  for (size_t i = 0; i < v["recordings"].size(); ++i) {
+    const std::string ptr = "/recordings/" + std::to_string(i);
+    const std::string s = v["recordings"][i].get<std::string>();
+    const fs::path path = ResolveRecording(doc, ptr, s);
+    try {
+      p.recordings.push_back(recording::ToGrid(LoadRecording(path, steps, p.ts_s), {p.n, p.n}));
+    } catch (const InputError& e) {
+      throw InputError(Issue(doc, ptr, std::string(path.string()) + ": " + e.what()));
+    }
+    std::string name = path.filename().string();
+    if (name.size() > 9 && name.substr(name.size() - 9) == "_mesh.csv") name = name.substr(0, name.size() - 9);
+    p.recording_names.push_back(name);
+  }
+  p.out = !out_flag.empty() ? fs::path(out_flag)
+          : !v["output_dir"].get<std::string>().empty() ? fs::path(v["output_dir"].get<std::string>())
+                                                         : fs::path("runs") / ("learn_" + config_path.stem().string());
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The reward: the mean over the recordings of the authors' row-weighted reward (§4.2).
+// ---------------------------------------------------------------------------------------------
+
+class Rollouts {
+ public:
+  Rollouts(const Problem& p, int workers) : p_(p) {
+    for (int w = 0; w < workers; ++w) models_.push_back(runner::CreateModel(p.cfg, "/model", p.ts_s));
+  }
+  Eigen::VectorXd Physical(const Eigen::VectorXd& theta_norm) const { return theta_norm.cwiseProduct(p_.scale); }
+
+  /// Per-recording rewards (NaN when the model refuses θ or diverges).
+  std::vector<runner::ReplayResult> Replays(const Eigen::VectorXd& theta_norm, int worker) {
+    loader::ModelComponent& model = *models_[static_cast<size_t>(worker)];
+    model.SetParams(Physical(theta_norm));
+    std::vector<runner::ReplayResult> out;
+    for (const recording::Recording& r : p_.recordings) out.push_back(runner::Replay(model, r));
+    return out;
+  }
+
+  double Reward(const Eigen::VectorXd& theta_norm, int worker) {
+    try {
+      double sum = 0;
+      for (const runner::ReplayResult& r : Replays(theta_norm, worker)) sum += r.reward;
+      const double mean = sum / static_cast<double>(p_.recordings.size());
+      return std::isfinite(mean) ? mean : -std::numeric_limits<double>::infinity();
+    } catch (const RuntimeError&) {
+      // The plug-in refused θ (e.g. a positive stiffness) or the rollout failed: the worst
+      // reward, as the authors' NaN -> -inf.
+      return -std::numeric_limits<double>::infinity();
+    }
+  }
+
+ private:
+  const Problem& p_;
+  std::vector<std::unique_ptr<loader::ModelComponent>> models_;
+};
+
+std::string Num(double v, const char* fmt = "%.15g") {
+  char buf[48];
+  std::snprintf(buf, sizeof(buf), fmt, v);
+  return buf;
+}
+
+struct Outcome {
+  Eigen::VectorXd theta;  ///< physical
+  double reward = 0;
+  long rollouts = 0;
+  double wall_s = 0;
+};
+
+// Refuses to mix two configs in one folder (a resume must be the same run).
+void CheckOrWriteResolvedConfig(const Problem& p) {
+  const fs::path file = p.out / "config.resolved.json";
+  json mine = p.cfg.doc.value;
+  mine.erase("description");
+  std::error_code ec;
+  if (fs::exists(file, ec)) {
+    std::ifstream in(file);
+    json theirs;
+    try {
+      theirs = json::parse(in);
+    } catch (const json::exception&) {
+      throw InputError(file.string() + ": not valid JSON; remove the folder or choose another --out");
+    }
+    theirs.erase("description");
+    if (theirs != mine) {
+      const json patch = json::diff(theirs, mine);
+      throw InputError(file.string() + ": this folder holds a run of another config (first difference at " +
+                       patch[0]["path"].get<std::string>() + "); choose another --out or remove the folder");
+    }
+    return;
+  }
+  fs::create_directories(p.out, ec);
+  if (ec) throw RuntimeError(p.out.string() + ": cannot create folder: " + ec.message());
+  WriteFileAtomically(file, p.cfg.doc.value.dump(2) + "\n");
+}
+
+Outcome Learn(const Problem& p, int threads, bool quiet) {
+  const json& v = p.cfg.doc.value;
+  const std::string learner = v["learner"];
+  const int workers = learner == "reps" ? threads : 1;
+  Rollouts rollouts(p, workers);
+  CheckOrWriteResolvedConfig(p);
+  const learn::RewardFunction reward = [&](const Eigen::VectorXd& x, int w) { return rollouts.Reward(x, w); };
+  const bool in_place = ::isatty(2) != 0;
+  char label[64];
+  std::snprintf(label, sizeof(label), "%s n%d Ts%.0fms", learner.c_str(), p.n, p.ts_s * 1e3);
+  Outcome o;
+  const Clock::time_point t0 = Clock::now();
+  Eigen::VectorXd theta_norm;
+  json details;
+  if (learner == "reps") {
+    learn::RepsOptions ro;
+    const json& r = v["reps"];
+    ro.samples = v["samples"];
+    ro.epochs = v["epochs"];
+    ro.seed = v["seed"];
+    ro.epsilon = r["epsilon"];
+    ro.min_reward = r["min_reward"];
+    ro.extra_exploration = r["extra_exploration"];
+    ro.reuse_samples = r["reuse_samples"];
+    ro.evaluate_mean = r["evaluate_mean"];
+    ro.threads = threads;
+    ro.checkpoint_dir = p.out / "epochs";
+    ro.progress = quiet ? nullptr : &std::cerr;
+    ro.progress_in_place = in_place;
+    ro.label = label;
+    const Eigen::VectorXd lo = p.lower, hi = p.upper;
+    const learn::RepsResult res = learn::RunReps(
+        p.mean0, p.variance0.asDiagonal().toDenseMatrix(), reward,
+        [&](const Eigen::VectorXd& x) { return (x.array() >= lo.array()).all() && (x.array() <= hi.array()).all(); }, ro);
+    theta_norm = res.mean;  // the authors' learned θ is the final mean of the search distribution
+    o.rollouts = res.rollouts;
+    details = {{"epochs", res.epochs.size()}, {"resumed_from_epoch", res.resumed_from},
+               {"best_sample_reward", res.best_reward},
+               {"best_sample_theta_norm", std::vector<double>(res.best_theta.data(), res.best_theta.data() + res.best_theta.size())},
+               {"final_covariance_diagonal", std::vector<double>(res.cov.diagonal().data(), res.cov.diagonal().data() + res.cov.rows())},
+               {"epochs_wall_s", [&] { double s = 0; for (const auto& e : res.epochs) s += e.elapsed_s; return s; }()}};
+  } else {
+    learn::NloptLearnerOptions no;
+    const json& n = v["nlopt"];
+    no.algorithm = learner;
+    no.lower = p.lower;
+    no.upper = p.upper;
+    no.initial_step = p.variance0.cwiseSqrt();
+    no.max_evaluations = n["max_evaluations"];
+    no.xtol_rel = n["xtol_rel"];
+    if (!n["target_reward"].is_null()) no.target_reward = n["target_reward"];
+    no.population = n["population"];
+    no.seed = v["seed"];
+    no.min_reward = v["reps"]["min_reward"];
+    no.progress = quiet ? nullptr : &std::cerr;
+    no.progress_in_place = in_place;
+    no.label = label;
+    const learn::NloptLearnerResult res = learn::RunNloptLearner(p.mean0, reward, no);
+    learn::WriteEvaluations(p.out / "evaluations.csv", res.history);
+    theta_norm = res.best_theta;
+    o.rollouts = res.evaluations;
+    details = {{"stop_reason", res.stop_reason}, {"evaluations_to_target", res.evaluations_to_target},
+               {"seconds_to_target", res.seconds_to_target}};
+  }
+  o.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  o.theta = rollouts.Physical(theta_norm);
+  // The result: θ, its reward and its fit on every training recording.
+  const std::vector<runner::ReplayResult> replays = rollouts.Replays(theta_norm, 0);
+  json per = json::array();
+  double sum = 0;
+  for (size_t i = 0; i < replays.size(); ++i) {
+    sum += replays[i].reward;
+    per.push_back({{"recording", p.recording_names[i]}, {"reward_cm2", replays[i].reward},
+                   {"lower_corner_rmse_m", replays[i].lower_corner_rmse_m}, {"frames", replays[i].t_s.size()}});
+  }
+  o.reward = sum / static_cast<double>(replays.size());
+  std::string row = std::to_string(p.n) + "," + Num(p.ts_s, "%.10g");
+  for (Eigen::Index i = 0; i < o.theta.size(); ++i) row += "," + Num(o.theta[i]);
+  WriteFileAtomically(p.out / "lut_row.csv", row + "\n");
+  json theta = json::object();
+  for (size_t i = 0; i < p.param_names.size(); ++i) theta[p.param_names[i]] = o.theta[static_cast<Eigen::Index>(i)];
+  json result = {{"learner", learner}, {"model", v["model"]["plugin"]}, {"n", p.n}, {"ts_s", p.ts_s},
+                 {"theta", theta}, {"theta_norm", std::vector<double>(theta_norm.data(), theta_norm.data() + theta_norm.size())},
+                 {"reward_cm2", o.reward}, {"recordings", per}, {"rollouts", o.rollouts},
+                 {"rollout_meaning", "one θ replayed on every recording"}, {"wall_s", o.wall_s},
+                 {"threads", workers}, {"details", details}};
+  WriteFileAtomically(p.out / "result.json", result.dump(2) + "\n");
+  if (!quiet) {
+    std::printf("%s: reward %.5g cm^2 (mean over %zu recordings), %ld rollouts, %.1f s\n  theta", label, o.reward,
+                replays.size(), o.rollouts, o.wall_s);
+    for (size_t i = 0; i < p.param_names.size(); ++i) std::printf(" %s=%.6g", p.param_names[i].c_str(), o.theta[static_cast<Eigen::Index>(i)]);
+    std::printf("\n  wrote %s/{config.resolved.json, %s, lut_row.csv, result.json}\n", p.out.string().c_str(),
+                learner == "reps" ? "epochs/" : "evaluations.csv");
+  }
+  return o;
+}
+
+// ---------------------------------------------------------------------------------------------
+// --all: the whole LUT and the report against the authors' LUT on valid_2021_05_27.
+// ---------------------------------------------------------------------------------------------
+
+struct LutRow {
+  int n;
+  double ts;
+  Eigen::VectorXd theta;  // 7 physical values
+};
+
+std::vector<LutRow> ReadLut(const fs::path& file) {
+  std::vector<LutRow> rows;
+  for (const auto& r : ReadNumericCsv(file, {false, 9, false}).rows) {
+    rows.push_back({static_cast<int>(r[0]), r[1], Eigen::Map<const Eigen::VectorXd>(r.data() + 2, 7)});
+  }
+  return rows;
+}
+
+double ValidationRmse(const loader::Registry& registry, int n, double ts, const Eigen::VectorXd& theta,
+                      const recording::Recording& rec) {
+  const json entry = {{"plugin", "model/linear_com"}, {"n_rows", n}, {"n_cols", n}, {"local_frame", false},
+                      {"stiffness_n_per_m", {theta[0], theta[1], theta[2]}},
+                      {"damping_n_s_per_m", {theta[3], theta[4], theta[5]}}, {"delta_l0z_m", theta[6]}};
+  auto model = loader::Create<loader::ModelComponent>(registry, CLOTHMPC_KIND_MODEL, entry, {{"ts_s", ts}});
+  return runner::Replay(*model, rec).lower_corner_rmse_m;
+}
+
+int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, int threads, bool quiet) {
+  const fs::path out = out_flag.empty() ? fs::path("runs/learn_lut") : fs::path(out_flag);
+  const fs::path data = DataDir();
+  if (data.empty()) throw InputError("learn model --all: the authors' data pack is not found ($CLOTHMPC_DATA, else ../shared/data next to the project)");
+  const fs::path valid_dir = data / "cloth_id" / "valid_2021_05_27";
+  const fs::path authors_lut = data / "model" / "ThetaMdl_LUT.csv";
+  // Validate every row's config and the validation data before anything runs.
+  std::vector<Problem> problems;
+  for (int n : {4, 7}) {
+    for (int ts : {10, 15, 20, 25}) {
+      const fs::path config = ProjectDir() / "configs" / "learn" / ("linear_com_n" + std::to_string(n) + "_ts" + std::to_string(ts) + ".json");
+      problems.push_back(LoadProblem(config, sets, (out / ("n" + std::to_string(n) + "_ts" + std::to_string(ts))).string()));
+    }
+  }
+  const std::vector<LutRow> theirs = ReadLut(authors_lut);
+  std::vector<fs::path> valid_files;
+  for (const auto& e : fs::directory_iterator(valid_dir)) {
+    const std::string f = e.path().filename().string();
+    if (f.find("_traj") != std::string::npos && f.size() > 9 && f.substr(f.size() - 9) == "_mesh.csv") valid_files.push_back(e.path());
+  }
+  std::sort(valid_files.begin(), valid_files.end());
+  if (valid_files.empty()) throw InputError(valid_dir.string() + ": no <n>_traj<T>_<k>_mesh.csv recordings");
+
+  const Clock::time_point t0 = Clock::now();
+  std::vector<LutRow> ours;
+  std::vector<Outcome> outcomes;
+  for (const Problem& p : problems) {
+    const Outcome o = Learn(p, threads, quiet);
+    outcomes.push_back(o);
+    ours.push_back({p.n, p.ts_s, o.theta});
+  }
+  const double learn_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::string lut;
+  for (const LutRow& r : ours) {
+    lut += std::to_string(r.n) + "," + Num(r.ts, "%.10g");
+    for (Eigen::Index i = 0; i < 7; ++i) lut += "," + Num(r.theta[i]);
+    lut += "\n";
+  }
+  WriteFileAtomically(out / "ThetaMdl_LUT.csv", lut);
+
+  // Validation: every recording of 2021-05-27 (vision 10 x 10), imported with the three-tap
+  // recipe at each Ts, replayed with both LUT rows (10 -> 4 nested, 10 -> 7 bilinear).
+  loader::Registry registry;
+  registry.Scan(loader::SearchPath());
+  std::ostringstream csv, md;
+  csv << "n,ts_s,who,kx,ky,kz,bx,by,bz,dl0z,train_reward_cm2";
+  std::vector<std::string> names;
+  for (const fs::path& f : valid_files) {
+    std::string s = f.filename().string();
+    names.push_back(s.substr(0, s.size() - 9));
+    csv << ",rmse_" << names.back() << "_m";
+  }
+  csv << ",rmse_mean_traj8_9_m,rmse_mean_all_m\n";
+  md << "# Learned LUT vs the authors' (clothmpc learn model --all)\n\n"
+     << "Training: train_2021_06_23 (configs/learn/*.json); validation: every recording of valid_2021_05_27\n"
+     << "(vision 10 x 10, three-tap recipe, resampled to Ts), open loop from frame 0 at rest.\n"
+     << "RMSE = open-loop lower-corner RMSE [cm]; reward = mean row-weighted training reward [cm²].\n"
+     << "Learning took " << Num(learn_s, "%.0f") << " s with -j " << threads << ".\n\n"
+     << "| n | Ts ms | who | kx | ky | kz | bx | by | bz | Δl0z m | train reward | RMSE traj 8–9 | RMSE all |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::map<int, std::vector<recording::Recording>> valid_by_ts;
+  double paper_ours = 0, paper_theirs = 0;
+  for (size_t k = 0; k < problems.size(); ++k) {
+    const Problem& p = problems[k];
+    const int ts_ms = static_cast<int>(std::lround(p.ts_s * 1e3));
+    if (!valid_by_ts.count(ts_ms)) {
+      recording::PackProcessing steps;
+      steps.resample_ts_s = p.ts_s;
+      for (const fs::path& f : valid_files) {
+        const recording::Recording raw = recording::ReadPackMesh(f);
+        valid_by_ts[ts_ms].push_back(recording::Process(raw, recording::ReadCameraPose(recording::CameraPoseFileFor(f, raw.grid.n_rows)), steps));
+      }
+    }
+    const LutRow* authors = nullptr;
+    for (const LutRow& r : theirs) {
+      if (r.n == p.n && std::abs(r.ts - p.ts_s) < 1e-9) authors = &r;
+    }
+    Rollouts train(p, 1);
+    for (int who = 0; who < 2; ++who) {
+      if (who == 1 && authors == nullptr) continue;
+      const Eigen::VectorXd theta = who == 0 ? ours[k].theta : authors->theta;
+      const double train_reward = train.Reward(theta.cwiseQuotient(p.scale), 0);
+      double sum89 = 0, sum_all = 0;
+      int c89 = 0;
+      csv << p.n << "," << p.ts_s << "," << (who == 0 ? "clothmpc" : "authors");
+      for (Eigen::Index i = 0; i < 7; ++i) csv << "," << Num(theta[i]);
+      csv << "," << Num(train_reward);
+      for (size_t j = 0; j < valid_files.size(); ++j) {
+        const double e = ValidationRmse(registry, p.n, p.ts_s, theta, valid_by_ts[ts_ms][j]);
+        csv << "," << Num(e, "%.6g");
+        sum_all += e;
+        if (names[j].find("_traj8_") != std::string::npos || names[j].find("_traj9_") != std::string::npos) sum89 += e, ++c89;
+      }
+      const double m89 = c89 ? sum89 / c89 : NAN, mall = sum_all / valid_files.size();
+      csv << "," << Num(m89, "%.6g") << "," << Num(mall, "%.6g") << "\n";
+      md << "| " << p.n << " | " << ts_ms << " | " << (who == 0 ? "**clothmpc**" : "authors");
+      for (Eigen::Index i = 0; i < 7; ++i) md << " | " << Num(theta[i], i == 6 ? "%.4f" : "%.4g");
+      md << " | " << Num(train_reward, "%.3f") << " | " << Num(100 * m89, "%.2f") << " | " << Num(100 * mall, "%.2f") << " |\n";
+      if (p.n == 4 && ts_ms == 15) {
+        // The paper's figure (Fig. learn_model_evo): traj 8 trial 1 at 15 ms, Gaussian recipe.
+        for (const fs::path& f : valid_files) {
+          if (f.filename().string() != "n10_traj8_1_mesh.csv") continue;
+          recording::PackProcessing g;
+          g.resample_ts_s = p.ts_s;
+          g.smoothing = "gaussian";
+          const recording::Recording raw = recording::ReadPackMesh(f);
+          const recording::Recording rec = recording::Process(raw, recording::ReadCameraPose(recording::CameraPoseFileFor(f, raw.grid.n_rows)), g);
+          (who == 0 ? paper_ours : paper_theirs) = ValidationRmse(registry, p.n, p.ts_s, theta, rec);
+        }
+      }
+    }
+  }
+  md << "\nThe paper's figure (n 4, Ts 15 ms, valid_2021_05_27 traj 8 trial 1, Gaussian recipe): paper 1.5 cm, "
+     << "authors' LUT here " << Num(100 * paper_theirs, "%.2f") << " cm, clothmpc's LUT **" << Num(100 * paper_ours, "%.2f") << " cm**.\n";
+  WriteFileAtomically(out / "report.csv", csv.str());
+  WriteFileAtomically(out / "report.md", md.str());
+  if (!quiet) {
+    std::printf("learn model --all: 8 rows in %.0f s; paper figure (n4 Ts15 traj8_1 gaussian): ours %.2f cm, authors %.2f cm, paper 1.5 cm\n",
+                learn_s, 100 * paper_ours, 100 * paper_theirs);
+    std::printf("  wrote %s/{ThetaMdl_LUT.csv, report.md, report.csv, n*_ts*/}\n", out.string().c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int LearnCommand(int argc, char** argv, int first) {
+  std::vector<std::string> positional, sets;
+  std::string out;
+  int threads = 1;
+  bool all = false, quiet = false;
+  for (int i = first; i < argc; ++i) {
+    const std::string s = argv[i];
+    auto value = [&](const std::string& flag) {
+      if (i + 1 >= argc) throw InputError(flag + " needs a value; see clothmpc learn --help");
+      return std::string(argv[++i]);
+    };
+    if (s == "--help" || s == "-h") {
+      std::cout << kLearnHelp;
+      return 0;
+    } else if (s == "--set") {
+      sets.push_back(value(s));
+    } else if (s.rfind("--set=", 0) == 0) {
+      sets.push_back(s.substr(6));
+    } else if (s == "--out") {
+      out = value(s);
+    } else if (s == "-j" || s == "--jobs" || (s.rfind("-j", 0) == 0 && s.size() > 2)) {
+      const std::string v = s.size() > 2 && s[1] == 'j' ? s.substr(2) : value(s);
+      char* end = nullptr;
+      const long j = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || j < 1 || j > 256) throw InputError("-j " + v + ": expected an integer in [1, 256]");
+      threads = static_cast<int>(j);
+    } else if (s == "--all") {
+      all = true;
+    } else if (s == "--quiet" || s == "-q") {
+      quiet = true;
+    } else if (!s.empty() && s[0] == '-') {
+      throw InputError("unknown option " + s + "; see clothmpc learn --help");
+    } else {
+      positional.push_back(s);
+    }
+  }
+  if (positional.empty()) throw InputError("clothmpc learn needs what to learn: model; see clothmpc learn --help");
+  if (positional[0] == "controller") {
+    throw InputError("clothmpc learn controller is not implemented yet (method-notes §4.3); see clothmpc learn --help");
+  }
+  if (positional[0] != "model") throw InputError("clothmpc learn " + positional[0] + ": unknown; expected model");
+  if (all) {
+    if (positional.size() != 1) throw InputError("clothmpc learn model --all takes no CONFIG; see --help");
+    return LearnAll(sets, out, threads, quiet);
+  }
+  if (positional.size() != 2) throw InputError("clothmpc learn model takes exactly one CONFIG (or --all); see --help");
+  const Problem p = LoadProblem(positional[1], sets, out);
+  Learn(p, threads, quiet);
+  return 0;
+}
+
+}  // namespace clothmpc::app

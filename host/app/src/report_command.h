@@ -1,0 +1,18 @@
+// `clothmpc report RUN_DIR`: the error decomposition of the paper's Sec. V-F ("Error
+// Analysis") over one run folder (config.resolved.json, log.csv, kpis.json), written to
+// report.json and report.md, and the plot of Fig. new_exps_err (tools/plot/run_report.py).
+#ifndef CLOTHMPC_APP_REPORT_COMMAND_H_
+#define CLOTHMPC_APP_REPORT_COMMAND_H_
+
+namespace clothmpc::app {
+
+/// Runs `clothmpc report` with the arguments argv[first..argc) (RUN_DIR and its options; it
+/// parses them itself). Returns the exit status: 0 ok, 1 when an explicitly requested plot
+/// (--plot) could not be drawn.
+/// @throws InputError (exit 2, nothing written) for bad arguments, a missing or malformed run
+///         file ("FILE:LINE: ..."), a missing log column; RuntimeError when writing fails.
+int ReportCommand(int argc, char** argv, int first);
+
+}  // namespace clothmpc::app
+
+#endif  // CLOTHMPC_APP_REPORT_COMMAND_H_

@@ -1,0 +1,125 @@
+// `clothmpc learn model` end to end on the authors' data (a tiny run: a few epochs on one
+// recording), and its bad-input lines (exit 2, nothing written).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "cli_runner.h"
+
+namespace clothmpc::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+// One recording, 10 samples, 3 epochs: ~1 s.
+const std::string kTiny =
+    "configs/learn/linear_com_n4_ts15.json --quiet --set /epochs=3 --set /samples=10 "
+    "--set '/recordings=[\"data:cloth_id/train_2021_06_23/n4_traj8_1_mesh.csv\"]'";
+
+#define REQUIRE_DATA_PACK()                                                                     \
+  ASSERT_TRUE(fs::exists(DataPack() / "cloth_id" / "train_2021_06_23" / "n4_traj8_1_mesh.csv")) \
+      << "the authors' data pack is missing (looked at " << DataPack() << "); this test did not run"
+
+std::vector<double> CsvRow(const std::string& line) {
+  std::vector<double> v;
+  std::stringstream s(line);
+  for (std::string f; std::getline(s, f, ',');) v.push_back(std::stod(f));
+  return v;
+}
+
+TEST(LearnModel, TinyRepsRunWritesTheLutRowAndResumes) {
+  REQUIRE_DATA_PACK();
+  const fs::path out = FreshDir("learn_tiny");
+  const CliResult r = RunCli("learn model " + kTiny + " --out '" + out.string() + "' -j 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The LUT row: n, Ts and the 7 physical parameters, the signs the model requires.
+  const std::vector<double> row = CsvRow(ReadFile(out / "lut_row.csv"));
+  ASSERT_EQ(row.size(), 9u);
+  EXPECT_EQ(row[0], 4);
+  EXPECT_EQ(row[1], 0.015);
+  for (int i = 2; i < 8; ++i) EXPECT_LE(row[i], 0) << "k and b multiply the Laplacian: <= 0";
+  EXPECT_GE(row[8], 0);
+  const nlohmann::json res = ReadJson(out / "result.json");
+  // 3 epochs x (10 samples + the mean's rollout); an all-saturated draw repeats 10 more.
+  EXPECT_GE(res["rollouts"].get<int>(), 33);
+  EXPECT_EQ((res["rollouts"].get<int>() - 33) % 10, 0);
+  EXPECT_EQ(res["details"]["epochs"], 3);
+  // The reported reward is the replay of the learned θ: recompute it with `clothmpc replay`.
+  const fs::path rec = out / "rec";
+  ASSERT_EQ(RunCli("import '" + (DataPack() / "cloth_id/train_2021_06_23/n4_traj8_1_mesh.csv").string() +
+                   "' --out '" + rec.string() + "' --ts 0.015").exit_code, 0);
+  const nlohmann::json& th = res["theta"];
+  std::ostringstream entry;
+  entry.precision(17);
+  entry << "{\"plugin\": \"model/linear_com\", \"n_rows\": 4, \"local_frame\": false, \"stiffness_n_per_m\": ["
+        << th["kx_n_per_m"].get<double>() << ", " << th["ky_n_per_m"].get<double>() << ", " << th["kz_n_per_m"].get<double>()
+        << "], \"damping_n_s_per_m\": [" << th["bx_n_s_per_m"].get<double>() << ", " << th["by_n_s_per_m"].get<double>()
+        << ", " << th["bz_n_s_per_m"].get<double>() << "], \"delta_l0z_m\": " << th["delta_l0z_m"].get<double>() << "}";
+  WriteFile(out / "replay.json", "{\"som\": " + entry.str() + "}");
+  const CliResult rp = RunCli("replay '" + (out / "replay.json").string() + "' --recording '" + rec.string() +
+                              "' --out '" + (out / "replay").string() + "'");
+  ASSERT_EQ(rp.exit_code, 0) << rp.err;
+  // Same θ, same recording and processing: the same reward up to the 17-digit round trip.
+  EXPECT_NEAR(ReadJson(out / "replay" / "replay.json")["reward_cm2"].get<double>(), res["reward_cm2"].get<double>(),
+              1e-9 * std::abs(res["reward_cm2"].get<double>()));
+  // Resume: 2 more epochs continue from epoch 3; epochs 1-3 are not touched.
+  const std::string epoch3 = ReadFile(out / "epochs" / "epoch_0003_distribution.csv");
+  const CliResult again = RunCli("learn model " + kTiny + " --set /epochs=5 --out '" + out.string() + "'");
+  ASSERT_NE(again.exit_code, 0) << "a different /epochs is a different config: refused";
+  EXPECT_NE(again.err.find("config.resolved.json: this folder holds a run of another config (first difference at /epochs)"),
+            std::string::npos) << again.err;
+  // The same config continues a killed run: remove the last epoch's marker and run it again.
+  fs::remove(out / "epochs" / "epoch_0003_distribution.csv");
+  const CliResult resumed = RunCli("learn model " + kTiny + " --out '" + out.string() + "' -j 1");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(ReadFile(out / "epochs" / "epoch_0003_distribution.csv"), epoch3) << "the resumed epoch differs";
+  EXPECT_EQ(ReadJson(out / "result.json")["details"]["resumed_from_epoch"], 2);
+  EXPECT_EQ(ReadJson(out / "result.json")["reward_cm2"], res["reward_cm2"]);
+}
+
+TEST(LearnModel, NloptLearnerRunsOnTheSameReward) {
+  REQUIRE_DATA_PACK();
+  const fs::path out = FreshDir("learn_bobyqa");
+  const CliResult r = RunCli("learn model " + kTiny + " --set /learner=bobyqa --set /nlopt/max_evaluations=40 --out '" +
+                             out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json res = ReadJson(out / "result.json");
+  EXPECT_EQ(res["rollouts"], 40);
+  // BOBYQA's first evaluation is μ0; its best can only be better.
+  const std::string ev = ReadFile(out / "evaluations.csv");
+  const std::string first = ev.substr(ev.find('\n') + 1);
+  const std::vector<double> e1 = CsvRow(first.substr(0, first.find('\n')));
+  EXPECT_GE(res["reward_cm2"].get<double>(), e1[2]);
+}
+
+TEST(LearnModel, BadInputIsOneLineExit2AndWritesNothing) {
+  const fs::path out = FreshDir("learn_bad");
+  fs::remove_all(out);
+  struct Case {
+    std::string set, expect;
+  };
+  const std::vector<Case> cases = {
+      {"/epoch=3", "/epoch = 3; unknown key"},
+      {"/learner=cmaes", "/learner = \"cmaes\""},
+      {"/parameters/mean=[1,2]", "/parameters/mean = [1,2]; expected 7 numbers, one per parameter of model/linear_com (kx_n_per_m"},
+      {"/parameters/variance/0=-1", "/parameters/variance/0 = -1"},
+      {"/ts_s=0", "/ts_s = 0"},
+      {"/model/n_rows=5", "/model/n_rows = 5; expected the learning run's n = 4"},
+      {"/recordings/0=nothing_here", "/recordings/0 = \"nothing_here\""},
+  };
+  for (const Case& c : cases) {
+    const CliResult r = RunCli("learn model configs/learn/linear_com_n4_ts15.json --set '" + c.set + "' --out '" + out.string() + "'");
+    EXPECT_EQ(r.exit_code, 2) << c.set << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.set << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.set << ": one line, got " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << c.set << ": something was written";
+  }
+  EXPECT_EQ(RunCli("learn model").exit_code, 2);
+  EXPECT_EQ(RunCli("learn model a.json -j 0").exit_code, 2);
+  EXPECT_EQ(RunCli("learn --help").exit_code, 0);
+}
+
+}  // namespace
+}  // namespace clothmpc::testing
