@@ -7,5 +7,7 @@ target_sources(clothmpc PRIVATE src/report_command.cc)
 # clothmpc learn: model identification with REPS or NLopt learners (core/learn).
 target_sources(clothmpc PRIVATE src/learn_command.cc)
 target_link_libraries(clothmpc PRIVATE clothmpc::learn)
+# clothmpc sweep: matrices of runs as separate processes, resumable, results.csv.
+target_sources(clothmpc PRIVATE src/sweep_command.cc)
 # Plug-ins use only their own copies of what they link; the host must not re-export symbols.
 install(TARGETS clothmpc RUNTIME DESTINATION bin)

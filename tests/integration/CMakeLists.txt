@@ -34,3 +34,14 @@ add_dependencies(integration_report_pipeline_test clothmpc clothmpc_model_linear
   clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
 target_compile_definitions(integration_report_pipeline_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
   CLOTHMPC_REPORT_PIPELINE=1)
+
+# clothmpc sweep: matrices, run hashes, failure records, kill-and-resume (short runs on sim_lin).
+clothmpc_add_test(integration_sweep_test SOURCES sweep_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json LABELS "integration;sweep")
+add_dependencies(integration_sweep_test clothmpc clothmpc_fixture_plugins clothmpc_solver_sleepy
+  clothmpc_model_linear_com clothmpc_solver_ipopt clothmpc_solver_sqp clothmpc_observer_none
+  clothmpc_robot_ideal clothmpc_sensor_ideal)
+target_compile_definitions(integration_sweep_test PRIVATE
+  CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
+  CLOTHMPC_BAD_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/bad_plugins"
+  CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")

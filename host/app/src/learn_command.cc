@@ -387,7 +387,11 @@ Outcome Learn(const Problem& p, int threads, bool quiet) {
     details = {{"epochs", res.epochs.size()}, {"resumed_from_epoch", res.resumed_from},
                {"best_sample_reward", res.best_reward},
                {"best_sample_theta_norm", std::vector<double>(res.best_theta.data(), res.best_theta.data() + res.best_theta.size())},
-               {"final_covariance_diagonal", std::vector<double>(res.cov.diagonal().data(), res.cov.diagonal().data() + res.cov.rows())},
+               {"final_covariance_diagonal", [&] {
+                 // diagonal() is a strided view: copy it, its data() is the first column.
+                 const Eigen::VectorXd d = res.cov.diagonal();
+                 return std::vector<double>(d.data(), d.data() + d.size());
+               }()},
                {"epochs_wall_s", [&] { double s = 0; for (const auto& e : res.epochs) s += e.elapsed_s; return s; }()}};
   } else {
     learn::NloptLearnerOptions no;

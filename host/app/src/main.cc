@@ -19,6 +19,7 @@
 #include "clothmpc/sdk/abi.h"
 #include "learn_command.h"
 #include "report_command.h"
+#include "sweep_command.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -39,6 +40,7 @@ const char* kUsage =
     "  clothmpc replay CONFIG --recording DIR [--model /som] [--set ...] [--out DIR]\n"
     "  clothmpc report RUN_DIR [--corner left|right|both] [--no-plot | --plot] [--json]\n"
     "  clothmpc learn model CONFIG|--all [--set ...] [-j N] [--out DIR] [--quiet]\n"
+    "  clothmpc sweep MATRIX [-j N] [--resume] [--out DIR] [--time-limit-s S] [--dry-run]\n"
     "  clothmpc schema\n"
     "  clothmpc --version\n"
     "\n"
@@ -212,6 +214,14 @@ int Run(const Args& a) {
                 k.fallback_steps, k.solver_failures);
     std::printf("  max link error %.3g m   max step %.4f m   %.1fx real time\n",
                 k.max_link_error_m, k.max_step_m, k.real_time_factor);
+    const int measurements = k.feedback_accepted + k.feedback_late + k.feedback_far +
+                             k.feedback_invalid + k.feedback_passed + k.vision_unusable;
+    if (measurements > 0 || k.robot_clipped > 0) {
+      std::printf("  feedback: accepted %d   late %d   far %d   invalid %d   passed %d   "
+                  "vision unusable %d   robot clipped %d\n",
+                  k.feedback_accepted, k.feedback_late, k.feedback_far, k.feedback_invalid,
+                  k.feedback_passed, k.vision_unusable, k.robot_clipped);
+    }
     std::printf("  wrote %s/{config.resolved.json, log.csv, kpis.json}\n", out.string().c_str());
   }
   return 0;
@@ -406,6 +416,7 @@ int Main(int argc, char** argv) {
   }
   if (command == "report") return app::ReportCommand(argc, argv, 2);  // parses its own options
   if (command == "learn") return app::LearnCommand(argc, argv, 2);  // parses its own options
+  if (command == "sweep") return app::SweepCommand(argc, argv, 2);  // parses its own options
   const Args args = Parse(argc, argv, 2);
   if (command == "run") return Run(args);
   if (command == "validate") return Validate(args);
@@ -413,7 +424,7 @@ int Main(int argc, char** argv) {
   if (command == "schema") return Schema(args);
   if (command == "import") return Import(args);
   if (command == "replay") return Replay(args);
-  throw InputError("unknown command \"" + command + "\"; commands: run, validate, plugins, import, replay, schema");
+  throw InputError("unknown command \"" + command + "\"; commands: run, validate, plugins, import, replay, report, learn, sweep, schema");
 }
 
 }  // namespace
