@@ -1,5 +1,5 @@
 // Tests of solver/sqp on the MPC problems of the paper's closed loop (mpc::CornerProblem built
-// from the linear COM of configs/default.json, on requests recorded from that loop), against
+// from the linear COM of configs/sim_lin.json, on requests recorded from that loop), against
 // two references that share no code with it: Ipopt (the authors' solver, through its plug-in)
 // and a dense Newton-KKT active-set method written here. Also its QP on brute-forced small
 // problems, its stops, its settings and its C ABI. Nothing here measures time.
@@ -36,7 +36,7 @@ using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // ---------------------------------------------------------------------------------------------
-// The closed loop of configs/default.json (traj 6, n 4, Ts 20 ms, Hp 25, rigid link), run once
+// The closed loop of configs/sim_lin.json (traj 6, n 4, Ts 20 ms, Hp 25, rigid link), run once
 // per test process with solver/sqp (1 s; Ipopt takes 6 s, and ctest runs every test in its own
 // process). Its requests are the states the tests solve from; every check below is on the
 // problem itself, against references, so the states need only be the loop's.
@@ -53,7 +53,7 @@ const Loop& DefaultLoop() {
   static const std::unique_ptr<Loop> loop = [] {
     auto l = std::make_unique<Loop>();
     l->ex = runner::Build(runner::LoadAndValidate(
-        fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "default.json", {"/solver/plugin=solver/sqp"}));
+        fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "sim_lin.json", {"/solver/plugin=solver/sqp"}));
     runner::RunOptions options;
     options.record_requests = &l->requests;
     l->result = runner::RunClosedLoop(*l->ex, options);
