@@ -639,9 +639,6 @@ int LearnCommand(int argc, char** argv, int first) {
     }
   }
   if (positional.empty()) throw InputError("clothmpc learn needs what to learn: model; see clothmpc learn --help");
-  if (positional[0] == "controller") {
-    throw InputError("clothmpc learn controller is not implemented yet (method-notes §4.3); see clothmpc learn --help");
-  }
   if (positional[0] != "model") throw InputError("clothmpc learn " + positional[0] + ": unknown; expected model");
   if (all) {
     if (positional.size() != 1) throw InputError("clothmpc learn model --all takes no CONFIG; see --help");
