@@ -149,6 +149,8 @@ Document LoadChain(const fs::path& path, std::vector<fs::path>& chain,
 
 }  // namespace
 
+json ReadJsonObjectFile(const fs::path& path) { return ParseJson(ReadWholeFile(path, ""), path); }
+
 std::string Document::OriginOf(const std::string& pointer) const {
   std::string p = pointer;
   while (true) {

@@ -185,27 +185,7 @@ Matrix ReadMatrix(const fs::path& file) {
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw InputError(file.string() + ": no such matrix file");
   m.dir = fs::absolute(file).parent_path();
-  const std::string text = ReadText(file);
-  json d;
-  try {
-    d = json::parse(text);
-  } catch (const json::parse_error& e) {
-    size_t line = 1, col = 1;
-    const size_t end = std::min<size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
-    for (size_t i = 0; i < end; ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
-    std::string what = e.what();
-    const size_t colon = what.rfind(": ");
-    throw InputError(file.string() + ":" + std::to_string(line) + ":" + std::to_string(col) + ": invalid JSON" +
-                     (colon == std::string::npos ? "" : what.substr(colon)));
-  }
-  if (!d.is_object()) throw InputError(file.string() + ": top level is " + std::string(d.type_name()) + "; expected a JSON object");
+  const json d = config::ReadJsonObjectFile(file);  // the config loader's file:line errors
   m.definition = d;
   CheckKeys(m, d, "", {"format", "name", "description", "base", "set", "axes", "zip", "repetitions", "seed0"});
   if (!d.contains("format")) throw InputError(Missing(m, "/format", std::string("expected \"") + kFormat + "\""));

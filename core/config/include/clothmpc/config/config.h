@@ -33,6 +33,11 @@ struct Document {
 ///         ("FILE:LINE:COL: ..."), a top level that is not an object, or a cyclic chain.
 Document Load(const std::filesystem::path& path);
 
+/// Reads one JSON file whose top level must be an object, with the loader's errors (no such
+/// file, a directory, unreadable, empty, `FILE:LINE:COL` for bad JSON, not an object).
+/// @throws InputError.
+nlohmann::json ReadJsonObjectFile(const std::filesystem::path& path);
+
 /// Applies one `--set /json/pointer=value` override. The value is parsed as JSON and taken
 /// as a string when it is not valid JSON (so `--set /solver/plugin=solver/nlopt` works).
 /// @throws InputError for a malformed assignment.
