@@ -60,7 +60,8 @@ const char* kSweepHelp =
     "   \"axes\": [{\"pointer\": \"/controller/ts_s\", \"values\": [0.01, 0.02]},\n"
     "            {\"pointer\": \"/solver\", \"values\": [{\"plugin\": \"solver/sqp\"}, ...]}],\n"
     "   \"zip\": [[\"/a\", \"/b\"]],   (optional: these axes advance together; groups are crossed)\n"
-    "   \"repetitions\": 1, \"seed0\": 0}   (optional: N runs per point, /seed = seed0 + i)\n"
+    "   \"repetitions\": 1, \"seed0\": 0,   (optional: N runs per point, /seed = seed0 + i)\n"
+    "   \"plot\": {\"figure\": \"...\"}}   (optional: read by clothmpc plot, not by the sweep)\n"
     "base and relative paths in values (trajectory files, plugin_path, *_file) resolve against\n"
     "the matrix file's folder. Every run config is validated before the first run starts.\n"
     "Each run is `clothmpc run` in its own process, at most N at once (default: the number of\n"
@@ -187,7 +188,7 @@ Matrix ReadMatrix(const fs::path& file) {
   m.dir = fs::absolute(file).parent_path();
   const json d = config::ReadJsonObjectFile(file);  // the config loader's file:line errors
   m.definition = d;
-  CheckKeys(m, d, "", {"format", "name", "description", "base", "set", "axes", "zip", "repetitions", "seed0"});
+  CheckKeys(m, d, "", {"format", "name", "description", "base", "set", "axes", "zip", "repetitions", "seed0", "plot"});
   if (!d.contains("format")) throw InputError(Missing(m, "/format", std::string("expected \"") + kFormat + "\""));
   if (d["format"] != kFormat) throw InputError(Issue(m, "/format", d["format"], std::string("expected \"") + kFormat + "\""));
 
@@ -200,6 +201,8 @@ Matrix ReadMatrix(const fs::path& file) {
     m.name = n.get<std::string>();
   }
   if (d.contains("description") && !d["description"].is_string()) throw InputError(Issue(m, "/description", d["description"], "expected a string"));
+  // /plot is read by `clothmpc plot` (from matrix.resolved.json), not by the sweep.
+  if (d.contains("plot") && !d["plot"].is_object()) throw InputError(Issue(m, "/plot", d["plot"], "expected an object (the figure of `clothmpc plot`, e.g. {\"figure\": \"hp_analysis\"})"));
 
   if (!d.contains("base")) throw InputError(Missing(m, "/base", "expected the path of the base config (relative to the matrix file)"));
   if (!d["base"].is_string() || d["base"].get<std::string>().empty()) throw InputError(Issue(m, "/base", d["base"], "expected the path of the base config (relative to the matrix file)"));
