@@ -131,7 +131,7 @@ RepsResult RunReps(const Eigen::VectorXd& mean0, const Eigen::MatrixXd& cov0,
           for (int j = 0; j < dim; ++j) z[j] = normal(rng);
           const Eigen::VectorXd theta = mean + root * z;
           if (!feasible || feasible(theta)) {
-            samples.row(i) = theta.transpose();
+            samples.row(i) = (o.project ? o.project(theta) : theta).transpose();
             break;
           }
         }
@@ -158,6 +158,7 @@ RepsResult RunReps(const Eigen::VectorXd& mean0, const Eigen::MatrixXd& cov0,
     const double eta = SolveRepsDual(all_rewards, o.epsilon, o.eta_min, o.eta_max, o.eta_start);
     WeightedUpdate(all, RepsWeights(all_rewards, eta), &mean, &cov);
     cov = 0.5 * (cov + cov.transpose());
+    if (o.project) mean = o.project(mean);
 
     RepsEpoch ep;
     ep.epoch = e;

@@ -3,6 +3,8 @@
 // rollouts on real recordings (runner::Replay, the authors' sim_ol_theta_realcloth), the
 // row-weighted reward, REPS (core/learn, §4.1) or an NLopt learner.
 #include "learn_command.h"
+#include "learn_controller.h"
+#include "learn_util.h"
 
 #include <unistd.h>
 
@@ -59,7 +61,22 @@ const char* kLearnHelp =
     "--all learns the whole LUT (configs/learn/linear_com_n{4,7}_ts{10,15,20,25}.json; --set\n"
     "applies to each) into DIR (default runs/learn_lut) and writes ThetaMdl_LUT.csv and\n"
     "report.{md,csv}: per row the parameters and the open-loop lower-corner RMSE of ours and of\n"
-    "the authors' LUT on the validation session valid_2021_05_27 (never used for fitting).\n";
+    "the authors' LUT on the validation session valid_2021_05_27 (never used for fitting).\n"
+    "\n"
+    "usage: clothmpc learn controller CONFIG [--set ...]... [-j N] [--out DIR] [--quiet]\n"
+    "       clothmpc learn controller --all [FOLDER] [--set ...]... [-j N] [--out DIR] [--quiet]\n"
+    "\n"
+    "Learns the MPC weights in closed-loop simulation (method-notes §4.3): structure W1 [q, r],\n"
+    "W2 [qx, qy, qz, r] or W3 [qx, qy, qz, κ] (R = Q 10^κ), reward RwdE (−KPI1 mm) or RwdET\n"
+    "(−KPI1 − TOV), constant or adaptive Q, u or Δu penalty. Each rollout is `clothmpc run` of\n"
+    "/experiment (with /set and the sample's weights) in its own process, -j N at once; a rollout\n"
+    "that fails, crashes or passes /rollout_time_limit_s scores min_reward. /learner reps (Exps3)\n"
+    "or greedy (Exps5: the lowest stable r at q = 1). DIR (default runs/learn_ctrl_<config name>)\n"
+    "receives config.resolved.json, epochs/ (REPS) or greedy.csv, final_run/ (the learned\n"
+    "weights re-simulated), config.learned.json (the experiment with them) and result.json; a\n"
+    "killed run resumes. --all runs every FOLDER/*.json but base*.json (default\n"
+    "configs/paper/learn_ctrl: the paper's 24) into DIR (default runs/learn_ctrl_<folder>) and\n"
+    "writes report.{md,csv} beside the authors' LearntCtrl_Data.csv, with the ranking check.\n";
 
 // ---------------------------------------------------------------------------------------------
 // The config of a learning run (configs/learn/*.json), validated like the experiment configs.
@@ -105,17 +122,6 @@ const json& LearnSchema() {
     "output_dir": {"type": "string", "default": "", "description": "\"\" = runs/learn_<config name>"}
   }})json");
   return schema;
-}
-
-std::string JoinIssues(const std::vector<config::Issue>& issues) {
-  std::string s;
-  for (const config::Issue& i : issues) s += (s.empty() ? "" : "\n") + i.message;
-  return s;
-}
-
-std::string Issue(const config::Document& doc, const std::string& pointer, const std::string& allowed) {
-  const json::json_pointer p(pointer);
-  return config::FormatIssue(doc, pointer, doc.value.contains(p) ? config::ValueText(doc.value[p]) : "", allowed);
 }
 
 // Everything a learning run needs, checked before anything is written.
@@ -308,12 +314,6 @@ class Rollouts {
   std::vector<std::unique_ptr<loader::ModelComponent>> models_;
 };
 
-std::string Num(double v, const char* fmt = "%.15g") {
-  char buf[48];
-  std::snprintf(buf, sizeof(buf), fmt, v);
-  return buf;
-}
-
 struct Outcome {
   Eigen::VectorXd theta;  ///< physical
   double reward = 0;
@@ -321,39 +321,12 @@ struct Outcome {
   double wall_s = 0;
 };
 
-// Refuses to mix two configs in one folder (a resume must be the same run).
-void CheckOrWriteResolvedConfig(const Problem& p) {
-  const fs::path file = p.out / "config.resolved.json";
-  json mine = p.cfg.doc.value;
-  mine.erase("description");
-  std::error_code ec;
-  if (fs::exists(file, ec)) {
-    std::ifstream in(file);
-    json theirs;
-    try {
-      theirs = json::parse(in);
-    } catch (const json::exception&) {
-      throw InputError(file.string() + ": not valid JSON; remove the folder or choose another --out");
-    }
-    theirs.erase("description");
-    if (theirs != mine) {
-      const json patch = json::diff(theirs, mine);
-      throw InputError(file.string() + ": this folder holds a run of another config (first difference at " +
-                       patch[0]["path"].get<std::string>() + "); choose another --out or remove the folder");
-    }
-    return;
-  }
-  fs::create_directories(p.out, ec);
-  if (ec) throw RuntimeError(p.out.string() + ": cannot create folder: " + ec.message());
-  WriteFileAtomically(file, p.cfg.doc.value.dump(2) + "\n");
-}
-
 Outcome Learn(const Problem& p, int threads, bool quiet) {
   const json& v = p.cfg.doc.value;
   const std::string learner = v["learner"];
   const int workers = learner == "reps" ? threads : 1;
   Rollouts rollouts(p, workers);
-  CheckOrWriteResolvedConfig(p);
+  CheckOrWriteResolvedConfig(p.cfg.doc.value, p.out);
   const learn::RewardFunction reward = [&](const Eigen::VectorXd& x, int w) { return rollouts.Reward(x, w); };
   const bool in_place = ::isatty(2) != 0;
   char label[64];
@@ -638,8 +611,9 @@ int LearnCommand(int argc, char** argv, int first) {
       positional.push_back(s);
     }
   }
-  if (positional.empty()) throw InputError("clothmpc learn needs what to learn: model; see clothmpc learn --help");
-  if (positional[0] != "model") throw InputError("clothmpc learn " + positional[0] + ": unknown; expected model");
+  if (positional.empty()) throw InputError("clothmpc learn needs what to learn: model or controller; see clothmpc learn --help");
+  if (positional[0] == "controller") return LearnControllerCommand(positional, sets, out, threads, all, quiet);
+  if (positional[0] != "model") throw InputError("clothmpc learn " + positional[0] + ": unknown; expected model or controller");
   if (all) {
     if (positional.size() != 1) throw InputError("clothmpc learn model --all takes no CONFIG; see --help");
     return LearnAll(sets, out, threads, quiet);

@@ -23,6 +23,10 @@ namespace clothmpc::learn {
 using RewardFunction = std::function<double(const Eigen::VectorXd& theta, int worker)>;
 /// True when a sample satisfies the constraints; a sample that does not is redrawn.
 using Constraint = std::function<bool(const Eigen::VectorXd& theta)>;
+/// Maps a feasible sample onto the set the reward is defined on (e.g. controller weights
+/// divided by their maximum, method-notes §4.3). Applied to every sample before its rollout
+/// and to μ after every update; the update sees the projected samples.
+using Projection = std::function<Eigen::VectorXd(const Eigen::VectorXd& theta)>;
 
 struct RepsOptions {
   int samples = 50;             ///< M, rollouts per epoch (method-notes §4.2: 50)
@@ -44,6 +48,7 @@ struct RepsOptions {
   std::ostream* progress = nullptr;  ///< one line per epoch (epoch, best, mean, ETA); null = quiet
   bool progress_in_place = false;    ///< rewrite the line with '\r' (a terminal)
   std::string label = "reps";        ///< first word of the progress line
+  Projection project;                ///< null = the identity
 };
 
 /// What one epoch did (also a row of epochs.csv).
