@@ -8,6 +8,8 @@ if(CLOTHMPC_BUILD_TESTS)
     LINK clothmpc::learn clothmpc::common LABELS learn)
   clothmpc_add_test(learn_controller_weights_test SOURCES tests/controller_weights_test.cc
     LINK clothmpc::learn clothmpc::common LABELS learn)
+  clothmpc_add_test(learn_lut_weighted_mean_test SOURCES tests/lut_weighted_mean_test.cc
+    LINK clothmpc::learn clothmpc::common LABELS "learn;data_pack")
 endif()
 if(CLOTHMPC_BUILD_TESTS)
   # `clothmpc learn model` end to end (tests/integration/learn_model_test.cc): a tiny run on

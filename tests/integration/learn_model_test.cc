@@ -121,5 +121,51 @@ TEST(LearnModel, BadInputIsOneLineExit2AndWritesNothing) {
   EXPECT_EQ(RunCli("learn --help").exit_code, 0);
 }
 
+TEST(LearnModel, PerRecordingRunsAreCombinedByTheAuthorsWeightedMean) {
+  REQUIRE_DATA_PACK();
+  const fs::path out = FreshDir("learn_per_recording");
+  const std::string recs = "--set '/recordings=[\"data:cloth_id/train_2021_06_23/n4_traj8_1_mesh.csv\", "
+                           "\"data:cloth_id/train_2021_06_23/n4_traj9_1_mesh.csv\"]'";
+  const CliResult r = RunCli("learn model configs/learn/linear_com_n4_ts15.json --quiet --set /epochs=2 --set /samples=10 " +
+                             recs + " --per-recording --out '" + out.string() + "' -j 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json res = ReadJson(out / "result.json");
+  ASSERT_EQ(res["per_recording_runs"].size(), 2u);
+  // The combination is a convex one: every parameter lies between the two runs' values.
+  const nlohmann::json a = ReadJson(out / "per_recording" / "n4_traj8_1" / "result.json")["theta"];
+  const nlohmann::json b = ReadJson(out / "per_recording" / "n4_traj9_1" / "result.json")["theta"];
+  for (auto it = res["theta"].begin(); it != res["theta"].end(); ++it) {
+    const double lo = std::min(a[it.key()].get<double>(), b[it.key()].get<double>());
+    const double hi = std::max(a[it.key()].get<double>(), b[it.key()].get<double>());
+    EXPECT_GE(it.value().get<double>(), lo - 1e-12 * std::abs(lo)) << it.key();
+    EXPECT_LE(it.value().get<double>(), hi + 1e-12 * std::abs(hi)) << it.key();
+  }
+  EXPECT_EQ(res["recordings"].size(), 2u);
+  EXPECT_TRUE(std::isfinite(res["reward_cm2"].get<double>()));
+}
+
+TEST(LearnModel, FreeParametersAreLearnedTheOthersStayAndHeldOutRecordingsAreScored) {
+  REQUIRE_DATA_PACK();
+  const fs::path out = FreshDir("learn_free");
+  const CliResult r = RunCli("learn model " + kTiny +
+                             " --set '/parameters/free=[\"kx_n_per_m\", \"kz_n_per_m\"]'"
+                             " --set '/validation_recordings=[\"data:cloth_id/valid_2021_05_27/n10_traj8_1_mesh.csv\"]'"
+                             " --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json res = ReadJson(out / "result.json");
+  EXPECT_EQ(res["free"], nlohmann::json::array({"kx_n_per_m", "kz_n_per_m"}));
+  EXPECT_EQ(res["theta_norm"].size(), 2u);
+  // The fixed ones are the initial mean ⊙ scale of configs/learn/linear_com_n4_ts15.json.
+  EXPECT_DOUBLE_EQ(res["theta"]["ky_n_per_m"].get<double>(), -1.5 * 100);
+  EXPECT_DOUBLE_EQ(res["theta"]["delta_l0z_m"].get<double>(), 4 * 0.01);
+  ASSERT_EQ(res["validation"].size(), 1u);
+  EXPECT_GT(res["validation"][0]["lower_corner_rmse_m_learned"].get<double>(), 0);
+  EXPECT_GT(res["validation"][0]["lower_corner_rmse_m_initial"].get<double>(), 0);
+  const CliResult bad = RunCli("learn model " + kTiny + " --set '/parameters/free=[\"kq\"]' --out '" + (out / "bad").string() + "'");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("/parameters/free/0 = \"kq\"; expected a parameter of model/linear_com named once"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(out / "bad"));
+}
+
 }  // namespace
 }  // namespace clothmpc::testing

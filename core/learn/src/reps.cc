@@ -46,6 +46,15 @@ double Saturate(double r, double min_reward) {
 
 }  // namespace
 
+Eigen::VectorXd RepsWeightedMean(const Eigen::MatrixXd& thetas, const Eigen::VectorXd& rewards, double epsilon) {
+  if (thetas.rows() == 0 || thetas.rows() != rewards.size()) {
+    throw InputError("REPS weighted mean: " + std::to_string(thetas.rows()) + " θ rows and " +
+                     std::to_string(rewards.size()) + " rewards; expected the same number, at least 1");
+  }
+  const Eigen::VectorXd d = RepsWeights(rewards, SolveRepsDual(rewards, epsilon));
+  return (thetas.transpose() * d) / d.sum();
+}
+
 RepsResult RunReps(const Eigen::VectorXd& mean0, const Eigen::MatrixXd& cov0,
                    const RewardFunction& reward, const Constraint& feasible,
                    const RepsOptions& o) {

@@ -45,7 +45,7 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 const char* kLearnHelp =
-    "usage: clothmpc learn model CONFIG [--set /json/pointer=value]... [-j N] [--out DIR] [--quiet]\n"
+    "usage: clothmpc learn model CONFIG [--set /json/pointer=value]... [-j N] [--out DIR] [--per-recording] [--quiet]\n"
     "       clothmpc learn model --all [--set ...]... [-j N] [--out DIR] [--quiet]\n"
     "\n"
     "Identifies the parameters of a model plug-in from real recordings (method-notes §4.2): each\n"
@@ -62,6 +62,10 @@ const char* kLearnHelp =
     "applies to each) into DIR (default runs/learn_lut) and writes ThetaMdl_LUT.csv and\n"
     "report.{md,csv}: per row the parameters and the open-loop lower-corner RMSE of ours and of\n"
     "the authors' LUT on the validation session valid_2021_05_27 (never used for fitting).\n"
+    "--per-recording is the authors' own procedure: one run per recording (DIR/per_recording/),\n"
+    "then the REPS-weighted mean (ε 0.5, rewards clipped at −1200) of the learned θ.\n"
+    "/parameters/free names the parameters to learn (the others stay fixed), and\n"
+    "/validation_recordings are replayed with the initial and the learned θ (result.json).\n"
     "\n"
     "usage: clothmpc learn controller CONFIG [--set ...]... [-j N] [--out DIR] [--quiet]\n"
     "       clothmpc learn controller --all [FOLDER] [--set ...]... [-j N] [--out DIR] [--quiet]\n"
@@ -109,8 +113,12 @@ const json& LearnSchema() {
       "xtol_rel": {"type": "number", "exclusiveMinimum": 0, "default": 1e-6},
       "target_reward": {"type": ["number", "null"], "default": null, "description": "stop once a reward >= this is found (learner comparison)"},
       "population": {"type": "integer", "minimum": 0, "default": 0, "description": "CRS2 population (0 = NLopt's 10 (d + 1))"}}},
+    "validation_recordings": {"type": "array", "items": {"type": "string"}, "default": [],
+      "description": "recordings never used for fitting: result.json reports the lower-corner RMSE of the initial and the learned θ on each"},
     "parameters": {"type": "object", "required": ["scale", "mean", "variance", "lower", "upper"],
       "description": "the learner works on θ_norm with θ = θ_norm ⊙ scale (the authors' ThMask)", "properties": {
+      "free": {"type": ["array", "null"], "items": {"type": "string"}, "default": null,
+        "description": "names of the parameters to learn; the others stay at mean ⊙ scale (null = all)"},
       "scale": {"type": "array", "items": {"type": "number"}, "description": "θ = θ_norm ⊙ scale, one per model parameter"},
       "mean": {"type": "array", "items": {"type": "number"}, "description": "μ0 (normalised)"},
       "variance": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "description": "Σ0 = diag(variance) (normalised)"},
@@ -133,7 +141,12 @@ struct Problem {
   std::vector<std::string> recording_names;
   std::vector<recording::Recording> recordings;  ///< on the n x n grid, step ts_s
   std::vector<std::string> param_names;
-  Eigen::VectorXd scale, mean0, variance0, lower, upper;
+  Eigen::VectorXd scale;                    ///< every parameter of the model
+  Eigen::VectorXd full_mean0;               ///< every parameter (normalised): the fixed ones' values
+  std::vector<Eigen::Index> free;           ///< the learned parameters' indices
+  Eigen::VectorXd mean0, variance0, lower, upper;  ///< of the free parameters only
+  std::vector<std::string> validation_names;
+  std::vector<recording::Recording> validation;
   fs::path out;
 };
 
@@ -176,6 +189,12 @@ fs::path ResolveRecording(const config::Document& doc, const std::string& pointe
   }
   const fs::path p = s;
   return p.is_absolute() ? p : doc.DirOf(pointer) / p;
+}
+
+std::string RecordingName(const fs::path& path) {
+  std::string name = path.filename().string();
+  if (name.size() > 9 && name.substr(name.size() - 9) == "_mesh.csv") name = name.substr(0, name.size() - 9);
+  return name;
 }
 
 Eigen::VectorXd Numbers(const json& a) {
@@ -241,10 +260,10 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
   }
   if (!issues.empty()) throw InputError(JoinIssues(issues));
   p.scale = Numbers(v["parameters"]["scale"]);
-  p.mean0 = Numbers(v["parameters"]["mean"]);
-  p.variance0 = Numbers(v["parameters"]["variance"]);
-  p.lower = Numbers(v["parameters"]["lower"]);
-  p.upper = Numbers(v["parameters"]["upper"]);
+  p.full_mean0 = Numbers(v["parameters"]["mean"]);
+  Eigen::VectorXd variance = Numbers(v["parameters"]["variance"]);
+  Eigen::VectorXd lower = Numbers(v["parameters"]["lower"]), upper = Numbers(v["parameters"]["upper"]);
+  p.mean0 = p.full_mean0, p.variance0 = variance, p.lower = lower, p.upper = upper;
   for (size_t i = 0; i < d; ++i) {
     const Eigen::Index k = static_cast<Eigen::Index>(i);
     const std::string at = "/" + std::to_string(i);
@@ -255,6 +274,28 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
     }
   }
   if (!issues.empty()) throw InputError(JoinIssues(issues));
+  // The free subset (e.g. ρ, δ, α of the FEM SOM): the learner only sees these.
+  const json& free = v["parameters"]["free"];
+  if (free.is_null()) {
+    for (size_t i = 0; i < d; ++i) p.free.push_back(static_cast<Eigen::Index>(i));
+  } else {
+    for (size_t j = 0; j < free.size(); ++j) {
+      const auto it = std::find(p.param_names.begin(), p.param_names.end(), free[j].get<std::string>());
+      const Eigen::Index k = static_cast<Eigen::Index>(it - p.param_names.begin());
+      if (it == p.param_names.end() || std::find(p.free.begin(), p.free.end(), k) != p.free.end()) {
+        throw InputError(Issue(doc, "/parameters/free/" + std::to_string(j), "expected a parameter of " + model->name() +
+                                                                               " named once (" + names + ")"));
+      }
+      p.free.push_back(k);
+    }
+    if (p.free.empty()) throw InputError(Issue(doc, "/parameters/free", "expected at least one parameter (" + names + ")"));
+  }
+  const Eigen::Index nf = static_cast<Eigen::Index>(p.free.size());
+  p.mean0.resize(nf), p.variance0.resize(nf), p.lower.resize(nf), p.upper.resize(nf);
+  for (Eigen::Index j = 0; j < nf; ++j) {
+    const Eigen::Index k = p.free[static_cast<size_t>(j)];
+    p.mean0[j] = p.full_mean0[k], p.variance0[j] = variance[k], p.lower[j] = lower[k], p.upper[j] = upper[k];
+  }
   // The recordings, imported and brought to the model's grid once.
   const recording::PackProcessing steps = ImportSteps(v["import"], p.ts_s);
   for (size_t i = 0; i < v["recordings"].size(); ++i) {
@@ -266,9 +307,17 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
     } catch (const InputError& e) {
       throw InputError(Issue(doc, ptr, std::string(path.string()) + ": " + e.what()));
     }
-    std::string name = path.filename().string();
-    if (name.size() > 9 && name.substr(name.size() - 9) == "_mesh.csv") name = name.substr(0, name.size() - 9);
-    p.recording_names.push_back(name);
+    p.recording_names.push_back(RecordingName(path));
+  }
+  for (size_t i = 0; i < v["validation_recordings"].size(); ++i) {
+    const std::string ptr = "/validation_recordings/" + std::to_string(i);
+    const fs::path path = ResolveRecording(doc, ptr, v["validation_recordings"][i].get<std::string>());
+    try {
+      p.validation.push_back(recording::ToGrid(LoadRecording(path, steps, p.ts_s), {p.n, p.n}));
+    } catch (const InputError& e) {
+      throw InputError(Issue(doc, ptr, std::string(path.string()) + ": " + e.what()));
+    }
+    p.validation_names.push_back(RecordingName(path));
   }
   p.out = !out_flag.empty() ? fs::path(out_flag)
           : !v["output_dir"].get<std::string>().empty() ? fs::path(v["output_dir"].get<std::string>())
@@ -285,14 +334,20 @@ class Rollouts {
   Rollouts(const Problem& p, int workers) : p_(p) {
     for (int w = 0; w < workers; ++w) models_.push_back(runner::CreateModel(p.cfg, "/model", p.ts_s));
   }
-  Eigen::VectorXd Physical(const Eigen::VectorXd& theta_norm) const { return theta_norm.cwiseProduct(p_.scale); }
+  /// Every parameter, physical, from the free ones (normalised).
+  Eigen::VectorXd Physical(const Eigen::VectorXd& free_norm) const {
+    Eigen::VectorXd full = p_.full_mean0;
+    for (size_t j = 0; j < p_.free.size(); ++j) full[p_.free[j]] = free_norm[static_cast<Eigen::Index>(j)];
+    return full.cwiseProduct(p_.scale);
+  }
 
   /// Per-recording rewards (NaN when the model refuses θ or diverges).
-  std::vector<runner::ReplayResult> Replays(const Eigen::VectorXd& theta_norm, int worker) {
+  std::vector<runner::ReplayResult> Replays(const Eigen::VectorXd& free_norm, int worker,
+                                            const std::vector<recording::Recording>* recordings = nullptr) {
     loader::ModelComponent& model = *models_[static_cast<size_t>(worker)];
-    model.SetParams(Physical(theta_norm));
+    model.SetParams(Physical(free_norm));
     std::vector<runner::ReplayResult> out;
-    for (const recording::Recording& r : p_.recordings) out.push_back(runner::Replay(model, r));
+    for (const recording::Recording& r : recordings ? *recordings : p_.recordings) out.push_back(runner::Replay(model, r));
     return out;
   }
 
@@ -401,14 +456,33 @@ Outcome Learn(const Problem& p, int threads, bool quiet) {
                    {"lower_corner_rmse_m", replays[i].lower_corner_rmse_m}, {"frames", replays[i].t_s.size()}});
   }
   o.reward = sum / static_cast<double>(replays.size());
+  // Held-out recordings: the initial and the learned θ, so the fit's gain is visible.
+  json validation = json::array();
+  if (!p.validation.empty()) {
+    const std::vector<runner::ReplayResult> before = rollouts.Replays(p.mean0, 0, &p.validation);
+    const std::vector<runner::ReplayResult> after = rollouts.Replays(theta_norm, 0, &p.validation);
+    double sb = 0, sa = 0;
+    for (size_t i = 0; i < after.size(); ++i) {
+      validation.push_back({{"recording", p.validation_names[i]}, {"lower_corner_rmse_m_initial", before[i].lower_corner_rmse_m},
+                            {"lower_corner_rmse_m_learned", after[i].lower_corner_rmse_m},
+                            {"reward_cm2_initial", before[i].reward}, {"reward_cm2_learned", after[i].reward}});
+      sb += before[i].lower_corner_rmse_m, sa += after[i].lower_corner_rmse_m;
+    }
+    details["validation_mean_lower_corner_rmse_m_initial"] = sb / static_cast<double>(after.size());
+    details["validation_mean_lower_corner_rmse_m_learned"] = sa / static_cast<double>(after.size());
+  }
   std::string row = std::to_string(p.n) + "," + Num(p.ts_s, "%.10g");
   for (Eigen::Index i = 0; i < o.theta.size(); ++i) row += "," + Num(o.theta[i]);
   WriteFileAtomically(p.out / "lut_row.csv", row + "\n");
   json theta = json::object();
   for (size_t i = 0; i < p.param_names.size(); ++i) theta[p.param_names[i]] = o.theta[static_cast<Eigen::Index>(i)];
   json result = {{"learner", learner}, {"model", v["model"]["plugin"]}, {"n", p.n}, {"ts_s", p.ts_s},
-                 {"theta", theta}, {"theta_norm", std::vector<double>(theta_norm.data(), theta_norm.data() + theta_norm.size())},
-                 {"reward_cm2", o.reward}, {"recordings", per}, {"rollouts", o.rollouts},
+                 {"theta", theta}, {"free", [&] {
+                   std::vector<std::string> f;
+                   for (Eigen::Index k : p.free) f.push_back(p.param_names[static_cast<size_t>(k)]);
+                   return f;
+                 }()}, {"theta_norm", std::vector<double>(theta_norm.data(), theta_norm.data() + theta_norm.size())},
+                 {"reward_cm2", o.reward}, {"recordings", per}, {"validation", validation}, {"rollouts", o.rollouts},
                  {"rollout_meaning", "one θ replayed on every recording"}, {"wall_s", o.wall_s},
                  {"threads", workers}, {"details", details}};
   WriteFileAtomically(p.out / "result.json", result.dump(2) + "\n");
@@ -419,6 +493,72 @@ Outcome Learn(const Problem& p, int threads, bool quiet) {
     std::printf("\n  wrote %s/{config.resolved.json, %s, lut_row.csv, result.json}\n", p.out.string().c_str(),
                 learner == "reps" ? "epochs/" : "evaluations.csv");
   }
+  return o;
+}
+
+// ---------------------------------------------------------------------------------------------
+// --per-recording: the authors' own procedure (method-notes §4.2): one learning run per
+// recording, then the REPS-weighted mean (ε 0.5) of the learned θ by their final rewards,
+// clipped at −1200 (analyze_model_results.m).
+// ---------------------------------------------------------------------------------------------
+
+Outcome LearnPerRecording(const Problem& p, int threads, bool quiet) {
+  CheckOrWriteResolvedConfig(p.cfg.doc.value, p.out);
+  const Clock::time_point t0 = Clock::now();
+  Eigen::MatrixXd thetas(static_cast<Eigen::Index>(p.recordings.size()), static_cast<Eigen::Index>(p.param_names.size()));
+  Eigen::VectorXd rewards(thetas.rows());
+  json runs = json::array();
+  long rollouts = 0;
+  for (size_t i = 0; i < p.recordings.size(); ++i) {
+    Problem sub = p;
+    sub.recordings = {p.recordings[i]};
+    sub.recording_names = {p.recording_names[i]};
+    sub.validation.clear(), sub.validation_names.clear();
+    sub.cfg.doc.value["recordings"] = json::array({p.cfg.doc.value["recordings"][i]});
+    sub.cfg.doc.value["validation_recordings"] = json::array();
+    sub.out = p.out / "per_recording" / p.recording_names[i];
+    if (!quiet) std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, p.recordings.size(), p.recording_names[i].c_str());
+    const Outcome o = Learn(sub, threads, quiet);
+    thetas.row(static_cast<Eigen::Index>(i)) = o.theta.transpose();
+    rewards[static_cast<Eigen::Index>(i)] = std::max(o.reward, -1200.0);
+    rollouts += o.rollouts;
+    runs.push_back({{"recording", p.recording_names[i]}, {"reward_cm2", o.reward}, {"folder", sub.out.string()}});
+  }
+  Outcome o;
+  o.theta = learn::RepsWeightedMean(thetas, rewards, 0.5);
+  o.rollouts = rollouts;
+  // The combined θ on every recording (and the held-out ones).
+  Rollouts ro(p, 1);
+  Eigen::VectorXd free_norm(static_cast<Eigen::Index>(p.free.size()));
+  for (size_t j = 0; j < p.free.size(); ++j) free_norm[static_cast<Eigen::Index>(j)] = o.theta[p.free[j]] / p.scale[p.free[j]];
+  const std::vector<runner::ReplayResult> replays = ro.Replays(free_norm, 0);
+  json per = json::array(), validation = json::array();
+  double sum = 0;
+  for (size_t i = 0; i < replays.size(); ++i) {
+    sum += replays[i].reward;
+    per.push_back({{"recording", p.recording_names[i]}, {"reward_cm2", replays[i].reward},
+                   {"lower_corner_rmse_m", replays[i].lower_corner_rmse_m}});
+  }
+  o.reward = sum / static_cast<double>(replays.size());
+  if (!p.validation.empty()) {
+    const std::vector<runner::ReplayResult> v = ro.Replays(free_norm, 0, &p.validation);
+    for (size_t i = 0; i < v.size(); ++i) {
+      validation.push_back({{"recording", p.validation_names[i]}, {"lower_corner_rmse_m_learned", v[i].lower_corner_rmse_m},
+                            {"reward_cm2_learned", v[i].reward}});
+    }
+  }
+  o.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::string row = std::to_string(p.n) + "," + Num(p.ts_s, "%.10g");
+  for (Eigen::Index i = 0; i < o.theta.size(); ++i) row += "," + Num(o.theta[i]);
+  WriteFileAtomically(p.out / "lut_row.csv", row + "\n");
+  json theta = json::object();
+  for (size_t i = 0; i < p.param_names.size(); ++i) theta[p.param_names[i]] = o.theta[static_cast<Eigen::Index>(i)];
+  const json result = {{"learner", p.cfg.doc.value["learner"]}, {"combination", "reps_weighted_mean (ε 0.5, rewards clipped at -1200)"},
+                       {"model", p.cfg.doc.value["model"]["plugin"]}, {"n", p.n}, {"ts_s", p.ts_s}, {"theta", theta},
+                       {"reward_cm2", o.reward}, {"recordings", per}, {"validation", validation}, {"per_recording_runs", runs},
+                       {"rollouts", o.rollouts}, {"wall_s", o.wall_s}};
+  WriteFileAtomically(p.out / "result.json", result.dump(2) + "\n");
+  if (!quiet) std::printf("per-recording runs combined: reward %.5g cm^2 over %zu recordings -> %s\n", o.reward, replays.size(), p.out.c_str());
   return o;
 }
 
@@ -579,7 +719,7 @@ int LearnCommand(int argc, char** argv, int first) {
   std::vector<std::string> positional, sets;
   std::string out;
   int threads = 1;
-  bool all = false, quiet = false;
+  bool all = false, quiet = false, per_recording = false;
   for (int i = first; i < argc; ++i) {
     const std::string s = argv[i];
     auto value = [&](const std::string& flag) {
@@ -601,6 +741,8 @@ int LearnCommand(int argc, char** argv, int first) {
       const long j = std::strtol(v.c_str(), &end, 10);
       if (v.empty() || *end != '\0' || j < 1 || j > 256) throw InputError("-j " + v + ": expected an integer in [1, 256]");
       threads = static_cast<int>(j);
+    } else if (s == "--per-recording") {
+      per_recording = true;
     } else if (s == "--all") {
       all = true;
     } else if (s == "--quiet" || s == "-q") {
@@ -620,7 +762,11 @@ int LearnCommand(int argc, char** argv, int first) {
   }
   if (positional.size() != 2) throw InputError("clothmpc learn model takes exactly one CONFIG (or --all); see --help");
   const Problem p = LoadProblem(positional[1], sets, out);
-  Learn(p, threads, quiet);
+  if (per_recording) {
+    LearnPerRecording(p, threads, quiet);
+  } else {
+    Learn(p, threads, quiet);
+  }
   return 0;
 }
 

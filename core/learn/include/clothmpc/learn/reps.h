@@ -90,6 +90,12 @@ Eigen::VectorXd RepsWeights(const Eigen::VectorXd& rewards, double eta);
 void WeightedUpdate(const Eigen::MatrixXd& samples, const Eigen::VectorXd& weights,
                     Eigen::VectorXd* mean, Eigen::MatrixXd* cov);
 
+/// The authors' LUT construction (method-notes §4.2, `analyze_model_results.m`): the mean of
+/// independently learned θ (rows of `thetas`) weighted by the REPS weights of their final
+/// rewards, η from the dual with bound ε. Rewards are used as given (clip them first).
+/// @throws InputError for no rows or a size mismatch.
+Eigen::VectorXd RepsWeightedMean(const Eigen::MatrixXd& thetas, const Eigen::VectorXd& rewards, double epsilon = 0.5);
+
 /// λ = mean(singular values of Σ)/5 (the authors' UseLambda).
 double ExtraExploration(const Eigen::MatrixXd& cov);
 
