@@ -178,11 +178,12 @@ struct RolloutResult {
   std::string error;  ///< why it failed (exit status, signal, time limit, stderr tail)
 };
 
+// Rollouts exec /proc/self/exe, not its path: a rebuild of clothmpc during a learning run
+// replaces the file, and every rollout must still run the binary the run started with.
 fs::path SelfExe() {
   std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw RuntimeError("cannot find this executable (/proc/self/exe): " + ec.message());
-  return p;
+  if (fs::read_symlink("/proc/self/exe", ec).empty() || ec) throw RuntimeError("cannot find this executable (/proc/self/exe): " + ec.message());
+  return "/proc/self/exe";
 }
 
 std::string TailOf(const fs::path& file, size_t max_bytes) {
@@ -201,7 +202,7 @@ class Rollouts {
     std::error_code ec;
     fs::remove_all(dir, ec);
     fs::create_directories(dir.parent_path(), ec);
-    std::vector<std::string> args = {exe_.string(), "run", p_.experiment.string()};
+    std::vector<std::string> args = {"clothmpc", "run", p_.experiment.string()};
     std::vector<std::string> sets = p_.sets;
     for (const std::string& s : WeightSets(p_, theta)) sets.push_back(s);
     for (const std::string& s : sets) {
@@ -314,8 +315,15 @@ CtrlOutcome LearnReps(const CtrlProblem& p, const Rollouts& ro, int threads, boo
     return ro.Reward(r);
   };
   const Clock::time_point t0 = Clock::now();
-  const learn::RepsResult res = learn::RunReps(learn::NormaliseWeights(s, p.mean0), p.variance0.asDiagonal().toDenseMatrix(), reward,
-                                               [s](const Eigen::VectorXd& th) { return learn::FeasibleWeights(s, th); }, o);
+  learn::RepsResult res;
+  try {
+    res = learn::RunReps(learn::NormaliseWeights(s, p.mean0), p.variance0.asDiagonal().toDenseMatrix(), reward,
+                         [s](const Eigen::VectorXd& th) { return learn::FeasibleWeights(s, th); }, o);
+  } catch (const RuntimeError& e) {
+    // Say why the rollouts scored nothing, not only that they did.
+    throw RuntimeError(std::string(e.what()) + (out.failed > 0 ? " (" + std::to_string(out.failed) +
+                                                                   " rollouts failed; the last: " + out.last_failure + ")" : ""));
+  }
   out.theta = res.mean;
   out.rollouts = res.rollouts;
   out.epochs = res.epochs.empty() ? 0 : res.epochs.back().epoch;
@@ -551,11 +559,21 @@ int LearnControllerAll(const fs::path& folder, const std::vector<std::string>& s
   std::vector<CtrlProblem> problems;
   for (const fs::path& f : files) problems.push_back(LoadCtrlProblem(f, sets, (out / f.stem()).string()));
   std::vector<json> results;
+  std::vector<fs::path> done;
+  std::vector<std::string> failures;
   const Clock::time_point t0 = Clock::now();
   for (size_t i = 0; i < problems.size(); ++i) {
     if (!quiet) std::fprintf(stderr, "[%zu/%zu] %s\n", i + 1, problems.size(), problems[i].config_path.c_str());
-    results.push_back(LearnOne(problems[i], threads, quiet));
+    // One config that cannot be learned does not stop the others; it is listed in the report.
+    try {
+      results.push_back(LearnOne(problems[i], threads, quiet));
+      done.push_back(files[i]);
+    } catch (const RuntimeError& e) {
+      failures.push_back(files[i].stem().string() + ": " + e.what());
+      std::fprintf(stderr, "%s: failed: %s\n", files[i].c_str(), e.what());
+    }
   }
+  files = done;
   const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
   const fs::path data = DataDir();
@@ -621,12 +639,16 @@ int LearnControllerAll(const fs::path& folder, const std::vector<std::string>& s
        << "| adaptive Q with u is the worst | " << ro.qa_u_worst << " of " << ro.groups << " | " << ra.qa_u_worst << " of "
        << ra.groups << " |\n";
   }
+  if (!failures.empty()) {
+    md << "\n## Failed\n\n";
+    for (const std::string& f : failures) md << "- " << f << "\n";
+  }
   fs::create_directories(out, ec);
   WriteFileAtomically(out / "report.csv", csv.str());
   WriteFileAtomically(out / "report.md", md.str());
   if (!quiet) std::cerr << md.str();
   std::fprintf(stderr, "wrote %s and %s\n", (out / "report.md").c_str(), (out / "report.csv").c_str());
-  return 0;
+  return failures.empty() ? 0 : 1;
 }
 
 }  // namespace
