@@ -7,7 +7,9 @@ target_sources(clothmpc PRIVATE src/report_command.cc)
 # clothmpc learn: model identification with REPS or NLopt learners (core/learn).
 target_sources(clothmpc PRIVATE src/learn_command.cc src/learn_util.cc src/learn_controller.cc)
 target_link_libraries(clothmpc PRIVATE clothmpc::learn)
-# clothmpc sweep: matrices of runs as separate processes, resumable, results.csv.
-target_sources(clothmpc PRIVATE src/sweep_command.cc)
+# clothmpc sweep: matrices of runs as separate processes (a local pool or a Slurm job array),
+# resumable, results.csv.
+target_sources(clothmpc PRIVATE src/sweep_command.cc src/sweep/matrix.cc src/sweep/plan.cc src/sweep/results.cc
+  src/sweep/local_pool.cc src/sweep/slurm_backend.cc src/sweep/options.cc src/sweep/io.cc)
 # Plug-ins use only their own copies of what they link; the host must not re-export symbols.
 install(TARGETS clothmpc RUNTIME DESTINATION bin)

@@ -45,3 +45,14 @@ target_compile_definitions(integration_sweep_test PRIVATE
   CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
   CLOTHMPC_BAD_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/bad_plugins"
   CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
+
+# clothmpc sweep --backend slurm: a one-node Slurm cluster (slurm-wlm, munge) started inside each
+# test; the job array's files against the local backend's, failures, resume, --collect.
+clothmpc_add_test(integration_sweep_slurm_test SOURCES sweep_slurm_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json LABELS "integration;sweep;slurm")
+add_dependencies(integration_sweep_slurm_test clothmpc clothmpc_fixture_plugins clothmpc_solver_sleepy
+  clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
+target_compile_definitions(integration_sweep_slurm_test PRIVATE
+  CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
+  CLOTHMPC_BAD_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/bad_plugins"
+  CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")

@@ -161,7 +161,7 @@ TEST(Sweep, BadMatrixGivesThePinnedLineAndWritesNothing) {
   const std::string f = (dir / "m.json").string();
   const std::vector<Case> cases = {
       {Matrix(hp, {{"repetition", 2}}),
-       f + ": /repetition = 2; unknown key; allowed: format, name, description, base, set, axes, zip, repetitions, seed0"},
+       f + ": /repetition = 2; unknown key; allowed: format, name, description, base, set, axes, zip, repetitions, seed0, plot"},
       {Matrix({{{"pointer", "/controler/ts_s"}, {"values", {0.01}}}}),
        f + ": /axes/0/pointer = \"/controler/ts_s\"; not in the base config sim_lin.json (/ has: clock, com, ..."},
       {Matrix({{{"pointer", "controller/ts_s"}, {"values", {0.01}}}}),

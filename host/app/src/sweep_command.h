@@ -2,25 +2,23 @@
 // over JSON-pointer axes, with seeded repetitions) as separate `clothmpc run` processes, one
 // folder per run named by a hash of what determines its result, resumable after any kill, and
 // collects every run's KPIs into results.csv (rebuilt from the run folders, never appended).
+// The runs go to a local process pool or, with --backend slurm, to a Slurm job array; the
+// pieces live in sweep/ (matrix, plan, results, local_pool, slurm_backend).
 #ifndef CLOTHMPC_APP_SWEEP_COMMAND_H_
 #define CLOTHMPC_APP_SWEEP_COMMAND_H_
-
-#include <cstdint>
-#include <string_view>
 
 namespace clothmpc::app {
 
 /// Runs `clothmpc sweep` with the arguments argv[first..argc) (MATRIX and its options; it
 /// parses them itself). Every run config is validated before the first run starts.
-/// Returns the exit status: 0 when every run finished, 1 when any failed (each recorded in
-/// DIR/runs/<hash>/failed.json; the others still run).
-/// @throws InputError (exit 2, nothing written) for bad arguments, a bad matrix or a point
-///         whose resolved config is invalid (`MATRIX: /axes/i/values/j (run k of N): ...`);
-///         RuntimeError when writing the sweep folder fails.
+/// Returns the exit status: 0 when every run finished (slurm without --wait: when submitted),
+/// 1 when any failed (each recorded in DIR/runs/<hash>/failed.json; the others still run) or,
+/// with --collect, is unfinished.
+/// @throws InputError (exit 2, nothing written) for bad arguments, a bad matrix, a point whose
+///         resolved config is invalid (`MATRIX: /axes/i/values/j (run k of N): ...`) or, with
+///         --backend slurm, no sbatch on PATH; RuntimeError when writing the sweep folder or
+///         submitting fails.
 int SweepCommand(int argc, char** argv, int first);
-
-/// 64-bit FNV-1a of `bytes` continued from `h` (offset basis by default); the run hash.
-uint64_t Fnv1a64(std::string_view bytes, uint64_t h = 14695981039346656037ull);
 
 }  // namespace clothmpc::app
 

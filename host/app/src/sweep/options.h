@@ -1,0 +1,37 @@
+// The command line of `clothmpc sweep` and its --help.
+#ifndef CLOTHMPC_APP_SWEEP_OPTIONS_H_
+#define CLOTHMPC_APP_SWEEP_OPTIONS_H_
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace clothmpc::app::sweep {
+
+enum class Backend { kLocal, kSlurm };
+
+struct Options {
+  std::filesystem::path matrix;
+  std::filesystem::path out;
+  int jobs = 0;             // the number of cores unless -j is given
+  bool jobs_given = false;  // the slurm backend throttles its array only with an explicit -j
+  bool resume = false;
+  bool dry_run = false;
+  double time_limit_s = 0;  // 0: none
+  Backend backend = Backend::kLocal;
+  std::vector<std::string> sbatch_args;
+  bool wait = false;
+  bool collect = false;
+  // The internal entry of one Slurm array task: `clothmpc sweep --task DIR INDEX`.
+  bool task = false;
+  std::filesystem::path task_dir;
+  int task_index = -1;
+};
+
+/// Parses argv[first..argc); prints --help and exits 0 on --help.
+/// @throws InputError naming the option, its value and what is allowed.
+Options ParseOptions(int argc, char** argv, int first);
+
+}  // namespace clothmpc::app::sweep
+
+#endif  // CLOTHMPC_APP_SWEEP_OPTIONS_H_
