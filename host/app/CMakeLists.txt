@@ -11,5 +11,9 @@ target_link_libraries(clothmpc PRIVATE clothmpc::learn)
 # resumable, results.csv.
 target_sources(clothmpc PRIVATE src/sweep_command.cc src/sweep/matrix.cc src/sweep/plan.cc src/sweep/results.cc
   src/sweep/local_pool.cc src/sweep/slurm_backend.cc src/sweep/options.cc src/sweep/io.cc)
+# clothmpc plot: the ablation figures of a sweep folder (tools/plot/sweep_plot.py).
+target_sources(clothmpc PRIVATE src/plot_command.cc)
+# clothmpc replay-closed-loop: the controller and B-SOM on the authors' real closed-loop runs.
+target_sources(clothmpc PRIVATE src/replay_closed_loop_command.cc)
 # Plug-ins use only their own copies of what they link; the host must not re-export symbols.
 install(TARGETS clothmpc RUNTIME DESTINATION bin)

@@ -46,6 +46,16 @@ target_compile_definitions(integration_sweep_test PRIVATE
   CLOTHMPC_BAD_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/bad_plugins"
   CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
 
+# clothmpc plot: a tiny sweep drawn (numbers against results.csv), gaps, pinned bad-input lines,
+# and every shipped ablation matrix (configs/paper/*_matrix.json) validated with a known figure.
+clothmpc_add_test(integration_plot_test SOURCES plot_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json LABELS "integration;plot;sweep")
+add_dependencies(integration_plot_test clothmpc clothmpc_model_linear_com clothmpc_solver_ipopt clothmpc_solver_sqp
+  clothmpc_solver_nlopt clothmpc_observer_none clothmpc_observer_bsom clothmpc_observer_ema clothmpc_observer_sma
+  clothmpc_observer_wma clothmpc_robot_ideal clothmpc_robot_wam_sim clothmpc_sensor_ideal clothmpc_sensor_rgbd_sim
+  clothmpc_model_fem_som)
+target_compile_definitions(integration_plot_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
 # clothmpc sweep --backend slurm: a one-node Slurm cluster (slurm-wlm, munge) started inside each
 # test; the job array's files against the local backend's, failures, resume, --collect.
 clothmpc_add_test(integration_sweep_slurm_test SOURCES sweep_slurm_test.cc cli_runner.cc
@@ -56,3 +66,10 @@ target_compile_definitions(integration_sweep_slurm_test PRIVATE
   CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
   CLOTHMPC_BAD_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/bad_plugins"
   CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
+
+# clothmpc replay-closed-loop: the controller and B-SOM on one of the authors' real closed-loop runs.
+clothmpc_add_test(integration_replay_closed_loop_test SOURCES replay_closed_loop_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json LABELS "integration;data_pack")
+add_dependencies(integration_replay_closed_loop_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp
+  clothmpc_solver_ipopt clothmpc_observer_bsom clothmpc_robot_ideal clothmpc_sensor_ideal)
+target_compile_definitions(integration_replay_closed_loop_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")

@@ -239,6 +239,31 @@ TEST(Sweep, FailingRunsAreRecordedAndTheOthersFinish) {
   EXPECT_EQ(rows[3][status], "failed");
 }
 
+TEST(Sweep, DisturbancesActOnceInASweepRunAsInAPlainRun) {
+  // Validation copies /disturbances/push into /robot/pushes; run.config.json must not keep
+  // the copy, or `clothmpc run` adds it again and every push acts twice.
+  const fs::path dir = FreshDir("sweep_disturbance");
+  const json m = {{"format", "clothmpc-sweep/1"},
+                  {"base", kSource + "/configs/paper/disturbance_human_push.json"},
+                  {"set", {{"/reference/trajectory", kShort}}},
+                  {"axes", {{{"pointer", "/seed"}, {"values", {0}}}}}};
+  const CliResult r = RunCli("sweep '" + WriteMatrix(dir, m).string() + "' -j 1 --out '" + (dir / "out").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  fs::path run;
+  for (const auto& e : fs::directory_iterator(dir / "out" / "runs")) run = e.path();
+  const json cfg = ReadJson(run / "run.config.json");
+  // No file of the config's extends chain lists /robot/pushes itself: they come only from
+  // /disturbances/push.
+  EXPECT_EQ(cfg["robot"].value("pushes", json::array()).size(), 0u);
+  EXPECT_EQ(cfg["disturbances"]["push"].size(),
+            ReadJson(kSource + "/configs/paper/disturbance_human_push.json")["disturbances"]["push"].size());
+  // The same KPI as `clothmpc run` of the same config.
+  const CliResult plain = RunCli("run '" + kSource + "/configs/paper/disturbance_human_push.json' --set '/reference/trajectory=\"" +
+                                 kShort + "\"' --set /seed=0 --quiet --out '" + (dir / "plain").string() + "'");
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_EQ(ReadJson(run / "kpis.json")["kpi1_m"], ReadJson(dir / "plain" / "kpis.json")["kpi1_m"]);
+}
+
 TEST(Sweep, KilledSweepResumesWithoutLosingOrRerunningFinishedRuns) {
   const fs::path dir = FreshDir("sweep_resume");
   // ~10 ms per solve (deterministic clock), 59 steps: each run takes about a second.

@@ -18,6 +18,8 @@
 #include "clothmpc/recording/pack_import.h"
 #include "clothmpc/sdk/abi.h"
 #include "learn_command.h"
+#include "plot_command.h"
+#include "replay_closed_loop_command.h"
 #include "report_command.h"
 #include "sweep_command.h"
 
@@ -39,8 +41,13 @@ const char* kUsage =
     "  clothmpc import SOURCE --out DIR [--ts S] [--resize N] [--smoothing K] [...]\n"
     "  clothmpc replay CONFIG --recording DIR [--model /som] [--set ...] [--out DIR]\n"
     "  clothmpc report RUN_DIR [--corner left|right|both] [--no-plot | --plot] [--json]\n"
-    "  clothmpc learn model CONFIG|--all [--set ...] [-j N] [--out DIR] [--quiet]\n"
+    "  clothmpc replay-closed-loop RUN_DIR|--all [--config CONFIG] [--set ...] [--out DIR]\n"
+    "  clothmpc learn model CONFIG|--all [--set ...] [-j N] [--out DIR] [--per-recording] [--quiet]\n"
+    "  clothmpc learn controller CONFIG|--all [FOLDER] [--set ...] [-j N] [--out DIR] [--quiet]\n"
     "  clothmpc sweep MATRIX [-j N] [--resume] [--out DIR] [--time-limit-s S] [--dry-run]\n"
+    "                [--backend local|slurm] [--wait] [--sbatch-arg ARG]...\n"
+    "  clothmpc sweep MATRIX --collect [--out DIR]\n"
+    "  clothmpc plot SWEEP_DIR [--out DIR] [--figure NAME]\n"
     "  clothmpc schema\n"
     "  clothmpc --version\n"
     "\n"
@@ -417,6 +424,8 @@ int Main(int argc, char** argv) {
   if (command == "report") return app::ReportCommand(argc, argv, 2);  // parses its own options
   if (command == "learn") return app::LearnCommand(argc, argv, 2);  // parses its own options
   if (command == "sweep") return app::SweepCommand(argc, argv, 2);  // parses its own options
+  if (command == "plot") return app::PlotCommand(argc, argv, 2);  // parses its own options
+  if (command == "replay-closed-loop") return app::ReplayClosedLoopCommand(argc, argv, 2);
   const Args args = Parse(argc, argv, 2);
   if (command == "run") return Run(args);
   if (command == "validate") return Validate(args);
@@ -424,7 +433,7 @@ int Main(int argc, char** argv) {
   if (command == "schema") return Schema(args);
   if (command == "import") return Import(args);
   if (command == "replay") return Replay(args);
-  throw InputError("unknown command \"" + command + "\"; commands: run, validate, plugins, import, replay, report, learn, sweep, schema");
+  throw InputError("unknown command \"" + command + "\"; commands: run, validate, plugins, import, replay, replay-closed-loop, report, learn, sweep, plot, schema");
 }
 
 }  // namespace
