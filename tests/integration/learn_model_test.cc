@@ -167,5 +167,19 @@ TEST(LearnModel, FreeParametersAreLearnedTheOthersStayAndHeldOutRecordingsAreSco
   EXPECT_FALSE(fs::exists(out / "bad"));
 }
 
+TEST(LearnModel, AllReportListsTheRowsNotLearnedYetAndLearnsNothing) {
+  REQUIRE_DATA_PACK();
+  const fs::path out = FreshDir("learn_all_report");
+  const CliResult r = RunCli("learn model --all --report --quiet --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string md = ReadFile(out / "report.md");
+  EXPECT_NE(md.find("8 of 8 pending"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 4 | 15 | **clothmpc** | pending |"), std::string::npos) << md;
+  // The authors' rows are still evaluated on the validation session.
+  EXPECT_NE(md.find("| 4 | 15 | authors | -123.2 |"), std::string::npos) << md;
+  EXPECT_EQ(ReadFile(out / "ThetaMdl_LUT.csv"), "");
+  EXPECT_FALSE(fs::exists(out / "n4_ts15")) << "--report learns nothing";
+}
+
 }  // namespace
 }  // namespace clothmpc::testing

@@ -46,7 +46,7 @@ using Clock = std::chrono::steady_clock;
 
 const char* kLearnHelp =
     "usage: clothmpc learn model CONFIG [--set /json/pointer=value]... [-j N] [--out DIR] [--per-recording] [--quiet]\n"
-    "       clothmpc learn model --all [--set ...]... [-j N] [--out DIR] [--quiet]\n"
+    "       clothmpc learn model --all [--report] [--set ...]... [-j N] [--out DIR] [--quiet]\n"
     "\n"
     "Identifies the parameters of a model plug-in from real recordings (method-notes §4.2): each\n"
     "candidate θ is replayed open loop on every recording (frame 0 at rest, driven by the\n"
@@ -62,6 +62,7 @@ const char* kLearnHelp =
     "applies to each) into DIR (default runs/learn_lut) and writes ThetaMdl_LUT.csv and\n"
     "report.{md,csv}: per row the parameters and the open-loop lower-corner RMSE of ours and of\n"
     "the authors' LUT on the validation session valid_2021_05_27 (never used for fitting).\n"
+    "--all --report writes the report of the rows finished so far, learning nothing.\n"
     "--per-recording is the authors' own procedure: one run per recording (DIR/per_recording/),\n"
     "then the REPS-weighted mean (ε 0.5, rewards clipped at −1200) of the learned θ.\n"
     "/parameters/free names the parameters to learn (the others stay fixed), and\n"
@@ -589,7 +590,17 @@ double ValidationRmse(const loader::Registry& registry, int n, double ts, const 
   return runner::Replay(*model, rec).lower_corner_rmse_m;
 }
 
-int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, int threads, bool quiet) {
+// The θ of a finished row folder (lut_row.csv: n, Ts, 7 values); false when not finished.
+bool ReadFinishedRow(const fs::path& dir, Eigen::VectorXd* theta) {
+  std::error_code ec;
+  if (!fs::is_regular_file(dir / "result.json", ec) || !fs::is_regular_file(dir / "lut_row.csv", ec)) return false;
+  const std::vector<LutRow> rows = ReadLut(dir / "lut_row.csv");
+  if (rows.size() != 1) return false;
+  *theta = rows[0].theta;
+  return true;
+}
+
+int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, int threads, bool quiet, bool report_only) {
   const fs::path out = out_flag.empty() ? fs::path("runs/learn_lut") : fs::path(out_flag);
   const fs::path data = DataDir();
   if (data.empty()) throw InputError("learn model --all: the authors' data pack is not found ($CLOTHMPC_DATA, else ../shared/data next to the project)");
@@ -615,14 +626,25 @@ int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, 
   const Clock::time_point t0 = Clock::now();
   std::vector<LutRow> ours;
   std::vector<Outcome> outcomes;
+  std::vector<bool> finished;
   for (const Problem& p : problems) {
+    if (report_only) {
+      // --report: the rows learned so far (a long --all may still be running elsewhere).
+      Eigen::VectorXd theta;
+      finished.push_back(ReadFinishedRow(p.out, &theta));
+      ours.push_back({p.n, p.ts_s, finished.back() ? theta : Eigen::VectorXd::Constant(7, NAN)});
+      continue;
+    }
     const Outcome o = Learn(p, threads, quiet);
     outcomes.push_back(o);
     ours.push_back({p.n, p.ts_s, o.theta});
+    finished.push_back(true);
   }
+  const long pending = std::count(finished.begin(), finished.end(), false);
   const double learn_s = std::chrono::duration<double>(Clock::now() - t0).count();
   std::string lut;
   for (const LutRow& r : ours) {
+    if (!r.theta.allFinite()) continue;  // pending (--report)
     lut += std::to_string(r.n) + "," + Num(r.ts, "%.10g");
     for (Eigen::Index i = 0; i < 7; ++i) lut += "," + Num(r.theta[i]);
     lut += "\n";
@@ -646,7 +668,9 @@ int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, 
      << "Training: train_2021_06_23 (configs/learn/*.json); validation: every recording of valid_2021_05_27\n"
      << "(vision 10 x 10, three-tap recipe, resampled to Ts), open loop from frame 0 at rest.\n"
      << "RMSE = open-loop lower-corner RMSE [cm]; reward = mean row-weighted training reward [cm²].\n"
-     << "Learning took " << Num(learn_s, "%.0f") << " s with -j " << threads << ".\n\n"
+     << (report_only ? std::string("Report of the rows learned so far (--report); ") + std::to_string(pending) +
+                           " of 8 pending (resume them with clothmpc learn model --all).\n\n"
+                     : "Learning took " + Num(learn_s, "%.0f") + " s with -j " + std::to_string(threads) + ".\n\n")
      << "| n | Ts ms | who | kx | ky | kz | bx | by | bz | Δl0z m | train reward | RMSE traj 8–9 | RMSE all |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<int, std::vector<recording::Recording>> valid_by_ts;
@@ -669,6 +693,10 @@ int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, 
     Rollouts train(p, 1);
     for (int who = 0; who < 2; ++who) {
       if (who == 1 && authors == nullptr) continue;
+      if (who == 0 && !finished[k]) {
+        md << "| " << p.n << " | " << ts_ms << " | **clothmpc** | pending |||||||||||\n";
+        continue;
+      }
       const Eigen::VectorXd theta = who == 0 ? ours[k].theta : authors->theta;
       const double train_reward = train.Reward(theta.cwiseQuotient(p.scale), 0);
       double sum89 = 0, sum_all = 0;
@@ -706,8 +734,10 @@ int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, 
   WriteFileAtomically(out / "report.csv", csv.str());
   WriteFileAtomically(out / "report.md", md.str());
   if (!quiet) {
-    std::printf("learn model --all: 8 rows in %.0f s; paper figure (n4 Ts15 traj8_1 gaussian): ours %.2f cm, authors %.2f cm, paper 1.5 cm\n",
-                learn_s, 100 * paper_ours, 100 * paper_theirs);
+    if (pending > 0) std::printf("learn model --all --report: %ld of 8 rows pending\n", pending);
+    if (!report_only) std::printf("learn model --all: 8 rows in %.0f s; ", learn_s);
+    std::printf("paper figure (n4 Ts15 traj8_1 gaussian): ours %.2f cm, authors %.2f cm, paper 1.5 cm\n",
+                100 * paper_ours, 100 * paper_theirs);
     std::printf("  wrote %s/{ThetaMdl_LUT.csv, report.md, report.csv, n*_ts*/}\n", out.string().c_str());
   }
   return 0;
@@ -719,7 +749,7 @@ int LearnCommand(int argc, char** argv, int first) {
   std::vector<std::string> positional, sets;
   std::string out;
   int threads = 1;
-  bool all = false, quiet = false, per_recording = false;
+  bool all = false, quiet = false, per_recording = false, report_only = false;
   for (int i = first; i < argc; ++i) {
     const std::string s = argv[i];
     auto value = [&](const std::string& flag) {
@@ -741,6 +771,8 @@ int LearnCommand(int argc, char** argv, int first) {
       const long j = std::strtol(v.c_str(), &end, 10);
       if (v.empty() || *end != '\0' || j < 1 || j > 256) throw InputError("-j " + v + ": expected an integer in [1, 256]");
       threads = static_cast<int>(j);
+    } else if (s == "--report") {
+      report_only = true;
     } else if (s == "--per-recording") {
       per_recording = true;
     } else if (s == "--all") {
@@ -758,7 +790,7 @@ int LearnCommand(int argc, char** argv, int first) {
   if (positional[0] != "model") throw InputError("clothmpc learn " + positional[0] + ": unknown; expected model or controller");
   if (all) {
     if (positional.size() != 1) throw InputError("clothmpc learn model --all takes no CONFIG; see --help");
-    return LearnAll(sets, out, threads, quiet);
+    return LearnAll(sets, out, threads, quiet, report_only);
   }
   if (positional.size() != 2) throw InputError("clothmpc learn model takes exactly one CONFIG (or --all); see --help");
   const Problem p = LoadProblem(positional[1], sets, out);
