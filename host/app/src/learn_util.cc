@@ -43,7 +43,17 @@ void CheckOrWriteResolvedConfig(const json& resolved, const fs::path& out) {
     }
     theirs.erase("description");
     if (theirs != mine) {
-      const json patch = json::diff(theirs, mine);
+      json patch = json::diff(theirs, mine);
+      // Keys added to the schema since that run, at an empty default (null, [], {}), do not
+      // make it another run: a resume across a clothmpc update must keep working.
+      json rest = json::array();
+      for (const json& op : patch) {
+        const bool empty_default = op["op"] == "add" && (op["value"].is_null() || (op["value"].is_array() && op["value"].empty()) ||
+                                                         (op["value"].is_object() && op["value"].empty()));
+        if (!empty_default) rest.push_back(op);
+      }
+      if (rest.empty()) return;
+      patch = rest;
       throw InputError(file.string() + ": this folder holds a run of another config (first difference at " +
                        patch[0]["path"].get<std::string>() + "); choose another --out or remove the folder");
     }
