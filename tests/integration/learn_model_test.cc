@@ -181,5 +181,24 @@ TEST(LearnModel, AllReportListsTheRowsNotLearnedYetAndLearnsNothing) {
   EXPECT_FALSE(fs::exists(out / "n4_ts15")) << "--report learns nothing";
 }
 
+TEST(LearnModel, ResumeAcceptsAFolderFromBeforeANewOptionalKey) {
+  REQUIRE_DATA_PACK();
+  const fs::path out = FreshDir("learn_resume_compat");
+  ASSERT_EQ(RunCli("learn model " + kTiny + " --set /epochs=1 --out '" + out.string() + "'").exit_code, 0);
+  // A folder written before /validation_recordings and /parameters/free existed.
+  nlohmann::json old = ReadJson(out / "config.resolved.json");
+  old.erase("validation_recordings");
+  old["parameters"].erase("free");
+  WriteFile(out / "config.resolved.json", old.dump(2));
+  const CliResult again = RunCli("learn model " + kTiny + " --set /epochs=1 --out '" + out.string() + "'");
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+  // A real difference is still refused.
+  old["seed"] = 99;
+  WriteFile(out / "config.resolved.json", old.dump(2));
+  const CliResult other = RunCli("learn model " + kTiny + " --set /epochs=1 --out '" + out.string() + "'");
+  EXPECT_EQ(other.exit_code, 2);
+  EXPECT_NE(other.err.find("first difference at /seed"), std::string::npos) << other.err;
+}
+
 }  // namespace
 }  // namespace clothmpc::testing
