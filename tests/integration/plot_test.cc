@@ -152,6 +152,14 @@ TEST_F(Plot, DrawsTheMatrixFigureWithTheNumbersOfResultsCsv) {
   EXPECT_EQ(Listing(sweep), before);
 }
 
+TEST_F(Plot, SweepWithPlotIsOneCommandPerFigure) {
+  // `clothmpc sweep M --plot`: the runs (all finished already here) and then the figure.
+  const fs::path out = CopyOfSweep("with_plot");
+  const CliResult r = RunCli("sweep " + Q(*dir_ / "m.json") + " -j1 --plot --out " + Q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"hp_analysis.png", "hp_analysis.pdf", "hp_analysis.json"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+}
+
 TEST_F(Plot, RunsThatDidNotFinishAreCountedAndLeftAsGaps) {
   const fs::path sweep = CopyOfSweep("gaps");
   auto rows = ReadCsv(sweep / "results.csv");

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "plot_command.h"
 #include "sweep/local_pool.h"
 #include "sweep/matrix.h"
 #include "sweep/options.h"
@@ -45,14 +46,22 @@ int SweepCommand(int argc, char** argv, int first) {
   const fs::path out = o.out.empty() ? fs::path("runs") / "sweeps" / m.name : o.out;
   std::vector<sweep::Run> runs = sweep::Plan(m);
   sweep::Resolve(m, runs, out);  // throws before anything is written
-  if (o.collect) return sweep::Collect(out, m, runs);
+  // --plot: one command per figure (sweep, then `clothmpc plot DIR` when every run finished).
+  auto then_plot = [&](int status) {
+    if (!o.plot || status != 0 || (slurm && !o.wait && !o.collect)) return status;
+    std::string dir = out.string();
+    char plot[] = "plot";
+    char* args[] = {argv[0], plot, dir.data(), nullptr};
+    return PlotCommand(3, args, 2);
+  };
+  if (o.collect) return then_plot(sweep::Collect(out, m, runs));
   sweep::CheckSweepFolder(out, m, o.resume);
   if (o.dry_run) {
     PrintPlan(m, runs, out);
     return 0;
   }
   sweep::CheckNoActiveJob(out);
-  return slurm ? sweep::SubmitSlurm(m, runs, out, o) : sweep::RunLocal(m, runs, out, o);
+  return then_plot(slurm ? sweep::SubmitSlurm(m, runs, out, o) : sweep::RunLocal(m, runs, out, o));
 }
 
 }  // namespace clothmpc::app

@@ -13,7 +13,7 @@ namespace {
 const char* kSweepHelp =
     "usage: clothmpc sweep MATRIX.json [-j N] [--resume] [--out DIR] [--time-limit-s S] [--dry-run]\n"
     "                      [--backend local|slurm] [--sbatch-arg ARG]... [--wait]\n"
-    "       clothmpc sweep MATRIX.json --collect [--out DIR]\n"
+    "       clothmpc sweep MATRIX.json --collect [--out DIR] [--plot]\n"
     "\n"
     "Runs every point of a matrix file (format clothmpc-sweep/1):\n"
     "  {\"format\": \"clothmpc-sweep/1\", \"name\": \"hp\", \"base\": \"../sim_lin.json\",\n"
@@ -31,7 +31,8 @@ const char* kSweepHelp =
     "(killed), failed.json. DIR (default runs/sweeps/<name>) also receives matrix.resolved.json\n"
     "and results.csv (rebuilt from the run folders). Started again on the same DIR (or with\n"
     "--resume), finished runs (kpis.json) are skipped; failed and unfinished ones rerun.\n"
-    "--dry-run validates and prints the plan as JSON; nothing is written.\n"
+    "--dry-run validates and prints the plan as JSON; nothing is written. --plot draws the\n"
+    "matrix's figure (clothmpc plot DIR) once every run has finished (local, --wait, --collect).\n"
     "\n"
     "--backend slurm validates and prepares the same run folders, then submits the runs still\n"
     "to do as one Slurm job array with sbatch: DIR/slurm/job.sh (one array task per run, at\n"
@@ -123,6 +124,8 @@ Options ParseOptions(int argc, char** argv, int first) {
       o.wait = true;
     } else if (s == "--collect") {
       o.collect = true;
+    } else if (s == "--plot") {
+      o.plot = true;
     } else if (s == "--task") {
       o.task = true;
       o.task_dir = value();

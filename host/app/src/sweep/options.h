@@ -22,6 +22,7 @@ struct Options {
   std::vector<std::string> sbatch_args;
   bool wait = false;
   bool collect = false;
+  bool plot = false;  // --plot: `clothmpc plot DIR` after the sweep (or the collect)
   // The internal entry of one Slurm array task: `clothmpc sweep --task DIR INDEX`.
   bool task = false;
   std::filesystem::path task_dir;
