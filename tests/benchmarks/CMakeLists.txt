@@ -9,3 +9,13 @@ if(CLOTHMPC_BUILD_BENCHMARKS)
   add_dependencies(bench_mpc clothmpc_solver_sqp clothmpc_solver_ipopt clothmpc_solver_nlopt
     clothmpc_model_linear_com clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
 endif()
+
+# bench_effects: one model step plain and wrapped with effects (the wrapper's cost).
+if(CLOTHMPC_BUILD_BENCHMARKS)
+  add_executable(bench_effects effect_wrapper_benchmark.cc)
+  target_link_libraries(bench_effects PRIVATE clothmpc::runner benchmark::benchmark)
+  clothmpc_set_warnings(bench_effects)
+  add_dependencies(bench_effects clothmpc_model_linear_com clothmpc_model_fem_som clothmpc_effect_drag
+    clothmpc_effect_wind clothmpc_effect_actuation_delay clothmpc_effect_sensor_latency clothmpc_effect_hem_mass
+    clothmpc_effect_bending clothmpc_effect_shear clothmpc_effect_sag_offset clothmpc_effect_gripper_compliance)
+endif()

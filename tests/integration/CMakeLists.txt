@@ -73,3 +73,15 @@ clothmpc_add_test(integration_replay_closed_loop_test SOURCES replay_closed_loop
 add_dependencies(integration_replay_closed_loop_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp
   clothmpc_solver_ipopt clothmpc_observer_bsom clothmpc_robot_ideal clothmpc_sensor_ideal)
 target_compile_definitions(integration_replay_closed_loop_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+# Effects (effect/* plug-ins wrapped around models): clothmpc run / replay / learn model with
+# effects on the linear and the FEM SOM; zero effects bit-identical, exact delay shifts, bad entries.
+clothmpc_add_test(integration_effects_test SOURCES effects_test.cc cli_runner.cc
+  LINK clothmpc::runner clothmpc::recording clothmpc::mesh nlohmann_json::nlohmann_json
+  LABELS "effects;integration")
+add_dependencies(integration_effects_test clothmpc clothmpc_model_linear_com clothmpc_model_fem_som
+  clothmpc_solver_sqp clothmpc_observer_none clothmpc_observer_bsom clothmpc_robot_ideal clothmpc_sensor_ideal
+  clothmpc_effect_drag clothmpc_effect_wind clothmpc_effect_actuation_delay
+  clothmpc_effect_sensor_latency clothmpc_effect_hem_mass clothmpc_effect_bending clothmpc_effect_shear
+  clothmpc_effect_sag_offset clothmpc_effect_gripper_compliance)
+target_compile_definitions(integration_effects_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")

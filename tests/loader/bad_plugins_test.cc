@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstddef>
 #include <string>
 
 #include "clothmpc/common/error.h"
@@ -54,7 +55,16 @@ TEST(BadPlugins, VtableSmallerThanTheHosts) {
   EXPECT_EQ(LoadError("small_vtable"),
             "plugin " + File("small_vtable") + ": solver vtable of 8 bytes, expected " +
                 std::to_string(sizeof(clothmpc_solver_vtable)) +
-                "; rebuild it against clothmpc SDK 1.1");
+                "; rebuild it against clothmpc SDK 1.2");
+}
+
+TEST(BadPlugins, EffectBuiltAgainstSdk11IsToldToRebuild) {
+  // ABI 1.2 grew the effect vtable by `reset`; an older effect cannot be driven.
+  EXPECT_EQ(LoadError("old_effect"),
+            "plugin " + File("old_effect") + ": effect vtable of " +
+                std::to_string(offsetof(clothmpc_effect_vtable, reset)) + " bytes, expected " +
+                std::to_string(sizeof(clothmpc_effect_vtable)) +
+                "; rebuild it against clothmpc SDK 1.2");
 }
 
 TEST(BadPlugins, NameDoesNotMatchKind) {
@@ -85,16 +95,16 @@ TEST(BadPlugins, ThrowsOnCreateReportsItsMessage) {
 TEST(BadPlugins, ScanKeepsGoingAndRemembersEveryFailure) {
   Registry registry;
   registry.Scan({CLOTHMPC_BAD_PLUGIN_DIR});
-  // Only throws_on_create loads (it fails later, at create); the other six are recorded.
+  // Only throws_on_create loads (it fails later, at create); the other seven are recorded.
   ASSERT_EQ(registry.plugins().size(), 1u);
-  EXPECT_EQ(registry.failures().size(), 6u);
+  EXPECT_EQ(registry.failures().size(), 7u);
   try {
     registry.Get(CLOTHMPC_KIND_SOLVER, "solver/ipopot");
     FAIL();
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(),
                  "\"solver/ipopot\" is not a known plug-in; known solvers: "
-                 "solver/throws_on_create (6 file(s) failed to load; see `clothmpc plugins`).");
+                 "solver/throws_on_create (7 file(s) failed to load; see `clothmpc plugins`).");
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 namespace clothmpc::config {
@@ -160,11 +161,24 @@ void Validator::CheckComponent(Document& doc, json& value, const std::string& ki
   }
   json plugin_name = value["plugin"];
   value.erase("plugin");
+  // A model entry may carry "effects" (README "Effects"): the host strips it before the model
+  // sees the entry and wraps the model, so it is checked here as a list of effect entries.
+  std::optional<json> effects;
+  if (kind == "model" && value.contains("effects")) {
+    effects = std::move(value["effects"]);
+    value.erase("effects");
+  }
   Check(doc, value, *schema, pointer, issues);
-  // Put "plugin" first again (readability of config.resolved.json).
+  if (effects) {
+    static const json kEffects = json::parse(
+        R"({"type": "array", "items": {"x-component": "effect"}})");
+    Check(doc, *effects, kEffects, pointer + "/effects", issues);
+  }
+  // Put "plugin" first again (readability of config.resolved.json), "effects" last.
   json ordered = json::object();
   ordered["plugin"] = plugin_name;
   for (auto it = value.begin(); it != value.end(); ++it) ordered[it.key()] = it.value();
+  if (effects) ordered["effects"] = std::move(*effects);
   value = std::move(ordered);
 }
 

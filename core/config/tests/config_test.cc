@@ -38,10 +38,16 @@ class ConfigTest : public ::testing::Test {
   fs::path dir_;
   json solver_schema_ = json::parse(R"({"type":"object","properties":{
       "tol":{"type":"number","exclusiveMinimum":0,"default":1e-8}}})");
+  json model_schema_ = json::parse(R"({"type":"object","properties":{
+      "n_rows":{"type":"integer","minimum":2,"default":4}}})");
+  json effect_schema_ = json::parse(R"({"type":"object","properties":{
+      "delay_s":{"type":"number","minimum":0,"unit":"s","default":0.0}}})");
   ComponentResolver resolver_ = [this](const std::string& kind, const std::string& name,
                                        std::string* allowed) -> const json* {
     if (kind == "solver" && name == "solver/ipopt") return &solver_schema_;
-    *allowed = "known solvers: solver/ipopt";
+    if (kind == "model" && name == "model/a") return &model_schema_;
+    if (kind == "effect" && name == "effect/delay") return &effect_schema_;
+    *allowed = "known " + kind + "s: " + (kind == "effect" ? "effect/delay" : "solver/ipopt");
     return nullptr;
   };
   json schema_ = json::parse(R"({"type":"object","properties":{
@@ -81,6 +87,29 @@ TEST_F(ConfigTest, SwitchingAPluginReplacesTheEntryInsteadOfMerging) {
   ApplySet(doc, "/com/n=3");
   ApplySet(doc, "/com/plugin=model/b");
   EXPECT_EQ(doc.value["com"]["n"], 3);
+}
+
+TEST_F(ConfigTest, ModelEntriesCarryEffectsEachCheckedAgainstItsPlugin) {
+  json schema = schema_;
+  schema["properties"]["som"] = {{"x-component", "model"}};
+  Document doc = Load(Write("c.json", R"({"solver": {"plugin": "solver/ipopt"},
+      "som": {"plugin": "model/a", "effects": [{"plugin": "effect/delay"}, {"plugin": "effect/delay", "delay_s": 0.1}]}})"));
+  Validator v(resolver_);
+  EXPECT_TRUE(v.Validate(doc, schema).empty());
+  EXPECT_EQ(doc.value["som"]["n_rows"], 4);                    // the model's defaults
+  EXPECT_EQ(doc.value["som"]["effects"][0]["delay_s"], 0.0);   // and each effect's
+  EXPECT_EQ(doc.value["som"]["effects"][1]["delay_s"], 0.1);
+  Document bad = Load(Write("bad.json", R"({"solver": {"plugin": "solver/ipopt"},
+      "som": {"plugin": "model/a", "effects": [{"plugin": "effect/delay"}, {"plugin": "effect/delay", "delay_s": -0.1}]}})"));
+  EXPECT_EQ(Expect1(bad, schema), (dir_ / "bad.json").string() +
+                                      ": /som/effects/1/delay_s = -0.1; expected a number >= 0 [s]");
+  Document unknown = Load(Write("unknown.json", R"({"solver": {"plugin": "solver/ipopt"},
+      "som": {"plugin": "model/a", "effects": [{"plugin": "effect/nope"}]}})"));
+  EXPECT_THAT(Expect1(unknown, schema), HasSubstr("/som/effects/0/plugin = \"effect/nope\" is not a known "
+                                                  "plug-in; known effects: effect/delay."));
+  // Only model entries take effects.
+  Document solver = Load(Write("solver.json", R"({"solver": {"plugin": "solver/ipopt", "effects": []}})"));
+  EXPECT_THAT(Expect1(solver, schema), HasSubstr("/solver/effects = []; unknown key"));
 }
 
 TEST_F(ConfigTest, CyclicExtendsIsPinned) {

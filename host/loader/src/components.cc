@@ -24,6 +24,12 @@ Component::Component(std::shared_ptr<const Plugin> plugin, const nlohmann::json&
   }
 }
 
+Component::Component(std::shared_ptr<const Plugin> plugin, clothmpc_instance* adopted)
+    : plugin_(std::move(plugin)), instance_(adopted), buffer_(kErrorCapacity, '\0') {
+  error_.message = buffer_.data();
+  error_.capacity = static_cast<uint32_t>(buffer_.size());
+}
+
 Component::~Component() {
   if (instance_ != nullptr) {
     static_cast<const clothmpc_vtable_header*>(plugin_->vtable)->destroy(instance_);
@@ -43,6 +49,12 @@ ModelComponent::ModelComponent(std::shared_ptr<const Plugin> plugin, const nlohm
                                const nlohmann::json& context, const clothmpc_host_api* host)
     : Component(plugin, entry, context, host),
       vt_(static_cast<const clothmpc_model_vtable*>(plugin->vtable)) {
+  info_.struct_size = sizeof(info_);
+  Check(vt_->get_info(self(), &info_, error()), "get_info");
+}
+
+ModelComponent::ModelComponent(std::shared_ptr<const Plugin> plugin, clothmpc_instance* instance)
+    : Component(plugin, instance), vt_(static_cast<const clothmpc_model_vtable*>(plugin->vtable)) {
   info_.struct_size = sizeof(info_);
   Check(vt_->get_info(self(), &info_, error()), "get_info");
 }
@@ -212,10 +224,13 @@ EffectComponent::EffectComponent(std::shared_ptr<const Plugin> plugin,
   Check(vt_->get_info(self(), &info_, error()), "get_info");
 }
 
-Eigen::VectorXd EffectComponent::Force(const clothmpc_cloth_view& cloth) {
-  Eigen::VectorXd f = Eigen::VectorXd::Zero(3 * cloth.n_rows * cloth.n_cols);
-  Check(vt_->force(self(), &cloth, f.data(), static_cast<uint32_t>(f.size()), error()), "force");
-  return f;
+void EffectComponent::Reset(const clothmpc_cloth_view& initial) {
+  Check(vt_->reset(self(), &initial, error()), "reset");
+}
+
+void EffectComponent::AddForce(const clothmpc_cloth_view& cloth, Eigen::VectorXd& force_N) {
+  Check(vt_->force(self(), &cloth, force_N.data(), static_cast<uint32_t>(force_N.size()), error()),
+        "force");
 }
 
 clothmpc_grasp EffectComponent::TransformGrasp(const clothmpc_grasp& commanded, double t_s) {
@@ -224,11 +239,31 @@ clothmpc_grasp EffectComponent::TransformGrasp(const clothmpc_grasp& commanded, 
   return out;
 }
 
-Eigen::VectorXd EffectComponent::TransformOutput(const clothmpc_cloth_view& cloth) {
-  Eigen::VectorXd x(6 * cloth.n_rows * cloth.n_cols);
-  Check(vt_->transform_output(self(), &cloth, x.data(), static_cast<uint32_t>(x.size()), error()),
+void EffectComponent::TransformOutput(const clothmpc_cloth_view& cloth, Eigen::VectorXd& observed) {
+  observed.resize(6 * cloth.n_rows * cloth.n_cols);
+  Check(vt_->transform_output(self(), &cloth, observed.data(), static_cast<uint32_t>(observed.size()),
+                              error()),
         "transform_output");
-  return x;
+}
+
+std::vector<std::string> EffectComponent::ParamNames() const {
+  std::vector<std::string> names;
+  for (uint32_t i = 0; i < static_cast<uint32_t>(info_.num_params); ++i) {
+    const char* n = vt_->param_name(self(), i);
+    names.emplace_back(n ? n : ("param" + std::to_string(i)));
+  }
+  return names;
+}
+
+Eigen::VectorXd EffectComponent::Params() const {
+  Eigen::VectorXd p(info_.num_params);
+  Check(vt_->get_params(self(), p.data(), static_cast<uint32_t>(p.size()), error()), "get_params");
+  return p;
+}
+
+void EffectComponent::SetParams(const Eigen::VectorXd& values) {
+  Check(vt_->set_params(self(), values.data(), static_cast<uint32_t>(values.size()), error()),
+        "set_params");
 }
 
 }  // namespace clothmpc::loader

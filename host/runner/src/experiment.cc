@@ -7,6 +7,9 @@
 #include "clothmpc/common/error.h"
 #include "clothmpc/common/paths.h"
 #include "clothmpc/config/schema.h"
+#include "clothmpc/mesh/frames.h"
+#include "clothmpc/mesh/mesh.h"
+#include "clothmpc/runner/effect_model.h"
 
 namespace clothmpc::runner {
 namespace fs = std::filesystem;
@@ -149,9 +152,14 @@ clothmpc_status HostServices::CreateComponent(void* host, int32_t kind, const ch
   };
   try {
     const json entry = json::parse(entry_json ? entry_json : "{}");
-    const loader::Plugin& p = self->registry_->Get(kind, entry.at("plugin").get<std::string>());
     json context = self->context_;
     context["role"] = "nested";
+    if (kind == CLOTHMPC_KIND_MODEL && entry.is_object() && entry.contains("effects")) {
+      // e.g. the B-SOM's backup model with effects: the host's wrapper (effect_model.h).
+      CreateModelInstance(*self->registry_, entry, context, self->api(), vtable, instance);
+      return CLOTHMPC_OK;
+    }
+    const loader::Plugin& p = self->registry_->Get(kind, entry.at("plugin").get<std::string>());
     const std::string context_text = context.dump();
     const auto* header = static_cast<const clothmpc_vtable_header*>(p.vtable);
     clothmpc_instance* made = header->create(entry_json, context_text.c_str(), self->api(), error);
@@ -186,9 +194,9 @@ std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                         {"cloth_width_m", 0.0},
                         {"role", "replay"}};
   try {
-    return loader::Create<loader::ModelComponent>(cfg.registry, CLOTHMPC_KIND_MODEL, entry, context);
-  } catch (const InputError& e) {
-    throw InputError(config::FormatIssue(doc, pointer + "/plugin", config::ValueText(entry["plugin"]), e.what()));
+    return CreateModelComponent(cfg.registry, entry, context);
+  } catch (const ModelEntryError& e) {
+    throw InputError(config::FormatIssue(doc, pointer + e.pointer(), e.value(), e.what()));
   }
 }
 
@@ -293,16 +301,48 @@ std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {
                                            config::ValueText(entry["plugin"]), e.what()));
     }
   };
-  struct ModelTag { using type = loader::ModelComponent; };
+  // Models may carry "effects" (effect_model.h): the host wraps them.
+  auto create_model = [&](const std::string& pointer, const std::string& role, int salt,
+                          std::vector<EffectSummary>* effects) {
+    try {
+      return CreateModelComponent(ex->cfg.registry, v[json::json_pointer(pointer)],
+                                  context_for(role, salt), ex->host->api(), effects);
+    } catch (const ModelEntryError& e) {
+      throw InputError(config::FormatIssue(doc, pointer + e.pointer(), e.value(), e.what()));
+    }
+  };
   struct SolverTag { using type = loader::SolverComponent; };
   struct ObserverTag { using type = loader::ObserverComponent; };
   struct RobotTag { using type = loader::RobotComponent; };
   struct SensorTag { using type = loader::SensorComponent; };
-  create(ex->som, ModelTag{}, CLOTHMPC_KIND_MODEL, "/som", "som", 1);
-  create(ex->com, ModelTag{}, CLOTHMPC_KIND_MODEL, "/com", "com", 2);
+  ex->som = create_model("/som", "som", 1, nullptr);
+  std::vector<EffectSummary> com_effects;
+  ex->com = create_model("/com", "com", 2, &com_effects);
   if (!ex->com->is_linear()) {
     throw InputError(config::FormatIssue(doc, "/com/plugin", config::ValueText(v["com"]["plugin"]),
                                          "the COM must be a linear model (get_linear)"));
+  }
+  if (!com_effects.empty()) {
+    // The controller predicts with the COM's matrices: force effects are linearised into them,
+    // actuation and sensing effects cannot be (effect_linear.cc). Checked here, at the loop's
+    // start state, so that a COM they cannot describe is an input error.
+    const mesh::Grid g{ex->com->n_rows(), ex->com->n_cols()};
+    const mesh::CornerPair lower0 = mesh::Deinterleave(ex->trajectory.rows[0]);
+    try {
+      ex->com->Reset(mesh::InitialStateFromLowerCorners(g, lower0.left_W, lower0.right_W));
+      ex->com->GetLinear();
+    } catch (const RuntimeError& e) {
+      std::string at = "/com/effects";
+      for (const EffectSummary& s : com_effects) {
+        if ((s.hooks & (CLOTHMPC_EFFECT_GRASP | CLOTHMPC_EFFECT_OUTPUT)) == 0) continue;
+        if (std::string(e.what()).find(": " + s.name + " ") == std::string::npos) continue;
+        at += "/" + std::to_string(s.index) + "/plugin";
+        break;
+      }
+      throw InputError(config::FormatIssue(doc, at, config::ValueText(v[json::json_pointer(at)]),
+                                           std::string(e.what()) + " (the controller predicts with "
+                                           "the COM's linear matrices; put it on /som or /bsom)"));
+    }
   }
   create(ex->solver, SolverTag{}, CLOTHMPC_KIND_SOLVER, "/solver", "solver", 3);
   create(ex->observer, ObserverTag{}, CLOTHMPC_KIND_OBSERVER, "/observer", "observer", 4);

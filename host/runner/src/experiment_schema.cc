@@ -24,9 +24,9 @@ const nlohmann::json& ExperimentSchema() {
       "extra_hold_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s",
         "description": "time to keep running on the last reference row"}
     }},
-    "com": {"x-component": "model", "description": "the control-oriented model (linear)"},
-    "som": {"x-component": "model", "description": "the plant: the simulation-oriented model (or the linear SOM)"},
-    "bsom": {"x-component": "model", "description": "the backup model of the observer/bsom"},
+    "com": {"x-component": "model", "description": "the control-oriented model (linear); may carry \"effects\": [effect entries] (force effects enter its matrices; README \"Effects\")"},
+    "som": {"x-component": "model", "description": "the plant: the simulation-oriented model (or the linear SOM); may carry \"effects\": [effect entries] (README \"Effects\")"},
+    "bsom": {"x-component": "model", "description": "the backup model of the observer/bsom; may carry \"effects\": [effect entries] (README \"Effects\")"},
     "solver": {"x-component": "solver"},
     "controller": {"type": "object", "default": {}, "properties": {
       "ts_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.02, "unit": "s",

@@ -7,6 +7,8 @@
 // and two extensions:
 //   "x-component": "<kind>"  the value is a component entry {"plugin": "<kind>/<name>", ...}
 //                            validated against that plug-in's own schema (via the resolver);
+//                            a "model" entry may also hold "effects": a list of "effect"
+//                            entries, each validated against its plug-in's schema;
 //   "x-file": true           the string is a path that must exist; relative paths resolve
 //                            against the folder of the file that set it, and the resolved
 //                            config holds the absolute path.

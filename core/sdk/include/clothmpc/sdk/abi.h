@@ -34,7 +34,9 @@ extern "C" {
 #endif
 
 #define CLOTHMPC_ABI_MAJOR 1
-#define CLOTHMPC_ABI_MINOR 1
+/* Minor versions: 1.1 added CLOTHMPC_FRAME_CAMERA_RAW; 1.2 made the effect kind usable
+ * (clothmpc_effect_vtable grew `reset`, `force` adds into the host's sum). */
+#define CLOTHMPC_ABI_MINOR 2
 
 /** The symbol every plug-in exports. */
 #define CLOTHMPC_ENTRY_SYMBOL "clothmpc_plugin_entry"
@@ -368,7 +370,17 @@ typedef struct clothmpc_sensor_vtable {
 } clothmpc_sensor_vtable;
 
 /* ---------------------------------------------------------------------------------------------
- * effect: a physical effect that augments any model (the discrepancy workflow).
+ * effect: a physical effect that augments any model (the discrepancy workflow, README
+ * "Effects"). The host wraps a model entry that carries "effects": [...] so that every step
+ *   u' = transform_grasp of the effects in order (actuation: delay, gripper compliance),
+ *   F  = the host's own external force + the sum of the effects' force (drag, bending, ...),
+ *   the model steps with u' and F (through its set_external_force),
+ *   x' = transform_output of the effects in order (sensing: latency)
+ * and the wrapped model's parameters are the model's followed by each effect's.
+ * create() gets the model's context plus "n_rows", "n_cols" (the model's mesh), "ts_s" (the
+ * model's step), "cloth_width_m" and "cloth_mass_kg" (0 when the host does not know them).
+ * The host calls only the hooks named in clothmpc_effect_info.hooks. All times are the
+ * wrapped model's: 0 at reset, + dt_s per step.
  * ------------------------------------------------------------------------------------------- */
 
 #define CLOTHMPC_EFFECT_FORCE 0x1u  /**< adds nodal forces */
@@ -385,19 +397,31 @@ typedef struct clothmpc_effect_vtable {
   CLOTHMPC_VTABLE_HEADER;
   clothmpc_status (*get_info)(clothmpc_instance* self, clothmpc_effect_info* info,
                               clothmpc_error* error);
-  /** Nodal forces [N] (3N, world) for the state `cloth`. */
+  /** Adds the effect's nodal forces [N] (3N, world) for the true state `cloth` (at the start
+   *  of the step, time cloth->t_s) into force_N, which holds the sum so far. A pure function
+   *  of the state: the host may also evaluate it elsewhere (to linearise it for a linear
+   *  model's matrices). */
   clothmpc_status (*force)(clothmpc_instance* self, const clothmpc_cloth_view* cloth,
                            double* force_N, uint32_t length, clothmpc_error* error);
+  /** Writes the grasp the model gets for the commanded grasp whose corners are to be reached
+   *  at time t_s (the end of the step). Called once per step. */
   clothmpc_status (*transform_grasp)(clothmpc_instance* self, const clothmpc_grasp* commanded,
                                      double t_s, clothmpc_grasp* applied, clothmpc_error* error);
-  /** Writes the state an observer would see (6N) for the true state `cloth`. */
+  /** Writes the state the model reports (6N) for the state `cloth` at time cloth->t_s (after
+   *  reset and after each step, once). */
   clothmpc_status (*transform_output)(clothmpc_instance* self, const clothmpc_cloth_view* cloth,
                                       double* observed, uint32_t length, clothmpc_error* error);
   clothmpc_status (*get_params)(clothmpc_instance* self, double* values, uint32_t length,
                                 clothmpc_error* error);
   clothmpc_status (*set_params)(clothmpc_instance* self, const double* values, uint32_t length,
                                 clothmpc_error* error);
+  /** Name of parameter `index` with its unit suffix (e.g. "delay_s"); NULL when out of range. */
   const char* (*param_name)(clothmpc_instance* self, uint32_t index);
+  /* --- ABI 1.2 --- */
+  /** Starts over from the model's initial state `initial` (6N, world, canonical order, t_s 0):
+   *  the effect takes its rest geometry from it and forgets every history. */
+  clothmpc_status (*reset)(clothmpc_instance* self, const clothmpc_cloth_view* initial,
+                           clothmpc_error* error);
 } clothmpc_effect_vtable;
 
 /* ---------------------------------------------------------------------------------------------

@@ -32,6 +32,9 @@ struct Context {
   std::string config_dir;   ///< folder of the top-level config (relative paths resolve here)
   std::string project_dir;  ///< the clothmpc source/installation root
   double cloth_width_m = 0.0; ///< distance between the grasped corners, from the reference
+  int n_rows = 0;             ///< effects: the wrapped model's mesh (0 for other kinds)
+  int n_cols = 0;
+  double cloth_mass_kg = 0.0; ///< effects: the cloth's mass when the host knows it, else 0
   nlohmann::json raw;       ///< the whole context object
   const clothmpc_host_api* host = nullptr;
 
@@ -45,6 +48,9 @@ struct Context {
     c.config_dir = c.raw.value("config_dir", std::string());
     c.project_dir = c.raw.value("project_dir", std::string());
     c.cloth_width_m = c.raw.value("cloth_width_m", 0.0);
+    c.n_rows = c.raw.value("n_rows", 0);
+    c.n_cols = c.raw.value("n_cols", 0);
+    c.cloth_mass_kg = c.raw.value("cloth_mass_kg", 0.0);
     c.host = host_api;
     return c;
   }
@@ -156,26 +162,32 @@ class Sensor {
   virtual bool Poll(double t_now_s, clothmpc_measurement& out) = 0;
 };
 
-/// A physical effect.
+/// A physical effect that augments any model (abi.h, "effect"). Override the hooks it uses
+/// and return their CLOTHMPC_EFFECT_* bits from hooks(); the host calls no other. Times are
+/// the wrapped model's (0 at reset). Effects must be deterministic given their reset.
 class Effect {
  public:
   virtual ~Effect() = default;
   virtual uint32_t hooks() const = 0;
-  virtual void Force(const clothmpc_cloth_view& /*cloth*/, double* /*force_N*/) {
-    throw Error("this effect adds no force");
-  }
+  /// Starts over from the initial state (6N, world): rest geometry, histories.
+  virtual void Reset(const clothmpc_cloth_view& /*initial*/) {}
+  /// Adds the nodal forces [N] (3N, world) for the true state `cloth` into `force_N`.
+  virtual void Force(const clothmpc_cloth_view& /*cloth*/, double* /*force_N*/) {}
+  /// The grasp the model gets for the command whose corners are reached at t_s.
   virtual void TransformGrasp(const clothmpc_grasp& commanded, double /*t_s*/,
                               clothmpc_grasp& applied) {
     applied = commanded;
   }
+  /// The state the model reports for the state `cloth` (6N).
   virtual void TransformOutput(const clothmpc_cloth_view& cloth, double* observed) {
     const size_t n = 6 * static_cast<size_t>(cloth.n_rows) * cloth.n_cols;
     std::copy(cloth.state, cloth.state + n, observed);
   }
   virtual std::vector<std::string> ParamNames() const { return {}; }
   virtual std::vector<double> GetParams() const { return {}; }
-  virtual void SetParams(const std::vector<double>& /*values*/) {
-    throw Error("this effect has no parameters");
+  /// @pre values.size() == ParamNames().size() (the adapter checks it).
+  virtual void SetParams(const std::vector<double>& values) {
+    if (!values.empty()) throw Error("this effect has no parameters");
   }
   std::vector<std::string> param_name_cache_;
 };
@@ -468,7 +480,11 @@ clothmpc_effect_vtable MakeEffectVtable() {
   };
   v.set_params = [](clothmpc_instance* s, const double* p, uint32_t n,
                     clothmpc_error* e) noexcept {
-    return Guard(e, [&] { Self<Effect>(s).SetParams(std::vector<double>(p, p + n)); });
+    return Guard(e, [&] {
+      Effect& fx = Self<Effect>(s);
+      CheckLength(n, fx.ParamNames().size(), "set_params");
+      fx.SetParams(std::vector<double>(p, p + n));
+    });
   };
   v.param_name = [](clothmpc_instance* s, uint32_t i) noexcept -> const char* {
     try {
@@ -477,6 +493,14 @@ clothmpc_effect_vtable MakeEffectVtable() {
     } catch (...) {
       return nullptr;
     }
+  };
+  v.reset = [](clothmpc_instance* s, const clothmpc_cloth_view* c, clothmpc_error* e) noexcept {
+    return Guard(e, [&] {
+      if (c == nullptr || c->state == nullptr || c->n_rows < 2 || c->n_cols < 2) {
+        throw Error("reset: expected the initial state of a mesh of at least 2 x 2 nodes");
+      }
+      Self<Effect>(s).Reset(*c);
+    });
   };
   return v;
 }

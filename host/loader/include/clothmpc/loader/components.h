@@ -29,6 +29,9 @@ class Component {
   /// Creates the instance. @throws InputError "<name> failed to create: <message>".
   Component(std::shared_ptr<const Plugin> plugin, const nlohmann::json& entry,
             const nlohmann::json& context, const clothmpc_host_api* host);
+  /// Takes ownership of an instance made elsewhere with `plugin`'s vtable (the host's own
+  /// vtables, e.g. a model wrapped with effects); destroyed through that vtable.
+  Component(std::shared_ptr<const Plugin> plugin, clothmpc_instance* adopted);
   /// Throws RuntimeError with the plug-in's message when status != OK.
   void Check(clothmpc_status status, const char* call) const;
   clothmpc_error* error() const { return &error_; }
@@ -45,6 +48,9 @@ class ModelComponent final : public Component {
  public:
   ModelComponent(std::shared_ptr<const Plugin> plugin, const nlohmann::json& entry,
                  const nlohmann::json& context, const clothmpc_host_api* host = nullptr);
+  /// Adopts `instance` of `plugin`'s model vtable (see Component). @throws RuntimeError when
+  /// get_info fails.
+  ModelComponent(std::shared_ptr<const Plugin> plugin, clothmpc_instance* instance);
   const clothmpc_model_info& info() const { return info_; }
   int n_rows() const { return info_.n_rows; }
   int n_cols() const { return info_.n_cols; }
@@ -130,9 +136,17 @@ class EffectComponent final : public Component {
   EffectComponent(std::shared_ptr<const Plugin> plugin, const nlohmann::json& entry,
                   const nlohmann::json& context, const clothmpc_host_api* host = nullptr);
   const clothmpc_effect_info& info() const { return info_; }
-  Eigen::VectorXd Force(const clothmpc_cloth_view& cloth);
+  bool Has(uint32_t hook) const { return (info_.hooks & hook) != 0; }
+  /// Starts the effect over from the model's initial state (6N, world).
+  void Reset(const clothmpc_cloth_view& initial);
+  /// Adds the effect's nodal forces (3N) for `cloth` into `force_N`.
+  void AddForce(const clothmpc_cloth_view& cloth, Eigen::VectorXd& force_N);
   clothmpc_grasp TransformGrasp(const clothmpc_grasp& commanded, double t_s);
-  Eigen::VectorXd TransformOutput(const clothmpc_cloth_view& cloth);
+  /// Writes the reported state (6N) for `cloth` into `observed` (must not alias cloth.state).
+  void TransformOutput(const clothmpc_cloth_view& cloth, Eigen::VectorXd& observed);
+  std::vector<std::string> ParamNames() const;
+  Eigen::VectorXd Params() const;
+  void SetParams(const Eigen::VectorXd& values);
 
  private:
   const clothmpc_effect_vtable* vt_;

@@ -1,0 +1,86 @@
+// effect/actuation_delay: the grasped corners follow the command late, u_applied(t) =
+// u_cmd(t − d), as a robot whose controller and servos lag its set-point (a pure transport
+// delay, e^{−sd}). The command history is read back by linear interpolation between the
+// commanded samples (times of the ends of the steps), so a whole number of steps k T_s is
+// exact and a fraction of a step interpolates; before t = d the corners stay where the initial
+// state has them (the robot had not moved).
+#include "clothmpc/effects/effect_base.h"
+#include "clothmpc/effects/time_history.h"
+
+namespace clothmpc::effects {
+namespace {
+
+constexpr const char* kName = "effect/actuation_delay";
+
+constexpr const char* kSchema = R"json({
+  "type": "object",
+  "description": "The grasped corners follow the command delayed by delay_s (linear interpolation of the command history; whole steps exact). Default: no delay.",
+  "properties": {
+    "delay_s": {"type": "number", "minimum": 0, "maximum": 60, "default": 0.0, "unit": "s",
+      "description": "d, the actuation delay; at most max_delay_s"},
+    "max_delay_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 60, "default": 1.0, "unit": "s",
+      "description": "the longest delay a fit may set (the command history kept), not a parameter"}
+  }
+})json";
+
+class ActuationDelay final : public EffectBase {
+ public:
+  ActuationDelay(const nlohmann::json& entry, const sdk::Context& /*context*/)
+      : EffectBase(kName, entry, {{"delay_s", "s", 0.0, 60.0, 0.0}}, {"max_delay_s"}),
+        max_delay_s_(Setting("max_delay_s", 1.0, 1e-9, 60.0, "s")) {
+    CheckParams("");
+  }
+
+  uint32_t hooks() const override { return CLOTHMPC_EFFECT_GRASP; }
+
+  void Reset(const clothmpc_cloth_view& initial) override {
+    const int n = initial.n_rows * initial.n_cols, ul = n - initial.n_cols, ur = n - 1;
+    Eigen::VectorXd u(6);
+    for (int a = 0; a < 3; ++a) {
+      u[a] = initial.state[a * n + ul];
+      u[3 + a] = initial.state[a * n + ur];
+    }
+    history_.Clear();
+    history_.Push(0.0, u);
+    is_reset_ = true;
+  }
+
+  void TransformGrasp(const clothmpc_grasp& commanded, double t_s,
+                      clothmpc_grasp& applied) override {
+    if (!is_reset_) throw sdk::Error(std::string(kName) + ": transform_grasp before reset");
+    Eigen::VectorXd u(6);
+    for (int a = 0; a < 3; ++a) {
+      u[a] = commanded.left_W[a];
+      u[3 + a] = commanded.right_W[a];
+    }
+    history_.Push(t_s, u);
+    const Eigen::VectorXd late = history_.At(t_s - param(0));
+    applied = commanded;
+    for (int a = 0; a < 3; ++a) {
+      applied.left_W[a] = late[a];
+      applied.right_W[a] = late[3 + a];
+    }
+    history_.DropBefore(t_s - max_delay_s_);
+  }
+
+ protected:
+  void CheckParams(const std::string& where) const override {
+    if (param(0) > max_delay_s_) {
+      throw sdk::Error(std::string(kName) + ": " + where + "delay_s = " + NumberText(param(0)) +
+                       "; expected a number in [0, max_delay_s = " + NumberText(max_delay_s_) +
+                       "] [s] (raise max_delay_s to allow more)");
+    }
+  }
+
+ private:
+  double max_delay_s_;
+  TimeHistory history_;
+  bool is_reset_ = false;
+};
+
+}  // namespace
+}  // namespace clothmpc::effects
+
+CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::ActuationDelay, "effect/actuation_delay", "0.1.0",
+                       "the grasped corners follow the command delayed by delay_s",
+                       clothmpc::effects::kSchema)

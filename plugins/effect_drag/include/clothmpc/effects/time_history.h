@@ -1,0 +1,65 @@
+// A history of timed samples (commands, states) read back at an earlier time, for the delay
+// effects (actuation delay, sensor latency): linear interpolation between samples, the first
+// sample before it, and exact samples when the time falls on one within kSnap (a delay of
+// k T_s computed in floating point, 0.3 − 0.2 = 0.0999..., must return sample j − k bit for
+// bit).
+#ifndef CLOTHMPC_EFFECTS_TIME_HISTORY_H_
+#define CLOTHMPC_EFFECTS_TIME_HISTORY_H_
+
+#include <algorithm>
+#include <deque>
+
+#include <Eigen/Core>
+
+#include "clothmpc/sdk/plugin.h"
+
+namespace clothmpc::effects {
+
+class TimeHistory {
+ public:
+  static constexpr double kSnap = 1e-9;  ///< [s]
+
+  void Clear() { samples_.clear(); }
+
+  /// Appends a sample; times must not decrease. @throws sdk::Error otherwise.
+  void Push(double t_s, const Eigen::VectorXd& value) {
+    if (!samples_.empty() && t_s < samples_.back().t_s) {
+      throw sdk::Error("time went back from " + std::to_string(samples_.back().t_s) + " to " +
+                       std::to_string(t_s) + " s; reset the model to start over");
+    }
+    samples_.push_back({t_s, value});
+  }
+
+  /// The value at t_s. @pre at least one sample.
+  Eigen::VectorXd At(double t_s) const {
+    if (t_s <= samples_.front().t_s + kSnap) return samples_.front().value;
+    // The first sample later than t_s - kSnap.
+    const auto it = std::upper_bound(samples_.begin(), samples_.end(), t_s - kSnap,
+                                     [](double t, const Sample& s) { return t < s.t_s; });
+    if (it == samples_.end()) return samples_.back().value;
+    if (it->t_s - t_s <= kSnap) return it->value;  // on a sample (within kSnap)
+    const Sample& b = *it;
+    const Sample& a = *(it - 1);
+    if (t_s - a.t_s <= kSnap) return a.value;
+    const double w = (t_s - a.t_s) / (b.t_s - a.t_s);
+    return (1.0 - w) * a.value + w * b.value;
+  }
+
+  /// Forgets samples no longer needed to read any time >= t_s (keeps one at or before it).
+  void DropBefore(double t_s) {
+    while (samples_.size() > 1 && samples_[1].t_s <= t_s - kSnap) samples_.pop_front();
+  }
+
+  size_t size() const { return samples_.size(); }
+
+ private:
+  struct Sample {
+    double t_s;
+    Eigen::VectorXd value;
+  };
+  std::deque<Sample> samples_;
+};
+
+}  // namespace clothmpc::effects
+
+#endif  // CLOTHMPC_EFFECTS_TIME_HISTORY_H_

@@ -1,0 +1,64 @@
+// effect/drag: the air drag of a thin plate, normal to it (Hoerner, Fluid-Dynamic Drag, 1965,
+// ch. 3; the normal-pressure model of cloth simulators, e.g. Bullet's F_TwoSidedLiftDrag
+// without lift): on node i with unit normal n_i and area share A_i,
+//   F_i = −A_i (c1 v_n + c2 |v_n| v_n) n_i,   v_n = (v_i − v_air)·n_i,   v_air = 0,
+// c1 [N s/m³] a linear (viscous-like) term, c2 [N s²/m⁴] = ½ ρ C_d the quadratic pressure
+// drag (½ 1.2 kg/m³ 1.2 = 0.72 for a flat plate in still air). The areas come from the reset
+// (rest) mesh, the normals from the current one. The host holds the force of the step's start
+// over the step (explicit Euler on the damping): it is stable while (c1 + c2|v_n|) Ts < 2 ρ_A
+// and free of overshoot below ρ_A (ρ_A the cloth's mass per area, 0.2 kg/m² for the FEM SOM:
+// c1 < 10 N s/m³ at Ts 20 ms; measured in effects_test: c1 20 overshoots, 4 does not).
+#include <vector>
+
+#include "clothmpc/effects/cloth_geometry.h"
+#include "clothmpc/effects/effect_base.h"
+
+namespace clothmpc::effects {
+namespace {
+
+constexpr const char* kName = "effect/drag";
+
+constexpr const char* kSchema = R"json({
+  "type": "object",
+  "description": "Air drag along the cloth normal: F_i = -A_i (c1 v_n + c2 |v_n| v_n) n_i, v_n = v_i . n_i (still air). The force of the step's start state is held over the step (explicit): keep (c1 + c2 |v_n|) Ts below the cloth's mass per area (FEM: rho) or it overshoots. Default: no effect.",
+  "properties": {
+    "linear_n_s_per_m3": {"type": "number", "minimum": 0, "maximum": 1e6, "default": 0.0, "unit": "N s/m^3",
+      "description": "c1, the linear term (force per area per normal speed)"},
+    "quadratic_n_s2_per_m4": {"type": "number", "minimum": 0, "maximum": 1e6, "default": 0.0, "unit": "N s^2/m^4",
+      "description": "c2 = 1/2 rho C_d, the quadratic pressure drag (0.72 for a flat plate, C_d 1.2, in air)"}
+  }
+})json";
+
+class DragEffect final : public EffectBase {
+ public:
+  DragEffect(const nlohmann::json& entry, const sdk::Context& /*context*/)
+      : EffectBase(kName, entry,
+                   {{"linear_n_s_per_m3", "N s/m^3", 0.0, 1e6, 0.0},
+                    {"quadratic_n_s2_per_m4", "N s^2/m^4", 0.0, 1e6, 0.0}},
+                   {}) {}
+
+  uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
+
+  void Reset(const clothmpc_cloth_view& initial) override {
+    areas_ = NodeAreas(initial.state, MeshOf(initial));
+  }
+
+  void Force(const clothmpc_cloth_view& cloth, double* force_N) override {
+    if (areas_.size() != static_cast<size_t>(cloth.n_rows * cloth.n_cols)) {
+      throw sdk::Error(std::string(kName) + ": force before reset (the node areas come from the "
+                                            "initial state)");
+    }
+    if (param(0) == 0.0 && param(1) == 0.0) return;
+    AddNormalPressure(cloth, areas_, Eigen::Vector3d::Zero(), param(0), param(1), force_N);
+  }
+
+ private:
+  std::vector<double> areas_;
+};
+
+}  // namespace
+}  // namespace clothmpc::effects
+
+CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::DragEffect, "effect/drag", "0.1.0",
+                       "air drag along the cloth normal, linear and quadratic in the normal speed",
+                       clothmpc::effects::kSchema)

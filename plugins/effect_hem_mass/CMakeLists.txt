@@ -1,0 +1,11 @@
+# effect/hem_mass: extra mass on the bottom row, as an extra gravity load.
+clothmpc_add_plugin(effect hem_mass SOURCES src/hem_mass_effect.cc LINK clothmpc::effect_common)
+clothmpc_set_warnings(clothmpc_effect_hem_mass)
+
+if(CLOTHMPC_BUILD_TESTS)
+  clothmpc_add_test(effect_hem_mass_test SOURCES tests/hem_mass_test.cc
+    LINK clothmpc::effect_common clothmpc::loader clothmpc::mesh clothmpc::common LABELS effects)
+  target_compile_definitions(effect_hem_mass_test PRIVATE
+    CLOTHMPC_EFFECT_PLUGIN="$<TARGET_FILE:clothmpc_effect_hem_mass>")
+  add_dependencies(effect_hem_mass_test clothmpc_effect_hem_mass)
+endif()

@@ -1,0 +1,60 @@
+// effect/sag_offset: an extra vertical acceleration Δg on every node's mass, F_i = −m_i Δg ẑ,
+// with m_i = M / N (M the cloth's mass): the gravity a model gets wrong (a wrong g or δ, the
+// buoyancy and mean air load of a light cloth). Δg > 0 makes the cloth heavier. The mass is
+// the entry's cloth_mass_kg, else the host's context; it is needed only for Δg ≠ 0.
+#include "clothmpc/effects/effect_base.h"
+
+namespace clothmpc::effects {
+namespace {
+
+constexpr const char* kName = "effect/sag_offset";
+
+constexpr const char* kSchema = R"json({
+  "type": "object",
+  "description": "An extra vertical acceleration on every node's mass: F_i = -(M / N) delta_g z. Default: no offset.",
+  "properties": {
+    "delta_g_m_per_s2": {"type": "number", "minimum": -50, "maximum": 50, "default": 0.0, "unit": "m/s^2",
+      "description": "delta_g, the extra downward acceleration (negative: lighter)"},
+    "cloth_mass_kg": {"type": "number", "minimum": 0, "maximum": 1000, "default": 0.0, "unit": "kg",
+      "description": "M, the cloth's mass (the models' own mass: FEM rho x area; linear_com N x mass_kg); 0 = the host's, needed when delta_g is not 0; not a parameter"}
+  }
+})json";
+
+class SagOffset final : public EffectBase {
+ public:
+  SagOffset(const nlohmann::json& entry, const sdk::Context& context)
+      : EffectBase(kName, entry, {{"delta_g_m_per_s2", "m/s^2", -50.0, 50.0, 0.0}},
+                   {"cloth_mass_kg"}),
+        mass_kg_(ClothMass(context)) {
+    CheckParams("");
+  }
+
+  uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
+
+  void Force(const clothmpc_cloth_view& cloth, double* force_N) override {
+    if (param(0) == 0.0) return;
+    const int n = cloth.n_rows * cloth.n_cols;
+    const double per_node = mass_kg_ / n * param(0);
+    for (int k = 0; k < n; ++k) force_N[2 * n + k] -= per_node;
+  }
+
+ protected:
+  void CheckParams(const std::string& where) const override {
+    if (param(0) != 0.0 && !(mass_kg_ > 0)) {
+      throw sdk::Error(std::string(kName) + ": " + where + "delta_g_m_per_s2 = " +
+                       NumberText(param(0)) +
+                       " needs the cloth's mass, which the host does not know; give "
+                       "cloth_mass_kg > 0 [kg]");
+    }
+  }
+
+ private:
+  double mass_kg_;
+};
+
+}  // namespace
+}  // namespace clothmpc::effects
+
+CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::SagOffset, "effect/sag_offset", "0.1.0",
+                       "an extra vertical acceleration of every node (a gravity offset)",
+                       clothmpc::effects::kSchema)

@@ -1,0 +1,73 @@
+// effect/sensor_latency: what the model reports is the true state of `latency_s` ago,
+// x_reported(t) = x(t − L), as a camera and segmentation pipeline that delivers its mesh late
+// (the paper's vision: ~0.1 s). The states are read back by linear interpolation between the
+// model's steps (whole steps exact); before t = L the initial state is reported. The force
+// effects and the model itself always see the true state.
+#include "clothmpc/effects/effect_base.h"
+#include "clothmpc/effects/time_history.h"
+
+namespace clothmpc::effects {
+namespace {
+
+constexpr const char* kName = "effect/sensor_latency";
+
+constexpr const char* kSchema = R"json({
+  "type": "object",
+  "description": "The model reports the state of latency_s ago (linear interpolation between steps; whole steps exact; the initial state until then). Default: no latency.",
+  "properties": {
+    "latency_s": {"type": "number", "minimum": 0, "maximum": 60, "default": 0.0, "unit": "s",
+      "description": "L, the sensing latency; at most max_latency_s"},
+    "max_latency_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 60, "default": 1.0, "unit": "s",
+      "description": "the longest latency a fit may set (the state history kept), not a parameter"}
+  }
+})json";
+
+class SensorLatency final : public EffectBase {
+ public:
+  SensorLatency(const nlohmann::json& entry, const sdk::Context& /*context*/)
+      : EffectBase(kName, entry, {{"latency_s", "s", 0.0, 60.0, 0.0}}, {"max_latency_s"}),
+        max_latency_s_(Setting("max_latency_s", 1.0, 1e-9, 60.0, "s")) {
+    CheckParams("");
+  }
+
+  uint32_t hooks() const override { return CLOTHMPC_EFFECT_OUTPUT; }
+
+  void Reset(const clothmpc_cloth_view& initial) override {
+    const size_t n6 = 6 * static_cast<size_t>(initial.n_rows) * initial.n_cols;
+    history_.Clear();
+    history_.Push(0.0, Eigen::Map<const Eigen::VectorXd>(initial.state, static_cast<Eigen::Index>(n6)));
+    size_ = n6;
+  }
+
+  void TransformOutput(const clothmpc_cloth_view& cloth, double* observed) override {
+    const size_t n6 = 6 * static_cast<size_t>(cloth.n_rows) * cloth.n_cols;
+    if (size_ != n6) throw sdk::Error(std::string(kName) + ": transform_output before reset");
+    const Eigen::Map<const Eigen::VectorXd> x(cloth.state, static_cast<Eigen::Index>(n6));
+    // The output after reset (t = 0) is the initial state itself, already in the history.
+    if (cloth.t_s > 0) history_.Push(cloth.t_s, x);
+    Eigen::Map<Eigen::VectorXd>(observed, static_cast<Eigen::Index>(n6)) =
+        history_.At(cloth.t_s - param(0));
+    history_.DropBefore(cloth.t_s - max_latency_s_);
+  }
+
+ protected:
+  void CheckParams(const std::string& where) const override {
+    if (param(0) > max_latency_s_) {
+      throw sdk::Error(std::string(kName) + ": " + where + "latency_s = " + NumberText(param(0)) +
+                       "; expected a number in [0, max_latency_s = " + NumberText(max_latency_s_) +
+                       "] [s] (raise max_latency_s to allow more)");
+    }
+  }
+
+ private:
+  double max_latency_s_;
+  TimeHistory history_;
+  size_t size_ = 0;
+};
+
+}  // namespace
+}  // namespace clothmpc::effects
+
+CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::SensorLatency, "effect/sensor_latency", "0.1.0",
+                       "the model reports the state of latency_s ago",
+                       clothmpc::effects::kSchema)
