@@ -18,7 +18,9 @@ import argparse
 import json
 import os
 import sys
-import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from atomic_io import save_atomically  # noqa: E402
 
 EXIT_MISSING_MODULE = 3
 AXES = ("x", "y", "z")
@@ -36,22 +38,8 @@ def read_log(path, np):
     return {name: data[:, i] for i, name in enumerate(header)}
 
 
-def save_atomically(fig, path, fmt):
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; the run's other files are 0644
-        with os.fdopen(fd, "wb") as f:
-            fig.savefig(f, format=fmt, dpi=150)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+def save_figure(fig, path, fmt):
+    save_atomically(lambda f: fig.savefig(f, format=fmt, dpi=150), path)
 
 
 def main(argv):
@@ -139,8 +127,8 @@ def main(argv):
     fig.legend([handles[lab] for lab in labels], labels, loc="upper center", ncol=min(len(labels), 5),
                fontsize=9, frameon=False, bbox_to_anchor=(0.5, 1.0 - 0.3 / fig.get_figheight()))
     fig.tight_layout(rect=(0, 0, 1, top))
-    save_atomically(fig, os.path.join(args.run_dir, "report.png"), "png")
-    save_atomically(fig, os.path.join(args.run_dir, "report.pdf"), "pdf")
+    save_figure(fig, os.path.join(args.run_dir, "report.png"), "png")
+    save_figure(fig, os.path.join(args.run_dir, "report.pdf"), "pdf")
     plt.close(fig)
     return 0
 

@@ -25,7 +25,9 @@ import json
 import math
 import os
 import sys
-import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from atomic_io import save_atomically  # noqa: E402
 
 EXIT_BAD_INPUT = 2
 EXIT_MISSING_MODULE = 3
@@ -1072,24 +1074,6 @@ def options(sweep, figure, plot):
                        f"like the default {json.dumps(d)}")
         o[k] = v
     return fn, o
-
-
-def save_atomically(write, path):
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; the sweep's other files are 0644
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def main(argv):
