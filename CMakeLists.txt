@@ -49,10 +49,14 @@ add_subdirectory(core/mpc)
 add_subdirectory(core/recording)
 add_subdirectory(core/vision)
 add_subdirectory(core/learn)
+# ROS 1 (README "The real robot over ROS 1"): message headers, bag import and recording.
+add_subdirectory(core/ros_msgs)
+add_subdirectory(core/rosbag_io)
 # Host.
 add_subdirectory(host/loader)
 add_subdirectory(host/runner)
 add_subdirectory(host/app)
+add_subdirectory(host/ros_sim)
 # Plug-ins: every folder plugins/<kind>_<name>/ is a member of the workspace.
 file(GLOB plugin_manifests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/plugins/*/CMakeLists.txt")
 set(CLOTHMPC_SKIP_PLUGINS "" CACHE STRING "Plug-in folders (e.g. solver_nlopt) not to build")

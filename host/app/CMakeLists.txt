@@ -15,5 +15,8 @@ target_sources(clothmpc PRIVATE src/sweep_command.cc src/sweep/matrix.cc src/swe
 target_sources(clothmpc PRIVATE src/plot_command.cc)
 # clothmpc replay-closed-loop: the controller and B-SOM on the authors' real closed-loop runs.
 target_sources(clothmpc PRIVATE src/replay_closed_loop_command.cc)
+# ROS 1 bags: clothmpc import --rosbag, and /output/rosbag (core/rosbag_io).
+target_sources(clothmpc PRIVATE src/rosbag_command.cc)
+target_link_libraries(clothmpc PRIVATE clothmpc::rosbag_io)
 # Plug-ins use only their own copies of what they link; the host must not re-export symbols.
 install(TARGETS clothmpc RUNTIME DESTINATION bin)

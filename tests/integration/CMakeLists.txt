@@ -85,3 +85,33 @@ add_dependencies(integration_effects_test clothmpc clothmpc_model_linear_com clo
   clothmpc_effect_sensor_latency clothmpc_effect_hem_mass clothmpc_effect_bending clothmpc_effect_shear
   clothmpc_effect_sag_offset clothmpc_effect_gripper_compliance)
 target_compile_definitions(integration_effects_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+# ROS 1 (README "The real robot over ROS 1"): the loop closed across processes (a master on
+# loopback, clothmpc_wam_sim_node, clothmpc run with robot/wam_ros + sensor/ros_mesh) against
+# the in-process run; the watchdog end to end; bags written by a run and in the authors' layout
+# imported back (tests/ros_support: the master, the child processes).
+clothmpc_add_test(integration_ros_test SOURCES ros_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json LABELS "integration;ros")
+target_include_directories(integration_ros_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/ros_support)
+add_dependencies(integration_ros_test clothmpc clothmpc_wam_sim_node clothmpc_robot_wam_ros
+  clothmpc_sensor_ros_mesh clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim clothmpc_model_fem_som
+  clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_observer_bsom clothmpc_observer_ema)
+target_compile_definitions(integration_ros_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
+  CLOTHMPC_SIM_NODE_BIN="$<TARGET_FILE:clothmpc_wam_sim_node>")
+
+clothmpc_add_test(integration_rosbag_test SOURCES rosbag_test.cc cli_runner.cc
+  LINK clothmpc::rosbag_io clothmpc::recording clothmpc::mesh nlohmann_json::nlohmann_json
+  LABELS "integration;ros")
+add_dependencies(integration_rosbag_test clothmpc clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim
+  clothmpc_model_fem_som clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_observer_bsom
+  clothmpc_observer_ema)
+target_compile_definitions(integration_rosbag_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+# The real-time runs and the watchdog measure wall-clock behaviour: not beside another test.
+set(ros_serial_script "${CMAKE_CURRENT_BINARY_DIR}/integration_ros_test_serial.cmake")
+file(WRITE "${ros_serial_script}"
+  "foreach(t IN LISTS integration_ros_test_TESTS)\n"
+  "  if(t MATCHES \"Realtime|RunStops\")\n"
+  "    set_tests_properties(\"\${t}\" PROPERTIES RUN_SERIAL TRUE)\n"
+  "  endif()\n"
+  "endforeach()\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${ros_serial_script}")

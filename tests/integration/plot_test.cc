@@ -303,6 +303,41 @@ TEST_F(Plot, BadInputsExit2WithTheirLineAndWriteNothing) {
 // Every shipped ablation matrix passes the sweep's validation (each run config through the
 // experiment and plug-in schemas) and names a figure of tools/plot/sweep_plot.py; together
 // they use every figure the script knows. Five of them take the authors' LUT from the data pack.
+// A learn controller --all folder (its report.csv; the numbers here are made up, one group of
+// the four variants, so that two of the paper's three claims hold and one does not) gives
+// Fig. 3_qaDu_RMSE with the claims checked in its JSON; a report without the columns is refused.
+TEST(PlotControllers, LearnControllerReportGivesTheStructuresFigureWithTheClaims) {
+  const fs::path dir = FreshDir("plot_controllers");
+  const std::string header = "config,structure,reward,q_mode,penalty,kpi1_mm,authors_kpi1_mm\n";
+  WriteFile(dir / "report.csv", header +
+                                    "W1_RwdE_Qk_u,W1,RwdE,constant,u,1.21,1.19\n"
+                                    "W1_RwdE_Qk_Du,W1,RwdE,constant,du,1.18,1.18\n"
+                                    "W1_RwdE_Qa_u,W1,RwdE,adaptive,u,1.20,1.34\n"
+                                    "W1_RwdE_Qa_Du,W1,RwdE,adaptive,du,1.30,1.28\n");
+  const CliResult r = RunCli("plot " + Q(dir));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"controller_structures.png", "controller_structures.pdf", "controller_structures.json"}) {
+    ASSERT_TRUE(fs::is_regular_file(dir / f)) << f;
+  }
+  const json fig = ReadJson(dir / "controller_structures.json");
+  ASSERT_EQ(fig["groups"].size(), 1u);
+  EXPECT_EQ(fig["groups"][0]["bars"][1]["kpi1_mm"].get<double>(), 1.18);
+  // Ours: Qk+du best yes; Qa+u (1.20) is below Qk+u (1.21), so "Qa worse than both Qk" fails,
+  // and Qa+du (1.30) is the worst, not Qa+u. The authors' column: all three hold.
+  EXPECT_EQ(fig["groups"][0]["claims"], json({{"qk_du_best", true}, {"qa_worse_than_qk", false}, {"qa_u_worst", false}}));
+  EXPECT_EQ(fig["groups"][0]["authors_claims"],
+            json({{"qk_du_best", true}, {"qa_worse_than_qk", true}, {"qa_u_worst", true}}));
+  EXPECT_EQ(fig["claims_held"]["qk_du_best"], 1);
+
+  const fs::path bad = FreshDir("plot_controllers_bad");
+  WriteFile(bad / "report.csv", "config,kpi1_mm\nW1_RwdE_Qk_u,1.2\n");
+  const CliResult b = RunCli("plot " + Q(bad));
+  EXPECT_EQ(b.exit_code, 2) << b.out << b.err;
+  EXPECT_THAT(b.err, HasSubstr("report.csv:1: no column 'structure'"));
+  EXPECT_FALSE(fs::exists(bad / "controller_structures.png"));
+  EXPECT_FALSE(fs::exists(bad / "controller_structures.json"));
+}
+
 TEST(PlotMatrices, ShippedMatricesValidateAndNameAKnownFigure) {
   const CliResult list = RunCli("plot --list");
   ASSERT_EQ(list.exit_code, 0) << list.err;

@@ -20,6 +20,7 @@
 #include "learn_command.h"
 #include "plot_command.h"
 #include "replay_closed_loop_command.h"
+#include "rosbag_command.h"
 #include "report_command.h"
 #include "sweep_command.h"
 
@@ -39,6 +40,7 @@ const char* kUsage =
     "  clothmpc validate CONFIG [--set /json/pointer=value]...\n"
     "  clothmpc plugins [--json] [--describe NAME] [--load FILE]\n"
     "  clothmpc import SOURCE --out DIR [--ts S] [--resize N] [--smoothing K] [...]\n"
+    "  clothmpc import --rosbag FILE.bag --out DIR [--mesh-source S] [--campose FILE] [...]\n"
     "  clothmpc replay CONFIG --recording DIR [--model /som] [--set ...] [--out DIR]\n"
     "  clothmpc report RUN_DIR [--corner left|right|both] [--no-plot | --plot] [--json]\n"
     "  clothmpc replay-closed-loop RUN_DIR|--all [--config CONFIG] [--set ...] [--out DIR]\n"
@@ -97,7 +99,9 @@ const char* kImportHelp =
     "  --ts S              resample to a uniform step S [s] (default 0: keep the camera times)\n"
     "  --resize N          bilinear resize to N x N\n"
     "  --no-trim           keep the still start and end (default: trim, pad 50 still samples;\n"
-    "                      needs --ts)\n";
+    "                      needs --ts)\n"
+    "A ROS 1 bag (the authors' closed-loop bags, or a run with /output/rosbag): clothmpc import\n"
+    "--rosbag FILE.bag --out DIR; see clothmpc import --rosbag --help.\n";
 
 const char* kReplayHelp =
     "usage: clothmpc replay CONFIG --recording DIR [--model /som] [--set ...] [--out DIR]\n"
@@ -203,6 +207,11 @@ int Run(const Args& a) {
   const std::string progress = v["output"]["progress"];
   runner::RunOptions options;
   options.progress = !a.quiet && (progress == "on" || (progress == "auto" && ::isatty(2)));
+  std::unique_ptr<app::RunBagRecorder> bag;  // /output/rosbag: run.bag beside log.csv
+  if (v["output"]["rosbag"].get<bool>()) {
+    bag = std::make_unique<app::RunBagRecorder>(out);
+    options.tap = bag->tap();
+  }
   if (!a.quiet) {
     std::cout << "clothmpc run " << config.string() << "\n  " << ex->trajectory.name << " ("
               << ex->trajectory.size() << " rows), COM " << ex->com->name() << " "
@@ -213,6 +222,7 @@ int Run(const Args& a) {
   }
   const runner::RunResult result = runner::RunClosedLoop(*ex, options);
   runner::WriteRun(out, *ex, result);
+  if (bag) bag->Finish();
   const runner::Kpis& k = result.kpis;
   if (!a.quiet) {
     std::printf("  KPI1 %.4f mm   KPI2 %.3f ms mean, %.3f ms max   steps %d   timeouts %d   "
@@ -229,7 +239,8 @@ int Run(const Args& a) {
                   k.feedback_accepted, k.feedback_late, k.feedback_far, k.feedback_invalid,
                   k.feedback_passed, k.vision_unusable, k.robot_clipped);
     }
-    std::printf("  wrote %s/{config.resolved.json, log.csv, kpis.json}\n", out.string().c_str());
+    std::printf("  wrote %s/{config.resolved.json, log.csv, kpis.json%s}\n", out.string().c_str(),
+                bag ? ", run.bag" : "");
   }
   return 0;
 }
@@ -426,6 +437,7 @@ int Main(int argc, char** argv) {
   if (command == "sweep") return app::SweepCommand(argc, argv, 2);  // parses its own options
   if (command == "plot") return app::PlotCommand(argc, argv, 2);  // parses its own options
   if (command == "replay-closed-loop") return app::ReplayClosedLoopCommand(argc, argv, 2);
+  if (command == "import" && app::WantsRosbagImport(argc, argv, 2)) return app::ImportRosbagCommand(argc, argv, 2);
   const Args args = Parse(argc, argv, 2);
   if (command == "run") return Run(args);
   if (command == "validate") return Validate(args);

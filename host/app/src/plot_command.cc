@@ -37,6 +37,9 @@ const char* kHelp =
     "or --figure NAME; --list prints the known figures. Writes <figure>.png, <figure>.pdf and\n"
     "<figure>.json (the numbers the figure shows) into SWEEP_DIR or --out DIR, each atomically.\n"
     "Runs that failed or have not run yet are drawn as gaps and counted in the title.\n"
+    "A folder of clothmpc learn controller --all (report.csv, no matrix.resolved.json) gives the\n"
+    "24 learned controllers beside the authors' (Fig. 3_qaDu_RMSE): controller_structures.*,\n"
+    "drawn by tools/plot/controller_structures_plot.py.\n"
     "Python: $CLOTHMPC_PYTHON, else /usr/bin/python3, else python3 on PATH, with numpy and\n"
     "matplotlib; the script is tools/plot/sweep_plot.py of the project.\n"
     "Exit status: 0 ok, 1 Python or matplotlib missing, 2 bad input (nothing written):\n"
@@ -100,7 +103,14 @@ int PlotCommand(int argc, char** argv, int first) {
     return 0;
   }
   std::error_code ec;
-  if (!o.list) {
+  // A learn-controller report folder has its own figure and script.
+  const bool controllers = !o.list && fs::is_regular_file(fs::path(o.sweep_dir) / "report.csv", ec) &&
+                           !fs::exists(fs::path(o.sweep_dir) / "matrix.resolved.json", ec);
+  if (controllers && !o.figure.empty() && o.figure != "controller_structures") {
+    throw InputError(o.sweep_dir + ": --figure " + o.figure + "; a learn controller report folder has one figure, "
+                     "controller_structures");
+  }
+  if (!o.list && !controllers) {
     // The folder checks need no Python, so their messages do not depend on it being there;
     // sweep_plot.py repeats them (it can be run on its own) and checks everything else.
     const fs::path dir = o.sweep_dir;
@@ -112,7 +122,8 @@ int PlotCommand(int argc, char** argv, int first) {
       throw InputError(o.sweep_dir + ": no results.csv (clothmpc sweep writes it next to matrix.resolved.json)");
     }
   }
-  const fs::path script = ProjectDir() / "tools" / "plot" / "sweep_plot.py";
+  const fs::path script =
+      ProjectDir() / "tools" / "plot" / (controllers ? "controller_structures_plot.py" : "sweep_plot.py");
   if (!fs::is_regular_file(script, ec)) {
     throw RuntimeError(script.string() + " not found (set CLOTHMPC_PROJECT_DIR to the project)");
   }
@@ -122,7 +133,7 @@ int PlotCommand(int argc, char** argv, int first) {
     args.push_back("--list");
   } else {
     args.push_back(o.sweep_dir);
-    if (!o.figure.empty()) args.insert(args.end(), {"--figure", o.figure});
+    if (!o.figure.empty() && !controllers) args.insert(args.end(), {"--figure", o.figure});
     if (!o.out.empty()) args.insert(args.end(), {"--out", o.out});
   }
   std::vector<char*> cargv;

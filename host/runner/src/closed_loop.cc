@@ -303,6 +303,7 @@ class Loop {
     }
     info["T_WC"] = MatrixRows(vision_->camera_pose());
     result_.kpis.vision = info;
+    if (options_.tap != nullptr) options_.tap->CameraPose(Eigen::Isometry3d(vision_->camera_pose()));
   }
 
   clothmpc_robot_command RobotCommand(const mesh::CornerPair& corners, double t) const {
@@ -404,8 +405,10 @@ class Loop {
     const double t_next = (k + 1) * ex_.ts_s;
     const clothmpc_robot_command cmd = RobotCommand(next, k * ex_.ts_s);
     ex_.robot->Command(cmd);
+    if (options_.tap != nullptr) options_.tap->Command(cmd);
     ex_.robot->Advance(ex_.ts_s);
     const clothmpc_robot_state rs = ex_.robot->State();
+    if (options_.tap != nullptr) options_.tap->RobotState(t_next, rs);
     if (wind_.ActiveAt(k * ex_.ts_s)) {
       ex_.som->SetExternalForce(wind_.Force(ex_.som->State(), som_grid_,
                                             ex_.cloth_width_m * ex_.cloth_width_m));
@@ -431,6 +434,7 @@ class Loop {
       m.velocities = meas_vel_.data();
       m.capacity_nodes = static_cast<uint32_t>(meas_pos_.size() / 3);
       if (!ex_.sensor->Poll(t_next, m)) break;
+      if (options_.tap != nullptr) options_.tap->Measurement(t_next, m);
       clothmpc_measurement world{};
       const clothmpc_measurement* feed = &m;
       if (vision_) {
@@ -456,6 +460,7 @@ class Loop {
           last_vision_[2 * a + 1] = pos[a * nm + feed->n_cols - 1];
         }
         last_vision_capture_s_ = feed->capture_time_s;
+        if (options_.tap != nullptr) options_.tap->WorldSample(t_next, *feed);
       }
       clothmpc_measurement f{};
       f.struct_size = sizeof(f);
@@ -480,6 +485,8 @@ class Loop {
     }
     row.robot_clipped_total = rs.clipped_total;
     result_.kpis.robot_clipped = rs.clipped_total;
+    row.robot_stale = rs.stale != 0;
+    if (row.robot_stale) ++result_.kpis.robot_stale_steps;
 
     row.t_s = t_next;
     row.step = k;

@@ -115,7 +115,9 @@ const nlohmann::json& ExperimentSchema() {
     "output": {"type": "object", "default": {}, "properties": {
       "dir": {"type": "string", "default": "", "description": "run folder; --out overrides; default runs/<config name>"},
       "progress": {"enum": ["auto", "on", "off"], "default": "auto",
-        "description": "progress line on stderr (auto: when stderr is a terminal)"}
+        "description": "progress line on stderr (auto: when stderr is a terminal)"},
+      "rosbag": {"type": "boolean", "default": false,
+        "description": "also write run.bag: a ROS 1 bag with the authors' topics (u_TCP, the Cartesian goal, the measured TCP, joint states, the raw camera mesh, state_SOM, the camera pose; README \"The real robot over ROS 1\")"}
     }}
   },
   "required": ["reference", "com", "som", "solver"]

@@ -37,7 +37,7 @@ std::string LogCsv(const std::vector<StepLog>& log) {
   for (const char* prefix : {"vis_", "est_"}) {
     for (const char* c : kCorner) out << "," << prefix << c << "_m";
   }
-  out << ",vis_capture_s,vis_outcome,robot_clipped_total\n";
+  out << ",vis_capture_s,vis_outcome,robot_clipped_total,robot_stale\n";
   for (const StepLog& r : log) {
     out << Num(r.t_s) << "," << r.step;
     for (const Vec6* v : {&r.reference, &r.output, &r.command, &r.input_local}) {
@@ -53,7 +53,7 @@ std::string LogCsv(const std::vector<StepLog>& log) {
       for (int i = 0; i < 6; ++i) out << "," << Num((*v)[i]);
     }
     out << "," << Num(r.vision_capture_s) << "," << r.vision_outcome << ","
-        << r.robot_clipped_total << "\n";
+        << r.robot_clipped_total << "," << (r.robot_stale ? 1 : 0) << "\n";
   }
   return out.str();
 }
@@ -77,6 +77,7 @@ nlohmann::json KpisJson(const Kpis& k) {
   j["feedback_passed"] = k.feedback_passed;
   j["vision_unusable"] = k.vision_unusable;
   j["robot_clipped"] = k.robot_clipped;
+  j["robot_stale_steps"] = k.robot_stale_steps;
   if (!k.vision.empty()) j["vision"] = k.vision;
   nlohmann::json rmse;
   for (int i = 0; i < 6; ++i) rmse[std::string(kCorner[i]) + "_m"] = k.rmse_m[i];

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "clothmpc/runner/experiment.h"
 
@@ -42,6 +43,7 @@ struct StepLog {
   int vision_outcome = -1;   ///< outcome of the last measurement of this step (-1: none)
   Vec6 estimate = Vec6::Constant(std::numeric_limits<double>::quiet_NaN());  ///< observer's
   int robot_clipped_total = 0;
+  bool robot_stale = false;  ///< the robot reported stale feedback after this step
 };
 
 struct Kpis {
@@ -62,6 +64,7 @@ struct Kpis {
   int feedback_passed = 0;    ///< passed on by a filter observer
   int vision_unusable = 0;    ///< camera samples the vision chain rejected (NaN after the fill, ...)
   int robot_clipped = 0;      ///< robot commands clipped (workspace, speed) or unreachable
+  int robot_stale_steps = 0;  ///< steps after which the robot reported stale feedback (ROS watchdog)
   /// The vision chain's calibration (empty when the sensor delivers world frame).
   nlohmann::json vision = nlohmann::json::object();
   double rmse_m[6] = {0, 0, 0, 0, 0, 0};
@@ -74,8 +77,26 @@ struct RunResult {
   Kpis kpis;
 };
 
+/// Sees a run as it happens, on the loop thread (the bag recorder of /output/rosbag). Times are
+/// the run's [s]. The default of every hook does nothing.
+class RunTap {
+ public:
+  virtual ~RunTap() = default;
+  /// The camera pose the vision chain uses, once before the first step (camera sensors only).
+  virtual void CameraPose(const Eigen::Isometry3d& /*X_WC*/) {}
+  /// The command sent to the robot at step k (command.t_s = k Ts).
+  virtual void Command(const clothmpc_robot_command& /*command*/) {}
+  /// The robot's state at the end of the step (t_s = (k + 1) Ts).
+  virtual void RobotState(double /*t_s*/, const clothmpc_robot_state& /*state*/) {}
+  /// A measurement as the sensor delivered it at host time t_now_s (its own frame).
+  virtual void Measurement(double /*t_now_s*/, const clothmpc_measurement& /*m*/) {}
+  /// A world-frame sample as the observer gets it (after the vision chain for a camera).
+  virtual void WorldSample(double /*t_now_s*/, const clothmpc_measurement& /*m*/) {}
+};
+
 struct RunOptions {
   bool progress = false;
+  RunTap* tap = nullptr;  ///< not owned; may be null
   /// When set, every request handed to the optimiser is appended here (benchmarks replay
   /// them; tests inspect them).
   std::vector<mpc::PlanRequest>* record_requests = nullptr;

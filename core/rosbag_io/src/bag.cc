@@ -1,0 +1,542 @@
+#include "clothmpc/rosbag_io/bag.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include <geometry_msgs/Pose.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/JointState.h>
+
+#include "cartesian_msgs/CartesianCommand.h"
+#include "cloth_segmentation_msgs/ClothMesh.h"
+#include "clothmpc/common/atomic_file.h"
+#include "clothmpc/common/error.h"
+#include "clothmpc/mesh/frames.h"
+#include "clothmpc/ros_msgs/topics.h"
+#include "clothmpc/rosbag_io/message_decoder.h"
+#include "clothmpc/recording/pack_import.h"
+#include "mpc_vision/SOMstate.h"
+
+namespace clothmpc::rosbag_io {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// ---------------------------------------------------------------------------------------------
+// Reading.
+
+struct BagReader::Impl {
+  rosbag::Bag bag;
+};
+
+BagReader::BagReader(const fs::path& path) : impl_(std::make_unique<Impl>()), path_(path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError(path.string() + ": no such bag file");
+  try {
+    impl_->bag.open(path.string(), rosbag::bagmode::Read);
+    rosbag::View all(impl_->bag);
+    std::map<std::string, BagTopic> by_name;
+    for (const rosbag::ConnectionInfo* c : all.getConnections()) {
+      BagTopic& t = by_name[c->topic];
+      t.name = c->topic;
+      t.type = c->datatype;
+    }
+    for (auto& [name, t] : by_name) {
+      rosbag::View v(impl_->bag, rosbag::TopicQuery(name));
+      t.count = v.size();
+      topics_.push_back(t);
+    }
+  } catch (const rosbag::BagException& e) {
+    throw InputError(path.string() + ": not a readable ROS 1 bag (" + e.what() + ")");
+  }
+}
+
+BagReader::~BagReader() = default;
+
+std::string BagReader::Find(const std::string& name) const {
+  for (const BagTopic& t : topics_) {
+    if (t.name == name) return t.name;
+  }
+  const std::string last = name.substr(name.find_last_of('/') + 1);
+  std::string found;
+  for (const BagTopic& t : topics_) {
+    if (t.name.substr(t.name.find_last_of('/') + 1) == last) {
+      if (!found.empty()) return "";  // ambiguous
+      found = t.name;
+    }
+  }
+  return found;
+}
+
+std::vector<BagMessage> BagReader::Read(const std::string& topic) const {
+  std::vector<BagMessage> out;
+  std::map<std::string, MessageLayout> layouts;  // by type + definition (connections may differ)
+  std::vector<uint8_t> buf;
+  try {
+    rosbag::View v(impl_->bag, rosbag::TopicQuery(topic));
+    for (const rosbag::MessageInstance& m : v) {
+      const std::string key = m.getDataType() + "\n" + m.getMessageDefinition();
+      auto it = layouts.find(key);
+      if (it == layouts.end()) {
+        it = layouts.emplace(key, MessageLayout::Parse(m.getDataType(), m.getMessageDefinition())).first;
+      }
+      buf.resize(m.size());
+      ros::serialization::OStream s(buf.data(), static_cast<uint32_t>(buf.size()));
+      m.write(s);
+      BagMessage b;
+      b.bag_time_ns = static_cast<int64_t>(m.getTime().toNSec());
+      b.value = it->second.Decode(buf.data(), buf.size());
+      out.push_back(std::move(b));
+    }
+  } catch (const InputError& e) {
+    throw InputError(path_.string() + ": " + topic + ": " + e.what());
+  } catch (const rosbag::BagException& e) {
+    throw InputError(path_.string() + ": " + topic + ": " + e.what());
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Import.
+
+namespace {
+
+struct Pose {
+  int64_t stamp_ns = 0;
+  bool has_stamp = false;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Vector4d q = Eigen::Vector4d(0, 0, 0, 1);  // x, y, z, w
+};
+
+// A pose anywhere in a decoded message: PoseStamped (pose), CartesianCommand (desired_pose),
+// Pose itself, or a Transform(Stamped) (translation, rotation).
+bool FindPose(const json& m, Pose* out) {
+  if (m.is_object() && m.contains("header") && m["header"].contains("stamp")) {
+    out->stamp_ns = TimeNs(m["header"]["stamp"]);
+    out->has_stamp = true;
+  }
+  auto vec = [](const json& v, const char* a, const char* b, const char* c) {
+    return Eigen::Vector3d(v.at(a).get<double>(), v.at(b).get<double>(), v.at(c).get<double>());
+  };
+  if (m.is_object() && m.contains("position") && m.contains("orientation")) {
+    out->p = vec(m["position"], "x", "y", "z");
+    const json& o = m["orientation"];
+    out->q = Eigen::Vector4d(o.at("x"), o.at("y"), o.at("z"), o.at("w"));
+    return true;
+  }
+  if (m.is_object() && m.contains("translation") && m.contains("rotation")) {
+    out->p = vec(m["translation"], "x", "y", "z");
+    const json& o = m["rotation"];
+    out->q = Eigen::Vector4d(o.at("x"), o.at("y"), o.at("z"), o.at("w"));
+    return true;
+  }
+  for (const char* key : {"pose", "desired_pose", "transform"}) {
+    if (m.is_object() && m.contains(key) && FindPose(m[key], out)) return true;
+  }
+  return false;
+}
+
+int64_t StampOr(const json& m, int64_t fallback) {
+  if (m.contains("header") && m["header"].contains("stamp")) return TimeNs(m["header"]["stamp"]);
+  return fallback;
+}
+
+Eigen::Isometry3d Isometry(const Pose& p) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::Quaterniond(p.q[3], p.q[0], p.q[1], p.q[2]).normalized().toRotationMatrix();
+  X.translation() = p.p;
+  return X;
+}
+
+std::vector<Pose> Poses(const BagReader& bag, const std::string& topic, const fs::path& file) {
+  std::vector<Pose> out;
+  for (const BagMessage& m : bag.Read(topic)) {
+    Pose p;
+    if (!FindPose(m.value, &p)) {
+      throw InputError(file.string() + ": " + topic + ": no pose (position + orientation) in its messages");
+    }
+    if (!p.has_stamp) p.stamp_ns = m.bag_time_ns;
+    out.push_back(p);
+  }
+  return out;
+}
+
+// The topic of a role: the override, else the authors' name (or the same last segment).
+std::string TopicFor(const BagReader& bag, const BagImportOptions& o, const std::string& role,
+                     const std::string& authors) {
+  const auto it = o.topics.find(role);
+  if (it != o.topics.end()) return bag.Find(it->second) == it->second ? it->second : "";
+  return bag.Find(authors);
+}
+
+std::string TopicList(const BagReader& bag) {
+  std::string s;
+  for (const BagTopic& t : bag.topics()) s += (s.empty() ? "" : ", ") + t.name + " (" + t.type + ")";
+  return s.empty() ? "none" : s;
+}
+
+int SideOf(const json& m, size_t values) {
+  if (m.contains("size") && m["size"].is_number_integer() && m["size"].get<int>() > 0) return m["size"].get<int>();
+  const int n = static_cast<int>(std::lround(std::sqrt(static_cast<double>(values))));
+  return n * n == static_cast<int>(values) ? n : 0;
+}
+
+}  // namespace
+
+BagImport ImportBag(const fs::path& file, const BagImportOptions& o) {
+  using namespace ros_msgs;
+  const BagReader bag(file);
+  BagImport out;
+  json used = json::object();
+
+  const std::string desired = TopicFor(bag, o, "desired", kDesiredTcpTopic);
+  const std::string tcp = TopicFor(bag, o, "tcp", kActualTcpTopic);
+  const std::string joints = TopicFor(bag, o, "joints", kJointStatesTopic);
+  const std::string state = TopicFor(bag, o, "state", kSomStateTopic);
+  const std::string raw_mesh = TopicFor(bag, o, "mesh", kClothMeshTopic);
+  const std::string raw_filtered = TopicFor(bag, o, "mesh_filtered", kClothMeshFilteredTopic);
+  const std::string campose = TopicFor(bag, o, "camera_pose", kCameraPoseTopic);
+
+  std::string source = o.mesh_source;
+  if (source == "auto") source = !state.empty() ? "state_som" : !raw_mesh.empty() ? "cloth_mesh" : "cloth_mesh_filtered";
+  const std::string mesh_topic = source == "state_som" ? state : source == "cloth_mesh" ? raw_mesh
+                                 : source == "cloth_mesh_filtered" ? raw_filtered : "";
+  if (source != "state_som" && source != "cloth_mesh" && source != "cloth_mesh_filtered") {
+    throw InputError("--mesh-source " + o.mesh_source + ": expected auto, state_som, cloth_mesh or cloth_mesh_filtered");
+  }
+  if (mesh_topic.empty() && o.mesh_source == "auto") {
+    throw InputError(file.string() + ": no mesh topic (" + kSomStateTopic + ", " + kClothMeshTopic + " or " +
+                     kClothMeshFilteredTopic + "); topics in the bag: " + TopicList(bag));
+  }
+  if (mesh_topic.empty()) {
+    throw InputError(file.string() + ": no " + (source == "state_som" ? std::string(kSomStateTopic)
+                                                : source == "cloth_mesh" ? kClothMeshTopic : kClothMeshFilteredTopic) +
+                     " for --mesh-source " + source + "; topics in the bag: " + TopicList(bag));
+  }
+
+  const std::vector<Pose> commands = desired.empty() ? std::vector<Pose>{} : Poses(bag, desired, file);
+  const std::vector<Pose> measured = tcp.empty() ? std::vector<Pose>{} : Poses(bag, tcp, file);
+  const std::vector<BagMessage> meshes = bag.Read(mesh_topic);
+  if (meshes.empty()) throw InputError(file.string() + ": " + mesh_topic + " has no messages");
+  const int64_t t0 = !commands.empty() ? commands.front().stamp_ns
+                     : !measured.empty() ? measured.front().stamp_ns
+                                         : StampOr(meshes.front().value, meshes.front().bag_time_ns);
+  auto rel = [&](int64_t ns) { return static_cast<double>(ns - t0) * 1e-9; };
+
+  // The mesh.
+  recording::Recording& r = out.recording;
+  std::vector<Eigen::VectorXd> frames;
+  int n = 0, dropped_time = 0, dropped_duplicates = 0, dropped_unusable = 0, dropped_size = 0;
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  if (source != "state_som") {
+    if (o.camera_pose) {
+      X_WC = *o.camera_pose;
+      used["camera_pose"] = "given";
+    } else {
+      if (campose.empty()) {
+        throw InputError(file.string() + ": the raw mesh " + mesh_topic + " needs the camera pose, and the bag has no " +
+                         kCameraPoseTopic + ": give --campose FILE (a calibration bag or campose CSV)");
+      }
+      X_WC = Isometry(Poses(bag, campose, file).back());
+      used["camera_pose"] = campose + " (last message)";
+    }
+    used["T_WC"] = json::array();
+    for (int i = 0; i < 4; ++i) used["T_WC"].push_back({X_WC(i, 0), X_WC(i, 1), X_WC(i, 2), X_WC(i, 3)});
+  }
+  for (const BagMessage& m : meshes) {
+    const json& v = m.value;
+    const int64_t stamp = StampOr(v, m.bag_time_ns);
+    Eigen::VectorXd p;
+    int side = 0;
+    if (source == "state_som") {
+      const std::vector<double> s = Numbers(v, "states");
+      side = SideOf(v, s.size() / 6);
+      if (side < 2 || s.size() != static_cast<size_t>(6 * side * side)) {
+        ++dropped_size;
+        continue;
+      }
+      p = Eigen::Map<const Eigen::VectorXd>(s.data(), 3 * side * side);
+    } else {
+      const std::vector<double> x = Numbers(v, "x"), y = Numbers(v, "y"), z = Numbers(v, "z");
+      side = SideOf(v, x.size());
+      const size_t nn = static_cast<size_t>(side) * side;
+      if (side < 2 || x.size() != nn || y.size() != nn || z.size() != nn) {
+        ++dropped_size;
+        continue;
+      }
+      // The authors' recipe for a raw mesh (data README "camera -> world recipe", the pack
+      // import's processing): reorder, fill each NaN coordinate from its 4-neighbours,
+      // p_W = T_WC p_C. A frame with NaN left (no valid neighbour) is dropped, as update_som
+      // does not publish it.
+      recording::Recording one;
+      one.grid = {side, side};
+      one.t_s = {rel(stamp)};
+      one.positions.resize(static_cast<Eigen::Index>(3 * nn), 1);
+      for (size_t k = 0; k < nn; ++k) {
+        one.positions(static_cast<Eigen::Index>(k), 0) = x[k];
+        one.positions(static_cast<Eigen::Index>(nn + k), 0) = y[k];
+        one.positions(static_cast<Eigen::Index>(2 * nn + k), 0) = z[k];
+      }
+      recording::PackProcessing steps;
+      steps.smoothing = "none";
+      steps.trim = false;
+      try {
+        p = recording::Process(one, X_WC, steps).positions.col(0);
+      } catch (const InputError&) {
+        ++dropped_unusable;
+        continue;
+      }
+    }
+    if (n == 0) n = side;
+    if (side != n) {
+      ++dropped_size;
+      continue;
+    }
+    const double t = rel(stamp);
+    if (!r.t_s.empty() && !(t > r.t_s.back())) {
+      ++dropped_time;
+      continue;
+    }
+    if (!o.keep_duplicates && !frames.empty() && p == frames.back()) {
+      ++dropped_duplicates;
+      continue;
+    }
+    r.t_s.push_back(t);
+    frames.push_back(p);
+  }
+  if (frames.empty()) throw InputError(file.string() + ": " + mesh_topic + ": no usable mesh");
+  r.grid = {n, n};
+  r.positions.resize(3 * n * n, static_cast<Eigen::Index>(frames.size()));
+  for (size_t i = 0; i < frames.size(); ++i) r.positions.col(static_cast<Eigen::Index>(i)) = frames[i];
+
+  // The commanded grasp from u_TCP (the rigid piece, data pack README §4), the measured TCP.
+  auto track = [&](const std::vector<Pose>& poses, bool corners) {
+    recording::Track t;
+    t.values.resize(static_cast<Eigen::Index>(poses.size()), corners ? 6 : 7);
+    Eigen::Index row = 0;
+    for (const Pose& p : poses) {
+      const double ts = rel(p.stamp_ns);
+      if (!t.t_s.empty() && !(ts > t.t_s.back())) continue;
+      t.t_s.push_back(ts);
+      if (corners) {
+        const mesh::CornerPair c = mesh::CornersFromTcp(Isometry(p), o.width_m, o.tcp_offset_m);
+        t.values.row(row) << c.left_W.transpose(), c.right_W.transpose();
+      } else {
+        t.values.row(row) << p.p.transpose(), p.q.transpose();
+      }
+      ++row;
+    }
+    t.values.conservativeResize(row, t.values.cols());
+    return t;
+  };
+  if (!commands.empty()) r.grasp = track(commands, true);
+  if (!measured.empty()) r.tcp = track(measured, false);
+  if (!joints.empty()) {
+    recording::Track jt;
+    std::vector<std::vector<double>> rows;
+    for (const BagMessage& m : bag.Read(joints)) {
+      std::vector<double> q = Numbers(m.value, "position");
+      if (q.empty()) continue;
+      q.resize(7, std::numeric_limits<double>::quiet_NaN());
+      const double ts = rel(StampOr(m.value, m.bag_time_ns));
+      if (!jt.t_s.empty() && !(ts > jt.t_s.back())) continue;
+      jt.t_s.push_back(ts);
+      rows.push_back(q);
+    }
+    jt.values.resize(static_cast<Eigen::Index>(rows.size()), 7);
+    for (size_t i = 0; i < rows.size(); ++i) {
+      for (int j = 0; j < 7; ++j) jt.values(static_cast<Eigen::Index>(i), j) = rows[i][j];
+    }
+    if (!rows.empty()) out.joints = std::move(jt);
+  }
+
+  used["mesh"] = {{"topic", mesh_topic}, {"source", source}, {"messages", meshes.size()},
+                  {"frames", frames.size()}, {"dropped_duplicates", dropped_duplicates},
+                  {"dropped_not_after_previous", dropped_time}, {"dropped_unusable", dropped_unusable},
+                  {"dropped_size", dropped_size}};
+  if (!desired.empty()) used["grasp"] = {{"topic", desired}, {"rows", r.grasp->t_s.size()},
+                                         {"width_m", o.width_m}, {"tcp_offset_m", o.tcp_offset_m}};
+  if (!tcp.empty()) used["tcp"] = {{"topic", tcp}, {"rows", r.tcp->t_s.size()}};
+  if (out.joints) used["joints"] = {{"topic", joints}, {"rows", out.joints->t_s.size()}};
+  used["t0_ns"] = t0;
+  used["t0_from"] = !commands.empty() ? desired : !measured.empty() ? tcp : mesh_topic;
+  out.summary = used;
+  r.meta["source"] = file.string();
+  r.meta["rosbag"] = used;
+  json processing = json::array();
+  if (source == "state_som") {
+    processing.push_back({{"step", "state_som"}, {"what", "world-frame vision state as recorded (canonical order)"}});
+  } else {
+    processing.push_back({{"step", "raw_mesh"}, {"what", "the authors' recipe: reorder, NaN fill per coordinate, camera -> world (core/recording)"}});
+  }
+  if (!o.keep_duplicates) processing.push_back({{"step", "drop_duplicates"}, {"dropped", dropped_duplicates}});
+  r.meta["processing"] = processing;
+  return out;
+}
+
+namespace {
+std::string Num(double v) {
+  char buf[32];
+  for (int p = 15; p <= 17; ++p) {
+    std::snprintf(buf, sizeof(buf), "%.*g", p, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+}  // namespace
+
+void WriteBagImport(const fs::path& dir, const BagImport& import) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw RuntimeError(dir.string() + ": cannot create folder: " + ec.message());
+  if (import.joints) {
+    std::ostringstream s;
+    s << "t_s,q1,q2,q3,q4,q5,q6,q7\n";
+    const recording::Track& j = *import.joints;
+    for (size_t i = 0; i < j.t_s.size(); ++i) {
+      s << Num(j.t_s[i]);
+      for (int c = 0; c < 7; ++c) s << "," << Num(j.values(static_cast<Eigen::Index>(i), c));
+      s << "\n";
+    }
+    WriteFileAtomically(dir / "joints.csv", s.str());
+  }
+  recording::Write(dir, import.recording);  // meta.json last
+}
+
+Eigen::Isometry3d LastCameraPose(const fs::path& file, const std::string& topic) {
+  const BagReader bag(file);
+  const std::string t = bag.Find(topic.empty() ? ros_msgs::kCameraPoseTopic : topic);
+  if (t.empty()) {
+    throw InputError(file.string() + ": no camera pose topic " +
+                     (topic.empty() ? std::string(ros_msgs::kCameraPoseTopic) : topic) + "; topics: " + TopicList(bag));
+  }
+  const std::vector<Pose> poses = Poses(bag, t, file);
+  if (poses.empty()) throw InputError(file.string() + ": " + t + " has no messages");
+  return Isometry(poses.back());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing.
+
+struct RunBagWriter::Impl {
+  rosbag::Bag bag;
+  ros::Time epoch;
+  bool open = false;
+  uint32_t seq_desired = 0, seq_tcp = 0, seq_joints = 0, seq_mesh = 0, seq_state = 0;
+  ros::Time At(double t_s) const {
+    return t_s >= 0 ? epoch + ros::Duration(t_s) : epoch - ros::Duration(-t_s);
+  }
+};
+
+RunBagWriter::RunBagWriter(const fs::path& path, int64_t epoch_ns) : impl_(std::make_unique<Impl>()) {
+  impl_->epoch.fromNSec(static_cast<uint64_t>(epoch_ns));
+  try {
+    impl_->bag.open(path.string(), rosbag::bagmode::Write);
+    impl_->open = true;
+  } catch (const rosbag::BagException& e) {
+    throw RuntimeError(path.string() + ": cannot write the bag: " + e.what());
+  }
+}
+
+RunBagWriter::~RunBagWriter() {
+  try {
+    Close();
+  } catch (...) {
+  }
+}
+
+void RunBagWriter::Close() {
+  if (!impl_->open) return;
+  impl_->open = false;
+  impl_->bag.close();
+}
+
+namespace {
+geometry_msgs::Pose PoseMsg(const double p[3], const double q[4]) {
+  geometry_msgs::Pose m;
+  m.position.x = p[0];
+  m.position.y = p[1];
+  m.position.z = p[2];
+  m.orientation.x = q[0];
+  m.orientation.y = q[1];
+  m.orientation.z = q[2];
+  m.orientation.w = q[3];
+  return m;
+}
+}  // namespace
+
+void RunBagWriter::CameraPose(double t_s, const Eigen::Isometry3d& X_WC) {
+  const Eigen::Quaterniond q(X_WC.linear());
+  const double p[3] = {X_WC.translation().x(), X_WC.translation().y(), X_WC.translation().z()};
+  const double qq[4] = {q.x(), q.y(), q.z(), q.w()};
+  impl_->bag.write(ros_msgs::kCameraPoseTopic, impl_->At(t_s), PoseMsg(p, qq));
+}
+
+void RunBagWriter::DesiredTcp(double t_s, const double p[3], const double q[4]) {
+  geometry_msgs::PoseStamped m;
+  m.header.seq = impl_->seq_desired++;
+  m.header.stamp = impl_->At(t_s);
+  m.header.frame_id = ros_msgs::kWorldFrame;
+  m.pose = PoseMsg(p, q);
+  impl_->bag.write(ros_msgs::kDesiredTcpTopic, m.header.stamp, m);
+  cartesian_msgs::CartesianCommand g;
+  g.desired_pose = m;
+  g.duration = 0.01;
+  impl_->bag.write(ros_msgs::kCartesianGoalTopic, m.header.stamp, g);
+}
+
+void RunBagWriter::ActualTcp(double t_s, const double p[3], const double q[4]) {
+  geometry_msgs::PoseStamped m;
+  m.header.seq = impl_->seq_tcp++;
+  m.header.stamp = impl_->At(t_s);
+  m.header.frame_id = ros_msgs::kWorldFrame;
+  m.pose = PoseMsg(p, q);
+  impl_->bag.write(ros_msgs::kActualTcpTopic, m.header.stamp, m);
+}
+
+void RunBagWriter::Joints(double t_s, const double* q, int n) {
+  sensor_msgs::JointState m;
+  m.header.seq = impl_->seq_joints++;
+  m.header.stamp = impl_->At(t_s);
+  for (int j = 0; j < n; ++j) {
+    m.name.push_back(j < 7 ? ros_msgs::kWamJointNames[j] : "joint_" + std::to_string(j + 1));
+    m.position.push_back(q[j]);
+  }
+  impl_->bag.write(ros_msgs::kJointStatesTopic, m.header.stamp, m);
+}
+
+void RunBagWriter::ClothMesh(double capture_s, double delivery_s, int n_rows, int n_cols, const double* positions) {
+  cloth_segmentation_msgs::ClothMesh m;
+  m.header.seq = impl_->seq_mesh++;
+  m.header.stamp = impl_->At(capture_s);
+  m.header.frame_id = ros_msgs::kCameraFrame;
+  const int n = n_rows * n_cols;
+  m.x.assign(positions, positions + n);
+  m.y.assign(positions + n, positions + 2 * n);
+  m.z.assign(positions + 2 * n, positions + 3 * n);
+  m.size = n_rows;
+  impl_->bag.write(ros_msgs::kClothMeshTopic, impl_->At(delivery_s), m);
+}
+
+void RunBagWriter::SomState(double capture_s, double delivery_s, int n_rows, int n_cols, const double* positions,
+                            const double* velocities) {
+  mpc_vision::SOMstate m;
+  m.header.seq = impl_->seq_state++;
+  m.header.stamp = impl_->At(capture_s);
+  m.header.frame_id = ros_msgs::kWorldFrame;
+  const int n = n_rows * n_cols;
+  m.size = n_rows;
+  m.states.resize(6 * n, 0.0f);
+  for (int i = 0; i < 3 * n; ++i) m.states[i] = static_cast<float>(positions[i]);
+  if (velocities != nullptr) {
+    for (int i = 0; i < 3 * n; ++i) m.states[3 * n + i] = static_cast<float>(velocities[i]);
+  }
+  impl_->bag.write(ros_msgs::kSomStateTopic, impl_->At(delivery_s), m);
+}
+
+}  // namespace clothmpc::rosbag_io

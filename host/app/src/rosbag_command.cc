@@ -1,0 +1,185 @@
+#include "rosbag_command.h"
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "clothmpc/common/error.h"
+#include "clothmpc/recording/pack_import.h"
+#include "clothmpc/rosbag_io/bag.h"
+
+namespace clothmpc::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* kHelp =
+    "usage: clothmpc import --rosbag FILE.bag --out DIR [--mesh-source S] [--campose FILE]\n"
+    "                       [--width-m W] [--tcp-offset-m H] [--keep-duplicates] [--topic ROLE=NAME]...\n"
+    "\n"
+    "Converts a ROS 1 bag of the authors' kind (data pack README §4; or a run recorded with\n"
+    "/output/rosbag) into the canonical recording: mesh.csv (world frame, canonical order),\n"
+    "grasp.csv (the upper corners commanded by /mpc_controller/u_TCP: the rigid piece of width W,\n"
+    "default 0.30 m, Δh H, default 0.09 m), tcp.csv (/iri_wam_controller/libbarrett_link_tcp),\n"
+    "joints.csv (/joint_states) and meta.json (the topics used, counts, t0). Times are stamps\n"
+    "relative to the first u_TCP stamp. Messages are decoded by the definitions in the bag.\n"
+    "  --mesh-source S   auto (default: state_som when the bag has /mpc_controller/state_SOM, else\n"
+    "                    cloth_mesh), state_som (the world-frame vision state as recorded),\n"
+    "                    cloth_mesh / cloth_mesh_filtered (the raw camera mesh through the host's\n"
+    "                    vision chain: reorder, NaN fill, camera -> world)\n"
+    "  --campose FILE    the camera pose for a raw mesh: a calibration bag (last\n"
+    "                    /mpc_controller/camera_pose) or a campose CSV (last row); default: the\n"
+    "                    bag's own /mpc_controller/camera_pose\n"
+    "  --keep-duplicates keep consecutive identical state_SOM messages (the authors' node\n"
+    "                    republishes its latest state every 50 ms)\n"
+    "  --topic ROLE=NAME another topic for a role: mesh, mesh_filtered, state, tcp, joints,\n"
+    "                    desired, camera_pose\n";
+
+double Number(const std::string& flag, const std::string& v, double lo, double hi) {
+  char* end = nullptr;
+  const double x = std::strtod(v.c_str(), &end);
+  if (*end != '\0' || !(x >= lo) || !(x <= hi)) {
+    throw InputError(flag + " " + v + ": expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  return x;
+}
+
+}  // namespace
+
+bool WantsRosbagImport(int argc, char** argv, int first) {
+  for (int i = first; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--rosbag") == 0 || std::strncmp(argv[i], "--rosbag=", 9) == 0) return true;
+  }
+  return false;
+}
+
+int ImportRosbagCommand(int argc, char** argv, int first) {
+  rosbag_io::BagImportOptions o;
+  std::string bag, out, campose;
+  for (int i = first; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
+      std::cout << kHelp;
+      return 0;
+    }
+  }
+  for (int i = first; i < argc; ++i) {
+    const std::string s = argv[i];
+    auto value = [&]() {
+      if (i + 1 >= argc) throw InputError(s + " needs a value; see --help");
+      return std::string(argv[++i]);
+    };
+    if (s == "--rosbag") {
+      bag = value();
+    } else if (s.rfind("--rosbag=", 0) == 0) {
+      bag = s.substr(9);
+    } else if (s == "--out") {
+      out = value();
+    } else if (s == "--mesh-source") {
+      o.mesh_source = value();
+    } else if (s == "--campose") {
+      campose = value();
+    } else if (s == "--width-m") {
+      o.width_m = Number(s, value(), 1e-3, 10);
+    } else if (s == "--tcp-offset-m") {
+      o.tcp_offset_m = Number(s, value(), -10, 10);
+    } else if (s == "--keep-duplicates") {
+      o.keep_duplicates = true;
+    } else if (s == "--topic") {
+      const std::string v = value();
+      const size_t eq = v.find('=');
+      static const char* roles[] = {"mesh", "mesh_filtered", "state", "tcp", "joints", "desired", "camera_pose"};
+      bool known = false;
+      for (const char* r : roles) known = known || (eq != std::string::npos && v.substr(0, eq) == r);
+      if (!known || eq + 1 >= v.size()) {
+        throw InputError("--topic " + v + ": expected ROLE=NAME with ROLE one of mesh, mesh_filtered, state, tcp, "
+                         "joints, desired, camera_pose");
+      }
+      o.topics[v.substr(0, eq)] = v.substr(eq + 1);
+    } else {
+      throw InputError("clothmpc import --rosbag: unknown argument " + s + "; see --help");
+    }
+  }
+  if (bag.empty() || out.empty()) throw InputError("clothmpc import --rosbag takes FILE.bag and --out DIR; see --help");
+  if (!campose.empty()) {
+    o.camera_pose = fs::path(campose).extension() == ".csv" ? recording::ReadCameraPose(campose)
+                                                            : rosbag_io::LastCameraPose(campose);
+  }
+  const rosbag_io::BagImport imp = rosbag_io::ImportBag(bag, o);  // everything read before anything is written
+  rosbag_io::WriteBagImport(out, imp);
+  const recording::Recording& r = imp.recording;
+  std::cout << out << ": " << r.num_frames() << " frames, " << r.grid.n_rows << "x" << r.grid.n_cols << " from "
+            << imp.summary["mesh"]["topic"].get<std::string>() << " (" << imp.summary["mesh"]["source"].get<std::string>()
+            << ")";
+  if (r.grasp) std::cout << ", grasp " << r.grasp->t_s.size();
+  if (r.tcp) std::cout << ", tcp " << r.tcp->t_s.size();
+  if (imp.joints) std::cout << ", joints " << imp.joints->t_s.size();
+  std::cout << "\n";
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+class BagTap final : public runner::RunTap {
+ public:
+  explicit BagTap(rosbag_io::RunBagWriter& w) : w_(w) {}
+  void CameraPose(const Eigen::Isometry3d& X_WC) override { w_.CameraPose(0.0, X_WC); }
+  void Command(const clothmpc_robot_command& c) override { w_.DesiredTcp(c.t_s, c.X_WT.p_W, c.X_WT.q_xyzw); }
+  void RobotState(double t_s, const clothmpc_robot_state& s) override {
+    w_.ActualTcp(t_s, s.X_WT.p_W, s.X_WT.q_xyzw);
+    if (s.num_joints > 0) w_.Joints(t_s, s.joints_rad, s.num_joints);
+  }
+  void Measurement(double t_now_s, const clothmpc_measurement& m) override {
+    if (m.frame == CLOTHMPC_FRAME_CAMERA_RAW && m.n_rows > 0) {
+      w_.ClothMesh(m.capture_time_s, t_now_s, m.n_rows, m.n_cols, m.positions);
+    }
+  }
+  void WorldSample(double t_now_s, const clothmpc_measurement& m) override {
+    w_.SomState(m.capture_time_s, t_now_s, m.n_rows, m.n_cols, m.positions, m.has_velocity ? m.velocities : nullptr);
+  }
+
+ private:
+  rosbag_io::RunBagWriter& w_;
+};
+
+struct RunBagRecorder::Impl {
+  fs::path partial, final_path;
+  std::unique_ptr<rosbag_io::RunBagWriter> writer;
+  std::unique_ptr<BagTap> tap;
+};
+
+RunBagRecorder::RunBagRecorder(const fs::path& run_dir) : impl_(std::make_unique<Impl>()) {
+  std::error_code ec;
+  fs::create_directories(run_dir, ec);
+  if (ec) throw RuntimeError(run_dir.string() + ": cannot create the run folder: " + ec.message());
+  impl_->final_path = run_dir / "run.bag";
+  impl_->partial = run_dir / "run.bag.partial";
+  // ROS time of t = 0: now, to the nanosecond (so a bag of a simulated run sorts with real ones).
+  const int64_t epoch_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count();
+  impl_->writer = std::make_unique<rosbag_io::RunBagWriter>(impl_->partial, epoch_ns);
+  impl_->tap = std::make_unique<BagTap>(*impl_->writer);
+}
+
+RunBagRecorder::~RunBagRecorder() {
+  if (impl_->writer) {
+    impl_->writer.reset();
+    std::error_code ec;
+    fs::remove(impl_->partial, ec);
+  }
+}
+
+runner::RunTap* RunBagRecorder::tap() { return impl_->tap.get(); }
+
+fs::path RunBagRecorder::Finish() {
+  impl_->writer->Close();
+  impl_->writer.reset();
+  std::error_code ec;
+  fs::rename(impl_->partial, impl_->final_path, ec);
+  if (ec) throw RuntimeError(impl_->final_path.string() + ": cannot move the bag into place: " + ec.message());
+  return impl_->final_path;
+}
+
+}  // namespace clothmpc::app

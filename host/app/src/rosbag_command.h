@@ -1,0 +1,36 @@
+// ROS 1 bags in the CLI (README "The real robot over ROS 1"): `clothmpc import --rosbag` and
+// the run recorder of /output/rosbag.
+#ifndef CLOTHMPC_APP_ROSBAG_COMMAND_H_
+#define CLOTHMPC_APP_ROSBAG_COMMAND_H_
+
+#include <filesystem>
+#include <memory>
+
+#include "clothmpc/runner/closed_loop.h"
+
+namespace clothmpc::app {
+
+/// `clothmpc import --rosbag FILE.bag --out DIR [...]`; parses argv from `first`.
+int ImportRosbagCommand(int argc, char** argv, int first);
+
+/// True when argv (from `first`) has --rosbag.
+bool WantsRosbagImport(int argc, char** argv, int first);
+
+/// Records a run into DIR/run.bag: the tap the loop calls; Finish() closes the bag and moves it
+/// into place (run.bag.partial until then, so an interrupted run leaves no run.bag).
+class RunBagRecorder {
+ public:
+  explicit RunBagRecorder(const std::filesystem::path& run_dir);
+  ~RunBagRecorder();
+  runner::RunTap* tap();
+  /// @return the bag's path.
+  std::filesystem::path Finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace clothmpc::app
+
+#endif  // CLOTHMPC_APP_ROSBAG_COMMAND_H_
