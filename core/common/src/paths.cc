@@ -2,6 +2,8 @@
 
 #include <cstdlib>
 
+#include "clothmpc/common/error.h"
+
 #ifndef CLOTHMPC_COMPILED_SOURCE_DIR
 #define CLOTHMPC_COMPILED_SOURCE_DIR "."
 #endif
@@ -25,6 +27,13 @@ std::filesystem::path DataDir() {
     return std::filesystem::weakly_canonical(sibling, ec);
   }
   return {};
+}
+
+std::filesystem::path ThisExecutable() {
+  std::error_code ec;
+  std::filesystem::path p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec || p.empty()) throw RuntimeError("cannot find the clothmpc binary (/proc/self/exe: " + ec.message() + ")");
+  return p;
 }
 
 }  // namespace clothmpc

@@ -181,8 +181,7 @@ struct RolloutResult {
 // Rollouts exec /proc/self/exe, not its path: a rebuild of clothmpc during a learning run
 // replaces the file, and every rollout must still run the binary the run started with.
 fs::path SelfExe() {
-  std::error_code ec;
-  if (fs::read_symlink("/proc/self/exe", ec).empty() || ec) throw RuntimeError("cannot find this executable (/proc/self/exe): " + ec.message());
+  ThisExecutable();  // throws when /proc/self/exe does not resolve
   return "/proc/self/exe";
 }
 

@@ -16,6 +16,7 @@
 
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/paths.h"
 #include "io.h"
 #include "results.h"
 
@@ -25,13 +26,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
-
-fs::path SelfExe() {
-  std::error_code ec;
-  fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw RuntimeError("cannot find the clothmpc binary (/proc/self/exe: " + ec.message() + ")");
-  return p;
-}
 
 struct Child {
   size_t run = 0;  // index into the pool's runs
@@ -115,7 +109,7 @@ void PrepareRunFolder(const Run& r) {
 PoolCounts RunPool(const std::vector<PoolRun>& runs, const PoolOptions& o,
                    const std::function<void(const PoolRun&)>& before_launch,
                    const std::function<void()>& after_each) {
-  const fs::path exe = SelfExe();
+  const fs::path exe = ThisExecutable();
   const bool tty = ::isatty(2);
   const auto t0 = Clock::now();
   std::map<pid_t, Child> running;

@@ -17,6 +17,7 @@
 
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/paths.h"
 #include "io.h"
 #include "local_pool.h"
 #include "results.h"
@@ -241,8 +242,7 @@ void CheckNoActiveJob(const fs::path& out) {
 int SubmitSlurm(const Matrix& m, const std::vector<Run>& runs, const fs::path& out, const Options& o) {
   const fs::path dir = fs::absolute(out).lexically_normal();
   std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw RuntimeError("cannot find the clothmpc binary (/proc/self/exe: " + ec.message() + ")");
+  const fs::path exe = ThisExecutable();
   CheckScriptPath("--out", dir);
   CheckScriptPath("the clothmpc binary", exe);
 
