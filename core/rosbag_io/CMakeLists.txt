@@ -23,7 +23,7 @@ if(NOT CLOTHMPC_ROSBAG_STORAGE_LIB OR NOT CLOTHMPC_ROSLZ4_LIB OR NOT CLOTHMPC_CO
   message(FATAL_ERROR "clothmpc reads and writes ROS 1 bags with Debian's librosbag-storage-dev: run tools/setup")
 endif()
 
-clothmpc_add_package(rosbag_io SOURCES src/message_decoder.cc src/bag.cc
+clothmpc_add_package(rosbag_io SOURCES src/message_decoder.cc src/bag.cc src/closed_loop_csv.cc
   PUBLIC clothmpc::recording Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE clothmpc::ros_msgs clothmpc::mesh clothmpc::common
     ${CLOTHMPC_ROSBAG_STORAGE_LIB} ${CLOTHMPC_ROSLZ4_LIB} ${CLOTHMPC_CONSOLE_BRIDGE_LIB}

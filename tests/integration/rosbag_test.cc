@@ -188,7 +188,8 @@ TEST(RosBag, ImportErrorsNameTheBagAndWhatIsMissing) {
 // The authors' layout (data README §4): a bag with their topics and types built from the
 // closed-loop CSVs of the paper's showcase run (cl8: traj 10, Ts 20 ms, Hp 25, W_V 0.2), then
 // imported. The pack's state_SOM has only the 4 x 4 sub-mesh of the 13 x 13 state, so this
-// bag's state_SOM has size 4; the raw mesh is the full 13 x 13 one.
+// bag's state_SOM has size 4; the raw mesh is the full 13 x 13 one. Then the same CSVs read
+// directly (import --closed-loop) give the same recordings.
 TEST(RosBag, AuthorsClosedLoopLayoutImports) {
   const fs::path run = DataPack() / "closed_loop" / "session_2021_07_14" / "cl8_traj10_ts20_hp25_feedback_w20";
   ASSERT_TRUE(fs::exists(run / "mesh_camera.csv"))
@@ -302,6 +303,35 @@ TEST(RosBag, AuthorsClosedLoopLayoutImports) {
   }
   EXPECT_GE(compared, static_cast<int>(distinct.size()) - 1);
   EXPECT_LT(worst, 2e-7) << "over " << compared << " states";
+
+  // The same run read from its CSVs (`import --closed-loop RUN_DIR`) is the recording its bag
+  // gives: the same topics, stamps, float32 values and recipe.
+  for (const char* source : {"state_som", "cloth_mesh"}) {
+    const fs::path from_csv = dir / (std::string("csv_") + source);
+    r = RunCli("import --closed-loop " + run.string() + " --mesh-source " + source + " --out " + from_csv.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const recording::Recording a = recording::Read(from_csv);
+    const recording::Recording b = recording::Read(dir / (std::string(source) == "state_som" ? "rec" : "raw"));
+    ASSERT_EQ(a.grid.n_rows, b.grid.n_rows) << source;
+    EXPECT_EQ(a.t_s, b.t_s) << source;
+    ASSERT_EQ(a.positions.cols(), b.positions.cols()) << source;
+    // The raw mesh: within one rounding, because this test's bag got the camera pose as a
+    // rotation matrix turned back into a quaternion (RunBagWriter::CameraPose), the CSV import
+    // the pack's quaternion itself.
+    EXPECT_LE((a.positions - b.positions).cwiseAbs().maxCoeff(), std::string(source) == "state_som" ? 0.0 : 1e-15)
+        << source;
+    ASSERT_TRUE(a.grasp && b.grasp && a.tcp && b.tcp);
+    EXPECT_EQ(a.grasp->t_s, b.grasp->t_s);
+    ASSERT_EQ(a.grasp->values.rows(), b.grasp->values.rows());
+    EXPECT_EQ((a.grasp->values - b.grasp->values).cwiseAbs().maxCoeff(), 0.0);
+    ASSERT_EQ(a.tcp->values.rows(), b.tcp->values.rows());
+    EXPECT_EQ((a.tcp->values - b.tcp->values).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ(ReadFile(from_csv / "joints.csv"), ReadFile(dir / (std::string(source) == "state_som" ? "rec" : "raw") / "joints.csv"));
+  }
+  r = RunCli("import --closed-loop " + dir.string() + " --out " + (dir / "none").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr(dir.string() + ": not a closed-loop run folder"));
+  EXPECT_FALSE(fs::exists(dir / "none"));
 }
 
 }  // namespace

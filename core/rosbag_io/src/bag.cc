@@ -58,13 +58,13 @@ BagReader::BagReader(const fs::path& path) : impl_(std::make_unique<Impl>()), pa
 
 BagReader::~BagReader() = default;
 
-std::string BagReader::Find(const std::string& name) const {
-  for (const BagTopic& t : topics_) {
+std::string MessageSource::Find(const std::string& name) const {
+  for (const BagTopic& t : topics()) {
     if (t.name == name) return t.name;
   }
   const std::string last = name.substr(name.find_last_of('/') + 1);
   std::string found;
-  for (const BagTopic& t : topics_) {
+  for (const BagTopic& t : topics()) {
     if (t.name.substr(t.name.find_last_of('/') + 1) == last) {
       if (!found.empty()) return "";  // ambiguous
       found = t.name;
@@ -153,12 +153,12 @@ Eigen::Isometry3d Isometry(const Pose& p) {
   return X;
 }
 
-std::vector<Pose> Poses(const BagReader& bag, const std::string& topic, const fs::path& file) {
+std::vector<Pose> Poses(const MessageSource& bag, const std::string& topic, const std::string& file) {
   std::vector<Pose> out;
   for (const BagMessage& m : bag.Read(topic)) {
     Pose p;
     if (!FindPose(m.value, &p)) {
-      throw InputError(file.string() + ": " + topic + ": no pose (position + orientation) in its messages");
+      throw InputError(file + ": " + topic + ": no pose (position + orientation) in its messages");
     }
     if (!p.has_stamp) p.stamp_ns = m.bag_time_ns;
     out.push_back(p);
@@ -167,14 +167,14 @@ std::vector<Pose> Poses(const BagReader& bag, const std::string& topic, const fs
 }
 
 // The topic of a role: the override, else the authors' name (or the same last segment).
-std::string TopicFor(const BagReader& bag, const BagImportOptions& o, const std::string& role,
+std::string TopicFor(const MessageSource& bag, const BagImportOptions& o, const std::string& role,
                      const std::string& authors) {
   const auto it = o.topics.find(role);
   if (it != o.topics.end()) return bag.Find(it->second) == it->second ? it->second : "";
   return bag.Find(authors);
 }
 
-std::string TopicList(const BagReader& bag) {
+std::string TopicList(const MessageSource& bag) {
   std::string s;
   for (const BagTopic& t : bag.topics()) s += (s.empty() ? "" : ", ") + t.name + " (" + t.type + ")";
   return s.empty() ? "none" : s;
@@ -189,8 +189,11 @@ int SideOf(const json& m, size_t values) {
 }  // namespace
 
 BagImport ImportBag(const fs::path& file, const BagImportOptions& o) {
+  return ImportMessages(BagReader(file), file.string(), o);
+}
+
+BagImport ImportMessages(const MessageSource& bag, const std::string& file, const BagImportOptions& o) {
   using namespace ros_msgs;
-  const BagReader bag(file);
   BagImport out;
   json used = json::object();
 
@@ -210,11 +213,11 @@ BagImport ImportBag(const fs::path& file, const BagImportOptions& o) {
     throw InputError("--mesh-source " + o.mesh_source + ": expected auto, state_som, cloth_mesh or cloth_mesh_filtered");
   }
   if (mesh_topic.empty() && o.mesh_source == "auto") {
-    throw InputError(file.string() + ": no mesh topic (" + kSomStateTopic + ", " + kClothMeshTopic + " or " +
+    throw InputError(file + ": no mesh topic (" + kSomStateTopic + ", " + kClothMeshTopic + " or " +
                      kClothMeshFilteredTopic + "); topics in the bag: " + TopicList(bag));
   }
   if (mesh_topic.empty()) {
-    throw InputError(file.string() + ": no " + (source == "state_som" ? std::string(kSomStateTopic)
+    throw InputError(file + ": no " + (source == "state_som" ? std::string(kSomStateTopic)
                                                 : source == "cloth_mesh" ? kClothMeshTopic : kClothMeshFilteredTopic) +
                      " for --mesh-source " + source + "; topics in the bag: " + TopicList(bag));
   }
@@ -222,7 +225,7 @@ BagImport ImportBag(const fs::path& file, const BagImportOptions& o) {
   const std::vector<Pose> commands = desired.empty() ? std::vector<Pose>{} : Poses(bag, desired, file);
   const std::vector<Pose> measured = tcp.empty() ? std::vector<Pose>{} : Poses(bag, tcp, file);
   const std::vector<BagMessage> meshes = bag.Read(mesh_topic);
-  if (meshes.empty()) throw InputError(file.string() + ": " + mesh_topic + " has no messages");
+  if (meshes.empty()) throw InputError(file + ": " + mesh_topic + " has no messages");
   const int64_t t0 = !commands.empty() ? commands.front().stamp_ns
                      : !measured.empty() ? measured.front().stamp_ns
                                          : StampOr(meshes.front().value, meshes.front().bag_time_ns);
@@ -239,7 +242,7 @@ BagImport ImportBag(const fs::path& file, const BagImportOptions& o) {
       used["camera_pose"] = "given";
     } else {
       if (campose.empty()) {
-        throw InputError(file.string() + ": the raw mesh " + mesh_topic + " needs the camera pose, and the bag has no " +
+        throw InputError(file + ": the raw mesh " + mesh_topic + " needs the camera pose, and the bag has no " +
                          kCameraPoseTopic + ": give --campose FILE (a calibration bag or campose CSV)");
       }
       X_WC = Isometry(Poses(bag, campose, file).back());
@@ -309,7 +312,7 @@ BagImport ImportBag(const fs::path& file, const BagImportOptions& o) {
     r.t_s.push_back(t);
     frames.push_back(p);
   }
-  if (frames.empty()) throw InputError(file.string() + ": " + mesh_topic + ": no usable mesh");
+  if (frames.empty()) throw InputError(file + ": " + mesh_topic + ": no usable mesh");
   r.grid = {n, n};
   r.positions.resize(3 * n * n, static_cast<Eigen::Index>(frames.size()));
   for (size_t i = 0; i < frames.size(); ++i) r.positions.col(static_cast<Eigen::Index>(i)) = frames[i];
@@ -366,7 +369,7 @@ BagImport ImportBag(const fs::path& file, const BagImportOptions& o) {
   used["t0_ns"] = t0;
   used["t0_from"] = !commands.empty() ? desired : !measured.empty() ? tcp : mesh_topic;
   out.summary = used;
-  r.meta["source"] = file.string();
+  r.meta["source"] = file;
   r.meta["rosbag"] = used;
   json processing = json::array();
   if (source == "state_som") {
@@ -415,7 +418,7 @@ Eigen::Isometry3d LastCameraPose(const fs::path& file, const std::string& topic)
     throw InputError(file.string() + ": no camera pose topic " +
                      (topic.empty() ? std::string(ros_msgs::kCameraPoseTopic) : topic) + "; topics: " + TopicList(bag));
   }
-  const std::vector<Pose> poses = Poses(bag, t, file);
+  const std::vector<Pose> poses = Poses(bag, t, file.string());
   if (poses.empty()) throw InputError(file.string() + ": " + t + " has no messages");
   return Isometry(poses.back());
 }

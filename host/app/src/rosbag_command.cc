@@ -9,6 +9,7 @@
 #include "clothmpc/common/error.h"
 #include "clothmpc/recording/pack_import.h"
 #include "clothmpc/rosbag_io/bag.h"
+#include "clothmpc/rosbag_io/closed_loop_csv.h"
 
 namespace clothmpc::app {
 namespace {
@@ -18,6 +19,7 @@ namespace fs = std::filesystem;
 const char* kHelp =
     "usage: clothmpc import --rosbag FILE.bag --out DIR [--mesh-source S] [--campose FILE]\n"
     "                       [--width-m W] [--tcp-offset-m H] [--keep-duplicates] [--topic ROLE=NAME]...\n"
+    "       clothmpc import --closed-loop RUN_DIR --out DIR [the same options]\n"
     "\n"
     "Converts a ROS 1 bag of the authors' kind (data pack README §4; or a run recorded with\n"
     "/output/rosbag) into the canonical recording: mesh.csv (world frame, canonical order),\n"
@@ -25,6 +27,10 @@ const char* kHelp =
     "default 0.30 m, Δh H, default 0.09 m), tcp.csv (/iri_wam_controller/libbarrett_link_tcp),\n"
     "joints.csv (/joint_states) and meta.json (the topics used, counts, t0). Times are stamps\n"
     "relative to the first u_TCP stamp. Messages are decoded by the definitions in the bag.\n"
+    "--closed-loop RUN_DIR reads one of the data pack's closed-loop runs (closed_loop/<session>/\n"
+    "<experiment>: the CSVs its bag was converted to, data README §4) exactly as its bag would be\n"
+    "read: u_tcp.csv, tcp.csv, joints.csv, som_state_4x4.csv (4 x 4), mesh_camera.csv (13 x 13, raw)\n"
+    "and camera_pose.csv are the topics; --mesh-source cloth_mesh gives the full 13 x 13 mesh.\n"
     "  --mesh-source S   auto (default: state_som when the bag has /mpc_controller/state_SOM, else\n"
     "                    cloth_mesh), state_som (the world-frame vision state as recorded),\n"
     "                    cloth_mesh / cloth_mesh_filtered (the raw camera mesh through the host's\n"
@@ -51,13 +57,14 @@ double Number(const std::string& flag, const std::string& v, double lo, double h
 bool WantsRosbagImport(int argc, char** argv, int first) {
   for (int i = first; i < argc; ++i) {
     if (std::strcmp(argv[i], "--rosbag") == 0 || std::strncmp(argv[i], "--rosbag=", 9) == 0) return true;
+    if (std::strcmp(argv[i], "--closed-loop") == 0) return true;
   }
   return false;
 }
 
 int ImportRosbagCommand(int argc, char** argv, int first) {
   rosbag_io::BagImportOptions o;
-  std::string bag, out, campose;
+  std::string bag, closed_loop, out, campose;
   for (int i = first; i < argc; ++i) {
     if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
       std::cout << kHelp;
@@ -74,6 +81,8 @@ int ImportRosbagCommand(int argc, char** argv, int first) {
       bag = value();
     } else if (s.rfind("--rosbag=", 0) == 0) {
       bag = s.substr(9);
+    } else if (s == "--closed-loop") {
+      closed_loop = value();
     } else if (s == "--out") {
       out = value();
     } else if (s == "--mesh-source") {
@@ -101,12 +110,19 @@ int ImportRosbagCommand(int argc, char** argv, int first) {
       throw InputError("clothmpc import --rosbag: unknown argument " + s + "; see --help");
     }
   }
-  if (bag.empty() || out.empty()) throw InputError("clothmpc import --rosbag takes FILE.bag and --out DIR; see --help");
+  if (!bag.empty() && !closed_loop.empty()) throw InputError("clothmpc import takes --rosbag or --closed-loop, not both");
+  if ((bag.empty() && closed_loop.empty()) || out.empty()) {
+    throw InputError(std::string("clothmpc import ") + (bag.empty() ? "--closed-loop takes RUN_DIR" : "--rosbag takes FILE.bag") +
+                     " and --out DIR; see --help");
+  }
   if (!campose.empty()) {
     o.camera_pose = fs::path(campose).extension() == ".csv" ? recording::ReadCameraPose(campose)
                                                             : rosbag_io::LastCameraPose(campose);
   }
-  const rosbag_io::BagImport imp = rosbag_io::ImportBag(bag, o);  // everything read before anything is written
+  // Everything is read before anything is written.
+  const rosbag_io::BagImport imp = !bag.empty() ? rosbag_io::ImportBag(bag, o)
+                                                : rosbag_io::ImportMessages(rosbag_io::ClosedLoopCsvSource(closed_loop),
+                                                                            closed_loop, o);
   rosbag_io::WriteBagImport(out, imp);
   const recording::Recording& r = imp.recording;
   std::cout << out << ": " << r.num_frames() << " frames, " << r.grid.n_rows << "x" << r.grid.n_cols << " from "

@@ -29,21 +29,30 @@ struct BagMessage {
   nlohmann::json value;     ///< decoded by the connection's definition (MessageLayout)
 };
 
-/// A bag opened for reading.
-class BagReader {
+/// Messages by topic, decoded to JSON by their definitions (field names as in the .msg; a
+/// time is {"secs", "nsecs"}): a bag, or the data pack's CSV form of one (closed_loop_csv.h).
+class MessageSource {
  public:
-  /// @throws InputError "FILE: ..." when it is not a readable ROS 1 bag.
-  explicit BagReader(const std::filesystem::path& path);
-  ~BagReader();
-  BagReader(const BagReader&) = delete;
-  BagReader& operator=(const BagReader&) = delete;
-
-  const std::vector<BagTopic>& topics() const { return topics_; }
+  virtual ~MessageSource() = default;
+  virtual const std::vector<BagTopic>& topics() const = 0;
+  /// Every message of `topic` in bag-time order. @throws InputError when one does not decode.
+  virtual std::vector<BagMessage> Read(const std::string& topic) const = 0;
   /// The topic named `name`, else the only one whose last segment equals name's last
   /// segment (bags recorded under another namespace); "" when there is none.
   std::string Find(const std::string& name) const;
-  /// Every message of `topic` in bag-time order. @throws InputError when one does not decode.
-  std::vector<BagMessage> Read(const std::string& topic) const;
+};
+
+/// A bag opened for reading.
+class BagReader final : public MessageSource {
+ public:
+  /// @throws InputError "FILE: ..." when it is not a readable ROS 1 bag.
+  explicit BagReader(const std::filesystem::path& path);
+  ~BagReader() override;
+  BagReader(const BagReader&) = delete;
+  BagReader& operator=(const BagReader&) = delete;
+
+  const std::vector<BagTopic>& topics() const override { return topics_; }
+  std::vector<BagMessage> Read(const std::string& topic) const override;
 
  private:
   struct Impl;
@@ -80,6 +89,9 @@ struct BagImport {
 /// first measured TCP, else the first mesh. @throws InputError naming the bag and what is
 /// missing (no mesh topic, no camera pose for a raw mesh, ...).
 BagImport ImportBag(const std::filesystem::path& bag, const BagImportOptions& options);
+
+/// The same from any message source; `label` names it in errors and in meta.json's source.
+BagImport ImportMessages(const MessageSource& source, const std::string& label, const BagImportOptions& options);
 
 /// Writes the canonical recording and joints.csv (t_s, q1..q7) into `dir`.
 void WriteBagImport(const std::filesystem::path& dir, const BagImport& import);
