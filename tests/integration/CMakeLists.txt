@@ -100,7 +100,7 @@ target_compile_definitions(integration_ros_test PRIVATE CLOTHMPC_BIN="$<TARGET_F
   CLOTHMPC_SIM_NODE_BIN="$<TARGET_FILE:clothmpc_wam_sim_node>")
 
 clothmpc_add_test(integration_rosbag_test SOURCES rosbag_test.cc cli_runner.cc
-  LINK clothmpc::rosbag_io clothmpc::recording clothmpc::mesh nlohmann_json::nlohmann_json
+  LINK clothmpc::rosbag_io clothmpc::recording clothmpc::vision clothmpc::mesh nlohmann_json::nlohmann_json
   LABELS "integration;ros")
 add_dependencies(integration_rosbag_test clothmpc clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim
   clothmpc_model_fem_som clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_observer_bsom

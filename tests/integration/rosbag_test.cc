@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -21,6 +22,7 @@
 #include "clothmpc/mesh/mesh.h"
 #include "clothmpc/recording/recording.h"
 #include "clothmpc/rosbag_io/bag.h"
+#include "clothmpc/vision/vision.h"
 
 namespace clothmpc::testing {
 namespace {
@@ -332,6 +334,52 @@ TEST(RosBag, AuthorsClosedLoopLayoutImports) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr(dir.string() + ": not a closed-loop run folder"));
   EXPECT_FALSE(fs::exists(dir / "none"));
+}
+
+// The host's vision chain (core/vision: what sensor/ros_mesh feeds on the real robot) and the
+// import recipe (core/recording, which reproduces the authors' online states) give the same
+// world mesh on every raw 13 x 13 mesh of the showcase run: the same reorder and the same NaN
+// fill (per coordinate, in canonical order, in place; the authors' update_som).
+TEST(RosBag, VisionChainAgreesWithTheAuthorsRecipeOnTheirRawMeshes) {
+  const fs::path run = DataPack() / "closed_loop" / "session_2021_07_14" / "cl8_traj10_ts20_hp25_feedback_w20";
+  ASSERT_TRUE(fs::exists(run / "mesh_camera.csv"))
+      << "the authors' data pack is missing at " << DataPack() << " (set CLOTHMPC_DATA or put it at ../shared/data)";
+  const fs::path dir = FreshDir("vision_vs_recipe");
+  const CliResult r = RunCli("import --closed-loop " + run.string() + " --mesh-source cloth_mesh --out " + (dir / "rec").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const recording::Recording rec = recording::Read(dir / "rec");
+  const Csv mesh = ReadCsv(run / "mesh_camera.csv"), campose = ReadCsv(run / "camera_pose.csv");
+  ASSERT_EQ(static_cast<size_t>(rec.num_frames()), mesh.rows.size());
+  const size_t last = campose.rows.size() - 1;
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  X_WC.linear() = Eigen::Quaterniond(campose.D(last, "qw"), campose.D(last, "qx"), campose.D(last, "qy"),
+                                     campose.D(last, "qz")).normalized().toRotationMatrix();
+  X_WC.translation() << campose.D(last, "px"), campose.D(last, "py"), campose.D(last, "pz");
+  const int n = 13, N = n * n;
+  int with_nan = 0;
+  double worst = 0;
+  for (size_t i = 0; i < mesh.rows.size(); ++i) {
+    Eigen::Matrix3Xd raw(3, N);
+    for (int k = 0; k < N; ++k) {
+      for (int a = 0; a < 3; ++a) raw(a, k) = static_cast<float>(mesh.D(i, std::string(1, "xyz"[a]) + std::to_string(k)));
+    }
+    with_nan += raw.hasNaN() ? 1 : 0;
+    vision::Reordered o = vision::Reorder(raw, n, n);
+    ASSERT_EQ(vision::FillNaN(o.mesh), 0) << "frame " << i;
+    for (int k = 0; k < N; ++k) {
+      const Eigen::Vector3d p = X_WC * Eigen::Vector3d(o.mesh.p.col(k));
+      for (int a = 0; a < 3; ++a) {
+        worst = std::max(worst, std::abs(p[a] - rec.positions(a * N + k, static_cast<Eigen::Index>(i))));
+      }
+    }
+  }
+  // Measured: 109 of the 231 meshes have missing depths, and the two agree to the bit. The
+  // node-wise fill the chain had before (a node with a missing z replaced whole by its
+  // neighbours' mean) differed from the authors' states by about 9 mm on 26 of the 232.
+  std::cout << "vision chain vs recipe: " << mesh.rows.size() << " meshes, " << with_nan << " with NaN, worst " << worst
+            << " m\n";
+  EXPECT_GT(with_nan, 0);
+  EXPECT_LT(worst, 1e-12) << "over " << mesh.rows.size() << " meshes, " << with_nan << " with NaN";
 }
 
 }  // namespace

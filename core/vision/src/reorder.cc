@@ -1,4 +1,5 @@
 // Reorder and NaN fill of update_som (method-notes §2.5).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -95,34 +96,44 @@ Reordered Reorder(const Eigen::Matrix3Xd& raw_C, int n_fast, int n_slow) {
 
 int FillNaN(CanonicalMesh& m, int* filled) {
   const mesh::Grid& g = m.grid;
-  std::vector<char> valid(static_cast<size_t>(g.num_nodes()));
-  for (int k = 0; k < g.num_nodes(); ++k) valid[k] = Finite(m.p.col(k)) ? 1 : 0;
-  int left = 0, repaired = 0;
-  for (int r = 0; r < g.n_rows; ++r) {
-    for (int c = 0; c < g.n_cols; ++c) {
-      const int k = g.node(r, c);
-      if (valid[k]) continue;
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      int count = 0;
-      const int nr[4] = {r - 1, r + 1, r, r};
-      const int nc[4] = {c, c, c - 1, c + 1};
-      for (int q = 0; q < 4; ++q) {
-        if (nr[q] < 0 || nr[q] >= g.n_rows || nc[q] < 0 || nc[q] >= g.n_cols) continue;
-        const int kk = g.node(nr[q], nc[q]);
-        if (!valid[kk]) continue;
-        sum += m.p.col(kk);
-        ++count;
-      }
-      if (count > 0) {
-        m.p.col(k) = sum / count;
-        ++repaired;
-      } else {
-        m.p.col(k).setConstant(std::numeric_limits<double>::quiet_NaN());
-        ++left;
+  int had_nan = 0;
+  for (int k = 0; k < g.num_nodes(); ++k) had_nan += Finite(m.p.col(k)) ? 0 : 1;
+  const int passes = std::max(g.n_rows, g.n_cols);
+  for (int pass = 0; pass < passes; ++pass) {
+    bool any_left = false;
+    for (int a = 0; a < 3; ++a) {
+      for (int r = 0; r < g.n_rows; ++r) {
+        for (int c = 0; c < g.n_cols; ++c) {
+          double& v = m.p(a, g.node(r, c));
+          if (std::isfinite(v)) continue;
+          double sum = 0;
+          int count = 0;
+          const int nr[4] = {r - 1, r + 1, r, r};
+          const int nc[4] = {c, c, c - 1, c + 1};
+          for (int q = 0; q < 4; ++q) {
+            if (nr[q] < 0 || nr[q] >= g.n_rows || nc[q] < 0 || nc[q] >= g.n_cols) continue;
+            const double u = m.p(a, g.node(nr[q], nc[q]));
+            if (!std::isfinite(u)) continue;
+            sum += u;
+            ++count;
+          }
+          if (count > 0) {
+            v = sum / count;
+          } else {
+            any_left = true;
+          }
+        }
       }
     }
+    if (!any_left) break;
   }
-  if (filled != nullptr) *filled = repaired;
+  int left = 0;
+  for (int k = 0; k < g.num_nodes(); ++k) {
+    if (Finite(m.p.col(k))) continue;
+    m.p.col(k).setConstant(std::numeric_limits<double>::quiet_NaN());
+    ++left;
+  }
+  if (filled != nullptr) *filled = had_nan - left;
   return left;
 }
 

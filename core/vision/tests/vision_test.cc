@@ -127,38 +127,51 @@ TEST(VisionReorder, BadSizesArePinned) {
 // FillNaN
 // ---------------------------------------------------------------------------------------------
 
-TEST(VisionFillNaN, MeanOfTheValidFourNeighboursInOnePass) {
+TEST(VisionFillNaN, EachMissingCoordinateIsTheMeanOfItsNeighboursInCanonicalOrder) {
   const mesh::Grid g{4, 4};
   CanonicalMesh m{g, Eigen::Matrix3Xd(3, 16)};
   for (int k = 0; k < 16; ++k) m.p.col(k) = Eigen::Vector3d(k, 10.0 * k, k * k);
   const CanonicalMesh before = m;
-  m.p.col(g.node(1, 1)).setConstant(kNaN);  // interior: 4 neighbours
-  m.p(2, g.node(0, 3)) = kNaN;              // corner, only z missing: 2 neighbours
-  m.p.col(g.node(2, 1)).setConstant(kNaN);  // next to (1,1): 3 valid neighbours
+  m.p.col(g.node(1, 1)).setConstant(kNaN);  // interior, all three missing
+  m.p(2, g.node(0, 3)) = kNaN;              // corner, only z missing (the real camera's case)
+  m.p.col(g.node(2, 1)).setConstant(kNaN);  // after (1,1) in canonical order
   int filled = -1;
   EXPECT_EQ(FillNaN(m, &filled), 0);
   EXPECT_EQ(filled, 3);
-  const auto mean = [&](std::initializer_list<int> ks) {
+  const auto mean = [&](const CanonicalMesh& from, std::initializer_list<int> ks) {
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
-    for (int k : ks) s += before.p.col(k);
+    for (int k : ks) s += from.p.col(k);
     return Eigen::Vector3d(s / ks.size());
   };
-  // (1,1): neighbours (0,1), (1,0), (1,2) valid; (2,1) was NaN and is not used.
-  EXPECT_LT((m.p.col(g.node(1, 1)) - mean({g.node(0, 1), g.node(1, 0), g.node(1, 2)})).norm(),
-            1e-12);
-  EXPECT_LT((m.p.col(g.node(2, 1)) - mean({g.node(3, 1), g.node(2, 0), g.node(2, 2)})).norm(),
-            1e-12);
-  EXPECT_LT((m.p.col(g.node(0, 3)) - mean({g.node(0, 2), g.node(1, 3)})).norm(), 1e-12);
+  // (1,1) comes first (k = 5): (0,1), (1,0), (1,2) are finite, (2,1) is not yet.
+  EXPECT_LT((m.p.col(g.node(1, 1)) - mean(before, {g.node(0, 1), g.node(1, 0), g.node(1, 2)})).norm(), 1e-12);
+  // (2,1) (k = 9) sees (1,1) as filled in this pass: four neighbours.
+  CanonicalMesh partly = before;
+  partly.p.col(g.node(1, 1)) = m.p.col(g.node(1, 1));
+  EXPECT_LT((m.p.col(g.node(2, 1)) -
+             mean(partly, {g.node(1, 1), g.node(3, 1), g.node(2, 0), g.node(2, 2)})).norm(), 1e-12);
+  // (0,3): its x and y are kept, z is the mean of the neighbours' z.
+  EXPECT_EQ(m.p(0, g.node(0, 3)), before.p(0, g.node(0, 3)));
+  EXPECT_EQ(m.p(1, g.node(0, 3)), before.p(1, g.node(0, 3)));
+  EXPECT_NEAR(m.p(2, g.node(0, 3)), 0.5 * (before.p(2, g.node(0, 2)) + before.p(2, g.node(1, 3))), 1e-12);
 }
 
-TEST(VisionFillNaN, ANodeWithoutValidNeighboursStaysNaN) {
+TEST(VisionFillNaN, RepeatsThePassAndLeavesNaNOnlyWithoutAnyFiniteValue) {
   const mesh::Grid g{3, 3};
   CanonicalMesh m{g, Eigen::Matrix3Xd::Ones(3, 9)};
+  // (0,0) has no finite neighbour in the first pass; (0,1) and (1,0) are filled in it, so the
+  // second pass fills (0,0).
   for (int k : {g.node(0, 0), g.node(0, 1), g.node(1, 0)}) m.p.col(k).setConstant(kNaN);
   int filled = -1;
-  EXPECT_EQ(FillNaN(m, &filled), 1);  // (0,0): both neighbours NaN
-  EXPECT_EQ(filled, 2);
-  EXPECT_TRUE(m.p.col(0).hasNaN());
+  EXPECT_EQ(FillNaN(m, &filled), 0);
+  EXPECT_EQ(filled, 3);
+  EXPECT_TRUE(m.p.isApproxToConstant(1.0));
+  // z missing everywhere: nothing to fill from; every node is left NaN (the sample unusable).
+  CanonicalMesh flat{g, Eigen::Matrix3Xd::Ones(3, 9)};
+  flat.p.row(2).setConstant(kNaN);
+  EXPECT_EQ(FillNaN(flat, &filled), 9);
+  EXPECT_EQ(filled, 0);
+  EXPECT_TRUE(flat.p.col(4).hasNaN());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -387,12 +400,21 @@ TEST(VisionChainTest, EndToEndReorderFillBaseChangeAndVelocity) {
   VisionSample bad = chain.Process(m);
   EXPECT_FALSE(bad.usable);
   EXPECT_THAT(bad.reason, HasSubstr("is not after the previous sample's 1.1 s"));
+  // A corner whose neighbours are missing too is filled in the second pass of the fill.
   Eigen::Matrix3Xd holes = raw1;
-  for (int k : {0, 1, 5}) holes.col(k).setConstant(kNaN);  // image top-left (0,0) isolated
+  for (int k : {0, 1, 5}) holes.col(k).setConstant(kNaN);  // image top-left (0,0) and around it
   load(holes, 1.2);
+  const VisionSample refilled = chain.Process(m);
+  EXPECT_TRUE(refilled.usable) << refilled.reason;
+  EXPECT_EQ(refilled.filled_nodes, 4);  // these three and the interior node of raw1
+  EXPECT_TRUE(refilled.state.allFinite());
+  // No depth anywhere: nothing to fill from.
+  Eigen::Matrix3Xd no_depth = raw1;
+  no_depth.row(2).setConstant(kNaN);
+  load(no_depth, 1.3);
   bad = chain.Process(m);
   EXPECT_FALSE(bad.usable);
-  EXPECT_THAT(bad.reason, HasSubstr("1 of 25 nodes are NaN after the fill"));
+  EXPECT_FALSE(bad.reason.empty());
   m.n_rows = m.n_cols = 0;
   bad = chain.Process(m);
   EXPECT_FALSE(bad.usable);

@@ -200,6 +200,42 @@ TEST(RgbdSimNoise, DropoutsGiveNaNNodesThatTheFillRepairs) {
     // Which canonical nodes were filled: raw (a from the top, b from the left) at a + b n_rows
     // is canonical (n_rows - 1 - a, b) for this camera (the reorder transposes and flips).
     const int n = kGrid.num_nodes();
+    // The fill works in place, so a missing node may take values filled before it; every
+    // filled value is still a mean of means of the nodes with a depth that border its cluster
+    // of missing nodes (a convex combination), so its error is at most its distance to the
+    // farthest of them. bound[k]: that distance for each missing canonical node k.
+    std::vector<char> missing(n, 0);
+    for (int a = 0; a < kGrid.n_rows; ++a) {
+      for (int b = 0; b < kGrid.n_cols; ++b) {
+        missing[kGrid.node(kGrid.n_rows - 1 - a, b)] = raw.p_C.col(a + b * kGrid.n_rows).hasNaN() ? 1 : 0;
+      }
+    }
+    std::vector<double> bound(n, 0.0);
+    std::vector<int> cluster_of(n, -1);
+    for (int k0 = 0; k0 < n; ++k0) {
+      if (!missing[k0] || cluster_of[k0] >= 0) continue;
+      std::vector<int> cluster = {k0}, border;
+      cluster_of[k0] = k0;
+      for (size_t q = 0; q < cluster.size(); ++q) {
+        const int r0 = cluster[q] / kGrid.n_cols, c0 = cluster[q] % kGrid.n_cols;
+        for (auto [dr, dc] : {std::pair{-1, 0}, {1, 0}, {0, -1}, {0, 1}}) {
+          const int rr = r0 + dr, cc = c0 + dc;
+          if (rr < 0 || rr >= kGrid.n_rows || cc < 0 || cc >= kGrid.n_cols) continue;
+          const int kk = kGrid.node(rr, cc);
+          if (!missing[kk]) {
+            border.push_back(kk);
+          } else if (cluster_of[kk] < 0) {
+            cluster_of[kk] = k0;
+            cluster.push_back(kk);
+          }
+        }
+      }
+      for (int k : cluster) {
+        for (int b : border) {
+          bound[k] = std::max(bound[k], (mesh::NodePosition(truth, n, k) - mesh::NodePosition(truth, n, b)).norm());
+        }
+      }
+    }
     for (int a = 0; a < kGrid.n_rows; ++a) {
       for (int b = 0; b < kGrid.n_cols; ++b) {
         const int k = kGrid.node(kGrid.n_rows - 1 - a, b);
@@ -213,10 +249,9 @@ TEST(RgbdSimNoise, DropoutsGiveNaNNodesThatTheFillRepairs) {
         } else if (interior && err < 2e-3) {
           ++exact_interior;  // all 4 neighbours valid: their mean is the node (flat, even)
         } else {
-          // The fill's bias: the mean of the valid neighbours lies inside the cloth, up to one
-          // node spacing (33 mm) when only one neighbour is valid (edge nodes: 11 mm with 3,
-          // corners: 24 mm with 2). The authors' rule, kept.
-          EXPECT_LT(err, 0.3 / 9 + 2e-3) << k;
+          // The fill's bias: the mean lies inside the cloth (a lone missing edge node 11 mm
+          // off with 3 neighbours, a corner 24 mm with 2; a cluster more). The authors' rule.
+          EXPECT_LT(err, bound[k] + 2e-3) << k;
           worst_fill = std::max(worst_fill, err);
         }
       }

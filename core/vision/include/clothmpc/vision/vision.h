@@ -55,11 +55,15 @@ struct Reordered {
 ///   fewer than two finite nodes.
 Reordered Reorder(const Eigen::Matrix3Xd& raw_C, int n_fast, int n_slow);
 
-/// Replaces every node with a non-finite coordinate by the mean of its valid 4-neighbours
-/// (valid: all three coordinates finite before the fill; one pass, as update_som, so a fill
-/// never feeds another). A node none of whose 4-neighbours is valid stays NaN: the sample is
-/// then unusable (VisionChain rejects it). Returns the number of nodes left NaN; writes the
-/// number filled into *filled when given.
+/// The authors' NaN fill (data README "NaN depth fill", update_som): each non-finite
+/// coordinate of a node (on the real camera only z is ever NaN) becomes the mean of the same
+/// coordinate of its 4-neighbours (k-n, k+n, k-1, k+1) that are finite, in canonical order and
+/// in place, so a value filled earlier in the pass counts; the pass is repeated (at most
+/// max(n_rows, n_cols) times) while NaN remain. The finite coordinates of a node are kept: a
+/// missing depth does not move the point sideways. The same rule as core/recording's pack
+/// import (a test checks both on the authors' raw meshes). A node left with a NaN makes the
+/// sample unusable (VisionChain rejects it). Returns the number of nodes left with a NaN;
+/// writes the number of nodes repaired into *filled when given.
 int FillNaN(CanonicalMesh& m, int* filled = nullptr);
 
 /// Where the 9 cm rigid piece between the top row and the TCP points.
