@@ -115,3 +115,22 @@ file(WRITE "${ros_serial_script}"
   "  endif()\n"
   "endforeach()\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${ros_serial_script}")
+
+# Reliability (README "Reliability"): hostile input through every loader, injected faults
+# (tests/fixtures/test_plugins: solver/fault, model/fault, sensor/fault), kill-and-resume loops
+# and a full disk.
+foreach(t hostile_input resume)
+  clothmpc_add_test(integration_${t}_test SOURCES ${t}_test.cc cli_runner.cc
+    LINK nlohmann_json::nlohmann_json LABELS "integration;reliability")
+  add_dependencies(integration_${t}_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_solver_ipopt
+    clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
+  target_compile_definitions(integration_${t}_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+endforeach()
+
+clothmpc_add_test(integration_faults_test SOURCES faults_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json LABELS "integration;reliability")
+add_dependencies(integration_faults_test clothmpc clothmpc_solver_fault clothmpc_model_fault clothmpc_sensor_fault
+  clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_observer_none clothmpc_observer_bsom clothmpc_robot_ideal
+  clothmpc_sensor_ideal)
+target_compile_definitions(integration_faults_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
+  CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")

@@ -43,6 +43,16 @@ CliResult RunCli(const std::string& args, const std::string& env) {
   return r;
 }
 
+std::map<std::string, fs::file_time_type> FinishedRuns(const fs::path& out) {
+  std::map<std::string, fs::file_time_type> k;
+  std::error_code ec;
+  if (!fs::is_directory(out / "runs", ec)) return k;
+  for (const auto& e : fs::directory_iterator(out / "runs")) {
+    if (fs::exists(e.path() / "kpis.json")) k[e.path().filename().string()] = fs::last_write_time(e.path() / "kpis.json");
+  }
+  return k;
+}
+
 fs::path DataPack() {
   if (const char* env = std::getenv("CLOTHMPC_DATA")) return env;
   return fs::path(CLOTHMPC_SOURCE_DIR) / ".." / "shared" / "data";

@@ -3,6 +3,7 @@
 #define CLOTHMPC_TESTS_INTEGRATION_CLI_RUNNER_H_
 
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -25,6 +26,10 @@ std::filesystem::path FreshDir(const std::string& name);
 std::string ReadFile(const std::filesystem::path& p);
 nlohmann::json ReadJson(const std::filesystem::path& p);
 void WriteFile(const std::filesystem::path& p, const std::string& text);
+
+/// The finished runs of a sweep folder (OUT/runs/<hash> holding kpis.json) and when their
+/// kpis.json was written (a rerun changes it).
+std::map<std::string, std::filesystem::file_time_type> FinishedRuns(const std::filesystem::path& out);
 
 /// The authors' data pack ($CLOTHMPC_DATA, else <source>/../shared/data).
 std::filesystem::path DataPack();

@@ -284,15 +284,7 @@ TEST(Sweep, KilledSweepResumesWithoutLosingOrRerunningFinishedRuns) {
     ::_exit(127);
   }
   // Kill it with SIGKILL as soon as the first run has finished.
-  auto finished = [&]() {
-    std::map<std::string, fs::file_time_type> k;
-    std::error_code ec;
-    if (!fs::exists(out / "runs", ec)) return k;
-    for (const auto& e : fs::directory_iterator(out / "runs")) {
-      if (fs::exists(e.path() / "kpis.json")) k[e.path().filename().string()] = fs::last_write_time(e.path() / "kpis.json");
-    }
-    return k;
-  };
+  auto finished = [&]() { return FinishedRuns(out); };
   const auto t0 = std::chrono::steady_clock::now();
   while (finished().empty() && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));

@@ -54,4 +54,17 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
   }
 }
 
+int RemoveStaleTemporaries(const std::filesystem::path& folder) {
+  int removed = 0;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() > 1 && name[0] == '.' && name.find(".tmp.") != std::string::npos && e.is_regular_file(ec) &&
+        std::filesystem::remove(e.path(), ec)) {
+      ++removed;
+    }
+  }
+  return removed;
+}
+
 }  // namespace clothmpc

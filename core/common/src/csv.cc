@@ -28,6 +28,16 @@ std::string Trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
+// A field as an error message shows it: at most 40 bytes, control bytes as '?' (binary garbage
+// must not break the one-line message or the terminal).
+std::string Shown(const std::string& f) {
+  std::string s = f.substr(0, 40);
+  for (char& c : s) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  }
+  return s;
+}
+
 }  // namespace
 
 NumericTable ReadNumericCsv(const std::filesystem::path& path, const CsvOptions& options) {
@@ -68,12 +78,12 @@ NumericTable ReadNumericCsv(const std::filesystem::path& path, const CsvOptions&
       const double v = std::strtod(f.c_str(), &end);
       if (f.empty() || end == f.c_str() || *end != '\0') {
         throw InputError(path.string() + ":" + std::to_string(line_no) + ": column " +
-                         std::to_string(c + 1) + " = \"" + f.substr(0, 40) +
+                         std::to_string(c + 1) + " = \"" + Shown(f) +
                          "\"; expected a number");
       }
       if (!std::isfinite(v) && !(options.allow_nan && std::isnan(v))) {
         throw InputError(path.string() + ":" + std::to_string(line_no) + ": column " +
-                         std::to_string(c + 1) + " = " + f.substr(0, 40) +
+                         std::to_string(c + 1) + " = " + Shown(f) +
                          "; expected a finite number");
       }
       row.push_back(v);

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/json_limits.h"
 
 namespace clothmpc::config {
 namespace fs = std::filesystem;
@@ -39,7 +40,7 @@ json ParseJson(const std::string& text, const fs::path& path) {
     throw InputError(DisplayPath(path) + ": empty file; expected a JSON object");
   }
   try {
-    json value = json::parse(text);
+    json value = ParseJsonBounded(text, DisplayPath(path));
     if (!value.is_object()) {
       throw InputError(DisplayPath(path) + ": top level is " + std::string(value.type_name()) +
                        "; expected a JSON object");
@@ -63,6 +64,12 @@ json ParseJson(const std::string& text, const fs::path& path) {
     if (colon != std::string::npos) what = what.substr(colon + 2);
     throw InputError(DisplayPath(path) + ":" + std::to_string(line) + ":" + std::to_string(col) +
                      ": invalid JSON: " + what);
+  } catch (const json::exception& e) {
+    // A number beyond double range (1e999) is out_of_range, without a position.
+    std::string what = e.what();
+    const size_t at = what.find("] ");
+    throw InputError(DisplayPath(path) + ": invalid JSON: " + (at == std::string::npos ? what : what.substr(at + 2)) +
+                     "; expected finite numbers");
   }
 }
 
@@ -185,9 +192,15 @@ void ApplySet(Document& doc, const std::string& assignment) {
   const std::string text = assignment.substr(eq + 1);
   json value;
   try {
-    value = json::parse(text);
-  } catch (const json::parse_error&) {
+    value = ParseJsonBounded(text, "--set " + pointer);
+  } catch (const json::exception&) {  // not JSON (a parse_error), or a number beyond range
     value = text;  // a bare word: take it as a string
+    try {
+      (void)value.dump();
+    } catch (const json::type_error&) {
+      // Files are checked by the parser; a bare word is not, and every config is written out.
+      throw InputError("--set " + ValueText(value) + ": the value is not valid UTF-8; expected UTF-8 text");
+    }
   }
   try {
     const json::json_pointer ptr(pointer);

@@ -89,7 +89,10 @@ Recording ReadPackMesh(const fs::path& mesh_csv) {
     char* end = nullptr;
     errno = 0;
     const long long stamp = std::strtoll(f[1].c_str(), &end, 10);
-    if (*end != '\0' || errno != 0) throw InputError(where + "stamp_ns = \"" + f[1] + "\"; expected an integer [ns]");
+    // Non-negative (times since the epoch): differences of two then never overflow.
+    if (f[1].empty() || *end != '\0' || errno != 0 || stamp < 0) {
+      throw InputError(where + "stamp_ns = \"" + f[1].substr(0, 40) + "\"; expected a non-negative integer [ns]");
+    }
     const long size = std::strtol(f[3].c_str(), &end, 10);
     if (*end != '\0' || size != n) {
       throw InputError(where + "n = " + f[3] + ", but the header has " + std::to_string(N) + " nodes (n = " + std::to_string(n) + ")");
@@ -107,6 +110,10 @@ Recording ReadPackMesh(const fs::path& mesh_csv) {
         throw InputError(where + header[4 + c] + " = \"" + s + "\"; expected a number or nan");
       }
       if (std::isinf(values[c])) throw InputError(where + header[4 + c] + " = " + s + "; expected a finite number or nan");
+      // Camera-frame metres: a Kinect sees no farther; larger is another unit or garbage.
+      if (std::abs(values[c]) > 10.0) {
+        throw InputError(where + header[4 + c] + " = " + s.substr(0, 40) + "; expected a position within 10 m of the camera [m] (or nan)");
+      }
     }
     frames.push_back(std::move(values));
     r.t_s.push_back(static_cast<double>(stamp - first_stamp) * 1e-9);

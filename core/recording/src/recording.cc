@@ -1,6 +1,8 @@
 #include "clothmpc/recording/recording.h"
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -8,6 +10,7 @@
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/json_limits.h"
 
 namespace clothmpc::recording {
 namespace fs = std::filesystem;
@@ -113,28 +116,39 @@ Recording Read(const fs::path& dir) {
   Recording r;
   const fs::path meta_file = dir / "meta.json";
   {
+    if (fs::is_directory(meta_file, ec)) throw InputError(meta_file.string() + ": is a directory, expected a JSON file");
     std::ifstream in(meta_file);
-    if (!in) throw InputError(meta_file.string() + ": cannot open (a recording needs meta.json)");
+    if (!in) throw InputError(meta_file.string() + ": cannot open (" + std::strerror(errno) + "; a recording needs meta.json)");
     try {
-      in >> r.meta;
+      std::stringstream text;
+      text << in.rdbuf();
+      r.meta = ParseJsonBounded(text.str(), meta_file.string());
     } catch (const json::exception& e) {
       throw InputError(meta_file.string() + ": invalid JSON: " + e.what());
     }
+    if (!r.meta.is_object()) {
+      throw InputError(meta_file.string() + ": top level is " + std::string(r.meta.type_name()) + "; expected a JSON object");
+    }
   }
+  auto text = [](const json& v) { return v.dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 60); };
+  // A mesh side of more than kMaxSide nodes is no cloth of this project (the vision delivers
+  // 10 x 10): a hostile meta.json must not size a table of billions of columns.
+  constexpr long long kMaxSide = 1000;
   auto meta_int = [&](const char* key) {
-    if (!r.meta.contains(key) || !r.meta[key].is_number_integer() || r.meta[key].get<int>() < 2) {
+    if (!r.meta.contains(key) || !r.meta[key].is_number_integer() || r.meta[key].get<long long>() < 2 ||
+        r.meta[key].get<long long>() > kMaxSide) {
       throw InputError(meta_file.string() + ": /" + key + " = " +
-                       (r.meta.contains(key) ? r.meta[key].dump() : std::string("(missing)")) +
-                       "; expected an integer >= 2");
+                       (r.meta.contains(key) ? text(r.meta[key]) : std::string("(missing)")) +
+                       "; expected an integer in [2, " + std::to_string(kMaxSide) + "]");
     }
     return r.meta[key].get<int>();
   };
-  if (r.meta.value("format", "") != "clothmpc-recording/1") {
-    throw InputError(meta_file.string() + ": /format = " + r.meta.value("format", json("(missing)")).dump() +
+  if (!r.meta.contains("format") || r.meta["format"] != "clothmpc-recording/1") {
+    throw InputError(meta_file.string() + ": /format = " + (r.meta.contains("format") ? text(r.meta["format"]) : "(missing)") +
                      "; expected \"clothmpc-recording/1\"");
   }
-  if (r.meta.value("frame", "world") != "world") {
-    throw InputError(meta_file.string() + ": /frame = " + r.meta["frame"].dump() + "; expected \"world\"");
+  if (r.meta.contains("frame") && r.meta["frame"] != "world") {
+    throw InputError(meta_file.string() + ": /frame = " + text(r.meta["frame"]) + "; expected \"world\"");
   }
   r.grid = {meta_int("n_rows"), meta_int("n_cols")};
   const int n = r.grid.num_nodes();
@@ -162,6 +176,20 @@ Recording Read(const fs::path& dir) {
     for (int c = 0; c < 3 * n; ++c) r.positions(c, static_cast<Eigen::Index>(i)) = t.rows[i][c + 1];
   }
   if (r.num_frames() < 2) throw InputError(mesh_file.string() + ": fewer than 2 frames");
+  for (int i = 0; i < r.num_frames(); ++i) {
+    // A node position of a cloth in metres, not a unit error or an overflow (State() divides
+    // differences by the time step).
+    const double m = r.positions.col(i).cwiseAbs().maxCoeff();
+    if (!(m <= 10.0)) {
+      throw InputError(mesh_file.string() + ":" + std::to_string(i + 2) + ": a position of " + Num(m) +
+                       " m; expected node positions within 10 m of the base [m]");
+    }
+  }
+  // Times in seconds: a recording of a cloth moves at camera rate, never a sample per second.
+  const double mean_step = (r.t_s.back() - r.t_s.front()) / (r.num_frames() - 1);
+  if (!(mean_step <= 1.0)) {
+    throw InputError(mesh_file.string() + ":3: t_s steps of " + Num(mean_step) + " on average; expected seconds (steps <= 1 s)");
+  }
   r.grasp = ReadTrack(dir / "grasp.csv", kGraspColumns);
   r.tcp = ReadTrack(dir / "tcp.csv", kTcpColumns);
   return r;

@@ -1,6 +1,10 @@
 #include "clothmpc/reference/trajectory.h"
 
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -9,6 +13,7 @@
 
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/json_limits.h"
 
 namespace clothmpc::reference {
 namespace fs = std::filesystem;
@@ -17,6 +22,11 @@ using nlohmann::json;
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// At most this many rows in all (5.5 h at the shortest Ts, 10 ms): a hostile file of huge
+// step counts must be rejected, not exhaust the memory.
+constexpr long long kMaxRows = 2000000;
+// "decimate" may name a file that decimates another; deeper than this is a cycle.
+constexpr int kMaxDecimateDepth = 8;
 
 class SegmentReader {
  public:
@@ -26,14 +36,15 @@ class SegmentReader {
   [[noreturn]] void Fail(const std::string& key, const json& value,
                          const std::string& allowed) const {
     const std::string p = key.empty() ? ptr_ : ptr_ + "/" + key;
-    throw InputError(file_ + ": " + p + " = " + value.dump() + "; " + allowed);
+    std::string text = value.dump(-1, ' ', false, json::error_handler_t::replace);
+    if (text.size() > 60) text = text.substr(0, 57) + "...";
+    throw InputError(file_ + ": " + p + " = " + text + "; " + allowed);
   }
   int Steps(const std::string& key) const {
     if (!j_.contains(key)) Fail(key, nullptr, "expected an integer >= 1");
     const json& v = j_[key];
-    if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > 10000000) {
-      Fail(key, v, "expected an integer >= 1");
-    }
+    if (!v.is_number_integer() || v.get<long long>() < 1) Fail(key, v, "expected an integer >= 1");
+    if (v.get<long long>() > kMaxRows) Fail(key, v, "expected an integer in [1, " + std::to_string(kMaxRows) + "] (rows)");
     return v.get<int>();
   }
   double Number(const json& v, const std::string& key) const {
@@ -79,8 +90,26 @@ Row ToRow(const Corners& c) {
 
 Corners FromRow(const Row& r) { return {{r[0], r[2], r[4]}, {r[1], r[3], r[5]}}; }
 
+void AppendSegmentRows(const std::string& file, const json& seg, const std::string& ptr,
+                       std::vector<Row>& rows);
+
+// One segment, within the row budget: each segment's count is checked before its rows are made.
 void AppendSegment(const std::string& file, const json& seg, const std::string& ptr,
                    std::vector<Row>& rows) {
+  if (seg.is_object()) {
+    long long n = 0;
+    if (seg.contains("hold") && seg["hold"].is_number_integer()) n = seg["hold"].get<long long>();
+    if (seg.contains("steps") && seg["steps"].is_number_integer()) n = std::max(n, seg["steps"].get<long long>());
+    if (n > 0 && static_cast<long long>(rows.size()) + n > kMaxRows) {
+      SegmentReader(file, seg, ptr).Fail(seg.contains("hold") ? "hold" : "steps", seg.contains("hold") ? seg["hold"] : seg["steps"],
+                                         "the trajectory would exceed " + std::to_string(kMaxRows) + " rows");
+    }
+  }
+  AppendSegmentRows(file, seg, ptr, rows);
+}
+
+void AppendSegmentRows(const std::string& file, const json& seg, const std::string& ptr,
+                       std::vector<Row>& rows) {
   SegmentReader in(file, seg, ptr);
   if (!seg.is_object()) in.Fail("", seg, "expected a segment object (hold, move_m, ramps, arc, yaw_deg, sine)");
   const Corners base = FromRow(rows.back());
@@ -103,8 +132,12 @@ void AppendSegment(const std::string& file, const json& seg, const std::string& 
     std::vector<Ramp> list;
     for (size_t i = 0; i < ramps.size(); ++i) {
       SegmentReader r(file, ramps[i], ptr + "/ramps/" + std::to_string(i));
-      const int start = ramps[i].value("start", 0);
-      if (start < 0) r.Fail("start", ramps[i]["start"], "expected an integer >= 0");
+      if (!ramps[i].is_object()) r.Fail("", ramps[i], "expected a ramp {\"axis\", \"start\", \"steps\", \"delta_m\"}");
+      const json start_v = ramps[i].value("start", json(0));
+      if (!start_v.is_number_integer() || start_v.get<long long>() < 0 || start_v.get<long long>() > kMaxRows) {
+        r.Fail("start", start_v, "expected an integer >= 0");
+      }
+      const int start = start_v.get<int>();
       list.push_back({r.Axis(ramps[i].value("axis", json()), "axis"), start, r.Steps("steps"),
                       r.Number("delta_m")});
     }
@@ -120,7 +153,9 @@ void AppendSegment(const std::string& file, const json& seg, const std::string& 
   if (seg.contains("arc")) {
     const int m = in.Steps("steps");
     SegmentReader a(file, seg["arc"], ptr + "/arc");
-    const std::string plane = seg["arc"].value("plane", "");
+    if (!seg["arc"].is_object()) a.Fail("", seg["arc"], "expected {\"plane\", \"radius_m\", \"from_deg\", \"to_deg\"}");
+    const json plane_v = seg["arc"].value("plane", json(""));
+    const std::string plane = plane_v.is_string() ? plane_v.get<std::string>() : "";
     if (plane.size() != 2) a.Fail("plane", seg["arc"].value("plane", json()), "expected \"xy\", \"xz\" or \"yz\"");
     const int ax0 = a.Axis(std::string(1, plane[0]), "plane");
     const int ax1 = a.Axis(std::string(1, plane[1]), "plane");
@@ -138,7 +173,8 @@ void AppendSegment(const std::string& file, const json& seg, const std::string& 
   if (seg.contains("yaw_deg")) {
     const int m = in.Steps("steps");
     const double psi = in.Number("yaw_deg") * kPi / 180;
-    const std::string about = seg.value("about", "centre");
+    const json about_v = seg.value("about", json("centre"));
+    const std::string about = about_v.is_string() ? about_v.get<std::string>() : "";
     Eigen::Vector3d pivot;
     if (about == "centre") {
       pivot = 0.5 * (base.left + base.right);
@@ -158,6 +194,7 @@ void AppendSegment(const std::string& file, const json& seg, const std::string& 
   if (seg.contains("sine")) {
     const int m = in.Steps("steps");
     SegmentReader s(file, seg["sine"], ptr + "/sine");
+    if (!seg["sine"].is_object()) s.Fail("", seg["sine"], "expected {\"axis\", \"amplitude_m\", \"periods\"}");
     const int axis = s.Axis(seg["sine"].value("axis", json()), "axis");
     const double amp = s.Number("amplitude_m"), periods = s.Number("periods");
     const Eigen::Vector3d move = seg.contains("move_m") ? in.Vec3("move_m") : Eigen::Vector3d::Zero();
@@ -183,38 +220,71 @@ void AppendSegment(const std::string& file, const json& seg, const std::string& 
   in.Fail("", seg, "unknown segment; expected one of hold, move_m, ramps, arc, yaw_deg, sine");
 }
 
+// Rows from `first` on must be positions a robot can be sent to: finite and within
+// kMaxCoordinateM of the base (a huge radius or offset overflows, or is a unit error).
+constexpr double kMaxCoordinateM = 10.0;
+void CheckRows(const std::string& file, const std::string& ptr, const std::vector<Row>& rows, size_t first) {
+  for (size_t i = first; i < rows.size(); ++i) {
+    if (!rows[i].allFinite() || rows[i].cwiseAbs().maxCoeff() > kMaxCoordinateM) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "row %zu = [%g, %g, %g, %g, %g, %g]", i, rows[i][0], rows[i][1], rows[i][2],
+                    rows[i][3], rows[i][4], rows[i][5]);
+      throw InputError(file + ": " + ptr + " makes " + buf + "; expected finite positions within " +
+                       std::to_string(static_cast<int>(kMaxCoordinateM)) + " m of the base [m]");
+    }
+  }
+}
+
 json ReadJson(const fs::path& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw InputError(path.string() + ": is a directory, expected a trajectory file");
   std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open trajectory file");
+  if (!in) throw InputError(path.string() + ": cannot open trajectory file (" + std::strerror(errno) + ")");
   std::stringstream text;
   text << in.rdbuf();
   try {
-    return json::parse(text.str());
-  } catch (const json::parse_error& e) {
+    return ParseJsonBounded(text.str(), path.string());
+  } catch (const json::exception& e) {  // bad JSON, or a number beyond range (1e999)
     throw InputError(path.string() + ": invalid JSON: " + e.what());
   }
 }
 
-}  // namespace
+Trajectory LoadTrajectoryJson(const fs::path& path, int depth);
 
-Trajectory LoadTrajectoryFile(const fs::path& path) {
+Trajectory LoadTrajectoryFileAt(const fs::path& path, int depth) {
+  try {
+    return LoadTrajectoryJson(path, depth);
+  } catch (const json::exception& e) {
+    // A backstop for a value of the wrong JSON type that no check above names.
+    throw InputError(path.string() + ": not a valid clothmpc-trajectory/1 file: " + e.what());
+  }
+}
+
+Trajectory LoadTrajectoryJson(const fs::path& path, int depth) {
   const json j = ReadJson(path);
   const std::string file = path.string();
-  if (!j.is_object() || j.value("format", "") != "clothmpc-trajectory/1") {
-    throw InputError(file + ": /format = " + (j.is_object() && j.contains("format") ? j["format"].dump() : "(missing)") +
+  if (!j.is_object() || !j.contains("format") || j["format"] != "clothmpc-trajectory/1") {
+    throw InputError(file + ": /format = " + (j.is_object() && j.contains("format") ? j["format"].dump(-1, ' ', false, json::error_handler_t::replace).substr(0, 60) : "(missing)") +
                      "; expected \"clothmpc-trajectory/1\"");
   }
   Trajectory t;
+  if (j.contains("name") && !j["name"].is_string()) {
+    SegmentReader(file, j, "").Fail("name", j["name"], "expected a string");
+  }
   t.name = j.value("name", path.stem().string());
   t.source = file;
   if (j.contains("decimate")) {
     SegmentReader d(file, j["decimate"], "/decimate");
-    const std::string of = j["decimate"].value("file", "");
-    const Trajectory full = LoadTrajectoryFile(path.parent_path() / of);
+    const json& dj = j["decimate"];
+    if (!dj.is_object() || !dj.contains("file") || !dj["file"].is_string() || dj["file"].get<std::string>().empty()) {
+      d.Fail("file", dj.is_object() ? dj.value("file", json()) : dj, "expected the path of another trajectory file (a string)");
+    }
+    if (depth >= kMaxDecimateDepth) {
+      d.Fail("file", dj["file"], "decimate chain deeper than " + std::to_string(kMaxDecimateDepth) + " files (cyclic?)");
+    }
     const int factor = d.Steps("factor");
-    const double round = j["decimate"].value("round_m", 0.0);
+    const double round = dj.contains("round_m") ? d.Number(dj["round_m"], "round_m") : 0.0;
+    const Trajectory full = LoadTrajectoryFileAt(path.parent_path() / dj["file"].get<std::string>(), depth + 1);
     for (int i = 0; i < full.size(); i += factor) {
       Row r = full.rows[i];
       if (round > 0) {
@@ -229,11 +299,19 @@ Trajectory LoadTrajectoryFile(const fs::path& path) {
   SegmentReader start(file, j["start"], "/start");
   t.rows.push_back(ToRow({start.Vec3("left_m"), start.Vec3("right_m")}));
   if (!j.contains("segments") || !j["segments"].is_array()) top.Fail("segments", j.value("segments", json()), "expected a list of segments");
+  CheckRows(file, "/start", t.rows, 0);
   for (size_t i = 0; i < j["segments"].size(); ++i) {
-    AppendSegment(file, j["segments"][i], "/segments/" + std::to_string(i), t.rows);
+    const size_t before = t.rows.size();
+    const std::string ptr = "/segments/" + std::to_string(i);
+    AppendSegment(file, j["segments"][i], ptr, t.rows);
+    CheckRows(file, ptr, t.rows, before);
   }
   return t;
 }
+
+}  // namespace
+
+Trajectory LoadTrajectoryFile(const fs::path& path) { return LoadTrajectoryFileAt(path, 0); }
 
 Trajectory LoadCsvPair(const fs::path& left_csv, const fs::path& right_csv) {
   CsvOptions opt;
@@ -251,6 +329,7 @@ Trajectory LoadCsvPair(const fs::path& left_csv, const fs::path& right_csv) {
     row << l.rows[i][0], r.rows[i][0], l.rows[i][1], r.rows[i][1], l.rows[i][2], r.rows[i][2];
     t.rows.push_back(row);
   }
+  CheckRows(t.source, "the files", t.rows, 0);
   return t;
 }
 

@@ -2,7 +2,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -224,6 +226,23 @@ int Run(const Args& a) {
   runner::WriteRun(out, *ex, result);
   if (bag) bag->Finish();
   const runner::Kpis& k = result.kpis;
+  // Faults are reported whatever --quiet says: the run finished, but not as planned.
+  if (k.solver_errors > 0 || k.invalid_estimates > 0 || k.held_steps > 0 || k.workspace_clamped_steps > 0) {
+    std::fprintf(stderr, "clothmpc run: %d solver errors%s%s, %d non-finite estimates, %d fallback steps, %d held steps, "
+                 "%d workspace-clamped steps\n",
+                 k.solver_errors, k.solver_errors > 0 ? " (first: " : "",
+                 k.solver_errors > 0 ? (k.first_solver_error + ")").c_str() : "", k.invalid_estimates, k.fallback_steps,
+                 k.held_steps, k.workspace_clamped_steps);
+  }
+  if (k.solver_abandoned) {
+    // The optimiser thread never returned: the results are written; end the process without
+    // destroying the experiment the thread may still be using (closed_loop.h).
+    std::fprintf(stderr, "clothmpc run: %s did not return within the grace time after its hard limit; "
+                 "%s/kpis.json has solver_abandoned = true\n", ex->solver->name().c_str(), out.string().c_str());
+    std::fflush(stdout);
+    std::fflush(stderr);
+    std::_Exit(1);
+  }
   if (!a.quiet) {
     std::printf("  KPI1 %.4f mm   KPI2 %.3f ms mean, %.3f ms max   steps %d   timeouts %d   "
                 "fallback steps %d   solver failures %d\n",
@@ -452,6 +471,9 @@ int Main(int argc, char** argv) {
 }  // namespace clothmpc
 
 int main(int argc, char** argv) {
+  // A file-size limit (ulimit -f) then fails the write with EFBIG, which the atomic writer
+  // reports like a full disk, instead of killing the process mid-file.
+  std::signal(SIGXFSZ, SIG_IGN);
   try {
     return clothmpc::Main(argc, argv);
   } catch (const clothmpc::InputError& e) {

@@ -1,10 +1,13 @@
 #include "clothmpc/loader/registry.h"
 
 #include <dlfcn.h>
+#include <elf.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <sstream>
 
 #include "clothmpc/common/error.h"
@@ -30,6 +33,37 @@ size_t ExpectedVtableSize(int kind) {
   }
 }
 
+// dlopen maps a shared library's segments as the ELF header lays them out; a file cut short
+// (a copy interrupted, a full disk during an install) maps pages past its end, and touching
+// them kills the process with SIGBUS. Check that every segment lies inside the file first.
+// Returns an empty string when the file is whole (or not ELF: dlopen then says why).
+std::string TruncatedElf(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  Elf64_Ehdr eh{};
+  if (!in.read(reinterpret_cast<char*>(&eh), sizeof eh) || std::memcmp(eh.e_ident, ELFMAG, SELFMAG) != 0 ||
+      eh.e_ident[EI_CLASS] != ELFCLASS64) {
+    return "";
+  }
+  std::error_code ec;
+  const uint64_t size = fs::file_size(file, ec);
+  if (ec) return "";
+  auto beyond = [&](uint64_t offset, uint64_t length) { return offset > size || length > size - offset; };
+  if (beyond(eh.e_phoff, uint64_t{eh.e_phnum} * eh.e_phentsize) ||
+      beyond(eh.e_shoff, uint64_t{eh.e_shnum} * eh.e_shentsize)) {
+    return "its headers lie beyond the end of the file (" + std::to_string(size) + " bytes)";
+  }
+  for (int i = 0; i < eh.e_phnum; ++i) {
+    Elf64_Phdr ph{};
+    in.seekg(static_cast<std::streamoff>(eh.e_phoff + uint64_t{static_cast<unsigned>(i)} * eh.e_phentsize));
+    if (!in.read(reinterpret_cast<char*>(&ph), sizeof ph)) return "program header " + std::to_string(i) + " is cut off";
+    if (ph.p_type == PT_LOAD && beyond(ph.p_offset, ph.p_filesz)) {
+      return "segment " + std::to_string(i) + " needs " + std::to_string(ph.p_offset + ph.p_filesz) +
+             " bytes, the file has " + std::to_string(size);
+    }
+  }
+  return "";
+}
+
 fs::path ExecutableDir() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
@@ -51,6 +85,9 @@ int KindFromName(const std::string& name) {
 
 std::shared_ptr<const Plugin> LoadPluginFile(const fs::path& file) {
   const std::string where = "plugin " + file.string() + ": ";
+  if (const std::string cut = TruncatedElf(file); !cut.empty()) {
+    throw InputError(where + "truncated shared library: " + cut + "; rebuild or reinstall it");
+  }
   ::dlerror();
   void* handle = ::dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {

@@ -7,8 +7,10 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <memory>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 
 #include "clothmpc/common/error.h"
@@ -74,6 +76,8 @@ struct SolveOutcome {
   int status = CLOTHMPC_SOLVE_FAILED;
   int iterations = 0;
   double seconds = 0;
+  std::string error;  ///< the solver plug-in's error message (the call failed)
+  bool invalid_estimate = false;  ///< not solved: the state estimate was not finite
   mpc::Sequence sequence;
 };
 
@@ -164,6 +168,7 @@ class Loop {
     time_align_ = ex.cfg.doc.value["controller"]["time_align_sequences"].get<bool>();
     const double timeout = ex.cfg.doc.value["controller"]["timeout_s"].get<double>();
     hard_limit_s_ = timeout > 0 ? timeout : ex.ts_s * ex.problem_options.horizon_steps / 4.0;
+    ReadWorkspace();
 
     clothmpc_robot_command init = RobotCommand(command_, 0.0);
     ex.robot->Reset(init);
@@ -315,6 +320,29 @@ class Loop {
     return c;
   }
 
+  // /controller/workspace: the box every commanded corner stays in (null: none). The start
+  // pose must be inside, or the guard in Advance could not keep it.
+  void ReadWorkspace() {
+    const nlohmann::json& ws = ex_.cfg.doc.value["controller"]["workspace"];
+    if (ws.is_null()) return;
+    for (int a = 0; a < 3; ++a) {
+      ws_min_[a] = ws["min_m"][a].get<double>();
+      ws_max_[a] = ws["max_m"][a].get<double>();
+      if (!(ws_min_[a] < ws_max_[a])) {
+        throw InputError(config::FormatIssue(ex_.cfg.doc, "/controller/workspace", config::ValueText(ws),
+                                             "expected min_m below max_m on every axis"));
+      }
+    }
+    for (const Eigen::Vector3d& c : {command_.left_W, command_.right_W}) {
+      if ((c.array() < ws_min_.array()).any() || (c.array() > ws_max_.array()).any()) {
+        throw InputError(config::FormatIssue(
+            ex_.cfg.doc, "/controller/workspace", config::ValueText(ws),
+            "the start of the reference puts an upper corner at [" + std::to_string(c[0]) + ", " +
+                std::to_string(c[1]) + ", " + std::to_string(c[2]) + "] m, outside the box"));
+      }
+    }
+  }
+
   mpc::PlanRequest MakeRequest(int k) const {
     mpc::PlanRequest req;
     req.step = k;
@@ -341,6 +369,12 @@ class Loop {
   SolveOutcome Solve(mpc::Controller& controller, const mpc::PlanRequest& req, double limit_s,
                      StopContext* stop) {
     SolveOutcome out;
+    if (!req.x_com_W.allFinite()) {
+      // A NaN plant or observer: no solver can plan from it (some would still report success).
+      out.invalid_estimate = true;
+      controller.ResetWarmStart();
+      return out;
+    }
     const Clock::time_point t0 = Clock::now();
     if (stop != nullptr) stop->deadline = t0 + std::chrono::duration_cast<Clock::duration>(
                                                        std::chrono::duration<double>(limit_s));
@@ -350,7 +384,14 @@ class Loop {
     sol.struct_size = sizeof(sol);
     sol.w = w_.data();
     sol.multipliers = problem.num_constraints > 0 ? lambda_.data() : nullptr;
-    ex_.solver->Solve(problem, sol);
+    try {
+      ex_.solver->Solve(problem, sol);
+    } catch (const std::exception& e) {
+      // A solver that raises is a failed solve, not a failed run: the loop falls back to the
+      // last good sequence and then holds, as for any other unusable solve.
+      sol.status = CLOTHMPC_SOLVE_FAILED;
+      out.error = e.what();
+    }
     out.status = sol.status;
     out.iterations = sol.iterations;
     bool finite = true;
@@ -370,6 +411,8 @@ class Loop {
     ++result_.kpis.solves;
     if (s.timed_out) ++result_.kpis.timeouts;
     if (!s.usable && !s.timed_out) ++result_.kpis.solver_failures;
+    if (!s.error.empty() && result_.kpis.solver_errors++ == 0) result_.kpis.first_solver_error = s.error;
+    if (s.invalid_estimate) ++result_.kpis.invalid_estimates;
     solve_time_sum_ += s.seconds;
     result_.kpis.kpi2_max_s = std::max(result_.kpis.kpi2_max_s, s.seconds);
     result_.kpis.kpi2_s = solve_time_sum_ / result_.kpis.solves;
@@ -382,6 +425,9 @@ class Loop {
     mesh::CornerPair next = command_;
     Vec6 u_local = Vec6::Zero();
     StepLog row;
+    // Held: the last good sequence is used up, or every solve so far failed (the wall clock's
+    // first steps, before any solve has finished, are not a fault).
+    if (have_sequence_ ? h_ >= hp : result_.kpis.solves > 0) ++result_.kpis.held_steps;
     if (have_sequence_) {
       const int idx = std::min(h_, hp - 1);
       next = sequence_.absolute_W[idx];
@@ -390,15 +436,32 @@ class Loop {
       row.sequence_index = h_;
       ++h_;
     }
+    // A non-finite corner (a broken sequence) holds the last command.
+    if (!next.left_W.allFinite() || !next.right_W.allFinite()) next = command_;
     // Safety guard: never command more than max_step_m per local axis in one step, whatever
     // the sequence (late absolute sequences can jump; method-notes §7 item 16).
     const Eigen::Matrix3d R_WL = mesh::LocalFrame(command_);
     const double ub = ex_.problem_options.max_step_m;
+    bool clamped = false;
     for (Eigen::Vector3d* corner : {&next.left_W, &next.right_W}) {
       const Eigen::Vector3d& from = corner == &next.left_W ? command_.left_W : command_.right_W;
       const Eigen::Vector3d d = R_WL.transpose() * (*corner - from);
       *corner = from + R_WL * d.cwiseMax(-ub).cwiseMin(ub);
+      // The workspace box (/controller/workspace): the last command is inside it (checked at
+      // the start, kept here), so shortening the step along its own direction keeps both the
+      // box and the per-step bound; clamping each world axis could break the local bound.
+      const Eigen::Vector3d step = *corner - from;
+      double scale = 1.0;
+      for (int a = 0; a < 3; ++a) {
+        if (from[a] + step[a] > ws_max_[a]) scale = std::min(scale, (ws_max_[a] - from[a]) / step[a]);
+        if (from[a] + step[a] < ws_min_[a]) scale = std::min(scale, (ws_min_[a] - from[a]) / step[a]);
+      }
+      if (scale < 1.0) {
+        *corner = from + std::max(0.0, scale) * step;
+        clamped = true;
+      }
     }
+    if (clamped) ++result_.kpis.workspace_clamped_steps;
     row.fallback = !fresh;
     if (!fresh) ++result_.kpis.fallback_steps;
 
@@ -548,37 +611,61 @@ class Loop {
   // newest one, plays it on while solves are late (up to Hp steps, then holds), and drops any
   // solve that reaches the hard limit Ts Hp / 4.
   void RunWall() {
-    std::mutex mu;
-    std::condition_variable cv;
-    std::optional<mpc::PlanRequest> pending;
-    std::optional<SolveOutcome> newest;
-    std::vector<SolveOutcome> finished;  // for Record() on the loop thread
-    std::atomic<bool> stop{false};
-    std::exception_ptr failure;
-    StopContext stop_ctx;
-    stop_ctx.abort = &stop;
+    // The state shared with the optimiser thread lives on the heap, owned by both: a solver
+    // that never returns (a hang past the hard limit) makes the loop abandon the thread
+    // (kpis.solver_abandoned), which then must not find this frame gone.
+    struct Shared {
+      std::mutex mu;
+      std::condition_variable cv;
+      std::optional<mpc::PlanRequest> pending;
+      std::optional<SolveOutcome> newest;
+      std::vector<SolveOutcome> finished;  // for Record() on the loop thread
+      std::atomic<bool> stop{false};
+      std::exception_ptr failure;
+      StopContext stop_ctx;
+      bool done = false;
+    };
+    auto sh = std::make_shared<Shared>();
+    sh->stop_ctx.abort = &sh->stop;
 
-    std::thread optimiser([&] {
+    std::thread optimiser([this, sh] {
       try {
         while (true) {
           mpc::PlanRequest req;
           {
-            std::unique_lock<std::mutex> lock(mu);
-            cv.wait(lock, [&] { return stop.load() || pending.has_value(); });
-            if (stop.load()) return;
-            req = std::move(*pending);
-            pending.reset();
+            std::unique_lock<std::mutex> lock(sh->mu);
+            sh->cv.wait(lock, [&] { return sh->stop.load() || sh->pending.has_value(); });
+            if (sh->stop.load()) break;
+            req = std::move(*sh->pending);
+            sh->pending.reset();
           }
-          SolveOutcome s = Solve(*controller_, req, hard_limit_s_, &stop_ctx);
-          std::lock_guard<std::mutex> lock(mu);
-          finished.push_back(s);
-          if (s.usable) newest = std::move(s);
+          SolveOutcome s = Solve(*controller_, req, hard_limit_s_, &sh->stop_ctx);
+          std::lock_guard<std::mutex> lock(sh->mu);
+          sh->finished.push_back(s);
+          if (s.usable) sh->newest = std::move(s);
         }
       } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        failure = std::current_exception();
+        std::lock_guard<std::mutex> lock(sh->mu);
+        sh->failure = std::current_exception();
       }
+      std::lock_guard<std::mutex> lock(sh->mu);
+      sh->done = true;
+      sh->cv.notify_all();
     });
+    // Stops the optimiser; joins it if it returns within the grace time, else abandons it.
+    auto finish = [&] {
+      sh->stop = true;
+      sh->cv.notify_all();
+      const double grace_s = std::max(1.0, 10 * hard_limit_s_);
+      std::unique_lock<std::mutex> lock(sh->mu);
+      if (sh->cv.wait_for(lock, std::chrono::duration<double>(grace_s), [&] { return sh->done; })) {
+        lock.unlock();
+        optimiser.join();
+      } else {
+        optimiser.detach();
+        result_.kpis.solver_abandoned = true;
+      }
+    };
 
     started_ = Clock::now();
     result_.kpis.steps = ex_.num_steps;
@@ -590,33 +677,35 @@ class Loop {
         bool fresh = false;
         std::optional<SolveOutcome> last_finished;
         {
-          std::lock_guard<std::mutex> lock(mu);
-          if (failure) std::rethrow_exception(failure);
-          for (const SolveOutcome& s : finished) Record(s);
-          if (!finished.empty()) last_finished = finished.back();
-          finished.clear();
-          if (newest) {
-            sequence_ = std::move(newest->sequence);
-            newest.reset();
+          std::lock_guard<std::mutex> lock(sh->mu);
+          if (sh->failure) std::rethrow_exception(sh->failure);
+          for (const SolveOutcome& s : sh->finished) Record(s);
+          if (!sh->finished.empty()) last_finished = sh->finished.back();
+          sh->finished.clear();
+          if (sh->newest) {
+            sequence_ = std::move(sh->newest->sequence);
+            sh->newest.reset();
             have_sequence_ = true;
             fresh = true;
             h_ = time_align_ ? std::max(0, k - sequence_.made_at_step) : 0;
           }
-          pending = MakeRequest(k);  // the latest request replaces an untaken one
+          sh->pending = MakeRequest(k);  // the latest request replaces an untaken one
         }
-        cv.notify_one();
+        sh->cv.notify_one();
         Advance(k, fresh, last_finished ? &*last_finished : nullptr);
       }
     } catch (...) {
-      stop = true;
-      cv.notify_all();
-      optimiser.join();
+      finish();
       throw;
     }
-    stop = true;
-    cv.notify_all();
-    optimiser.join();
-    for (const SolveOutcome& s : finished) Record(s);
+    finish();
+    std::lock_guard<std::mutex> lock(sh->mu);
+    for (const SolveOutcome& s : sh->finished) Record(s);
+    if (result_.kpis.solver_abandoned) {
+      // The solve still running never reported: count it as a timeout.
+      ++result_.kpis.solves;
+      ++result_.kpis.timeouts;
+    }
   }
 
   Experiment& ex_;
@@ -640,6 +729,8 @@ class Loop {
   double last_vision_capture_s_ = std::numeric_limits<double>::quiet_NaN();
   Wind wind_;
   bool wind_on_ = false;
+  Eigen::Vector3d ws_min_ = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Vector3d ws_max_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Clock::time_point started_;
   Vec6 initial_error_ = Vec6::Zero();
   RunResult result_;
@@ -659,8 +750,11 @@ void ComputeTrackingKpis(const Vec6& initial_error, const std::vector<StepLog>& 
 }
 
 RunResult RunClosedLoop(Experiment& ex, const RunOptions& options) {
-  Loop loop(ex, options);
-  return loop.Run();
+  auto loop = std::make_unique<Loop>(ex, options);
+  RunResult result = loop->Run();
+  // An abandoned optimiser thread may still use the loop: keep it (see Kpis::solver_abandoned).
+  if (result.kpis.solver_abandoned) loop.release();
+  return result;
 }
 
 }  // namespace clothmpc::runner

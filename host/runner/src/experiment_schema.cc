@@ -47,6 +47,12 @@ const nlohmann::json& ExperimentSchema() {
         "description": "Q_a of eq. (adaptive_Q): one norm over the 6-vector (MATLAB) or one per corner (C++)"},
       "max_step_m": {"type": "number", "exclusiveMinimum": 0, "default": 0.01, "unit": "m",
         "description": "box bound on each corner displacement per step (ubound)"},
+      "workspace": {"type": ["object", "null"], "default": null, "required": ["min_m", "max_m"],
+        "description": "a world box every commanded corner stays in, whatever the solver returns (the host's guard: the step is shortened at the boundary); null = none",
+        "properties": {
+          "min_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "unit": "m"},
+          "max_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "unit": "m"}
+        }},
       "parametrisation": {"enum": ["corners", "tcp_pose"], "default": "corners",
         "description": "corners: the paper's per-step corner displacements (link as an equality); tcp_pose: centre displacement + yaw/pitch turn per step, the link holds by construction (needs rigid_link)"},
       "rigid_link": {"type": "boolean", "default": true,

@@ -68,6 +68,12 @@ nlohmann::json KpisJson(const Kpis& k) {
   j["timeouts"] = k.timeouts;
   j["solver_failures"] = k.solver_failures;
   j["fallback_steps"] = k.fallback_steps;
+  j["held_steps"] = k.held_steps;
+  j["solver_errors"] = k.solver_errors;
+  if (!k.first_solver_error.empty()) j["first_solver_error"] = k.first_solver_error;
+  j["invalid_estimates"] = k.invalid_estimates;
+  j["workspace_clamped_steps"] = k.workspace_clamped_steps;
+  j["solver_abandoned"] = k.solver_abandoned;
   j["max_link_error_m"] = k.max_link_error_m;
   j["max_step_m"] = k.max_step_m;
   j["feedback_accepted"] = k.feedback_accepted;

@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -52,6 +53,8 @@ constexpr const char* kSchema = R"json({
       "description": "a second gate beyond the paper: a sample any node of which lies farther (Euclidean) than this from the B-SOM's is discarded (FAR). The mean gate lets a partly occluded mesh through when only a corner is wrong; 0 = off (the authors')"},
     "delay_rounding": {"enum": ["floor", "ceil"], "default": "floor",
       "description": "steps to bring a sample forward: floor(Δt/T_s) as the authors' code, or ceil(Δt/T_s) as the paper writes (method-notes §7 item 8)"},
+    "order_gate": {"type": ["boolean", "null"], "default": null,
+      "description": "beyond the paper: true = a sample captured no later than the newest accepted one (a duplicate, or one overtaken by a newer sample) is discarded as LATE instead of being blended again; null or false = the authors' (every sample within Δt_max is brought forward and blended; null keeps resumes of older runs valid)"},
     "history_steps": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 12,
       "description": "length of the ring buffer of applied commands used to bring samples forward; at least max_delay_steps"},
     "filter": {"x-component": "observer",
@@ -75,12 +78,19 @@ class BsomObserver final : public sdk::Observer {
     const EntryReader read(kName, config,
                            {"model", "vision_weight", "max_delay_steps", "max_distance_m",
                             "max_node_distance_m",
-                            "delay_rounding", "history_steps", "filter"});
+                            "delay_rounding", "history_steps", "filter", "order_gate"});
     vision_weight_ = read.Number("vision_weight", 0.2, 0.0, false, 1.0, false);
     max_delay_steps_ = read.Integer("max_delay_steps", 12, 0, 1000);
     max_distance_m_ = read.NumberAbove("max_distance_m", 0.03, 0.0, true);
     max_node_distance_m_ = read.Number("max_node_distance_m", 0.0, 0.0, false, 1e9, false);
     ceil_ = read.Enum("delay_rounding", "floor", {"floor", "ceil"}) == "ceil";
+    if (config.contains("order_gate") && !config["order_gate"].is_null()) {
+      if (!config["order_gate"].is_boolean()) {
+        throw sdk::Error(std::string(kName) + ": /order_gate = " + config["order_gate"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) +
+                         "; expected true, false or null");
+      }
+      order_gate_ = config["order_gate"].get<bool>();
+    }
     history_steps_ = read.Integer("history_steps", 12, 1, 1000);
     if (history_steps_ < max_delay_steps_) {
       throw sdk::Error(std::string(kName) + ": /history_steps = " +
@@ -146,6 +156,7 @@ class BsomObserver final : public sdk::Observer {
     if (linear_) TakeMatrices(x0);
     x_som_ = x0;
     inputs_.clear();
+    newest_accepted_s_ = -std::numeric_limits<double>::infinity();
     counts_ = Counts{};
     is_reset_ = true;
     if (filter_ != nullptr) filter_->Reset(x0, grid_.n_rows, grid_.n_cols, t_s);
@@ -211,6 +222,8 @@ class BsomObserver final : public sdk::Observer {
                                  : std::floor(delay_steps + kRoundingSlackSteps);
     const double s = std::max(0.0, rounded);
     if (s > max_delay_steps_) return Count(CLOTHMPC_FEEDBACK_LATE);
+    // order_gate: nothing newer than what the B-SOM already took (a NaN stamp is not newer).
+    if (order_gate_ && !(m->capture_time_s > newest_accepted_s_)) return Count(CLOTHMPC_FEEDBACK_LATE);
 
     // §2.4 step 3 (line 14): bring the sample forward with the last s applied commands,
     // oldest first; before s commands exist, with those there are (the authors skip unfilled
@@ -239,6 +252,7 @@ class BsomObserver final : public sdk::Observer {
       // also redefines its reference shape; the ABI has no call that sets the state alone.
       if (!linear_) model_->Reset(x_som_);
     }
+    newest_accepted_s_ = std::max(newest_accepted_s_, m->capture_time_s);
     return Count(CLOTHMPC_FEEDBACK_ACCEPTED);
   }
 
@@ -358,6 +372,7 @@ class BsomObserver final : public sdk::Observer {
   double max_distance_m_ = 0.03;
   double max_node_distance_m_ = 0.0;  // 0 = off
   bool ceil_ = false;
+  bool order_gate_ = false;
   int history_steps_ = 12;
   // The backup model.
   std::unique_ptr<NestedModel> model_;
@@ -373,6 +388,7 @@ class BsomObserver final : public sdk::Observer {
   bool is_reset_ = false;
   Eigen::VectorXd x_som_;
   std::deque<clothmpc_grasp> inputs_;  // the ring buffer, oldest first
+  double newest_accepted_s_ = -std::numeric_limits<double>::infinity();  // order_gate
   // Outcomes since the last reset. The ABI has no call that reads them: a host counts the
   // outcomes that correct() returns instead.
   Counts counts_;

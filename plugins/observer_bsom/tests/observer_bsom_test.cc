@@ -471,7 +471,7 @@ TEST_F(BsomTest, RejectsBadValuesNamingTheKeyAndTheValue) {
        "capture)"},
       {{{"vison_weight", 0.2}},
        "/vison_weight is not a known key; known: delay_rounding, filter, history_steps, "
-       "max_delay_steps, max_distance_m, max_node_distance_m, model, vision_weight"},
+       "max_delay_steps, max_distance_m, max_node_distance_m, model, order_gate, vision_weight"},
       {{{"model", {{"plugin", "solver/ipopt"}}}},
        "/model = {\"plugin\":\"solver/ipopt\"}; expected a component entry {\"plugin\": "
        "\"model/<name>\", ...}"},

@@ -239,10 +239,16 @@ TEST_F(WamRos, PublishesTheCommandAndReportsTheMeasuredState) {
   geometry_msgs::Pose a = StartPose(0.01);
   const clothmpc_robot_command ca = Command(a, 0.02);
   ASSERT_EQ(vt_->command(self_, &ca, &error_), CLOTHMPC_OK) << message_;
-  const Steady::time_point t0 = Steady::now();
   ASSERT_EQ(Advance(), CLOTHMPC_OK) << message_;
-  // Free mode: Advance lets the step's 20 ms of ROS time pass.
-  EXPECT_GE(std::chrono::duration<double>(Steady::now() - t0).count(), 0.015);
+  // Free mode: Advance returns once ROS time has reached the step's end, epoch + 20 ms (on ROS
+  // time, not a wall-clock duration of the call, which a loaded machine stretches or, from
+  // a late reset, shortens).
+  {
+    std::string text;
+    ros::Time epoch;
+    ASSERT_TRUE(ros::param::get(ros_msgs::kRunEpochParam, text) && ros_msgs::ParseTimeText(text, &epoch));
+    EXPECT_GE((ros::Time::now() - epoch).toSec(), 0.02 - 1e-9);
+  }
   const auto got = driver.WaitDesired(2);  // the hold at reset, then the command
   ASSERT_GE(got.size(), 2u);
   EXPECT_EQ(got[1].pose.position.x, 0.01);

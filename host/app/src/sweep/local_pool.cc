@@ -100,6 +100,7 @@ void PrepareRunFolder(const Run& r) {
   fs::create_directories(r.folder, ec);
   if (ec) throw RuntimeError(r.folder.string() + ": cannot create the run folder (" + ec.message() + ")");
   fs::remove(r.folder / "failed.json", ec);
+  RemoveStaleTemporaries(r.folder);  // left by a sweep killed mid-write; no run writes here now
   json point = {{"index", r.index}, {"hash", r.hash}, {"axes", r.point}, {"seed", r.seed},
                 {"repetition", r.repetition}};
   WriteFileAtomically(r.folder / "point.json", point.dump(2) + "\n");

@@ -213,6 +213,7 @@ Matrix ReadMatrix(const fs::path& file) {
   Matrix m;
   m.file = file;
   std::error_code ec;
+  if (fs::is_directory(file, ec)) throw InputError(file.string() + ": is a directory, expected a matrix file");
   if (!fs::is_regular_file(file, ec)) throw InputError(file.string() + ": no such matrix file");
   m.dir = fs::absolute(file).parent_path();
   const json d = config::ReadJsonObjectFile(file);  // the config loader's file:line errors

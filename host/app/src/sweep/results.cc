@@ -117,8 +117,26 @@ void WriteSweepFolder(const fs::path& out, const Matrix& m, const std::vector<Ru
   std::error_code ec;
   fs::create_directories(out / "runs", ec);
   if (ec) throw RuntimeError(out.string() + ": cannot create the sweep folder (" + ec.message() + ")");
+  RemoveStaleTemporaries(out);  // a killed sweep's half-written results.csv or matrix.resolved.json
   WriteFileAtomically(out / "matrix.resolved.json", MatrixResolved(m, runs).dump(2) + "\n");
 }
+
+namespace {
+
+// A sweep killed while starting leaves an empty runs/ and perhaps the temporary file of
+// matrix.resolved.json: that folder holds nothing yet, and the same command starts afresh.
+bool HoldsNothingYet(const fs::path& out) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(out, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name == "runs" && fs::is_directory(e.path(), ec) && fs::is_empty(e.path(), ec)) continue;
+    if (name.rfind(".matrix.resolved.json.tmp.", 0) == 0) continue;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 void CheckSweepFolder(const fs::path& out, const Matrix& m, bool resume) {
   // An existing DIR is resumed when it holds the same matrix; another matrix needs --resume.
@@ -135,7 +153,7 @@ void CheckSweepFolder(const fs::path& out, const Matrix& m, bool resume) {
       throw InputError(out.string() + ": holds a sweep of another matrix (" + resolved_file.string() +
                        "); use --resume to run this matrix into it, or another --out");
     }
-  } else if (!fs::is_empty(out, ec)) {
+  } else if (!HoldsNothingYet(out)) {
     throw InputError(out.string() +
                      ": exists and is not a sweep folder (no matrix.resolved.json); choose another --out");
   }

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -55,6 +56,15 @@ struct Kpis {
   int timeouts = 0;        ///< solves dropped for running past the hard limit
   int solver_failures = 0; ///< solves that returned no usable solution
   int fallback_steps = 0;  ///< steps that played an older sequence (or held)
+  int held_steps = 0;      ///< steps with no sequence element left to play: the last command held
+  int solver_errors = 0;   ///< solves whose plug-in call failed (also in solver_failures)
+  std::string first_solver_error;  ///< the first of those messages
+  int invalid_estimates = 0;  ///< solves skipped: the state estimate was not finite (also in solver_failures)
+  int workspace_clamped_steps = 0;  ///< steps whose command the /controller/workspace box shortened
+  /// The optimiser thread (wall clock) did not return within max(1 s, 10 x the hard limit) of
+  /// the end: it was left running, the run's results are complete, and the process must end
+  /// without destroying the experiment (the host exits with status 1 after writing them).
+  bool solver_abandoned = false;
   double max_link_error_m = 0;
   double max_step_m = 0;   ///< largest |component| of an applied local displacement
   int feedback_accepted = 0;  ///< measurements the observer took (Algorithm 1: blended)
