@@ -55,6 +55,7 @@ add_subdirectory(core/rosbag_io)
 # Host.
 add_subdirectory(host/loader)
 add_subdirectory(host/runner)
+add_subdirectory(host/diagnose)
 add_subdirectory(host/app)
 add_subdirectory(host/ros_sim)
 # Plug-ins: every folder plugins/<kind>_<name>/ is a member of the workspace.

@@ -18,5 +18,8 @@ target_sources(clothmpc PRIVATE src/replay_closed_loop_command.cc)
 # ROS 1 bags: clothmpc import --rosbag, and /output/rosbag (core/rosbag_io).
 target_sources(clothmpc PRIVATE src/rosbag_command.cc)
 target_link_libraries(clothmpc PRIVATE clothmpc::rosbag_io)
+# clothmpc synth / diagnose: the discrepancy workflow (host/diagnose).
+target_sources(clothmpc PRIVATE src/diagnose_command.cc)
+target_link_libraries(clothmpc PRIVATE clothmpc::diagnose)
 # Plug-ins use only their own copies of what they link; the host must not re-export symbols.
 install(TARGETS clothmpc RUNTIME DESTINATION bin)

@@ -134,3 +134,14 @@ add_dependencies(integration_faults_test clothmpc clothmpc_solver_fault clothmpc
   clothmpc_sensor_ideal)
 target_compile_definitions(integration_faults_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
   CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
+
+# clothmpc synth + diagnose (issue 8): the hidden-effect suite (every effect, FEM and Bullet SOM
+# n 5, the simulated Kinect; clean and two-effect cases), bad input, the command drive.
+clothmpc_add_test(integration_diagnose_test SOURCES diagnose_test.cc cli_runner.cc
+  LINK nlohmann_json::nlohmann_json LABELS "diagnose;integration")
+add_dependencies(integration_diagnose_test clothmpc clothmpc_model_fem_som clothmpc_model_bullet_som
+  clothmpc_model_linear_com clothmpc_sensor_rgbd_sim clothmpc_sensor_ideal clothmpc_solver_sqp
+  clothmpc_observer_none clothmpc_robot_ideal clothmpc_effect_drag clothmpc_effect_wind
+  clothmpc_effect_actuation_delay clothmpc_effect_sensor_latency clothmpc_effect_hem_mass
+  clothmpc_effect_bending clothmpc_effect_shear clothmpc_effect_sag_offset clothmpc_effect_gripper_compliance)
+target_compile_definitions(integration_diagnose_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")

@@ -27,6 +27,11 @@ std::string Num(double v, const char* fmt = "%.15g");
 /// @throws InputError when the folder holds another config; RuntimeError on I/O failure.
 void CheckOrWriteResolvedConfig(const nlohmann::json& resolved, const std::filesystem::path& out);
 
+/// Runs `script` with `args` under the plotting Python ($CLOTHMPC_PYTHON, else /usr/bin/python3,
+/// else python3 on PATH) and waits. Returns "" on success, else the one-line reason (no
+/// interpreter, numpy/matplotlib missing = the scripts' exit status 3, another status).
+std::string RunPythonScript(const std::filesystem::path& script, const std::vector<std::string>& args);
+
 }  // namespace clothmpc::app
 
 #endif  // CLOTHMPC_APP_LEARN_UTIL_H_

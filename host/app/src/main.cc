@@ -19,6 +19,7 @@
 #include "clothmpc/runner/replay.h"
 #include "clothmpc/recording/pack_import.h"
 #include "clothmpc/sdk/abi.h"
+#include "diagnose_command.h"
 #include "learn_command.h"
 #include "plot_command.h"
 #include "replay_closed_loop_command.h"
@@ -43,7 +44,9 @@ const char* kUsage =
     "  clothmpc plugins [--json] [--describe NAME] [--load FILE]\n"
     "  clothmpc import SOURCE --out DIR [--ts S] [--resize N] [--smoothing K] [...]\n"
     "  clothmpc import --rosbag FILE.bag --out DIR [--mesh-source S] [--campose FILE] [...]\n"
-    "  clothmpc replay CONFIG --recording DIR [--model /som] [--set ...] [--out DIR]\n"
+    "  clothmpc replay CONFIG --recording DIR [--model /som] [--drive auto|mesh|command|tcp] [--set ...] [--out DIR]\n"
+    "  clothmpc synth CONFIG --out DIR [--set ...] [--seed N] [--duration-s T] [--with-tcp] [--force]\n"
+    "  clothmpc diagnose CONFIG --recording DIR [--recording DIR]... --out DIR [...]\n"
     "  clothmpc report RUN_DIR [--corner left|right|both] [--no-plot | --plot] [--json]\n"
     "  clothmpc replay-closed-loop RUN_DIR|--all [--config CONFIG] [--set ...] [--out DIR]\n"
     "  clothmpc learn model CONFIG|--all [--set ...] [-j N] [--out DIR] [--per-recording] [--quiet]\n"
@@ -106,12 +109,14 @@ const char* kImportHelp =
     "--rosbag FILE.bag --out DIR; see clothmpc import --rosbag --help.\n";
 
 const char* kReplayHelp =
-    "usage: clothmpc replay CONFIG --recording DIR [--model /som] [--set ...] [--out DIR]\n"
+    "usage: clothmpc replay CONFIG --recording DIR [--model /som] [--drive D] [--set ...] [--out DIR]\n"
     "\n"
-    "Drives the model of the config entry --model (default /som) open loop with the recorded\n"
-    "upper corners, from frame 0 at rest (the authors' sim_ol_theta_realcloth), at the\n"
-    "recording's step, and writes replay.json (the authors' row-weighted reward, lower-corner\n"
-    "and whole-mesh RMSE, per-node RMSE), replay.csv (lower corners per frame) and\n"
+    "Drives the model of the config entry --model (default /som) open loop from frame 0 at rest\n"
+    "(the authors' sim_ol_theta_realcloth), at the recording's step, with --drive: mesh (the\n"
+    "recorded upper corners, the authors'), command (grasp.csv, the commanded path), tcp\n"
+    "(tcp.csv through the rigid piece), auto (default: command when grasp.csv exists, else\n"
+    "mesh). Writes replay.json (the authors' row-weighted reward, lower-corner and whole-mesh\n"
+    "RMSE, per-node RMSE, the drive), replay.csv (lower corners per frame) and\n"
     "node_error.csv (every node's error per frame) into DIR (default\n"
     "runs/replay_<recording name>).\n";
 
@@ -119,6 +124,7 @@ struct Args {
   std::vector<std::string> positional;
   std::string recording;
   std::string model = "/som";
+  std::string drive = "auto";
   std::string campose;
   std::string smoothing = "three_tap";
   double ts = 0;
@@ -157,6 +163,8 @@ Args Parse(int argc, char** argv, int first) {
       a.recording = value(s);
     } else if (s == "--model") {
       a.model = value(s);
+    } else if (s == "--drive") {
+      a.drive = value(s);
     } else if (s == "--campose") {
       a.campose = value(s);
     } else if (s == "--smoothing") {
@@ -413,12 +421,20 @@ int Replay(const Args& a) {
   const recording::Recording rec = recording::Read(a.recording);
   const double dt = rec.UniformStep();
   if (dt <= 0) throw InputError(a.recording + ": samples are not uniform in time; import it with --ts S");
+  runner::ReplayOptions options;
+  options.drive = runner::ParseDrive(a.drive);
+  try {
+    runner::ResolveDrive(rec, options.drive);
+  } catch (const InputError& e) {
+    throw InputError(a.recording + ": " + e.what());
+  }
   runner::ValidatedConfig cfg = runner::LoadAndValidate(config, a.sets, false);
   std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, a.model, dt);
-  const runner::ReplayResult r = runner::Replay(*model, rec);
+  const runner::ReplayResult r = runner::Replay(*model, rec, options);
   const fs::path out = a.out.empty() ? fs::path("runs") / ("replay_" + fs::path(a.recording).filename().string()) : fs::path(a.out);
   runner::WriteReplay(out, r, {{"config", config.string()}, {"model", model->name()}, {"recording", a.recording},
-                               {"ts_s", dt}, {"n_rows", r.grid.n_rows}, {"n_cols", r.grid.n_cols}});
+                               {"ts_s", dt}, {"n_rows", r.grid.n_rows}, {"n_cols", r.grid.n_cols},
+                               {"drive", runner::DriveName(r.drive)}});
   std::printf("%s on %s (%dx%d, %d frames, Ts %.0f ms): reward %.4f cm^2, lower-corner RMSE %.2f cm\n",
               model->name().c_str(), a.recording.c_str(), r.grid.n_rows, r.grid.n_cols,
               static_cast<int>(r.t_s.size()), dt * 1e3, r.reward, r.lower_corner_rmse_m * 100);
@@ -456,6 +472,8 @@ int Main(int argc, char** argv) {
   if (command == "sweep") return app::SweepCommand(argc, argv, 2);  // parses its own options
   if (command == "plot") return app::PlotCommand(argc, argv, 2);  // parses its own options
   if (command == "replay-closed-loop") return app::ReplayClosedLoopCommand(argc, argv, 2);
+  if (command == "synth") return app::SynthCommand(argc, argv, 2);        // parses its own options
+  if (command == "diagnose") return app::DiagnoseCommand(argc, argv, 2);  // parses its own options
   if (command == "import" && app::WantsRosbagImport(argc, argv, 2)) return app::ImportRosbagCommand(argc, argv, 2);
   const Args args = Parse(argc, argv, 2);
   if (command == "run") return Run(args);
@@ -464,7 +482,7 @@ int Main(int argc, char** argv) {
   if (command == "schema") return Schema(args);
   if (command == "import") return Import(args);
   if (command == "replay") return Replay(args);
-  throw InputError("unknown command \"" + command + "\"; commands: run, validate, plugins, import, replay, replay-closed-loop, report, learn, sweep, plot, schema");
+  throw InputError("unknown command \"" + command + "\"; commands: run, validate, plugins, import, replay, synth, diagnose, replay-closed-loop, report, learn, sweep, plot, schema");
 }
 
 }  // namespace

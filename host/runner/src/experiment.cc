@@ -185,7 +185,13 @@ std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
   if (!doc.value.contains(ptr) || !doc.value[ptr].is_object() || !doc.value[ptr].contains("plugin")) {
     throw InputError(config::FormatIssue(doc, pointer, "", "required: a model entry {\"plugin\": \"model/<name>\", ...}"));
   }
-  const json& entry = doc.value[ptr];
+  return CreateModel(cfg, pointer, ts_s, doc.value[ptr]);
+}
+
+std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
+                                                    const std::string& pointer, double ts_s,
+                                                    const json& entry) {
+  const config::Document& doc = cfg.doc;
   const json context = {{"ts_s", ts_s},
                         {"seed", doc.value.value("seed", 0)},
                         {"data_dir", DataDir().string()},

@@ -39,6 +39,12 @@ ValidatedConfig LoadAndValidate(const std::filesystem::path& config_path,
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s);
 
+/// The same with `entry` in place of the config's value at `pointer` (e.g. the entry with
+/// effects added by `clothmpc diagnose`); errors still name `pointer`.
+std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
+                                                    const std::string& pointer, double ts_s,
+                                                    const nlohmann::json& entry);
+
 /// What the host offers plug-ins during create (clothmpc_host_api): nested components, e.g.
 /// the backup model of a B-SOM observer, created from the same registry and context.
 class HostServices {

@@ -1,6 +1,8 @@
 // Open-loop replay of a model against a recording (the authors' sim_ol_theta_realcloth,
-// method-notes §4.2): the model starts at frame 0 with zero velocity and is driven by the
-// recorded upper corners, one step per sample.
+// method-notes §4.2): the model starts at frame 0 with zero velocity and is driven, one step
+// per sample, by the recorded upper corners (the authors'), by the commanded upper corners of
+// grasp.csv, or by the measured TCP of tcp.csv through the rigid piece. A lag between command
+// and cloth is visible only when the command drives the model (issue 8).
 #ifndef CLOTHMPC_RUNNER_REPLAY_H_
 #define CLOTHMPC_RUNNER_REPLAY_H_
 
@@ -16,6 +18,42 @@
 
 namespace clothmpc::runner {
 
+/// What drives the model's grasped corners.
+enum class Drive {
+  kAuto,     ///< kCommand when the recording has grasp.csv, else kMesh
+  kMesh,     ///< the recorded upper corners of mesh.csv (the authors')
+  kCommand,  ///< grasp.csv, linearly interpolated at the frame times (held before/after)
+  kTcp       ///< tcp.csv through the rigid piece (mesh::CornersFromTcp), width = frame 0's
+};
+
+/// "auto", "mesh", "command", "tcp". @throws InputError naming the allowed values.
+Drive ParseDrive(const std::string& name);
+const char* DriveName(Drive drive);
+
+/// The drive `drive` means on `rec` (kAuto resolved). @throws InputError when the recording
+/// lacks the track it needs ("... has no grasp.csv; --drive command needs the commanded path").
+Drive ResolveDrive(const recording::Recording& rec, Drive drive);
+
+/// Samples a track at times `t_s`: linear interpolation, the first/last row held outside.
+Eigen::MatrixXd SampleTrack(const recording::Track& track, const std::vector<double>& t_s);
+
+/// The upper corners that drive the model at each frame of `rec` (already on the model's
+/// grid): 6 x T rows xL, yL, zL, xR, yR, zR. tcp_offset_m is Δh of the rigid piece.
+Eigen::MatrixXd DrivingCorners(const recording::Recording& rec, Drive drive, double tcp_offset_m = 0.09);
+
+/// The state the replay starts from (zero velocity).
+enum class Start {
+  kFrame0,  ///< frame 0 of the recording (the authors')
+  kFlat     ///< a flat vertical square cloth hanging from the driving corners at frame 0: a
+            ///< noisy frame 0 would become an inextensible model's rest geometry
+};
+
+struct ReplayOptions {
+  Drive drive = Drive::kAuto;
+  Start start = Start::kFrame0;
+  double tcp_offset_m = 0.09;  ///< Δh, the rigid piece (method-notes §1.7), for kTcp
+};
+
 struct ReplayResult {
   mesh::Grid grid;                 ///< the model's mesh (the recording is brought to it)
   std::vector<double> t_s;
@@ -24,10 +62,14 @@ struct ReplayResult {
   double lower_corner_rmse_m = 0;
   Eigen::VectorXd node_rmse_m;     ///< N
   std::vector<double> lower_corner_error_m;  ///< per frame, mean of the two corners' 3D errors
+  Drive drive = Drive::kMesh;      ///< what drove the model (resolved)
+  Eigen::MatrixXd input;           ///< 6 x T: the driving upper corners (DrivingCorners)
 };
 
 /// Replays `model` (already created with the recording's step as its Ts) on `rec`.
-ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& rec);
+/// @throws InputError when options.drive needs a track the recording lacks.
+ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& rec,
+                    const ReplayOptions& options = {});
 
 /// Writes replay.json (the totals: reward, lower-corner and mesh RMSE, per-node RMSE),
 /// replay.csv (per frame: t, real and model lower corners, their error) and node_error.csv

@@ -1,0 +1,61 @@
+// The candidate library (issue 8 step 3): configs/diagnose/candidates.json names, for each
+// effect plug-in, its free parameters with box bounds and start values, the entry keys it is
+// given fixed, and the located features it predicts; plus the decision settings (significance
+// level, minimum improvement, complexity penalty) and the model parameters that may be re-fitted
+// alongside every candidate.
+#ifndef CLOTHMPC_DIAGNOSE_CANDIDATES_H_
+#define CLOTHMPC_DIAGNOSE_CANDIDATES_H_
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "clothmpc/loader/registry.h"
+
+namespace clothmpc::diagnose {
+
+struct FreeParameter {
+  std::string name;  ///< the entry key (effect) or the model's parameter name
+  double lower = 0, upper = 1, start = 0;
+};
+
+struct Candidate {
+  std::string plugin;  ///< "effect/drag"
+  std::string label;   ///< in words: "aerodynamic drag along the cloth normal"
+  std::vector<FreeParameter> params;
+  nlohmann::json fixed = nlohmann::json::object();  ///< more entry keys ("auto" = filled by the host)
+  std::vector<std::string> predicts;                 ///< located features (locate.h)
+  std::string prefix() const { return plugin.substr(plugin.find('/') + 1); }
+};
+
+struct DecisionSettings {
+  double alpha = 0.05;                     ///< one-sided Wilcoxon over held-out blocks
+  double min_relative_improvement = 0.10;  ///< of the held-out MSE
+  double min_gap_fraction = 0.25;          ///< of the held-out MSE above the noise floor (3σ²)
+  double complexity_penalty = 0.02;        ///< per free parameter, added to ln(held-out MSE)
+  double tie_tolerance = 0.05;             ///< penalised scores within this are a tie: features decide
+  double lag_tie_tolerance = 0.05;         ///< delay vs latency: held-out MSE within this is one lag
+  long max_evaluations = 60;               ///< BOBYQA evaluations per candidate fit
+};
+
+struct Library {
+  std::filesystem::path file;
+  std::vector<Candidate> candidates;
+  DecisionSettings settings;
+  std::vector<FreeParameter> model_parameters;  ///< bounds of model parameters one may re-fit
+  std::vector<std::string> refit_model;         ///< those re-fitted with every candidate
+};
+
+/// The feature names Locate can report (the allowed "predicts" values).
+const std::vector<std::string>& KnownFeatures();
+
+/// Reads and checks the library: unknown keys, plug-ins not on the search path (kind effect),
+/// parameters the plug-in's schema does not have, empty or inverted boxes, starts outside,
+/// unknown features. @throws InputError "FILE: /candidates/2/parameters/delay_s/upper = ...; ...".
+Library LoadLibrary(const std::filesystem::path& file, const loader::Registry& registry);
+
+}  // namespace clothmpc::diagnose
+
+#endif  // CLOTHMPC_DIAGNOSE_CANDIDATES_H_

@@ -1,0 +1,91 @@
+// Name, add, iterate (issue 8 steps 3-5). Each candidate effect is added to the current model
+// (the base, or the base with the effects found so far), its parameters fitted with BOBYQA
+// (core/learn) on the fitting windows together with the effects already found and the model
+// parameters listed for re-fitting, and scored on the held-out windows. A candidate is
+// significant when it beats the current model on the held-out blocks (one-sided Wilcoxon
+// signed-rank test, α), lowers the held-out MSE by a minimum fraction, closes a minimum
+// fraction of the gap above the vision noise floor, and wins after the complexity penalty.
+// Among the significant candidates within a tie of the best, the one whose predicted features
+// the locate step found wins. The winner becomes the current model; the loop ends when no
+// candidate is significant ("no significant missing effect") or after max_effects.
+#ifndef CLOTHMPC_DIAGNOSE_NAME_H_
+#define CLOTHMPC_DIAGNOSE_NAME_H_
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "clothmpc/diagnose/candidates.h"
+#include "clothmpc/diagnose/dataset.h"
+#include "clothmpc/diagnose/locate.h"
+#include "clothmpc/runner/experiment.h"
+
+namespace clothmpc::diagnose {
+
+/// One free parameter of a fit: its name in the wrapped model's list ("drag.linear_n_s_per_m3",
+/// "alpha_per_s"), where it lives in the entry (effect index, or -1 for the model), its box.
+struct Slot {
+  std::string wrapped_name;
+  int effect = -1;
+  std::string key;
+  double lower = 0, upper = 1, start = 0;
+};
+
+/// A fitted model entry and its scores.
+struct Fit {
+  std::string plugin;  ///< the candidate effect ("" for the base)
+  std::string label;
+  nlohmann::json entry;  ///< the model entry with its effects, fitted values written in
+  std::vector<Slot> slots;
+  Eigen::VectorXd theta;  ///< fitted values of the slots
+  int effect_params = 0;  ///< the candidate's own free parameters (the complexity)
+  Scores scores;
+  std::vector<runner::ReplayResult> replays;
+  long evaluations = 0;
+  double wall_s = 0;
+  // The decision against the current model.
+  double p_value = 1, relative_improvement = 0, gap_fraction = 0, score = 0;
+  bool significant = false;
+  std::vector<std::string> predicted, agrees;
+  std::string verdict;  ///< why it is or is not significant, in words
+};
+
+struct Round {
+  int index = 1;
+  Located located;            ///< of the current model before this round
+  Fit current;                ///< the model this round tried to improve
+  std::vector<Fit> fits;      ///< every candidate, ranked by penalised score
+  int winner = -1;            ///< index into fits, -1: no significant missing effect
+  std::string name;           ///< the named effect ("command-to-mesh lag" when ambiguous)
+  std::string evidence;       ///< why it was chosen, in words
+};
+
+struct DiagnoseOptions {
+  std::string pointer = "/som";
+  int max_effects = 3;
+  int threads = 1;
+  double cloth_mass_kg = 0;          ///< for "auto" fixed keys
+  std::ostream* progress = nullptr;  ///< one line per fitted candidate
+};
+
+struct Diagnosis {
+  std::vector<Round> rounds;
+  Fit before, after;  ///< the base (re-fitted when refit_model is set) and the final model
+  nlohmann::json base_entry;
+};
+
+/// Runs the loop. @throws InputError when the model entry cannot take the effects (e.g. a
+/// linear model and an effect it refuses is reported as that candidate's failure, not thrown).
+Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& library,
+                   const DiagnoseOptions& options);
+
+/// The cloth's mass for "auto" entry keys: the entry's mass_kg (Bullet), else ρ (rho_kg_per_m2,
+/// default 0.2 kg/m²) times the area of frame 0 of the first recording.
+double ClothMassKg(const nlohmann::json& entry, const Dataset& data);
+
+}  // namespace clothmpc::diagnose
+
+#endif  // CLOTHMPC_DIAGNOSE_NAME_H_

@@ -1,0 +1,415 @@
+#include "clothmpc/diagnose/name.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <mutex>
+
+#include <Eigen/Geometry>
+
+#include "clothmpc/common/error.h"
+#include "clothmpc/diagnose/stats.h"
+#include "clothmpc/learn/nlopt_learner.h"
+#include "clothmpc/learn/thread_pool.h"
+#include "clothmpc/sdk/abi.h"
+
+namespace clothmpc::diagnose {
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string Fmt(const char* fmt, double a, double b = 0, double c = 0, double d = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), fmt, a, b, c, d);
+  return buf;
+}
+
+bool ModelHasKey(const runner::ValidatedConfig& cfg, const json& entry, const std::string& key) {
+  const loader::Plugin* p = cfg.registry.Find(CLOTHMPC_KIND_MODEL, entry.value("plugin", ""));
+  return p != nullptr && p->schema.contains("properties") && p->schema["properties"].contains(key);
+}
+
+// Fits the slots of `entry` on the fitting windows (BOBYQA on the box normalised to [0, 1]).
+Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::string& pointer, const json& entry,
+           std::vector<Slot> slots, long max_evaluations) {
+  Fit f;
+  const Clock::time_point t0 = Clock::now();
+  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, pointer, data.ts_s, entry);
+  const std::vector<std::string> names = model->ParamNames();
+  Eigen::VectorXd full = model->Params();
+  const Eigen::Index d = static_cast<Eigen::Index>(slots.size());
+  std::vector<Eigen::Index> idx;
+  Eigen::VectorXd lo(d), hi(d), x0(d);
+  for (Eigen::Index j = 0; j < d; ++j) {
+    Slot& s = slots[static_cast<size_t>(j)];
+    const auto it = std::find(names.begin(), names.end(), s.wrapped_name);
+    if (it == names.end()) throw InputError(model->name() + " has no parameter " + s.wrapped_name + " to fit");
+    idx.push_back(static_cast<Eigen::Index>(it - names.begin()));
+    if (std::isnan(s.start)) s.start = std::clamp(full[idx.back()], s.lower, s.upper);
+    lo[j] = s.lower, hi[j] = s.upper;
+    x0[j] = (s.start - s.lower) / (s.upper - s.lower);
+  }
+  auto physical = [&](const Eigen::VectorXd& x) { return Eigen::VectorXd(lo + x.cwiseProduct(hi - lo)); };
+  auto apply = [&](const Eigen::VectorXd& x) {
+    const Eigen::VectorXd th = physical(x);
+    for (Eigen::Index j = 0; j < d; ++j) full[idx[static_cast<size_t>(j)]] = th[j];
+    model->SetParams(full);
+  };
+  Eigen::VectorXd best = x0;
+  if (d > 0) {
+    const learn::RewardFunction reward = [&](const Eigen::VectorXd& x, int) -> double {
+      try {
+        apply(x);
+        const Scores s = Score(data, ReplayAll(*model, data));
+        return s.finite ? -s.fit_mse * 1e4 : -std::numeric_limits<double>::infinity();  // cm²
+      } catch (const RuntimeError&) {
+        return -std::numeric_limits<double>::infinity();  // the model refused θ or diverged
+      }
+    };
+    // A coarse scan first (the start and 3 + 3d points of a Halton sequence over the box): an
+    // open-loop replay error is not smooth in the parameters at the millimetre level (the
+    // inextensible cloth amplifies small differences), which can stop BOBYQA's trust region
+    // at its first steps; the scan puts it in the right basin.
+    double best_reward = reward(x0, 0);
+    long scanned = 1;
+    const int primes[] = {2, 3, 5, 7, 11, 13, 17, 19};
+    for (int i = 1; i <= 3 + 3 * d; ++i) {
+      Eigen::VectorXd x(d);
+      for (Eigen::Index j = 0; j < d; ++j) {
+        const int b = primes[j % 8];
+        double f = 1, r = 0;
+        for (int k = i; k > 0; k /= b) f /= b, r += f * (k % b);
+        x[j] = r;
+      }
+      const double rw = reward(x, 0);
+      ++scanned;
+      if (rw > best_reward) best_reward = rw, x0 = x;
+    }
+    learn::NloptLearnerOptions o;
+    o.algorithm = "bobyqa";
+    o.lower = Eigen::VectorXd::Zero(d);
+    o.upper = Eigen::VectorXd::Ones(d);
+    o.initial_step = Eigen::VectorXd::Constant(d, 0.15);
+    o.max_evaluations = max_evaluations;
+    o.xtol_rel = 1e-4;
+    o.min_reward = -1e9;
+    const learn::NloptLearnerResult r = learn::RunNloptLearner(x0, reward, o);
+    best = r.best_reward >= best_reward ? r.best_theta : x0;
+    f.evaluations = r.evaluations + scanned;
+  }
+  apply(best);
+  f.replays = ReplayAll(*model, data);
+  f.scores = Score(data, f.replays);
+  f.theta = physical(best);
+  f.slots = slots;
+  f.entry = entry;
+  for (Eigen::Index j = 0; j < d; ++j) {
+    const Slot& s = slots[static_cast<size_t>(j)];
+    if (s.effect >= 0) {
+      f.entry["effects"][static_cast<size_t>(s.effect)][s.key] = f.theta[j];
+    } else if (ModelHasKey(cfg, entry, s.key)) {
+      f.entry[s.key] = f.theta[j];
+    }
+  }
+  f.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  return f;
+}
+
+// The candidate's entry: its fixed keys ("auto" filled), its parameters at their starts.
+json EffectEntry(const Candidate& c, double cloth_mass_kg) {
+  json e = {{"plugin", c.plugin}};
+  for (auto it = c.fixed.begin(); it != c.fixed.end(); ++it) {
+    e[it.key()] = it.value() == "auto" && it.key() == "cloth_mass_kg" ? json(cloth_mass_kg) : it.value();
+  }
+  for (const FreeParameter& p : c.params) e[p.name] = p.start;
+  return e;
+}
+
+// Wrapped-model prefix of the effect at `index` of `effects` (a repeated effect gets _2, ...).
+std::string PrefixAt(const json& effects, size_t index) {
+  std::map<std::string, int> seen;
+  std::string prefix;
+  for (size_t i = 0; i <= index; ++i) {
+    const std::string name = effects[i]["plugin"].get<std::string>();
+    prefix = name.substr(name.find('/') + 1);
+    const int k = ++seen[prefix];
+    if (k > 1) prefix += "_" + std::to_string(k);
+  }
+  return prefix;
+}
+
+void Decide(const Fit& current, Fit& f, const Dataset& data, const DecisionSettings& s, const Located& located) {
+  const Scores &b = current.scores, &c = f.scores;
+  std::vector<double> before, after;
+  int better = 0;
+  for (size_t k = 0; k < data.blocks.size(); ++k) {
+    if (!data.blocks[k].heldout) continue;
+    before.push_back(b.block_mse[k]);
+    after.push_back(c.finite ? c.block_mse[k] : std::numeric_limits<double>::infinity());
+    better += after.back() < before.back() ? 1 : 0;
+  }
+  const double floor = 3 * data.noise_sigma_m * data.noise_sigma_m;
+  f.p_value = c.finite ? WilcoxonSignedRankP(before, after) : 1.0;
+  f.relative_improvement = c.finite ? 1 - c.heldout_mse / b.heldout_mse : -1;
+  f.gap_fraction = b.heldout_mse > 1.1 * floor && c.finite ? (b.heldout_mse - c.heldout_mse) / (b.heldout_mse - floor) : 0.0;
+  f.score = c.finite ? std::log(c.heldout_mse) + s.complexity_penalty * f.effect_params : std::numeric_limits<double>::infinity();
+  const double base_score = std::log(b.heldout_mse);
+  std::vector<std::string> fails;
+  if (!c.finite) fails.push_back("the fit diverged");
+  if (f.p_value >= s.alpha) fails.push_back(Fmt("Wilcoxon p = %.3g >= %.3g", f.p_value, s.alpha));
+  if (f.relative_improvement < s.min_relative_improvement) {
+    fails.push_back(Fmt("held-out MSE %+.1f %% (needs -%.0f %%)", -100 * f.relative_improvement, 100 * s.min_relative_improvement));
+  }
+  if (f.gap_fraction < s.min_gap_fraction) {
+    fails.push_back(Fmt("closes %.0f %% of the gap above the noise floor (needs %.0f %%)", 100 * f.gap_fraction, 100 * s.min_gap_fraction));
+  }
+  if (!(f.score < base_score)) fails.push_back("not better after the complexity penalty");
+  f.significant = fails.empty();
+  f.agrees.clear();
+  for (const std::string& p : f.predicted) {
+    if (located.present.count(p)) f.agrees.push_back(p);
+  }
+  char buf[320];
+  std::snprintf(buf, sizeof(buf), "held-out RMSE %.2f -> %.2f mm, %d of %zu held-out blocks better, Wilcoxon p = %.3g, "
+                "closes %.0f %% of the gap above the noise floor",
+                std::sqrt(b.heldout_mse) * 1e3, std::sqrt(c.finite ? c.heldout_mse : kNaN) * 1e3, better, before.size(), f.p_value,
+                100 * f.gap_fraction);
+  f.verdict = buf;
+  if (!f.significant) {
+    f.verdict += "; not significant:";
+    for (size_t i = 0; i < fails.size(); ++i) f.verdict += (i ? "; " : " ") + fails[i];
+  }
+}
+
+std::string ParamText(const Fit& f) {
+  std::string s;
+  for (size_t j = 0; j < f.slots.size(); ++j) {
+    s += (s.empty() ? "" : ", ") + f.slots[j].wrapped_name + " = " + Fmt("%.4g", f.theta[static_cast<Eigen::Index>(j)]);
+  }
+  return s;
+}
+
+bool IsLag(const std::string& plugin) { return plugin == "effect/actuation_delay" || plugin == "effect/sensor_latency"; }
+
+// The fitted lag of a lag candidate (its own parameter: the last slot).
+double FittedLag(const Fit& f) { return f.theta.size() > 0 ? f.theta[f.theta.size() - 1] : 0.0; }
+
+void Choose(Round& round, const Dataset& data, const DecisionSettings& s) {
+  std::vector<int> sig;
+  for (size_t i = 0; i < round.fits.size(); ++i) {
+    if (round.fits[i].significant) sig.push_back(static_cast<int>(i));
+  }
+  if (sig.empty()) {
+    round.name = "no significant missing effect";
+    const Fit* best = round.fits.empty() ? nullptr : &round.fits[0];
+    round.evidence = "no candidate passed the test against the current model";
+    if (best != nullptr) round.evidence += " (best: " + best->plugin + ", " + best->verdict + ")";
+    return;
+  }
+  // fits are sorted by score: the tie group of the best; features decide inside it.
+  const double best_score = round.fits[static_cast<size_t>(sig[0])].score;
+  int pick = sig[0];
+  for (int i : sig) {
+    if (round.fits[static_cast<size_t>(i)].score > best_score + s.tie_tolerance) break;
+    if (!round.fits[static_cast<size_t>(i)].agrees.empty()) {
+      pick = i;
+      break;
+    }
+  }
+  std::string lag_note, pick_reason;
+  if (pick != sig[0]) pick_reason = "within the tie tolerance of " + round.fits[static_cast<size_t>(sig[0])].plugin + ", chosen because its located features agree";
+  Fit* w = &round.fits[static_cast<size_t>(pick)];
+  if (IsLag(w->plugin)) {
+    const std::string other = w->plugin == "effect/actuation_delay" ? "effect/sensor_latency" : "effect/actuation_delay";
+    int oi = -1;
+    for (size_t i = 0; i < round.fits.size(); ++i) {
+      if (round.fits[i].plugin == other) oi = static_cast<int>(i);
+    }
+    const bool tie = oi >= 0 && round.fits[static_cast<size_t>(oi)].scores.heldout_mse <= w->scores.heldout_mse * (1 + s.lag_tie_tolerance);
+    if (data.all_have_tcp && round.located.has_tcp_lags) {
+      // With the measured arm path: a lag between command and arm is the robot's (actuation
+      // delay); a lag between the arm and the mesh is the sensing's (sensor latency).
+      const double lag = FittedLag(*w), robot = round.located.lag_command_to_tcp_s;
+      const std::string want = robot >= 0.5 * lag ? "effect/actuation_delay" : "effect/sensor_latency";
+      if (want != w->plugin && oi >= 0 && round.fits[static_cast<size_t>(oi)].significant) {
+        pick = oi;  // the measured arm path outweighs a few per cent of fit
+        w = &round.fits[static_cast<size_t>(pick)];
+        pick_reason = "";
+      }
+      lag_note = Fmt("; tcp.csv tells the two lags apart: the arm trails the command by %.1f ms and the mesh trails the arm by %.1f ms "
+                     "(cross-correlation), so the fitted %.1f ms lag is ",
+                     robot * 1e3, round.located.lag_tcp_to_mesh_s * 1e3, FittedLag(*w) * 1e3) +
+                 (want != w->plugin ? std::string("not split as tcp.csv suggests: ") + want + " was not significant"
+                  : w->plugin == "effect/actuation_delay" ? std::string("the robot's (actuation delay)")
+                                                          : std::string("the sensing's (sensor latency)"));
+    } else if (tie) {
+      round.name = "command-to-mesh lag";
+      lag_note = "; actuation delay and sensor latency fit equally (held-out MSE within " + Fmt("%.0f %%", 100 * s.lag_tie_tolerance) +
+                 "): with only the mesh and the command they give the same data, so this is a command-to-mesh lag of " +
+                 Fmt("%.1f ms", FittedLag(*w) * 1e3) + " that cannot be split into the two without a measured robot path (tcp.csv); " +
+                 w->plugin + " is written into the config";
+    }
+  }
+  round.winner = pick;
+  if (round.name.empty()) round.name = w->label + " (" + w->plugin + ")";
+  std::string ev = w->plugin + ": " + w->verdict + "; fitted " + ParamText(*w);
+  if (w->agrees.empty()) {
+    ev += "; no located feature that it predicts was found";
+  } else {
+    ev += "; located features that agree:";
+    for (const std::string& a : w->agrees) {
+      ev += " " + a + " (" + round.located.summary["features"][a]["why"].get<std::string>() + ")";
+    }
+  }
+  if (!pick_reason.empty()) ev += "; " + pick_reason;
+  for (int i : sig) {
+    if (i != pick) {
+      ev += "; runner-up " + round.fits[static_cast<size_t>(i)].plugin + Fmt(" (held-out RMSE %.2f mm)", std::sqrt(round.fits[static_cast<size_t>(i)].scores.heldout_mse) * 1e3);
+      break;
+    }
+  }
+  round.evidence = ev + lag_note;
+}
+
+}  // namespace
+
+double ClothMassKg(const json& entry, const Dataset& data) {
+  if (entry.contains("mass_kg") && entry["mass_kg"].is_number()) return entry["mass_kg"].get<double>();
+  const double rho = entry.contains("rho_kg_per_m2") && entry["rho_kg_per_m2"].is_number() ? entry["rho_kg_per_m2"].get<double>() : 0.2;
+  if (data.recordings.empty()) return 0;
+  const recording::Recording& r = data.recordings[0];
+  const mesh::Grid& g = r.grid;
+  const int n = g.num_nodes();
+  double area = 0;
+  auto p = [&](int k) { return Eigen::Vector3d(r.positions(k, 0), r.positions(n + k, 0), r.positions(2 * n + k, 0)); };
+  for (int row = 0; row + 1 < g.n_rows; ++row) {
+    for (int c = 0; c + 1 < g.n_cols; ++c) {
+      const int k = row * g.n_cols + c;
+      area += 0.5 * ((p(k + 1) - p(k)).cross(p(k + g.n_cols) - p(k))).norm() +
+              0.5 * ((p(k + 1) - p(k + g.n_cols + 1)).cross(p(k + g.n_cols) - p(k + g.n_cols + 1))).norm();
+    }
+  }
+  return rho * area;
+}
+
+Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt) {
+  Diagnosis out;
+  const json::json_pointer ptr(opt.pointer);
+  out.base_entry = cfg.doc.value[ptr];
+  json base = out.base_entry;
+  if (!base.contains("effects")) base["effects"] = json::array();
+  // The base, with the listed model parameters re-fitted (so that a candidate is compared
+  // with a base that had the same chance).
+  std::vector<Slot> model_slots;
+  for (const std::string& name : lib.refit_model) {
+    for (const FreeParameter& p : lib.model_parameters) {
+      if (p.name == name) model_slots.push_back({name, -1, name, p.lower, p.upper, kNaN});
+    }
+  }
+  if (opt.progress) *opt.progress << "diagnose: fitting the base model (" << model_slots.size() << " re-fitted parameters)\n";
+  Fit current = RunFit(cfg, data, opt.pointer, base, model_slots, lib.settings.max_evaluations);
+  current.label = "base model";
+  out.before = current;
+  learn::ThreadPool pool(std::max(1, opt.threads));
+  std::mutex progress_mutex;
+  for (int r = 1; r <= opt.max_effects; ++r) {
+    Round round;
+    round.index = r;
+    round.current = current;
+    round.located = Locate(data, current.replays);
+    std::vector<const Candidate*> todo;
+    for (const Candidate& c : lib.candidates) {
+      bool present = false;
+      for (const json& e : current.entry["effects"]) present = present || e.value("plugin", "") == c.plugin;
+      if (!present) todo.push_back(&c);
+    }
+    if (todo.empty()) break;
+    round.fits.resize(todo.size());
+    std::vector<std::string> errors(todo.size());
+    pool.ForEach(static_cast<int>(todo.size()), [&](int i, int) {
+      const Candidate& c = *todo[static_cast<size_t>(i)];
+      json entry = current.entry;
+      entry["effects"].push_back(EffectEntry(c, opt.cloth_mass_kg));
+      const size_t at = entry["effects"].size() - 1;
+      // The effects found so far stay at their fitted values here (the winner is polished
+      // jointly with them below); re-fitted model parameters start from the current fit.
+      std::vector<Slot> slots;
+      for (size_t j = 0; j < current.slots.size(); ++j) {
+        if (current.slots[j].effect >= 0) continue;
+        slots.push_back(current.slots[j]);
+        slots.back().start = current.theta[static_cast<Eigen::Index>(j)];
+      }
+      const std::string prefix = PrefixAt(entry["effects"], at);
+      for (const FreeParameter& p : c.params) {
+        slots.push_back({prefix + "." + p.name, static_cast<int>(at), p.name, p.lower, p.upper, p.start});
+      }
+      Fit f;
+      try {
+        f = RunFit(cfg, data, opt.pointer, entry, slots, lib.settings.max_evaluations);
+      } catch (const std::exception& e) {
+        // A model that refuses this effect (e.g. a linear model and a grasp effect it cannot
+        // hold) is this candidate's failure, not the run's.
+        errors[static_cast<size_t>(i)] = e.what();
+        f.entry = entry;
+        f.scores.finite = false;
+        f.scores.heldout_mse = std::numeric_limits<double>::infinity();
+      }
+      f.plugin = c.plugin;
+      f.label = c.label;
+      f.effect_params = static_cast<int>(c.params.size());
+      f.predicted = c.predicts;
+      Decide(current, f, data, lib.settings, round.located);
+      if (!errors[static_cast<size_t>(i)].empty()) f.verdict = "could not be fitted: " + errors[static_cast<size_t>(i)];
+      if (opt.progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        char buf[200];
+        std::snprintf(buf, sizeof(buf), "diagnose: round %d: %-28s %4ld evaluations %6.1f s: ", r, c.plugin.c_str(), f.evaluations, f.wall_s);
+        *opt.progress << buf << f.verdict << "\n";
+      }
+      round.fits[static_cast<size_t>(i)] = std::move(f);
+    });
+    std::stable_sort(round.fits.begin(), round.fits.end(), [](const Fit& a, const Fit& b) { return a.score < b.score; });
+    Choose(round, data, lib.settings);
+    const bool found = round.winner >= 0;
+    if (found) {
+      Fit next = round.fits[static_cast<size_t>(round.winner)];
+      bool prior = false;
+      for (const Slot& sl : current.slots) prior = prior || sl.effect >= 0;
+      if (prior) {
+        // Polish: every effect found so far and the winner fitted together (the earlier ones
+        // were fitted without it), so the next round starts from the joint optimum.
+        std::vector<Slot> all;
+        for (size_t j = 0; j < current.slots.size(); ++j) {
+          if (current.slots[j].effect < 0) continue;
+          all.push_back(current.slots[j]);
+          all.back().start = current.theta[static_cast<Eigen::Index>(j)];
+        }
+        for (size_t j = 0; j < next.slots.size(); ++j) {
+          all.push_back(next.slots[j]);
+          all.back().start = next.theta[static_cast<Eigen::Index>(j)];
+        }
+        if (opt.progress) *opt.progress << "diagnose: round " << r << ": polishing the " << all.size() << " parameters of the named effects together\n";
+        Fit polished = RunFit(cfg, data, opt.pointer, next.entry, all, lib.settings.max_evaluations);
+        if (polished.scores.fit_mse <= next.scores.fit_mse) {
+          polished.plugin = next.plugin, polished.label = next.label, polished.effect_params = next.effect_params;
+          polished.predicted = next.predicted, polished.agrees = next.agrees, polished.verdict = next.verdict;
+          polished.p_value = next.p_value, polished.relative_improvement = next.relative_improvement;
+          polished.gap_fraction = next.gap_fraction, polished.score = next.score, polished.significant = true;
+          next = std::move(polished);
+        }
+      }
+      current = std::move(next);
+    }
+    out.rounds.push_back(std::move(round));
+    if (!found) break;
+  }
+  out.after = current;
+  return out;
+}
+
+}  // namespace clothmpc::diagnose

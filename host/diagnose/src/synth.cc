@@ -1,0 +1,193 @@
+#include "clothmpc/diagnose/synth.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <random>
+
+#include "clothmpc/common/error.h"
+#include "clothmpc/mesh/frames.h"
+#include "clothmpc/recording/recording.h"
+#include "clothmpc/vision/vision.h"
+
+namespace clothmpc::diagnose {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// The camera's true pose (sensor/rgbd_sim's camera_position_m and camera_rotation_rows, world
+// frame; the plug-in's defaults are the authors' T_RC, vision::DefaultT_WC).
+Eigen::Matrix4d TrueCameraPose(const json& sensor) {
+  Eigen::Matrix4d T = vision::DefaultT_WC();
+  if (sensor.contains("camera_position_m")) {
+    for (int a = 0; a < 3; ++a) T(a, 3) = sensor["camera_position_m"][a].get<double>();
+  }
+  if (sensor.contains("camera_rotation_rows")) {
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) T(r, c) = sensor["camera_rotation_rows"][r][c].get<double>();
+    }
+  }
+  return T;
+}
+
+clothmpc_grasp Grasp(const mesh::CornerPair& c) {
+  clothmpc_grasp g{};
+  g.struct_size = sizeof(g);
+  for (int a = 0; a < 3; ++a) g.left_W[a] = c.left_W[a], g.right_W[a] = c.right_W[a];
+  return g;
+}
+
+}  // namespace
+
+SynthSummary Synthesize(runner::ValidatedConfig cfg, const SynthOptions& o, const fs::path& out) {
+  json& v = cfg.doc.value;
+  const double ts = v["controller"]["ts_s"].get<double>();
+  json& sensor = v["sensor"];
+  const bool camera = sensor.value("plugin", "") == "sensor/rgbd_sim";
+  if (camera) {
+    // One camera frame per step, published at once: the recording's frames are the steps.
+    if (1.0 / ts > 1000) throw InputError(config::FormatIssue(cfg.doc, "/controller/ts_s", std::to_string(ts), "sensor/rgbd_sim takes at most 1000 frames/s; expected ts_s >= 0.001 s"));
+    sensor["frame_rate_hz"] = 1.0 / ts;
+    sensor["publish_rate_hz"] = 1.0 / ts;
+    sensor["frame_phase_s"] = 0.0;
+    sensor["publish_phase_s"] = 0.0;
+    sensor["latency_s"] = 0.0;
+  }
+  const Eigen::Matrix4d T_WC = TrueCameraPose(sensor);
+  const json som_entry = v["som"];
+  std::unique_ptr<runner::Experiment> ex = runner::Build(std::move(cfg));
+  SynthSummary s;
+  s.ts_s = ts;
+  s.som = ex->som->name();
+  s.sensor = ex->sensor->name();
+  const mesh::Grid g{ex->som->n_rows(), ex->som->n_cols()};
+  const int n = g.num_nodes();
+  const mesh::CornerPair lower0 = mesh::Deinterleave(ex->trajectory.rows[0]);
+  const Eigen::VectorXd x0 = mesh::InitialStateFromLowerCorners(g, lower0.left_W, lower0.right_W);
+  ex->som->Reset(x0);
+  const Eigen::Vector3d up_l = mesh::NodePosition(x0, n, g.upper_left()) - lower0.left_W;
+  const Eigen::Vector3d up_r = mesh::NodePosition(x0, n, g.upper_right()) - lower0.right_W;
+  const int rows = ex->trajectory.size();
+  const int steps = o.duration_s > 0 ? static_cast<int>(std::lround(o.duration_s / ts)) : rows - 1;
+  auto command = [&](int k) {
+    mesh::CornerPair c = mesh::Deinterleave(ex->trajectory.rows[static_cast<size_t>(std::min(k, rows - 1))]);
+    c.left_W += up_l;
+    c.right_W += up_r;
+    return c;
+  };
+  // The arm's actual path: the command through the SOM's robot-side effects (actuation delay).
+  std::vector<std::unique_ptr<loader::EffectComponent>> robot_side;
+  if (o.with_tcp && som_entry.contains("effects")) {
+    json ctx = ex->context;
+    ctx["n_rows"] = g.n_rows, ctx["n_cols"] = g.n_cols, ctx["ts_s"] = ts, ctx["cloth_mass_kg"] = 0.0, ctx["model"] = s.som;
+    for (const json& e : som_entry["effects"]) {
+      if (e.value("plugin", "") != "effect/actuation_delay") continue;
+      robot_side.push_back(loader::Create<loader::EffectComponent>(ex->cfg.registry, CLOTHMPC_KIND_EFFECT, e, ctx));
+      clothmpc_cloth_view view{};
+      view.struct_size = sizeof(view);
+      view.n_rows = g.n_rows, view.n_cols = g.n_cols, view.state = x0.data(), view.t_s = 0;
+      robot_side.back()->Reset(view);
+    }
+  }
+  vision::VisionChainOptions vo;
+  vo.T_WC = T_WC;
+  vision::VisionChain chain(vo);
+  std::mt19937_64 rng(o.seed * 7919ull + 17ull);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<double> pos(static_cast<size_t>(3 * 200 * 200)), vel(pos.size());
+  recording::Recording rec;
+  recording::Track grasp, tcp;
+  grasp.values.resize(steps + 1, 6);
+  tcp.values.resize(steps + 1, 7);
+  std::vector<Eigen::VectorXd> frames;
+  Eigen::VectorXd x = x0;
+  for (int k = 0; k <= steps; ++k) {
+    const double t = k * ts;
+    const mesh::CornerPair cmd = command(k);
+    if (k > 0) {
+      ex->som->Step(Grasp(cmd), ts);
+      x = ex->som->State();
+    }
+    mesh::CornerPair arm = cmd;
+    for (auto& e : robot_side) {
+      if (k == 0) break;
+      const clothmpc_grasp a = e->TransformGrasp(Grasp(arm), t);
+      arm.left_W = Eigen::Vector3d(a.left_W[0], a.left_W[1], a.left_W[2]);
+      arm.right_W = Eigen::Vector3d(a.right_W[0], a.right_W[1], a.right_W[2]);
+    }
+    grasp.t_s.push_back(t);
+    grasp.values.row(k) << cmd.left_W.transpose(), cmd.right_W.transpose();
+    const Eigen::Isometry3d X_WT = mesh::TcpFromCorners(arm, o.tcp_offset_m);
+    const Eigen::Quaterniond q(X_WT.linear());
+    tcp.t_s.push_back(t);
+    tcp.values.row(k) << X_WT.translation().transpose(), q.x(), q.y(), q.z(), q.w();
+    clothmpc_pose pose{};
+    pose.struct_size = sizeof(pose);
+    for (int a = 0; a < 3; ++a) pose.p_W[a] = X_WT.translation()[a];
+    pose.q_xyzw[0] = q.x(), pose.q_xyzw[1] = q.y(), pose.q_xyzw[2] = q.z(), pose.q_xyzw[3] = q.w();
+    clothmpc_cloth_view view{};
+    view.struct_size = sizeof(view);
+    view.n_rows = g.n_rows, view.n_cols = g.n_cols, view.state = x.data(), view.t_s = t;
+    ex->sensor->Sense(view, &pose);
+    bool got = false;
+    while (true) {
+      clothmpc_measurement m{};
+      m.struct_size = sizeof(m);
+      m.positions = pos.data();
+      m.velocities = vel.data();
+      m.capacity_nodes = static_cast<uint32_t>(pos.size() / 3);
+      if (!ex->sensor->Poll(t, m)) break;
+      const int nm = static_cast<int>(m.n_rows * m.n_cols);
+      Eigen::VectorXd p(3 * nm);
+      if (m.frame == CLOTHMPC_FRAME_WORLD) {
+        for (int i = 0; i < 3 * nm; ++i) p[i] = pos[static_cast<size_t>(i)];
+        rec.grid = {static_cast<int>(m.n_rows), static_cast<int>(m.n_cols)};
+      } else {
+        const vision::VisionSample vs = chain.Process(m);
+        if (!vs.usable) {
+          ++s.vision_unusable;
+          if (frames.empty()) throw RuntimeError("synth: the first vision sample is unusable (" + vs.reason + "); check /sensor");
+          p = frames.back();
+        } else {
+          p = vs.state.head(3 * vs.grid.num_nodes());
+          rec.grid = vs.grid;
+        }
+      }
+      if (got) frames.back() = p;  // the newest of several
+      else frames.push_back(p);
+      got = true;
+    }
+    if (!got) {
+      throw RuntimeError("synth: " + s.sensor + " delivered nothing at t = " + std::to_string(t) +
+                         " s; it must deliver one sample per step (sensor/ideal without period, or sensor/rgbd_sim)");
+    }
+  }
+  const int nr = rec.grid.num_nodes();
+  rec.positions.resize(3 * nr, static_cast<Eigen::Index>(frames.size()));
+  for (size_t k = 0; k < frames.size(); ++k) {
+    Eigen::VectorXd p = frames[k];
+    if (o.node_noise_m > 0) {
+      for (Eigen::Index i = 0; i < p.size(); ++i) p[i] += o.node_noise_m * noise(rng);
+    }
+    rec.positions.col(static_cast<Eigen::Index>(k)) = p;
+    rec.t_s.push_back(static_cast<double>(k) * ts);
+  }
+  rec.grasp = grasp;
+  if (o.with_tcp) rec.tcp = tcp;
+  rec.meta = {{"source", "clothmpc synth"}, {"seed", o.seed}};
+  s.frames = rec.num_frames();
+  s.grid = rec.grid;
+  // Atomic as a folder: written beside, renamed into place.
+  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  const fs::path tmp = parent / ("." + out.filename().string() + ".synth-" + std::to_string(::getpid()));
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  recording::Write(tmp, rec);
+  if (fs::exists(out, ec)) fs::remove_all(out, ec);
+  fs::rename(tmp, out, ec);
+  if (ec) throw RuntimeError(out.string() + ": cannot move the recording into place: " + ec.message());
+  return s;
+}
+
+}  // namespace clothmpc::diagnose
