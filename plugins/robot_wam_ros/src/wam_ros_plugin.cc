@@ -95,21 +95,10 @@ std::string Fmt(const char* f, double a, double b = 0, double c = 0) {
   return buf;
 }
 
-// The host fills every default before create (config_json); a caller of the bare C vtable may
-// not, so the schema's top-level defaults are filled here too.
-nlohmann::json WithDefaults(const nlohmann::json& config, const std::string& schema_text) {
-  nlohmann::json c = config.is_object() ? config : nlohmann::json::object();
-  const nlohmann::json schema = nlohmann::json::parse(schema_text);
-  for (auto it = schema["properties"].begin(); it != schema["properties"].end(); ++it) {
-    if (!c.contains(it.key()) && it.value().contains("default")) c[it.key()] = it.value()["default"];
-  }
-  return c;
-}
-
 class WamRosRobot final : public sdk::Robot {
  public:
   WamRosRobot(const nlohmann::json& config, const sdk::Context& context)
-      : WamRosRobot(WithDefaults(config, SchemaText()), context, 0) {}
+      : WamRosRobot(ros_msgs::WithSchemaDefaults(config, SchemaText()), context, 0) {}
 
   WamRosRobot(const nlohmann::json& c, const sdk::Context& context, int /*filled*/)
       : lockstep_(c.at("sync") == "lockstep"),

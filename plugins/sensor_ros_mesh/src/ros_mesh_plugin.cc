@@ -73,21 +73,10 @@ struct Pending {
   std::vector<double> positions, velocities;  // 3N each ([x..; y..; z..])
 };
 
-// The host fills every default before create (config_json); a caller of the bare C vtable may
-// not, so the schema's top-level defaults are filled here too.
-nlohmann::json WithDefaults(const nlohmann::json& config, const std::string& schema_text) {
-  nlohmann::json c = config.is_object() ? config : nlohmann::json::object();
-  const nlohmann::json schema = nlohmann::json::parse(schema_text);
-  for (auto it = schema["properties"].begin(); it != schema["properties"].end(); ++it) {
-    if (!c.contains(it.key()) && it.value().contains("default")) c[it.key()] = it.value()["default"];
-  }
-  return c;
-}
-
 class RosMeshSensor final : public sdk::Sensor {
  public:
   RosMeshSensor(const nlohmann::json& config, const sdk::Context& context)
-      : RosMeshSensor(WithDefaults(config, SchemaText()), context, 0) {}
+      : RosMeshSensor(ros_msgs::WithSchemaDefaults(config, SchemaText()), context, 0) {}
 
   RosMeshSensor(const nlohmann::json& c, const sdk::Context& /*context*/, int /*filled*/)
       : som_state_(c.at("message") == "som_state"),

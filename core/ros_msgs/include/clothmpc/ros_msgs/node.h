@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <nlohmann/json.hpp>
 #include <ros/master.h>
 #include <ros/param.h>
 #include <ros/ros.h>
@@ -36,6 +37,17 @@ inline void InitOnce(const std::string& node_name, bool anonymous, const std::st
                              " (ROS_MASTER_URI); start roscore or rosmaster --core first (ROS 1 comes "
                              "with tools/setup)");
   }
+}
+
+/// `config` with the top-level defaults of `schema_text` (a plug-in's JSON schema) filled in:
+/// the host fills every default before create, a caller of the bare C vtable may not.
+inline nlohmann::json WithSchemaDefaults(const nlohmann::json& config, const std::string& schema_text) {
+  nlohmann::json c = config.is_object() ? config : nlohmann::json::object();
+  const nlohmann::json schema = nlohmann::json::parse(schema_text);
+  for (auto it = schema["properties"].begin(); it != schema["properties"].end(); ++it) {
+    if (!c.contains(it.key()) && it.value().contains("default")) c[it.key()] = it.value()["default"];
+  }
+  return c;
 }
 
 /// "sec.nsec" (nine digits): how a ROS time is stored in a string parameter, exactly.
