@@ -3,6 +3,7 @@
 // recording, which matches the run's log within float32 precision; and a bag built here from
 // the data pack's closed-loop CSVs (data README §4: the authors' topic names and types) imports
 // into what those CSVs hold. No master is needed to read or write bags.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -334,6 +335,51 @@ TEST(RosBag, AuthorsClosedLoopLayoutImports) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr(dir.string() + ": not a closed-loop run folder"));
   EXPECT_FALSE(fs::exists(dir / "none"));
+}
+
+// `import --closed-loop RUN --ts command`: the uniform step `clothmpc diagnose` needs (it replaced
+// tools/diagnose/closed_loop_recording.py, which agreed with it to 2.4e-7 m, its CSV rounding):
+// every frame the stamped import's states linearly interpolated at frame 0's time + i Ts, Ts the
+// command's median step (cl8: 20 ms), every track on the shifted clock.
+TEST(RosBag, ClosedLoopImportResampledAtTheRunsStep) {
+  const fs::path run = DataPack() / "closed_loop" / "session_2021_07_14" / "cl8_traj10_ts20_hp25_feedback_w20";
+  ASSERT_TRUE(fs::exists(run / "som_state_4x4.csv"))
+      << "the authors' data pack is missing at " << DataPack() << " (set CLOTHMPC_DATA or put it at ../shared/data)";
+  const fs::path dir = FreshDir("rosbag_resampled");
+  CliResult r = RunCli("import --closed-loop " + run.string() + " --out " + (dir / "stamped").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCli("import --closed-loop " + run.string() + " --ts command --out " + (dir / "uniform").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const recording::Recording a = recording::Read(dir / "stamped"), b = recording::Read(dir / "uniform");
+  EXPECT_DOUBLE_EQ(b.UniformStep(), 0.020);
+  EXPECT_EQ(b.t_s.front(), 0.0);
+  const double shift = b.meta["rosbag"]["frame0_after_t0_s"].get<double>();
+  EXPECT_EQ(shift, std::max(0.0, a.t_s.front()));
+  EXPECT_GE(b.t_s.back() + shift, std::min(a.t_s.back(), a.grasp->t_s.back()) - 0.020);
+  for (int i = 0; i < b.num_frames(); i += 7) {
+    const double t = shift + i * 0.020;
+    size_t k = 0;
+    while (k + 2 < a.t_s.size() && a.t_s[k + 1] < t) ++k;
+    const double w = std::clamp((t - a.t_s[k]) / (a.t_s[k + 1] - a.t_s[k]), 0.0, 1.0);
+    const Eigen::VectorXd want = (1 - w) * a.positions.col(static_cast<Eigen::Index>(k)) +
+                                 w * a.positions.col(static_cast<Eigen::Index>(k + 1));
+    EXPECT_LT((b.positions.col(i) - want).cwiseAbs().maxCoeff(), 1e-12) << "frame " << i;
+  }
+  ASSERT_TRUE(a.grasp && b.grasp && a.tcp && b.tcp);
+  ASSERT_EQ(b.grasp->t_s.size(), a.grasp->t_s.size());
+  EXPECT_DOUBLE_EQ(b.grasp->t_s[10], a.grasp->t_s[10] - shift);
+  EXPECT_EQ(b.grasp->values, a.grasp->values);
+  EXPECT_GE(b.tcp->t_s.front(), -1.0);
+  EXPECT_LE(b.tcp->t_s.back(), b.t_s.back() + 1.0);
+  // The replay drives by the command on that step (what diagnose aligns).
+  r = RunCli("replay configs/validation/linear_com_n4.json --recording " + (dir / "uniform").string() +
+             " --drive command --out " + (dir / "replay").string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+
+  r = RunCli("import --closed-loop " + run.string() + " --ts 0 --out " + (dir / "bad").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--ts 0: expected a number in"));
+  EXPECT_FALSE(fs::exists(dir / "bad"));
 }
 
 // The host's vision chain (core/vision: what sensor/ros_mesh feeds on the real robot) and the

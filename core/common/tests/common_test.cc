@@ -87,3 +87,21 @@ TEST(Csv, DirectoryAndEmptyFile) {
 
 }  // namespace
 }  // namespace clothmpc
+
+// The fuzzer's finding (tools/fuzz/run, CI): a JSON key or string with a newline in it, quoted
+// into an error, split the one-line message in two. Every issue is now one line by construction.
+TEST(InputError, EveryIssueIsOneLineWhateverTheUserWrote) {
+  using clothmpc::InputError;
+  using clothmpc::OneLine;
+  EXPECT_EQ(OneLine("a\nb\r\tc\x01\x7f" "d"), "a\\nb\\r\\tc\\x01\\x7fd");
+  EXPECT_EQ(OneLine("plain text; ünïcode stays"), "plain text; ünïcode stays");
+  const InputError one(std::string("cfg.json: /a\nb = 1; unknown key"));
+  EXPECT_STREQ(one.what(), "cfg.json: /a\\nb = 1; unknown key");
+  ASSERT_EQ(one.issues().size(), 1u);
+
+  const InputError several(std::vector<std::string>{"x.json: /p = 1; expected > 2", "x.json: /q\n is missing"});
+  EXPECT_STREQ(several.what(), "x.json: /p = 1; expected > 2\nx.json: /q\\n is missing");
+  const InputError in_context("sweep.json: run 3: ", several);
+  EXPECT_THAT(in_context.issues(), ::testing::ElementsAre("sweep.json: run 3: x.json: /p = 1; expected > 2",
+                                                          "sweep.json: run 3: x.json: /q\\n is missing"));
+}

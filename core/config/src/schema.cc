@@ -5,6 +5,8 @@
 #include <optional>
 #include <sstream>
 
+#include "clothmpc/common/error.h"
+
 namespace clothmpc::config {
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -132,6 +134,8 @@ std::vector<Issue> Validator::Validate(Document& doc, const json& schema,
   std::vector<Issue> issues;
   json& value = pointer.empty() ? doc.value : doc.value[json::json_pointer(pointer)];
   Check(doc, value, schema, pointer, issues);
+  // A key or string the user wrote may hold a newline or a control code: one line each.
+  for (Issue& i : issues) i.message = OneLine(i.message);
   return issues;
 }
 

@@ -310,20 +310,7 @@ Recording Process(const Recording& raw, const Eigen::Isometry3d& X_WC, const Pac
     throw InputError("smoothing = \"" + s.smoothing + "\"; expected one of \"three_tap\", \"gaussian\", \"none\"");
   }
   if (s.resample_ts_s > 0) {
-    const double t_end = r.t_s.back();
-    const int T = static_cast<int>(std::floor(t_end / s.resample_ts_s + 1e-9)) + 1;
-    Eigen::MatrixXd p(3 * N, T);
-    std::vector<double> times(T);
-    size_t seg = 0;
-    for (int i = 0; i < T; ++i) {
-      const double t = i * s.resample_ts_s;
-      while (seg + 2 < r.t_s.size() && r.t_s[seg + 1] < t) ++seg;
-      const double a = std::clamp((t - r.t_s[seg]) / (r.t_s[seg + 1] - r.t_s[seg]), 0.0, 1.0);
-      p.col(i) = (1 - a) * r.positions.col(static_cast<Eigen::Index>(seg)) + a * r.positions.col(static_cast<Eigen::Index>(seg + 1));
-      times[i] = t;
-    }
-    r.positions = std::move(p);
-    r.t_s = std::move(times);
+    r = Resample(r, s.resample_ts_s, 0.0, r.t_s.back());
     steps.push_back({{"step", "resample"}, {"ts_s", s.resample_ts_s}});
   }
   if (s.resize_n > 0 && s.resize_n != n) {

@@ -1,5 +1,6 @@
 #include "clothmpc/recording/recording.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -220,6 +221,26 @@ void Write(const fs::path& dir, const Recording& r) {
   meta["units"] = "m, s";
   meta["frames"] = r.num_frames();
   WriteFileAtomically(dir / "meta.json", meta.dump(2) + "\n");
+}
+
+Recording Resample(const Recording& r, double ts_s, double t_begin_s, double t_end_s) {
+  if (!(ts_s > 0) || r.t_s.size() < 2 || !(t_end_s >= t_begin_s)) {
+    throw InputError("resampling needs a step > 0, at least 2 frames and an end after the start");
+  }
+  Recording out = r;
+  const int T = static_cast<int>(std::floor((t_end_s - t_begin_s) / ts_s + 1e-9)) + 1;
+  out.positions.resize(r.positions.rows(), T);
+  out.t_s.assign(static_cast<size_t>(T), 0.0);
+  size_t seg = 0;
+  for (int i = 0; i < T; ++i) {
+    const double t = t_begin_s + i * ts_s;
+    while (seg + 2 < r.t_s.size() && r.t_s[seg + 1] < t) ++seg;
+    const double a = std::clamp((t - r.t_s[seg]) / (r.t_s[seg + 1] - r.t_s[seg]), 0.0, 1.0);
+    out.positions.col(i) = (1 - a) * r.positions.col(static_cast<Eigen::Index>(seg)) +
+                           a * r.positions.col(static_cast<Eigen::Index>(seg + 1));
+    out.t_s[static_cast<size_t>(i)] = t;
+  }
+  return out;
 }
 
 Recording ToGrid(const Recording& r, const mesh::Grid& to) {

@@ -358,6 +358,50 @@ BagImport ImportMessages(const MessageSource& bag, const std::string& file, cons
     if (!rows.empty()) out.joints = std::move(jt);
   }
 
+  // A uniform step (diagnose, replay): the mesh resampled, every clock shifted to frame 0.
+  double resample_ts = o.resample_ts_s;
+  if (o.resample_at_command_step) {
+    if (!r.grasp || r.grasp->t_s.size() < 2) {
+      throw InputError(file + ": resampling at the command's step needs " + (desired.empty() ? "a command topic" : desired) + " with 2 or more messages");
+    }
+    std::vector<double> steps;
+    for (size_t i = 1; i < r.grasp->t_s.size(); ++i) steps.push_back(r.grasp->t_s[i] - r.grasp->t_s[i - 1]);
+    std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+    resample_ts = std::round(steps[steps.size() / 2] * 1e3) * 1e-3;
+    if (!(resample_ts > 0)) throw InputError(file + ": the command's median step rounds to 0 ms; give --ts S");
+  }
+  double shifted_by = 0;
+  if (resample_ts > 0) {
+    const double start = std::max(0.0, r.t_s.front());
+    const double end = r.grasp ? std::min(r.t_s.back(), r.grasp->t_s.back()) : r.t_s.back();
+    if (r.t_s.size() < 2 || !(end - start >= resample_ts)) {
+      throw InputError(file + ": " + mesh_topic + " spans less than one step of " + std::to_string(resample_ts) +
+                       " s after t0 (and before the command ends); nothing to resample");
+    }
+    r = recording::Resample(r, resample_ts, start, end);
+    for (size_t i = 0; i < r.t_s.size(); ++i) r.t_s[i] = static_cast<double>(i) * resample_ts;
+    auto shift = [&](recording::Track& t, bool window) {
+      recording::Track kept;
+      kept.values.resize(t.values.rows(), t.values.cols());
+      Eigen::Index row = 0;
+      for (size_t i = 0; i < t.t_s.size(); ++i) {
+        const double ts = t.t_s[i] - start;
+        if (window && (ts < -1.0 || ts > end - start + 1.0)) continue;
+        kept.t_s.push_back(ts);
+        kept.values.row(row++) = t.values.row(static_cast<Eigen::Index>(i));
+      }
+      kept.values.conservativeResize(row, t.values.cols());
+      t = std::move(kept);
+    };
+    if (r.grasp) shift(*r.grasp, false);
+    if (r.tcp) shift(*r.tcp, true);
+    if (out.joints) shift(*out.joints, true);
+    shifted_by = start;
+    used["resample_ts_s"] = resample_ts;
+    used["frame0_after_t0_s"] = shifted_by;
+    used["resampled_frames"] = r.num_frames();
+  }
+
   used["mesh"] = {{"topic", mesh_topic}, {"source", source}, {"messages", meshes.size()},
                   {"frames", frames.size()}, {"dropped_duplicates", dropped_duplicates},
                   {"dropped_not_after_previous", dropped_time}, {"dropped_unusable", dropped_unusable},
@@ -378,6 +422,11 @@ BagImport ImportMessages(const MessageSource& bag, const std::string& file, cons
     processing.push_back({{"step", "raw_mesh"}, {"what", "the authors' recipe: reorder, NaN fill per coordinate, camera -> world (core/recording)"}});
   }
   if (!o.keep_duplicates) processing.push_back({{"step", "drop_duplicates"}, {"dropped", dropped_duplicates}});
+  if (resample_ts > 0) {
+    processing.push_back({{"step", "resample"}, {"ts_s", resample_ts}, {"what", "linear in time"},
+                          {"from", o.resample_at_command_step ? "the command's median step" : "--ts"},
+                          {"t0_shifted_by_s", shifted_by}});
+  }
   r.meta["processing"] = processing;
   return out;
 }

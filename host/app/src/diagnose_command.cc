@@ -209,7 +209,8 @@ int DiagnoseCommand(int argc, char** argv, int first) {
     try {
       recs.push_back(recording::Read(r));
     } catch (const InputError& e) {
-      throw InputError(std::string(e.what()).rfind(r, 0) == 0 ? e.what() : r + ": " + e.what());
+      if (std::string(e.what()).rfind(r, 0) == 0) throw;
+      throw InputError(r + ": ", e);
     }
     names.push_back(fs::path(r).filename().string());
     if (names.back().empty()) names.back() = fs::path(r).parent_path().filename().string();

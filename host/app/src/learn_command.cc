@@ -242,7 +242,7 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
     return &plugin->schema;
   });
   for (const config::Issue& i : validator.Validate(doc, LearnSchema())) issues.push_back(i);
-  if (!issues.empty()) throw InputError(JoinIssues(issues));
+  if (!issues.empty()) throw InputError(IssueLines(issues));
 
   p.n = v["n"].get<int>();
   p.ts_s = v["ts_s"].get<double>();
@@ -259,7 +259,7 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
       issues.push_back({ptr, Issue(doc, ptr, "expected " + std::to_string(d) + " numbers, one per parameter of " + model->name() + " (" + names + ")")});
     }
   }
-  if (!issues.empty()) throw InputError(JoinIssues(issues));
+  if (!issues.empty()) throw InputError(IssueLines(issues));
   p.scale = Numbers(v["parameters"]["scale"]);
   p.full_mean0 = Numbers(v["parameters"]["mean"]);
   Eigen::VectorXd variance = Numbers(v["parameters"]["variance"]);
@@ -274,7 +274,7 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
       issues.push_back({"", Issue(doc, "/parameters/mean" + at, "expected a number in [lower, upper] = [" + std::to_string(p.lower[k]) + ", " + std::to_string(p.upper[k]) + "]")});
     }
   }
-  if (!issues.empty()) throw InputError(JoinIssues(issues));
+  if (!issues.empty()) throw InputError(IssueLines(issues));
   // The free subset (e.g. ρ, δ, α of the FEM SOM): the learner only sees these.
   const json& free = v["parameters"]["free"];
   if (free.is_null()) {

@@ -110,7 +110,7 @@ CtrlProblem LoadCtrlProblem(const fs::path& config_path, const std::vector<std::
   for (const std::string& s : sets) config::ApplySet(p.doc, s);
   config::Validator validator([](const std::string&, const std::string&, std::string*) -> const json* { return nullptr; });
   const std::vector<config::Issue> issues = validator.Validate(p.doc, LearnControllerSchema());
-  if (!issues.empty()) throw InputError(JoinIssues(issues));
+  if (!issues.empty()) throw InputError(IssueLines(issues));
   const json& v = p.doc.value;
   p.structure = learn::ParseWeightStructure(v["structure"].get<std::string>());
   p.reward_time = v["reward"] == "RwdET";
@@ -155,7 +155,7 @@ CtrlProblem LoadCtrlProblem(const fs::path& config_path, const std::vector<std::
   try {
     cfg = runner::LoadAndValidate(p.experiment, check);
   } catch (const InputError& e) {
-    throw InputError(config_path.string() + ": /experiment (" + p.experiment.string() + ") with /set:\n" + e.what());
+    throw InputError(config_path.string() + ": /experiment (" + p.experiment.string() + ") with /set: ", e);
   }
   const json& c = cfg.doc.value;
   p.ts_s = c["controller"]["ts_s"].get<double>();

@@ -21,10 +21,10 @@ namespace clothmpc::app {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string JoinIssues(const std::vector<config::Issue>& issues) {
-  std::string s;
-  for (const config::Issue& i : issues) s += (s.empty() ? "" : "\n") + i.message;
-  return s;
+std::vector<std::string> IssueLines(const std::vector<config::Issue>& issues) {
+  std::vector<std::string> lines;
+  for (const config::Issue& i : issues) lines.push_back(i.message);
+  return lines;
 }
 
 std::string Issue(const config::Document& doc, const std::string& pointer, const std::string& allowed) {

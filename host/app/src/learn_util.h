@@ -14,7 +14,7 @@
 namespace clothmpc::app {
 
 /// The issues' messages, one per line.
-std::string JoinIssues(const std::vector<config::Issue>& issues);
+std::vector<std::string> IssueLines(const std::vector<config::Issue>& issues);
 
 /// `FILE: /pointer = value; allowed` for the value at `pointer` of `doc`.
 std::string Issue(const config::Document& doc, const std::string& pointer, const std::string& allowed);

@@ -426,7 +426,7 @@ int Replay(const Args& a) {
   try {
     runner::ResolveDrive(rec, options.drive);
   } catch (const InputError& e) {
-    throw InputError(a.recording + ": " + e.what());
+    throw InputError(a.recording + ": ", e);
   }
   runner::ValidatedConfig cfg = runner::LoadAndValidate(config, a.sets, false);
   std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, a.model, dt);

@@ -19,6 +19,7 @@ namespace fs = std::filesystem;
 const char* kHelp =
     "usage: clothmpc import --rosbag FILE.bag --out DIR [--mesh-source S] [--campose FILE]\n"
     "                       [--width-m W] [--tcp-offset-m H] [--keep-duplicates] [--topic ROLE=NAME]...\n"
+    "                       [--ts S|command]\n"
     "       clothmpc import --closed-loop RUN_DIR --out DIR [the same options]\n"
     "\n"
     "Converts a ROS 1 bag of the authors' kind (data pack README §4; or a run recorded with\n"
@@ -41,7 +42,10 @@ const char* kHelp =
     "  --keep-duplicates keep consecutive identical state_SOM messages (the authors' node\n"
     "                    republishes its latest state every 50 ms)\n"
     "  --topic ROLE=NAME another topic for a role: mesh, mesh_filtered, state, tcp, joints,\n"
-    "                    desired, camera_pose\n";
+    "                    desired, camera_pose\n"
+    "  --ts S|command    resample the mesh linearly at S seconds (command: the command's median\n"
+    "                    step, the run's Ts) and shift every clock so that frame 0 is at t = 0:\n"
+    "                    the uniform step clothmpc replay and clothmpc diagnose need\n";
 
 double Number(const std::string& flag, const std::string& v, double lo, double hi) {
   char* end = nullptr;
@@ -93,6 +97,13 @@ int ImportRosbagCommand(int argc, char** argv, int first) {
       o.width_m = Number(s, value(), 1e-3, 10);
     } else if (s == "--tcp-offset-m") {
       o.tcp_offset_m = Number(s, value(), -10, 10);
+    } else if (s == "--ts") {
+      const std::string v = value();
+      if (v == "command") {
+        o.resample_at_command_step = true;
+      } else {
+        o.resample_ts_s = Number(s, v, 1e-4, 10);
+      }
     } else if (s == "--keep-duplicates") {
       o.keep_duplicates = true;
     } else if (s == "--topic") {

@@ -57,7 +57,7 @@ Dataset Align(const std::vector<std::string>& names, const std::vector<recording
     try {
       drive = runner::ResolveDrive(r, options.drive);
     } catch (const InputError& e) {
-      throw InputError(names[i] + ": " + e.what());
+      throw InputError(names[i] + ": ", e);
     }
     Eigen::Vector3d offset = Eigen::Vector3d::Zero();
     if (options.align_command_offset && drive == runner::Drive::kCommand) {

@@ -143,7 +143,7 @@ Options Parse(int argc, char** argv) {
       throw InputError("clothmpc_wam_sim_node takes one CONFIG; see --help");
     }
   }
-  if (o.config.empty()) throw InputError(std::string("no CONFIG\n") + kUsage);
+  if (o.config.empty()) throw InputError("no CONFIG; see --help");
   if (o.command_topic.empty()) o.command_topic = o.cartesian ? ros_msgs::kCartesianGoalTopic : ros_msgs::kDesiredTcpTopic;
   return o;
 }

@@ -17,10 +17,10 @@ using nlohmann::json;
 
 namespace {
 
-std::string JoinIssues(const std::vector<config::Issue>& issues) {
-  std::string s;
-  for (const config::Issue& i : issues) s += (s.empty() ? "" : "\n") + i.message;
-  return s;
+std::vector<std::string> IssueLines(const std::vector<config::Issue>& issues) {
+  std::vector<std::string> lines;
+  for (const config::Issue& i : issues) lines.push_back(i.message);
+  return lines;
 }
 
 mpc::Vec6 PerAxis(const json& v) {
@@ -126,7 +126,7 @@ ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<s
     relax(schema);
   }
   const std::vector<config::Issue> issues = validator.Validate(out.doc, schema);
-  if (!issues.empty()) throw InputError(JoinIssues(issues));
+  if (!issues.empty()) throw InputError(IssueLines(issues));
   return out;
 }
 

@@ -159,10 +159,9 @@ std::string RunOf(const Run& r, int total) {
 
 // Prefixes each line of a config error with where in the matrix the point comes from; an
 // error on a value an axis set names that axis value.
-std::string PointError(const Matrix& m, const Run& r, int total, const std::string& what) {
-  std::istringstream lines(what);
-  std::string line, out;
-  while (std::getline(lines, line)) {
+std::vector<std::string> PointError(const Matrix& m, const Run& r, int total, const InputError& e) {
+  std::vector<std::string> out;
+  for (const std::string& line : e.issues()) {
     std::string where = "/axes";
     std::string body = line;
     if (body.rfind("--set: ", 0) == 0) body = body.substr(7);
@@ -178,7 +177,7 @@ std::string PointError(const Matrix& m, const Run& r, int total, const std::stri
       }
     }
     if (where == "/axes" && body.rfind("/seed ", 0) == 0 && m.repetitions > 1) where = "/seed0";
-    out += (out.empty() ? "" : "\n") + m.file.string() + ": " + where + " " + RunOf(r, total) + ": " + body;
+    out.push_back(m.file.string() + ": " + where + " " + RunOf(r, total) + ": " + body);
   }
   return out;
 }
@@ -263,7 +262,7 @@ void Resolve(const Matrix& m, std::vector<Run>& runs, const fs::path& out) {
       r.hash = RunHash(v, cfg.registry);
       r.config = std::move(v);
     } catch (const InputError& e) {
-      throw InputError(PointError(m, r, total, e.what()));
+      throw InputError(PointError(m, r, total, e));
     }
     const auto [it, fresh] = seen.emplace(r.hash, r.index);
     if (!fresh) {

@@ -47,6 +47,11 @@ Recording Read(const std::filesystem::path& dir);
 /// Writes the folder (created), each file atomically; meta.json last.
 void Write(const std::filesystem::path& dir, const Recording& r);
 
+/// The frames at t_begin_s + i ts_s (i = 0, 1, ... while <= t_end_s), each linearly
+/// interpolated in time between the two samples around it (held at the ends); the tracks are
+/// kept as they are. The frame times are t_begin_s + i ts_s.
+Recording Resample(const Recording& r, double ts_s, double t_begin_s, double t_end_s);
+
 /// Reduces (nested) or resamples (bilinear over (row, col)) every frame to `to`.
 Recording ToGrid(const Recording& r, const mesh::Grid& to);
 

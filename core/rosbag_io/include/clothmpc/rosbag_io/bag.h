@@ -77,6 +77,13 @@ struct BagImportOptions {
   /// state_SOM: keep consecutive identical states (the authors' node republishes the latest
   /// state every 50 ms with advancing stamps); default: keep the first of each.
   bool keep_duplicates = false;
+  /// > 0: the mesh linearly resampled at this step (what `clothmpc diagnose` and `replay` need:
+  /// a uniform step) from the first mesh at or after t0 to the last one before the command ends,
+  /// and every time shifted so that frame 0 is at t = 0 (the tracks on the same clock; the TCP
+  /// and joints kept from 1 s before the first frame to 1 s after the last).
+  double resample_ts_s = 0.0;
+  /// Resample at the command's median step (rounded to 1 ms): the run's Ts.
+  bool resample_at_command_step = false;
 };
 
 struct BagImport {
