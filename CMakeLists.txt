@@ -58,6 +58,18 @@ add_subdirectory(host/runner)
 add_subdirectory(host/diagnose)
 add_subdirectory(host/app)
 add_subdirectory(host/ros_sim)
+
+if(CLOTHMPC_BUILD_TESTS)
+  # The CLI runner of the end-to-end tests (tests/integration/cli_runner.h: runs the clothmpc
+  # binary from the source folder), compiled once for the twenty test programs that use it.
+  add_library(clothmpc_test_cli_runner STATIC tests/integration/cli_runner.cc)
+  target_include_directories(clothmpc_test_cli_runner PUBLIC ${PROJECT_SOURCE_DIR}/tests/integration)
+  target_link_libraries(clothmpc_test_cli_runner PUBLIC nlohmann_json::nlohmann_json)
+  target_compile_definitions(clothmpc_test_cli_runner PRIVATE
+    CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>" CLOTHMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  clothmpc_set_warnings(clothmpc_test_cli_runner)
+endif()
+
 # Plug-ins: every folder plugins/<kind>_<name>/ is a member of the workspace.
 file(GLOB plugin_manifests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/plugins/*/CMakeLists.txt")
 set(CLOTHMPC_SKIP_PLUGINS "" CACHE STRING "Plug-in folders (e.g. solver_nlopt) not to build")

@@ -15,8 +15,8 @@ if(CLOTHMPC_BUILD_TESTS)
   # `clothmpc learn model` end to end (tests/integration/learn_model_test.cc): a tiny run on
   # the authors' data, resume, bad input.
   clothmpc_add_test(integration_learn_model_test
-    SOURCES ${PROJECT_SOURCE_DIR}/tests/integration/learn_model_test.cc ${PROJECT_SOURCE_DIR}/tests/integration/cli_runner.cc
-    LINK nlohmann_json::nlohmann_json LABELS "learn;integration;data_pack")
+    SOURCES ${PROJECT_SOURCE_DIR}/tests/integration/learn_model_test.cc
+    LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "learn;integration;data_pack")
   target_include_directories(integration_learn_model_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
   target_compile_definitions(integration_learn_model_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
   # `clothmpc replay` (the reward check) validates the default observer, robot and sensor too.
@@ -27,8 +27,8 @@ if(CLOTHMPC_BUILD_TESTS)
   # `clothmpc learn controller` end to end (tests/integration/learn_controller_test.cc): tiny
   # REPS and greedy runs on the linear loop, resume, failing rollouts, bad input, --all.
   clothmpc_add_test(integration_learn_controller_test
-    SOURCES ${PROJECT_SOURCE_DIR}/tests/integration/learn_controller_test.cc ${PROJECT_SOURCE_DIR}/tests/integration/cli_runner.cc
-    LINK nlohmann_json::nlohmann_json LABELS "learn;integration")
+    SOURCES ${PROJECT_SOURCE_DIR}/tests/integration/learn_controller_test.cc
+    LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "learn;integration")
   target_include_directories(integration_learn_controller_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
   target_compile_definitions(integration_learn_controller_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
   add_dependencies(integration_learn_controller_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp

@@ -5,7 +5,7 @@ clothmpc_set_warnings(clothmpc)
 # clothmpc report: the error decomposition of the paper's Sec. V-F (plot: tools/plot/run_report.py).
 target_sources(clothmpc PRIVATE src/report_command.cc)
 # clothmpc learn: model identification with REPS or NLopt learners (core/learn).
-target_sources(clothmpc PRIVATE src/learn_command.cc src/learn_util.cc src/learn_controller.cc)
+target_sources(clothmpc PRIVATE src/learn_command.cc src/learn_util.cc src/learn_controller.cc src/child_process.cc)
 target_link_libraries(clothmpc PRIVATE clothmpc::learn)
 # clothmpc sweep: matrices of runs as separate processes (a local pool or a Slurm job array),
 # resumable, results.csv.

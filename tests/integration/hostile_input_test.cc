@@ -48,7 +48,7 @@ struct Case {
   std::function<std::string(const fs::path& dir)> make;
   std::vector<std::string> names;
   bool unreadable = false;  ///< the file `target` is made unreadable (chmod 000; as root, without the DAC capabilities)
-  std::string target;       ///< relative to dir
+  std::string target = {};  ///< relative to dir
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.loader << "/" << c.hostile; }

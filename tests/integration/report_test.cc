@@ -34,7 +34,7 @@ const char* kCol[6] = {"xL", "xR", "yL", "yR", "zL", "zR"};
 const char* kCorner[2] = {"left", "right"};
 const char* kAxis[3] = {"x", "y", "z"};
 
-std::string Num(double v) {
+[[maybe_unused]] std::string Num(double v) {  // the pipeline variant's writer
   char buf[40];
   std::snprintf(buf, sizeof(buf), "%.17g", v);
   return buf;

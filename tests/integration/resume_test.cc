@@ -80,7 +80,8 @@ int ExpectEveryFileWhole(const fs::path& dir) {
     const std::string text = ReadFile(e.path());
     if (ext == ".json") {
       ++n;
-      EXPECT_NO_THROW((void)json::parse(text)) << e.path() << " is not whole JSON";
+      json parsed;
+      EXPECT_NO_THROW(parsed = json::parse(text)) << e.path() << " is not whole JSON";
     } else if (ext == ".csv") {
       ++n;
       EXPECT_FALSE(text.empty()) << e.path();
@@ -160,28 +161,36 @@ struct Resumable {
 };
 
 // The kill loop: kKills starts, each (resuming the folder) killed with SIGKILL at a uniform
-// random moment in [0, 0.6 clean_ms), so kills fall while starting up, mid-run and while
-// writing. After every kill the folder is checked; a start that ended by itself (exit 0)
+// random moment in [0, window), window = 0.6 clean_ms at first, so kills fall while starting
+// up, mid-run and while writing. The window follows the machine's load (CI runs this beside
+// other tests; the clean run was timed once): a kill before any work was saved widens it by
+// 15 % (up to 3 clean_ms), a start that finished before its kill narrows it by 15 %. After every kill the folder is checked; a start that ended by itself (exit 0)
 // before its kill is checked against the clean run and the folder removed, so the next cycle
 // starts afresh.
 // At the end the last folder is run to its end and checked too.
 void KillAndResume(const Resumable& r, double clean_ms, unsigned seed) {
   std::mt19937 rng(seed);
   int killed = 0, partial = 0, cycles = 0;
+  double window_ms = 0.6 * clean_ms;
   for (int i = 0; i < kKills; ++i) {
     const pid_t pid = Spawn(r.args, r.out.parent_path() / ("kill" + std::to_string(i) + ".log"));
-    std::this_thread::sleep_for(std::chrono::microseconds(static_cast<long>(std::uniform_real_distribution<double>(0, 0.6 * clean_ms)(rng) * 1000)));
+    std::this_thread::sleep_for(std::chrono::microseconds(static_cast<long>(std::uniform_real_distribution<double>(0, window_ms)(rng) * 1000)));
     ::kill(pid, SIGKILL);
     const int status = Wait(pid);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));  // a sweep's runs die with it (PDEATHSIG)
-    if (!fs::exists(r.out)) continue;
+    if (!fs::exists(r.out)) {
+      window_ms = std::min(3.0 * clean_ms, 1.15 * window_ms);
+      continue;
+    }
     r.check();
     const int p = r.progress();
     if (status == -SIGKILL) {
       // Killed, possibly after all the work and before the last file (results.csv).
       ++killed;
       if (p > 0 && p < r.total) ++partial;
+      if (p == 0) window_ms = std::min(3.0 * clean_ms, 1.15 * window_ms);
     } else {
+      window_ms *= 0.85;
       ASSERT_EQ(status, 0) << ReadFile(r.out.parent_path() / ("kill" + std::to_string(i) + ".log"));
       ++cycles;
       r.expect_clean_result();

@@ -6,7 +6,6 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,6 +29,7 @@
 #include "clothmpc/learn/reps.h"
 #include "clothmpc/learn/thread_pool.h"
 #include "clothmpc/runner/experiment.h"
+#include "child_process.h"
 #include "learn_util.h"
 
 extern char** environ;
@@ -178,13 +178,6 @@ struct RolloutResult {
   std::string error;  ///< why it failed (exit status, signal, time limit, stderr tail)
 };
 
-// Rollouts exec /proc/self/exe, not its path: a rebuild of clothmpc during a learning run
-// replaces the file, and every rollout must still run the binary the run started with.
-fs::path SelfExe() {
-  ThisExecutable();  // throws when /proc/self/exe does not resolve
-  return "/proc/self/exe";
-}
-
 std::string TailOf(const fs::path& file, size_t max_bytes) {
   std::ifstream in(file, std::ios::binary);
   std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -195,7 +188,8 @@ std::string TailOf(const fs::path& file, size_t max_bytes) {
 
 class Rollouts {
  public:
-  Rollouts(const CtrlProblem& p, double time_limit_s) : p_(p), exe_(SelfExe()), time_limit_s_(time_limit_s) {}
+  // Rollouts exec /proc/self/exe (SpawnSelf); ThisExecutable() throws when it does not resolve.
+  Rollouts(const CtrlProblem& p, double time_limit_s) : p_(p), time_limit_s_(time_limit_s) { ThisExecutable(); }
 
   RolloutResult Run(const Eigen::VectorXd& theta, const fs::path& dir) const {
     std::error_code ec;
@@ -209,20 +203,15 @@ class Rollouts {
       args.push_back(s);
     }
     for (const char* a : {"--out", dir.c_str(), "--quiet"}) args.emplace_back(a);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
     const fs::path err = dir.string() + ".stderr";
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = 0;
-    const int rc = posix_spawn(&pid, exe_.c_str(), &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
     RolloutResult r;
-    if (rc != 0) {
-      r.error = "cannot start " + exe_.string() + ": " + std::strerror(rc);
+    pid_t pid = 0;
+    try {
+      // The rollout dies with this run (SpawnSelf): a resume after SIGKILL must not read the
+      // kpis.json of an orphaned rollout of the killed run in this worker's folder.
+      pid = SpawnSelf(args, err);
+    } catch (const RuntimeError& e) {
+      r.error = std::string("cannot start a rollout: ") + e.what();
       return r;
     }
     int status = 0;
@@ -268,7 +257,6 @@ class Rollouts {
 
  private:
   const CtrlProblem& p_;
-  fs::path exe_;
   double time_limit_s_;
 };
 

@@ -118,7 +118,7 @@ int ImportRosbagCommand(int argc, char** argv, int first) {
       }
       o.topics[v.substr(0, eq)] = v.substr(eq + 1);
     } else {
-      throw InputError("clothmpc import --rosbag: unknown argument " + s + "; see --help");
+      throw InputError(std::string("clothmpc import ") + (closed_loop.empty() ? "--rosbag" : "--closed-loop") + ": unknown argument " + s + "; see --help");
     }
   }
   if (!bag.empty() && !closed_loop.empty()) throw InputError("clothmpc import takes --rosbag or --closed-loop, not both");

@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -17,6 +16,7 @@
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
 #include "clothmpc/common/paths.h"
+#include "../child_process.h"
 #include "io.h"
 #include "results.h"
 
@@ -37,33 +37,9 @@ std::vector<std::string> RunCommand(const fs::path& exe, const fs::path& folder)
   return {exe.string(), "run", (folder / "run.config.json").string(), "--out", folder.string(), "-q"};
 }
 
+// A killed sweep takes its runs with it (SpawnSelf), so a resume never races a stray run.
 pid_t Launch(const fs::path& exe, const fs::path& folder) {
-  const std::vector<std::string> command = RunCommand(exe, folder);
-  const std::string err = (folder / "stderr.txt").string();
-  std::vector<const char*> argv;
-  for (const std::string& a : command) argv.push_back(a.c_str());
-  argv.push_back(nullptr);
-  const pid_t parent = ::getpid();
-  const pid_t pid = ::fork();
-  if (pid < 0) throw RuntimeError(std::string("fork failed: ") + std::strerror(errno));
-  if (pid == 0) {
-    // A killed sweep takes its runs with it, so a resume never races a stray run.
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(127);
-    const int null_fd = ::open("/dev/null", O_RDWR);
-    const int err_fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (null_fd >= 0) {
-      ::dup2(null_fd, 0);
-      ::dup2(null_fd, 1);
-    }
-    if (err_fd >= 0) ::dup2(err_fd, 2);
-    // /proc/self/exe, not argv[0]: a rebuild of clothmpc during a long sweep replaces the file,
-    // and every run must still be the binary the sweep started (and hashed) with.
-    ::execv("/proc/self/exe", const_cast<char* const*>(argv.data()));
-    std::fprintf(stderr, "clothmpc sweep: exec %s failed: %s\n", argv[0], std::strerror(errno));
-    ::_exit(127);
-  }
-  return pid;
+  return SpawnSelf(RunCommand(exe, folder), folder / "stderr.txt");
 }
 
 std::string Reason(int status, bool timed_out, double time_limit_s) {

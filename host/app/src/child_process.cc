@@ -1,0 +1,42 @@
+#include "child_process.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include "clothmpc/common/error.h"
+
+namespace clothmpc::app {
+
+pid_t SpawnSelf(const std::vector<std::string>& args, const std::filesystem::path& stderr_file) {
+  // Everything the child needs is prepared before fork: after it, only async-signal-safe calls.
+  std::vector<const char*> argv;
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  argv.push_back(nullptr);
+  const std::string err = stderr_file.string();
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw RuntimeError(std::string("fork failed: ") + std::strerror(errno));
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(127);  // the parent died before prctl
+    const int null_fd = ::open("/dev/null", O_RDWR);
+    const int err_fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (null_fd >= 0) {
+      ::dup2(null_fd, 0);
+      ::dup2(null_fd, 1);
+    }
+    if (err_fd >= 0) ::dup2(err_fd, 2);
+    ::execv("/proc/self/exe", const_cast<char* const*>(argv.data()));
+    std::fprintf(stderr, "clothmpc: exec /proc/self/exe failed: %s\n", std::strerror(errno));
+    ::_exit(127);
+  }
+  return pid;
+}
+
+}  // namespace clothmpc::app

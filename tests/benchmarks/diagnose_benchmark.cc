@@ -1,0 +1,155 @@
+// bench_diagnose: `clothmpc diagnose` on what the CI suite cannot afford (README "The discrepancy
+// workflow", "Benchmark"): longer recordings (the paper's traj 10, 25 s, beside the 6 s probe),
+// the FEM SOM at the paper's n 10 beside the suite's n 5, and more seeds (each seed draws another
+// magnitude in the suite's ranges). One iteration = `clothmpc synth` with the hidden effect,
+// `clothmpc diagnose` against the model without it (the full candidate library, one round), and
+// the oracle replay (the model with the true effect). Besides the wall time it reports, as
+// counters: named (1 when exactly the hidden effect is named), rel_error (|fitted − hidden| /
+// hidden of the judged quantity), gap_closed (1 − (after − oracle) / (before − oracle)), the
+// held-out mesh RMSE before / after / oracle in mm, and frames.
+//
+//   build/bin/bench_diagnose --benchmark_filter='drag/probe' --benchmark_out=diag.json
+//
+// Cases: drag (judged by the drag pressure at 0.2 m/s, as the suite), actuation delay with the
+// measured arm (tcp.csv), hem mass. Seeds 1..3 (CLOTHMPC_BENCH_SEEDS=N for more).
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cli_runner.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using clothmpc::testing::CliResult;
+using clothmpc::testing::FreshDir;
+using clothmpc::testing::ReadJson;
+using clothmpc::testing::RunCli;
+using nlohmann::json;
+
+double U(std::mt19937_64& g, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(g); }
+
+struct EffectCase {
+  std::string name;
+  bool with_tcp = false;
+  std::function<json(std::mt19937_64&)> draw;
+  /// The judged quantity of an effect entry (hidden or fitted).
+  std::function<double(const json& entry)> judged;
+  std::string plugin;
+};
+
+double DragPressure(const json& e) {
+  const double v = 0.2;  // m/s, the probe's normal speeds
+  return e.value("linear_n_s_per_m3", 0.0) * v + e.value("quadratic_n_s2_per_m4", 0.0) * v * v;
+}
+
+const std::vector<EffectCase>& Cases() {
+  static const std::vector<EffectCase> cases = {
+      {"drag", false,
+       [](std::mt19937_64& g) {
+         return json::array({{{"plugin", "effect/drag"}, {"linear_n_s_per_m3", U(g, 0.6, 1.4)}, {"quadratic_n_s2_per_m4", U(g, 0.6, 1.4)}}});
+       },
+       DragPressure, "effect/drag"},
+      {"delay", true,
+       [](std::mt19937_64& g) { return json::array({{{"plugin", "effect/actuation_delay"}, {"delay_s", U(g, 0.03, 0.08)}}}); },
+       [](const json& e) { return e.value("delay_s", 0.0); }, "effect/actuation_delay"},
+      {"hem", false,
+       [](std::mt19937_64& g) { return json::array({{{"plugin", "effect/hem_mass"}, {"extra_mass_kg", U(g, 0.006, 0.012)}}}); },
+       [](const json& e) { return e.value("extra_mass_kg", 0.0); }, "effect/hem_mass"},
+  };
+  return cases;
+}
+
+struct Bench {
+  std::string trajectory;  ///< relative to the source folder (a --set path is the CLI's cwd's)
+  int n_rows = 5;
+};
+
+std::string Quoted(const json& j) { return "'" + j.dump() + "'"; }
+
+void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint64_t seed) {
+  std::mt19937_64 gen(seed);
+  const json hidden = c.draw(gen);
+  const std::string cfg = "configs/diagnose/fem5.json";
+  std::string sets = " --set /reference/trajectory=" + Quoted(json(b.trajectory)) + " --set /som/n_rows=" +
+                     std::to_string(b.n_rows) + " --set /sensor/n_rows=" + std::to_string(b.n_rows);
+  double named = 0, rel = 0, closed = 0, before = 0, after = 0, oracle = 0, frames = 0;
+  for (auto _ : state) {
+    const fs::path dir = FreshDir("bench_diagnose");
+    const CliResult s = RunCli("synth " + cfg + sets + " --set /som/effects=" + Quoted(hidden) + " --seed " +
+                               std::to_string(seed) + (c.with_tcp ? " --with-tcp" : "") + " --out '" +
+                               (dir / "rec").string() + "'");
+    if (s.exit_code != 0) {
+      state.SkipWithError(("synth failed: " + s.err).c_str());
+      break;
+    }
+    const CliResult d = RunCli("diagnose " + cfg + sets + " --recording '" + (dir / "rec").string() + "' --out '" +
+                               (dir / "diag").string() + "' --max-effects 1 --no-plot --quiet -j 1");
+    const CliResult o = RunCli("diagnose " + cfg + sets + " --set /som/effects=" + Quoted(hidden) + " --recording '" +
+                               (dir / "rec").string() + "' --out '" + (dir / "oracle").string() +
+                               "' --max-effects 0 --no-plot --quiet");
+    if (d.exit_code != 0 || o.exit_code != 0) {
+      state.SkipWithError(("diagnose failed: " + d.err + o.err).c_str());
+      break;
+    }
+    const json r = ReadJson(dir / "diag" / "diagnosis.json");
+    before = r["heldout_rmse_before_m"]["mesh"].get<double>();
+    after = r["heldout_rmse_after_m"]["mesh"].get<double>();
+    oracle = ReadJson(dir / "oracle" / "diagnosis.json")["heldout_rmse_before_m"]["mesh"].get<double>();
+    named = r["effects"].size() == 1 && r["effects"][0]["plugin"] == c.plugin ? 1 : 0;
+    const double truth = c.judged(hidden[0]);
+    rel = named ? std::abs(c.judged(r["effects"][0]["entry"]) - truth) / truth : NAN;
+    closed = before > oracle ? 1.0 - (after - oracle) / (before - oracle) : NAN;
+    int rows = -1;
+    {
+      std::ifstream mesh(dir / "rec" / "mesh.csv");
+      for (std::string line; std::getline(mesh, line);) ++rows;
+    }
+    frames = rows;
+    fs::remove_all(dir);
+  }
+  state.counters["named"] = named;
+  state.counters["rel_error"] = rel;
+  state.counters["gap_closed"] = closed;
+  state.counters["before_mm"] = before * 1e3;
+  state.counters["after_mm"] = after * 1e3;
+  state.counters["oracle_mm"] = oracle * 1e3;
+  state.counters["frames"] = frames;
+  state.counters["hidden"] = c.judged(hidden[0]);
+}
+
+int Seeds() {
+  const char* s = std::getenv("CLOTHMPC_BENCH_SEEDS");
+  return s != nullptr && std::atoi(s) > 0 ? std::atoi(s) : 3;
+}
+
+const int kRegistered = [] {
+  const std::vector<std::pair<std::string, Bench>> benches = {
+      {"probe_n5", {"configs/diagnose/probe_traj.json", 5}},     // the suite's bench (6 s)
+      {"probe_n10", {"configs/diagnose/probe_traj.json", 10}},   // the paper's mesh size
+      {"traj10_n5", {"configs/trajectories/traj10.json", 5}},    // the paper's 25 s 3D trajectory
+  };
+  for (const EffectCase& c : Cases()) {
+    for (const auto& [bench_name, bench] : benches) {
+      for (int seed = 1; seed <= Seeds(); ++seed) {
+        const std::string name = c.name + "/" + bench_name + "/seed:" + std::to_string(seed);
+        benchmark::RegisterBenchmark(name.c_str(), [c, bench, seed](benchmark::State& st) {
+          Diagnose(st, c, bench, static_cast<uint64_t>(seed));
+        })->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+      }
+    }
+  }
+  return 0;
+}();
+
+}  // namespace
+
+BENCHMARK_MAIN();
