@@ -1,6 +1,7 @@
 // The hidden-effect suite of `clothmpc diagnose` (issue 8): for each candidate effect,
 // `clothmpc synth` makes a recording of the FEM SOM n 5 (some of the Bullet SOM n 5) on the probe
-// trajectory (configs/diagnose/probe_traj.json, 6 s at 20 ms) with that effect switched on at a
+// trajectory (configs/diagnose/probe_traj.json, 6 s at 20 ms; shear: the Bullet SOM without its
+// shear links on shear_probe_traj.json, 5 s at 10 ms) with that effect switched on at a
 // magnitude drawn from the case's seed, seen by the simulated Kinect and the vision chain; then
 // `clothmpc diagnose` runs against the same config WITHOUT the effect. Each case asserts that
 // the right effect is named, that its fitted magnitude is within the stated tolerance of the
@@ -42,6 +43,9 @@ struct Case {
   std::function<json(std::mt19937_64&)> draw;
   /// Checks diagnosis.json against the hidden effects.
   std::function<void(const json& diagnosis, const json& hidden)> check;
+  /// Whether the held-out gap above the oracle must halve: false where the hidden effect is not
+  /// visible on the bench (shear_fem), so there is no gap to close.
+  bool judge_gap = true;
 };
 
 // gtest prints the case by its name, not its bytes.
@@ -107,7 +111,7 @@ TEST_P(Hidden, NamedFittedAndTheGapShrinks) {
   // One line per case for the README's table (ctest -V).
   std::printf("[diagnose] %s: hidden %s; named %s; fitted %s; held-out mesh RMSE %.2f -> %.2f mm\n", c.name.c_str(),
               hidden.dump().c_str(), d["verdict"].dump().c_str(), fitted.dump().c_str(), before * 1e3, after * 1e3);
-  if (hidden.empty() || c.name.rfind("shear", 0) == 0) return;  // nothing to shrink (see those cases)
+  if (hidden.empty() || !c.judge_gap) return;  // nothing to shrink (see those cases)
   // The oracle: the same replay with the true effects on the model.
   const CliResult o = RunCli("diagnose " + cfg + " --set /som/effects=" + Quoted(hidden) + " --recording '" + (dir / "rec").string() +
                              "' --out '" + (dir / "oracle").string() + "' --max-effects 0 --no-plot --quiet");
@@ -213,15 +217,32 @@ std::vector<Case> Cases() {
                   ExpectOnly(d, "effect/gripper_compliance");
                   ExpectNear(Fitted(d, "effect/gripper_compliance", "compliance_m_per_n"), h[0]["compliance_m_per_n"], 0.3, 0, "compliance");
                 }});
-  // Shear springs of 2-5 N/m change nothing visible on the inextensible FEM cloth (its
-  // constraints hold the quads) and above ~6 N/m the explicit force is unstable at Ts 20 ms:
-  // shear is not identifiable on this bench. What must hold: nothing else is named instead.
+  // Shear on a cloth that can shear: the Bullet SOM without its own shear links, whose quads only
+  // gravity straightens, so effect/shear is its only shear resistance (bullet5_noshear.json,
+  // Ts 10 ms). 1-3 N/m: the soft, low-tension end (README "Hidden effects": a rough estimate for
+  // a light fabric hanging under its own weight, not a measurement); the springs' fastest mode, ω = 2 sqrt(k/m) for a 0.72 g
+  // node, stays at ω Ts = 0.75-1.29 (the held force is stable to ω Ts = 1.95: 6.8 N/m). A 10 %
+  // error in k doubles the held-out RMSE on this bench (1.1 -> 2.5 mm at 1 N/m), so 10 %. Named
+  // for the right reason: the residual runs along the cloth's rows (sideways in its plane).
+  cs.push_back({"shear_bullet", "bullet5_noshear", 118, false, 0, 2,
+                [](std::mt19937_64& g) { return json::array({{{"plugin", "effect/shear"}, {"shear_stiffness_n_per_m", U(g, 1.0, 3.0)}}}); },
+                [](const json& d, const json& h) {
+                  ExpectOnly(d, "effect/shear");
+                  ExpectNear(Fitted(d, "effect/shear", "shear_stiffness_n_per_m"), h[0]["shear_stiffness_n_per_m"], 0.1, 0, "shear stiffness");
+                  ASSERT_FALSE(d["effects"].empty());
+                  const std::vector<std::string> agrees = d["effects"][0]["evidence"]["agrees"];
+                  EXPECT_THAT(agrees, ::testing::Contains("along_rows")) << d["effects"][0]["evidence"]["text"];
+                }});
+  // Shear springs on the inextensible FEM cloth are not a missing effect: its constraints hold
+  // the quads, and 1-2.5 N/m (below the held force's limit there, 3 N/m at Ts 20 ms) change
+  // the held-out RMSE by less than the FEM's own spread. What must hold: nothing else is named.
   cs.push_back({"shear_fem", "fem5", 113, false, 0, 1,
-                [](std::mt19937_64& g) { return json::array({{{"plugin", "effect/shear"}, {"shear_stiffness_n_per_m", U(g, 2.0, 5.0)}}}); },
+                [](std::mt19937_64& g) { return json::array({{{"plugin", "effect/shear"}, {"shear_stiffness_n_per_m", U(g, 1.0, 2.5)}}}); },
                 [](const json& d, const json&) {
                   const std::vector<std::string> named = Named(d);
                   EXPECT_TRUE(named.empty() || named == std::vector<std::string>{"effect/shear"}) << d["verdict"];
-                }});
+                },
+                false});
   // No effect: the base model explains the data to within the noise.
   auto clean_check = [](const json& d, const json&) {
     EXPECT_TRUE(d["effects"].empty()) << d["verdict"] << "\n" << d["rounds"][0]["evidence"];
@@ -231,6 +252,8 @@ std::vector<Case> Cases() {
   auto none = [](std::mt19937_64&) { return json::array(); };
   cs.push_back({"clean_fem", "fem5", 114, false, 0, 2, none, clean_check});
   cs.push_back({"clean_bullet", "bullet5", 115, false, 0, 2, none, clean_check});
+  // The shear bench's control: its free-shearing base is not "fixed" by shear on clean data.
+  cs.push_back({"clean_bullet_noshear", "bullet5_noshear", 119, false, 0, 1, none, clean_check});
   cs.push_back({"clean_fem_noisy", "fem5", 116, false, 0.002, 2, none, clean_check});
   // Two effects together: a delay (with tcp.csv) and drag; both named, in either order.
   cs.push_back({"delay_and_drag_fem", "fem5", 117, true, 0, 3,

@@ -60,7 +60,7 @@ class Checker {
 
 const std::vector<std::string>& KnownFeatures() {
   static const std::vector<std::string> f = {"lag", "grasp_residual", "velocity_correlation", "frequency", "damping",
-                                             "vertical", "normal", "uniform_offset", "static_offset",
+                                             "vertical", "normal", "along_rows", "uniform_offset", "static_offset",
                                              "grows_with_distance", "hem", "acceleration_phase"};
   return f;
 }

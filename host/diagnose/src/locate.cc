@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -40,18 +41,32 @@ Eigen::MatrixXd Swing(const Eigen::MatrixXd& p, const mesh::Grid& g) {
   return s;
 }
 
-// Unit normal of node k of frame t: row tangent x column tangent (central differences).
-Eigen::Vector3d Normal(const Eigen::MatrixXd& p, const mesh::Grid& g, int k, Eigen::Index t) {
+// The tangent along the row (towards higher columns) and along the column (towards higher
+// rows) of node k of frame t, central differences inside, one-sided on the edges.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> Tangents(const Eigen::MatrixXd& p, const mesh::Grid& g, int k, Eigen::Index t) {
   const int n = g.num_nodes(), r = k / g.n_cols, c = k % g.n_cols;
   auto at = [&](int rr, int cc) {
     const int kk = rr * g.n_cols + cc;
     return Eigen::Vector3d(p(kk, t), p(n + kk, t), p(2 * n + kk, t));
   };
-  const Eigen::Vector3d tc = at(r, std::min(c + 1, g.n_cols - 1)) - at(r, std::max(c - 1, 0));
-  const Eigen::Vector3d tr = at(std::min(r + 1, g.n_rows - 1), c) - at(std::max(r - 1, 0), c);
-  const Eigen::Vector3d nn = tc.cross(tr);
-  const double len = nn.norm();
-  return len > 0 ? Eigen::Vector3d(nn / len) : Eigen::Vector3d::Zero();
+  return {at(r, std::min(c + 1, g.n_cols - 1)) - at(r, std::max(c - 1, 0)),
+          at(std::min(r + 1, g.n_rows - 1), c) - at(std::max(r - 1, 0), c)};
+}
+
+Eigen::Vector3d Unit(const Eigen::Vector3d& v) {
+  const double len = v.norm();
+  return len > 0 ? Eigen::Vector3d(v / len) : Eigen::Vector3d::Zero();
+}
+
+// Unit normal of node k of frame t: row tangent x column tangent.
+Eigen::Vector3d Normal(const Eigen::MatrixXd& p, const mesh::Grid& g, int k, Eigen::Index t) {
+  const auto [tc, tr] = Tangents(p, g, k, t);
+  return Unit(tc.cross(tr));
+}
+
+// Unit tangent of node k of frame t along its row: in the cloth's plane, sideways.
+Eigen::Vector3d RowDirection(const Eigen::MatrixXd& p, const mesh::Grid& g, int k, Eigen::Index t) {
+  return Unit(Tangents(p, g, k, t).first);
 }
 
 enum Phase { kStatic = 0, kConstantVelocity, kAcceleration, kDirectionChange, kNumPhases };
@@ -94,7 +109,7 @@ Located Locate(const Dataset& data, const std::vector<runner::ReplayResult>& bas
   const double dt = data.ts_s;
   Eigen::VectorXd node_sq = Eigen::VectorXd::Zero(n), row_sq = Eigen::VectorXd::Zero(g.n_rows);
   Eigen::Vector3d axis_sq = Eigen::Vector3d::Zero(), mean_r = Eigen::Vector3d::Zero();
-  double total_sq = 0, normal_sq = 0, upper_sq = 0;
+  double total_sq = 0, normal_sq = 0, along_rows_sq = 0, upper_sq = 0;
   long frames = 0;
   double phase_sq[kNumPhases] = {0, 0, 0, 0};
   long phase_n[kNumPhases] = {0, 0, 0, 0};
@@ -123,6 +138,7 @@ Located Locate(const Dataset& data, const std::vector<runner::ReplayResult>& bas
         axis_sq += rk.cwiseAbs2();
         mean_r += rk;
         normal_sq += std::pow(rk.dot(Normal(rep.real, g, k, t)), 2);
+        along_rows_sq += std::pow(rk.dot(RowDirection(rep.real, g, k, t)), 2);
         if (k == g.upper_left() || k == g.upper_right()) upper_sq += s;
         frame_sq += s;
         for (int a = 0; a < 3; ++a) {
@@ -172,8 +188,10 @@ Located Locate(const Dataset& data, const std::vector<runner::ReplayResult>& bas
   const double upper_rmse = Rms(upper_sq, 2.0 * frames);
   s["upper_corner_rmse_m"] = upper_rmse;
   const double vertical = total_sq > 0 ? axis_sq[2] / total_sq : 0, normal = total_sq > 0 ? normal_sq / total_sq : 0;
+  const double along_rows = total_sq > 0 ? along_rows_sq / total_sq : 0;
   s["vertical_share"] = vertical;
   s["normal_share"] = normal;
+  s["along_rows_share"] = along_rows;
   mean_r /= std::max(1.0, static_cast<double>(frames) * n);
   const double offset_share = mse > 0 ? mean_r.squaredNorm() / mse : 0;
   s["mean_residual_m"] = {mean_r[0], mean_r[1], mean_r[2]};
@@ -248,6 +266,10 @@ Located Locate(const Dataset& data, const std::vector<runner::ReplayResult>& bas
   flag("vertical", gap && vertical >= th.vertical_share, buf);
   std::snprintf(buf, sizeof(buf), "%.0f %% of the residual energy is along the cloth normal", normal * 100);
   flag("normal", gap && normal >= th.normal_share, buf);
+  // Sideways in the cloth's plane: what its quads shearing (or not) changes when the grasp
+  // moves along the rows; forces along the normal and loads along the columns do not.
+  std::snprintf(buf, sizeof(buf), "%.0f %% of the residual energy is along the cloth's rows (sideways in its plane)", along_rows * 100);
+  flag("along_rows", gap && along_rows >= th.along_rows_share, buf);
   std::snprintf(buf, sizeof(buf), "the mean residual (%.1f, %.1f, %.1f) mm carries %.0f %% of the energy", mean_r[0] * 1e3,
                 mean_r[1] * 1e3, mean_r[2] * 1e3, offset_share * 100);
   flag("uniform_offset", gap && offset_share >= th.uniform_offset_share, buf);

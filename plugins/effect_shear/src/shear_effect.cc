@@ -3,7 +3,21 @@
 // (from the reset state), d = x_a − x_b,
 //   F_a = −k_s (|d| − L0) d/|d|,   F_b = −F_a,
 // i.e. −∂E/∂x of E = ½ k_s Σ (|d| − L0)². A quad sheared by γ lengthens one diagonal and
-// shortens the other; rigid motions feel nothing.
+// shortens the other; rigid motions feel nothing. On a square quad k_s is the membrane's shear
+// rigidity G (force per width per radian, Kawabata's G): both give the quad ½ G a² γ².
+//
+// Where in the step: the host holds the force of a step's start over the whole step (README
+// "Effects"). For a spring that is the forward-Euler force, and a model that integrates the
+// held force with position gain β (x += Ts v + β Ts² a: ½ exact, 21/40 for Bullet's 20
+// symplectic substeps, 1 for the FEM's implicit Euler) multiplies the spring mode's
+// phase-space area by 1 + (1 − β)(ω Ts)² every step: on Bullet's cloth without shear links,
+// whose only shear resistance this is, 0.5 N/m grew the quads' shear to 49° within 6 s at
+// Ts 20 ms. So the springs are evaluated at the step's predicted midpoint x + v Ts/2 (the
+// midpoint rule: the held force is the mean force of the step to second order). The area
+// factor is then 1 + (½ − β)(ω Ts)² <= 1 for every β >= ½, and the mode is stable while
+// ω Ts < sqrt(2/β): Bullet 1.95, the FEM 1.41 (it was 2 for the FEM at the step's start, so
+// its limit at Ts 20 ms fell from about 6 to 3 N/m, where its constraints hold the quads
+// anyway). A state at rest feels exactly the spring force of its positions.
 #include <cmath>
 #include <vector>
 
@@ -17,7 +31,7 @@ constexpr const char* kName = "effect/shear";
 
 constexpr const char* kSchema = R"json({
   "type": "object",
-  "description": "Shear springs on both diagonals of every quad, F = -k_s (|d| - L0) d/|d|, rest lengths from reset. Default: no stiffness.",
+  "description": "Shear springs on both diagonals of every quad, F = -k_s (|d| - L0) d/|d|, rest lengths from reset, d at the step's predicted midpoint x + v Ts/2 (stable for a force held over the step). Default: no stiffness.",
   "properties": {
     "shear_stiffness_n_per_m": {"type": "number", "minimum": 0, "maximum": 1e6, "default": 0.0, "unit": "N/m",
       "description": "k_s, stiffness of each diagonal spring"}
@@ -26,8 +40,9 @@ constexpr const char* kSchema = R"json({
 
 class Shear final : public EffectBase {
  public:
-  Shear(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(kName, entry, {{"shear_stiffness_n_per_m", "N/m", 0.0, 1e6, 0.0}}, {}) {}
+  Shear(const nlohmann::json& entry, const sdk::Context& context)
+      : EffectBase(kName, entry, {{"shear_stiffness_n_per_m", "N/m", 0.0, 1e6, 0.0}}, {}),
+        half_step_s_(0.5 * context.ts_s) {}
 
   uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
 
@@ -56,7 +71,9 @@ class Shear final : public EffectBase {
     const double k = param(0);
     if (k == 0.0) return;
     for (const Spring& s : springs_) {
-      const Eigen::Vector3d d = Position(cloth.state, n, s.a) - Position(cloth.state, n, s.b);
+      // The diagonal at the step's predicted midpoint (see the top of the file).
+      const Eigen::Vector3d d = Position(cloth.state, n, s.a) - Position(cloth.state, n, s.b) +
+                                half_step_s_ * (Velocity(cloth.state, n, s.a) - Velocity(cloth.state, n, s.b));
       const double len = d.norm();
       if (!(len > 1e-15)) continue;  // coincident nodes: no direction
       const Eigen::Vector3d F = -k * (len - s.rest) / len * d;
@@ -72,6 +89,7 @@ class Shear final : public EffectBase {
   };
   std::vector<Spring> springs_;
   int nodes_ = 0;
+  double half_step_s_ = 0;  // Ts/2 of the host's context [s]: where in the step the springs are evaluated
 };
 
 }  // namespace

@@ -2,8 +2,9 @@
 // r = model - measured per node, per axis, per phase of the grasp's motion (static, constant
 // velocity, acceleration, direction change), in frequency (the swing's dominant frequency and
 // damping, measured vs model), in time (the lag by cross-correlation), its correlation with
-// the velocity, its share along the cloth normal and the vertical, and its node pattern. Each
-// is turned into a named feature that the candidate effects predict (candidates.json).
+// the velocity, its share along the cloth normal, the vertical and the cloth's rows, and its
+// node pattern. Each is turned into a named feature that the candidate effects predict
+// (candidates.json).
 #ifndef CLOTHMPC_DIAGNOSE_LOCATE_H_
 #define CLOTHMPC_DIAGNOSE_LOCATE_H_
 
@@ -28,6 +29,7 @@ struct FeatureThresholds {
   double damping_change = 0.25;         ///< "damping": |ζ_meas - ζ_model| / max ζ, or amplitude ratio < 1 - this
   double vertical_share = 0.5;          ///< "vertical": z share of the residual energy
   double normal_share = 0.6;            ///< "normal": share along the cloth normal
+  double along_rows_share = 0.6;        ///< "along_rows": share along the cloth's rows (sideways in its plane)
   double uniform_offset_share = 0.3;    ///< "uniform_offset": |mean r|² / mean |r|²
   double static_ratio = 0.5;            ///< "static_offset": static RMSE / moving RMSE
   double distance_spearman = 0.8;       ///< "grows_with_distance": Spearman(row from top, row RMSE)
