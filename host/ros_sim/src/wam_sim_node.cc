@@ -46,6 +46,7 @@
 #include "clothmpc/mesh/mesh.h"
 #include "clothmpc/ros_msgs/node.h"
 #include "clothmpc/ros_msgs/topics.h"
+#include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/runner/experiment.h"
 
 namespace clothmpc::ros_sim {
@@ -148,18 +149,6 @@ Options Parse(int argc, char** argv) {
   return o;
 }
 
-clothmpc_pose ToPose(const Eigen::Isometry3d& X) {
-  clothmpc_pose p{};
-  p.struct_size = sizeof(p);
-  const Eigen::Quaterniond q(X.linear());
-  for (int a = 0; a < 3; ++a) p.p_W[a] = X.translation()[a];
-  p.q_xyzw[0] = q.x();
-  p.q_xyzw[1] = q.y();
-  p.q_xyzw[2] = q.z();
-  p.q_xyzw[3] = q.w();
-  return p;
-}
-
 geometry_msgs::Pose PoseMsg(const clothmpc_pose& p) {
   geometry_msgs::Pose m;
   m.position.x = p.p_W[0];
@@ -194,7 +183,7 @@ class SimNode {
                                  mesh::NodePosition(x0, n, som_grid_.upper_right())};
     clothmpc_robot_command init{};
     init.struct_size = sizeof(init);
-    init.X_WT = ToPose(mesh::TcpFromCorners(upper, tcp_offset_m_));
+    init.X_WT = runner::ToSdkPose(mesh::TcpFromCorners(upper, tcp_offset_m_));
     init.grasp.struct_size = sizeof(init.grasp);
     for (int a = 0; a < 3; ++a) {
       init.grasp.left_W[a] = upper.left_W[a];
@@ -218,7 +207,7 @@ class SimNode {
       X.linear() = R;
       X.translation() << s["camera_position_m"][0].get<double>(), s["camera_position_m"][1].get<double>(),
           s["camera_position_m"][2].get<double>();
-      true_camera_ = ToPose(X);
+      true_camera_ = runner::ToSdkPose(X);
       have_true_camera_ = true;
     }
   }

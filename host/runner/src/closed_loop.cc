@@ -36,18 +36,6 @@ clothmpc_grasp ToGrasp(const mesh::CornerPair& c) {
   return g;
 }
 
-clothmpc_pose ToPose(const Eigen::Isometry3d& X) {
-  clothmpc_pose p{};
-  p.struct_size = sizeof(p);
-  const Eigen::Quaterniond q(X.linear());
-  for (int a = 0; a < 3; ++a) p.p_W[a] = X.translation()[a];
-  p.q_xyzw[0] = q.x();
-  p.q_xyzw[1] = q.y();
-  p.q_xyzw[2] = q.z();
-  p.q_xyzw[3] = q.w();
-  return p;
-}
-
 Vec7 PoseVec(const clothmpc_pose& p) {
   Vec7 v;
   v << p.p_W[0], p.p_W[1], p.p_W[2], p.q_xyzw[0], p.q_xyzw[1], p.q_xyzw[2], p.q_xyzw[3];
@@ -314,7 +302,7 @@ class Loop {
   clothmpc_robot_command RobotCommand(const mesh::CornerPair& corners, double t) const {
     clothmpc_robot_command c{};
     c.struct_size = sizeof(c);
-    c.X_WT = ToPose(mesh::TcpFromCorners(corners, tcp_offset_m_));
+    c.X_WT = ToSdkPose(mesh::TcpFromCorners(corners, tcp_offset_m_));
     c.grasp = ToGrasp(corners);
     c.t_s = t;
     return c;
@@ -737,6 +725,19 @@ class Loop {
 };
 
 }  // namespace
+
+clothmpc_pose ToSdkPose(const Eigen::Isometry3d& X) {
+  clothmpc_pose p{};
+  p.struct_size = sizeof(p);
+  const Eigen::Quaterniond q(X.linear());
+  for (int a = 0; a < 3; ++a) p.p_W[a] = X.translation()[a];
+  p.q_xyzw[0] = q.x();
+  p.q_xyzw[1] = q.y();
+  p.q_xyzw[2] = q.z();
+  p.q_xyzw[3] = q.w();
+  return p;
+}
+
 
 void ComputeTrackingKpis(const Vec6& initial_error, const std::vector<StepLog>& log, Kpis& kpis) {
   Vec6 sq = initial_error.cwiseAbs2();

@@ -123,6 +123,10 @@ void WriteRun(const std::filesystem::path& dir, const Experiment& ex, const RunR
 /// sample; with it sim_lin_traj6 gives 1.18560 mm, without it 1.18645 mm.
 void ComputeTrackingKpis(const Vec6& initial_error, const std::vector<StepLog>& log, Kpis& kpis);
 
+/// The SDK's pose (position [m], unit quaternion x, y, z, w) of `X`: what the loop commands a
+/// robot with and what the ROS simulator node publishes.
+clothmpc_pose ToSdkPose(const Eigen::Isometry3d& X);
+
 }  // namespace clothmpc::runner
 
 #endif  // CLOTHMPC_RUNNER_CLOSED_LOOP_H_
