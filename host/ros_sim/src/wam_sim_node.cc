@@ -184,11 +184,7 @@ class SimNode {
     clothmpc_robot_command init{};
     init.struct_size = sizeof(init);
     init.X_WT = runner::ToSdkPose(mesh::TcpFromCorners(upper, tcp_offset_m_));
-    init.grasp.struct_size = sizeof(init.grasp);
-    for (int a = 0; a < 3; ++a) {
-      init.grasp.left_W[a] = upper.left_W[a];
-      init.grasp.right_W[a] = upper.right_W[a];
-    }
+    init.grasp = runner::ToSdkGrasp(upper);
     ex.robot->Reset(init);
     hold_ = init.X_WT;
     const clothmpc_sensor_info& si = ex.sensor->info();
@@ -328,11 +324,7 @@ class SimNode {
                      .toRotationMatrix();
     X.translation() = Eigen::Vector3d(command.p_W[0], command.p_W[1], command.p_W[2]);
     const mesh::CornerPair corners = mesh::CornersFromTcp(X, ex_.cloth_width_m, tcp_offset_m_);
-    c.grasp.struct_size = sizeof(c.grasp);
-    for (int a = 0; a < 3; ++a) {
-      c.grasp.left_W[a] = corners.left_W[a];
-      c.grasp.right_W[a] = corners.right_W[a];
-    }
+    c.grasp = runner::ToSdkGrasp(corners);
     c.t_s = t_k;
     ex_.robot->Command(c);
     ex_.robot->Advance(ts_s_);

@@ -26,16 +26,6 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
-clothmpc_grasp ToGrasp(const mesh::CornerPair& c) {
-  clothmpc_grasp g{};
-  g.struct_size = sizeof(g);
-  for (int a = 0; a < 3; ++a) {
-    g.left_W[a] = c.left_W[a];
-    g.right_W[a] = c.right_W[a];
-  }
-  return g;
-}
-
 Vec7 PoseVec(const clothmpc_pose& p) {
   Vec7 v;
   v << p.p_W[0], p.p_W[1], p.p_W[2], p.q_xyzw[0], p.q_xyzw[1], p.q_xyzw[2], p.q_xyzw[3];
@@ -303,7 +293,7 @@ class Loop {
     clothmpc_robot_command c{};
     c.struct_size = sizeof(c);
     c.X_WT = ToSdkPose(mesh::TcpFromCorners(corners, tcp_offset_m_));
-    c.grasp = ToGrasp(corners);
+    c.grasp = ToSdkGrasp(corners);
     c.t_s = t;
     return c;
   }
@@ -725,6 +715,16 @@ class Loop {
 };
 
 }  // namespace
+
+clothmpc_grasp ToSdkGrasp(const mesh::CornerPair& c) {
+  clothmpc_grasp g{};
+  g.struct_size = sizeof(g);
+  for (int a = 0; a < 3; ++a) {
+    g.left_W[a] = c.left_W[a];
+    g.right_W[a] = c.right_W[a];
+  }
+  return g;
+}
 
 clothmpc_pose ToSdkPose(const Eigen::Isometry3d& X) {
   clothmpc_pose p{};

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "clothmpc/mesh/frames.h"
 #include "clothmpc/runner/experiment.h"
 
 namespace clothmpc::runner {
@@ -126,6 +127,9 @@ void ComputeTrackingKpis(const Vec6& initial_error, const std::vector<StepLog>& 
 /// The SDK's pose (position [m], unit quaternion x, y, z, w) of `X`: what the loop commands a
 /// robot with and what the ROS simulator node publishes.
 clothmpc_pose ToSdkPose(const Eigen::Isometry3d& X);
+
+/// The SDK's grasp (the two upper corners, world frame [m]) of a corner pair.
+clothmpc_grasp ToSdkGrasp(const mesh::CornerPair& corners);
 
 }  // namespace clothmpc::runner
 
