@@ -8,6 +8,7 @@
 #include "clothmpc/common/error.h"
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/recording/recording.h"
+#include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/vision/vision.h"
 
 namespace clothmpc::diagnose {
@@ -29,13 +30,6 @@ Eigen::Matrix4d TrueCameraPose(const json& sensor) {
     }
   }
   return T;
-}
-
-clothmpc_grasp Grasp(const mesh::CornerPair& c) {
-  clothmpc_grasp g{};
-  g.struct_size = sizeof(g);
-  for (int a = 0; a < 3; ++a) g.left_W[a] = c.left_W[a], g.right_W[a] = c.right_W[a];
-  return g;
 }
 
 }  // namespace
@@ -106,13 +100,13 @@ SynthSummary Synthesize(runner::ValidatedConfig cfg, const SynthOptions& o, cons
     const double t = k * ts;
     const mesh::CornerPair cmd = command(k);
     if (k > 0) {
-      ex->som->Step(Grasp(cmd), ts);
+      ex->som->Step(runner::ToSdkGrasp(cmd), ts);
       x = ex->som->State();
     }
     mesh::CornerPair arm = cmd;
     for (auto& e : robot_side) {
       if (k == 0) break;
-      const clothmpc_grasp a = e->TransformGrasp(Grasp(arm), t);
+      const clothmpc_grasp a = e->TransformGrasp(runner::ToSdkGrasp(arm), t);
       arm.left_W = Eigen::Vector3d(a.left_W[0], a.left_W[1], a.left_W[2]);
       arm.right_W = Eigen::Vector3d(a.right_W[0], a.right_W[1], a.right_W[2]);
     }
@@ -122,10 +116,7 @@ SynthSummary Synthesize(runner::ValidatedConfig cfg, const SynthOptions& o, cons
     const Eigen::Quaterniond q(X_WT.linear());
     tcp.t_s.push_back(t);
     tcp.values.row(k) << X_WT.translation().transpose(), q.x(), q.y(), q.z(), q.w();
-    clothmpc_pose pose{};
-    pose.struct_size = sizeof(pose);
-    for (int a = 0; a < 3; ++a) pose.p_W[a] = X_WT.translation()[a];
-    pose.q_xyzw[0] = q.x(), pose.q_xyzw[1] = q.y(), pose.q_xyzw[2] = q.z(), pose.q_xyzw[3] = q.w();
+    clothmpc_pose pose = runner::ToSdkPose(X_WT);
     clothmpc_cloth_view view{};
     view.struct_size = sizeof(view);
     view.n_rows = g.n_rows, view.n_cols = g.n_cols, view.state = x.data(), view.t_s = t;

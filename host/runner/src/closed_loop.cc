@@ -738,7 +738,6 @@ clothmpc_pose ToSdkPose(const Eigen::Isometry3d& X) {
   return p;
 }
 
-
 void ComputeTrackingKpis(const Vec6& initial_error, const std::vector<StepLog>& log, Kpis& kpis) {
   Vec6 sq = initial_error.cwiseAbs2();
   for (const StepLog& r : log) sq += (r.output - r.reference).cwiseAbs2();

@@ -6,6 +6,7 @@
 #include "clothmpc/common/error.h"
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/mesh/mesh.h"
+#include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/mpc/controller.h"
 
 namespace clothmpc::runner {
@@ -17,16 +18,6 @@ using Clock = std::chrono::steady_clock;
 Vec6 LowerCornersOf(const Eigen::VectorXd& x, const mesh::Grid& g) {
   const int n = g.num_nodes();
   return mesh::Interleave({mesh::NodePosition(x, n, g.lower_left()), mesh::NodePosition(x, n, g.lower_right())});
-}
-
-clothmpc_grasp GraspOf(const mesh::CornerPair& c) {
-  clothmpc_grasp g{};
-  g.struct_size = sizeof(g);
-  for (int a = 0; a < 3; ++a) {
-    g.left_W[a] = c.left_W[a];
-    g.right_W[a] = c.right_W[a];
-  }
-  return g;
 }
 
 }  // namespace
@@ -152,7 +143,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     rot2 += row.orientation_error_rad * row.orientation_error_rad;
     out.tcp_position_max_m = std::max(out.tcp_position_max_m, (row.ours_p - row.recorded_p).norm());
     // 4. The B-SOM advances with the command it was given (u_bef -> u_abs, §2.3 step 5).
-    ex.observer->Predict(GraspOf(cmd), t + ts);
+    ex.observer->Predict(ToSdkGrasp(cmd), t + ts);
     row.estimate_lower = LowerCornersOf(ex.observer->Estimate(est_grid.state_size()), est_grid);
     row.vision_lower = last_vision;
     row.reference = ex.trajectory.rows[std::min<size_t>(static_cast<size_t>(k), ex.trajectory.rows.size() - 1)];
