@@ -1,4 +1,5 @@
-# diagnose: the discrepancy workflow (issue 8, `clothmpc diagnose` and `clothmpc synth`):
+# diagnose: the discrepancy workflow (`clothmpc diagnose` and `clothmpc synth`, README "The
+# discrepancy workflow"):
 # align the recordings and split them into fitting and held-out windows, locate where model and
 # measurement disagree, name the missing effect from a library of effect plug-ins (fit, held-out
 # score, significance), add it to the config, report; and synthetic recordings with hidden effects.
@@ -8,5 +9,7 @@ clothmpc_add_package(diagnose SOURCES src/dataset.cc src/locate.cc src/candidate
   PRIVATE clothmpc::learn clothmpc::common clothmpc::vision clothmpc::config)
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(diagnose_stats_test SOURCES tests/stats_test.cc
+    LINK clothmpc::diagnose clothmpc::common LABELS diagnose)
+  clothmpc_add_test(diagnose_dataset_test SOURCES tests/dataset_test.cc
     LINK clothmpc::diagnose clothmpc::common LABELS diagnose)
 endif()

@@ -1,4 +1,4 @@
-# effect/hem_mass: extra mass on the bottom row, as an extra gravity load.
+# effect/hem_mass: extra mass on the bottom row, with its weight and inertia (the mass hook).
 clothmpc_add_plugin(effect hem_mass SOURCES src/hem_mass_effect.cc LINK clothmpc::effect_common)
 clothmpc_set_warnings(clothmpc_effect_hem_mass)
 

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "cli_runner.h"
+#include "cross_model_cases.h"
 
 namespace {
 
@@ -92,10 +93,10 @@ void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint
       break;
     }
     const CliResult d = RunCli("diagnose " + cfg + sets + " --recording '" + (dir / "rec").string() + "' --out '" +
-                               (dir / "diag").string() + "' --max-effects 1 --no-plot --quiet -j 1");
+                               (dir / "diag").string() + "' --max-effects 1 --no-plot --quiet -j 1 --no-refit");
     const CliResult o = RunCli("diagnose " + cfg + sets + " --set /som/effects=" + Quoted(hidden) + " --recording '" +
                                (dir / "rec").string() + "' --out '" + (dir / "oracle").string() +
-                               "' --max-effects 0 --no-plot --quiet");
+                               "' --max-effects 0 --no-plot --quiet --no-refit");
     if (d.exit_code != 0 || o.exit_code != 0) {
       state.SkipWithError(("diagnose failed: " + d.err + o.err).c_str());
       break;
@@ -126,6 +127,37 @@ void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint
   state.counters["hidden"] = c.judged(hidden[0]);
 }
 
+// The cross-model set (cross_model_cases.h): one iteration = synth on the truth SOM, diagnose
+// with the other SOM. Counters: exact (1 when exactly the hidden effects are named, none on a
+// clean case), observable (the hidden effect fitted on the base passes the rules), within_tol
+// (the fitted magnitude within the same-model tolerance), rel_error, gap_closed, the held-out
+// mesh RMSE before / after / oracle in mm, named (the count of named effects).
+void Cross(benchmark::State& state, const clothmpc::testing::cross::Case& c) {
+  namespace cross = clothmpc::testing::cross;
+  cross::Outcome o;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    o = cross::Run(c);
+    o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!o.error.empty()) {
+      state.SkipWithError(o.error.c_str());
+      return;
+    }
+  }
+  state.counters["exact"] = o.exact ? 1 : 0;
+  state.counters["observable"] = o.observable ? 1 : 0;
+  state.counters["within_tol"] = cross::WithinTolerance(c, o) ? 1 : 0;
+  state.counters["rel_error"] = o.rel_error;
+  state.counters["gap_closed"] = o.gap_closed;
+  state.counters["before_mm"] = o.before * 1e3;
+  state.counters["after_mm"] = o.after * 1e3;
+  state.counters["oracle_mm"] = o.oracle * 1e3;
+  state.counters["named"] = static_cast<double>(o.named.size());
+  std::string named;
+  for (const std::string& p : o.named) named += (named.empty() ? "" : "+") + p;
+  state.SetLabel((named.empty() ? std::string("none") : named) + " | hidden " + o.hidden.dump());
+}
+
 int Seeds() {
   const char* s = std::getenv("CLOTHMPC_BENCH_SEEDS");
   return s != nullptr && std::atoi(s) > 0 ? std::atoi(s) : 3;
@@ -137,6 +169,28 @@ const int kRegistered = [] {
       {"probe_n10", {"configs/diagnose/probe_traj.json", 10}},   // the paper's mesh size
       {"traj10_n5", {"configs/trajectories/traj10.json", 5}},    // the paper's 25 s 3D trajectory
   };
+  namespace cross = clothmpc::testing::cross;
+  std::vector<std::pair<std::string, cross::Case>> cross_cases;
+  for (const cross::Direction& d : cross::Directions()) {
+    for (int seed = 1; seed <= Seeds(); ++seed) {
+      const uint64_t sd = static_cast<uint64_t>(seed);
+      cross_cases.push_back({"cross/" + d.name + "/clean/seed:" + std::to_string(seed), {d, {}, sd, false}});
+      for (const cross::Effect& e : cross::Effects()) {
+        const std::string short_name = e.plugin.substr(e.plugin.find('/') + 1);
+        cross_cases.push_back({"cross/" + d.name + "/" + short_name + "/seed:" + std::to_string(seed), {d, {e.plugin}, sd, false}});
+      }
+      cross_cases.push_back({"cross/" + d.name + "/actuation_delay_tcp/seed:" + std::to_string(seed),
+                             {d, {"effect/actuation_delay"}, sd, true}});
+      cross_cases.push_back({"cross/" + d.name + "/hem_mass+sensor_latency/seed:" + std::to_string(seed),
+                             {d, {"effect/hem_mass", "effect/sensor_latency"}, sd, false}});
+      cross_cases.push_back({"cross/" + d.name + "/sag_offset+drag/seed:" + std::to_string(seed),
+                             {d, {"effect/sag_offset", "effect/drag"}, sd, false}});
+    }
+  }
+  for (const auto& [name, c] : cross_cases) {
+    benchmark::RegisterBenchmark(name.c_str(), [c = c](benchmark::State& st) { Cross(st, c); })
+        ->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+  }
   for (const EffectCase& c : Cases()) {
     for (const auto& [bench_name, bench] : benches) {
       for (int seed = 1; seed <= Seeds(); ++seed) {

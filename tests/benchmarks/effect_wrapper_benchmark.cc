@@ -40,6 +40,14 @@ json Effects(int which) {
 void Step(benchmark::State& state, json model) {
   const int which = static_cast<int>(state.range(0));
   if (which > 0) model["effects"] = Effects(which);
+  // A linear model has no node masses: the hem (point masses with inertia) is the SOMs' only.
+  if (model["plugin"] == "model/linear_com" && which == 2) {
+    json kept = json::array();
+    for (const json& e : model["effects"]) {
+      if (e["plugin"] != "effect/hem_mass") kept.push_back(e);
+    }
+    model["effects"] = kept;
+  }
   const json context = {{"ts_s", 0.02}, {"cloth_width_m", 0.3}, {"seed", 0}, {"role", "bench"}};
   auto m = cl::runner::CreateModelComponent(Plugins(), model, context);
   const cl::mesh::Grid g{m->n_rows(), m->n_cols()};

@@ -139,9 +139,23 @@ target_compile_definitions(integration_faults_test PRIVATE CLOTHMPC_BIN="$<TARGE
 # n 5, the simulated Kinect; clean and two-effect cases), bad input, the command drive.
 clothmpc_add_test(integration_diagnose_test SOURCES diagnose_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "diagnose;integration")
-add_dependencies(integration_diagnose_test clothmpc clothmpc_model_fem_som clothmpc_model_bullet_som
+# What every diagnose test runs: the CLI, both SOMs, the synth bench's parts and the library.
+set(CLOTHMPC_DIAGNOSE_TEST_DEPENDS clothmpc clothmpc_model_fem_som clothmpc_model_bullet_som
   clothmpc_model_linear_com clothmpc_sensor_rgbd_sim clothmpc_sensor_ideal clothmpc_solver_sqp
   clothmpc_observer_none clothmpc_robot_ideal clothmpc_effect_drag clothmpc_effect_wind
   clothmpc_effect_actuation_delay clothmpc_effect_sensor_latency clothmpc_effect_hem_mass
   clothmpc_effect_bending clothmpc_effect_shear clothmpc_effect_sag_offset clothmpc_effect_gripper_compliance)
+add_dependencies(integration_diagnose_test ${CLOTHMPC_DIAGNOSE_TEST_DEPENDS})
 target_compile_definitions(integration_diagnose_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+# Recordings with camera frame times (README "Recordings with camera frame times") and the
+# cross-model hidden-effect subset (README "Across models"; the full set is bench_diagnose's).
+clothmpc_add_test(integration_diagnose_irregular_test SOURCES diagnose_irregular_test.cc
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "diagnose;integration")
+add_dependencies(integration_diagnose_irregular_test ${CLOTHMPC_DIAGNOSE_TEST_DEPENDS})
+target_compile_definitions(integration_diagnose_irregular_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+clothmpc_add_test(integration_diagnose_cross_test SOURCES diagnose_cross_test.cc
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "diagnose;integration;cross_model")
+add_dependencies(integration_diagnose_cross_test ${CLOTHMPC_DIAGNOSE_TEST_DEPENDS})
+target_compile_definitions(integration_diagnose_cross_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")

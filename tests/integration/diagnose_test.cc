@@ -9,7 +9,10 @@
 // RMSE above the "oracle" floor: the RMSE of the config WITH the true effect (the same replay of
 // the same recording), which holds the vision's systematic error and the FEM's sensitivity to
 // its start (README "clothmpc diagnose"); the raw before/after RMSE is asserted to fall too.
-// The seeds are fixed here; a different seed draws a different magnitude.
+// The seeds are fixed here; a different seed draws a different magnitude. The base here is the
+// truth without the effect, tuned exactly, so it is diagnosed with --no-refit: the base's own
+// damping would take up a drag (the two are the same physics on the probe), which
+// BaseDampingTakesUpAHiddenDrag below shows with the default re-fit.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -101,7 +104,7 @@ TEST_P(Hidden, NamedFittedAndTheGapShrinks) {
   EXPECT_EQ(fs::exists(dir / "rec" / "tcp.csv"), c.with_tcp);
 
   const CliResult r = RunCli("diagnose " + cfg + " --recording '" + (dir / "rec").string() + "' --out '" + (dir / "diag").string() +
-                             "' --max-effects " + std::to_string(c.max_effects) + " --no-plot --quiet");
+                             "' --max-effects " + std::to_string(c.max_effects) + " --no-plot --quiet --no-refit");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json d = ReadJson(dir / "diag" / "diagnosis.json");
   c.check(d, hidden);
@@ -114,7 +117,7 @@ TEST_P(Hidden, NamedFittedAndTheGapShrinks) {
   if (hidden.empty() || !c.judge_gap) return;  // nothing to shrink (see those cases)
   // The oracle: the same replay with the true effects on the model.
   const CliResult o = RunCli("diagnose " + cfg + " --set /som/effects=" + Quoted(hidden) + " --recording '" + (dir / "rec").string() +
-                             "' --out '" + (dir / "oracle").string() + "' --max-effects 0 --no-plot --quiet");
+                             "' --out '" + (dir / "oracle").string() + "' --max-effects 0 --no-plot --quiet --no-refit");
   ASSERT_EQ(o.exit_code, 0) << o.err;
   const double floor = ReadJson(dir / "oracle" / "diagnosis.json")["heldout_rmse_before_m"]["mesh"];
   std::printf("[diagnose] %s: oracle %.2f mm\n", c.name.c_str(), floor * 1e3);
@@ -306,6 +309,31 @@ TEST(DiagnoseInput, BadInputIsOneLineAndWritesNothing) {
   EXPECT_EQ(again.exit_code, 2);
   EXPECT_THAT(again.err, HasSubstr("--force"));
   EXPECT_EQ(RunCli("synth configs/diagnose/fem5.json --out '" + (dir / "short").string() + "' --duration-s 1 --force").exit_code, 0);
+  fs::remove_all(dir);
+}
+
+// A base that fits before it accuses: with the default re-fit (the library's refit_by_model,
+// the FEM's damping alpha_per_s) a hidden drag on the same FEM is taken up by the base's own
+// damping (both resist the cloth's velocity; on the probe, mostly along the normal), so drag is
+// not named as missing: what the data can tell is "the base was under-damped". The fitted
+// damping is above the config's 1.5 1/s and the re-fitted base is within 10 % of the oracle.
+TEST(DiagnoseRefit, BaseDampingTakesUpAHiddenDrag) {
+  const fs::path dir = FreshDir("diagnose_refit_drag");
+  const std::string hidden = R"([{"plugin": "effect/drag", "linear_n_s_per_m3": 1.0, "quadratic_n_s2_per_m4": 1.0}])";
+  ASSERT_EQ(RunCli("synth configs/diagnose/fem5.json --out '" + (dir / "rec").string() + "' --seed 7 --set '/som/effects=" + hidden + "'")
+                .exit_code, 0);
+  const CliResult d = RunCli("diagnose configs/diagnose/fem5.json --recording '" + (dir / "rec").string() + "' --out '" +
+                             (dir / "d").string() + "' --max-effects 1 --no-plot --quiet");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  const json j = ReadJson(dir / "d" / "diagnosis.json");
+  EXPECT_EQ(j["refit_model"], json::array({"alpha_per_s"}));
+  EXPECT_TRUE(j["effects"].empty()) << j["verdict"];
+  EXPECT_GT(j["base_refit"]["alpha_per_s"].get<double>(), 1.5);
+  const CliResult o = RunCli("diagnose configs/diagnose/fem5.json --set '/som/effects=" + hidden + "' --recording '" + (dir / "rec").string() +
+                             "' --out '" + (dir / "o").string() + "' --max-effects 0 --no-plot --quiet --no-refit");
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const double oracle = ReadJson(dir / "o" / "diagnosis.json")["heldout_rmse_before_m"]["mesh"];
+  EXPECT_LE(j["heldout_rmse_before_m"]["mesh"].get<double>(), 1.1 * oracle);
   fs::remove_all(dir);
 }
 

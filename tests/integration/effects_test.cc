@@ -36,12 +36,15 @@ json LinearModel() {
 }
 json FemModel() { return {{"plugin", "model/fem_som"}, {"n_rows", 5}}; }
 
-// Every effect at zero magnitude (the wind's still-air drag switched off too).
-json ZeroEffects() {
-  return json::parse(R"([{"plugin": "effect/drag"}, {"plugin": "effect/wind", "drag_coefficient": 0},
+// Every effect at zero magnitude (the wind's still-air drag switched off too). A linear model
+// has no node masses, so the hem (point masses with inertia) is left out there.
+json ZeroEffects(bool with_mass = true) {
+  json e = json::parse(R"([{"plugin": "effect/drag"}, {"plugin": "effect/wind", "drag_coefficient": 0},
     {"plugin": "effect/actuation_delay"}, {"plugin": "effect/sensor_latency"},
-    {"plugin": "effect/hem_mass"}, {"plugin": "effect/bending"}, {"plugin": "effect/shear"},
+    {"plugin": "effect/bending"}, {"plugin": "effect/shear"},
     {"plugin": "effect/sag_offset"}, {"plugin": "effect/gripper_compliance"}])");
+  if (with_mass) e.push_back({{"plugin", "effect/hem_mass"}});
+  return e;
 }
 
 // A synthetic recording of an n x n cloth (0.3 m, hanging at the origin): the upper corners
@@ -189,11 +192,11 @@ TEST_F(Effects, ZeroMagnitudeEffectsLeaveClosedLoopsBitIdentical) {
     json with = base;
     json som = loop.som.is_null() ? LinearModel() : loop.som;
     if (loop.som.is_null()) som.erase("local_frame");
-    with["som"] = WithEffects(som, ZeroEffects());
+    with["som"] = WithEffects(som, ZeroEffects(!loop.som.is_null()));
     // On the COM, force effects go into its linear matrices and the others are checked to be
     // at zero magnitude: zero changes nothing.
-    with["com"] = {{"effects", ZeroEffects()}};
-    if (loop.name == "bsom") with["bsom"]["effects"] = ZeroEffects();
+    with["com"] = {{"effects", ZeroEffects(false)}};
+    if (loop.name == "bsom") with["bsom"]["effects"] = ZeroEffects(false);
     const fs::path wrapped = WriteConfig(dir_, loop.name + "_effects.json", with);
     const CliResult a = RunCli("run '" + plain.string() + "' --quiet --out '" + (dir_ / (loop.name + "_a")).string() + "'");
     const CliResult b = RunCli("run '" + wrapped.string() + "' --quiet --out '" + (dir_ / (loop.name + "_b")).string() + "'");
@@ -218,7 +221,7 @@ TEST_F(Effects, ZeroMagnitudeEffectsLeaveReplaysBitIdentical) {
   for (const auto& [model, rec] : {std::pair<json, fs::path>{LinearModel(), rec4}, {FemModel(), rec5}}) {
     const std::string tag = model["plugin"].get<std::string>().substr(6);
     const fs::path a = ReplayCli(dir_, tag + "_plain", model, rec);
-    const fs::path b = ReplayCli(dir_, tag + "_zero", WithEffects(model, ZeroEffects()), rec);
+    const fs::path b = ReplayCli(dir_, tag + "_zero", WithEffects(model, ZeroEffects(tag != "linear_com")), rec);
     EXPECT_EQ(ReadFile(a / "replay.csv"), ReadFile(b / "replay.csv")) << tag;
     EXPECT_EQ(ReadFile(a / "node_error.csv"), ReadFile(b / "node_error.csv")) << tag;
     EXPECT_EQ(ReadJson(a / "replay.json")["reward_cm2"], ReadJson(b / "replay.json")["reward_cm2"]) << tag;
@@ -403,6 +406,14 @@ TEST_F(Effects, BadEffectEntriesAreOneLineWithTheirPointerAndExit2) {
                      "effect/sensor_latency: get_linear: effect/sensor_latency changes the model's grasp or output, "
                      "which its linear matrices x+ = A x + B u + Ts f cannot hold; use it on a nonlinear model, or at "
                      "zero magnitude (the controller predicts with the COM's linear matrices; put it on /som or /bsom)\n");
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  // A hem is point masses with their inertia: a linear model has no node masses to take them.
+  const CliResult hem = RunCli("run configs/sim_lin.json --out '" + (dir_ / "out").string() +
+                               "' --set '/com/effects=[{\"plugin\": \"effect/hem_mass\", \"extra_mass_kg\": 0.01}]'");
+  EXPECT_EQ(hem.exit_code, 2);
+  EXPECT_EQ(hem.err, "--set: /com/effects/0/plugin = \"effect/hem_mass\"; effect/hem_mass adds point masses with their "
+                     "inertia, which model/linear_com cannot take (it has no set_node_mass); expected a model with node "
+                     "masses, e.g. model/fem_som or model/bullet_som\n");
   EXPECT_FALSE(fs::exists(dir_ / "out"));
   // The same on a linear B-SOM, found when the observer takes the matrices at its reset.
   json bsom_entry = WithEffects(LinearModel(), {{{"plugin", "effect/actuation_delay"}, {"delay_s", 0.02}}});

@@ -55,7 +55,7 @@ TEST(BadPlugins, VtableSmallerThanTheHosts) {
   EXPECT_EQ(LoadError("small_vtable"),
             "plugin " + File("small_vtable") + ": solver vtable of 8 bytes, expected " +
                 std::to_string(sizeof(clothmpc_solver_vtable)) +
-                "; rebuild it against clothmpc SDK 1.2");
+                "; rebuild it against clothmpc SDK 1.2 or later");
 }
 
 TEST(BadPlugins, EffectBuiltAgainstSdk11IsToldToRebuild) {
@@ -63,8 +63,8 @@ TEST(BadPlugins, EffectBuiltAgainstSdk11IsToldToRebuild) {
   EXPECT_EQ(LoadError("old_effect"),
             "plugin " + File("old_effect") + ": effect vtable of " +
                 std::to_string(offsetof(clothmpc_effect_vtable, reset)) + " bytes, expected " +
-                std::to_string(sizeof(clothmpc_effect_vtable)) +
-                "; rebuild it against clothmpc SDK 1.2");
+                std::to_string(offsetof(clothmpc_effect_vtable, node_mass)) +
+                "; rebuild it against clothmpc SDK 1.2 or later");
 }
 
 TEST(BadPlugins, NameDoesNotMatchKind) {

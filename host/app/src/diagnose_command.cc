@@ -1,5 +1,6 @@
 #include "diagnose_command.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -27,14 +28,18 @@ using nlohmann::json;
 
 const char* kSynthHelp =
     "usage: clothmpc synth CONFIG --out DIR [--set /json/pointer=value]... [--seed N] [--duration-s T]\n"
-    "                      [--with-tcp] [--node-noise-m S] [--force]\n"
+    "                      [--with-tcp] [--node-noise-m S] [--frame-interval-s LO:HI] [--drop-fraction F]\n"
+    "                      [--force]\n"
     "\n"
     "Makes a canonical recording from the config's /som (with any \"effects\" in its entry) driven\n"
     "open loop: the upper corners follow the /reference trajectory's motion (its lower-corner rows\n"
     "shifted up to the upper corners), one step per /controller/ts_s, from the cloth hanging flat.\n"
     "The cloth is seen by /sensor: sensor/rgbd_sim at one frame per step without latency, then the\n"
     "vision chain at the true camera pose (depth noise, dropouts, grid recovery); sensor/ideal as\n"
-    "is. --node-noise-m adds white noise per node coordinate (the segmentation's). DIR gets\n"
+    "is. --node-noise-m adds white noise per node coordinate (the segmentation's).\n"
+    "--frame-interval-s LO:HI writes camera-like frames instead of one per step: intervals drawn\n"
+    "uniformly in [LO, HI] s, the cloth interpolated between steps, --drop-fraction F of them lost\n"
+    "(grasp.csv and tcp.csv stay at one row per step). DIR gets\n"
     "meta.json (source and seed only: nothing names the effect), mesh.csv, grasp.csv (the command)\n"
     "and with --with-tcp tcp.csv (the arm's path after the robot-side effect/actuation_delay).\n"
     "--seed sets /seed (the sensor's noise). An existing non-empty DIR is refused unless --force.\n";
@@ -43,8 +48,8 @@ const char* kDiagnoseHelp =
     "usage: clothmpc diagnose CONFIG --recording DIR [--recording DIR]... --out DIR\n"
     "                         [--model /som|/com|/bsom] [--candidates FILE] [--max-effects N]\n"
     "                         [--holdout windows|recordings] [--block-s S] [--drive auto|mesh|command|tcp]\n"
-    "                         [--start flat|frame0] [--align-command] [--refit NAME]... [--max-evaluations N]\n"
-    "                         [-j N] [--set ...]\n"
+    "                         [--start flat|frame0] [--align-command] [--refit NAME]... [--no-refit]\n"
+    "                         [--max-evaluations N] [--noise-m S] [--model-ts S] [-j N] [--set ...]\n"
     "                         [--no-plot] [--quiet]\n"
     "\n"
     "The discrepancy workflow: replays the model entry --model (default /som) open loop on each\n"
@@ -55,8 +60,14 @@ const char* kDiagnoseHelp =
     "configs/diagnose/candidates.json) with BOBYQA on the fitting blocks, scores it on the held-out\n"
     "blocks, names the significant one (Wilcoxon over held-out blocks, minimum improvement above the\n"
     "noise floor, complexity penalty, agreement with the located features) or \"no significant\n"
-    "missing effect\", adds it and repeats up to --max-effects (default 3). --refit NAME re-fits a\n"
-    "model parameter (of the library's model_parameters) alongside every candidate and the base.\n"
+    "missing effect\", adds it and repeats up to --max-effects (default 3); an effect found earlier\n"
+    "is dropped again when it is no longer significant given the later ones. The base fits before\n"
+    "it accuses: the library's refit_by_model parameters of the model (its damping, stiffness) are\n"
+    "fitted with the base and every candidate; --refit NAME (repeatable) replaces that list,\n"
+    "--no-refit fits none. Recordings may have any frame times (a camera's jitter and gaps): the\n"
+    "model steps at its own Ts (--model-ts S, default the config's /controller/ts_s, or the\n"
+    "frames' step when they are uniform) and is compared at each frame's time. --noise-m S gives\n"
+    "the white vision noise per coordinate (default: estimated from 4th divided differences).\n"
     "--start: replays start from the cloth hanging flat from the driving corners (default: a noisy\n"
     "frame 0 would be an inextensible model's rest shape) or from frame 0 (the authors').\n"
     "--align-command shifts each command to start at frame 0's upper corners (a camera calibration\n"
@@ -112,6 +123,17 @@ int SynthCommand(int argc, char** argv, int first) {
       o.duration_s = NumberArg(s, value(), 0, 3600);
     } else if (s == "--node-noise-m") {
       o.node_noise_m = NumberArg(s, value(), 0, 0.1);
+    } else if (s == "--frame-interval-s") {
+      const std::string v = value();
+      const size_t colon = v.find(':');
+      if (colon == std::string::npos) throw InputError("--frame-interval-s " + v + ": expected LO:HI in seconds, e.g. 0.08:0.125");
+      o.frame_interval_min_s = NumberArg(s, v.substr(0, colon), 1e-3, 10);
+      o.frame_interval_max_s = NumberArg(s, v.substr(colon + 1), 1e-3, 10);
+      if (o.frame_interval_max_s < o.frame_interval_min_s) {
+        throw InputError("--frame-interval-s " + v + ": expected LO <= HI");
+      }
+    } else if (s == "--drop-fraction") {
+      o.drop_fraction = NumberArg(s, value(), 0, 0.5);
     } else if (s == "--with-tcp") {
       o.with_tcp = true;
     } else if (s == "--force") {
@@ -137,13 +159,24 @@ int SynthCommand(int argc, char** argv, int first) {
   return 0;
 }
 
+// The model's step: the frames' own when every recording is uniform at one step (one model
+// step per frame, as before), else the config's /controller/ts_s.
+double ModelStep(const std::vector<recording::Recording>& recs, const runner::ValidatedConfig& cfg) {
+  const double first = recs[0].UniformStep();
+  bool same = first > 0;
+  for (const recording::Recording& r : recs) same = same && std::abs(r.UniformStep() - first) <= 1e-9;
+  if (same) return first;
+  return cfg.doc.value["controller"]["ts_s"].get<double>();
+}
+
 int DiagnoseCommand(int argc, char** argv, int first) {
   std::vector<std::string> positional, sets, recordings, refit;
   std::string out, candidates, pointer = "/som", holdout = "windows", drive = "auto";
   diagnose::AlignOptions align;
   diagnose::DiagnoseOptions opt;
-  bool plot = true, quiet = false;
+  bool plot = true, quiet = false, no_refit = false;
   long max_evaluations = 0;
+  double model_ts = 0;
   for (int i = first; i < argc; ++i) {
     const std::string s = argv[i];
     auto value = [&]() {
@@ -183,6 +216,12 @@ int DiagnoseCommand(int argc, char** argv, int first) {
       align.align_command_offset = true;
     } else if (s == "--refit") {
       refit.push_back(value());
+    } else if (s == "--no-refit") {
+      no_refit = true;
+    } else if (s == "--noise-m") {
+      align.noise_sigma_m = NumberArg(s, value(), 1e-6, 0.1);
+    } else if (s == "--model-ts") {
+      model_ts = NumberArg(s, value(), 1e-4, 0.2);
     } else if (s == "--max-evaluations") {
       max_evaluations = static_cast<long>(NumberArg(s, value(), 5, 1e6));
     } else if (s == "-j") {
@@ -215,10 +254,10 @@ int DiagnoseCommand(int argc, char** argv, int first) {
     names.push_back(fs::path(r).filename().string());
     if (names.back().empty()) names.back() = fs::path(r).parent_path().filename().string();
   }
-  const double ts = recs[0].UniformStep();
-  if (!(ts > 0)) throw InputError(recordings[0] + ": samples are not uniform in time; import it with --ts S");
+  if (no_refit && !refit.empty()) throw InputError("--no-refit and --refit " + refit[0] + ": give one of them");
   runner::ValidatedConfig cfg = runner::LoadAndValidate(positional[0], sets, false);
   const json& v = cfg.doc.value;
+  const double ts = model_ts > 0 ? model_ts : ModelStep(recs, cfg);
   if (!v.contains(json::json_pointer(pointer)) || !v[json::json_pointer(pointer)].is_object()) {
     throw InputError(positional[0] + ": " + pointer + " is not a model entry; --model names /som, /com or /bsom of the config");
   }
@@ -226,6 +265,16 @@ int DiagnoseCommand(int argc, char** argv, int first) {
   const fs::path lib_file = candidates.empty() ? ProjectDir() / "configs" / "diagnose" / "candidates.json" : fs::path(candidates);
   diagnose::Library lib = diagnose::LoadLibrary(lib_file, cfg.registry);
   if (max_evaluations > 0) lib.settings.max_evaluations = max_evaluations;
+  if (refit.empty() && !no_refit) {
+    // The library's default for this model plug-in, those the model has.
+    const auto it = lib.refit_by_model.find(v[json::json_pointer(pointer)].value("plugin", ""));
+    const std::vector<std::string> params = probe->ParamNames();
+    if (it != lib.refit_by_model.end()) {
+      for (const std::string& r : it->second) {
+        if (std::find(params.begin(), params.end(), r) != params.end()) lib.refit_model.push_back(r);
+      }
+    }
+  }
   for (const std::string& r : refit) {
     bool known = false;
     for (const diagnose::FreeParameter& p : lib.model_parameters) known = known || p.name == r;
@@ -246,6 +295,16 @@ int DiagnoseCommand(int argc, char** argv, int first) {
   }
   opt.pointer = pointer;
   opt.cloth_mass_kg = diagnose::ClothMassKg(v[json::json_pointer(pointer)], data);
+  // Boxes relative to the cloth: its mass and its width (frame 0's top edge).
+  diagnose::ClothScales scales;
+  scales.mass_kg = opt.cloth_mass_kg;
+  scales.width_m = diagnose::ClothWidthM(data);
+  if (!(scales.mass_kg > 0) || !(scales.width_m > 0)) {
+    throw InputError(positional[0] + ": " + pointer + ": the cloth's mass (" + Num(scales.mass_kg, "%g") + " kg) and width (" +
+                     Num(scales.width_m, "%g") + " m) must be > 0 for the library's relative boxes");
+  }
+  lib = diagnose::Scaled(lib, scales);
+  opt.scales = scales;
   opt.progress = quiet ? nullptr : &std::cerr;
   const diagnose::Diagnosis d = diagnose::Diagnose(cfg, data, lib, opt);
   diagnose::ReportInputs in;

@@ -165,12 +165,10 @@ recording::Recording LoadRecording(const fs::path& path, const recording::PackPr
                                    double ts_s) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) {
-    recording::Recording r = recording::Read(path);
-    if (std::abs(r.UniformStep() - ts_s) > 1e-9) {
-      throw InputError("its step is " + std::to_string(r.UniformStep()) + " s, expected ts_s = " +
-                       std::to_string(ts_s) + " s (import it with --ts, or give the pack's *_mesh.csv)");
-    }
-    return r;
+    // Any frame times: a recording not uniform at ts_s is replayed on the model's own steps
+    // and compared at each frame's time (runner::Replay).
+    (void)ts_s;
+    return recording::Read(path);
   }
   const std::string f = path.filename().string();
   if (f.size() > 9 && f.substr(f.size() - 9) == "_mesh.csv" && fs::is_regular_file(path, ec)) {

@@ -2,11 +2,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -21,6 +23,7 @@
 #include "clothmpc/sdk/abi.h"
 #include "diagnose_command.h"
 #include "learn_command.h"
+#include "learn_util.h"
 #include "plot_command.h"
 #include "replay_closed_loop_command.h"
 #include "rosbag_command.h"
@@ -106,7 +109,14 @@ const char* kImportHelp =
     "  --no-trim           keep the still start and end (default: trim, pad 50 still samples;\n"
     "                      needs --ts)\n"
     "A ROS 1 bag (the authors' closed-loop bags, or a run with /output/rosbag): clothmpc import\n"
-    "--rosbag FILE.bag --out DIR; see clothmpc import --rosbag --help.\n";
+    "--rosbag FILE.bag --out DIR; see clothmpc import --rosbag --help.\n"
+    "A canonical recording folder (meta.json; e.g. another simulator's or a camera's, with any\n"
+    "frame times): clothmpc import REC_DIR --out DIR [--trim-s BEGIN:END] [--ts S] [--resize N]\n"
+    "keeps the frames in [BEGIN, END] s, resamples them to a uniform step S (linear in time,\n"
+    "from the first kept frame) and resizes the mesh to N x N, each only when asked and in that\n"
+    "order; grasp.csv and tcp.csv are kept (trimmed to the same span); meta.json's processing\n"
+    "lists what was done. clothmpc replay, diagnose and learn model also read such recordings\n"
+    "as they are.\n";
 
 const char* kReplayHelp =
     "usage: clothmpc replay CONFIG --recording DIR [--model /som] [--drive D] [--set ...] [--out DIR]\n"
@@ -129,6 +139,7 @@ struct Args {
   std::string smoothing = "three_tap";
   double ts = 0;
   int resize = 0;
+  double trim_begin_s = 0, trim_end_s = -1;  // --trim-s A:B (end < 0: none)
   std::vector<std::string> switches;
   std::vector<std::string> sets;
   std::string out;
@@ -174,6 +185,19 @@ Args Parse(int argc, char** argv, int first) {
       char* end = nullptr;
       a.ts = std::strtod(v.c_str(), &end);
       if (*end != '\0' || !(a.ts >= 0) || a.ts > 1) throw InputError("--ts " + v + ": expected a step in [0, 1] s");
+    } else if (s == "--trim-s") {
+      const std::string v = value(s);
+      const size_t colon = v.find(':');
+      char* e1 = nullptr;
+      char* e2 = nullptr;
+      const std::string lo = colon == std::string::npos ? v : v.substr(0, colon);
+      const std::string hi = colon == std::string::npos ? std::string() : v.substr(colon + 1);
+      a.trim_begin_s = std::strtod(lo.c_str(), &e1);
+      a.trim_end_s = std::strtod(hi.c_str(), &e2);
+      if (colon == std::string::npos || lo.empty() || hi.empty() || *e1 != '\0' || *e2 != '\0' ||
+          !(a.trim_begin_s >= 0) || !(a.trim_end_s > a.trim_begin_s) || !std::isfinite(a.trim_end_s)) {
+        throw InputError("--trim-s " + v + ": expected BEGIN:END in seconds with 0 <= BEGIN < END");
+      }
     } else if (s == "--resize") {
       const std::string v = value(s);
       char* end = nullptr;
@@ -358,6 +382,62 @@ bool Has(const Args& a, const char* flag) {
   return std::find(a.switches.begin(), a.switches.end(), flag) != a.switches.end();
 }
 
+// A canonical recording, explicitly: trim to a span, resample to a uniform step, resize.
+int ImportCanonical(const Args& a, const fs::path& source) {
+  recording::Recording r = recording::Read(source);
+  json processing = r.meta.contains("processing") && r.meta["processing"].is_array() ? r.meta["processing"] : json::array();
+  if (a.trim_end_s >= 0) {
+    std::vector<int> keep;
+    for (int t = 0; t < r.num_frames(); ++t) {
+      if (r.t_s[static_cast<size_t>(t)] >= a.trim_begin_s - 1e-12 && r.t_s[static_cast<size_t>(t)] <= a.trim_end_s + 1e-12) keep.push_back(t);
+    }
+    if (keep.size() < 3) {
+      throw InputError("--trim-s " + app::Num(a.trim_begin_s, "%g") + ":" + app::Num(a.trim_end_s, "%g") + ": keeps " + std::to_string(keep.size()) +
+                       " frames of " + source.string() + " (its frames span " + app::Num(r.t_s.front(), "%g") + " to " + app::Num(r.t_s.back(), "%g") +
+                       " s); expected at least 3");
+    }
+    recording::Recording t = r;
+    t.t_s.clear();
+    t.positions.resize(r.positions.rows(), static_cast<Eigen::Index>(keep.size()));
+    for (size_t j = 0; j < keep.size(); ++j) {
+      t.t_s.push_back(r.t_s[static_cast<size_t>(keep[j])]);
+      t.positions.col(static_cast<Eigen::Index>(j)) = r.positions.col(keep[j]);
+    }
+    for (std::optional<recording::Track>* track : {&t.grasp, &t.tcp}) {
+      if (!*track) continue;
+      recording::Track cut;
+      std::vector<Eigen::Index> rows;
+      for (size_t k = 0; k < (*track)->t_s.size(); ++k) {
+        const double tk = (*track)->t_s[k];
+        if (tk >= a.trim_begin_s - 1e-12 && tk <= a.trim_end_s + 1e-12) rows.push_back(static_cast<Eigen::Index>(k));
+      }
+      cut.values.resize(static_cast<Eigen::Index>(rows.size()), (*track)->values.cols());
+      for (size_t k = 0; k < rows.size(); ++k) {
+        cut.t_s.push_back((*track)->t_s[static_cast<size_t>(rows[k])]);
+        cut.values.row(static_cast<Eigen::Index>(k)) = (*track)->values.row(rows[k]);
+      }
+      if (rows.empty()) track->reset();
+      else **track = std::move(cut);
+    }
+    r = std::move(t);
+    processing.push_back({{"step", "trim"}, {"begin_s", a.trim_begin_s}, {"end_s", a.trim_end_s}});
+  }
+  if (a.ts > 0) {
+    r = recording::Resample(r, a.ts, r.t_s.front(), r.t_s.back());
+    processing.push_back({{"step", "resample"}, {"ts_s", a.ts}, {"interpolation", "linear in time"}});
+  }
+  if (a.resize > 0) {
+    r = recording::ToGrid(r, {a.resize, a.resize});
+    processing.push_back({{"step", "resize"}, {"n_rows", a.resize}, {"n_cols", a.resize}});
+  }
+  r.meta["processing"] = processing;
+  r.meta["imported_from"] = source.string();
+  recording::Write(a.out, r);
+  std::cout << a.out << ": " << r.num_frames() << " frames, " << r.grid.n_rows << "x" << r.grid.n_cols
+            << (r.UniformStep() > 0 ? ", step " + std::to_string(r.UniformStep()) + " s" : std::string(", camera times")) << "\n";
+  return 0;
+}
+
 int Import(const Args& a) {
   if (a.help) {
     std::cout << kImportHelp;
@@ -377,10 +457,12 @@ int Import(const Args& a) {
   steps.smoothing = a.smoothing;
   steps.resample_ts_s = a.ts;
   steps.resize_n = a.resize;
-  if (steps.trim && steps.resample_ts_s <= 0) throw InputError("trimming needs a uniform step: give --ts S, or --no-trim");
   const fs::path source = a.positional[0];
   std::vector<std::pair<fs::path, fs::path>> jobs;  // mesh csv -> output folder
   std::error_code ec;
+  if (fs::is_regular_file(source / "meta.json", ec)) return ImportCanonical(a, source);
+  if (steps.trim && steps.resample_ts_s <= 0) throw InputError("trimming needs a uniform step: give --ts S, or --no-trim");
+  if (a.trim_end_s >= 0) throw InputError("--trim-s: only for a canonical recording folder (meta.json); the pack's recordings trim with --ts");
   if (fs::is_directory(source, ec)) {
     for (const auto& e : fs::directory_iterator(source)) {
       const std::string f = e.path().filename().string();
@@ -419,8 +501,6 @@ int Replay(const Args& a) {
   const fs::path config = OneConfig(a, "replay");
   if (a.recording.empty()) throw InputError("clothmpc replay needs --recording DIR; see --help");
   const recording::Recording rec = recording::Read(a.recording);
-  const double dt = rec.UniformStep();
-  if (dt <= 0) throw InputError(a.recording + ": samples are not uniform in time; import it with --ts S");
   runner::ReplayOptions options;
   options.drive = runner::ParseDrive(a.drive);
   try {
@@ -429,12 +509,16 @@ int Replay(const Args& a) {
     throw InputError(a.recording + ": ", e);
   }
   runner::ValidatedConfig cfg = runner::LoadAndValidate(config, a.sets, false);
+  // Uniform frames: one model step per frame (the authors'). Camera frame times (jitter, gaps):
+  // the model steps at the config's /controller/ts_s and is compared at each frame's time.
+  const double dt = rec.UniformStep() > 0 ? rec.UniformStep() : cfg.doc.value["controller"]["ts_s"].get<double>();
   std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, a.model, dt);
   const runner::ReplayResult r = runner::Replay(*model, rec, options);
   const fs::path out = a.out.empty() ? fs::path("runs") / ("replay_" + fs::path(a.recording).filename().string()) : fs::path(a.out);
   runner::WriteReplay(out, r, {{"config", config.string()}, {"model", model->name()}, {"recording", a.recording},
                                {"ts_s", dt}, {"n_rows", r.grid.n_rows}, {"n_cols", r.grid.n_cols},
-                               {"drive", runner::DriveName(r.drive)}});
+                               {"drive", runner::DriveName(r.drive)}, {"model_steps", r.model_steps},
+                               {"frames_uniform_at_model_step", r.per_frame}});
   std::printf("%s on %s (%dx%d, %d frames, Ts %.0f ms): reward %.4f cm^2, lower-corner RMSE %.2f cm\n",
               model->name().c_str(), a.recording.c_str(), r.grid.n_rows, r.grid.n_cols,
               static_cast<int>(r.t_s.size()), dt * 1e3, r.reward, r.lower_corner_rmse_m * 100);

@@ -37,9 +37,18 @@ class Checker {
     return v.get<double>();
   }
   FreeParameter Param(const std::string& name, const json& p, const std::string& at, bool need_start) const {
-    OnlyKeys(p, at, {"lower", "upper", "start"});
+    OnlyKeys(p, at, {"lower", "upper", "start", "relative_to", "why"});
     FreeParameter f;
     f.name = name;
+    if (p.contains("relative_to")) {
+      const auto& known = KnownScales();
+      if (!p["relative_to"].is_string() || std::find(known.begin(), known.end(), p["relative_to"].get<std::string>()) == known.end()) {
+        std::string list;
+        for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+        Fail(at + "/relative_to", p["relative_to"], "expected one of " + list);
+      }
+      f.relative_to = p["relative_to"].get<std::string>();
+    }
     for (const char* k : {"lower", "upper"}) {
       if (!p.contains(k) || !p[k].is_number()) Fail(at + "/" + k, p.value(k, json()), "expected a number");
     }
@@ -57,6 +66,35 @@ class Checker {
 };
 
 }  // namespace
+
+const std::vector<std::string>& KnownScales() {
+  static const std::vector<std::string> s = {"cloth_mass_kg", "mass_per_area_kg_per_m2", "weight_per_width_n_per_m",
+                                             "width_per_weight_m_per_n"};
+  return s;
+}
+
+double ClothScales::Of(const std::string& relative_to) const {
+  constexpr double g = 9.81;
+  if (relative_to.empty()) return 1.0;
+  if (relative_to == "cloth_mass_kg") return mass_kg;
+  if (relative_to == "mass_per_area_kg_per_m2") return mass_kg / (width_m * width_m);
+  if (relative_to == "weight_per_width_n_per_m") return mass_kg * g / width_m;
+  if (relative_to == "width_per_weight_m_per_n") return width_m / (mass_kg * g);
+  throw InputError("relative_to " + relative_to + ": not a cloth quantity");
+}
+
+Library Scaled(const Library& lib, const ClothScales& scales) {
+  Library out = lib;
+  auto scale = [&](FreeParameter& p) {
+    const double k = scales.Of(p.relative_to);
+    p.lower *= k, p.upper *= k, p.start *= k;
+  };
+  for (Candidate& c : out.candidates) {
+    for (FreeParameter& p : c.params) scale(p);
+  }
+  for (FreeParameter& p : out.model_parameters) scale(p);
+  return out;
+}
 
 const std::vector<std::string>& KnownFeatures() {
   static const std::vector<std::string> f = {"lag", "grasp_residual", "velocity_correlation", "frequency", "damping",
@@ -77,7 +115,7 @@ Library LoadLibrary(const std::filesystem::path& file, const loader::Registry& r
     throw InputError(file.string() + ": not valid JSON: " + e.what());
   }
   const Checker c(file);
-  c.OnlyKeys(j, "", {"format", "description", "settings", "model_parameters", "refit_model", "candidates"});
+  c.OnlyKeys(j, "", {"format", "description", "settings", "model_parameters", "refit_model", "refit_by_model", "candidates"});
   if (j.value("format", "") != "clothmpc-diagnose-candidates/1") {
     c.Fail("/format", j.value("format", json()), "expected \"clothmpc-diagnose-candidates/1\"");
   }
@@ -101,14 +139,26 @@ Library LoadLibrary(const std::filesystem::path& file, const loader::Registry& r
       lib.model_parameters.push_back(c.Param(it.key(), it.value(), "/model_parameters/" + it.key(), false));
     }
   }
-  if (j.contains("refit_model")) {
-    const json& r = j["refit_model"];
-    if (!r.is_array()) c.Fail("/refit_model", r, "expected an array of names of /model_parameters");
+  auto refit_list = [&](const json& r, const std::string& at) {
+    if (!r.is_array()) c.Fail(at, r, "expected an array of names of /model_parameters");
+    std::vector<std::string> names;
     for (size_t i = 0; i < r.size(); ++i) {
       const bool known = r[i].is_string() && std::any_of(lib.model_parameters.begin(), lib.model_parameters.end(),
                                                           [&](const FreeParameter& p) { return p.name == r[i].get<std::string>(); });
-      if (!known) c.Fail("/refit_model/" + std::to_string(i), r[i], "expected a name of /model_parameters");
-      lib.refit_model.push_back(r[i].get<std::string>());
+      if (!known) c.Fail(at + "/" + std::to_string(i), r[i], "expected a name of /model_parameters");
+      names.push_back(r[i].get<std::string>());
+    }
+    return names;
+  };
+  if (j.contains("refit_model")) lib.refit_model = refit_list(j["refit_model"], "/refit_model");
+  if (j.contains("refit_by_model")) {
+    const json& r = j["refit_by_model"];
+    if (!r.is_object()) c.Fail("/refit_by_model", r, "expected an object {\"model/<name>\": [parameter names]}");
+    for (auto it = r.begin(); it != r.end(); ++it) {
+      if (registry.Find(CLOTHMPC_KIND_MODEL, it.key()) == nullptr) {
+        c.Fail("/refit_by_model/" + it.key(), it.value(), registry.KnownText(CLOTHMPC_KIND_MODEL));
+      }
+      lib.refit_by_model[it.key()] = refit_list(it.value(), "/refit_by_model/" + it.key());
     }
   }
   if (!j.contains("candidates") || !j["candidates"].is_array() || j["candidates"].empty()) {

@@ -1,11 +1,41 @@
 #include "clothmpc/diagnose/dataset.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "clothmpc/common/error.h"
 
 namespace clothmpc::diagnose {
+
+namespace {
+
+std::string Seconds(double t) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.6g s", t);
+  return buf;
+}
+
+// The track that drives the model must cover the frames: a command that starts after the
+// first frame or ends before the last would be held constant there, and the model would be
+// scored on a motion nobody commanded.
+void CheckTrackCovers(const std::string& name, const recording::Recording& r, runner::Drive drive) {
+  const recording::Track* track = drive == runner::Drive::kCommand ? &*r.grasp
+                                  : drive == runner::Drive::kTcp   ? &*r.tcp
+                                                                   : nullptr;
+  if (track == nullptr) return;
+  const char* file = drive == runner::Drive::kCommand ? "grasp.csv" : "tcp.csv";
+  // One sample step of slack at either end: a 100 Hz command around 10 Hz frames.
+  const double slack = track->t_s.size() > 1 ? (track->t_s.back() - track->t_s.front()) / static_cast<double>(track->t_s.size() - 1) : 0.0;
+  if (track->t_s.front() > r.t_s.front() + slack + 1e-9 || track->t_s.back() < r.t_s.back() - slack - 1e-9) {
+    throw InputError(name + "/" + file + ": covers " + Seconds(track->t_s.front()) + " to " + Seconds(track->t_s.back()) +
+                     ", the frames " + Seconds(r.t_s.front()) + " to " + Seconds(r.t_s.back()) +
+                     "; expected a track that covers every frame (trim the recording with clothmpc import --trim-s)");
+  }
+}
+
+}  // namespace
 
 int Dataset::num_heldout_blocks() const {
   int n = 0;
@@ -24,6 +54,35 @@ double NoiseSigma(const Eigen::MatrixXd& p) {
     count += d4.size();
   }
   return count > 0 ? std::sqrt(sum / static_cast<double>(count) / 70.0) : 0.0;
+}
+
+double NoiseSigmaAt(const Eigen::MatrixXd& p, const std::vector<double>& t_s) {
+  const Eigen::Index T = p.cols();
+  if (T < 5) return 0;
+  double sum = 0, weight = 0;
+  for (Eigen::Index t = 2; t + 2 < T; ++t) {
+    double w[5];
+    for (int i = 0; i < 5; ++i) {
+      double prod = 1;
+      for (int j = 0; j < 5; ++j) {
+        if (j != i) prod *= t_s[static_cast<size_t>(t - 2 + i)] - t_s[static_cast<size_t>(t - 2 + j)];
+      }
+      w[i] = 1.0 / prod;
+    }
+    // Scaled so that a uniform step gives the (1, -4, 6, -4, 1) stencil: the weights are then
+    // of order 1 whatever the frame rate (no overflow of h^-4), and the ratio is unchanged.
+    const double h = (t_s[static_cast<size_t>(t + 2)] - t_s[static_cast<size_t>(t - 2)]) / 4;
+    const double scale = 24 * h * h * h * h;
+    Eigen::VectorXd d = Eigen::VectorXd::Zero(p.rows());
+    double w2 = 0;
+    for (int i = 0; i < 5; ++i) {
+      d += (w[i] * scale) * p.col(t - 2 + i);
+      w2 += (w[i] * scale) * (w[i] * scale);
+    }
+    sum += d.squaredNorm();
+    weight += w2 * static_cast<double>(d.size());
+  }
+  return weight > 0 ? std::sqrt(sum / weight) : 0.0;
 }
 
 Dataset Align(const std::vector<std::string>& names, const std::vector<recording::Recording>& recordings,
@@ -45,13 +104,19 @@ Dataset Align(const std::vector<std::string>& names, const std::vector<recording
   }
   double noise2 = 0;
   long noise_n = 0;
+  std::vector<double> intervals;
   for (size_t i = 0; i < recordings.size(); ++i) {
     const recording::Recording& in = recordings[i];
-    const double step = in.UniformStep();
-    if (std::abs(step - ts_s) > 1e-9) {
-      throw InputError(names[i] + ": its step is " + std::to_string(step) + " s, expected " + std::to_string(ts_s) +
-                       " s (all recordings at one uniform step; import with --ts)");
-    }
+    d.uniform_frames = d.uniform_frames && runner::StepsPerFrame(in, ts_s);
+    for (int t = 1; t < in.num_frames(); ++t) intervals.push_back(in.t_s[static_cast<size_t>(t)] - in.t_s[static_cast<size_t>(t - 1)]);
+  }
+  if (!intervals.empty()) {
+    std::nth_element(intervals.begin(), intervals.begin() + static_cast<long>(intervals.size() / 2), intervals.end());
+    d.feature_step_s = intervals[intervals.size() / 2];
+  }
+  if (d.uniform_frames) d.feature_step_s = ts_s;
+  for (size_t i = 0; i < recordings.size(); ++i) {
+    const recording::Recording& in = recordings[i];
     recording::Recording r = recording::ToGrid(in, grid);
     runner::Drive drive;
     try {
@@ -73,22 +138,53 @@ Dataset Align(const std::vector<std::string>& names, const std::vector<recording
     d.all_have_tcp = d.all_have_tcp && r.tcp.has_value();
     const int T = r.num_frames();
     if (T < 3) throw InputError(names[i] + ": " + std::to_string(T) + " frames; expected at least 3");
+    CheckTrackCovers(names[i], r, drive);
     // Blocks of block_s from frame 1 (frame 0 is the replay's start, error 0 by construction).
+    // On uniform frames a block is a whole number of steps; otherwise the blocks are cut by
+    // time, from frame 1's time.
     const int per = std::max(2, static_cast<int>(std::lround(options.block_s / ts_s)));
+    const double span = d.uniform_frames ? per * ts_s : options.block_s;
+    const double t1 = r.t_s[1];
     int k = 0;
-    for (int first = 1; first < T; first += per, ++k) {
+    for (int first = 1; first < T; ++k) {
+      int last = first;
+      if (d.uniform_frames) {
+        last = std::min(T, first + per);
+      } else {
+        const double end = t1 + (k + 1) * span;
+        while (last < T && r.t_s[static_cast<size_t>(last)] < end - 1e-9) ++last;
+        if (last == first) {  // a gap longer than a block: the empty block is skipped
+          continue;
+        }
+      }
       Block b;
       b.recording = static_cast<int>(i);
       b.first = first;
-      b.last = std::min(T, first + per);
-      if (b.last - b.first < per / 2 && !d.blocks.empty() && d.blocks.back().recording == b.recording) {
+      b.last = last;
+      first = last;
+      const bool short_tail = d.uniform_frames
+                                  ? b.last - b.first < per / 2
+                                  : b.last == T && r.t_s[static_cast<size_t>(T - 1)] - r.t_s[static_cast<size_t>(b.first)] < span / 2;
+      if (short_tail && !d.blocks.empty() && d.blocks.back().recording == b.recording) {
         d.blocks.back().last = b.last;  // a short tail joins the block before it
         continue;
       }
       b.heldout = options.holdout == Holdout::kWindows ? (k % 2 == 1) : (i % 2 == 1);
       d.blocks.push_back(b);
     }
-    const double s = NoiseSigma(r.positions);
+    // Uniform frames: 4th differences of the whole mesh (they cancel the motion up to cubic at
+    // the model's step). Camera frames (about 10 Hz, irregular): over five frames (0.4 s) the
+    // cloth's swing is not cubic and leaks into the estimate, so the grasped corners are used
+    // with the commanded (or measured) path taken out, which leaves the noise.
+    double s = 0;
+    if (d.uniform_frames) {
+      s = NoiseSigma(r.positions);
+    } else if (drive == runner::Drive::kMesh) {
+      s = NoiseSigmaAt(r.positions, r.t_s);
+    } else {
+      const Eigen::MatrixXd relative = runner::DrivingCorners(r, runner::Drive::kMesh) - runner::DrivingCorners(r, drive, options.tcp_offset_m);
+      s = NoiseSigmaAt(relative, r.t_s);
+    }
     noise2 += s * s * static_cast<double>(T);
     noise_n += T;
     d.recordings.push_back(std::move(r));
@@ -96,6 +192,10 @@ Dataset Align(const std::vector<std::string>& names, const std::vector<recording
     d.command_offset_m.push_back(offset);
   }
   d.noise_sigma_m = noise_n > 0 ? std::sqrt(noise2 / static_cast<double>(noise_n)) : 0.0;
+  if (options.noise_sigma_m > 0) {
+    d.noise_sigma_m = options.noise_sigma_m;
+    d.noise_given = true;
+  }
   int fit = 0;
   for (const Block& b : d.blocks) fit += b.heldout ? 0 : 1;
   if (d.num_heldout_blocks() == 0 || fit == 0) {

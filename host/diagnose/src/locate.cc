@@ -100,9 +100,38 @@ std::vector<int> Phases(const Eigen::MatrixXd& input, double dt) {
 
 double Rms(double sum, double n) { return n > 0 ? std::sqrt(sum / n) : 0.0; }
 
+// Rows of `m` (columns at times `from`) interpolated linearly at times `to`.
+Eigen::MatrixXd Interpolate(const Eigen::MatrixXd& m, const std::vector<double>& from, const std::vector<double>& to) {
+  recording::Track track;
+  track.t_s = from;
+  track.values = m.transpose();
+  return runner::SampleTrack(track, to);
+}
+
 }  // namespace
 
 Located Locate(const Dataset& data, const std::vector<runner::ReplayResult>& base, const FeatureThresholds& th) {
+  if (!data.uniform_frames) {
+    // The features (velocities, phases, spectra, lags) are defined on a uniform step: irregular
+    // frames are brought to one (the median frame interval) for them alone. The scores and the
+    // decisions of name.cc use the frames as measured.
+    Dataset uniform = data;
+    std::vector<runner::ReplayResult> on_grid = base;
+    const double dt = data.feature_step_s;
+    for (size_t i = 0; i < base.size(); ++i) {
+      const recording::Recording& r = data.recordings[i];
+      uniform.recordings[i] = recording::Resample(r, dt, r.t_s.front(), r.t_s.back());
+      const std::vector<double>& to = uniform.recordings[i].t_s;
+      runner::ReplayResult& g = on_grid[i];
+      g.real = Interpolate(base[i].real, base[i].t_s, to);
+      g.model = Interpolate(base[i].model, base[i].t_s, to);
+      g.input = Interpolate(base[i].input, base[i].t_s, to);
+      g.t_s = to;
+    }
+    uniform.ts_s = dt;
+    uniform.uniform_frames = true;
+    return Locate(uniform, on_grid, th);
+  }
   Located L;
   const mesh::Grid& g = data.grid;
   const int n = g.num_nodes();

@@ -247,12 +247,14 @@ void Choose(Round& round, const Dataset& data, const DecisionSettings& s) {
                  (want != w->plugin ? std::string("not split as tcp.csv suggests: ") + want + " was not significant"
                   : w->plugin == "effect/actuation_delay" ? std::string("the robot's (actuation delay)")
                                                           : std::string("the sensing's (sensor latency)"));
-    } else if (tie) {
+    } else {
+      // Without a measured arm path the two lags give the same data: whichever fits better,
+      // it is a lag between command and mesh, and is named that.
       round.name = "command-to-mesh lag";
-      lag_note = "; actuation delay and sensor latency fit equally (held-out MSE within " + Fmt("%.0f %%", 100 * s.lag_tie_tolerance) +
-                 "): with only the mesh and the command they give the same data, so this is a command-to-mesh lag of " +
-                 Fmt("%.1f ms", FittedLag(*w) * 1e3) + " that cannot be split into the two without a measured robot path (tcp.csv); " +
-                 w->plugin + " is written into the config";
+      lag_note = std::string("; with only the mesh and the command an actuation delay and a sensor latency give the same data") +
+                 (tie ? " (their held-out MSE within " + Fmt("%.0f %%", 100 * s.lag_tie_tolerance) + ")" : std::string()) +
+                 ", so this is a command-to-mesh lag of " + Fmt("%.1f ms", FittedLag(*w) * 1e3) +
+                 " that cannot be split into the two without a measured robot path (tcp.csv); " + w->plugin + " (the better fit) is written into the config";
     }
   }
   round.winner = pick;
@@ -297,8 +299,71 @@ double ClothMassKg(const json& entry, const Dataset& data) {
   return rho * area;
 }
 
+double ClothWidthM(const Dataset& data) {
+  if (data.recordings.empty()) return 0;
+  const recording::Recording& r = data.recordings[0];
+  const int n = r.grid.num_nodes(), ul = r.grid.upper_left(), ur = r.grid.upper_right();
+  return Eigen::Vector3d(r.positions(ur, 0) - r.positions(ul, 0), r.positions(n + ur, 0) - r.positions(n + ul, 0),
+                         r.positions(2 * n + ur, 0) - r.positions(2 * n + ul, 0)).norm();
+}
+
+namespace {
+
+// Each named effect must stay significant given the others: the model without it (every
+// other found effect and the re-fitted model parameters fitted again) against the full model,
+// by the same rules as in the rounds. The least significant one that fails is dropped, and
+// the check repeats on what is left.
+void ConfirmTogether(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
+                     const Located& located, Fit& current, std::vector<Dropped>& dropped) {
+  for (;;) {
+    const size_t count = current.entry["effects"].size();
+    if (count < 2) return;
+    int worst = -1;
+    double worst_p = -1;
+    Fit worst_reduced;
+    std::string worst_verdict;
+    for (size_t e = 0; e < count; ++e) {
+      json entry = current.entry;
+      const std::string plugin = entry["effects"][e]["plugin"].get<std::string>();
+      entry["effects"].erase(e);
+      // The slots of the others, renumbered; the prefixes follow the new order.
+      std::vector<Slot> slots;
+      for (size_t j = 0; j < current.slots.size(); ++j) {
+        Slot sl = current.slots[j];
+        sl.start = current.theta[static_cast<Eigen::Index>(j)];
+        if (sl.effect == static_cast<int>(e)) continue;
+        if (sl.effect > static_cast<int>(e)) --sl.effect;
+        if (sl.effect >= 0) sl.wrapped_name = PrefixAt(entry["effects"], static_cast<size_t>(sl.effect)) + "." + sl.key;
+        slots.push_back(sl);
+      }
+      if (opt.progress) *opt.progress << "diagnose: is " << plugin << " significant given the others? fitting the model without it\n";
+      Fit reduced = RunFit(cfg, data, opt.pointer, entry, slots, lib.settings.max_evaluations);
+      Fit full = current;
+      int own = 0;
+      for (const Slot& sl : current.slots) own += sl.effect == static_cast<int>(e) ? 1 : 0;
+      full.effect_params = own;
+      Decide(reduced, full, data, lib.settings, located);
+      if (!full.significant && full.p_value > worst_p) {
+        worst = static_cast<int>(e), worst_p = full.p_value;
+        worst_reduced = std::move(reduced);
+        worst_verdict = full.verdict;
+      }
+    }
+    if (worst < 0) return;
+    dropped.push_back({current.entry["effects"][static_cast<size_t>(worst)]["plugin"].get<std::string>(),
+                       "without it: " + worst_verdict});
+    if (opt.progress) *opt.progress << "diagnose: dropped " << dropped.back().plugin << ": " << dropped.back().verdict << "\n";
+    worst_reduced.label = current.label;
+    current = std::move(worst_reduced);
+  }
+}
+
+}  // namespace
+
 Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt) {
   Diagnosis out;
+  out.scales = opt.scales;
+  out.refit_model = lib.refit_model;
   const json::json_pointer ptr(opt.pointer);
   out.base_entry = cfg.doc.value[ptr];
   json base = out.base_entry;
@@ -408,6 +473,7 @@ Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, cons
     out.rounds.push_back(std::move(round));
     if (!found) break;
   }
+  if (!out.rounds.empty()) ConfirmTogether(cfg, data, lib, opt, out.rounds.back().located, current, out.dropped);
   out.after = current;
   return out;
 }

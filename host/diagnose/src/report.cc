@@ -84,6 +84,11 @@ json DiagnosisJson(const Diagnosis& d, const Dataset& data, const ReportInputs& 
   j["block_s"] = in.block_s;
   j["heldout_blocks"] = data.num_heldout_blocks();
   j["noise_sigma_m"] = data.noise_sigma_m;
+  j["noise_sigma_given"] = data.noise_given;
+  j["model_ts_s"] = data.ts_s;
+  j["frames_uniform_at_model_step"] = data.uniform_frames;
+  j["cloth_scales"] = {{"mass_kg", d.scales.mass_kg}, {"width_m", d.scales.width_m}};
+  j["refit_model"] = d.refit_model;
   j["base_refit"] = Parameters(d.before);
   json effects = json::array(), rounds = json::array();
   for (const Round& r : d.rounds) {
@@ -98,7 +103,14 @@ json DiagnosisJson(const Diagnosis& d, const Dataset& data, const ReportInputs& 
     }
     json jr = {{"round", r.index}, {"located", r.located.summary}, {"current_heldout_rmse_m", std::sqrt(r.current.scores.heldout_mse)},
                {"candidates", cands}, {"named", r.name}, {"evidence", r.evidence}};
+    bool was_dropped = false;
     if (r.winner >= 0) {
+      for (const Dropped& x : d.dropped) was_dropped = was_dropped || x.plugin == r.fits[static_cast<size_t>(r.winner)].plugin;
+    }
+    if (r.winner >= 0 && was_dropped) {
+      jr["winner"] = r.fits[static_cast<size_t>(r.winner)].plugin;
+      jr["dropped"] = true;
+    } else if (r.winner >= 0) {
       const Fit& w = r.fits[static_cast<size_t>(r.winner)];
       jr["winner"] = w.plugin;
       json entry = EffectOf(w);
@@ -115,6 +127,9 @@ json DiagnosisJson(const Diagnosis& d, const Dataset& data, const ReportInputs& 
     rounds.push_back(jr);
   }
   j["effects"] = effects;
+  json dropped = json::array();
+  for (const Dropped& x : d.dropped) dropped.push_back({{"plugin", x.plugin}, {"verdict", x.verdict}});
+  j["dropped"] = dropped;
   j["verdict"] = effects.empty() ? "no significant missing effect" : [&] {
     std::string s;
     for (const json& e : effects) s += (s.empty() ? "" : ", then ") + e["name"].get<std::string>();
@@ -185,6 +200,7 @@ std::string DiagnosisText(const Diagnosis& d, const Dataset& data, const ReportI
   if (d.rounds.empty() || d.rounds.back().winner >= 0) {
     o << "stopped at --max-effects " << d.rounds.size() << "\n";
   }
+  for (const Dropped& x : d.dropped) o << "dropped " << x.plugin << ": not significant given the others (" << x.verdict << ")\n";
   o << "held-out RMSE before -> after [mm]:\n";
   std::snprintf(buf, sizeof(buf), "  %-32s %8s %8s   %14s %8s\n", "recording", "mesh", "after", "lower corners", "after");
   o << buf;

@@ -155,14 +155,37 @@ SynthSummary Synthesize(runner::ValidatedConfig cfg, const SynthOptions& o, cons
     }
   }
   const int nr = rec.grid.num_nodes();
-  rec.positions.resize(3 * nr, static_cast<Eigen::Index>(frames.size()));
-  for (size_t k = 0; k < frames.size(); ++k) {
-    Eigen::VectorXd p = frames[k];
+  // The frame times: one per step, or a camera's own clock (jittered intervals, lost frames),
+  // the cloth interpolated between the two steps around each.
+  std::vector<double> times;
+  if (o.frame_interval_max_s > 0) {
+    std::uniform_real_distribution<double> interval(o.frame_interval_min_s, o.frame_interval_max_s), drop(0.0, 1.0);
+    const double end = static_cast<double>(frames.size() - 1) * ts;
+    times.push_back(0.0);
+    for (double t = interval(rng); t <= end + 1e-12; t += interval(rng)) {
+      if (drop(rng) < o.drop_fraction) {
+        ++s.dropped;
+        continue;
+      }
+      times.push_back(t);
+    }
+  } else {
+    for (size_t k = 0; k < frames.size(); ++k) times.push_back(static_cast<double>(k) * ts);
+  }
+  rec.positions.resize(3 * nr, static_cast<Eigen::Index>(times.size()));
+  for (size_t j = 0; j < times.size(); ++j) {
+    Eigen::VectorXd p = frames[std::min(j, frames.size() - 1)];
+    if (o.frame_interval_max_s > 0) {
+      const double u = times[j] / ts;
+      const size_t k = std::min(frames.size() - 1, static_cast<size_t>(std::floor(u)));
+      const double w = k + 1 < frames.size() ? u - static_cast<double>(k) : 0.0;
+      p = (1 - w) * frames[k] + w * frames[std::min(k + 1, frames.size() - 1)];
+    }
     if (o.node_noise_m > 0) {
       for (Eigen::Index i = 0; i < p.size(); ++i) p[i] += o.node_noise_m * noise(rng);
     }
-    rec.positions.col(static_cast<Eigen::Index>(k)) = p;
-    rec.t_s.push_back(static_cast<double>(k) * ts);
+    rec.positions.col(static_cast<Eigen::Index>(j)) = p;
+    rec.t_s.push_back(o.frame_interval_max_s > 0 ? times[j] : static_cast<double>(j) * ts);
   }
   rec.grasp = grasp;
   if (o.with_tcp) rec.tcp = tcp;

@@ -1,5 +1,7 @@
 #include "clothmpc/loader/components.h"
 
+#include <cstddef>
+
 #include "clothmpc/common/error.h"
 
 namespace clothmpc::loader {
@@ -98,6 +100,18 @@ Eigen::VectorXd ModelComponent::Params() const {
 void ModelComponent::SetParams(const Eigen::VectorXd& values) {
   Check(vt_->set_params(self(), values.data(), static_cast<uint32_t>(values.size()), error()),
         "set_params");
+}
+
+bool ModelComponent::TakesNodeMass() const {
+  return vt_->struct_size >= offsetof(clothmpc_model_vtable, set_node_mass) + sizeof(vt_->set_node_mass) &&
+         vt_->set_node_mass != nullptr;
+}
+
+void ModelComponent::SetNodeMass(const Eigen::VectorXd& extra_kg) {
+  if (!TakesNodeMass()) {
+    throw RuntimeError(name() + " cannot take extra node masses (it has no set_node_mass, clothmpc SDK 1.3)");
+  }
+  Check(vt_->set_node_mass(self(), extra_kg.data(), static_cast<uint32_t>(extra_kg.size()), error()), "set_node_mass");
 }
 
 ModelComponent::Linear ModelComponent::GetLinear() const {
@@ -222,6 +236,16 @@ EffectComponent::EffectComponent(std::shared_ptr<const Plugin> plugin,
       vt_(static_cast<const clothmpc_effect_vtable*>(plugin->vtable)) {
   info_.struct_size = sizeof(info_);
   Check(vt_->get_info(self(), &info_, error()), "get_info");
+  const bool has_node_mass = vt_->struct_size >= offsetof(clothmpc_effect_vtable, node_mass) + sizeof(vt_->node_mass) &&
+                             vt_->node_mass != nullptr;
+  if ((info_.hooks & CLOTHMPC_EFFECT_MASS) != 0 && !has_node_mass) {
+    throw RuntimeError(name() + " declares the mass hook but has no node_mass (clothmpc SDK 1.3)");
+  }
+}
+
+void EffectComponent::AddNodeMass(int n_rows, int n_cols, Eigen::VectorXd& extra_kg) {
+  Check(vt_->node_mass(self(), n_rows, n_cols, extra_kg.data(), static_cast<uint32_t>(extra_kg.size()), error()),
+        "node_mass");
 }
 
 void EffectComponent::Reset(const clothmpc_cloth_view& initial) {

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -20,15 +21,17 @@ namespace {
 constexpr const char* kKindNames[] = {"", "model", "solver", "observer", "robot", "sensor",
                                       "effect"};
 
-// The vtable size the host needs for each kind (the ABI it was compiled with).
+// The vtable size the host needs for each kind: every entry up to the last required one.
+// Optional entries added since (model set_node_mass, effect node_mass: ABI 1.3) are used only
+// when the plug-in's struct_size covers them, so a 1.2 plug-in still loads and runs.
 size_t ExpectedVtableSize(int kind) {
   switch (kind) {
-    case CLOTHMPC_KIND_MODEL: return sizeof(clothmpc_model_vtable);
+    case CLOTHMPC_KIND_MODEL: return offsetof(clothmpc_model_vtable, set_node_mass);
     case CLOTHMPC_KIND_SOLVER: return sizeof(clothmpc_solver_vtable);
     case CLOTHMPC_KIND_OBSERVER: return sizeof(clothmpc_observer_vtable);
     case CLOTHMPC_KIND_ROBOT: return sizeof(clothmpc_robot_vtable);
     case CLOTHMPC_KIND_SENSOR: return sizeof(clothmpc_sensor_vtable);
-    case CLOTHMPC_KIND_EFFECT: return sizeof(clothmpc_effect_vtable);
+    case CLOTHMPC_KIND_EFFECT: return offsetof(clothmpc_effect_vtable, node_mass);
     default: return 0;
   }
 }
@@ -134,7 +137,7 @@ std::shared_ptr<const Plugin> LoadPluginFile(const fs::path& file) {
     throw InputError(where + kind + " vtable of " + std::to_string(header->struct_size) +
                      " bytes, expected " + std::to_string(ExpectedVtableSize(d->kind)) +
                      "; rebuild it against clothmpc SDK " + std::to_string(CLOTHMPC_ABI_MAJOR) +
-                     "." + std::to_string(CLOTHMPC_ABI_MINOR));
+                     ".2 or later");
   }
   auto plugin = std::make_shared<Plugin>();
   plugin->name = name;

@@ -13,7 +13,7 @@ using nlohmann::json;
 namespace {
 
 constexpr uint32_t kKnownHooks =
-    CLOTHMPC_EFFECT_FORCE | CLOTHMPC_EFFECT_GRASP | CLOTHMPC_EFFECT_OUTPUT;
+    CLOTHMPC_EFFECT_FORCE | CLOTHMPC_EFFECT_GRASP | CLOTHMPC_EFFECT_OUTPUT | CLOTHMPC_EFFECT_MASS;
 
 }  // namespace
 
@@ -31,11 +31,22 @@ EffectStack::EffectStack(std::unique_ptr<loader::ModelComponent> base,
     has_force_ = has_force_ || e.Has(CLOTHMPC_EFFECT_FORCE);
     has_grasp_ = has_grasp_ || e.Has(CLOTHMPC_EFFECT_GRASP);
     has_output_ = has_output_ || e.Has(CLOTHMPC_EFFECT_OUTPUT);
+    has_mass_ = has_mass_ || e.Has(CLOTHMPC_EFFECT_MASS);
     for (const std::string& p : e.ParamNames()) param_names_.push_back(prefixes[i] + "." + p);
   }
   host_force_ = Eigen::VectorXd::Zero(3 * n_);
   force_buffer_ = Eigen::VectorXd::Zero(3 * n_);
   work_.resize(6 * n_);
+  ApplyNodeMass();
+}
+
+void EffectStack::ApplyNodeMass() {
+  if (!has_mass_) return;
+  Eigen::VectorXd extra = Eigen::VectorXd::Zero(n_);
+  for (auto& e : effects_) {
+    if (e->Has(CLOTHMPC_EFFECT_MASS)) e->AddNodeMass(base_->n_rows(), base_->n_cols(), extra);
+  }
+  base_->SetNodeMass(extra);
 }
 
 clothmpc_model_info EffectStack::Info() const {
@@ -193,6 +204,7 @@ void EffectStack::SetParams(const double* values, uint32_t length) {
     }
     throw;
   }
+  ApplyNodeMass();  // the masses follow the effects' parameters
   linear_.reset();
 }
 
@@ -314,12 +326,18 @@ std::unique_ptr<EffectStack> MakeStack(const loader::Registry& registry, const j
       throw ModelEntryError(at, config::ValueText(plugin), e.what());
     }
     const loader::EffectComponent& made = *effects.back();
+    if (made.Has(CLOTHMPC_EFFECT_MASS) && !base->TakesNodeMass()) {
+      throw ModelEntryError(at, config::ValueText(plugin),
+                            made.name() + " adds point masses with their inertia, which " + base->name() +
+                                " cannot take (it has no set_node_mass); expected a model with node masses, e.g. "
+                                "model/fem_som or model/bullet_som");
+    }
     if ((made.info().hooks & ~kKnownHooks) != 0 || made.info().num_params < 0) {
       throw ModelEntryError(at, config::ValueText(plugin),
                             made.name() + ": get_info reports hooks " +
                                 std::to_string(made.info().hooks) + " and " +
                                 std::to_string(made.info().num_params) +
-                                " parameters; expected CLOTHMPC_EFFECT_* bits (at most 7) and "
+                                " parameters; expected CLOTHMPC_EFFECT_* bits (at most 15) and "
                                 ">= 0 parameters");
     }
     // Parameter prefix: the effect's short name; a repeated effect gets _2, _3, ...

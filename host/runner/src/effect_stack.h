@@ -46,12 +46,13 @@ class EffectStack {
   /// Throws unless every actuation and sensing effect is the identity (zero magnitude), which
   /// it finds by driving each one with probe commands or states and resetting it after.
   void RequireIdentityHooks();
+  void ApplyNodeMass();  // the effects' extra point masses -> the base's set_node_mass
 
   std::unique_ptr<loader::ModelComponent> base_;
   std::vector<std::unique_ptr<loader::EffectComponent>> effects_;
   std::string name_;
   std::vector<std::string> param_names_;
-  bool has_force_ = false, has_grasp_ = false, has_output_ = false;  // some effect has the hook
+  bool has_force_ = false, has_grasp_ = false, has_output_ = false, has_mass_ = false;  // some effect has the hook
   int n_ = 0;                     // nodes
   bool is_reset_ = false, stepped_ = false;
   double t_s_ = 0;                // the wrapped model's time (0 at reset)

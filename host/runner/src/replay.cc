@@ -1,5 +1,6 @@
 #include "clothmpc/runner/replay.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -62,6 +63,46 @@ Eigen::MatrixXd SampleTrack(const recording::Track& track, const std::vector<dou
   return out;
 }
 
+namespace {
+
+// The rigid piece's width: the cloth's at frame 0 (the bar holds it).
+double BarWidth(const recording::Recording& rec) {
+  const int n = rec.grid.num_nodes(), ul = rec.grid.upper_left(), ur = rec.grid.upper_right();
+  const Eigen::Vector3d l0(rec.positions(ul, 0), rec.positions(n + ul, 0), rec.positions(2 * n + ul, 0));
+  const Eigen::Vector3d r0(rec.positions(ur, 0), rec.positions(n + ur, 0), rec.positions(2 * n + ur, 0));
+  return (r0 - l0).norm();
+}
+
+// TCP poses (7 x T: x, y, z, qx, qy, qz, qw) to the upper corners through the rigid bar.
+Eigen::MatrixXd CornersOfPoses(const Eigen::MatrixXd& pose, double width, double tcp_offset_m) {
+  Eigen::MatrixXd u(6, pose.cols());
+  for (Eigen::Index t = 0; t < pose.cols(); ++t) {
+    Eigen::Quaterniond q(pose(6, t), pose(3, t), pose(4, t), pose(5, t));  // linear in q, renormalised
+    q.normalize();
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = q.toRotationMatrix();
+    X.translation() = pose.col(t).head<3>();
+    const mesh::CornerPair c = mesh::CornersFromTcp(X, width, tcp_offset_m);
+    u.col(t) << c.left_W, c.right_W;
+  }
+  return u;
+}
+
+// The mesh's own upper corners as a track (rows = frames), for interpolation between frames.
+recording::Track UpperCornerTrack(const recording::Recording& rec) {
+  const int n = rec.grid.num_nodes(), ul = rec.grid.upper_left(), ur = rec.grid.upper_right();
+  recording::Track track;
+  track.t_s = rec.t_s;
+  track.values.resize(rec.num_frames(), 6);
+  for (int a = 0; a < 3; ++a) {
+    track.values.col(a) = rec.positions.row(a * n + ul).transpose();
+    track.values.col(3 + a) = rec.positions.row(a * n + ur).transpose();
+  }
+  return track;
+}
+
+}  // namespace
+
 Eigen::MatrixXd DrivingCorners(const recording::Recording& rec, Drive drive, double tcp_offset_m) {
   drive = ResolveDrive(rec, drive);
   const int n = rec.grid.num_nodes(), T = rec.num_frames();
@@ -75,21 +116,21 @@ Eigen::MatrixXd DrivingCorners(const recording::Recording& rec, Drive drive, dou
     return u;
   }
   if (drive == Drive::kCommand) return SampleTrack(*rec.grasp, rec.t_s);
-  // The TCP through the rigid bar: its width is the cloth's at frame 0 (the bar holds it).
-  const Eigen::Vector3d l0(rec.positions(ul, 0), rec.positions(n + ul, 0), rec.positions(2 * n + ul, 0));
-  const Eigen::Vector3d r0(rec.positions(ur, 0), rec.positions(n + ur, 0), rec.positions(2 * n + ur, 0));
-  const double width = (r0 - l0).norm();
-  const Eigen::MatrixXd pose = SampleTrack(*rec.tcp, rec.t_s);  // linear in the quaternion, renormalised
-  for (int t = 0; t < T; ++t) {
-    Eigen::Quaterniond q(pose(6, t), pose(3, t), pose(4, t), pose(5, t));
-    q.normalize();
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = q.toRotationMatrix();
-    X.translation() = pose.col(t).head<3>();
-    const mesh::CornerPair c = mesh::CornersFromTcp(X, width, tcp_offset_m);
-    u.col(t) << c.left_W, c.right_W;
-  }
-  return u;
+  return CornersOfPoses(SampleTrack(*rec.tcp, rec.t_s), BarWidth(rec), tcp_offset_m);
+}
+
+Eigen::MatrixXd DrivingCornersAt(const recording::Recording& rec, Drive drive, const std::vector<double>& t_s,
+                                 double tcp_offset_m) {
+  drive = ResolveDrive(rec, drive);
+  if (drive == Drive::kMesh) return SampleTrack(UpperCornerTrack(rec), t_s);
+  if (drive == Drive::kCommand) return SampleTrack(*rec.grasp, t_s);
+  return CornersOfPoses(SampleTrack(*rec.tcp, t_s), BarWidth(rec), tcp_offset_m);
+}
+
+bool StepsPerFrame(const recording::Recording& rec, double ts_s) {
+  const double step = rec.UniformStep();
+  if (!(ts_s > 0)) return true;  // a model without a step of its own takes the frames' (legacy plug-ins)
+  return step > 0 && std::abs(step - ts_s) <= 1e-9;
 }
 
 ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& rec_in, const ReplayOptions& options) {
@@ -99,7 +140,9 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
   const int n = out.grid.num_nodes(), T = rec.num_frames();
   out.drive = ResolveDrive(rec, options.drive);
   out.input = DrivingCorners(rec, out.drive, options.tcp_offset_m);
-  // method-notes §4.2: frame 0 with zero velocity; the rest shape of a linear model is frame 0.
+  out.model_ts_s = model.info().ts_s;
+  out.per_frame = StepsPerFrame(rec, out.model_ts_s);
+  // Frame 0 with zero velocity (the authors' start); the rest shape of a linear model is frame 0.
   Eigen::VectorXd x0 = Eigen::VectorXd::Zero(6 * n);
   x0.head(3 * n) = rec.positions.col(0);
   if (options.start == Start::kFlat) {
@@ -112,18 +155,45 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
   out.model.resize(3 * n, T);
   out.model.col(0) = x0.head(3 * n);
   out.t_s = rec.t_s;
-  // Uniform samples: every step is the recording's step exactly (differences of the rounded
-  // times would differ from it in the last bits, and a stiff model amplifies that).
-  const double uniform = rec.UniformStep();
-  for (int t = 1; t < T; ++t) {
+  auto step_to = [&](const Eigen::VectorXd& corners, double dt) {
     clothmpc_grasp g{};
     g.struct_size = sizeof(g);
     for (int a = 0; a < 3; ++a) {
-      g.left_W[a] = out.input(a, t);
-      g.right_W[a] = out.input(3 + a, t);
+      g.left_W[a] = corners[a];
+      g.right_W[a] = corners[3 + a];
     }
-    model.Step(g, uniform > 0 ? uniform : rec.t_s[t] - rec.t_s[t - 1]);
-    out.model.col(t) = model.State().head(3 * n);
+    model.Step(g, dt);
+    ++out.model_steps;
+  };
+  if (out.per_frame) {
+    // Uniform samples: every step is the recording's step exactly (differences of the rounded
+    // times would differ from it in the last bits, and a stiff model amplifies that).
+    const double uniform = rec.UniformStep();
+    for (int t = 1; t < T; ++t) {
+      step_to(out.input.col(t), uniform > 0 ? uniform : rec.t_s[t] - rec.t_s[t - 1]);
+      out.model.col(t) = model.State().head(3 * n);
+    }
+  } else {
+    // The model's own grid t_0 + k Ts up to the last frame; each frame between two steps gets
+    // the linear interpolation of the two states (the data are never interpolated).
+    const double h = out.model_ts_s, t0 = rec.t_s.front();
+    const long K = static_cast<long>(std::ceil((rec.t_s.back() - t0) / h - 1e-9));
+    std::vector<double> steps(static_cast<size_t>(K + 1));
+    for (long k = 0; k <= K; ++k) steps[static_cast<size_t>(k)] = t0 + static_cast<double>(k) * h;
+    const Eigen::MatrixXd drive = DrivingCornersAt(rec, out.drive, steps, options.tcp_offset_m);
+    Eigen::VectorXd before = x0.head(3 * n), after = before;
+    long k = 0;
+    for (int t = 1; t < T; ++t) {
+      while (k < K && steps[static_cast<size_t>(k)] + 1e-12 < rec.t_s[t]) {
+        before = after;
+        step_to(drive.col(k + 1), h);
+        after = model.State().head(3 * n);
+        ++k;
+      }
+      // steps[k - 1] < t_s[t] <= steps[k] (or t_s[t] at step 0)
+      const double w = k == 0 ? 1.0 : std::clamp((rec.t_s[t] - steps[static_cast<size_t>(k - 1)]) / h, 0.0, 1.0);
+      out.model.col(t) = (1 - w) * before + w * after;
+    }
   }
   out.reward = recording::RowWeightedReward(out.real, out.model, out.grid);
   out.node_rmse_m = recording::NodeRmse(out.real, out.model, n);

@@ -1,4 +1,5 @@
-// effect/hem_mass: the hem's weight, on the bottom row only.
+// effect/hem_mass: extra point mass on the bottom row only, through the mass hook (weight and
+// inertia are the model's: see the FEM and Bullet SOM tests for set_node_mass).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -10,36 +11,31 @@ namespace {
 
 constexpr int kRows = 4, kCols = 5;
 
-TEST(HemMass, TheBottomRowCarriesTheHemsWeight) {
+TEST(HemMass, TheBottomRowCarriesTheHemAsPointMasses) {
   auto e = MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"extra_mass_kg", 0.02}}, kRows, kCols);
-  const Eigen::VectorXd x = Flat(kRows, kCols, 0.3, 0.3);
-  e->Reset(View(x, kRows, kCols));
-  const Eigen::VectorXd f = Force(*e, x, kRows, kCols);
+  EXPECT_EQ(e->info().hooks, CLOTHMPC_EFFECT_MASS);  // no force: the model's gravity acts on the mass
   const int n = kRows * kCols;
-  EXPECT_NEAR(Total(f).z(), -0.02 * 9.8, 1e-15);
-  EXPECT_EQ(Total(f).x(), 0);
-  EXPECT_EQ(Total(f).y(), 0);
-  for (int k = 0; k < n; ++k) {
-    EXPECT_EQ(f[2 * n + k], k < kCols ? -0.02 / kCols * 9.8 : 0.0) << "node " << k;
-  }
-  // Any state: the load does not depend on it (a weight).
-  Eigen::VectorXd moved = x;
-  moved.setRandom();
-  EXPECT_EQ(Force(*e, moved, kRows, kCols), f);
+  Eigen::VectorXd m = Eigen::VectorXd::Constant(n, 0.5);  // adds into the sum so far
+  e->AddNodeMass(kRows, kCols, m);
+  for (int k = 0; k < n; ++k) EXPECT_DOUBLE_EQ(m[k], k < kCols ? 0.5 + 0.02 / kCols : 0.5) << "node " << k;
+  EXPECT_NEAR(m.sum() - 0.5 * n, 0.02, 1e-15);
+  // The masses follow the parameter.
+  e->SetParams(Eigen::VectorXd::Constant(1, 0.01));
+  Eigen::VectorXd m2 = Eigen::VectorXd::Zero(n);
+  e->AddNodeMass(kRows, kCols, m2);
+  EXPECT_NEAR(m2.sum(), 0.01, 1e-15);
 }
 
 TEST(HemMass, DefaultIsNoEffectAndBadMassesAreRefused) {
   auto e = MakeEffect(CLOTHMPC_EFFECT_PLUGIN, nlohmann::json::object(), kRows, kCols);
-  const Eigen::VectorXd x = Flat(kRows, kCols, 0.3, 0.3);
-  e->Reset(View(x, kRows, kCols));
-  EXPECT_TRUE((Force(*e, x, kRows, kCols).array() == 0).all());
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(kRows * kCols);
+  e->AddNodeMass(kRows, kCols, m);
+  EXPECT_TRUE((m.array() == 0).all());
   EXPECT_THAT(e->ParamNames(), ::testing::ElementsAre("extra_mass_kg"));
   EXPECT_THROW(MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"extra_mass_kg", -0.1}}, kRows, kCols), InputError);
   EXPECT_THROW(e->SetParams(Eigen::VectorXd::Constant(1, -1)), RuntimeError);
-  auto g = MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"extra_mass_kg", 1.0}, {"gravity_m_per_s2", 9.81}},
-                      kRows, kCols);
-  g->Reset(View(x, kRows, kCols));
-  EXPECT_NEAR(Total(Force(*g, x, kRows, kCols)).z(), -9.81, 1e-14);
+  Eigen::VectorXd wrong = Eigen::VectorXd::Zero(3);
+  EXPECT_THROW(e->AddNodeMass(kRows, kCols, wrong), RuntimeError);  // the buffer's length is checked
 }
 
 }  // namespace

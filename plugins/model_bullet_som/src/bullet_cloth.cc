@@ -446,10 +446,27 @@ void BulletCloth::SetParams(const Params& params) {
   // rest length to the current (deformed) length.
   const int n = num_nodes();
   const int kul = options_.grid.upper_left(), kur = options_.grid.upper_right();
+  const bool extra = extra_mass_kg_.size() == n;
   for (int k = 0; k < n; ++k) {
-    body->m_nodes[k].m_im = (k == kul || k == kur) ? 0.0 : n / params.mass_kg;
+    // An extra point mass (set_node_mass: a hem) adds to the node's own M/N; Bullet applies
+    // gravity as an acceleration, so it brings its weight as well as its inertia.
+    body->m_nodes[k].m_im = (k == kul || k == kur) ? 0.0
+                            : extra                ? 1.0 / (params.mass_kg / n + extra_mass_kg_[k])
+                                                   : n / params.mass_kg;
   }
   body->updateLinkConstants();  // c0 = (im_a + im_b)/kLST, c1 = rest length^2
+}
+
+void BulletCloth::SetExtraNodeMass(const Eigen::VectorXd& extra_kg) {
+  if (extra_kg.size() != num_nodes() || !extra_kg.allFinite() || (extra_kg.array() < 0).any()) {
+    Fail("extra node masses: expected " + std::to_string(num_nodes()) + " finite values >= 0 kg");
+  }
+  if ((extra_kg.array() == 0).all()) {
+    extra_mass_kg_.resize(0);
+  } else {
+    extra_mass_kg_ = extra_kg;
+  }
+  SetParams(params_);
 }
 
 std::vector<LinkInfo> BulletCloth::Links() const {

@@ -151,6 +151,10 @@ class BulletCloth {
   /// Replaces the parameters from the next Step() on; the state and the rest lengths stay.
   void SetParams(const Params& params);
 
+  /// Extra point masses [kg] (N) on top of M/N per free node, with weight and inertia; kept
+  /// across Reset. All zero (the default) leaves every step bit-identical.
+  void SetExtraNodeMass(const Eigen::VectorXd& extra_kg);
+
   /// Returns every link with its kind and Bullet's rest length.
   std::vector<LinkInfo> Links() const;
 
@@ -164,6 +168,7 @@ class BulletCloth {
   struct Impl;
   Options options_;
   Params params_;
+  Eigen::VectorXd extra_mass_kg_;  // empty = none
   std::unique_ptr<Impl> impl_;
 };
 

@@ -250,6 +250,7 @@ Built ReadEntry(const nlohmann::json& entry) {
 /// The Bullet cloth behind the SDK model interface. World-frame state in and out.
 class BulletSomModel final : public sdk::Model {
  public:
+  static constexpr bool kTakesNodeMass = true;  // a hem (effect/hem_mass) with its inertia
   /// Reads the component entry (see kSchema) and the context (ts_s, cloth_width_m).
   /// @throws sdk::Error naming the key and the value.
   BulletSomModel(const nlohmann::json& config, const sdk::Context& context)
@@ -275,6 +276,10 @@ class BulletSomModel final : public sdk::Model {
     corners.left_W = Eigen::Map<const Eigen::Vector3d>(grasp.left_W);
     corners.right_W = Eigen::Map<const Eigen::Vector3d>(grasp.right_W);
     cloth_.Step(corners, dt_s);
+  }
+
+  void SetNodeMass(const double* extra_kg) override {
+    cloth_.SetExtraNodeMass(Eigen::Map<const Eigen::VectorXd>(extra_kg, cloth_.num_nodes()));
   }
 
   void SetExternalForce(const double* force_N) override {

@@ -978,5 +978,49 @@ TEST_F(BulletSomPlugin, ConfigErrorsArePinned) {
             "model/bullet_som: the component entry is [1,2]; expected a JSON object");
 }
 
+// Extra node masses carry weight and inertia: the same extra mass on every free node is the
+// cloth with that much more total mass; on the bottom row only (a hem) it changes the swing;
+// the inverse masses say so; zeros are bit-identical to none.
+TEST(BulletSomMass, ExtraNodeMassIsInertiaAndWeight) {
+  const int n = 25;
+  Params heavier;
+  const double extra_total = 0.01;
+  heavier.mass_kg += extra_total;
+  BulletCloth extra(Square(5), Params{}), dense(Square(5), heavier), plain(Square(5), Params{}), zero(Square(5), Params{});
+  Eigen::VectorXd m = Eigen::VectorXd::Constant(n, extra_total / n);
+  extra.SetExtraNodeMass(m);
+  zero.SetExtraNodeMass(Eigen::VectorXd::Zero(n));
+  for (BulletCloth* c : {&extra, &dense, &plain, &zero}) c->ResetFlat(kWidth);
+  EXPECT_NEAR(1.0 / extra.InverseMass(0), Params{}.mass_kg / n + extra_total / n, 1e-15);  // kept across reset
+  for (int s = 0; s < 100; ++s) {
+    for (BulletCloth* c : {&extra, &dense, &plain, &zero}) {
+      mesh::CornerPair g = UpperCorners(*c, c->State());
+      g.left_W.y() += 0.002 * std::sin(0.1 * s);
+      g.right_W.y() += 0.002 * std::sin(0.1 * s);
+      c->Step(g, 0.02);
+    }
+  }
+  EXPECT_LE((extra.State() - dense.State()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(zero.State(), plain.State());
+  BulletCloth hem(Square(5), Params{}), flat(Square(5), Params{});
+  Eigen::VectorXd bottom = Eigen::VectorXd::Zero(n);
+  bottom.head(5).setConstant(0.002);
+  hem.SetExtraNodeMass(bottom);
+  hem.ResetFlat(kWidth);
+  flat.ResetFlat(kWidth);
+  EXPECT_NEAR(1.0 / hem.InverseMass(2), Params{}.mass_kg / n + 0.002, 1e-15);
+  EXPECT_NEAR(1.0 / hem.InverseMass(12), Params{}.mass_kg / n, 1e-15);
+  for (int s = 0; s < 100; ++s) {
+    for (BulletCloth* c : {&hem, &flat}) {
+      mesh::CornerPair g = UpperCorners(*c, c->State());
+      g.left_W.y() += 0.002 * std::sin(0.1 * s);
+      g.right_W.y() += 0.002 * std::sin(0.1 * s);
+      c->Step(g, 0.02);
+    }
+  }
+  EXPECT_GE((hem.State() - flat.State()).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_THROW(hem.SetExtraNodeMass(Eigen::VectorXd::Constant(n, -1)), sdk::Error);
+}
+
 }  // namespace
 }  // namespace clothmpc::bullet_som

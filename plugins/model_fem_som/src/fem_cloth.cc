@@ -186,11 +186,36 @@ void FemCloth::BuildOperators() {
   SetParameters(p_);
 }
 
+void FemCloth::UpdateNodeWeights() {
+  const int n = num_nodes();
+  node_weight_.resize(n);
+  // The projection weights nodes by their inverse inertia; ρ is common to all nodes and
+  // cancels, so an extra mass m enters as m / ρ of area.
+  for (int k = 0; k < n; ++k) {
+    const double extra = extra_mass_.size() == n ? extra_mass_[k] / p_.rho_kg_per_m2 : 0.0;
+    node_weight_[k] = is_fixed_[k] ? 0.0 : 1.0 / (extra_mass_.size() == n ? mass_[k] + extra : mass_[k]);
+  }
+}
+
+void FemCloth::SetExtraNodeMass(const Eigen::VectorXd& extra_kg) {
+  if (extra_kg.size() != num_nodes() || (extra_kg.array() < 0).any() || !extra_kg.allFinite()) {
+    throw std::invalid_argument("extra node masses: expected " + std::to_string(num_nodes()) + " finite values >= 0 kg");
+  }
+  if ((extra_kg.array() == 0).all()) {
+    extra_mass_.resize(0);
+  } else {
+    extra_mass_ = extra_kg;
+  }
+  UpdateNodeWeights();
+  factorised_h_ = -1;
+}
+
 void FemCloth::SetParameters(const FemParameters& p) {
   p_ = p;
   const Sparse M = Sparse(mass_.asDiagonal());
   D_ = p_.alpha_per_s * M + p_.beta_s * Kben_;
   K_ = p_.bending * Kben_;
+  if (extra_mass_.size() > 0) UpdateNodeWeights();  // the extra mass weighs m / ρ
   factorised_h_ = -1;
 }
 
@@ -220,15 +245,18 @@ double FemCloth::Energy() const {
   const int n = num_nodes();
   double e = 0;
   for (int k = 0; k < n; ++k) {
-    e += 0.5 * p_.rho_kg_per_m2 * mass_[k] * Node(phi_dot_, n, k).squaredNorm();
-    e += p_.delta_kg_per_m2 * mass_[k] * p_.gravity_m_per_s2 * phi_[2 * n + k];
+    const double extra = extra_mass_.size() == n ? extra_mass_[k] : 0.0;
+    e += 0.5 * (p_.rho_kg_per_m2 * mass_[k] + extra) * Node(phi_dot_, n, k).squaredNorm();
+    e += (p_.delta_kg_per_m2 * mass_[k] + extra) * p_.gravity_m_per_s2 * phi_[2 * n + k];
   }
   return e;
 }
 
 void FemCloth::Factorise(double h) {
   const Sparse M = Sparse(mass_.asDiagonal());
-  const Sparse A = p_.rho_kg_per_m2 * M + h * D_ + h * h * K_;
+  const Sparse inertia = extra_mass_.size() == 0 ? Sparse(p_.rho_kg_per_m2 * M)
+                                                 : Sparse((p_.rho_kg_per_m2 * mass_ + extra_mass_).asDiagonal());
+  const Sparse A = inertia + h * D_ + h * h * K_;
   implicit_.compute(A);  // factorised once per mesh and step size
   if (implicit_.info() != Eigen::Success) throw std::runtime_error("FEM implicit matrix is not positive definite");
   factorised_h_ = h;
@@ -253,13 +281,18 @@ void FemCloth::SubStep(const Eigen::VectorXd& targets, double h, const Eigen::Ve
   const int n = num_nodes();
   const Eigen::VectorXd phi_prev = phi_;
   const Sparse M = Sparse(mass_.asDiagonal());
-  const Sparse B = p_.rho_kg_per_m2 * M + h * D_;
-  // 1. Unconstrained implicit Euler per coordinate (method-notes §3.1 step 1):
-  //    (ρM + hD + h²K) φ* = h² F_g + h ρ M φ̇ + (ρM + hD) φ.
+  const bool extra = extra_mass_.size() == n;
+  const Sparse B = extra ? Sparse(Sparse((p_.rho_kg_per_m2 * mass_ + extra_mass_).asDiagonal()) + h * D_)
+                         : Sparse(p_.rho_kg_per_m2 * M + h * D_);
+  // 1. Unconstrained implicit Euler per coordinate (the paper's FEM cloth, Sec. III-B):
+  //    (ρM + hD + h²K) φ* = h² F_g + h ρ M φ̇ + (ρM + hD) φ, with the extra point masses
+  //    added to ρM and to the weight.
   for (int a = 0; a < 3; ++a) {
     Eigen::VectorXd rhs = B * phi_.segment(a * n, n) +
                           h * p_.rho_kg_per_m2 * mass_.cwiseProduct(phi_dot_.segment(a * n, n));
+    if (extra) rhs += h * extra_mass_.cwiseProduct(phi_dot_.segment(a * n, n));
     if (a == 2) rhs -= h * h * p_.delta_kg_per_m2 * p_.gravity_m_per_s2 * mass_;
+    if (a == 2 && extra) rhs -= h * h * p_.gravity_m_per_s2 * extra_mass_;
     if (f_ext.size() == 3 * n) rhs += h * h * f_ext.segment(a * n, n);
     phi_.segment(a * n, n) = implicit_.solve(rhs);
   }
@@ -305,8 +338,7 @@ void FemCloth::BuildProjectionPattern() {
     }
   }
   for (auto& v : jac_) v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(slot_row_.size()));
-  node_weight_.resize(n);
-  for (int k = 0; k < n; ++k) node_weight_[k] = is_fixed_[k] ? 0.0 : 1.0 / mass_[k];
+  UpdateNodeWeights();
 
   // S = Σ_d J_d W J_dᵀ: entry (i, j) collects, over the free nodes k both rows touch,
   // w_k Σ_d J_d(i, k) J_d(j, k). Only the lower triangle is stored (SimplicialLDLT reads it).

@@ -55,6 +55,11 @@ class FemCloth {
   const Eigen::VectorXd& velocities() const { return phi_dot_; }
   const Eigen::VectorXd& lumped_mass() const { return mass_; }  ///< area per node [m²]
 
+  /// Extra point masses [kg] (N) on top of ρ × lumped area: they add to the inertia, to the
+  /// weight and to the projection's mass weighting, not to the damping (a hem's weight adds
+  /// no air damping). All zero (the default) leaves every step bit-identical.
+  void SetExtraNodeMass(const Eigen::VectorXd& extra_kg);
+
   /// One control step of dt: `substeps` implicit steps, the grasped nodes moving linearly to
   /// `fixed_targets` (3 per fixed node, in the order of `fixed`). `external_force` (3N) [N]
   /// acts during the whole step (empty = none).
@@ -103,6 +108,8 @@ class FemCloth {
   std::vector<char> is_fixed_;
   FemParameters p_;
   Eigen::VectorXd mass_;  // lumped ∫ N_i dS
+  Eigen::VectorXd extra_mass_;  // [kg] per node, empty = none
+  void UpdateNodeWeights();
   Eigen::SparseMatrix<double> L_, Kben_;
   std::vector<QuadraticConstraint> constraints_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> implicit_;  // ρM + h D + h² K

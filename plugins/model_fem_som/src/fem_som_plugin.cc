@@ -34,6 +34,7 @@ constexpr const char* kSchema = R"json({
 
 class FemSom final : public sdk::Model {
  public:
+  static constexpr bool kTakesNodeMass = true;  // a hem (effect/hem_mass) with its inertia
   FemSom(const nlohmann::json& c, const sdk::Context& context)
       : n_rows_(c.value("n_rows", 10)), n_cols_(c.value("n_cols", 0)), ts_(context.ts_s) {
     if (n_cols_ == 0) n_cols_ = n_rows_;
@@ -67,6 +68,16 @@ class FemSom final : public sdk::Model {
     cloth_ = std::make_unique<FemCloth>(n_rows_, n_cols_, x.head(3 * n),
                                         std::vector<int>{n - n_cols_, n - 1}, p_);
     cloth_->SetState(x.head(3 * n), x.tail(3 * n));
+    if (extra_mass_.size() == n) cloth_->SetExtraNodeMass(extra_mass_);
+  }
+
+  void SetNodeMass(const double* extra_kg) override {
+    extra_mass_ = Eigen::Map<const Eigen::VectorXd>(extra_kg, num_nodes());
+    if (!extra_mass_.allFinite() || (extra_mass_.array() < 0).any()) {
+      extra_mass_.resize(0);
+      throw sdk::Error("model/fem_som: extra node masses must be finite and >= 0 kg");
+    }
+    if (cloth_) cloth_->SetExtraNodeMass(extra_mass_);
   }
 
   void GetState(double* state) const override {
@@ -118,6 +129,7 @@ class FemSom final : public sdk::Model {
   FemParameters p_;
   std::unique_ptr<FemCloth> cloth_;
   Eigen::VectorXd force_;
+  Eigen::VectorXd extra_mass_;  // set_node_mass, kept across Reset
 };
 
 }  // namespace

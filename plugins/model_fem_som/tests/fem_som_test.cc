@@ -130,3 +130,62 @@ TEST(FemSom, SmallestMeshAndExternalForce) {
 
 }  // namespace
 }  // namespace clothmpc::fem_som
+
+namespace clothmpc::fem_som {
+namespace {
+
+// Extra node masses carry weight and inertia: a uniform extra mass of Δρ × the lumped area of
+// every node is the same cloth as one of density ρ + Δρ and gravitational density δ + Δρ
+// (the damping α M is not mass-proportional in ρ, so it is the same in both). The projection's
+// Levenberg shift sees the two mass scalings differently, and the inextensible cloth amplifies
+// any difference over a swing (README "Cloth models"), so the two are compared over the first
+// steps, where they agree to the projection's tolerance.
+TEST(FemSom, ExtraNodeMassIsInertiaAndWeight) {
+  FemParameters p;
+  p.tolerance_percent = 0.01;
+  Cloth extra(6, p);
+  FemParameters heavier = p;
+  const double d_rho = 0.3;
+  heavier.rho_kg_per_m2 += d_rho;
+  heavier.delta_kg_per_m2 += d_rho;
+  Cloth dense(6, heavier);
+  extra.fem.SetExtraNodeMass(d_rho * extra.fem.lumped_mass());
+  for (int s = 0; s < 5; ++s) {
+    const double dy = 0.05 * std::sin(2 * kPi * 1.5 * 0.02 * s);
+    extra.fem.Step(extra.Grasp(dy), 0.02, {});
+    dense.fem.Step(dense.Grasp(dy), 0.02, {});
+  }
+  EXPECT_LE((extra.fem.positions() - dense.fem.positions()).cwiseAbs().maxCoeff(), 2e-5);
+  EXPECT_NEAR(extra.fem.Energy(), dense.fem.Energy(), 1e-4 * std::abs(dense.fem.Energy()));
+  // Against the same cloth without the mass, the swing differs by centimetres-scale motion.
+  Cloth light(6, p);
+  for (int s = 0; s < 50; ++s) light.fem.Step(light.Grasp(0.05 * std::sin(2 * kPi * 1.5 * 0.02 * s)), 0.02, {});
+  EXPECT_GE((light.fem.positions() - dense.fem.positions()).cwiseAbs().maxCoeff(), 1e-3);
+  // A weight only on the bottom row (a hem) is not a density: it changes the swing.
+  Cloth hem(6, p);
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(36);
+  m.head(6).setConstant(0.002);
+  hem.fem.SetExtraNodeMass(m);
+  Cloth plain(6, p);
+  for (int s = 0; s < 50; ++s) {
+    const double dy = 0.05 * std::sin(2 * kPi * 1.5 * 0.02 * s);
+    hem.fem.Step(hem.Grasp(dy), 0.02, {});
+    plain.fem.Step(plain.Grasp(dy), 0.02, {});
+  }
+  EXPECT_GE((hem.fem.positions() - plain.fem.positions()).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_THROW(hem.fem.SetExtraNodeMass(Eigen::VectorXd::Constant(36, -1)), std::invalid_argument);
+  EXPECT_THROW(hem.fem.SetExtraNodeMass(Eigen::VectorXd::Zero(3)), std::invalid_argument);
+}
+
+TEST(FemSom, ZeroExtraNodeMassIsBitIdentical) {
+  Cloth a(5), b(5);
+  b.fem.SetExtraNodeMass(Eigen::VectorXd::Zero(25));
+  for (int s = 0; s < 20; ++s) {
+    a.fem.Step(a.Grasp(0.002 * s), 0.02, {});
+    b.fem.Step(b.Grasp(0.002 * s), 0.02, {});
+  }
+  EXPECT_EQ(a.fem.positions(), b.fem.positions());
+}
+
+}  // namespace
+}  // namespace clothmpc::fem_som

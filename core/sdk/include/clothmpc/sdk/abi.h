@@ -35,8 +35,11 @@ extern "C" {
 
 #define CLOTHMPC_ABI_MAJOR 1
 /* Minor versions: 1.1 added CLOTHMPC_FRAME_CAMERA_RAW; 1.2 made the effect kind usable
- * (clothmpc_effect_vtable grew `reset`, `force` adds into the host's sum). */
-#define CLOTHMPC_ABI_MINOR 2
+ * (clothmpc_effect_vtable grew `reset`, `force` adds into the host's sum); 1.3 added extra
+ * node mass with its inertia (clothmpc_model_vtable grew the optional `set_node_mass`,
+ * clothmpc_effect_vtable `node_mass` for the CLOTHMPC_EFFECT_MASS hook). A 1.2 plug-in still
+ * loads: the host uses a 1.3 entry only when the vtable's struct_size covers it. */
+#define CLOTHMPC_ABI_MINOR 3
 
 /** The symbol every plug-in exports. */
 #define CLOTHMPC_ENTRY_SYMBOL "clothmpc_plugin_entry"
@@ -196,6 +199,11 @@ typedef struct clothmpc_model_vtable {
   /** Fills the linear matrices; NULL for nonlinear models. */
   clothmpc_status (*get_linear)(clothmpc_instance* self, clothmpc_linear_model* out,
                                 clothmpc_error* error);
+  /* --- ABI 1.3 (optional: NULL, or beyond struct_size, when the model cannot) --- */
+  /** Extra point masses [kg] (N, canonical order) on top of the model's own, with their weight
+   *  and their inertia (a hem, a sewn-in weight): they stay until set again, across reset. */
+  clothmpc_status (*set_node_mass)(clothmpc_instance* self, const double* extra_kg,
+                                   uint32_t length, clothmpc_error* error);
 } clothmpc_model_vtable;
 
 /* ---------------------------------------------------------------------------------------------
@@ -386,6 +394,8 @@ typedef struct clothmpc_sensor_vtable {
 #define CLOTHMPC_EFFECT_FORCE 0x1u  /**< adds nodal forces */
 #define CLOTHMPC_EFFECT_GRASP 0x2u  /**< transforms the commanded grasp (actuation) */
 #define CLOTHMPC_EFFECT_OUTPUT 0x4u /**< transforms the observed state (sensing) */
+#define CLOTHMPC_EFFECT_MASS 0x8u   /**< adds point masses with inertia (ABI 1.3; the model must
+                                         have set_node_mass) */
 
 typedef struct clothmpc_effect_info {
   uint32_t struct_size;
@@ -422,6 +432,11 @@ typedef struct clothmpc_effect_vtable {
    *  the effect takes its rest geometry from it and forgets every history. */
   clothmpc_status (*reset)(clothmpc_instance* self, const clothmpc_cloth_view* initial,
                            clothmpc_error* error);
+  /* --- ABI 1.3 (required only with the CLOTHMPC_EFFECT_MASS hook) --- */
+  /** Adds the effect's extra point masses [kg] (N, canonical order, for its current
+   *  parameters) into extra_kg, which holds the sum so far. */
+  clothmpc_status (*node_mass)(clothmpc_instance* self, int32_t n_rows, int32_t n_cols,
+                               double* extra_kg, uint32_t length, clothmpc_error* error);
 } clothmpc_effect_vtable;
 
 /* ---------------------------------------------------------------------------------------------

@@ -117,6 +117,14 @@ class Model {
   virtual void GetLinear(clothmpc_linear_model& /*out*/) const {
     throw Error("this model is not linear");
   }
+  /// Extra point masses [kg] (N) with weight and inertia, kept across Reset (ABI 1.3). A model
+  /// that takes them overrides this and declares `static constexpr bool kTakesNodeMass = true;`
+  /// (the adapter then fills set_node_mass; otherwise it stays NULL and the host refuses a mass
+  /// effect on the model with a clear message).
+  static constexpr bool kTakesNodeMass = false;
+  virtual void SetNodeMass(const double* /*extra_kg*/) {
+    throw Error("this model cannot take extra node masses");
+  }
 
   // ABI bookkeeping: param_name returns pointers into this cache.
   std::vector<std::string> param_name_cache_;
@@ -189,6 +197,8 @@ class Effect {
   virtual void SetParams(const std::vector<double>& values) {
     if (!values.empty()) throw Error("this effect has no parameters");
   }
+  /// With the CLOTHMPC_EFFECT_MASS hook: adds the extra point masses [kg] (N) into extra_kg.
+  virtual void NodeMass(int /*n_rows*/, int /*n_cols*/, double* /*extra_kg*/) {}
   std::vector<std::string> param_name_cache_;
 };
 
@@ -340,6 +350,16 @@ clothmpc_model_vtable MakeModelVtable() {
                     clothmpc_error* e) noexcept {
     return Guard(e, [&] { Self<Model>(s).GetLinear(*out); });
   };
+  if constexpr (T::kTakesNodeMass) {
+    v.set_node_mass = [](clothmpc_instance* s, const double* m, uint32_t n,
+                         clothmpc_error* e) noexcept {
+      return Guard(e, [&] {
+        Model& model = Self<Model>(s);
+        CheckLength(n, static_cast<size_t>(model.num_nodes()), "set_node_mass");
+        model.SetNodeMass(m);
+      });
+    };
+  }
   return v;
 }
 
@@ -500,6 +520,13 @@ clothmpc_effect_vtable MakeEffectVtable() {
         throw Error("reset: expected the initial state of a mesh of at least 2 x 2 nodes");
       }
       Self<Effect>(s).Reset(*c);
+    });
+  };
+  v.node_mass = [](clothmpc_instance* s, int32_t rows, int32_t cols, double* m, uint32_t n,
+                   clothmpc_error* e) noexcept {
+    return Guard(e, [&] {
+      CheckLength(n, static_cast<size_t>(rows) * cols, "node_mass");
+      Self<Effect>(s).NodeMass(rows, cols, m);
     });
   };
   return v;

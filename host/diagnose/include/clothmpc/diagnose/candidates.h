@@ -1,12 +1,15 @@
-// The candidate library (issue 8 step 3): configs/diagnose/candidates.json names, for each
-// effect plug-in, its free parameters with box bounds and start values, the entry keys it is
-// given fixed, and the located features it predicts; plus the decision settings (significance
-// level, minimum improvement, complexity penalty) and the model parameters that may be re-fitted
-// alongside every candidate.
+// The candidate library (README "The discrepancy workflow", step 3):
+// configs/diagnose/candidates.json names, for each effect plug-in, its free parameters with box
+// bounds and start values (absolute, or relative to the cloth they are added to: its mass, its
+// mass per area, its weight per width), the entry keys it is given fixed, and the located
+// features it predicts; plus the decision settings (significance level, minimum improvement,
+// complexity penalty), the model parameters that may be re-fitted, and per model plug-in the
+// ones re-fitted by default (the base fits before it accuses).
 #ifndef CLOTHMPC_DIAGNOSE_CANDIDATES_H_
 #define CLOTHMPC_DIAGNOSE_CANDIDATES_H_
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -19,7 +22,19 @@ namespace clothmpc::diagnose {
 struct FreeParameter {
   std::string name;  ///< the entry key (effect) or the model's parameter name
   double lower = 0, upper = 1, start = 0;
+  /// "" (absolute) or a cloth quantity the bounds and start are multiples of (ClothScale).
+  std::string relative_to;
 };
+
+/// The cloth quantities a box can be relative to, for one cloth of mass m [kg] and width L [m]
+/// (area L², gravity g = 9.81 m/s²): "cloth_mass_kg" m, "mass_per_area_kg_per_m2" m / L²,
+/// "weight_per_width_n_per_m" m g / L, "width_per_weight_m_per_n" L / (m g).
+struct ClothScales {
+  double mass_kg = 0, width_m = 0;
+  /// @throws InputError for an unknown name.
+  double Of(const std::string& relative_to) const;
+};
+const std::vector<std::string>& KnownScales();
 
 struct Candidate {
   std::string plugin;  ///< "effect/drag"
@@ -46,7 +61,15 @@ struct Library {
   DecisionSettings settings;
   std::vector<FreeParameter> model_parameters;  ///< bounds of model parameters one may re-fit
   std::vector<std::string> refit_model;         ///< those re-fitted with every candidate
+  /// Per model plug-in ("model/fem_som"), the parameters re-fitted by default (the base's own
+  /// damping, stiffness, ...: a base that is merely mis-tuned must not be explained by an
+  /// effect). clothmpc diagnose uses them unless --refit or --no-refit is given.
+  std::map<std::string, std::vector<std::string>> refit_by_model;
 };
+
+/// The library with every relative box made absolute for `scales` (the relative_to fields
+/// kept, for the report).
+Library Scaled(const Library& lib, const ClothScales& scales);
 
 /// The feature names Locate can report (the allowed "predicts" values).
 const std::vector<std::string>& KnownFeatures();

@@ -1,4 +1,4 @@
-// Name, add, iterate (issue 8 steps 3-5). Each candidate effect is added to the current model
+// Name, add, iterate (README "The discrepancy workflow", steps 3-5). Each candidate effect is added to the current model
 // (the base, or the base with the effects found so far), its parameters fitted with BOBYQA
 // (core/learn) on the fitting windows together with the effects already found and the model
 // parameters listed for re-fitting, and scored on the held-out windows. A candidate is
@@ -7,7 +7,12 @@
 // fraction of the gap above the vision noise floor, and wins after the complexity penalty.
 // Among the significant candidates within a tie of the best, the one whose predicted features
 // the locate step found wins. The winner becomes the current model; the loop ends when no
-// candidate is significant ("no significant missing effect") or after max_effects.
+// candidate is significant ("no significant missing effect") or after max_effects. With two or
+// more effects found, each must stay significant given the others: the model without it
+// (the rest re-fitted) is compared with the full one by the same rules, and an effect that no
+// longer passes is dropped. Without a measured arm path (tcp.csv) a lag is always named a
+// command-to-mesh lag: mesh and command alone cannot tell an actuation delay from a sensor
+// latency.
 #ifndef CLOTHMPC_DIAGNOSE_NAME_H_
 #define CLOTHMPC_DIAGNOSE_NAME_H_
 
@@ -68,11 +73,21 @@ struct DiagnoseOptions {
   int max_effects = 3;
   int threads = 1;
   double cloth_mass_kg = 0;          ///< for "auto" fixed keys
+  ClothScales scales;                ///< what the library's relative boxes were scaled with (report)
   std::ostream* progress = nullptr;  ///< one line per fitted candidate
+};
+
+/// An effect found in a round and dropped because it was not significant given the others.
+struct Dropped {
+  std::string plugin;
+  std::string verdict;  ///< the model without it against the model with it
 };
 
 struct Diagnosis {
   std::vector<Round> rounds;
+  std::vector<Dropped> dropped;
+  ClothScales scales;                    ///< the cloth the relative boxes were scaled for
+  std::vector<std::string> refit_model;  ///< the model parameters fitted with the base
   Fit before, after;  ///< the base (re-fitted when refit_model is set) and the final model
   nlohmann::json base_entry;
 };
@@ -85,6 +100,9 @@ Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, cons
 /// The cloth's mass for "auto" entry keys: the entry's mass_kg (Bullet), else ρ (rho_kg_per_m2,
 /// default 0.2 kg/m²) times the area of frame 0 of the first recording.
 double ClothMassKg(const nlohmann::json& entry, const Dataset& data);
+
+/// The cloth's width: the distance of the upper corners at frame 0 of the first recording.
+double ClothWidthM(const Dataset& data);
 
 }  // namespace clothmpc::diagnose
 

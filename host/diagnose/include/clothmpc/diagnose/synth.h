@@ -27,6 +27,12 @@ struct SynthOptions {
   bool with_tcp = false;
   double node_noise_m = 0;   ///< σ of extra white noise per node coordinate [m]
   double tcp_offset_m = 0.09;
+  /// Camera-like frame times: 0 (default) writes one frame per step; else each interval
+  /// between frames is drawn uniformly in [frame_interval_min_s, frame_interval_max_s] and the
+  /// cloth is interpolated linearly between the two steps around each frame time (the model
+  /// stepped at Ts, the camera running on its own clock). grasp.csv and tcp.csv stay at Ts.
+  double frame_interval_min_s = 0, frame_interval_max_s = 0;
+  double drop_fraction = 0;  ///< frames dropped at random (a camera's lost frames), [0, 0.5]
 };
 
 struct SynthSummary {
@@ -35,6 +41,7 @@ struct SynthSummary {
   double ts_s = 0;
   std::string som, sensor;
   int vision_unusable = 0;  ///< frames whose vision sample was unusable (previous frame kept)
+  int dropped = 0;          ///< camera frames dropped (drop_fraction)
 };
 
 /// Runs the synthesis and writes the recording into `out` atomically (a temporary sibling

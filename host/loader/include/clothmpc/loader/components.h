@@ -72,6 +72,11 @@ class ModelComponent final : public Component {
   };
   /// @throws RuntimeError when the model is not linear.
   Linear GetLinear() const;
+  /// Whether the model takes extra point masses (ABI 1.3 set_node_mass).
+  bool TakesNodeMass() const;
+  /// Extra point masses [kg] (N) with weight and inertia. @throws RuntimeError when the model
+  /// cannot (TakesNodeMass false), naming it.
+  void SetNodeMass(const Eigen::VectorXd& extra_kg);
 
  private:
   const clothmpc_model_vtable* vt_;
@@ -147,6 +152,8 @@ class EffectComponent final : public Component {
   std::vector<std::string> ParamNames() const;
   Eigen::VectorXd Params() const;
   void SetParams(const Eigen::VectorXd& values);
+  /// With the CLOTHMPC_EFFECT_MASS hook: adds the effect's extra point masses into extra_kg (N).
+  void AddNodeMass(int n_rows, int n_cols, Eigen::VectorXd& extra_kg);
 
  private:
   const clothmpc_effect_vtable* vt_;

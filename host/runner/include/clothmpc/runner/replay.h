@@ -1,8 +1,14 @@
-// Open-loop replay of a model against a recording (the authors' sim_ol_theta_realcloth,
-// method-notes §4.2): the model starts at frame 0 with zero velocity and is driven, one step
-// per sample, by the recorded upper corners (the authors'), by the commanded upper corners of
-// grasp.csv, or by the measured TCP of tcp.csv through the rigid piece. A lag between command
-// and cloth is visible only when the command drives the model (issue 8).
+// Open-loop replay of a model against a recording (the authors' open-loop validation, paper
+// Sec. IV-A): the model starts at frame 0 with zero velocity and is driven by the recorded upper
+// corners (the authors'), by the commanded upper corners of grasp.csv, or by the measured TCP
+// of tcp.csv through the rigid piece. A lag between command and cloth is visible only when the
+// command drives the model.
+//
+// A recording whose frames are uniform at the model's step is replayed one step per frame (the
+// authors' scheme). Any other recording (camera frame times with jitter and gaps, another step)
+// is replayed on the model's own grid of steps t_0 + k Ts: the drive is interpolated at each
+// step, and the model's state is interpolated linearly at each measured frame's own time, so the
+// measurement is compared as it was taken and never resampled.
 #ifndef CLOTHMPC_RUNNER_REPLAY_H_
 #define CLOTHMPC_RUNNER_REPLAY_H_
 
@@ -41,6 +47,14 @@ Eigen::MatrixXd SampleTrack(const recording::Track& track, const std::vector<dou
 /// grid): 6 x T rows xL, yL, zL, xR, yR, zR. tcp_offset_m is Δh of the rigid piece.
 Eigen::MatrixXd DrivingCorners(const recording::Recording& rec, Drive drive, double tcp_offset_m = 0.09);
 
+/// The same at arbitrary times `t_s` (mesh corners, command or TCP interpolated linearly, held
+/// before the first and after the last sample). The rigid piece's width is frame 0's.
+Eigen::MatrixXd DrivingCornersAt(const recording::Recording& rec, Drive drive, const std::vector<double>& t_s,
+                                 double tcp_offset_m = 0.09);
+
+/// True when `rec` is replayed one model step per frame: uniform frames at the step `ts_s`.
+bool StepsPerFrame(const recording::Recording& rec, double ts_s);
+
 /// The state the replay starts from (zero velocity).
 enum class Start {
   kFrame0,  ///< frame 0 of the recording (the authors')
@@ -51,7 +65,7 @@ enum class Start {
 struct ReplayOptions {
   Drive drive = Drive::kAuto;
   Start start = Start::kFrame0;
-  double tcp_offset_m = 0.09;  ///< Δh, the rigid piece (method-notes §1.7), for kTcp
+  double tcp_offset_m = 0.09;  ///< Δh, the rigid piece (README "Frames and units"), for kTcp
 };
 
 struct ReplayResult {
@@ -63,10 +77,14 @@ struct ReplayResult {
   Eigen::VectorXd node_rmse_m;     ///< N
   std::vector<double> lower_corner_error_m;  ///< per frame, mean of the two corners' 3D errors
   Drive drive = Drive::kMesh;      ///< what drove the model (resolved)
-  Eigen::MatrixXd input;           ///< 6 x T: the driving upper corners (DrivingCorners)
+  Eigen::MatrixXd input;           ///< 6 x T: the driving upper corners at the frame times
+  double model_ts_s = 0;           ///< the model's step
+  bool per_frame = true;           ///< one step per frame (else on the model's own grid)
+  int model_steps = 0;             ///< steps the model took
 };
 
-/// Replays `model` (already created with the recording's step as its Ts) on `rec`.
+/// Replays `model` on `rec`: one step per frame when the frames are uniform at the model's
+/// step (StepsPerFrame), else on the model's own step grid (see the top of this file).
 /// @throws InputError when options.drive needs a track the recording lacks.
 ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& rec,
                     const ReplayOptions& options = {});

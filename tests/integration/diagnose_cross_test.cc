@@ -1,0 +1,73 @@
+// The cross-model hidden-effect subset that CI runs (README "Across models"; cases in
+// cross_model_cases.h, the full set of every effect, three seeds and both directions is
+// bench_diagnose's cross/...). The truth is one SOM at n 10, the base the other SOM at n 5,
+// the recordings camera-like (jittered frame times, lost frames, 3 mm noise). Asserted: a clean
+// recording names nothing with either base; a hidden effect is named exactly (a lag without
+// tcp.csv as a command-to-mesh lag), its magnitude within the same-model tolerance, and the
+// held-out gap above the oracle (the base with the true effect inserted) at least halved.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "cross_model_cases.h"
+
+namespace clothmpc::testing {
+namespace {
+
+struct Param {
+  std::string direction;
+  std::vector<std::string> hidden;
+  uint64_t seed = 1;
+  bool with_tcp = false;
+};
+
+void PrintTo(const Param& p, std::ostream* os) {
+  *os << p.direction;
+  for (const std::string& h : p.hidden) *os << " " << h;
+  *os << " seed " << p.seed;
+}
+
+cross::Case CaseOf(const Param& p) {
+  for (const cross::Direction& d : cross::Directions()) {
+    if (d.name == p.direction) return {d, p.hidden, p.seed, p.with_tcp};
+  }
+  throw std::runtime_error("no direction " + p.direction);
+}
+
+class Cross : public ::testing::TestWithParam<Param> {};
+
+TEST_P(Cross, NamedExactlyOrNothingOnAClean) {
+  const cross::Case c = CaseOf(GetParam());
+  const cross::Outcome o = cross::Run(c);
+  ASSERT_TRUE(o.error.empty()) << o.error;
+  std::string named;
+  for (const std::string& p : o.named) named += " " + p;
+  std::printf("[cross] %s: hidden %s; named%s; verdict %s; rel. error %.3f; held-out mesh RMSE %.2f -> %.2f mm (oracle %.2f)\n",
+              ::testing::PrintToString(GetParam()).c_str(), o.hidden.dump().c_str(), named.c_str(), o.verdict.c_str(), o.rel_error,
+              o.before * 1e3, o.after * 1e3, o.oracle * 1e3);
+  EXPECT_TRUE(o.exact) << "named:" << named << "; verdict: " << o.verdict;
+  if (c.hidden.empty()) return;
+  EXPECT_LT(o.after, o.before);
+  if (c.hidden.size() == 1) {
+    EXPECT_TRUE(cross::WithinTolerance(c, o)) << "relative error " << o.rel_error;
+  }
+  EXPECT_GE(o.gap_closed, 0.5) << "before " << o.before * 1e3 << " after " << o.after * 1e3 << " oracle " << o.oracle * 1e3 << " mm";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Diagnose, Cross,
+    ::testing::Values(Param{"bullet10_to_fem5", {}}, Param{"fem10_to_bullet5", {}},
+                      Param{"bullet10_to_fem5", {"effect/hem_mass"}}, Param{"fem10_to_bullet5", {"effect/sensor_latency"}},
+                      Param{"bullet10_to_fem5", {"effect/hem_mass", "effect/sensor_latency"}}),
+    [](const ::testing::TestParamInfo<Param>& info) {
+      std::string n = info.param.direction;
+      for (const std::string& h : info.param.hidden) n += "_" + h.substr(h.find('/') + 1);
+      if (info.param.hidden.empty()) n += "_clean";
+      return n;
+    });
+
+}  // namespace
+}  // namespace clothmpc::testing

@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""Summarises bench_diagnose's cross-model runs (README "Across models").
+
+usage: tools/diagnose/cross_summary.py BENCH.json [BENCH.json ...]
+
+Reads Google Benchmark JSON output of `bench_diagnose --benchmark_filter=cross/` and prints, per
+direction and over both, the goal's measures: no effect named on a clean case; among the
+single-effect cases, how many are observable (the hidden effect, fitted on the base, passes the
+rules) and how many of those are named exactly; the median held-out gap closed above the oracle;
+the fitted magnitudes within the same-model tolerance; and the pairs. Then one Markdown row per
+run. Exit 2 with one line for a file that is not such output.
+"""
+import json
+import statistics
+import sys
+
+
+def load(paths):
+    runs = []
+    for p in paths:
+        try:
+            with open(p) as f:
+                data = json.load(f)
+        except (OSError, ValueError) as e:
+            sys.stderr.write(f"{p}: not a Google Benchmark JSON file: {e}\n")
+            sys.exit(2)
+        for b in data.get("benchmarks", []):
+            name = b.get("name", "")
+            if not name.startswith("cross/") or b.get("error_occurred"):
+                continue
+            parts = name.split("/")
+            runs.append({"direction": parts[1], "case": parts[2], "seed": parts[3].split(":")[1],
+                         "label": b.get("label", ""), "wall_s": b.get("real_time", 0.0),
+                         **{k: b.get(k) for k in ("exact", "observable", "within_tol", "rel_error", "gap_closed",
+                                                  "before_mm", "after_mm", "oracle_mm", "named")}})
+    return runs
+
+
+def pct(a, b):
+    return f"{a}/{b}" + (f" ({100.0 * a / b:.0f} %)" if b else "")
+
+
+def summary(runs, title):
+    clean = [r for r in runs if r["case"] == "clean"]
+    pairs = [r for r in runs if "+" in r["case"]]
+    single = [r for r in runs if r not in clean and r not in pairs]
+    obs = [r for r in single if r["observable"]]
+    exact_obs = [r for r in obs if r["exact"]]
+    gaps = [r["gap_closed"] for r in obs if r["gap_closed"] is not None and r["gap_closed"] == r["gap_closed"]]
+    tol = [r for r in exact_obs if r["within_tol"]]
+    print(f"{title}:")
+    print(f"  clean: effects named on {sum(1 for r in clean if r['named'])} of {len(clean)}")
+    print(f"  single effects: observable {pct(len(obs), len(single))}; named exactly among them {pct(len(exact_obs), len(obs))}; "
+          f"exactly over all {pct(sum(1 for r in single if r['exact']), len(single))}")
+    if gaps:
+        print(f"  gap closed above the oracle (observable): median {100 * statistics.median(gaps):.0f} %, "
+              f"min {100 * min(gaps):.0f} %, max {100 * max(gaps):.0f} %")
+    print(f"  fitted within the same-model tolerance (named exactly): {pct(len(tol), len(exact_obs))}")
+    print(f"  pairs: named exactly {pct(sum(1 for r in pairs if r['exact']), len(pairs))}")
+    not_obs = sorted({r['case'] for r in single if not r['observable']})
+    if not_obs:
+        print(f"  not observable in some seed: {', '.join(not_obs)}")
+
+
+def main():
+    if len(sys.argv) < 2:
+        sys.stderr.write("usage: cross_summary.py BENCH.json [BENCH.json ...]\n")
+        sys.exit(2)
+    runs = load(sys.argv[1:])
+    for d in sorted({r["direction"] for r in runs}):
+        summary([r for r in runs if r["direction"] == d], d)
+    summary(runs, "both directions")
+    print()
+    print("| direction | case | seed | named | observable | exact | rel. error | before → after (oracle) [mm] | gap closed |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in runs:
+        named = r["label"].split(" | ")[0]
+        rel = "–" if r["rel_error"] is None or r["rel_error"] != r["rel_error"] else f"{100 * r['rel_error']:.0f} %"
+        gap = "–" if r["gap_closed"] is None or r["gap_closed"] != r["gap_closed"] else f"{100 * r['gap_closed']:.0f} %"
+        print(f"| {r['direction']} | {r['case']} | {r['seed']} | {named} | {'yes' if r['observable'] else 'no'} | "
+              f"{'yes' if r['exact'] else 'no'} | {rel} | {r['before_mm']:.2f} → {r['after_mm']:.2f} ({r['oracle_mm']:.2f}) | {gap} |")
+
+
+if __name__ == "__main__":
+    main()
