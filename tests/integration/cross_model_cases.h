@@ -194,15 +194,25 @@ inline Outcome Run(const Case& c, int max_effects = 3) {
   if (o.exact && !c.with_tcp && std::find(want.begin(), want.end(), "lag") != want.end()) {
     o.exact = o.verdict.find("command-to-mesh lag") != std::string::npos;
   }
-  // Observability of a single hidden effect: its own candidate fit in round 1 (the base with
-  // the true effect, fitted as the workflow fits it) passes the rules against the base.
-  if (c.hidden.size() == 1 && !r["rounds"].empty()) {
-    o.observable = false;
-    for (const json& f : r["rounds"][0]["candidates"]) {
-      const std::string p = f["plugin"].get<std::string>();
-      const bool same = p == c.hidden[0] || (!c.with_tcp && IsLag(p) && IsLag(c.hidden[0]));
-      if (same) o.observable = o.observable || f["significant"].get<bool>();
+  // Observability: each hidden effect, fitted as the workflow fits it (the base, or the model
+  // of that round, with the effect added), passes the rules in some round. A single effect is
+  // judged in round 1, against the re-fitted base.
+  if (!c.hidden.empty() && !r["rounds"].empty()) {
+    o.observable = true;
+    for (const std::string& h : c.hidden) {
+      bool seen = false;
+      for (const json& round : r["rounds"]) {
+        for (const json& f : round["candidates"]) {
+          const std::string p = f["plugin"].get<std::string>();
+          const bool same = p == h || (!c.with_tcp && IsLag(p) && IsLag(h));
+          seen = seen || (same && f["significant"].get<bool>());
+        }
+        if (c.hidden.size() == 1) break;
+      }
+      o.observable = o.observable && seen;
     }
+  }
+  if (c.hidden.size() == 1 && !r["rounds"].empty()) {
     if (!o.named.empty() && o.exact) {
       const Effect& e = EffectNamed(c.hidden[0]);
       const double truth_value = e.judged(o.hidden[0]);

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Summarises bench_diagnose's cross-model runs (README "Across models").
 
-usage: tools/diagnose/cross_summary.py BENCH.json [BENCH.json ...]
+usage: tools/diagnose/cross_summary.py BENCH.json|BENCH.txt [...]
 
-Reads Google Benchmark JSON output of `bench_diagnose --benchmark_filter=cross/` and prints, per
+Reads the Google Benchmark output of `bench_diagnose --benchmark_filter=cross/` (its JSON file,
+or its console text, e.g. of a run stopped before the end) and prints, per
 direction and over both, the goal's measures: no effect named on a clean case; among the
 single-effect cases, how many are observable (the hidden effect, fitted on the base, passes the
 rules) and how many of those are named exactly; the median held-out gap closed above the oracle;
@@ -15,13 +16,48 @@ import statistics
 import sys
 
 
+COUNTERS = ("exact", "observable", "within_tol", "rel_error", "gap_closed", "before_mm", "after_mm", "oracle_mm", "named")
+
+
+def number(text):
+    """A console counter: 7.51485m is milli, 1.2k kilo; nan stays nan."""
+    scale = {"m": 1e-3, "u": 1e-6, "k": 1e3}.get(text[-1:], 1.0)
+    return float(text[:-1] if text[-1:] in "muk" and text[:-1] else text) * scale
+
+
+def load_console(p, text):
+    runs = []
+    for line in text.splitlines():
+        if not line.startswith("cross/"):
+            continue
+        name, rest = line.split(None, 1)
+        counters, _, label = rest.partition(" none | ") if " none | " in rest else rest.rpartition(" | ")
+        fields = dict(kv.split("=", 1) for kv in counters.split() if "=" in kv)
+        if not all(k in fields for k in COUNTERS):
+            continue
+        parts = name.split("/")
+        named = "none" if " none | " in rest else counters.split()[-1]
+        runs.append({"direction": parts[1], "case": parts[2], "seed": parts[3].split(":")[1],
+                     "label": named + " | " + label, "wall_s": float(rest.split()[0]),
+                     **{k: number(fields[k]) for k in COUNTERS}})
+    return runs
+
+
 def load(paths):
     runs = []
     for p in paths:
         try:
             with open(p) as f:
-                data = json.load(f)
-        except (OSError, ValueError) as e:
+                text = f.read()
+        except OSError as e:
+            sys.stderr.write(f"{p}: cannot be read: {e}\n")
+            sys.exit(2)
+        if not text.lstrip().startswith("{"):
+            runs += load_console(p, text)
+            continue
+        try:
+            data = json.loads(text)
+        except ValueError as e:
             sys.stderr.write(f"{p}: not a Google Benchmark JSON file: {e}\n")
             sys.exit(2)
         for b in data.get("benchmarks", []):
@@ -31,8 +67,7 @@ def load(paths):
             parts = name.split("/")
             runs.append({"direction": parts[1], "case": parts[2], "seed": parts[3].split(":")[1],
                          "label": b.get("label", ""), "wall_s": b.get("real_time", 0.0),
-                         **{k: b.get(k) for k in ("exact", "observable", "within_tol", "rel_error", "gap_closed",
-                                                  "before_mm", "after_mm", "oracle_mm", "named")}})
+                         **{k: b.get(k) for k in COUNTERS}})
     return runs
 
 
@@ -56,7 +91,9 @@ def summary(runs, title):
         print(f"  gap closed above the oracle (observable): median {100 * statistics.median(gaps):.0f} %, "
               f"min {100 * min(gaps):.0f} %, max {100 * max(gaps):.0f} %")
     print(f"  fitted within the same-model tolerance (named exactly): {pct(len(tol), len(exact_obs))}")
-    print(f"  pairs: named exactly {pct(sum(1 for r in pairs if r['exact']), len(pairs))}")
+    print(f"  pairs: named exactly {pct(sum(1 for r in pairs if r['exact']), len(pairs))}; "
+          f"observable (each effect significant in some round) {pct(sum(1 for r in pairs if r['observable']), len(pairs))}; "
+          f"named exactly among those {pct(sum(1 for r in pairs if r['observable'] and r['exact']), sum(1 for r in pairs if r['observable']))}")
     not_obs = sorted({r['case'] for r in single if not r['observable']})
     if not_obs:
         print(f"  not observable in some seed: {', '.join(not_obs)}")

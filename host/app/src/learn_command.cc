@@ -161,13 +161,11 @@ recording::PackProcessing ImportSteps(const json& imp, double ts_s) {
 }
 
 // A pack mesh CSV through the authors' processing, or a canonical recording folder.
-recording::Recording LoadRecording(const fs::path& path, const recording::PackProcessing& steps,
-                                   double ts_s) {
+recording::Recording LoadRecording(const fs::path& path, const recording::PackProcessing& steps) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) {
-    // Any frame times: a recording not uniform at ts_s is replayed on the model's own steps
-    // and compared at each frame's time (runner::Replay).
-    (void)ts_s;
+    // Any frame times: a recording not uniform at the model's step is replayed on the model's
+    // own steps and compared at each frame's time (runner::Replay).
     return recording::Read(path);
   }
   const std::string f = path.filename().string();
@@ -302,7 +300,7 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
     const std::string s = v["recordings"][i].get<std::string>();
     const fs::path path = ResolveRecording(doc, ptr, s);
     try {
-      p.recordings.push_back(recording::ToGrid(LoadRecording(path, steps, p.ts_s), {p.n, p.n}));
+      p.recordings.push_back(recording::ToGrid(LoadRecording(path, steps), {p.n, p.n}));
     } catch (const InputError& e) {
       throw InputError(Issue(doc, ptr, std::string(path.string()) + ": " + e.what()));
     }
@@ -312,7 +310,7 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
     const std::string ptr = "/validation_recordings/" + std::to_string(i);
     const fs::path path = ResolveRecording(doc, ptr, v["validation_recordings"][i].get<std::string>());
     try {
-      p.validation.push_back(recording::ToGrid(LoadRecording(path, steps, p.ts_s), {p.n, p.n}));
+      p.validation.push_back(recording::ToGrid(LoadRecording(path, steps), {p.n, p.n}));
     } catch (const InputError& e) {
       throw InputError(Issue(doc, ptr, std::string(path.string()) + ": " + e.what()));
     }
