@@ -84,6 +84,12 @@ if(CLOTHMPC_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+# What tools/demo runs (README "Quick start"): the CLI and every shipped plug-in, without the
+# tests, benchmarks and test-only plug-ins, so that a fresh machine reaches its first run sooner.
+get_property(shipped_plugins GLOBAL PROPERTY CLOTHMPC_SHIPPED_PLUGINS)
+add_custom_target(clothmpc_demo)
+add_dependencies(clothmpc_demo clothmpc ${shipped_plugins})
+
 # Installation: the SDK headers, the CMake package for third-party plug-ins, the host binary
 # and every plug-in under lib/clothmpc/plugins.
 include(CMakePackageConfigHelpers)

@@ -30,5 +30,7 @@ function(clothmpc_add_plugin kind name)
   target_link_options(${target} PRIVATE "LINKER:--no-undefined" "LINKER:--exclude-libs,ALL")
   if(NOT ARG_NO_INSTALL)
     install(TARGETS ${target} LIBRARY DESTINATION "${CLOTHMPC_PLUGIN_INSTALL_DIR}")
+    # The shipped plug-ins, for targets that need every one of them (clothmpc_demo).
+    set_property(GLOBAL APPEND PROPERTY CLOTHMPC_SHIPPED_PLUGINS ${target})
   endif()
 endfunction()

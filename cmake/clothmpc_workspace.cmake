@@ -24,10 +24,13 @@ function(clothmpc_add_package pkg)
   clothmpc_set_warnings(clothmpc_${pkg})
 endfunction()
 
-# clothmpc_add_test(<name> SOURCES ... [LINK ...] [LABELS ...])
+# clothmpc_add_test(<name> SOURCES ... [LINK ...] [LABELS ...] [DATA_PACK regex...])
 # One GoogleTest executable; its tests are discovered when ctest runs (not at build time).
+# DATA_PACK: the tests (full gtest names, CMake regexes) that read the authors' data pack get
+# the label data_pack, which tools/test leaves out on a machine without the pack (README
+# "Data pack"); LABELS data_pack marks every test of the executable.
 function(clothmpc_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LINK;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK;LABELS;DATA_PACK" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LINK} GTest::gtest_main GTest::gmock)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
@@ -40,11 +43,22 @@ function(clothmpc_add_test name)
   # Labels are set after discovery from the list of discovered tests: a list handed through
   # gtest_discover_tests' PROPERTIES is flattened, and every label after the first would be
   # read as a property name.
-  if(ARG_LABELS)
+  if(ARG_LABELS OR ARG_DATA_PACK)
     set(script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
     file(WRITE "${script}"
       "foreach(t IN LISTS ${name}_TESTS)\n"
-      "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${ARG_LABELS}\")\n"
+      "  set(labels \"${ARG_LABELS}\")\n")
+    foreach(pattern IN LISTS ARG_DATA_PACK)
+      file(APPEND "${script}"
+        "  if(t MATCHES \"${pattern}\")\n"
+        "    list(APPEND labels data_pack)\n"
+        "  endif()\n")
+    endforeach()
+    file(APPEND "${script}"
+      "  list(REMOVE_DUPLICATES labels)\n"
+      "  if(labels)\n"
+      "    set_tests_properties(\"\${t}\" PROPERTIES LABELS \"\${labels}\")\n"
+      "  endif()\n"
       "endforeach()\n")
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
   endif()

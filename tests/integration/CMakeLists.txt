@@ -119,7 +119,7 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${ros_serial_script}"
 # Reliability (README "Reliability"): hostile input through every loader, injected faults
 # (tests/fixtures/test_plugins: solver/fault, model/fault, sensor/fault), kill-and-resume loops
 # and a full disk.
-foreach(t hostile_input resume)
+foreach(t hostile_input resume bounded_input)
   clothmpc_add_test(integration_${t}_test SOURCES ${t}_test.cc
     LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability")
   add_dependencies(integration_${t}_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_solver_ipopt

@@ -127,7 +127,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadConfig{"out_of_range", R"("controller": {"horizon_steps": 0})",
                   "/controller/horizon_steps = 0; expected an integer in [1, 500]"},
         BadConfig{"wrong_units", R"("controller": {"ts_s": 20})",
-                  "/controller/ts_s = 20; expected a number in (0, 1] [s]"},
+                  "/controller/ts_s = 20; expected a number in [0.001, 1] [s]"},
         BadConfig{"bad_enum", R"("clock": "fast")",
                   "/clock = \"fast\"; expected one of \"deterministic\", \"wall\""},
         BadConfig{"unknown_plugin", R"("solver": {"plugin": "solver/ipopot"})",

@@ -17,6 +17,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "cli_runner.h"
@@ -192,6 +193,33 @@ std::string Cut(const fs::path& from, double fraction) {
   return s.substr(0, static_cast<size_t>(s.size() * fraction));
 }
 
+// Special files and sizes (bounded input): `p` becomes a FIFO (opening it would block until a
+// writer comes), a link to /dev/zero (endless, with no line end), or a sparse file of `bytes`.
+void MakeFifo(const fs::path& p) { ASSERT_EQ(::mkfifo(p.c_str(), 0644), 0) << p; }
+void MakeZero(const fs::path& p) { fs::create_symlink("/dev/zero", p); }
+void MakeSparse(const fs::path& p, std::uintmax_t bytes) {
+  WriteFile(p, "");
+  fs::resize_file(p, bytes);
+}
+constexpr std::uintmax_t kPastJson = (std::uintmax_t{64} << 20) + 1;  // one byte past the JSON bound
+constexpr std::uintmax_t kPastTable = (std::uintmax_t{1} << 30) + 1;  // one byte past the CSV bound
+
+// A config case whose c.json is made by `make` (a special file or a huge one).
+Case ConfigFileCase(const std::string& hostile, std::function<void(const fs::path&)> make, std::vector<std::string> names) {
+  return {"config", hostile, [make](const fs::path& dir) {
+            make(dir / "c.json");
+            return RunArgs(dir / "c.json", dir);
+          }, names};
+}
+
+Case TrajectoryFileCase(const std::string& hostile, std::function<void(const fs::path&)> make, std::vector<std::string> names) {
+  return {"trajectory", hostile, [make](const fs::path& dir) {
+            make(dir / "t.json");
+            WriteFile(dir / "c.json", kConfigOk);
+            return RunArgs(dir / "c.json", dir, "--set '/reference/trajectory=\"" + (dir / "t.json").string() + "\"'");
+          }, names};
+}
+
 Case Unreadable(Case c, const std::string& target) {
   c.hostile = "unreadable";
   c.unreadable = true;
@@ -211,7 +239,7 @@ std::vector<Case> Cases() {
   v.push_back(ConfigCase("huge", R"({"extends": ")" + kSimLin + R"(", "controller": {"horizon_steps": 99999999999999999999}})",
                          {"c.json", "/controller/horizon_steps", "expected an integer"}));
   v.push_back(ConfigCase("units", R"({"extends": ")" + kSimLin + R"(", "controller": {"ts_s": 20}})",
-                         {"c.json", "/controller/ts_s = 20", "(0, 1] [s]"}));
+                         {"c.json", "/controller/ts_s = 20", "[0.001, 1] [s]"}));
   v.push_back({"config", "cyclic", [](const fs::path& dir) {
                  WriteFile(dir / "a.json", R"({"extends": "b.json"})");
                  WriteFile(dir / "b.json", R"({"extends": "a.json"})");
@@ -230,12 +258,35 @@ std::vector<Case> Cases() {
   v.push_back(ConfigCase("non_utf8", "{\"description\": \"\xff\xfe\", \"extends\": \"" + kSimLin + "\"}", {"c.json:1:", "invalid JSON"}));
   v.push_back(ConfigCase("not_object", "[1, 2, 3]", {"c.json", "expected a JSON object"}));
   v.push_back(ConfigCase("deep", std::string(100000, '[') + std::string(100000, ']'), {"c.json", "deeper than"}));
+  // Special files and sizes: refused before anything is opened or allocated.
+  v.push_back(ConfigFileCase("fifo", MakeFifo, {"c.json", "is a FIFO, not a regular file"}));
+  v.push_back(ConfigFileCase("dev_zero", MakeZero, {"c.json", "is a character device, not a regular file"}));
+  v.push_back(ConfigFileCase("too_large", [](const fs::path& p) { MakeSparse(p, kPastJson); },
+                             {"c.json", "67108865 bytes, more than the 64 MiB allowed for a JSON file"}));
+  v.push_back({"config", "extends_dev_zero", [](const fs::path& dir) {
+                 MakeZero(dir / "base.json");
+                 WriteFile(dir / "c.json", R"({"extends": "base.json"})");
+                 return RunArgs(dir / "c.json", dir);
+               }, {"c.json: /extends", "base.json", "character device"}});
+  // Legal JSON, meaningless physics: a sampling time far below any model's step.
+  v.push_back(ConfigCase("meaningless_ts", R"({"extends": ")" + kSimLin + R"(", "controller": {"ts_s": 1e-9}})",
+                         {"c.json", "/controller/ts_s = 1e-09", "[0.001, 1] [s]"}));
+  // plugin_path entries must be folders.
+  v.push_back({"config", "plugin_path_file", [](const fs::path& dir) {
+                 WriteFile(dir / "lib.so", "");
+                 WriteFile(dir / "c.json", R"({"extends": ")" + kSimLin + R"(", "plugin_path": ["lib.so"]})");
+                 return RunArgs(dir / "c.json", dir);
+               }, {"c.json: /plugin_path/0 = \"lib.so\"", "is a file, not a folder", "expected a folder of plug-ins"}});
+  v.push_back({"config", "plugin_path_missing", [](const fs::path& dir) {
+                 WriteFile(dir / "c.json", R"({"extends": ")" + kSimLin + R"(", "plugin_path": ["nowhere"]})");
+                 return RunArgs(dir / "c.json", dir);
+               }, {"c.json: /plugin_path/0 = \"nowhere\"", "no such folder", "expected a folder of plug-ins"}});
   // --set overrides.
   v.push_back(SetCase("empty", "''", {"--set", "expected /json/pointer=value"}));
   v.push_back(SetCase("garbage", "'/controller/ts_s={{'", {"--set: /controller/ts_s", "expected a number"}));
   v.push_back(SetCase("nan", "/controller/ts_s=NaN", {"--set: /controller/ts_s", "expected a number"}));
   v.push_back(SetCase("huge", "/controller/horizon_steps=1e300", {"--set: /controller/horizon_steps", "expected an integer"}));
-  v.push_back(SetCase("units", "/controller/ts_s=20", {"--set: /controller/ts_s = 20", "(0, 1] [s]"}));
+  v.push_back(SetCase("units", "/controller/ts_s=20", {"--set: /controller/ts_s = 20", "[0.001, 1] [s]"}));
   v.push_back(SetCase("non_utf8", "\"$(printf '/description=\\377\\376')\"", {"--set", "UTF-8"}));
   v.push_back(SetCase("bad_pointer", "'/controller/~2=1'", {"--set", "/controller/~2"}));
   // Trajectory files (core/reference).
@@ -265,6 +316,10 @@ std::vector<Case> Cases() {
                }, {"t.json", "is a directory"}});
   v.push_back(Unreadable(TrajectoryCase("", kTrajOk, {"t.json", "Permission denied"}), "t.json"));
   v.push_back(TrajectoryCase("non_utf8", "{\"format\": \"clothmpc-trajectory/1\", \"name\": \"\xff\"}", {"t.json", "invalid JSON"}));
+  v.push_back(TrajectoryFileCase("fifo", MakeFifo, {"t.json", "is a FIFO"}));
+  v.push_back(TrajectoryFileCase("dev_zero", MakeZero, {"t.json", "is a character device"}));
+  v.push_back(TrajectoryFileCase("too_large", [](const fs::path& p) { MakeSparse(p, kPastJson); },
+                                 {"t.json", "more than the 64 MiB allowed for a trajectory file"}));
   // Recordings (core/recording): mesh.csv and meta.json of a 4 x 4 recording.
   const std::string mesh_ok = MeshHeader() + MeshRow(0, 0.1) + MeshRow(0.02, 0.1) + MeshRow(0.04, 0.1);
   v.push_back(RecordingCase("empty", "", {"mesh.csv", "no data rows"}));
@@ -287,6 +342,23 @@ std::vector<Case> Cases() {
                  return "replay " + Q(kSimLin) + " --recording " + Q(dir / "rec") + " --out " + Q(dir / "out");
                }, {"mesh.csv", "is a directory"}});
   v.push_back(Unreadable(RecordingCase("", mesh_ok, {"mesh.csv", "Permission denied"}), "rec/mesh.csv"));
+  for (const auto& [name, make, says] :
+       std::vector<std::tuple<std::string, std::function<void(const fs::path&)>, std::string>>{
+           {"fifo", MakeFifo, "is a FIFO"},
+           {"dev_zero", MakeZero, "is a character device"},
+           {"too_large", [](const fs::path& p) { MakeSparse(p, kPastTable); }, "more than the 1 GiB allowed for a CSV file"}}) {
+    v.push_back({"recording", name, [make = make](const fs::path& dir) {
+                   fs::create_directories(dir / "rec");
+                   WriteFile(dir / "rec" / "meta.json", kMeta);
+                   make(dir / "rec" / "mesh.csv");
+                   return "replay " + Q(kSimLin) + " --recording " + Q(dir / "rec") + " --out " + Q(dir / "out");
+                 }, {"mesh.csv", says}});
+  }
+  v.push_back({"recording", "meta_dev_zero", [](const fs::path& dir) {
+                 fs::create_directories(dir / "rec");
+                 MakeZero(dir / "rec" / "meta.json");
+                 return "replay " + Q(kSimLin) + " --recording " + Q(dir / "rec") + " --out " + Q(dir / "out");
+               }, {"meta.json", "is a character device"}});
   // The LUT (numeric CSV, core/common/csv.cc, through model/linear_com).
   v.push_back(LutCase("empty", "", {"lut.csv", "no data rows"}));
   v.push_back(LutCase("garbage", g, {"lut.csv:1:"}));
@@ -302,6 +374,12 @@ std::vector<Case> Cases() {
                                                          (dir / "lut.csv").string() + "\"}'");
                }, {"lut.csv", "is not a file"}});
   v.push_back(Unreadable(LutCase("", "4,0.02,-41.8,-39.2,-91.5,-1.7,-1.3,-2.3,0.07\n", {"lut.csv", "Permission denied"}), "lut.csv"));
+  v.push_back({"lut", "dev_zero", [](const fs::path& dir) {
+                 MakeZero(dir / "lut.csv");
+                 WriteFile(dir / "c.json", kConfigOk);
+                 return RunArgs(dir / "c.json", dir, "--set '/com={\"plugin\": \"model/linear_com\", \"n_rows\": 4, \"lut_file\": \"" +
+                                                         (dir / "lut.csv").string() + "\"}'");
+               }, {"lut.csv", "is not a file"}});
   // The data-pack import (core/recording pack_import).
   const std::string pack_ok = PackHeader() + PackRow(0, "0.1") + PackRow(1, "0.1") + PackRow(2, "0.1");
   v.push_back(PackCase("empty", "", {"4_traj1_1_mesh.csv", "empty file"}));
@@ -322,6 +400,16 @@ std::vector<Case> Cases() {
                  return "import " + Q(dir / "session") + " --campose " + Q(dir / "campose.csv") + " --no-trim --out " + Q(dir / "out");
                }, {"4_traj1_1_mesh.csv", "is a directory"}});
   v.push_back(Unreadable(PackCase("", pack_ok, {"4_traj1_1_mesh.csv", "Permission denied"}), "4_traj1_1_mesh.csv"));
+  v.push_back({"pack_import", "fifo", [](const fs::path& dir) {
+                 MakeFifo(dir / "4_traj1_1_mesh.csv");
+                 WriteFile(dir / "campose.csv", "rec_ns,px,py,pz,qx,qy,qz,qw\n1,0.5,-1.2,0.6,0,0,0,1\n");
+                 return "import " + Q(dir / "4_traj1_1_mesh.csv") + " --campose " + Q(dir / "campose.csv") + " --no-trim --out " + Q(dir / "out");
+               }, {"4_traj1_1_mesh.csv", "is a FIFO"}});
+  v.push_back({"pack_import", "campose_dev_zero", [pack_ok](const fs::path& dir) {
+                 WriteFile(dir / "4_traj1_1_mesh.csv", pack_ok);
+                 MakeZero(dir / "campose.csv");
+                 return "import " + Q(dir / "4_traj1_1_mesh.csv") + " --campose " + Q(dir / "campose.csv") + " --no-trim --out " + Q(dir / "out");
+               }, {"campose.csv", "is a character device"}});
   // Sweep matrices (host/app/src/sweep/matrix.cc).
   const std::string m_ok = Matrix(R"([{"pointer": "/controller/horizon_steps", "values": [5, 6]}])");
   v.push_back(SweepCase("empty", "", {"m.json", "empty file"}));
@@ -330,7 +418,7 @@ std::vector<Case> Cases() {
   v.push_back(SweepCase("inf", Matrix(R"([{"pointer": "/controller/ts_s", "values": [1e999]}])"), {"m.json", "number overflow"}));
   v.push_back(SweepCase("huge", Matrix(R"([{"pointer": "/controller/horizon_steps", "values": [5]}])", R"(, "repetitions": 1000000000000)"),
                         {"m.json", "/repetitions"}));
-  v.push_back(SweepCase("units", Matrix(R"([{"pointer": "/controller/ts_s", "values": [20]}])"), {"/controller/ts_s = 20", "(0, 1] [s]"}));
+  v.push_back(SweepCase("units", Matrix(R"([{"pointer": "/controller/ts_s", "values": [20]}])"), {"/controller/ts_s = 20", "[0.001, 1] [s]"}));
   v.push_back({"sweep", "cyclic", [](const fs::path& dir) {
                  WriteFile(dir / "a.json", R"({"extends": "b.json"})");
                  WriteFile(dir / "b.json", R"({"extends": "a.json"})");
@@ -343,6 +431,21 @@ std::vector<Case> Cases() {
                }, {"m.json", "is a directory"}});
   v.push_back(Unreadable(SweepCase("", m_ok, {"m.json", "Permission denied"}), "m.json"));
   v.push_back(SweepCase("non_utf8", "{\"format\": \"\xff\"}", {"m.json", "invalid JSON"}));
+  v.push_back({"sweep", "dev_zero", [](const fs::path& dir) {
+                 MakeZero(dir / "m.json");
+                 return "sweep " + Q(dir / "m.json") + " --out " + Q(dir / "out");
+               }, {"m.json", "is a character device"}});
+  {
+    // A million points: refused from the axes alone, before one run config is resolved.
+    std::string thousand = "[";
+    for (int i = 0; i < 1000; ++i) thousand += (i ? ", " : "") + std::to_string(i);
+    thousand += "]";
+    v.push_back(SweepCase("million_points",
+                          Matrix(R"([{"pointer": "/seed", "values": )" + thousand +
+                                 R"(}, {"pointer": "/controller/horizon_steps", "values": )" + thousand + "}]"),
+                          {"m.json: /axes = 1000 x 1000 values crossed, more than 10000 points",
+                           "expected at most 10000 runs per matrix"}));
+  }
   // Plug-in files (host/loader).
   v.push_back(PluginCase("empty", [](const fs::path& p) { WriteFile(p, ""); }, {"libclothmpc_solver_x.so"}));
   v.push_back(PluginCase("garbage", [g](const fs::path& p) { WriteFile(p, g); }, {"libclothmpc_solver_x.so"}));
@@ -352,12 +455,18 @@ std::vector<Case> Cases() {
   v.push_back(Unreadable(PluginCase("", [](const fs::path& p) { fs::copy_file(kPlugins / "libclothmpc_solver_sqp.so", p); },
                                     {"libclothmpc_solver_x.so", "Permission denied"}),
                          "libclothmpc_solver_x.so"));
+  v.push_back(PluginCase("fifo", MakeFifo, {"libclothmpc_solver_x.so", "is a FIFO"}));
+  v.push_back(PluginCase("dev_zero", MakeZero, {"libclothmpc_solver_x.so", "is a character device"}));
+  v.push_back(PluginCase("too_large", [](const fs::path& p) { MakeSparse(p, kPastTable); },
+                         {"libclothmpc_solver_x.so", "more than the 1 GiB allowed for a shared library"}));
   // Rosbags (core/rosbag_io, clothmpc import --rosbag).
   v.push_back(BagCase("empty", [](const fs::path& p) { WriteFile(p, ""); }, {"x.bag"}));
   v.push_back(BagCase("garbage", [g](const fs::path& p) { WriteFile(p, g); }, {"x.bag"}));
   v.push_back(BagCase("truncated", [g](const fs::path& p) { WriteFile(p, "#ROSBAG V2.0\n" + g.substr(0, 64)); }, {"x.bag"}));
   v.push_back(BagCase("directory", [](const fs::path& p) { fs::create_directories(p); }, {"x.bag", "directory"}));
   v.push_back(Unreadable(BagCase("", [](const fs::path& p) { WriteFile(p, "#ROSBAG V2.0\n"); }, {"x.bag"}), "x.bag"));
+  v.push_back(BagCase("fifo", MakeFifo, {"x.bag", "is a FIFO"}));
+  v.push_back(BagCase("dev_zero", MakeZero, {"x.bag", "is a character device"}));
   return v;
 }
 

@@ -457,7 +457,7 @@ TEST(Report, MalformedLogGivesTheOneLineErrorAndWritesNothing) {
   const CliResult r4 = RunCli("report '" + dir2.string() + "'");
   EXPECT_EQ(r4.exit_code, 2);
   EXPECT_EQ(r4.err, (dir2 / "kpis.json").string() +
-                        ": cannot open (No such file or directory); the run did not finish (kpis.json is written last)\n");
+                        ": no such file; the run did not finish (kpis.json is written last)\n");
 }
 
 bool StartsWith(const std::string& s, const std::string& prefix) { return s.compare(0, prefix.size(), prefix) == 0; }

@@ -175,7 +175,7 @@ TEST(Sweep, BadMatrixGivesThePinnedLineAndWritesNothing) {
       // Run 5 of 6 (ts_s index 2 x Hp index 0) is rejected by the experiment schema.
       {Matrix({{{"pointer", "/controller/ts_s"}, {"values", {0.02, 0.01, -0.01}}},
                {{"pointer", "/controller/horizon_steps"}, {"values", {5, 10}}}}),
-       f + ": /axes/0/values/2 (run 5 of 6): /controller/ts_s = -0.01; expected a number in (0, 1] [s]"},
+       f + ": /axes/0/values/2 (run 5 of 6): /controller/ts_s = -0.01; expected a number in [0.001, 1] [s]"},
       // A plug-in's own schema, at run 2 of 2.
       {Matrix({{{"pointer", "/solver"}, {"values", {{{"plugin", "solver/sqp"}}, {{"plugin", "solver/sqp"}, {"max_iterz", 3}}}}}}),
        f + ": /axes/0/values/1 (run 2 of 2): /solver/max_iterz = 3; ..."},

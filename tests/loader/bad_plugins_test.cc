@@ -75,7 +75,8 @@ TEST(BadPlugins, NameDoesNotMatchKind) {
 }
 
 TEST(BadPlugins, NotAFileAtAll) {
-  EXPECT_THAT(LoadError("does_not_exist"), ::testing::HasSubstr(": cannot load: "));
+  // Refused before dlopen, which would search its own path for the name.
+  EXPECT_EQ(LoadError("does_not_exist"), "plugin " + File("does_not_exist") + ": no such file");
 }
 
 TEST(BadPlugins, ThrowsOnCreateReportsItsMessage) {

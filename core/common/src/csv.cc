@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 
 namespace clothmpc {
 namespace {
@@ -41,10 +42,7 @@ std::string Shown(const std::string& f) {
 }  // namespace
 
 NumericTable ReadNumericCsv(const std::filesystem::path& path, const CsvOptions& options) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw InputError(path.string() + ": is a directory, expected a CSV file");
-  }
+  CheckInputFile(path, kMaxTableFileBytes, "a CSV file");
   std::ifstream in(path);
   if (!in) {
     throw InputError(path.string() + ": cannot open (" + std::strerror(errno) + ")");

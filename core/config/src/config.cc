@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/common/json_limits.h"
 
 namespace clothmpc::config {
@@ -18,21 +19,11 @@ std::string DisplayPath(const fs::path& p) { return p.lexically_normal().string(
 
 std::string ReadWholeFile(const fs::path& path, const std::string& referrer) {
   const std::string where = referrer.empty() ? "" : referrer + ": ";
-  std::error_code ec;
-  if (!fs::exists(path, ec)) {
-    throw InputError(where + DisplayPath(path) + ": no such file");
+  try {
+    return ReadInputFile(path.lexically_normal(), kMaxJsonFileBytes, "a JSON file");
+  } catch (const InputError& e) {
+    throw InputError(where, e);
   }
-  if (fs::is_directory(path, ec)) {
-    throw InputError(where + DisplayPath(path) + ": is a directory, expected a JSON file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw InputError(where + DisplayPath(path) + ": cannot open (" + std::strerror(errno) + ")");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(DisplayPath(path) + ": read error");
-  return text.str();
 }
 
 json ParseJson(const std::string& text, const fs::path& path) {

@@ -10,6 +10,7 @@
 
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 
 namespace clothmpc::recording {
 namespace fs = std::filesystem;
@@ -55,8 +56,7 @@ Eigen::Isometry3d ReadCameraPose(const fs::path& campose_csv) {
 }
 
 Recording ReadPackMesh(const fs::path& mesh_csv) {
-  std::error_code ec;
-  if (fs::is_directory(mesh_csv, ec)) throw InputError(mesh_csv.string() + ": is a directory");
+  CheckInputFile(mesh_csv, kMaxTableFileBytes, "a data-pack mesh CSV file");
   std::ifstream in(mesh_csv);
   if (!in) throw InputError(mesh_csv.string() + ": cannot open (" + std::strerror(errno) + ")");
   std::string line;

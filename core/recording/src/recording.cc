@@ -11,6 +11,7 @@
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/common/json_limits.h"
 
 namespace clothmpc::recording {
@@ -117,13 +118,10 @@ Recording Read(const fs::path& dir) {
   Recording r;
   const fs::path meta_file = dir / "meta.json";
   {
-    if (fs::is_directory(meta_file, ec)) throw InputError(meta_file.string() + ": is a directory, expected a JSON file");
-    std::ifstream in(meta_file);
-    if (!in) throw InputError(meta_file.string() + ": cannot open (" + std::strerror(errno) + "; a recording needs meta.json)");
+    if (!fs::exists(meta_file, ec)) throw InputError(meta_file.string() + ": no such file; a recording needs meta.json");
+    const std::string text = ReadInputFile(meta_file, kMaxJsonFileBytes, "a JSON file");
     try {
-      std::stringstream text;
-      text << in.rdbuf();
-      r.meta = ParseJsonBounded(text.str(), meta_file.string());
+      r.meta = ParseJsonBounded(text, meta_file.string());
     } catch (const json::exception& e) {
       throw InputError(meta_file.string() + ": invalid JSON: " + e.what());
     }

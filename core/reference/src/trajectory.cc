@@ -13,6 +13,7 @@
 
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/common/json_limits.h"
 
 namespace clothmpc::reference {
@@ -236,14 +237,9 @@ void CheckRows(const std::string& file, const std::string& ptr, const std::vecto
 }
 
 json ReadJson(const fs::path& path) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw InputError(path.string() + ": is a directory, expected a trajectory file");
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open trajectory file (" + std::strerror(errno) + ")");
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = ReadInputFile(path, kMaxJsonFileBytes, "a trajectory file");
   try {
-    return ParseJsonBounded(text.str(), path.string());
+    return ParseJsonBounded(text, path.string());
   } catch (const json::exception& e) {  // bad JSON, or a number beyond range (1e999)
     throw InputError(path.string() + ": invalid JSON: " + e.what());
   }

@@ -17,6 +17,7 @@
 #include "cloth_segmentation_msgs/ClothMesh.h"
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/ros_msgs/topics.h"
 #include "clothmpc/rosbag_io/message_decoder.h"
@@ -35,8 +36,7 @@ struct BagReader::Impl {
 };
 
 BagReader::BagReader(const fs::path& path) : impl_(std::make_unique<Impl>()), path_(path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw InputError(path.string() + ": no such bag file");
+  CheckInputFile(path, kMaxBagFileBytes, "a ROS 1 bag file");
   try {
     impl_->bag.open(path.string(), rosbag::bagmode::Read);
     rosbag::View all(impl_->bag);

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/ros_msgs/topics.h"
 
 namespace clothmpc::rosbag_io {
@@ -50,6 +51,7 @@ std::vector<std::string> Fields(const std::string& line) {
 }
 
 Table ReadTable(const fs::path& file) {
+  CheckInputFile(file, kMaxTableFileBytes, "a CSV file");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file.string() + ": cannot read");
   Table t;

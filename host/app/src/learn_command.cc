@@ -97,7 +97,7 @@ const json& LearnSchema() {
     "recordings": {"type": "array", "minItems": 1, "items": {"type": "string"},
       "description": "canonical recording folders (meta.json) or pack mesh CSVs (*_mesh.csv, imported with /import at ts_s); \"data:PATH\" is relative to the data pack, other relative paths to this file"},
     "n": {"type": "integer", "minimum": 2, "maximum": 50, "description": "mesh side of the model; recordings are reduced (nested) or resampled to it"},
-    "ts_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "unit": "s", "description": "the model's step and the recordings' resampling step"},
+    "ts_s": {"type": "number", "minimum": 0.001, "maximum": 1, "unit": "s", "description": "the model's step and the recordings' resampling step (at least 1 ms: no model of the project steps finer)"},
     "import": {"type": "object", "default": {}, "description": "processing of pack mesh CSVs (method-notes §6)", "properties": {
       "smoothing": {"type": "string", "enum": ["three_tap", "gaussian", "none"], "default": "three_tap", "description": "three_tap reproduces the authors' recorded rewards"},
       "outliers": {"type": "boolean", "default": false, "description": "the 4 cm outlier replacement (unused by the authors)"},
@@ -211,15 +211,7 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
   doc = config::Load(config_path);
   for (const std::string& s : sets) config::ApplySet(doc, s);
   json& v = doc.value;
-  std::vector<fs::path> extra;
-  if (v.contains("plugin_path") && v["plugin_path"].is_array()) {
-    for (size_t i = 0; i < v["plugin_path"].size(); ++i) {
-      if (!v["plugin_path"][i].is_string()) continue;  // the schema reports it
-      const fs::path pp = v["plugin_path"][i].get<std::string>();
-      extra.push_back(pp.is_absolute() ? pp : doc.DirOf("/plugin_path/" + std::to_string(i)) / pp);
-    }
-  }
-  p.cfg.registry.Scan(loader::SearchPath(extra));
+  p.cfg.registry.Scan(loader::SearchPath(runner::PluginFolders(doc)));
   // The model's mesh is n x n unless the entry says otherwise (then it must agree).
   std::vector<config::Issue> issues;
   if (v.contains("n") && v["n"].is_number_integer() && v.contains("model") && v["model"].is_object()) {

@@ -19,6 +19,7 @@
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/common/paths.h"
 #include "clothmpc/runner/closed_loop_replay.h"
 #include "clothmpc/runner/experiment.h"
@@ -69,6 +70,7 @@ std::vector<std::string> SplitCsv(const std::string& line) {
 }
 
 std::vector<IndexRow> ReadIndex(const fs::path& file) {
+  CheckInputFile(file, kMaxTableFileBytes, "the closed-loop index (a CSV file)");
   std::ifstream in(file);
   if (!in) throw InputError(file.string() + ": cannot read the closed-loop index");
   std::string line;

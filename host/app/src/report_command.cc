@@ -26,6 +26,7 @@
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/common/paths.h"
 #include "clothmpc/mesh/frames.h"
 
@@ -120,17 +121,17 @@ Options ParseOptions(int argc, char** argv, int first) {
 }
 
 json ReadJsonFile(const fs::path& p, const char* what) {
-  std::ifstream in(p);
-  if (!in) {
-    throw InputError(p.string() + ": cannot open (" + std::strerror(errno) + "); " + what);
-  }
-  std::stringstream s;
-  s << in.rdbuf();
+  std::string s;
   try {
-    return json::parse(s.str());
+    s = ReadInputFile(p, kMaxJsonFileBytes, "a JSON file");
+  } catch (const InputError& e) {
+    throw InputError(e.issues().front() + "; " + what);
+  }
+  try {
+    return json::parse(s);
   } catch (const json::parse_error& e) {
     // nlohmann reports a byte offset; turn it into a line for the one-line error.
-    const std::string text = s.str();
+    const std::string& text = s;
     const size_t at = std::min<size_t>(e.byte, text.size());
     const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(at), '\n');
     throw InputError(p.string() + ":" + std::to_string(line) + ": not valid JSON");

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/sdk/abi.h"
 
 namespace clothmpc::diagnose {
@@ -68,11 +69,15 @@ const std::vector<std::string>& KnownFeatures() {
 Library LoadLibrary(const std::filesystem::path& file, const loader::Registry& registry) {
   Library lib;
   lib.file = file;
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot be read (the candidate library, configs/diagnose/candidates.json)");
+  std::string text;
+  try {
+    text = ReadInputFile(file, kMaxJsonFileBytes, "a JSON file");
+  } catch (const InputError& e) {
+    throw InputError(e.issues().front() + " (the candidate library, configs/diagnose/candidates.json)");
+  }
   json j;
   try {
-    j = json::parse(in);
+    j = json::parse(text);
   } catch (const json::exception& e) {
     throw InputError(file.string() + ": not valid JSON: " + e.what());
   }

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 
 namespace clothmpc::loader {
 namespace fs = std::filesystem;
@@ -83,8 +84,17 @@ int KindFromName(const std::string& name) {
   return 0;
 }
 
-std::shared_ptr<const Plugin> LoadPluginFile(const fs::path& file) {
-  const std::string where = "plugin " + file.string() + ": ";
+std::shared_ptr<const Plugin> LoadPluginFile(const fs::path& named) {
+  const std::string where = "plugin " + named.string() + ": ";
+  try {
+    CheckInputFile(named, kMaxPluginFileBytes, "a shared library (.so)");
+  } catch (const InputError& e) {
+    throw InputError("plugin ", e);
+  }
+  // dlopen searches the loader's path (LD_LIBRARY_PATH, the cache) for a name without a slash:
+  // "mine.so" would never be the file in the working folder that the user named.
+  std::error_code ec;
+  const fs::path file = fs::absolute(named, ec).lexically_normal();
   if (const std::string cut = TruncatedElf(file); !cut.empty()) {
     throw InputError(where + "truncated shared library: " + cut + "; rebuild or reinstall it");
   }

@@ -69,24 +69,39 @@ void InjectDisturbance(ValidatedConfig& out, const std::string& what, const std:
 
 }  // namespace
 
+std::vector<fs::path> PluginFolders(const config::Document& doc) {
+  std::vector<fs::path> folders;
+  if (!doc.value.contains("plugin_path") || !doc.value["plugin_path"].is_array()) return folders;
+  const json& pp = doc.value["plugin_path"];
+  std::vector<std::string> issues;
+  for (size_t i = 0; i < pp.size(); ++i) {
+    if (!pp[i].is_string()) continue;  // the schema reports it
+    const std::string pointer = "/plugin_path/" + std::to_string(i);
+    const fs::path p = pp[i].get<std::string>();
+    const fs::path folder = p.is_absolute() ? p : doc.DirOf(pointer) / p;
+    std::error_code ec;
+    const fs::file_status st = fs::status(folder, ec);
+    if (st.type() == fs::file_type::directory) {
+      folders.push_back(folder);
+      continue;
+    }
+    const std::string what = st.type() == fs::file_type::not_found
+                                 ? "no such folder (" + folder.lexically_normal().string() + ")"
+                                 : "is a file, not a folder (" + folder.lexically_normal().string() + ")";
+    issues.push_back(config::FormatIssue(doc, pointer, config::ValueText(pp[i]),
+                                         what + "; expected a folder of plug-ins (libclothmpc_*.so)"));
+  }
+  if (!issues.empty()) throw InputError(issues);
+  return folders;
+}
+
 ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<std::string>& sets,
                                 bool require_closed_loop_keys) {
   ValidatedConfig out;
   out.doc = config::Load(config_path);
   for (const std::string& s : sets) config::ApplySet(out.doc, s);
   // The plug-in path first, so that the plug-ins it names can be validated.
-  std::vector<fs::path> extra;
-  if (out.doc.value.contains("plugin_path")) {
-    const json& pp = out.doc.value["plugin_path"];
-    if (pp.is_array()) {
-      for (size_t i = 0; i < pp.size(); ++i) {
-        if (!pp[i].is_string()) continue;  // the schema reports it below
-        const fs::path p = pp[i].get<std::string>();
-        extra.push_back(p.is_absolute() ? p : out.doc.DirOf("/plugin_path/" + std::to_string(i)) / p);
-      }
-    }
-  }
-  out.registry.Scan(loader::SearchPath(extra));
+  out.registry.Scan(loader::SearchPath(PluginFolders(out.doc)));
   // /bsom is the observer's backup model: an observer whose schema takes a "model" entry gets
   // /bsom there unless it names its own.
   json& v = out.doc.value;

@@ -29,8 +29,8 @@ const nlohmann::json& ExperimentSchema() {
     "bsom": {"x-component": "model", "description": "the backup model of the observer/bsom; may carry \"effects\": [effect entries] (README \"Effects\")"},
     "solver": {"x-component": "solver"},
     "controller": {"type": "object", "default": {}, "properties": {
-      "ts_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.02, "unit": "s",
-        "description": "sampling time T_s"},
+      "ts_s": {"type": "number", "minimum": 0.001, "maximum": 1, "default": 0.02, "unit": "s",
+        "description": "sampling time T_s (at least 1 ms: no model of the project steps finer, the paper uses 10 to 25 ms)"},
       "horizon_steps": {"type": "integer", "minimum": 1, "maximum": 500, "default": 25,
         "description": "prediction horizon H_p"},
       "q": {"type": ["number", "array"], "items": {"type": "number", "minimum": 0}, "minItems": 3, "maxItems": 3,

@@ -4,6 +4,7 @@
 #include <system_error>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/config/config.h"
 
 namespace clothmpc::app::sweep {
@@ -203,6 +204,27 @@ void ReadRepetitions(Matrix& m, const json& d) {
   }
 }
 
+// The run count from the axes alone, before any run config is built: a matrix of a million
+// points is refused at once instead of after minutes of validation. Saturates instead of
+// overflowing (a hostile matrix of many long axes).
+void CountRuns(Matrix& m) {
+  std::string shape;
+  int64_t points = 1;
+  for (const auto& g : m.groups) {
+    const int64_t n = static_cast<int64_t>(m.axes[g[0]].values.size());
+    points = points > kMaxSweepRuns ? points : points * n;  // n <= the file's size: no overflow
+    shape += (shape.empty() ? "" : " x ") + std::to_string(n);
+  }
+  m.points = points;
+  if (m.runs() > kMaxSweepRuns) {
+    const std::string count = points > kMaxSweepRuns ? "more than " + std::to_string(kMaxSweepRuns) + " points"
+                                                     : std::to_string(points) + " points";
+    throw InputError(m.file.string() + ": /axes = " + shape + " values crossed, " + count + " x " +
+                     std::to_string(m.repetitions) + " repetition(s); expected at most " +
+                     std::to_string(kMaxSweepRuns) + " runs per matrix (split it into several)");
+  }
+}
+
 }  // namespace
 
 std::string Issue(const Matrix& m, const std::string& pointer, const json& value, const std::string& allowed) {
@@ -212,9 +234,7 @@ std::string Issue(const Matrix& m, const std::string& pointer, const json& value
 Matrix ReadMatrix(const fs::path& file) {
   Matrix m;
   m.file = file;
-  std::error_code ec;
-  if (fs::is_directory(file, ec)) throw InputError(file.string() + ": is a directory, expected a matrix file");
-  if (!fs::is_regular_file(file, ec)) throw InputError(file.string() + ": no such matrix file");
+  CheckInputFile(file, kMaxJsonFileBytes, "a matrix file");
   m.dir = fs::absolute(file).parent_path();
   const json d = config::ReadJsonObjectFile(file);  // the config loader's file:line errors
   m.definition = d;
@@ -222,6 +242,7 @@ Matrix ReadMatrix(const fs::path& file) {
   ReadAxes(m, d);
   ReadGroups(m, d);
   ReadRepetitions(m, d);
+  CountRuns(m);
   return m;
 }
 

@@ -32,9 +32,17 @@ struct Matrix {
   bool has_seed0 = false;
   int64_t seed0 = 0;
   nlohmann::json definition;  // the file's content (compared on resume)
+  int64_t points = 1;          // the points of the crossed groups (each zip group counts once)
+  int64_t runs() const { return points * repetitions; }
 };
 
-/// Reads and validates `file` (keys, pointers, zip groups, repetitions; not the run configs).
+/// The most runs one matrix may make. Every run's config is resolved and validated before the
+/// first starts (about 10 ms each), and each run is a closed loop of seconds to minutes: a
+/// larger matrix is a typo (one more axis, values in the wrong unit) or belongs in several.
+constexpr int64_t kMaxSweepRuns = 10000;
+
+/// Reads and validates `file` (keys, pointers, zip groups, repetitions, at most kMaxSweepRuns
+/// runs; not the run configs, which sweep::Resolve validates).
 /// @throws InputError `file: /pointer = value; what is allowed` for the first bad value.
 Matrix ReadMatrix(const std::filesystem::path& file);
 

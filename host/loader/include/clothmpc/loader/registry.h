@@ -36,8 +36,9 @@ struct Plugin {
   const void* vtable = nullptr;
 };
 
-/// Loads one file and checks it. @throws InputError with the pinned message for: a file that
-/// cannot be loaded, no entry symbol, a null descriptor, a descriptor of the wrong size, a
+/// Loads one file and checks it. A relative path names a file from the working folder (never
+/// one on the dynamic loader's search path). @throws InputError with the pinned message for: a
+/// path that is not a regular file or is larger than 1 GiB, a file that cannot be loaded, no entry symbol, a null descriptor, a descriptor of the wrong size, a
 /// different ABI major, an unknown kind, a name that does not start with its kind, a vtable
 /// smaller than the host's, an invalid parameter schema.
 std::shared_ptr<const Plugin> LoadPluginFile(const std::filesystem::path& file);

@@ -27,6 +27,12 @@ struct ValidatedConfig {
   loader::Registry registry;
 };
 
+/// The folders of the config's `/plugin_path`, each relative one resolved against the folder of
+/// the file that set it. Entries that are not strings are left to the schema.
+/// @throws InputError `FILE: /plugin_path/I = "x"; ...` for an entry that names no folder (a
+///         file, or nothing): a plug-in folder that is not one would be searched in vain.
+std::vector<std::filesystem::path> PluginFolders(const config::Document& doc);
+
 /// Loads CONFIG, applies the --set overrides, scans the plug-in search path (including the
 /// config's plugin_path) and validates everything.
 /// @throws InputError with one line per problem (`FILE: /pointer = value; allowed`).
