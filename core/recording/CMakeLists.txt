@@ -4,5 +4,6 @@ clothmpc_add_package(recording SOURCES src/recording.cc src/pack_import.cc src/m
   PUBLIC clothmpc::mesh Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE clothmpc::common)
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(recording_test SOURCES tests/recording_test.cc
-    LINK clothmpc::recording clothmpc::common LABELS data_pack)
+    LINK clothmpc::recording clothmpc::common
+    DATA_PACK "PackImport[.]CameraToWorldReproducesTheAuthorsOnlineStates" "PackImport[.]ProcessingResamplesTrimsAndPads")
 endif()

@@ -14,7 +14,8 @@ clothmpc_set_warnings(clothmpc_model_linear_com)
 
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(model_linear_com_test SOURCES tests/linear_com_test.cc
-    LINK clothmpc_linear_com_core ${CMAKE_DL_LIBS})
+    LINK clothmpc_linear_com_core ${CMAKE_DL_LIBS}
+    DATA_PACK "LinearComLut[.]" "LinearComPlugin[.]")  # the authors' LUT
   # The C-vtable tests dlopen the built plug-in by its path.
   target_compile_definitions(model_linear_com_test PRIVATE
     CLOTHMPC_LINEAR_COM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_model_linear_com>")

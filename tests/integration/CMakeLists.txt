@@ -1,6 +1,7 @@
 # The CLI end to end, on the shipped configs and the authors' data.
 clothmpc_add_test(integration_cli_test SOURCES cli_test.cc
-  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS integration)
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS integration
+  DATA_PACK "Cli[.]ImportAndReplayARealRecording")
 add_dependencies(integration_cli_test clothmpc clothmpc_fixture_plugins clothmpc_solver_sleepy)
 target_compile_definitions(integration_cli_test PRIVATE
   CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
@@ -49,7 +50,8 @@ target_compile_definitions(integration_sweep_test PRIVATE
 # clothmpc plot: a tiny sweep drawn (numbers against results.csv), gaps, pinned bad-input lines,
 # and every shipped ablation matrix (configs/paper/*_matrix.json) validated with a known figure.
 clothmpc_add_test(integration_plot_test SOURCES plot_test.cc
-  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;plot;sweep")
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;plot;sweep"
+  DATA_PACK "PlotMatrices[.]ShippedMatricesValidateAndNameAKnownFigure")
 add_dependencies(integration_plot_test clothmpc clothmpc_model_linear_com clothmpc_solver_ipopt clothmpc_solver_sqp
   clothmpc_solver_nlopt clothmpc_observer_none clothmpc_observer_bsom clothmpc_observer_ema clothmpc_observer_sma
   clothmpc_observer_wma clothmpc_robot_ideal clothmpc_robot_wam_sim clothmpc_sensor_ideal clothmpc_sensor_rgbd_sim
@@ -101,7 +103,9 @@ target_compile_definitions(integration_ros_test PRIVATE CLOTHMPC_BIN="$<TARGET_F
 
 clothmpc_add_test(integration_rosbag_test SOURCES rosbag_test.cc
   LINK clothmpc_test_cli_runner clothmpc::rosbag_io clothmpc::recording clothmpc::vision clothmpc::mesh nlohmann_json::nlohmann_json
-  LABELS "integration;ros")
+  LABELS "integration;ros"
+  DATA_PACK "RosBag[.]AuthorsClosedLoopLayoutImports" "RosBag[.]ClosedLoopImportResampledAtTheRunsStep"
+            "RosBag[.]VisionChainAgreesWithTheAuthorsRecipeOnTheirRawMeshes")
 add_dependencies(integration_rosbag_test clothmpc clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim
   clothmpc_model_fem_som clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_observer_bsom
   clothmpc_observer_ema)
@@ -120,8 +124,13 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${ros_serial_script}"
 # (tests/fixtures/test_plugins: solver/fault, model/fault, sensor/fault), kill-and-resume loops
 # and a full disk.
 foreach(t hostile_input resume bounded_input)
+  # The kill loop of `learn model` learns on the data pack's n4_traj8_1.
+  set(needs_pack "")
+  if(t STREQUAL "resume")
+    set(needs_pack DATA_PACK "KillAndResume[.]LearnModelKilledTwentyTimesEndsWithTheCleanResult")
+  endif()
   clothmpc_add_test(integration_${t}_test SOURCES ${t}_test.cc
-    LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability")
+    LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability" ${needs_pack})
   add_dependencies(integration_${t}_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_solver_ipopt
     clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
   target_compile_definitions(integration_${t}_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")

@@ -2,7 +2,8 @@
 # W_V = 0 against an open-loop B-SOM, the filter chain, filters as observers, config errors).
 # Reuses the CLI runner of tests/integration.
 clothmpc_add_test(observers_integration_test SOURCES observers_cli_test.cc
-  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS integration)
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS integration
+  DATA_PACK "ObserversCli[.]BadValuesAreRejectedWithExit2AndNothingWritten")  # the B-SOM's model from the LUT
 target_include_directories(observers_integration_test PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/../integration)
 target_compile_definitions(observers_integration_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
