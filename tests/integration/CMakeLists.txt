@@ -93,7 +93,8 @@ target_compile_definitions(integration_effects_test PRIVATE CLOTHMPC_BIN="$<TARG
 # the in-process run; the watchdog end to end; bags written by a run and in the authors' layout
 # imported back (tests/ros_support: the master, the child processes).
 clothmpc_add_test(integration_ros_test SOURCES ros_test.cc
-  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;ros")
+  LINK clothmpc_test_cli_runner clothmpc::rosbag_io clothmpc::ros_msgs nlohmann_json::nlohmann_json
+  LABELS "integration;ros")
 target_include_directories(integration_ros_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/ros_support)
 add_dependencies(integration_ros_test clothmpc clothmpc_wam_sim_node clothmpc_robot_wam_ros
   clothmpc_sensor_ros_mesh clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim clothmpc_model_fem_som
@@ -114,8 +115,11 @@ target_compile_definitions(integration_rosbag_test PRIVATE CLOTHMPC_BIN="$<TARGE
 set(ros_serial_script "${CMAKE_CURRENT_BINARY_DIR}/integration_ros_test_serial.cmake")
 file(WRITE "${ros_serial_script}"
   "foreach(t IN LISTS integration_ros_test_TESTS)\n"
-  "  if(t MATCHES \"Realtime|RunStops\")\n"
+  "  if(t MATCHES \"Realtime|RunStops|ASignalStops\")\n"
   "    set_tests_properties(\"\${t}\" PROPERTIES RUN_SERIAL TRUE)\n"
+  "  endif()\n"
+  "  if(t MATCHES \"ASignalStops\")\n"
+  "    set_tests_properties(\"\${t}\" PROPERTIES LABELS \"integration;ros;reliability\")\n"
   "  endif()\n"
   "endforeach()\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${ros_serial_script}")
@@ -135,6 +139,14 @@ foreach(t hostile_input resume bounded_input)
     clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
   target_compile_definitions(integration_${t}_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
 endforeach()
+
+# Stop safely: real SIGINT / SIGTERM sent to `clothmpc run` on both clocks (the bag read back).
+clothmpc_add_test(integration_interrupt_test SOURCES interrupt_test.cc
+  LINK clothmpc_test_cli_runner clothmpc::rosbag_io clothmpc::ros_msgs nlohmann_json::nlohmann_json LABELS "integration;reliability")
+add_dependencies(integration_interrupt_test clothmpc clothmpc_solver_sleepy clothmpc_model_linear_com
+  clothmpc_observer_none clothmpc_robot_ideal clothmpc_robot_wam_sim clothmpc_sensor_ideal)
+target_compile_definitions(integration_interrupt_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
+  CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
 
 clothmpc_add_test(integration_faults_test SOURCES faults_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability")

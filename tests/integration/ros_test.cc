@@ -4,6 +4,7 @@
 // and `clothmpc run configs/ros/wam_ros.json` (robot/wam_ros, sensor/ros_mesh), each a child
 // process stopped by its PID when the test ends, also on a failed assertion. The KPIs are set
 // against the in-process run of the same config.
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -18,6 +19,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.h"
+#include "clothmpc/ros_msgs/topics.h"
+#include "clothmpc/rosbag_io/bag.h"
 #include "loopback_master.h"
 
 namespace clothmpc::testing {
@@ -196,6 +199,45 @@ TEST_F(RosLoop, RunStopsWhenTheRobotGoesAway) {
   EXPECT_THAT(run.Log(), HasSubstr("holding the last safe pose"));
   EXPECT_THAT(run.Log(), HasSubstr("the robot driver is gone; stopping the run"));
   EXPECT_FALSE(fs::exists(dir_ / "ros" / "kpis.json"));
+}
+
+// Stop safely over ROS (README "Reliability", "Stop safely"): SIGINT to a run on the wall clock
+// with robot/wam_ros and the simulator node. The run stops at its next step, publishes its hold
+// (the actual TCP pose as the last desired pose: in the bag), keeps its record and exits 130.
+TEST_F(RosLoop, ASignalStopsTheRunTheRobotHoldsAndTheRecordIsKept) {
+  StartNode("realtime", {});
+  ChildProcess run;
+  run.Start({CLOTHMPC_BIN, "run", kSource + "/configs/ros/wam_ros.json", "--set", "/robot/sync=free", "--set",
+             "/sensor/sync=free", "--set", "/robot/timeout_s=0.2", "--set", "/clock=wall", "--set", "/output/rosbag=true",
+             "--set", "/vision/camera_pose={\"position_m\": [0.1, -1.4, 0.0], \"rotation_rows\": [[1, 0, 0], [0, 0, 1], [0, -1, 0]]}",
+             "--out", (dir_ / "ros").string()},
+            dir_ / "run.log");
+  // The header comes once the handlers are installed; the run then takes 25 s of wall clock.
+  while (run.Log().find("clothmpc run ") == std::string::npos) {
+    ASSERT_TRUE(run.Running()) << run.Log();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // some steps over ROS first
+  ASSERT_TRUE(run.Running()) << run.Log();
+  ASSERT_EQ(::kill(run.pid(), SIGINT), 0);
+  ASSERT_TRUE(run.Wait(20.0)) << "the run did not stop on SIGINT: " << run.Log();
+  EXPECT_EQ(run.exit_status(), 130) << run.Log();
+  EXPECT_THAT(run.Log(), HasSubstr("clothmpc run: stopped by SIGINT after "));
+  const json k = ReadJson(dir_ / "ros" / "kpis.json");
+  EXPECT_EQ(k["interrupted"], true);
+  EXPECT_EQ(k["plugins"]["robot"], "robot/wam_ros");
+  EXPECT_LT(k["steps"].get<int>(), k["steps_planned"].get<int>());
+  ASSERT_TRUE(fs::exists(dir_ / "ros" / "run.bag"));
+  // What the run published last: the hold, at the last measured TCP position.
+  const rosbag_io::BagReader bag(dir_ / "ros" / "run.bag");
+  const std::vector<rosbag_io::BagMessage> desired = bag.Read(ros_msgs::kDesiredTcpTopic);
+  const std::vector<rosbag_io::BagMessage> actual = bag.Read(ros_msgs::kActualTcpTopic);
+  ASSERT_EQ(desired.size(), static_cast<size_t>(k["steps"].get<int>()) + 1);
+  ASSERT_FALSE(actual.empty());
+  for (const char* a : {"x", "y", "z"}) {
+    EXPECT_DOUBLE_EQ(desired.back().value["pose"]["position"][a].get<double>(),
+                     actual.back().value["pose"]["position"][a].get<double>()) << a;
+  }
 }
 
 }  // namespace

@@ -25,6 +25,10 @@ pid_t SpawnSelf(const std::vector<std::string>& args, const std::filesystem::pat
   if (pid == 0) {
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (::getppid() != parent) ::_exit(127);  // the parent died before prctl
+    // A process group of its own: a terminal's Ctrl-C (SIGINT to the foreground group) reaches
+    // only the parent, whose end kills the child (above). A run that saw the signal itself would
+    // write an interrupted kpis.json into a folder that the resume must find unfinished.
+    ::setpgid(0, 0);
     const int null_fd = ::open("/dev/null", O_RDWR);
     const int err_fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (null_fd >= 0) {

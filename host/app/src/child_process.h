@@ -20,7 +20,9 @@ namespace clothmpc::app {
 /// with SIGKILL takes its children with it, so that its resume never races a stray child still
 /// writing into the folder the resume reuses (found by the kill-and-resume loop: an orphaned
 /// rollout's kpis.json was read as the next rollout's). The signal follows the thread that
-/// called SpawnSelf, which must therefore wait for the child itself.
+/// called SpawnSelf, which must therefore wait for the child itself. The child leads a process
+/// group of its own, so that a terminal's Ctrl-C stops the parent (sweeps and learning keep the
+/// default action: they end as after a kill and resume alike) and, with it, the child.
 /// @throws RuntimeError when fork fails.
 pid_t SpawnSelf(const std::vector<std::string>& args, const std::filesystem::path& stderr_file);
 

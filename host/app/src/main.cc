@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/interrupt.h"
 #include "clothmpc/config/schema.h"
 #include "clothmpc/loader/registry.h"
 #include "clothmpc/runner/closed_loop.h"
@@ -222,6 +223,11 @@ int Run(const Args& a) {
     bag = std::make_unique<app::RunBagRecorder>(out);
     options.tap = bag->tap();
   }
+  // SIGINT / SIGTERM stop the loop at its next step and keep the record (README "Reliability",
+  // "Stop safely"): installed only now, so that a signal while loading ends the command at once,
+  // and before the header, which tells a supervisor that the run has begun.
+  InstallInterruptHandlers();
+  options.interrupt = &InterruptSignal;
   if (!a.quiet) {
     std::cout << "clothmpc run " << config.string() << "\n  " << ex->trajectory.name << " ("
               << ex->trajectory.size() << " rows), COM " << ex->com->name() << " "
@@ -234,6 +240,13 @@ int Run(const Args& a) {
   runner::WriteRun(out, *ex, result);
   if (bag) bag->Finish();
   const runner::Kpis& k = result.kpis;
+  if (k.interrupted_by != 0) {
+    std::fprintf(stderr, "clothmpc run: stopped by %s after %d of %d steps; the robot was commanded to hold; "
+                 "wrote %s/{config.resolved.json, log.csv, kpis.json%s} (kpis.json: \"interrupted\": true)\n",
+                 InterruptSignalName(k.interrupted_by), k.steps, k.steps_planned, out.string().c_str(),
+                 bag ? ", run.bag" : "");
+  }
+  const int status = k.interrupted_by != 0 ? 128 + k.interrupted_by : 0;
   // Faults are reported whatever --quiet says: the run finished, but not as planned.
   if (k.solver_errors > 0 || k.invalid_estimates > 0 || k.held_steps > 0 || k.workspace_clamped_steps > 0) {
     std::fprintf(stderr, "clothmpc run: %d solver errors%s%s, %d non-finite estimates, %d fallback steps, %d held steps, "
@@ -269,7 +282,7 @@ int Run(const Args& a) {
     std::printf("  wrote %s/{config.resolved.json, log.csv, kpis.json%s}\n", out.string().c_str(),
                 bag ? ", run.bag" : "");
   }
-  return 0;
+  return status;
 }
 
 int Validate(const Args& a) {

@@ -194,7 +194,7 @@ class Loop {
     }
     result_.kpis.wall_time_s = Seconds(Clock::now() - t_start);
     result_.kpis.real_time_factor =
-        result_.kpis.wall_time_s > 0 ? ex_.num_steps * ex_.ts_s / result_.kpis.wall_time_s : 0;
+        result_.kpis.wall_time_s > 0 ? result_.kpis.steps * ex_.ts_s / result_.kpis.wall_time_s : 0;
     ComputeTrackingKpis(initial_error_, result_.log, result_.kpis);
     if (options_.progress) std::fprintf(stderr, "\n");
     return std::move(result_);
@@ -568,10 +568,30 @@ class Loop {
     std::fflush(stderr);
   }
 
+  // The stop request of options_.interrupt, looked at before step k: the robot holds where it
+  // is (its actual pose commanded: robot/wam_ros publishes it, the simulated WAM's servos stop
+  // there) and the run ends with the k steps done.
+  bool Interrupted(int k) {
+    const int signal = options_.interrupt != nullptr ? options_.interrupt() : 0;
+    if (signal == 0) return false;
+    result_.kpis.interrupted_by = signal;
+    result_.kpis.steps = k;
+    const clothmpc_robot_state rs = ex_.robot->State();
+    clothmpc_robot_command hold{};
+    hold.struct_size = sizeof(hold);
+    hold.X_WT = rs.X_WT;
+    hold.grasp = rs.grasp;
+    hold.t_s = k * ex_.ts_s;
+    ex_.robot->Command(hold);
+    if (options_.tap != nullptr) options_.tap->Command(hold);
+    return true;
+  }
+
   void RunDeterministic() {
     started_ = Clock::now();
-    result_.kpis.steps = ex_.num_steps;
+    result_.kpis.steps = result_.kpis.steps_planned = ex_.num_steps;
     for (int k = 0; k < ex_.num_steps; ++k) {
+      if (Interrupted(k)) break;
       const mpc::PlanRequest req = MakeRequest(k);
       const SolveOutcome s = Solve(*controller_, req, 0.0, nullptr);
       Record(s);
@@ -646,12 +666,13 @@ class Loop {
     };
 
     started_ = Clock::now();
-    result_.kpis.steps = ex_.num_steps;
+    result_.kpis.steps = result_.kpis.steps_planned = ex_.num_steps;
     try {
       for (int k = 0; k < ex_.num_steps; ++k) {
         std::this_thread::sleep_until(
             started_ + std::chrono::duration_cast<Clock::duration>(
                            std::chrono::duration<double>(k * ex_.ts_s)));
+        if (Interrupted(k)) break;
         bool fresh = false;
         std::optional<SolveOutcome> last_finished;
         {

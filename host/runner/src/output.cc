@@ -5,6 +5,7 @@
 
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/interrupt.h"
 #include "clothmpc/runner/closed_loop.h"
 
 namespace clothmpc::runner {
@@ -74,6 +75,12 @@ nlohmann::json KpisJson(const Kpis& k) {
   j["invalid_estimates"] = k.invalid_estimates;
   j["workspace_clamped_steps"] = k.workspace_clamped_steps;
   j["solver_abandoned"] = k.solver_abandoned;
+  if (k.interrupted_by != 0) {
+    // Only an interrupted run says so: a finished run's kpis.json keeps its keys.
+    j["interrupted"] = true;
+    j["interrupted_by"] = InterruptSignalName(k.interrupted_by);
+    j["steps_planned"] = k.steps_planned;
+  }
   j["max_link_error_m"] = k.max_link_error_m;
   j["max_step_m"] = k.max_step_m;
   j["feedback_accepted"] = k.feedback_accepted;

@@ -45,7 +45,10 @@ bool HasFailure(const Run& r) {
 
 bool Finished(const Run& r) {
   std::error_code ec;
-  return fs::is_regular_file(r.folder / "kpis.json", ec);
+  if (!fs::is_regular_file(r.folder / "kpis.json", ec)) return false;
+  // A run stopped by SIGTERM (Slurm's scancel and time limit signal every process of the job)
+  // writes the steps it did with "interrupted": true: it did not finish, and the resume reruns it.
+  return ReadText(r.folder / "kpis.json").find("\"interrupted\": true") == std::string::npos;
 }
 
 Counts CountRuns(const std::vector<Run>& runs) {

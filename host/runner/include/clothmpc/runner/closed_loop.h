@@ -66,6 +66,10 @@ struct Kpis {
   /// the end: it was left running, the run's results are complete, and the process must end
   /// without destroying the experiment (the host exits with status 1 after writing them).
   bool solver_abandoned = false;
+  /// 0, or the signal (SIGINT, SIGTERM) that stopped the run before the end of its reference:
+  /// `steps` were done (the log has them), the robot was commanded to hold where it was.
+  int interrupted_by = 0;
+  int steps_planned = 0;  ///< the steps of the reference (= steps unless interrupted)
   double max_link_error_m = 0;
   double max_step_m = 0;   ///< largest |component| of an applied local displacement
   int feedback_accepted = 0;  ///< measurements the observer took (Algorithm 1: blended)
@@ -111,9 +115,14 @@ struct RunOptions {
   /// When set, every request handed to the optimiser is appended here (benchmarks replay
   /// them; tests inspect them).
   std::vector<mpc::PlanRequest>* record_requests = nullptr;
+  /// Asked once per control step; a non-zero result (the signal number, see
+  /// clothmpc::InterruptSignal) stops the loop before the next step: the robot is commanded
+  /// to hold its actual pose and the run ends with the steps done (Kpis::interrupted_by).
+  int (*interrupt)() = nullptr;
 };
 
-/// Runs the experiment to the end of its reference. @throws RuntimeError on plug-in failure.
+/// Runs the experiment to the end of its reference, or until options.interrupt asks it to stop.
+/// @throws RuntimeError on plug-in failure.
 RunResult RunClosedLoop(Experiment& ex, const RunOptions& options);
 
 /// Writes config.resolved.json, log.csv and kpis.json into `dir` (created), each atomically.

@@ -1,0 +1,183 @@
+// Stop safely, keep the record (README "Reliability", "Stop safely"): `clothmpc run` is sent a
+// real SIGINT or SIGTERM mid-run, on the deterministic and on the wall clock. The loop stops at
+// its next step, commands the robot to hold its actual pose (the bag shows that command), writes
+// log.csv, kpis.json ("interrupted": true) and run.bag for the steps done, and exits 130 / 143.
+// A second signal ends the process at once, by the signal, with nothing written.
+//
+// The run is made slow by solver/sleepy (every solve sleeps), so that it is certainly mid-run
+// when the signal comes; the signal is sent once the run has printed its header, which it does
+// after installing the handlers. No assertion depends on how long anything took.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.h"
+#include "clothmpc/rosbag_io/bag.h"
+#include "clothmpc/ros_msgs/topics.h"
+
+extern char** environ;
+
+namespace clothmpc::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+const std::string kSource = CLOTHMPC_SOURCE_DIR;
+
+// A started `clothmpc run`, its stdout and stderr in files.
+struct Child {
+  pid_t pid = -1;
+  fs::path out, err;
+};
+
+Child Start(const std::vector<std::string>& args, const fs::path& dir) {
+  Child c;
+  c.out = dir / "stdout.txt";
+  c.err = dir / "stderr.txt";
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 1, c.out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, c.err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> all = {CLOTHMPC_BIN};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  EXPECT_EQ(posix_spawn(&c.pid, CLOTHMPC_BIN, &fa, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  return c;
+}
+
+// Waits until `file` contains `text`; false if the child ended first (or after a minute, which
+// no case here comes near: it only keeps a broken build from hanging the suite).
+bool WaitFor(const Child& c, const fs::path& file, const std::string& text) {
+  for (int i = 0; i < 6000; ++i) {
+    if (ReadFile(file).find(text) != std::string::npos) return true;
+    int status = 0;
+    if (::waitpid(c.pid, &status, WNOHANG) == c.pid) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+int Wait(const Child& c) {
+  int status = 0;
+  EXPECT_EQ(::waitpid(c.pid, &status, 0), c.pid);
+  return status;
+}
+
+fs::path Config(const fs::path& dir, const std::string& clock, double sleep_s, bool wam) {
+  json c = {{"extends", kSource + "/configs/sim_lin.json"},
+            {"clock", clock},
+            {"plugin_path", {CLOTHMPC_TEST_PLUGIN_DIR}},
+            {"solver", {{"plugin", "solver/sleepy"}, {"sleep_s", sleep_s}, {"announce", true}}},
+            {"output", {{"rosbag", true}}}};
+  if (wam) c["robot"] = {{"plugin", "robot/wam_sim"}};
+  const fs::path p = dir / "c.json";
+  WriteFile(p, c.dump(2));
+  return p;
+}
+
+size_t DataRows(const fs::path& csv) {
+  const std::string s = ReadFile(csv);
+  return s.empty() ? 0 : static_cast<size_t>(std::count(s.begin(), s.end(), '\n')) - 1;
+}
+
+json Position(const json& pose_message) {
+  const json& p = pose_message.contains("pose") ? pose_message["pose"]["position"] : pose_message["position"];
+  return json::array({p["x"], p["y"], p["z"]});
+}
+
+struct Case {
+  std::string clock;
+  int signal;
+  bool wam;
+};
+
+class Interrupt : public ::testing::TestWithParam<Case> {};
+
+TEST_P(Interrupt, StopsAtTheNextStepHoldsTheRobotAndKeepsTheRecord) {
+  const Case& k = GetParam();
+  const fs::path dir = FreshDir("interrupt_" + k.clock + std::to_string(k.signal));
+  const fs::path out = dir / "out";
+  // At 20 ms a solve sim_lin's run would take tens of seconds; the signal comes at once.
+  const Child c = Start({"run", Config(dir, k.clock, 0.02, k.wam).string(), "--out", out.string()}, dir);
+  ASSERT_TRUE(WaitFor(c, c.out, "clothmpc run ")) << ReadFile(c.err);
+  ASSERT_EQ(::kill(c.pid, k.signal), 0);
+  const int status = Wait(c);
+  ASSERT_TRUE(WIFEXITED(status)) << "ended by signal " << WTERMSIG(status) << "\n" << ReadFile(c.err);
+  EXPECT_EQ(WEXITSTATUS(status), 128 + k.signal) << ReadFile(c.err);
+  const std::string name = k.signal == SIGINT ? "SIGINT" : "SIGTERM";
+  EXPECT_THAT(ReadFile(c.err), HasSubstr("clothmpc: " + name + ": stopping at the next control step"));
+  EXPECT_THAT(ReadFile(c.err), HasSubstr("clothmpc run: stopped by " + name + " after "));
+
+  const json kpis = ReadJson(out / "kpis.json");
+  EXPECT_EQ(kpis["interrupted"], true);
+  EXPECT_EQ(kpis["interrupted_by"], name);
+  const int steps = kpis["steps"].get<int>();
+  EXPECT_LT(steps, kpis["steps_planned"].get<int>());
+  EXPECT_EQ(DataRows(out / "log.csv"), static_cast<size_t>(steps));
+  EXPECT_TRUE(std::isfinite(kpis["kpi1_m"].get<double>()));
+  EXPECT_TRUE(fs::exists(out / "config.resolved.json"));
+
+  // The bag: one desired TCP pose per step done, then the hold, at the actual TCP's position.
+  ASSERT_TRUE(fs::exists(out / "run.bag"));
+  const rosbag_io::BagReader bag(out / "run.bag");
+  const std::vector<rosbag_io::BagMessage> desired = bag.Read(ros_msgs::kDesiredTcpTopic);
+  const std::vector<rosbag_io::BagMessage> actual = bag.Read(ros_msgs::kActualTcpTopic);
+  ASSERT_EQ(desired.size(), static_cast<size_t>(steps) + 1);
+  ASSERT_EQ(actual.size(), static_cast<size_t>(steps));
+  if (steps > 0) {
+    const json hold = Position(desired.back().value), last = Position(actual.back().value);
+    for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(hold[i].get<double>(), last[i].get<double>()) << "axis " << i;
+  }
+  fs::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(Clocks, Interrupt,
+                         ::testing::Values(Case{"deterministic", SIGINT, false}, Case{"deterministic", SIGTERM, true},
+                                           Case{"wall", SIGTERM, false}, Case{"wall", SIGINT, true}),
+                         [](const ::testing::TestParamInfo<Case>& i) {
+                           return i.param.clock + (i.param.signal == SIGINT ? "_sigint" : "_sigterm") +
+                                  (i.param.wam ? "_wam_sim" : "_ideal");
+                         });
+
+TEST(Interrupt, ASecondSignalEndsTheRunAtOnceWithNothingWritten) {
+  const fs::path dir = FreshDir("interrupt_twice");
+  const fs::path out = dir / "out";
+  // Each solve sleeps 30 s on the deterministic clock, where the loop looks at the signal only
+  // between steps: the second signal, sent as soon as the first was taken, comes while the first
+  // solve still sleeps, and only the default action can end the process then.
+  const Child c = Start({"run", Config(dir, "deterministic", 30.0, false).string(), "--out", out.string()}, dir);
+  ASSERT_TRUE(WaitFor(c, c.err, "solver/sleepy: sleeping")) << ReadFile(c.err);  // the first solve has begun
+  ASSERT_EQ(::kill(c.pid, SIGINT), 0);
+  // The first is taken (two signals sent at once would be merged into one by the kernel).
+  ASSERT_TRUE(WaitFor(c, c.err, "clothmpc: SIGINT: stopping at the next control step")) << ReadFile(c.err);
+  ASSERT_EQ(::kill(c.pid, SIGINT), 0);
+  const int status = Wait(c);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << WEXITSTATUS(status) << "\n" << ReadFile(c.err);
+  EXPECT_EQ(WTERMSIG(status), SIGINT);
+  EXPECT_FALSE(fs::exists(out / "kpis.json"));
+  EXPECT_FALSE(fs::exists(out / "run.bag"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace clothmpc::testing
