@@ -17,7 +17,7 @@ target_sources(clothmpc PRIVATE src/plot_command.cc)
 target_sources(clothmpc PRIVATE src/replay_closed_loop_command.cc)
 # ROS 1 bags: clothmpc import --rosbag, and /output/rosbag (core/rosbag_io).
 target_sources(clothmpc PRIVATE src/rosbag_command.cc)
-target_link_libraries(clothmpc PRIVATE clothmpc::rosbag_io)
+target_link_libraries(clothmpc PRIVATE clothmpc::rosbag_io clothmpc::ros_msgs)
 # clothmpc synth / diagnose: the discrepancy workflow (host/diagnose).
 target_sources(clothmpc PRIVATE src/diagnose_command.cc)
 target_link_libraries(clothmpc PRIVATE clothmpc::diagnose)

@@ -71,7 +71,8 @@ target_compile_definitions(integration_sweep_slurm_test PRIVATE
 
 # clothmpc replay-closed-loop: the controller and B-SOM on one of the authors' real closed-loop runs.
 clothmpc_add_test(integration_replay_closed_loop_test SOURCES replay_closed_loop_test.cc
-  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;data_pack")
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability"
+  DATA_PACK "ReplayClosedLoop[.]TheControllerOnARealRun" "ReplayClosedLoop[.]APackRunWrittenAsABag")
 add_dependencies(integration_replay_closed_loop_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp
   clothmpc_solver_ipopt clothmpc_observer_bsom clothmpc_robot_ideal clothmpc_sensor_ideal)
 target_compile_definitions(integration_replay_closed_loop_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")

@@ -1,6 +1,9 @@
 // `clothmpc replay-closed-loop` on one of the authors' real closed-loop runs (data pack): the
 // project's controller and B-SOM fed the recorded vision stream, beside the recorded u_TCP.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cstdio>
 
 #include <filesystem>
 #include <sstream>
@@ -43,16 +46,147 @@ TEST(ReplayClosedLoop, TheControllerOnARealRunCommandsWhatTheAuthorsNodeCommande
   EXPECT_LT(s["tcp_orientation_rmse_deg"].get<double>(), 5.0);
 }
 
-TEST(ReplayClosedLoop, ARunThatIsNotInTheIndexListsTheKnownOnes) {
-  const CliResult r = RunCli("replay-closed-loop /tmp/not_a_run");
-  if (!fs::exists(DataPack() / "closed_loop" / "index.csv")) {
-    EXPECT_EQ(r.exit_code, 2);
-    EXPECT_NE(r.err.find("data pack is not found"), std::string::npos) << r.err;
-    return;
-  }
+// A path is read as named: one that does not exist is refused, even when it ends in the
+// session/run name of a pack run (it used to replay the pack's copy and exit 0).
+TEST(ReplayClosedLoop, ANamedPathIsReadOrRefusedNeverReplacedByThePacksCopy) {
+  const std::string named = "/tmp/nowhere/session_2021_07_14/cl8_traj10_ts20_hp25_feedback_w20";
+  const CliResult r = RunCli("replay-closed-loop " + named + " --quiet --out " + FreshDir("replay_named").string() + "/out");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("not a run of the data pack's closed_loop/index.csv; known runs:"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("session_2021_07_14/cl8_traj10_ts20_hp25_feedback_w20"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err, named + ": no such run folder or bag; expected a closed-loop run folder (u_tcp.csv, som_state_4x4.csv), "
+                           "a clothmpc run folder (config.resolved.json, run.bag) or a ROS 1 bag\n");
+}
+
+// A run of the pack's layout made here (3 commands, 2 vision states of a 4 x 4 mesh): outside
+// the pack its settings come from --set, and a missing one is named; inside a pack whose
+// index.csv row has a bad value, the error names that file and line (not --set).
+void WriteTinyRun(const fs::path& dir) {
+  fs::create_directories(dir);
+  std::string u = "rec_ns,stamp_ns,seq,px,py,pz,qx,qy,qz,qw\n";
+  for (int k = 0; k < 3; ++k) {
+    const long long t = 1626262626000000000LL + 20000000LL * k;
+    u += std::to_string(t + 1000) + "," + std::to_string(t) + "," + std::to_string(k) + ",0,-0.4,0.34,0.7071067811865476,0.7071067811865475,0,0\n";
+  }
+  WriteFile(dir / "u_tcp.csv", u);
+  std::string h = "rec_ns,stamp_ns,seq,n_full";
+  for (const char* a : {"x", "y", "z", "vx", "vy", "vz"}) {
+    for (int k = 0; k < 16; ++k) h += std::string(",") + a + std::to_string(k);
+  }
+  std::string st = h + "\n";
+  for (int k = 0; k < 2; ++k) {
+    const long long t = 1626262626000000000LL + 20000000LL * k;
+    st += std::to_string(t + 5000000) + "," + std::to_string(t) + "," + std::to_string(k) + ",4";
+    for (int i = 0; i < 96; ++i) {
+      const int node = i % 16, block = i / 16;
+      const double v = block == 0 ? -0.15 + 0.1 * (node % 4) : block == 1 ? -0.4 : block == 2 ? -0.05 + 0.1 * (node / 4) : 0.0;
+      st += "," + std::to_string(v);
+    }
+    st += "\n";
+  }
+  WriteFile(dir / "som_state_4x4.csv", st);
+}
+
+// steps.csv without its last column (compute_s, the machine's time per step).
+std::string WithoutTiming(const fs::path& csv) {
+  std::istringstream in(ReadFile(csv));
+  std::string out;
+  for (std::string line; std::getline(in, line);) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
+// The linear model with sim_lin's numbers, so that the tiny runs need no LUT (no data pack).
+const std::string kLinear =
+    R"({"plugin": "model/linear_com", "n_rows": 4, "stiffness_n_per_m": [-41.7998405537012, -39.1879707090799, -91.4967890838762], )"
+    R"("damping_n_s_per_m": [-1.72864429464933, -1.33085664353071, -2.2554123678956], "delta_l0z_m": 0.0709542759848484})";
+const std::string kModelSets = " --set '/com=" + kLinear + "' --set '/bsom=" + kLinear + "' --set /solver/plugin=solver/sqp";
+
+TEST(ReplayClosedLoop, AForeignRunTakesItsSettingsFromSetAndNamesAMissingOne) {
+  const fs::path dir = FreshDir("replay_foreign");
+  WriteTinyRun(dir / "lab" / "my_run");
+  const std::string run = (dir / "lab" / "my_run").string();
+  const CliResult missing = RunCli("replay-closed-loop " + run + " --set /controller/ts_s=0.02 --quiet --out " + (dir / "out").string());
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_EQ(missing.err, run + ": the run records no /reference/trajectory (the reference trajectory), /controller/horizon_steps (H_p), "
+                               "/observer/vision_weight (W_V); give --set /reference/trajectory=... --set /controller/horizon_steps=... "
+                               "--set /observer/vision_weight=...\n");
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  const std::string given = " --set /reference/trajectory=10 --set /controller/ts_s=0.02 --set /controller/horizon_steps=10"
+                            " --set /observer/vision_weight=0.2" + kModelSets;
+  const CliResult ok = RunCli("replay-closed-loop " + run + given + " --quiet --out " + (dir / "out").string());
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const nlohmann::json s = ReadJson(dir / "out" / "summary.json");
+  EXPECT_EQ(s["steps"], 3);
+  EXPECT_EQ(s["vision_samples"], 2);
+  EXPECT_EQ(s["horizon_steps"], 10);
+  // Written as a bag, the run replays from the bag alone (the settings travel in it) to the
+  // same numbers.
+  const fs::path bag = dir / "elsewhere" / "my_run.bag";
+  fs::create_directories(bag.parent_path());
+  const CliResult w = RunCli("replay-closed-loop " + run + given + " --write-bag " + bag.string());
+  ASSERT_EQ(w.exit_code, 0) << w.err;
+  const CliResult b = RunCli("replay-closed-loop " + bag.string() + " --quiet --out " + (dir / "out_bag").string());
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  nlohmann::json from_bag = ReadJson(dir / "out_bag" / "summary.json"), from_csv = s;
+  for (nlohmann::json* j : {&from_bag, &from_csv}) {
+    for (const char* k : {"run", "source", "kpi2_s", "config"}) j->erase(k);
+  }
+  EXPECT_EQ(from_bag, from_csv);
+  EXPECT_EQ(WithoutTiming(dir / "out_bag" / "steps.csv"), WithoutTiming(dir / "out" / "steps.csv"));
+  // And imported (the route from a lab's own bag): the canonical recording keeps in replay/ the
+  // stamps, reception times and orientations the replay needs, and the bag's settings.
+  const CliResult imp = RunCli("import --rosbag " + bag.string() + " --out " + (dir / "imported").string() + " --mesh-source state_som");
+  ASSERT_EQ(imp.exit_code, 0) << imp.err;
+  const CliResult i = RunCli("replay-closed-loop " + (dir / "imported").string() + " --quiet --out " + (dir / "out_imported").string());
+  ASSERT_EQ(i.exit_code, 0) << i.err;
+  EXPECT_EQ(WithoutTiming(dir / "out_imported" / "steps.csv"), WithoutTiming(dir / "out" / "steps.csv"));
+  fs::remove_all(dir);
+}
+
+TEST(ReplayClosedLoop, ABadValueInThePacksIndexNamesTheIndexFileAndLine) {
+  const fs::path dir = FreshDir("replay_index");
+  const fs::path pack = dir / "pack";
+  WriteTinyRun(pack / "closed_loop" / "s1" / "e1");
+  WriteFile(pack / "closed_loop" / "index.csv", "session,experiment,traj,Ts_s,Hp,W_V\ns1,e1,10,0.02,25,10\n");
+  const CliResult r = RunCli("replay-closed-loop " + (pack / "closed_loop" / "s1" / "e1").string() + kModelSets + " --quiet --out " +
+                                 (dir / "out").string(),
+                             "CLOTHMPC_DATA=" + pack.string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, ::testing::StartsWith((pack / "closed_loop" / "index.csv").string() + ":2: /observer/vision_weight = 10; expected"));
+  EXPECT_THAT(r.err, ::testing::Not(::testing::HasSubstr("--set")));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+// The Goal of the replay of any run: a pack run written out as a bag by the project's own bag
+// writer and replayed from that bag alone, outside the pack's folder and with no data pack at
+// all, gives that run's README row (cl8, the table's first) to the printed digit.
+TEST(ReplayClosedLoop, APackRunWrittenAsABagReplaysFromTheBagAloneToItsReadmeRow) {
+  const fs::path run = DataPack() / "closed_loop" / "session_2021_07_14" / "cl8_traj10_ts20_hp25_feedback_w20";
+  ASSERT_TRUE(fs::exists(run / "u_tcp.csv")) << "the authors' data pack is missing (looked at " << DataPack() << ")";
+  const fs::path dir = FreshDir("replay_cl8_bag");
+  const fs::path bag = dir / "cl8.bag";
+  const CliResult w = RunCli("replay-closed-loop '" + run.string() + "' --write-bag '" + bag.string() + "'");
+  ASSERT_EQ(w.exit_code, 0) << w.err;
+  fs::create_directories(dir / "empty_pack");
+  const CliResult r = RunCli("replay-closed-loop '" + bag.string() + "' --quiet --out '" + (dir / "out").string() + "'",
+                             "CLOTHMPC_DATA=" + (dir / "empty_pack").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = ReadJson(dir / "out" / "summary.json");
+  auto f = [](double v, const char* fmt) {
+    char b[32];
+    std::snprintf(b, sizeof b, fmt, v);
+    return std::string(b);
+  };
+  // README, "Replay of the real closed-loop runs": | ... | 1413 | 32.9 | 102.9 | 0.50 | 19.2 | 1.07 | 73.7 | 373 / 566 |
+  const std::string row = std::to_string(s["steps"].get<int>()) + " | " + f(1e3 * s["tcp_position_rmse_m"].get<double>(), "%.1f") +
+                          " | " + f(1e3 * s["tcp_position_max_m"].get<double>(), "%.1f") + " | " + f(s["best_lag_s"].get<double>(), "%.2f") +
+                          " | " + f(1e3 * s["tcp_position_rmse_at_best_lag_m"].get<double>(), "%.1f") + " | " +
+                          f(s["tcp_orientation_rmse_deg"].get<double>(), "%.2f") + " | " +
+                          f(1e3 * s["estimate_vs_vision_rmse_m"].get<double>(), "%.1f") + " | " +
+                          std::to_string(s["feedback_accepted"].get<int>()) + " / " + std::to_string(s["vision_samples"].get<int>());
+  EXPECT_EQ(row, "1413 | 32.9 | 102.9 | 0.50 | 19.2 | 1.07 | 73.7 | 373 / 566");
+  EXPECT_EQ(s["trajectory"], 10);
+  EXPECT_EQ(s["horizon_steps"], 25);
+  fs::remove_all(dir);
 }
 
 }  // namespace

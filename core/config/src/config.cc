@@ -162,7 +162,7 @@ std::string Document::OriginOf(const std::string& pointer) const {
 fs::path Document::DirOf(const std::string& pointer) const {
   const std::string file = OriginOf(pointer);
   if (file == "--set") return fs::current_path();
-  return fs::path(file).parent_path();
+  return fs::path(file).parent_path();  // "FILE:LINE" (a value a recording carries) has FILE's folder too
 }
 
 Document Load(const fs::path& path) {
@@ -173,7 +173,7 @@ Document Load(const fs::path& path) {
   return doc;
 }
 
-void ApplySet(Document& doc, const std::string& assignment) {
+void ApplySet(Document& doc, const std::string& assignment, const std::string& origin) {
   const size_t eq = assignment.find('=');
   if (assignment.empty() || assignment[0] != '/' || eq == std::string::npos || eq == 1) {
     throw InputError("--set " + assignment +
@@ -205,7 +205,7 @@ void ApplySet(Document& doc, const std::string& assignment) {
   } catch (const json::exception& e) {
     throw InputError("--set " + assignment + ": cannot set " + pointer + " (" + e.what() + ")");
   }
-  RecordOrigins(value, pointer, "--set", doc.origin);
+  RecordOrigins(value, pointer, origin, doc.origin);
 }
 
 std::string EscapeToken(const std::string& key) {

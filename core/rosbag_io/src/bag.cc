@@ -1,6 +1,7 @@
 #include "clothmpc/rosbag_io/bag.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -12,6 +13,7 @@
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/JointState.h>
+#include <std_msgs/String.h>
 
 #include "cartesian_msgs/CartesianCommand.h"
 #include "cloth_segmentation_msgs/ClothMesh.h"
@@ -472,6 +474,70 @@ Eigen::Isometry3d LastCameraPose(const fs::path& file, const std::string& topic)
   return Isometry(poses.back());
 }
 
+namespace {
+template <typename T>
+std::string Shortest(T v) {
+  if (std::isnan(v)) return "nan";
+  char text[48];
+  const auto r = std::to_chars(text, text + sizeof text, v);
+  return std::string(text, r.ptr);
+}
+}  // namespace
+
+std::map<std::string, std::string> ReplayInputsCsv(const MessageSource& source, const BagImportOptions& o) {
+  using namespace ros_msgs;
+  std::map<std::string, std::string> files;
+  if (const std::string desired = TopicFor(source, o, "desired", kDesiredTcpTopic); !desired.empty()) {
+    std::string csv = "rec_ns,stamp_ns,seq,px,py,pz,qx,qy,qz,qw\n";
+    for (const BagMessage& m : source.Read(desired)) {
+      const json& pose = m.value["pose"];
+      csv += std::to_string(m.bag_time_ns) + "," + std::to_string(TimeNs(m.value["header"]["stamp"])) + "," +
+             std::to_string(m.value["header"].value("seq", int64_t{0}));
+      for (const char* a : {"x", "y", "z"}) csv += "," + Shortest(pose["position"][a].get<double>());
+      for (const char* a : {"x", "y", "z", "w"}) csv += "," + Shortest(pose["orientation"][a].get<double>());
+      csv += "\n";
+    }
+    files["u_tcp.csv"] = csv;
+  }
+  if (const std::string state = TopicFor(source, o, "state", kSomStateTopic); !state.empty()) {
+    std::string csv = "rec_ns,stamp_ns,seq,n_full";
+    for (const char* a : {"x", "y", "z", "vx", "vy", "vz"}) {
+      for (int k = 0; k < 16; ++k) csv += std::string(",") + a + std::to_string(k);
+    }
+    csv += "\n";
+    bool nests = true;
+    for (const BagMessage& m : source.Read(state)) {
+      const int n = m.value.value("size", 0);
+      const std::vector<double> s = Numbers(m.value, "states");
+      const size_t N = static_cast<size_t>(n) * static_cast<size_t>(n);
+      // The 4 x 4 sub-mesh of a nested n x n mesh (canonical order k = r n + c, from the bottom).
+      if (n < 4 || (n - 1) % 3 != 0 || s.size() != 6 * N) {
+        nests = false;
+        break;
+      }
+      const int step = (n - 1) / 3;
+      csv += std::to_string(m.bag_time_ns) + "," + std::to_string(TimeNs(m.value["header"]["stamp"])) + "," +
+             std::to_string(m.value["header"].value("seq", int64_t{0})) + "," + std::to_string(n);
+      for (int block = 0; block < 6; ++block) {
+        for (int r = 0; r < 4; ++r) {
+          for (int c = 0; c < 4; ++c) {
+            const size_t k = static_cast<size_t>(r * step) * static_cast<size_t>(n) + static_cast<size_t>(c * step);
+            csv += "," + Shortest(static_cast<float>(s[static_cast<size_t>(block) * N + k]));
+          }
+        }
+      }
+      csv += "\n";
+    }
+    if (nests) files["som_state_4x4.csv"] = csv;
+  }
+  // The settings a bag of the project carries (clothmpc replay-closed-loop --write-bag, /output/rosbag).
+  if (const std::string settings = source.Find(kSettingsTopic); !settings.empty()) {
+    const std::vector<BagMessage> m = source.Read(settings);
+    if (!m.empty()) files["settings.json"] = m.back().value.value("data", std::string("{}")) + "\n";
+  }
+  return files;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Writing.
 
@@ -589,6 +655,12 @@ void RunBagWriter::SomState(double capture_s, double delivery_s, int n_rows, int
     for (int i = 0; i < 3 * n; ++i) m.states[3 * n + i] = static_cast<float>(velocities[i]);
   }
   impl_->bag.write(ros_msgs::kSomStateTopic, impl_->At(delivery_s), m);
+}
+
+void RunBagWriter::Settings(double t_s, const nlohmann::json& settings) {
+  std_msgs::String m;
+  m.data = settings.dump();
+  impl_->bag.write(ros_msgs::kSettingsTopic, impl_->At(t_s), m);
 }
 
 }  // namespace clothmpc::rosbag_io

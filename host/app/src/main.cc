@@ -221,6 +221,7 @@ int Run(const Args& a) {
   std::unique_ptr<app::RunBagRecorder> bag;  // /output/rosbag: run.bag beside log.csv
   if (v["output"]["rosbag"].get<bool>()) {
     bag = std::make_unique<app::RunBagRecorder>(out);
+    bag->Settings(v);
     options.tap = bag->tap();
   }
   // SIGINT / SIGTERM stop the loop at its next step and keep the record (README "Reliability",

@@ -4,8 +4,10 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <map>
 #include <string>
 
+#include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
 #include "clothmpc/recording/pack_import.h"
 #include "clothmpc/rosbag_io/bag.h"
@@ -28,6 +30,10 @@ const char* kHelp =
     "default 0.30 m, Δh H, default 0.09 m), tcp.csv (/iri_wam_controller/libbarrett_link_tcp),\n"
     "joints.csv (/joint_states) and meta.json (the topics used, counts, t0). Times are stamps\n"
     "relative to the first u_TCP stamp. Messages are decoded by the definitions in the bag.\n"
+    "DIR/replay/ keeps what clothmpc replay-closed-loop DIR needs, in the data pack's layout:\n"
+    "u_tcp.csv (every command with its reception and header stamps and its orientation),\n"
+    "som_state_4x4.csv (every vision state with its reception and capture stamps) and\n"
+    "settings.json (the bag's /clothmpc/settings, when it has them).\n"
     "--closed-loop RUN_DIR reads one of the data pack's closed-loop runs (closed_loop/<session>/\n"
     "<experiment>: the CSVs its bag was converted to, data README §4) exactly as its bag would be\n"
     "read: u_tcp.csv, tcp.csv, joints.csv, som_state_4x4.csv (4 x 4), mesh_camera.csv (13 x 13, raw)\n"
@@ -134,7 +140,18 @@ int ImportRosbagCommand(int argc, char** argv, int first) {
   const rosbag_io::BagImport imp = !bag.empty() ? rosbag_io::ImportBag(bag, o)
                                                 : rosbag_io::ImportMessages(rosbag_io::ClosedLoopCsvSource(closed_loop),
                                                                             closed_loop, o);
+  // Beside the recording, the run as the replay reads it (README "Replay of the real closed-loop
+  // runs"): `clothmpc replay-closed-loop OUT` replays the imported bag.
+  const std::map<std::string, std::string> replay =
+      !bag.empty() ? rosbag_io::ReplayInputsCsv(rosbag_io::BagReader(bag), o)
+                   : rosbag_io::ReplayInputsCsv(rosbag_io::ClosedLoopCsvSource(closed_loop), o);
   rosbag_io::WriteBagImport(out, imp);
+  if (!replay.empty()) {
+    std::error_code ec;
+    fs::create_directories(fs::path(out) / "replay", ec);
+    if (ec) throw RuntimeError((fs::path(out) / "replay").string() + ": cannot create the folder: " + ec.message());
+  }
+  for (const auto& [file, text] : replay) WriteFileAtomically(fs::path(out) / "replay" / file, text);
   const recording::Recording& r = imp.recording;
   std::cout << out << ": " << r.num_frames() << " frames, " << r.grid.n_rows << "x" << r.grid.n_cols << " from "
             << imp.summary["mesh"]["topic"].get<std::string>() << " (" << imp.summary["mesh"]["source"].get<std::string>()
@@ -199,6 +216,16 @@ RunBagRecorder::~RunBagRecorder() {
 }
 
 runner::RunTap* RunBagRecorder::tap() { return impl_->tap.get(); }
+
+void RunBagRecorder::Settings(const nlohmann::json& resolved_config) {
+  nlohmann::json settings = nlohmann::json::object();
+  for (const char* p : {"/reference/trajectory", "/controller/ts_s", "/controller/horizon_steps", "/observer/vision_weight",
+                        "/com"}) {
+    const nlohmann::json::json_pointer ptr(p);
+    if (resolved_config.contains(ptr)) settings[p] = resolved_config[ptr];
+  }
+  impl_->writer->Settings(0.0, settings);
+}
 
 fs::path RunBagRecorder::Finish() {
   impl_->writer->Close();

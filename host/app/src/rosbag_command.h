@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <memory>
 
+#include <nlohmann/json.hpp>
+
 #include "clothmpc/runner/closed_loop.h"
 
 namespace clothmpc::app {
@@ -23,6 +25,9 @@ class RunBagRecorder {
   explicit RunBagRecorder(const std::filesystem::path& run_dir);
   ~RunBagRecorder();
   runner::RunTap* tap();
+  /// Writes /clothmpc/settings: what `clothmpc replay-closed-loop` needs of `resolved_config`
+  /// (trajectory, Ts, Hp, W_V, the COM entry), so that the bag alone replays the run.
+  void Settings(const nlohmann::json& resolved_config);
   /// @return the bag's path.
   std::filesystem::path Finish();
 

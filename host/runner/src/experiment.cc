@@ -97,9 +97,16 @@ std::vector<fs::path> PluginFolders(const config::Document& doc) {
 
 ValidatedConfig LoadAndValidate(const fs::path& config_path, const std::vector<std::string>& sets,
                                 bool require_closed_loop_keys) {
+  std::vector<config::Override> overrides;
+  for (const std::string& s : sets) overrides.push_back({s, "--set"});
+  return LoadAndValidateOverrides(config_path, overrides, require_closed_loop_keys);
+}
+
+ValidatedConfig LoadAndValidateOverrides(const fs::path& config_path, const std::vector<config::Override>& overrides,
+                                         bool require_closed_loop_keys) {
   ValidatedConfig out;
   out.doc = config::Load(config_path);
-  for (const std::string& s : sets) config::ApplySet(out.doc, s);
+  for (const config::Override& o : overrides) config::ApplySet(out.doc, o.assignment, o.origin);
   // The plug-in path first, so that the plug-ins it names can be validated.
   out.registry.Scan(loader::SearchPath(PluginFolders(out.doc)));
   // /bsom is the observer's backup model: an observer whose schema takes a "model" entry gets

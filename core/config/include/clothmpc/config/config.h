@@ -40,8 +40,16 @@ nlohmann::json ReadJsonObjectFile(const std::filesystem::path& path);
 
 /// Applies one `--set /json/pointer=value` override. The value is parsed as JSON and taken
 /// as a string when it is not valid JSON (so `--set /solver/plugin=solver/nlopt` works).
+/// `origin` is where the value came from, as errors about it name it: "--set" for the user's,
+/// or the file (and line) of a value that a recording carries (`clothmpc replay-closed-loop`).
 /// @throws InputError for a malformed assignment.
-void ApplySet(Document& doc, const std::string& assignment);
+void ApplySet(Document& doc, const std::string& assignment, const std::string& origin = "--set");
+
+/// An override and where it came from (see ApplySet).
+struct Override {
+  std::string assignment;
+  std::string origin = "--set";
+};
 
 /// Escapes one JSON-pointer token (RFC 6901: ~ -> ~0, / -> ~1).
 std::string EscapeToken(const std::string& key);

@@ -25,6 +25,10 @@ inline constexpr const char* kCameraPoseTopic = "/mpc_controller/camera_pose";
 inline constexpr const char* kTrueCameraPoseTopic = "/clothmpc_sim/camera_pose_true";
 /// clothmpc_msgs/SimStep (latched): clothmpc_wam_sim_node --mode lockstep's step barrier.
 inline constexpr const char* kSimStepTopic = "/clothmpc_sim/step";
+/// std_msgs/String, once per bag the project writes: a JSON object of the settings that a
+/// replay of the bag needs, by config pointer ({"/controller/ts_s": 0.02, ...}); README
+/// "Replay of the real closed-loop runs".
+inline constexpr const char* kSettingsTopic = "/clothmpc/settings";
 /// The parameter robot/wam_ros sets at each reset: the ROS time of the run's t = 0, as
 /// "sec.nsec" text (sensor/ros_mesh maps stamps with it).
 inline constexpr const char* kRunEpochParam = "/clothmpc/run_epoch";

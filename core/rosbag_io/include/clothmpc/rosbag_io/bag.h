@@ -100,6 +100,16 @@ BagImport ImportBag(const std::filesystem::path& bag, const BagImportOptions& op
 /// The same from any message source; `label` names it in errors and in meta.json's source.
 BagImport ImportMessages(const MessageSource& source, const std::string& label, const BagImportOptions& options);
 
+/// What `clothmpc replay-closed-loop` needs of a run, in the data pack's layout of a closed-loop
+/// run (data README §4), as CSV text by file name: "u_tcp.csv" (rec_ns, stamp_ns, seq, px..qw:
+/// every commanded pose with its reception and header stamps and its orientation) and
+/// "som_state_4x4.csv" (rec_ns, stamp_ns, seq, n_full, x0.., y.., z.., vx.., vy.., vz..: every
+/// vision state with its reception and capture stamps; a finer nested mesh, such as the authors'
+/// 13 x 13, by its 4 x 4 sub-mesh). Floats are written as their shortest decimal, as the pack
+/// writes them; "settings.json" is the bag's /clothmpc/settings when it has them. A file is
+/// missing when its topic is (or when the state mesh does not nest 4 x 4).
+std::map<std::string, std::string> ReplayInputsCsv(const MessageSource& source, const BagImportOptions& options);
+
 /// Writes the canonical recording and joints.csv (t_s, q1..q7) into `dir`.
 void WriteBagImport(const std::filesystem::path& dir, const BagImport& import);
 
@@ -132,6 +142,8 @@ class RunBagWriter {
   /// /mpc_controller/state_SOM (SOMstate): a world-frame state; velocities may be null (zero).
   void SomState(double capture_s, double delivery_s, int n_rows, int n_cols, const double* positions,
                 const double* velocities);
+  /// /clothmpc/settings (std_msgs/String): `settings`, a JSON object by config pointer, at t_s.
+  void Settings(double t_s, const nlohmann::json& settings);
   /// Flushes and closes (the destructor does it too).
   void Close();
 

@@ -40,6 +40,12 @@ ValidatedConfig LoadAndValidate(const std::filesystem::path& config_path,
                                 const std::vector<std::string>& sets,
                                 bool require_closed_loop_keys = true);
 
+/// The same with overrides that each name their origin (config::ApplySet), so that an error in a
+/// value a recording carries names the recording's file and line, not --set.
+ValidatedConfig LoadAndValidateOverrides(const std::filesystem::path& config_path,
+                                         const std::vector<config::Override>& overrides,
+                                         bool require_closed_loop_keys = true);
+
 /// Creates the model of the entry at `pointer` (e.g. "/som") with Ts = ts_s (for replays).
 /// @throws InputError naming the entry.
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
