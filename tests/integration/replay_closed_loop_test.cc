@@ -54,6 +54,18 @@ TEST(ReplayClosedLoop, ANamedPathIsReadOrRefusedNeverReplacedByThePacksCopy) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err, named + ": no such run folder or bag; expected a closed-loop run folder (u_tcp.csv, som_state_4x4.csv), "
                            "a clothmpc run folder (config.resolved.json, run.bag) or a ROS 1 bag\n");
+  // A folder without a run, and a file that is not a bag, are refused by their names too.
+  const fs::path dir = FreshDir("replay_not_a_run");
+  const CliResult folder = RunCli("replay-closed-loop " + dir.string());
+  EXPECT_EQ(folder.exit_code, 2);
+  EXPECT_EQ(folder.err, dir.string() + ": not a run folder; expected a closed-loop run folder (u_tcp.csv, som_state_4x4.csv), "
+                                       "a clothmpc run folder (config.resolved.json, run.bag) or a ROS 1 bag\n");
+  WriteFile(dir / "x.bag", "not a bag at all");
+  const CliResult garbage = RunCli("replay-closed-loop " + (dir / "x.bag").string());
+  EXPECT_EQ(garbage.exit_code, 2);
+  EXPECT_THAT(garbage.err, ::testing::StartsWith((dir / "x.bag").string() + ": not a readable ROS 1 bag"));
+  EXPECT_EQ(std::count(garbage.err.begin(), garbage.err.end(), '\n'), 1) << garbage.err;
+  fs::remove_all(dir);
 }
 
 // A run of the pack's layout made here (3 commands, 2 vision states of a 4 x 4 mesh): outside
