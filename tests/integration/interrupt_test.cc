@@ -179,5 +179,61 @@ TEST(Interrupt, ASecondSignalEndsTheRunAtOnceWithNothingWritten) {
   fs::remove_all(dir);
 }
 
+// Ctrl-C on a sweep: the terminal sends SIGINT to its foreground process group. The sweep keeps
+// the default action and ends by the signal; its runs lead groups of their own, so the signal
+// does not reach them (none writes an interrupted kpis.json), and they die with the sweep
+// (PR_SET_PDEATHSIG). Started again, the sweep resumes as after a kill and finishes every run.
+TEST(Interrupt, ASweepStoppedByCtrlCResumesAsAfterAKill) {
+  const fs::path dir = FreshDir("interrupt_sweep");
+  const fs::path out = dir / "out";
+  json m = {{"format", "clothmpc-sweep/1"},
+            {"base", kSource + "/configs/sim_lin.json"},
+            {"set", {{"/reference/trajectory", kSource + "/configs/sweeps/short_traj.json"},
+                     {"/plugin_path", {CLOTHMPC_TEST_PLUGIN_DIR}},
+                     {"/solver", {{"plugin", "solver/sleepy"}, {"sleep_s", 0.01}}}}},
+            {"axes", {{{"pointer", "/controller/horizon_steps"}, {"values", {5, 6, 7, 8}}}}}};
+  WriteFile(dir / "m.json", m.dump(2));
+  // Its own process group, as a shell gives a foreground job.
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attr, 0);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, (dir / "stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, (dir / "stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> all = {CLOTHMPC_BIN, "sweep", (dir / "m.json").string(), "--out", out.string(), "-j", "2"};
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  Child c;
+  c.err = dir / "stderr.txt";
+  ASSERT_EQ(posix_spawn(&c.pid, CLOTHMPC_BIN, &fa, &attr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  posix_spawnattr_destroy(&attr);
+  // Once the first runs have started (their point.json is written just before), Ctrl-C.
+  bool started = false;
+  for (int i = 0; i < 6000 && !started; ++i) {
+    std::error_code ec;
+    if (fs::is_directory(out / "runs", ec)) {
+      for (const auto& e : fs::directory_iterator(out / "runs", ec)) started = started || fs::exists(e.path() / "point.json");
+    }
+    if (!started) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(started) << ReadFile(c.err);
+  ASSERT_EQ(::kill(-c.pid, SIGINT), 0);  // the whole group, as the terminal does
+  const int status = Wait(c);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << WEXITSTATUS(status) << "\n" << ReadFile(c.err);
+  EXPECT_EQ(WTERMSIG(status), SIGINT);
+  // No run saw the signal: none wrote an interrupted record (a finished one may be there).
+  for (const auto& e : fs::directory_iterator(out / "runs")) {
+    if (fs::exists(e.path() / "kpis.json")) EXPECT_FALSE(ReadJson(e.path() / "kpis.json").contains("interrupted")) << e.path();
+  }
+  const CliResult resumed = RunCli("sweep '" + (dir / "m.json").string() + "' --out '" + out.string() + "' -j 2");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_THAT(resumed.out, HasSubstr("4 runs, 4 ok"));
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace clothmpc::testing
