@@ -74,7 +74,8 @@ clothmpc_add_test(integration_replay_closed_loop_test SOURCES replay_closed_loop
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability"
   DATA_PACK "ReplayClosedLoop[.]TheControllerOnARealRun" "ReplayClosedLoop[.]APackRunWrittenAsABag")
 add_dependencies(integration_replay_closed_loop_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp
-  clothmpc_solver_ipopt clothmpc_observer_bsom clothmpc_robot_ideal clothmpc_sensor_ideal)
+  clothmpc_solver_ipopt clothmpc_observer_bsom clothmpc_robot_ideal clothmpc_sensor_ideal
+  clothmpc_model_fem_som clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim clothmpc_observer_ema)
 target_compile_definitions(integration_replay_closed_loop_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
 
 # Effects (effect/* plug-ins wrapped around models): clothmpc run / replay / learn model with

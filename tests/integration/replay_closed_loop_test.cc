@@ -153,6 +153,28 @@ TEST(ReplayClosedLoop, AForeignRunTakesItsSettingsFromSetAndNamesAMissingOne) {
   fs::remove_all(dir);
 }
 
+// A clothmpc run recorded with /output/rosbag (the default scheme: the simulated WAM, camera and
+// B-SOM) replays from its folder: the settings of its config.resolved.json, its run.bag.
+TEST(ReplayClosedLoop, AClothmpcRunReplaysWithTheSettingsOfItsConfig) {
+  const fs::path dir = FreshDir("replay_clothmpc_run");
+  const std::string traj = std::string(CLOTHMPC_SOURCE_DIR) + "/configs/sweeps/short_traj.json";
+  const CliResult run = RunCli("run configs/default.json --set /output/rosbag=true --set /reference/trajectory=" + traj +
+                               " --set /controller/horizon_steps=20 --quiet --out " + (dir / "run").string());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const CliResult r = RunCli("replay-closed-loop " + (dir / "run").string() + " --set '/bsom=" + kLinear +
+                             "' --set /solver/plugin=solver/sqp --quiet --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = ReadJson(dir / "out" / "summary.json"), k = ReadJson(dir / "run" / "kpis.json");
+  EXPECT_EQ(s["trajectory"], traj);
+  EXPECT_EQ(s["horizon_steps"], 20);
+  EXPECT_EQ(s["steps"], k["steps"]);  // one desired pose per step of the run
+  EXPECT_GT(s["vision_samples"].get<int>(), 0);
+  // The same controller on the same feedback: its commands follow the run's to millimetres
+  // (the run's B-SOM saw the camera later than this replay's synchronous solve would).
+  EXPECT_LT(s["tcp_position_rmse_m"].get<double>(), 0.01);
+  fs::remove_all(dir);
+}
+
 TEST(ReplayClosedLoop, ABadValueInThePacksIndexNamesTheIndexFileAndLine) {
   const fs::path dir = FreshDir("replay_index");
   const fs::path pack = dir / "pack";

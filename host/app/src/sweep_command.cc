@@ -46,7 +46,7 @@ int SweepCommand(int argc, char** argv, int first) {
   const sweep::Matrix m = sweep::ReadMatrix(o.matrix);
   const fs::path out = o.out.empty() ? fs::path("runs") / "sweeps" / m.name : o.out;
   std::vector<sweep::Run> runs = sweep::Plan(m);
-  // The count before the validation of every run's config, which takes about 10 ms a run.
+  // The count before the validation of every run's config, which takes about 3 ms a run.
   if (!o.dry_run) {
     std::printf("sweep %s: %lld runs (%lld points x %d repetition(s)); checking every run's config\n", m.name.c_str(),
                 static_cast<long long>(m.runs()), static_cast<long long>(m.points), m.repetitions);

@@ -37,8 +37,9 @@ struct Matrix {
 };
 
 /// The most runs one matrix may make. Every run's config is resolved and validated before the
-/// first starts (about 10 ms each), and each run is a closed loop of seconds to minutes: a
-/// larger matrix is a typo (one more axis, values in the wrong unit) or belongs in several.
+/// first starts (about 3 ms each: 100 runs of sim_lin in 0.27 s), and each run is a closed loop
+/// of seconds to minutes: a larger matrix is a typo (one more axis, values in the wrong unit) or
+/// belongs in several.
 constexpr int64_t kMaxSweepRuns = 10000;
 
 /// Reads and validates `file` (keys, pointers, zip groups, repetitions, at most kMaxSweepRuns
