@@ -1,6 +1,7 @@
 # The CLI end to end, on the shipped configs and the authors' data.
 clothmpc_add_test(integration_cli_test SOURCES cli_test.cc
-  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS integration)
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS integration
+  DATA_PACK "Cli[.]ImportAndReplayARealRecording")
 add_dependencies(integration_cli_test clothmpc clothmpc_fixture_plugins clothmpc_solver_sleepy)
 target_compile_definitions(integration_cli_test PRIVATE
   CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
@@ -49,7 +50,8 @@ target_compile_definitions(integration_sweep_test PRIVATE
 # clothmpc plot: a tiny sweep drawn (numbers against results.csv), gaps, pinned bad-input lines,
 # and every shipped ablation matrix (configs/paper/*_matrix.json) validated with a known figure.
 clothmpc_add_test(integration_plot_test SOURCES plot_test.cc
-  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;plot;sweep")
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;plot;sweep"
+  DATA_PACK "PlotMatrices[.]ShippedMatricesValidateAndNameAKnownFigure")
 add_dependencies(integration_plot_test clothmpc clothmpc_model_linear_com clothmpc_solver_ipopt clothmpc_solver_sqp
   clothmpc_solver_nlopt clothmpc_observer_none clothmpc_observer_bsom clothmpc_observer_ema clothmpc_observer_sma
   clothmpc_observer_wma clothmpc_robot_ideal clothmpc_robot_wam_sim clothmpc_sensor_ideal clothmpc_sensor_rgbd_sim
@@ -69,9 +71,11 @@ target_compile_definitions(integration_sweep_slurm_test PRIVATE
 
 # clothmpc replay-closed-loop: the controller and B-SOM on one of the authors' real closed-loop runs.
 clothmpc_add_test(integration_replay_closed_loop_test SOURCES replay_closed_loop_test.cc
-  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;data_pack")
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability"
+  DATA_PACK "ReplayClosedLoop[.]TheControllerOnARealRun" "ReplayClosedLoop[.]APackRunWrittenAsABag")
 add_dependencies(integration_replay_closed_loop_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp
-  clothmpc_solver_ipopt clothmpc_observer_bsom clothmpc_robot_ideal clothmpc_sensor_ideal)
+  clothmpc_solver_ipopt clothmpc_observer_bsom clothmpc_robot_ideal clothmpc_sensor_ideal
+  clothmpc_model_fem_som clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim clothmpc_observer_ema)
 target_compile_definitions(integration_replay_closed_loop_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
 
 # Effects (effect/* plug-ins wrapped around models): clothmpc run / replay / learn model with
@@ -91,7 +95,8 @@ target_compile_definitions(integration_effects_test PRIVATE CLOTHMPC_BIN="$<TARG
 # the in-process run; the watchdog end to end; bags written by a run and in the authors' layout
 # imported back (tests/ros_support: the master, the child processes).
 clothmpc_add_test(integration_ros_test SOURCES ros_test.cc
-  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;ros")
+  LINK clothmpc_test_cli_runner clothmpc::rosbag_io clothmpc::ros_msgs nlohmann_json::nlohmann_json
+  LABELS "integration;ros")
 target_include_directories(integration_ros_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/ros_support)
 add_dependencies(integration_ros_test clothmpc clothmpc_wam_sim_node clothmpc_robot_wam_ros
   clothmpc_sensor_ros_mesh clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim clothmpc_model_fem_som
@@ -101,7 +106,9 @@ target_compile_definitions(integration_ros_test PRIVATE CLOTHMPC_BIN="$<TARGET_F
 
 clothmpc_add_test(integration_rosbag_test SOURCES rosbag_test.cc
   LINK clothmpc_test_cli_runner clothmpc::rosbag_io clothmpc::recording clothmpc::vision clothmpc::mesh nlohmann_json::nlohmann_json
-  LABELS "integration;ros")
+  LABELS "integration;ros"
+  DATA_PACK "RosBag[.]AuthorsClosedLoopLayoutImports" "RosBag[.]ClosedLoopImportResampledAtTheRunsStep"
+            "RosBag[.]VisionChainAgreesWithTheAuthorsRecipeOnTheirRawMeshes")
 add_dependencies(integration_rosbag_test clothmpc clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim
   clothmpc_model_fem_som clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_observer_bsom
   clothmpc_observer_ema)
@@ -110,8 +117,11 @@ target_compile_definitions(integration_rosbag_test PRIVATE CLOTHMPC_BIN="$<TARGE
 set(ros_serial_script "${CMAKE_CURRENT_BINARY_DIR}/integration_ros_test_serial.cmake")
 file(WRITE "${ros_serial_script}"
   "foreach(t IN LISTS integration_ros_test_TESTS)\n"
-  "  if(t MATCHES \"Realtime|RunStops\")\n"
+  "  if(t MATCHES \"Realtime|RunStops|ASignalStops\")\n"
   "    set_tests_properties(\"\${t}\" PROPERTIES RUN_SERIAL TRUE)\n"
+  "  endif()\n"
+  "  if(t MATCHES \"ASignalStops\")\n"
+  "    set_tests_properties(\"\${t}\" PROPERTIES LABELS \"integration;ros;reliability\")\n"
   "  endif()\n"
   "endforeach()\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${ros_serial_script}")
@@ -119,13 +129,26 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${ros_serial_script}"
 # Reliability (README "Reliability"): hostile input through every loader, injected faults
 # (tests/fixtures/test_plugins: solver/fault, model/fault, sensor/fault), kill-and-resume loops
 # and a full disk.
-foreach(t hostile_input resume)
+foreach(t hostile_input resume bounded_input)
+  # The kill loop of `learn model` learns on the data pack's n4_traj8_1.
+  set(needs_pack "")
+  if(t STREQUAL "resume")
+    set(needs_pack DATA_PACK "KillAndResume[.]LearnModelKilledTwentyTimesEndsWithTheCleanResult")
+  endif()
   clothmpc_add_test(integration_${t}_test SOURCES ${t}_test.cc
-    LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability")
+    LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability" ${needs_pack})
   add_dependencies(integration_${t}_test clothmpc clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_solver_ipopt
     clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
   target_compile_definitions(integration_${t}_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
 endforeach()
+
+# Stop safely: real SIGINT / SIGTERM sent to `clothmpc run` on both clocks (the bag read back).
+clothmpc_add_test(integration_interrupt_test SOURCES interrupt_test.cc
+  LINK clothmpc_test_cli_runner clothmpc::rosbag_io clothmpc::ros_msgs nlohmann_json::nlohmann_json LABELS "integration;reliability")
+add_dependencies(integration_interrupt_test clothmpc clothmpc_solver_sleepy clothmpc_model_linear_com
+  clothmpc_observer_none clothmpc_robot_ideal clothmpc_robot_wam_sim clothmpc_sensor_ideal)
+target_compile_definitions(integration_interrupt_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
+  CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
 
 clothmpc_add_test(integration_faults_test SOURCES faults_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability")

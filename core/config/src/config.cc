@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
 #include "clothmpc/common/json_limits.h"
 
 namespace clothmpc::config {
@@ -18,21 +19,11 @@ std::string DisplayPath(const fs::path& p) { return p.lexically_normal().string(
 
 std::string ReadWholeFile(const fs::path& path, const std::string& referrer) {
   const std::string where = referrer.empty() ? "" : referrer + ": ";
-  std::error_code ec;
-  if (!fs::exists(path, ec)) {
-    throw InputError(where + DisplayPath(path) + ": no such file");
+  try {
+    return ReadInputFile(path.lexically_normal(), kMaxJsonFileBytes, "a JSON file");
+  } catch (const InputError& e) {
+    throw InputError(where, e);
   }
-  if (fs::is_directory(path, ec)) {
-    throw InputError(where + DisplayPath(path) + ": is a directory, expected a JSON file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw InputError(where + DisplayPath(path) + ": cannot open (" + std::strerror(errno) + ")");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(DisplayPath(path) + ": read error");
-  return text.str();
 }
 
 json ParseJson(const std::string& text, const fs::path& path) {
@@ -171,7 +162,7 @@ std::string Document::OriginOf(const std::string& pointer) const {
 fs::path Document::DirOf(const std::string& pointer) const {
   const std::string file = OriginOf(pointer);
   if (file == "--set") return fs::current_path();
-  return fs::path(file).parent_path();
+  return fs::path(file).parent_path();  // "FILE:LINE" (a value a recording carries) has FILE's folder too
 }
 
 Document Load(const fs::path& path) {
@@ -182,7 +173,7 @@ Document Load(const fs::path& path) {
   return doc;
 }
 
-void ApplySet(Document& doc, const std::string& assignment) {
+void ApplySet(Document& doc, const std::string& assignment, const std::string& origin) {
   const size_t eq = assignment.find('=');
   if (assignment.empty() || assignment[0] != '/' || eq == std::string::npos || eq == 1) {
     throw InputError("--set " + assignment +
@@ -214,7 +205,7 @@ void ApplySet(Document& doc, const std::string& assignment) {
   } catch (const json::exception& e) {
     throw InputError("--set " + assignment + ": cannot set " + pointer + " (" + e.what() + ")");
   }
-  RecordOrigins(value, pointer, "--set", doc.origin);
+  RecordOrigins(value, pointer, origin, doc.origin);
 }
 
 std::string EscapeToken(const std::string& key) {

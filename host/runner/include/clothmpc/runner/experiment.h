@@ -27,12 +27,24 @@ struct ValidatedConfig {
   loader::Registry registry;
 };
 
+/// The folders of the config's `/plugin_path`, each relative one resolved against the folder of
+/// the file that set it. Entries that are not strings are left to the schema.
+/// @throws InputError `FILE: /plugin_path/I = "x"; ...` for an entry that names no folder (a
+///         file, or nothing): a plug-in folder that is not one would be searched in vain.
+std::vector<std::filesystem::path> PluginFolders(const config::Document& doc);
+
 /// Loads CONFIG, applies the --set overrides, scans the plug-in search path (including the
 /// config's plugin_path) and validates everything.
 /// @throws InputError with one line per problem (`FILE: /pointer = value; allowed`).
 ValidatedConfig LoadAndValidate(const std::filesystem::path& config_path,
                                 const std::vector<std::string>& sets,
                                 bool require_closed_loop_keys = true);
+
+/// The same with overrides that each name their origin (config::ApplySet), so that an error in a
+/// value a recording carries names the recording's file and line, not --set.
+ValidatedConfig LoadAndValidateOverrides(const std::filesystem::path& config_path,
+                                         const std::vector<config::Override>& overrides,
+                                         bool require_closed_loop_keys = true);
 
 /// Creates the model of the entry at `pointer` (e.g. "/som") with Ts = ts_s (for replays).
 /// @throws InputError naming the entry.
