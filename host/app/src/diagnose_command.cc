@@ -221,7 +221,7 @@ int DiagnoseCommand(int argc, char** argv, int first) {
     } else if (s == "--noise-m") {
       align.noise_sigma_m = NumberArg(s, value(), 1e-6, 0.1);
     } else if (s == "--model-ts") {
-      model_ts = NumberArg(s, value(), 1e-4, 0.2);
+      model_ts = NumberArg(s, value(), 0.001, 1);
     } else if (s == "--max-evaluations") {
       max_evaluations = static_cast<long>(NumberArg(s, value(), 5, 1e6));
     } else if (s == "-j") {
