@@ -24,6 +24,7 @@ set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno
 # The loaders as one library, instrumented for coverage (fuzzer-no-link) and the sanitizers.
 add_library(clothmpc_fuzz_loaders STATIC
   ${root}/core/common/src/csv.cc ${root}/core/common/src/error.cc ${root}/core/common/src/paths.cc ${root}/core/common/src/atomic_file.cc
+  ${root}/core/common/src/input_file.cc
   ${root}/core/config/src/config.cc ${root}/core/config/src/schema.cc
   ${root}/core/mesh/src/mesh.cc ${root}/core/mesh/src/frames.cc
   ${root}/core/reference/src/trajectory.cc
