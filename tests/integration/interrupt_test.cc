@@ -227,11 +227,77 @@ TEST(Interrupt, ASweepStoppedByCtrlCResumesAsAfterAKill) {
   EXPECT_EQ(WTERMSIG(status), SIGINT);
   // No run saw the signal: none wrote an interrupted record (a finished one may be there).
   for (const auto& e : fs::directory_iterator(out / "runs")) {
-    if (fs::exists(e.path() / "kpis.json")) EXPECT_FALSE(ReadJson(e.path() / "kpis.json").contains("interrupted")) << e.path();
+    if (fs::exists(e.path() / "kpis.json")) {
+      EXPECT_FALSE(ReadJson(e.path() / "kpis.json").contains("interrupted")) << e.path();
+    }
   }
   const CliResult resumed = RunCli("sweep '" + (dir / "m.json").string() + "' --out '" + out.string() + "' -j 2");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_THAT(resumed.out, HasSubstr("4 runs, 4 ok"));
+  fs::remove_all(dir);
+}
+
+// Learning stops its children as a sweep does: `learn controller`'s rollouts are `clothmpc run`
+// processes; Ctrl-C on the learning run's process group ends it by SIGINT, no rollout keeps an
+// interrupted record, and the resumed run ends with the result of a run never interrupted.
+TEST(Interrupt, LearnControllerStoppedByCtrlCResumesToTheCleanResult) {
+  const fs::path dir = FreshDir("interrupt_learn");
+  // Trajectory 6's loop per rollout (about 0.2 s each, 3 epochs of 4): the signal comes right
+  // after the first rollout starts, long before the last.
+  auto args = [&](const fs::path& out) {
+    return std::vector<std::string>{"learn", "controller", kSource + "/configs/paper/learn_ctrl/W3_RwdE_Qk_Du.json", "--quiet",
+                                    "--set", "/epochs=3", "--set", "/samples=4", "--out", out.string(), "-j", "2"};
+  };
+  std::string clean_cmd;
+  for (const std::string& a : args(dir / "clean")) clean_cmd += "'" + a + "' ";
+  const CliResult clean = RunCli(clean_cmd);
+  ASSERT_EQ(clean.exit_code, 0) << clean.err;
+  const fs::path out = dir / "stopped";
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attr, 0);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, (dir / "stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, (dir / "stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> all = {CLOTHMPC_BIN};
+  for (const std::string& a : args(out)) all.push_back(a);
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  Child c;
+  c.err = dir / "stderr.txt";
+  ASSERT_EQ(posix_spawn(&c.pid, CLOTHMPC_BIN, &fa, &attr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  posix_spawnattr_destroy(&attr);
+  // Once a rollout has started (its worker folder holds a config), Ctrl-C the group.
+  bool started = false;
+  for (int i = 0; i < 6000 && !started; ++i) {
+    std::error_code ec;
+    for (const auto& e : fs::recursive_directory_iterator(out / "rollouts", ec)) {
+      started = started || e.path().extension() == ".json";
+    }
+    if (!started) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(started) << ReadFile(c.err);
+  ASSERT_EQ(::kill(-c.pid, SIGINT), 0);
+  const int status = Wait(c);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << WEXITSTATUS(status) << "\n" << ReadFile(c.err);
+  EXPECT_EQ(WTERMSIG(status), SIGINT);
+  EXPECT_FALSE(fs::exists(out / "result.json"));
+  std::error_code ec;
+  for (const auto& e : fs::recursive_directory_iterator(out, ec)) {
+    if (e.path().filename() == "kpis.json") {
+      EXPECT_FALSE(ReadJson(e.path()).contains("interrupted")) << e.path();
+    }
+  }
+  std::string resume_cmd;
+  for (const std::string& a : args(out)) resume_cmd += "'" + a + "' ";
+  const CliResult resumed = RunCli(resume_cmd);
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  const json a = ReadJson(dir / "clean" / "result.json"), b = ReadJson(out / "result.json");
+  for (const char* key : {"theta", "reward", "kpi1_mm", "r_over_q", "rollouts"}) EXPECT_EQ(a[key], b[key]) << key;
   fs::remove_all(dir);
 }
 
