@@ -46,7 +46,9 @@ struct Child {
   fs::path out, err;
 };
 
-Child Start(const std::vector<std::string>& args, const fs::path& dir) {
+// `own_group`: the child leads a process group of its own, as a shell makes a foreground job
+// (a terminal's Ctrl-C is sent to the whole group).
+Child Start(const std::vector<std::string>& args, const fs::path& dir, bool own_group = false) {
   Child c;
   c.out = dir / "stdout.txt";
   c.err = dir / "stderr.txt";
@@ -60,8 +62,15 @@ Child Start(const std::vector<std::string>& args, const fs::path& dir) {
   std::vector<char*> argv;
   for (std::string& a : all) argv.push_back(a.data());
   argv.push_back(nullptr);
-  EXPECT_EQ(posix_spawn(&c.pid, CLOTHMPC_BIN, &fa, nullptr, argv.data(), environ), 0);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  if (own_group) {
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+    posix_spawnattr_setpgroup(&attr, 0);
+  }
+  EXPECT_EQ(posix_spawn(&c.pid, CLOTHMPC_BIN, &fa, &attr, argv.data(), environ), 0);
   posix_spawn_file_actions_destroy(&fa);
+  posix_spawnattr_destroy(&attr);
   return c;
 }
 
@@ -194,23 +203,7 @@ TEST(Interrupt, ASweepStoppedByCtrlCResumesAsAfterAKill) {
             {"axes", {{{"pointer", "/controller/horizon_steps"}, {"values", {5, 6, 7, 8}}}}}};
   WriteFile(dir / "m.json", m.dump(2));
   // Its own process group, as a shell gives a foreground job.
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
-  posix_spawnattr_setpgroup(&attr, 0);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, (dir / "stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, (dir / "stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<std::string> all = {CLOTHMPC_BIN, "sweep", (dir / "m.json").string(), "--out", out.string(), "-j", "2"};
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  Child c;
-  c.err = dir / "stderr.txt";
-  ASSERT_EQ(posix_spawn(&c.pid, CLOTHMPC_BIN, &fa, &attr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&fa);
-  posix_spawnattr_destroy(&attr);
+  const Child c = Start({"sweep", (dir / "m.json").string(), "--out", out.string(), "-j", "2"}, dir, true);
   // Once the first runs have started (their point.json is written just before), Ctrl-C.
   bool started = false;
   for (int i = 0; i < 6000 && !started; ++i) {
@@ -253,24 +246,7 @@ TEST(Interrupt, LearnControllerStoppedByCtrlCResumesToTheCleanResult) {
   const CliResult clean = RunCli(clean_cmd);
   ASSERT_EQ(clean.exit_code, 0) << clean.err;
   const fs::path out = dir / "stopped";
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
-  posix_spawnattr_setpgroup(&attr, 0);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, (dir / "stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, (dir / "stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<std::string> all = {CLOTHMPC_BIN};
-  for (const std::string& a : args(out)) all.push_back(a);
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  Child c;
-  c.err = dir / "stderr.txt";
-  ASSERT_EQ(posix_spawn(&c.pid, CLOTHMPC_BIN, &fa, &attr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&fa);
-  posix_spawnattr_destroy(&attr);
+  const Child c = Start(args(out), dir, true);
   // Once a rollout has started (its worker folder holds a config), Ctrl-C the group.
   bool started = false;
   for (int i = 0; i < 6000 && !started; ++i) {
