@@ -41,12 +41,14 @@ constexpr double kWeightPerWidth = kMass * kG / kWidth;  // 2.62 N/m
 struct Effect {
   std::string plugin;
   std::function<json(std::mt19937_64&)> draw;    ///< the effect entry
-  std::function<double(const json&)> judged;     ///< the judged quantity of an entry
+  /// The judged quantity of an entry on a mesh of `cells` quads per row (bending is compared as
+  /// the rigidity B = k_b h², h = width / cells: the same k_b is another B on another mesh).
+  std::function<double(const json&, int cells)> judged;
   double tolerance = 0.3;                        ///< relative, as the same-model suite's
   double abs_tolerance = 0;
 };
 
-inline double DragPressure(const json& e) {
+inline double DragPressure(const json& e, int /*cells*/) {
   const double v = 0.2;  // m/s, the probe's normal speeds
   return e.value("linear_n_s_per_m3", 0.0) * v + e.value("quadratic_n_s2_per_m4", 0.0) * v * v;
 }
@@ -67,37 +69,37 @@ inline const std::vector<Effect>& Effects() {
        [](std::mt19937_64& g) {
          return json{{"plugin", "effect/wind"}, {"velocity_y_m_per_s", Sign(g) * U(g, 1.0, 2.0)}, {"drag_coefficient", 1.2}};
        },
-       [](const json& x) { return x.value("velocity_y_m_per_s", 0.0); }, 0.2},
+       [](const json& x, int) { return x.value("velocity_y_m_per_s", 0.0); }, 0.2},
       // A lag is judged as a lag, whichever of the two plug-ins carries it (without tcp.csv
       // the workflow names a command-to-mesh lag and writes the better fit).
       {"effect/actuation_delay",
        [](std::mt19937_64& g) { return json{{"plugin", "effect/actuation_delay"}, {"delay_s", U(g, 0.03, 0.08)}}; },
-       [](const json& x) { return x.value("delay_s", 0.0) + x.value("latency_s", 0.0); }, 0.15, 0.006},
+       [](const json& x, int) { return x.value("delay_s", 0.0) + x.value("latency_s", 0.0); }, 0.15, 0.006},
       {"effect/sensor_latency",
        [](std::mt19937_64& g) { return json{{"plugin", "effect/sensor_latency"}, {"latency_s", U(g, 0.04, 0.12)}}; },
-       [](const json& x) { return x.value("delay_s", 0.0) + x.value("latency_s", 0.0); }, 0.15, 0.006},
+       [](const json& x, int) { return x.value("delay_s", 0.0) + x.value("latency_s", 0.0); }, 0.15, 0.006},
       // A hem of 0.3-0.6 times the cloth's mass.
       {"effect/hem_mass",
        [](std::mt19937_64& g) { return json{{"plugin", "effect/hem_mass"}, {"extra_mass_kg", U(g, 0.3, 0.6) * kMass}}; },
-       [](const json& x) { return x.value("extra_mass_kg", 0.0); }, 0.25},
+       [](const json& x, int) { return x.value("extra_mass_kg", 0.0); }, 0.25},
       // Bending of 0.35-0.7 times the weight per width.
       {"effect/bending",
        [](std::mt19937_64& g) {
          return json{{"plugin", "effect/bending"}, {"bending_stiffness_n_per_m", U(g, 0.35, 0.7) * kWeightPerWidth}};
        },
-       [](const json& x) { return x.value("bending_stiffness_n_per_m", 0.0); }, 0.3},
+       [](const json& x, int cells) { return x.value("bending_stiffness_n_per_m", 0.0) * std::pow(kWidth / cells, 2); }, 0.3},
       {"effect/sag_offset",
        [](std::mt19937_64& g) {
          return json{{"plugin", "effect/sag_offset"}, {"delta_g_m_per_s2", Sign(g) * U(g, 2.5, 4.0)}, {"cloth_mass_kg", kMass}};
        },
-       [](const json& x) { return x.value("delta_g_m_per_s2", 0.0); }, 0.3},
+       [](const json& x, int) { return x.value("delta_g_m_per_s2", 0.0); }, 0.3},
       // A gripper that sags 6-12 mm under the cloth's weight.
       {"effect/gripper_compliance",
        [](std::mt19937_64& g) {
          return json{{"plugin", "effect/gripper_compliance"}, {"compliance_m_per_n", U(g, 0.006, 0.012) / (kMass * kG)},
                      {"cloth_mass_kg", kMass}};
        },
-       [](const json& x) { return x.value("compliance_m_per_n", 0.0); }, 0.3},
+       [](const json& x, int) { return x.value("compliance_m_per_n", 0.0); }, 0.3},
   };
   return e;
 }
@@ -112,10 +114,11 @@ inline const Effect& EffectNamed(const std::string& plugin) {
 /// A direction: which SOM makes the data and which diagnoses it.
 struct Direction {
   std::string name, truth, base;  ///< configs/diagnose/cross/<truth|base>.json
+  int truth_cells = 9, base_cells = 4;  ///< quads per row: n 10 and n 5
 };
 inline const std::vector<Direction>& Directions() {
-  static const std::vector<Direction> d = {{"bullet10_to_fem5", "bullet10_truth", "fem5_base"},
-                                           {"fem10_to_bullet5", "fem10_truth", "bullet5_base"}};
+  static const std::vector<Direction> d = {{"bullet10_to_fem5", "bullet10_truth", "fem5_base", 9, 4},
+                                           {"fem10_to_bullet5", "fem10_truth", "bullet5_base", 9, 4}};
   return d;
 }
 
@@ -215,8 +218,8 @@ inline Outcome Run(const Case& c, int max_effects = 3) {
   if (c.hidden.size() == 1 && !r["rounds"].empty()) {
     if (!o.named.empty() && o.exact) {
       const Effect& e = EffectNamed(c.hidden[0]);
-      const double truth_value = e.judged(o.hidden[0]);
-      const double fitted = e.judged(r["effects"][0]["entry"]);
+      const double truth_value = e.judged(o.hidden[0], c.direction.truth_cells);
+      const double fitted = e.judged(r["effects"][0]["entry"], c.direction.base_cells);
       o.rel_error = std::abs(fitted - truth_value) / std::abs(truth_value);
     }
   }
@@ -238,7 +241,7 @@ inline Outcome Run(const Case& c, int max_effects = 3) {
 inline bool WithinTolerance(const Case& c, const Outcome& o) {
   if (c.hidden.size() != 1 || std::isnan(o.rel_error)) return false;
   const Effect& e = EffectNamed(c.hidden[0]);
-  const double truth_value = std::abs(e.judged(o.hidden[0]));
+  const double truth_value = std::abs(e.judged(o.hidden[0], c.direction.truth_cells));
   return o.rel_error * truth_value <= std::max(e.tolerance * truth_value, e.abs_tolerance);
 }
 

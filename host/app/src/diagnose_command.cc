@@ -295,10 +295,11 @@ int DiagnoseCommand(int argc, char** argv, int first) {
   }
   opt.pointer = pointer;
   opt.cloth_mass_kg = diagnose::ClothMassKg(v[json::json_pointer(pointer)], data);
-  // Boxes relative to the cloth: its mass and its width (frame 0's top edge).
+  // Boxes relative to the cloth: its mass, its width (frame 0's top edge), the model's mesh.
   diagnose::ClothScales scales;
   scales.mass_kg = opt.cloth_mass_kg;
   scales.width_m = diagnose::ClothWidthM(data);
+  scales.cells = probe->n_cols() - 1;
   if (!(scales.mass_kg > 0) || !(scales.width_m > 0)) {
     throw InputError(positional[0] + ": " + pointer + ": the cloth's mass (" + Num(scales.mass_kg, "%g") + " kg) and width (" +
                      Num(scales.width_m, "%g") + " m) must be > 0 for the library's relative boxes");

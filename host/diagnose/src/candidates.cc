@@ -70,7 +70,7 @@ class Checker {
 
 const std::vector<std::string>& KnownScales() {
   static const std::vector<std::string> s = {"cloth_mass_kg", "mass_per_area_kg_per_m2", "weight_per_width_n_per_m",
-                                             "width_per_weight_m_per_n"};
+                                             "width_per_weight_m_per_n", "plate_bending_n_per_m"};
   return s;
 }
 
@@ -81,6 +81,7 @@ double ClothScales::Of(const std::string& relative_to) const {
   if (relative_to == "mass_per_area_kg_per_m2") return mass_kg / (width_m * width_m);
   if (relative_to == "weight_per_width_n_per_m") return mass_kg * g / width_m;
   if (relative_to == "width_per_weight_m_per_n") return width_m / (mass_kg * g);
+  if (relative_to == "plate_bending_n_per_m") return mass_kg * g / width_m * cells * cells;
   throw InputError("relative_to " + relative_to + ": not a cloth quantity");
 }
 

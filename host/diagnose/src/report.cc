@@ -87,7 +87,7 @@ json DiagnosisJson(const Diagnosis& d, const Dataset& data, const ReportInputs& 
   j["noise_sigma_given"] = data.noise_given;
   j["model_ts_s"] = data.ts_s;
   j["frames_uniform_at_model_step"] = data.uniform_frames;
-  j["cloth_scales"] = {{"mass_kg", d.scales.mass_kg}, {"width_m", d.scales.width_m}};
+  j["cloth_scales"] = {{"mass_kg", d.scales.mass_kg}, {"width_m", d.scales.width_m}, {"cells", d.scales.cells}};
   j["refit_model"] = d.refit_model;
   j["base_refit"] = Parameters(d.before);
   json effects = json::array(), rounds = json::array();

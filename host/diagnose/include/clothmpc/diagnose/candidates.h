@@ -27,10 +27,14 @@ struct FreeParameter {
 };
 
 /// The cloth quantities a box can be relative to, for one cloth of mass m [kg] and width L [m]
-/// (area L², gravity g = 9.81 m/s²): "cloth_mass_kg" m, "mass_per_area_kg_per_m2" m / L²,
-/// "weight_per_width_n_per_m" m g / L, "width_per_weight_m_per_n" L / (m g).
+/// (area L², gravity g = 9.81 m/s²) on a mesh of `cells` quads per row (spacing h = L / cells):
+/// "cloth_mass_kg" m, "mass_per_area_kg_per_m2" m / L², "weight_per_width_n_per_m" m g / L,
+/// "width_per_weight_m_per_n" L / (m g), and "plate_bending_n_per_m" m g L / h²: the
+/// second-difference stiffness k_b = B / h² of a plate of bending rigidity B = m g L, so that a
+/// bending box holds the same rigidities on a coarse and a fine mesh.
 struct ClothScales {
   double mass_kg = 0, width_m = 0;
+  int cells = 4;
   /// @throws InputError for an unknown name.
   double Of(const std::string& relative_to) const;
 };
