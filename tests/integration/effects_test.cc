@@ -228,6 +228,34 @@ TEST_F(Effects, ZeroMagnitudeEffectsLeaveReplaysBitIdentical) {
   }
 }
 
+// Every replay reports the no-model baseline beside its RMSE: the lower corners moving rigidly
+// with the recorded upper corners from frame 0's offset. On the Swing recording the cloth does
+// move rigidly with its grasp, so the baseline is exact and no model can beat it; the FEM's
+// replay error is then all the model's, and replay.json says the model does not beat it.
+TEST_F(Effects, ReplaysReportTheRigidBaselineAndSaySoWhenTheModelDoesNotBeatIt) {
+  const fs::path rec = dir_ / "rec_baseline";
+  recording::Write(rec, Swing(5, 1.0, 0.6));
+  const fs::path out = ReplayCli(dir_, "baseline_fem", FemModel(), rec);
+  const json j = ReadJson(out / "replay.json");
+  ASSERT_TRUE(j.contains("baseline")) << j.dump();
+  EXPECT_LT(j["baseline"]["lower_corner_rmse_m"].get<double>(), 1e-12);
+  EXPECT_GT(j["lower_corner_rmse_m"].get<double>(), 1e-4);
+  EXPECT_EQ(j["baseline"]["model_beats_baseline"], false);
+  // A synthetic FEM recording (the cloth swings): the baseline is far from exact, and the skill
+  // is 1 - model / baseline.
+  ASSERT_EQ(RunCli("synth configs/diagnose/fem5.json --out '" + (dir_ / "swinging").string() +
+                   "' --duration-s 3 --set '/sensor={\"plugin\": \"sensor/ideal\"}'").exit_code, 0);
+  const CliResult r = RunCli("replay configs/diagnose/fem5.json --recording '" + (dir_ / "swinging").string() + "' --out '" +
+                             (dir_ / "swinging_replay").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("no-model baseline"));
+  const json k = ReadJson(dir_ / "swinging_replay" / "replay.json");
+  const double model = k["lower_corner_rmse_m"], baseline = k["baseline"]["lower_corner_rmse_m"];
+  EXPECT_GT(baseline, 5e-3);
+  EXPECT_DOUBLE_EQ(k["baseline"]["skill"].get<double>(), 1 - model / baseline);
+  EXPECT_EQ(k["baseline"]["model_beats_baseline"], model < baseline);
+}
+
 TEST_F(Effects, ADelayOfKStepsShiftsTheReplayedUpperCornersByExactlyKSteps) {
   // Replaying with delay k Ts must equal replaying the recording whose upper corners are k
   // frames late, bit for bit (lower corners, every node's error); twice the same.

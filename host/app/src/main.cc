@@ -536,6 +536,9 @@ int Replay(const Args& a) {
   std::printf("%s on %s (%dx%d, %d frames, Ts %.0f ms): reward %.4f cm^2, lower-corner RMSE %.2f cm\n",
               model->name().c_str(), a.recording.c_str(), r.grid.n_rows, r.grid.n_cols,
               static_cast<int>(r.t_s.size()), dt * 1e3, r.reward, r.lower_corner_rmse_m * 100);
+  std::printf("  no-model baseline (lower corners rigid with the grasp): %.2f cm; skill %+.2f%s\n",
+              r.rigid_lower_corner_rmse_m * 100, r.skill_vs_rigid,
+              r.skill_vs_rigid > 0 ? "" : " (the model does NOT beat the baseline)");
   std::printf("  wrote %s/{replay.json, replay.csv, node_error.csv}\n", out.string().c_str());
   return 0;
 }

@@ -1,6 +1,7 @@
 #include "clothmpc/runner/replay.h"
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -199,6 +200,18 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
   out.node_rmse_m = recording::NodeRmse(out.real, out.model, n);
   out.lower_corner_rmse_m = recording::LowerCornerRmse(out.real, out.model, out.grid);
   const int ll = out.grid.lower_left(), lr = out.grid.lower_right();
+  {
+    // The rigid baseline: lower corner = recorded upper corner + its offset at frame 0.
+    Eigen::MatrixXd rigid = out.real;
+    for (const auto& [lower, upper] : {std::pair<int, int>{ll, out.grid.upper_left()}, {lr, out.grid.upper_right()}}) {
+      for (int a = 0; a < 3; ++a) {
+        const double offset = out.real(a * n + lower, 0) - out.real(a * n + upper, 0);
+        rigid.row(a * n + lower) = out.real.row(a * n + upper).array() + offset;
+      }
+    }
+    out.rigid_lower_corner_rmse_m = recording::LowerCornerRmse(out.real, rigid, out.grid);
+    out.skill_vs_rigid = out.rigid_lower_corner_rmse_m > 0 ? 1 - out.lower_corner_rmse_m / out.rigid_lower_corner_rmse_m : 0;
+  }
   for (int t = 0; t < T; ++t) {
     double e = 0;
     for (int k : {ll, lr}) {
@@ -258,6 +271,10 @@ void WriteReplay(const std::filesystem::path& dir, const ReplayResult& r, const 
   nlohmann::json j = about;
   j["reward_cm2"] = r.reward;
   j["lower_corner_rmse_m"] = r.lower_corner_rmse_m;
+  j["baseline"] = {{"name", "rigid: each lower corner moves with its recorded upper corner from frame 0's offset"},
+                   {"lower_corner_rmse_m", r.rigid_lower_corner_rmse_m},
+                   {"skill", r.skill_vs_rigid},
+                   {"model_beats_baseline", r.skill_vs_rigid > 0}};
   j["mesh_rmse_m"] = std::sqrt(r.node_rmse_m.squaredNorm() / n);
   j["node_rmse_m"] = std::vector<double>(r.node_rmse_m.data(), r.node_rmse_m.data() + n);
   j["frames"] = r.t_s.size();
