@@ -17,19 +17,7 @@ using ::testing::HasSubstr;
 
 const fs::path kPlugins = fs::path(CLOTHMPC_BIN).parent_path().parent_path() / "lib" / "clothmpc" / "plugins";
 
-// Runs `clothmpc <args>` from `dir` (RunCli runs from the source folder).
-CliResult RunIn(const fs::path& dir, const std::string& args) {
-  const fs::path io = FreshDir("bounded_io");
-  const std::string cmd = "cd '" + dir.string() + "' && '" CLOTHMPC_BIN "' " + args + " > '" + (io / "out").string() +
-                          "' 2> '" + (io / "err").string() + "'";
-  const int status = std::system(cmd.c_str());
-  CliResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = ReadFile(io / "out");
-  r.err = ReadFile(io / "err");
-  fs::remove_all(io);
-  return r;
-}
+CliResult RunIn(const fs::path& dir, const std::string& args) { return RunCliIn(dir, args); }
 
 TEST(BoundedInput, ARelativePluginPathNamesTheFileInTheWorkingFolder) {
   const fs::path dir = FreshDir("relative_plugin");

@@ -28,10 +28,12 @@ fs::path FreshDir(const std::string& name) {
   return d;
 }
 
-CliResult RunCli(const std::string& args, const std::string& env) {
+CliResult RunCli(const std::string& args, const std::string& env) { return RunCliIn(CLOTHMPC_SOURCE_DIR, args, env); }
+
+CliResult RunCliIn(const fs::path& working_dir, const std::string& args, const std::string& env) {
   static int counter = 0;
   const fs::path dir = FreshDir("cli" + std::to_string(counter++));
-  const std::string cmd = "cd '" CLOTHMPC_SOURCE_DIR "' && env " + env + " '" CLOTHMPC_BIN "' " +
+  const std::string cmd = "cd '" + working_dir.string() + "' && env " + env + " '" CLOTHMPC_BIN "' " +
                           args + " > '" + (dir / "out").string() + "' 2> '" +
                           (dir / "err").string() + "'";
   const int status = std::system(cmd.c_str());

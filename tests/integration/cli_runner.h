@@ -20,6 +20,9 @@ struct CliResult {
 /// prefixed (e.g. "CLOTHMPC_PLUGIN_PATH=/x").
 CliResult RunCli(const std::string& args, const std::string& env = "");
 
+/// The same from `working_dir` (RunCli runs from the source folder).
+CliResult RunCliIn(const std::filesystem::path& working_dir, const std::string& args, const std::string& env = "");
+
 /// A fresh, empty temporary folder for one test.
 std::filesystem::path FreshDir(const std::string& name);
 

@@ -139,7 +139,7 @@ TEST(IrregularFrames, BadTimingIsOneLineExit2AndWritesNothing) {
   fs::copy(dir / "rec", dir / "back", fs::copy_options::recursive);
   const std::vector<double> t = FrameTimes(dir / "back" / "mesh.csv");
   SetFrameTime(dir / "back" / "mesh.csv", 10, t[8]);
-  for (const std::string cmd : {"diagnose configs/diagnose/fem5.json --no-plot --recording '" + (dir / "back").string() + "' --out '" + (dir / "out").string() + "'",
+  for (const std::string& cmd : {"diagnose configs/diagnose/fem5.json --no-plot --recording '" + (dir / "back").string() + "' --out '" + (dir / "out").string() + "'",
                                 "replay configs/diagnose/fem5.json --recording '" + (dir / "back").string() + "' --out '" + (dir / "out").string() + "'"}) {
     const CliResult r = RunCli(cmd);
     EXPECT_EQ(r.exit_code, 2) << cmd;
