@@ -116,8 +116,7 @@ Eigen::MatrixXd DrivingCorners(const recording::Recording& rec, Drive drive, dou
     }
     return u;
   }
-  if (drive == Drive::kCommand) return SampleTrack(*rec.grasp, rec.t_s);
-  return CornersOfPoses(SampleTrack(*rec.tcp, rec.t_s), BarWidth(rec), tcp_offset_m);
+  return DrivingCornersAt(rec, drive, rec.t_s, tcp_offset_m);  // the tracks at the frame times
 }
 
 Eigen::MatrixXd DrivingCornersAt(const recording::Recording& rec, Drive drive, const std::vector<double>& t_s,
