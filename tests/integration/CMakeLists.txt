@@ -182,3 +182,12 @@ clothmpc_add_test(integration_diagnose_cross_test SOURCES diagnose_cross_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "diagnose;integration;cross_model")
 add_dependencies(integration_diagnose_cross_test ${CLOTHMPC_DIAGNOSE_TEST_DEPENDS})
 target_compile_definitions(integration_diagnose_cross_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+# Prediction at the MPC's horizon and the model ABI's set_state: recordings made in the test
+# (a cloth moving rigidly with its grasp, the FEM SOM's own motion), no data pack.
+clothmpc_add_test(integration_horizon_test SOURCES horizon_test.cc
+  LINK clothmpc_test_cli_runner clothmpc::runner clothmpc::recording clothmpc::mesh clothmpc::common nlohmann_json::nlohmann_json
+  LABELS "integration;horizon")
+add_dependencies(integration_horizon_test clothmpc clothmpc_model_linear_com clothmpc_model_fem_som clothmpc_model_bullet_som
+  clothmpc_effect_drag clothmpc_effect_sensor_latency)
+target_compile_definitions(integration_horizon_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")

@@ -41,7 +41,7 @@ TEST(Cli, PluginsListsEveryBuiltPluginWithItsKind) {
   for (const auto& p : list) {
     names.insert(p["name"].get<std::string>());
     EXPECT_EQ(p["name"].get<std::string>().rfind(p["kind"].get<std::string>() + "/", 0), 0u);
-    EXPECT_EQ(p["abi"], "1.3");
+    EXPECT_EQ(p["abi"], "1.4");
   }
   for (const char* expected : {"model/linear_com", "model/fem_som", "model/bullet_som", "solver/ipopt",
                                "solver/nlopt", "solver/sqp", "observer/none", "robot/ideal",

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/common/atomic_file.h"
@@ -35,6 +36,7 @@
 #include "clothmpc/recording/pack_import.h"
 #include "clothmpc/recording/recording.h"
 #include "clothmpc/runner/experiment.h"
+#include "clothmpc/runner/horizon.h"
 #include "clothmpc/runner/replay.h"
 
 namespace clothmpc::app {
@@ -103,6 +105,13 @@ const json& LearnSchema() {
       "outliers": {"type": "boolean", "default": false, "description": "the 4 cm outlier replacement (unused by the authors)"},
       "trim": {"type": "boolean", "default": true, "description": "trim to the moving span, pad 50 still samples"}}},
     "learner": {"type": "string", "enum": ["reps", "bobyqa", "subplex", "crs2"], "default": "reps"},
+    "objective": {"type": "string", "enum": ["reward", "horizon"], "default": "reward",
+      "description": "reward: the authors' row-weighted open-loop reward (paper Sec. IV-A); horizon: minus the mean square lower-corner error [cm^2] at the MPC's horizon, predicted from every start frame's state (clothmpc replay --horizon-s)"},
+    "horizon": {"type": "object", "default": {}, "description": "the horizon prediction (objective horizon, and the validation's horizon scores)", "properties": {
+      "horizon_s": {"type": "number", "minimum": 0.01, "maximum": 5, "default": 0.5, "unit": "s", "description": "H, the MPC's Hp Ts"},
+      "every_s": {"type": "number", "minimum": 0, "maximum": 5, "default": 0.1, "unit": "s", "description": "spacing of the start frames (0 = every frame)"},
+      "velocity": {"type": "string", "enum": ["backward", "central", "zero"], "default": "backward", "description": "the start velocity from the frames"},
+      "start": {"type": "string", "enum": ["state", "reset", "offset"], "default": "state", "description": "what each window starts from (clothmpc replay --horizon-start)"}}},
     "reps": {"type": "object", "default": {}, "properties": {
       "epsilon": {"type": "number", "exclusiveMinimum": 0, "default": 0.5, "description": "KL bound of the dual"},
       "min_reward": {"type": "number", "default": -1000, "description": "rewards are saturated below at this (minRwd)"},
@@ -149,6 +158,9 @@ struct Problem {
   std::vector<std::string> validation_names;
   std::vector<recording::Recording> validation;
   fs::path out;
+  std::vector<std::string> sets;   ///< the --set of the command (for the fitted config's provenance)
+  bool horizon_objective = false;
+  runner::HorizonOptions horizon;  ///< the objective's, and the validation's horizon scores
 };
 
 recording::PackProcessing ImportSteps(const json& imp, double ts_s) {
@@ -203,6 +215,7 @@ Eigen::VectorXd Numbers(const json& a) {
 Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>& sets, const std::string& out_flag) {
   Problem p;
   p.config_path = config_path;
+  p.sets = sets;
   config::Document& doc = p.cfg.doc;
   doc = config::Load(config_path);
   for (const std::string& s : sets) config::ApplySet(doc, s);
@@ -234,6 +247,11 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
 
   p.n = v["n"].get<int>();
   p.ts_s = v["ts_s"].get<double>();
+  p.horizon_objective = v["objective"] == "horizon";
+  p.horizon.horizon_s = v["horizon"]["horizon_s"].get<double>();
+  p.horizon.every_s = v["horizon"]["every_s"].get<double>();
+  p.horizon.velocity = runner::ParseVelocityEstimate(v["horizon"]["velocity"].get<std::string>());
+  p.horizon.start = runner::ParseHorizonStart(v["horizon"]["start"].get<std::string>());
   // The model (also checks that it can be created at this step) and its parameter list.
   std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(p.cfg, "/model", p.ts_s);
   p.param_names = model->ParamNames();
@@ -318,6 +336,15 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
 // The reward: the mean over the recordings of the authors' row-weighted reward (§4.2).
 // ---------------------------------------------------------------------------------------------
 
+// The bound of the horizon objective's stability guard (see Rollouts::Reward).
+constexpr double kStableOpenLoopRmseM = 1.0;
+
+// max |λ(A)| of a linear model at its last reset (the grasped rows' eigenvalue 1 included).
+double SpectralRadius(const loader::ModelComponent& model) {
+  const Eigen::MatrixXd A = model.GetLinear().A;
+  return A.eigenvalues().cwiseAbs().maxCoeff();
+}
+
 class Rollouts {
  public:
   Rollouts(const Problem& p, int workers) : p_(p) {
@@ -340,8 +367,37 @@ class Rollouts {
     return out;
   }
 
+  /// The horizon prediction of every recording (default the training ones).
+  std::vector<runner::HorizonResult> Horizons(const Eigen::VectorXd& free_norm, int worker,
+                                              const std::vector<recording::Recording>* recordings = nullptr) {
+    loader::ModelComponent& model = *models_[static_cast<size_t>(worker)];
+    model.SetParams(Physical(free_norm));
+    std::vector<runner::HorizonResult> out;
+    for (const recording::Recording& r : recordings ? *recordings : p_.recordings) {
+      out.push_back(runner::HorizonReplay(model, r, p_.horizon));
+    }
+    return out;
+  }
+
   double Reward(const Eigen::VectorXd& theta_norm, int worker) {
     try {
+      if (p_.horizon_objective) {
+        // A model good for half a second can still be unstable (a linear COM with a growing
+        // mode predicts 0.5 s well and diverges over a recording, and so would an MPC's
+        // prediction from a state it did not see): θ must also keep the open-loop replay of
+        // every training recording bounded (lower-corner RMSE <= 1 m) and, for a linear model,
+        // x+ = A x + ... must not grow (spectral radius of A <= 1), else the worst reward.
+        for (const runner::ReplayResult& r : Replays(theta_norm, worker)) {
+          if (!(r.lower_corner_rmse_m <= kStableOpenLoopRmseM)) return -std::numeric_limits<double>::infinity();
+        }
+        loader::ModelComponent& model = *models_[static_cast<size_t>(worker)];
+        if (model.is_linear() && SpectralRadius(model) > 1 + 1e-9) return -std::numeric_limits<double>::infinity();
+        // Minus the mean square error at the horizon [cm^2]: a reward on the authors' scale.
+        double sum = 0;
+        for (const runner::HorizonResult& h : Horizons(theta_norm, worker)) sum += 1e4 * h.model.at_horizon_m * h.model.at_horizon_m;
+        const double mean = -sum / static_cast<double>(p_.recordings.size());
+        return std::isfinite(mean) ? mean : -std::numeric_limits<double>::infinity();
+      }
       double sum = 0;
       for (const runner::ReplayResult& r : Replays(theta_norm, worker)) sum += r.reward;
       const double mean = sum / static_cast<double>(p_.recordings.size());
@@ -358,12 +414,94 @@ class Rollouts {
   std::vector<std::unique_ptr<loader::ModelComponent>> models_;
 };
 
+// Pooled held-out scores of one θ: open loop and at the horizon, each beside its baseline.
+struct ValidationSummary {
+  double open_loop = 0, open_loop_rigid = 0;      // sums of per-recording RMSE [m]
+  double at_h2 = 0, rigid_at_h2 = 0, cv_at_h2 = 0;  // sums of per-recording MSE at the horizon [m^2]
+  int recordings = 0, horizons = 0, beats_open_loop = 0, beats_at_h = 0;
+  void Add(const runner::ReplayResult& r, const runner::HorizonResult* h) {
+    ++recordings;
+    open_loop += r.lower_corner_rmse_m;
+    open_loop_rigid += r.rigid_lower_corner_rmse_m;
+    beats_open_loop += r.skill_vs_rigid > 0;
+    if (h == nullptr) return;
+    ++horizons;
+    at_h2 += h->model.at_horizon_m * h->model.at_horizon_m;
+    rigid_at_h2 += h->rigid.at_horizon_m * h->rigid.at_horizon_m;
+    cv_at_h2 += h->constant_velocity.at_horizon_m * h->constant_velocity.at_horizon_m;
+    beats_at_h += h->skill_vs_rigid() > 0;
+  }
+  json Json() const {
+    json j = {{"recordings", recordings},
+              {"open_loop_mean_rmse_m", open_loop / recordings},
+              {"open_loop_rigid_mean_rmse_m", open_loop_rigid / recordings},
+              {"open_loop_skill_of_means", open_loop_rigid > 0 ? 1 - open_loop / open_loop_rigid : 0.0},
+              {"open_loop_beats_rigid_on", beats_open_loop}};
+    if (horizons > 0) {
+      const double m = std::sqrt(at_h2 / horizons), r = std::sqrt(rigid_at_h2 / horizons), c = std::sqrt(cv_at_h2 / horizons);
+      j["horizon_rms_m"] = m;
+      j["horizon_rigid_rms_m"] = r;
+      j["horizon_constant_velocity_rms_m"] = c;
+      j["horizon_skill_vs_rigid"] = r > 0 ? 1 - m / r : 0.0;
+      j["horizon_skill_vs_constant_velocity"] = c > 0 ? 1 - m / c : 0.0;
+      j["horizon_beats_rigid_on"] = beats_at_h;
+    }
+    return j;
+  }
+};
+
 struct Outcome {
   Eigen::VectorXd theta;  ///< physical
   double reward = 0;
   long rollouts = 0;
   double wall_s = 0;
 };
+
+// The learned θ as a config that `clothmpc replay` and `clothmpc run` take: the model entry with
+// every parameter written out (the linear COM's θ as its stiffness/damping vectors), the step,
+// and in the description the command and the data that made it.
+json FittedConfig(const Problem& p, const Eigen::VectorXd& theta, const std::string& learner, int threads) {
+  json entry = p.cfg.doc.value["model"];
+  static const std::map<std::string, std::pair<std::string, int>> kVectorParams = {
+      {"kx_n_per_m", {"stiffness_n_per_m", 0}}, {"ky_n_per_m", {"stiffness_n_per_m", 1}},
+      {"kz_n_per_m", {"stiffness_n_per_m", 2}}, {"bx_n_s_per_m", {"damping_n_s_per_m", 0}},
+      {"by_n_s_per_m", {"damping_n_s_per_m", 1}}, {"bz_n_s_per_m", {"damping_n_s_per_m", 2}}};
+  for (size_t i = 0; i < p.param_names.size(); ++i) {
+    const double value = theta[static_cast<Eigen::Index>(i)];
+    const auto it = kVectorParams.find(p.param_names[i]);
+    if (it == kVectorParams.end()) {
+      entry[p.param_names[i]] = value;
+    } else {
+      if (!entry[it->second.first].is_array()) entry[it->second.first] = json::array({0.0, 0.0, 0.0});
+      entry[it->second.first][it->second.second] = value;
+    }
+  }
+  const json& v = p.cfg.doc.value;
+  std::string command = "clothmpc learn model " + p.config_path.string();
+  for (const std::string& s : p.sets) command += " --set " + s;
+  if (threads > 1) command += " -j " + std::to_string(threads);
+  auto names = [](const std::vector<std::string>& list) {
+    std::string out;
+    for (const std::string& s : list) out += (out.empty() ? "" : ", ") + s;
+    return out.empty() ? std::string("none") : out;
+  };
+  const bool linear = entry.value("plugin", std::string()) == "model/linear_com";
+  const std::string slot = linear ? "com" : "som";
+  char horizon[96];
+  std::snprintf(horizon, sizeof(horizon), "minus the mean square lower-corner error at the horizon %.3g s",
+                p.horizon.horizon_s);
+  json out = {{"description",
+               entry.value("plugin", std::string("model")) + " " + std::to_string(p.n) + "x" + std::to_string(p.n) +
+                   " at Ts " + Num(p.ts_s, "%.3g") + " s, fitted by `" + command + "` (learner " + learner +
+                   ", objective: " + (p.horizon_objective ? std::string(horizon) : std::string("the authors' row-weighted open-loop reward")) +
+                   ", import smoothing " + v["import"]["smoothing"].get<std::string>() + "). Training recordings: " +
+                   names(p.recording_names) + ". Held out: " + names(p.validation_names) +
+                   ". Replay: clothmpc replay THIS --model /" + slot + " --recording DIR."},
+              {slot, entry},
+              {"controller", {{"ts_s", p.ts_s},
+                              {"horizon_steps", std::max(1, static_cast<int>(std::lround(p.horizon.horizon_s / p.ts_s)))}}}};
+  return out;
+}
 
 Outcome Learn(const Problem& p, int threads, bool quiet) {
   const json& v = p.cfg.doc.value;
@@ -444,21 +582,37 @@ Outcome Learn(const Problem& p, int threads, bool quiet) {
     per.push_back({{"recording", p.recording_names[i]}, {"reward_cm2", replays[i].reward},
                    {"lower_corner_rmse_m", replays[i].lower_corner_rmse_m}, {"frames", replays[i].t_s.size()}});
   }
-  o.reward = sum / static_cast<double>(replays.size());
-  // Held-out recordings: the initial and the learned θ, so the fit's gain is visible.
+  o.reward = p.horizon_objective ? rollouts.Reward(theta_norm, 0) : sum / static_cast<double>(replays.size());
+  // Held-out recordings: the initial and the learned θ, so the fit's gain is visible, each
+  // beside the no-model baselines, open loop and at the horizon.
   json validation = json::array();
   if (!p.validation.empty()) {
     const std::vector<runner::ReplayResult> before = rollouts.Replays(p.mean0, 0, &p.validation);
     const std::vector<runner::ReplayResult> after = rollouts.Replays(theta_norm, 0, &p.validation);
-    double sb = 0, sa = 0;
-    for (size_t i = 0; i < after.size(); ++i) {
-      validation.push_back({{"recording", p.validation_names[i]}, {"lower_corner_rmse_m_initial", before[i].lower_corner_rmse_m},
-                            {"lower_corner_rmse_m_learned", after[i].lower_corner_rmse_m},
-                            {"reward_cm2_initial", before[i].reward}, {"reward_cm2_learned", after[i].reward}});
-      sb += before[i].lower_corner_rmse_m, sa += after[i].lower_corner_rmse_m;
+    std::vector<runner::HorizonResult> hb, ha;
+    try {
+      hb = rollouts.Horizons(p.mean0, 0, &p.validation);
+    } catch (const RuntimeError&) {
+      // the initial θ may diverge from a measured state; its horizon scores are then absent
     }
-    details["validation_mean_lower_corner_rmse_m_initial"] = sb / static_cast<double>(after.size());
-    details["validation_mean_lower_corner_rmse_m_learned"] = sa / static_cast<double>(after.size());
+    ha = rollouts.Horizons(theta_norm, 0, &p.validation);
+    ValidationSummary sum_before, sum_after;
+    for (size_t i = 0; i < after.size(); ++i) {
+      json row = {{"recording", p.validation_names[i]}, {"lower_corner_rmse_m_initial", before[i].lower_corner_rmse_m},
+                  {"lower_corner_rmse_m_learned", after[i].lower_corner_rmse_m},
+                  {"rigid_lower_corner_rmse_m", after[i].rigid_lower_corner_rmse_m},
+                  {"skill_initial", before[i].skill_vs_rigid}, {"skill_learned", after[i].skill_vs_rigid},
+                  {"reward_cm2_initial", before[i].reward}, {"reward_cm2_learned", after[i].reward},
+                  {"horizon_learned", runner::HorizonJson(ha[i])}};
+      if (!hb.empty()) row["horizon_initial"] = runner::HorizonJson(hb[i]);
+      validation.push_back(row);
+      sum_before.Add(before[i], hb.empty() ? nullptr : &hb[i]);
+      sum_after.Add(after[i], &ha[i]);
+    }
+    details["validation_initial"] = sum_before.Json();
+    details["validation_learned"] = sum_after.Json();
+    details["validation_mean_lower_corner_rmse_m_initial"] = sum_before.open_loop / static_cast<double>(after.size());
+    details["validation_mean_lower_corner_rmse_m_learned"] = sum_after.open_loop / static_cast<double>(after.size());
   }
   std::string row = std::to_string(p.n) + "," + Num(p.ts_s, "%.10g");
   for (Eigen::Index i = 0; i < o.theta.size(); ++i) row += "," + Num(o.theta[i]);
@@ -475,11 +629,12 @@ Outcome Learn(const Problem& p, int threads, bool quiet) {
                  {"rollout_meaning", "one θ replayed on every recording"}, {"wall_s", o.wall_s},
                  {"threads", workers}, {"details", details}};
   WriteFileAtomically(p.out / "result.json", result.dump(2) + "\n");
+  WriteFileAtomically(p.out / "fitted.json", FittedConfig(p, o.theta, learner, workers).dump(2) + "\n");
   if (!quiet) {
     std::printf("%s: reward %.5g cm^2 (mean over %zu recordings), %ld rollouts, %.1f s\n  theta", label, o.reward,
                 replays.size(), o.rollouts, o.wall_s);
     for (size_t i = 0; i < p.param_names.size(); ++i) std::printf(" %s=%.6g", p.param_names[i].c_str(), o.theta[static_cast<Eigen::Index>(i)]);
-    std::printf("\n  wrote %s/{config.resolved.json, %s, lut_row.csv, result.json}\n", p.out.string().c_str(),
+    std::printf("\n  wrote %s/{config.resolved.json, %s, lut_row.csv, result.json, fitted.json}\n", p.out.string().c_str(),
                 learner == "reps" ? "epochs/" : "evaluations.csv");
   }
   return o;

@@ -19,6 +19,7 @@
 #include "clothmpc/loader/registry.h"
 #include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/runner/experiment.h"
+#include "clothmpc/runner/horizon.h"
 #include "clothmpc/runner/replay.h"
 #include "clothmpc/recording/pack_import.h"
 #include "clothmpc/sdk/abi.h"
@@ -120,8 +121,25 @@ const char* kImportHelp =
     "as they are.\n";
 
 const char* kReplayHelp =
-    "usage: clothmpc replay CONFIG --recording DIR [--model /som] [--drive D] [--set ...] [--out DIR]\n"
+    "usage: clothmpc replay CONFIG --recording DIR [--model /som] [--drive D] [--horizon-s H]\n"
+    "                      [--horizon-every-s S] [--velocity V] [--horizon-start M] [--no-horizon]\n"
+    "                      [--set ...] [--out DIR]\n"
     "\n"
+    "First the prediction at the MPC's horizon, as the controller uses the model: from every\n"
+    "frame (at least --horizon-every-s S apart; default every frame), the state estimated from\n"
+    "the recording (that frame's positions; velocities by --velocity backward (default), central\n"
+    "or zero differences), rolled H ahead (default the config's Hp Ts) driven as below, the\n"
+    "lower corners scored at each frame of the window; beside it two no-model predictors on the\n"
+    "same frames, rigid (the lower corners keep their offset to the upper ones) and constant\n"
+    "velocity, and the skill 1 - model/baseline (horizon.csv: one row per start).\n"
+    "--horizon-start: state (default: set_state, the rest shape stays that of the first\n"
+    "reset), reset (the start frame also becomes the rest shape) or offset (the model's own\n"
+    "open-loop trajectory moved by the lower-corner offset measured at the start: an output\n"
+    "disturbance held over the window, as offset-free MPC does) or observer (the B-SOM's\n"
+    "estimate: the model runs along the recording with every frame blended in at the config's\n"
+    "/observer/vision_weight W_V, x <- (1 - W_V) x + W_V x_frame, and each window starts from it).\n"
+    "\n"
+    "Then the open-loop replay:\n"
     "Drives the model of the config entry --model (default /som) open loop from frame 0 at rest\n"
     "(the authors' sim_ol_theta_realcloth), at the recording's step, with --drive: mesh (the\n"
     "recorded upper corners, the authors'), command (grasp.csv, the commanded path), tcp\n"
@@ -141,6 +159,10 @@ struct Args {
   double ts = 0;
   int resize = 0;
   double trim_begin_s = 0, trim_end_s = -1;  // --trim-s A:B (end < 0: none)
+  double horizon_s = -1;        // --horizon-s (< 0: the config's Hp Ts)
+  double horizon_every_s = 0;   // --horizon-every-s
+  std::string velocity = "backward";
+  std::string horizon_start = "state";
   std::vector<std::string> switches;
   std::vector<std::string> sets;
   std::string out;
@@ -199,13 +221,26 @@ Args Parse(int argc, char** argv, int first) {
           !(a.trim_begin_s >= 0) || !(a.trim_end_s > a.trim_begin_s) || !std::isfinite(a.trim_end_s)) {
         throw InputError("--trim-s " + v + ": expected BEGIN:END in seconds with 0 <= BEGIN < END");
       }
+    } else if (s == "--horizon-s" || s == "--horizon-every-s") {
+      const std::string v = value(s);
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      const bool every = s == "--horizon-every-s";
+      if (*end != '\0' || !std::isfinite(x) || (every ? !(x >= 0) : !(x > 0)) || x > 60) {
+        throw InputError(s + " " + v + (every ? ": expected a spacing in [0, 60] s" : ": expected a horizon in (0, 60] s"));
+      }
+      (every ? a.horizon_every_s : a.horizon_s) = x;
+    } else if (s == "--velocity") {
+      a.velocity = value(s);
+    } else if (s == "--horizon-start") {
+      a.horizon_start = value(s);
     } else if (s == "--resize") {
       const std::string v = value(s);
       char* end = nullptr;
       a.resize = static_cast<int>(std::strtol(v.c_str(), &end, 10));
       if (*end != '\0' || a.resize < 2 || a.resize > 100) throw InputError("--resize " + v + ": expected an integer in [2, 100]");
     } else if (s == "--no-reorder" || s == "--no-nan-fill" || s == "--no-transform" ||
-               s == "--drop-swapped" || s == "--outliers" || s == "--no-trim") {
+               s == "--drop-swapped" || s == "--outliers" || s == "--no-trim" || s == "--no-horizon") {
       a.switches.push_back(s);
     } else if (s == "--json") {
       a.json = true;
@@ -527,19 +562,53 @@ int Replay(const Args& a) {
   // the model steps at the config's /controller/ts_s and is compared at each frame's time.
   const double dt = rec.UniformStep() > 0 ? rec.UniformStep() : cfg.doc.value["controller"]["ts_s"].get<double>();
   std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, a.model, dt);
+  // The horizon first: it is how the MPC uses the model (every Ts, Hp Ts ahead of the estimate).
+  const bool horizon = !Has(a, "--no-horizon");
+  runner::HorizonOptions hopt;
+  hopt.replay = options;
+  hopt.velocity = runner::ParseVelocityEstimate(a.velocity);
+  hopt.every_s = a.horizon_every_s;
+  hopt.start = runner::ParseHorizonStart(a.horizon_start);
+  {
+    const json& v = cfg.doc.value;
+    hopt.vision_weight = v.contains("observer") && v["observer"].is_object() ? v["observer"].value("vision_weight", 0.2) : 0.2;
+  }
+  hopt.horizon_s = a.horizon_s > 0 ? a.horizon_s
+                                   : cfg.doc.value["controller"]["horizon_steps"].get<double>() *
+                                         cfg.doc.value["controller"]["ts_s"].get<double>();
+  std::optional<runner::HorizonResult> hr;
+  if (horizon) {
+    try {
+      hr = runner::HorizonReplay(*model, rec, hopt);
+    } catch (const InputError& e) {
+      throw InputError(a.recording + ": ", e);
+    }
+  }
   const runner::ReplayResult r = runner::Replay(*model, rec, options);
   const fs::path out = a.out.empty() ? fs::path("runs") / ("replay_" + fs::path(a.recording).filename().string()) : fs::path(a.out);
-  runner::WriteReplay(out, r, {{"config", config.string()}, {"model", model->name()}, {"recording", a.recording},
-                               {"ts_s", dt}, {"n_rows", r.grid.n_rows}, {"n_cols", r.grid.n_cols},
-                               {"drive", runner::DriveName(r.drive)}, {"model_steps", r.model_steps},
-                               {"frames_uniform_at_model_step", r.per_frame}});
-  std::printf("%s on %s (%dx%d, %d frames, Ts %.0f ms): reward %.4f cm^2, lower-corner RMSE %.2f cm\n",
-              model->name().c_str(), a.recording.c_str(), r.grid.n_rows, r.grid.n_cols,
-              static_cast<int>(r.t_s.size()), dt * 1e3, r.reward, r.lower_corner_rmse_m * 100);
+  json about = {{"config", config.string()}, {"model", model->name()}, {"recording", a.recording},
+                {"ts_s", dt}, {"n_rows", r.grid.n_rows}, {"n_cols", r.grid.n_cols},
+                {"drive", runner::DriveName(r.drive)}, {"model_steps", r.model_steps},
+                {"frames_uniform_at_model_step", r.per_frame}};
+  if (hr) {
+    about["horizon"] = runner::HorizonJson(*hr);
+    runner::WriteHorizonCsv(out, *hr);  // the folder exists after this; replay.json comes last
+  }
+  runner::WriteReplay(out, r, about);
+  std::printf("%s on %s (%dx%d, %d frames, Ts %.0f ms)\n", model->name().c_str(), a.recording.c_str(), r.grid.n_rows,
+              r.grid.n_cols, static_cast<int>(r.t_s.size()), dt * 1e3);
+  if (hr) {
+    std::printf("  at the horizon %.2f s (%zu starts, velocity %s): lower corners %.2f cm; rigid %.2f cm (skill %+.2f), "
+                "constant velocity %.2f cm (skill %+.2f)%s\n",
+                hr->horizon_s, hr->starts.size(), runner::VelocityEstimateName(hr->velocity), hr->model.at_horizon_m * 100,
+                hr->rigid.at_horizon_m * 100, hr->skill_vs_rigid(), hr->constant_velocity.at_horizon_m * 100,
+                hr->skill_vs_constant_velocity(), hr->skill_vs_rigid() > 0 ? "" : " (the model does NOT beat the rigid baseline)");
+  }
+  std::printf("  open loop from frame 0: reward %.4f cm^2, lower-corner RMSE %.2f cm\n", r.reward, r.lower_corner_rmse_m * 100);
   std::printf("  no-model baseline (lower corners rigid with the grasp): %.2f cm; skill %+.2f%s\n",
               r.rigid_lower_corner_rmse_m * 100, r.skill_vs_rigid,
               r.skill_vs_rigid > 0 ? "" : " (the model does NOT beat the baseline)");
-  std::printf("  wrote %s/{replay.json, replay.csv, node_error.csv}\n", out.string().c_str());
+  std::printf("  wrote %s/{replay.json, replay.csv, node_error.csv%s}\n", out.string().c_str(), hr ? ", horizon.csv" : "");
   return 0;
 }
 

@@ -114,6 +114,18 @@ void ModelComponent::SetNodeMass(const Eigen::VectorXd& extra_kg) {
   Check(vt_->set_node_mass(self(), extra_kg.data(), static_cast<uint32_t>(extra_kg.size()), error()), "set_node_mass");
 }
 
+bool ModelComponent::SetsState() const {
+  return vt_->struct_size >= offsetof(clothmpc_model_vtable, set_state) + sizeof(vt_->set_state) &&
+         vt_->set_state != nullptr;
+}
+
+void ModelComponent::SetState(const Eigen::VectorXd& state) {
+  if (!SetsState()) {
+    throw RuntimeError(name() + " cannot set a state without a reset (it has no set_state, clothmpc SDK 1.4)");
+  }
+  Check(vt_->set_state(self(), state.data(), static_cast<uint32_t>(state.size()), error()), "set_state");
+}
+
 ModelComponent::Linear ModelComponent::GetLinear() const {
   if (!is_linear() || vt_->get_linear == nullptr) {
     throw RuntimeError(name() + " is not a linear model; the COM must be linear");

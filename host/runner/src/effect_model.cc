@@ -99,6 +99,19 @@ void EffectStack::Reset(const double* state, uint32_t length) {
   Report(initial_);
 }
 
+bool EffectStack::SetsState() const { return base_->SetsState() && !has_output_; }
+
+void EffectStack::SetState(const double* state, uint32_t length) {
+  RequireReset("set_state");
+  CheckLength(length, 6 * n_, "set_state");
+  if (!SetsState()) {
+    throw RuntimeError(name_ + ": set_state needs a base that sets a state and no effect on the output");
+  }
+  base_->SetState(Eigen::Map<const Eigen::VectorXd>(state, 6 * n_));
+  host_force_set_ = false;
+  Report(base_->State());
+}
+
 void EffectStack::Report(const Eigen::VectorXd& state) {
   reported_ = state;
   if (!has_output_) return;
@@ -280,9 +293,17 @@ clothmpc_model_vtable MakeVtable() {
   return v;
 }
 
-const clothmpc_model_vtable& Vtable() {
-  static const clothmpc_model_vtable v = MakeVtable();
-  return v;
+// The stack has set_state exactly when its base has it and no effect is on the output.
+const clothmpc_model_vtable& Vtable(bool sets_state) {
+  static const clothmpc_model_vtable plain = MakeVtable();
+  static const clothmpc_model_vtable with_state = [] {
+    clothmpc_model_vtable v = MakeVtable();
+    v.set_state = [](clothmpc_instance* s, const double* x, uint32_t n, clothmpc_error* e) noexcept {
+      return Guard(e, [&] { Self(s).SetState(x, n); });
+    };
+    return v;
+  }();
+  return sets_state ? with_state : plain;
 }
 
 // Creates the base model and the effects of `entry` ("effects" present).
@@ -372,7 +393,7 @@ std::unique_ptr<loader::ModelComponent> CreateModelComponent(const loader::Regis
   auto plugin = std::make_shared<loader::Plugin>(
       *registry.Find(CLOTHMPC_KIND_MODEL, entry["plugin"].get<std::string>()));
   plugin->name = stack->name();
-  plugin->vtable = &Vtable();
+  plugin->vtable = &Vtable(stack->SetsState());
   plugin->descriptor = nullptr;
   auto* instance = reinterpret_cast<clothmpc_instance*>(stack.release());
   return std::make_unique<loader::ModelComponent>(std::move(plugin), instance);
@@ -381,9 +402,9 @@ std::unique_ptr<loader::ModelComponent> CreateModelComponent(const loader::Regis
 void CreateModelInstance(const loader::Registry& registry, const json& entry, const json& context,
                          const clothmpc_host_api* host, const void** vtable,
                          clothmpc_instance** instance) {
-  *instance = reinterpret_cast<clothmpc_instance*>(
-      MakeStack(registry, entry, context, host, nullptr).release());
-  *vtable = &Vtable();
+  std::unique_ptr<EffectStack> stack = MakeStack(registry, entry, context, host, nullptr);
+  *vtable = &Vtable(stack->SetsState());
+  *instance = reinterpret_cast<clothmpc_instance*>(stack.release());
 }
 
 }  // namespace clothmpc::runner

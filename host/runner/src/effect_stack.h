@@ -26,6 +26,11 @@ class EffectStack {
   clothmpc_model_info Info() const;
   void Reset(const double* state, uint32_t length);
   void GetState(double* state, uint32_t length) const;
+  /// Whether SetState works: the base sets a state and no effect transforms the output (an
+  /// estimate is measured, so it would have to go back through the output hooks).
+  bool SetsState() const;
+  /// The base's set_state; the effects keep their rest geometry and their own state.
+  void SetState(const double* state, uint32_t length);
   void Step(const clothmpc_grasp& grasp, double dt_s);
   void SetExternalForce(const double* force_N, uint32_t length);
   void GetParams(double* values, uint32_t length) const;

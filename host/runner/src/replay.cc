@@ -200,12 +200,13 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
   out.lower_corner_rmse_m = recording::LowerCornerRmse(out.real, out.model, out.grid);
   const int ll = out.grid.lower_left(), lr = out.grid.lower_right();
   {
-    // The rigid baseline: lower corner = recorded upper corner + its offset at frame 0.
+    // The rigid baseline: lower corner = its driving upper corner (what the model is given:
+    // the recorded upper corner, the command or the TCP's) + their offset at frame 0.
     Eigen::MatrixXd rigid = out.real;
-    for (const auto& [lower, upper] : {std::pair<int, int>{ll, out.grid.upper_left()}, {lr, out.grid.upper_right()}}) {
+    for (const auto& [lower, side] : {std::pair<int, int>{ll, 0}, {lr, 3}}) {
       for (int a = 0; a < 3; ++a) {
-        const double offset = out.real(a * n + lower, 0) - out.real(a * n + upper, 0);
-        rigid.row(a * n + lower) = out.real.row(a * n + upper).array() + offset;
+        const double offset = out.real(a * n + lower, 0) - out.input(side + a, 0);
+        rigid.row(a * n + lower) = out.input.row(side + a).array() + offset;
       }
     }
     out.rigid_lower_corner_rmse_m = recording::LowerCornerRmse(out.real, rigid, out.grid);
@@ -270,7 +271,7 @@ void WriteReplay(const std::filesystem::path& dir, const ReplayResult& r, const 
   nlohmann::json j = about;
   j["reward_cm2"] = r.reward;
   j["lower_corner_rmse_m"] = r.lower_corner_rmse_m;
-  j["baseline"] = {{"name", "rigid: each lower corner moves with its recorded upper corner from frame 0's offset"},
+  j["baseline"] = {{"name", "rigid: each lower corner moves with its driving upper corner from frame 0's offset"},
                    {"lower_corner_rmse_m", r.rigid_lower_corner_rmse_m},
                    {"skill", r.skill_vs_rigid},
                    {"model_beats_baseline", r.skill_vs_rigid > 0}};

@@ -323,6 +323,26 @@ void BulletCloth::Reset(const Eigen::VectorXd& x) {
   im.world->addSoftBody(body);
 }
 
+void BulletCloth::SetState(const Eigen::VectorXd& x) {
+  if (!has_cloth()) Fail("set_state: reset the model first (no cloth yet)");
+  const int n = num_nodes();
+  if (x.size() != 6 * n) {
+    Fail("set_state: state of " + std::to_string(x.size()) + " values, expected 6N = " + std::to_string(6 * n));
+  }
+  if (!x.allFinite()) Fail("set_state: the state holds a non-finite entry");
+  btSoftBody* body = impl_->body;
+  for (int k = 0; k < n; ++k) {
+    btSoftBody::Node& node = body->m_nodes[k];
+    node.m_x = btVector3(x[k], x[n + k], x[2 * n + k]);
+    node.m_q = node.m_x;  // the previous position: Bullet's position solvers start from it
+    node.m_v = btVector3(x[3 * n + k], x[4 * n + k], x[5 * n + k]);
+    node.m_f = btVector3(0, 0, 0);
+  }
+  body->updateNormals();
+  body->updateBounds();
+  impl_->force_pending = false;
+}
+
 Eigen::VectorXd BulletCloth::State() const {
   Eigen::VectorXd x(6 * num_nodes());
   GetState(x.data());

@@ -131,6 +131,12 @@ class BulletCloth {
   /// (mesh::FlatMesh), at rest.
   void ResetFlat(double width_m);
 
+  /// Sets positions and velocities (6N, world) and keeps the links, their rest lengths and the
+  /// node masses of the last Reset: a state estimate, not a new cloth. Clears a pending
+  /// external force. @throws sdk::Error before the first reset, for a wrong size or a
+  /// non-finite entry.
+  void SetState(const Eigen::VectorXd& state_W);
+
   /// Returns positions and velocities of every node (6N, world, canonical order).
   /// @throws sdk::Error before the first reset.
   Eigen::VectorXd State() const;

@@ -266,6 +266,11 @@ class BulletSomModel final : public sdk::Model {
 
   void GetState(double* state) const override { cloth_.GetState(state); }
 
+  static constexpr bool kSetsState = true;  // an estimate keeps the links' rest lengths
+  void SetState(const double* state) override {
+    cloth_.SetState(Eigen::Map<const Eigen::VectorXd>(state, 6 * cloth_.num_nodes()));
+  }
+
   void Step(const clothmpc_grasp& grasp, double dt_s) override {
     if (grasp.struct_size < sizeof(clothmpc_grasp)) {
       throw sdk::Error(std::string(kName) + ": step: grasp struct_size = " +

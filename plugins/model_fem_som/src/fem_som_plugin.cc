@@ -71,6 +71,18 @@ class FemSom final : public sdk::Model {
     if (extra_mass_.size() == n) cloth_->SetExtraNodeMass(extra_mass_);
   }
 
+  // A state estimate keeps the cloth built at the last reset (its rest lengths, the
+  // inextensibility constraints' reference); a reset would take them from the estimate.
+  static constexpr bool kSetsState = true;
+  void SetState(const double* state) override {
+    Require();
+    const int n = num_nodes();
+    const Eigen::Map<const Eigen::VectorXd> x(state, 6 * n);
+    if (!x.allFinite()) throw sdk::Error("model/fem_som: set_state: the state holds a non-finite entry");
+    cloth_->SetState(x.head(3 * n), x.tail(3 * n));
+    force_.setZero();
+  }
+
   void SetNodeMass(const double* extra_kg) override {
     extra_mass_ = Eigen::Map<const Eigen::VectorXd>(extra_kg, num_nodes());
     if (!extra_mass_.allFinite() || (extra_mass_.array() < 0).any()) {

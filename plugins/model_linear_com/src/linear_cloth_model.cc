@@ -315,6 +315,22 @@ void LinearClothModel::Reset(const Eigen::VectorXd& state_W) {
   is_reset_ = true;
 }
 
+void LinearClothModel::SetState(const Eigen::VectorXd& state_W) {
+  RequireReset("set_state");
+  const int n = num_nodes();
+  if (state_W.size() != 6 * n) {
+    Fail("set_state: state of " + std::to_string(state_W.size()) + " values, expected " +
+         std::to_string(6 * n) + " (6 x " + std::to_string(n) + " nodes)");
+  }
+  for (Eigen::Index i = 0; i < state_W.size(); ++i) {
+    if (!std::isfinite(state_W[i])) {
+      Fail("set_state: state[" + std::to_string(i) + "] = " + Num(state_W[i]) + "; expected a finite number");
+    }
+  }
+  state_W_ = state_W;
+  pending_force_W_.reset();
+}
+
 const Eigen::VectorXd& LinearClothModel::state() const {
   RequireReset("get_state");
   return state_W_;

@@ -129,6 +129,11 @@ class LinearClothModel final {
   /// Clears a pending external force. @throws sdk::Error for a wrong size or a non-finite entry.
   void Reset(const Eigen::VectorXd& state_W);
 
+  /// Sets the state (6N, world) and keeps the rest shape, hence A, B and f: the MPC's
+  /// prediction from a state estimate (paper Eq. (6)). @throws sdk::Error before the first
+  /// reset, for a wrong size or a non-finite entry.
+  void SetState(const Eigen::VectorXd& state_W);
+
   /// Returns the state (6N, world frame). @throws sdk::Error before any reset.
   const Eigen::VectorXd& state() const;
 

@@ -37,9 +37,10 @@ extern "C" {
 /* Minor versions: 1.1 added CLOTHMPC_FRAME_CAMERA_RAW; 1.2 made the effect kind usable
  * (clothmpc_effect_vtable grew `reset`, `force` adds into the host's sum); 1.3 added extra
  * node mass with its inertia (clothmpc_model_vtable grew the optional `set_node_mass`,
- * clothmpc_effect_vtable `node_mass` for the CLOTHMPC_EFFECT_MASS hook). A 1.2 plug-in still
- * loads: the host uses a 1.3 entry only when the vtable's struct_size covers it. */
-#define CLOTHMPC_ABI_MINOR 3
+ * clothmpc_effect_vtable `node_mass` for the CLOTHMPC_EFFECT_MASS hook); 1.4 added the optional
+ * model `set_state` (a state estimate without a new rest shape). A 1.2 plug-in still loads: the
+ * host uses a later entry only when the vtable's struct_size covers it and it is not NULL. */
+#define CLOTHMPC_ABI_MINOR 4
 
 /** The symbol every plug-in exports. */
 #define CLOTHMPC_ENTRY_SYMBOL "clothmpc_plugin_entry"
@@ -204,6 +205,13 @@ typedef struct clothmpc_model_vtable {
    *  and their inertia (a hem, a sewn-in weight): they stay until set again, across reset. */
   clothmpc_status (*set_node_mass)(clothmpc_instance* self, const double* extra_kg,
                                    uint32_t length, clothmpc_error* error);
+  /* --- ABI 1.4 (optional: NULL, or beyond struct_size, when the model cannot) --- */
+  /** Sets positions and velocities (6N, world, canonical order) and keeps everything `reset`
+   *  derived from its state: rest lengths, rest shape, node areas. A state estimate (the MPC's
+   *  x_0 of paper Eq. (6), a vision frame) is not a new cloth; `reset` would make the estimate's
+   *  shape the cloth's rest shape. Clears a pending external force. */
+  clothmpc_status (*set_state)(clothmpc_instance* self, const double* state, uint32_t length,
+                               clothmpc_error* error);
 } clothmpc_model_vtable;
 
 /* ---------------------------------------------------------------------------------------------

@@ -125,6 +125,14 @@ class Model {
   virtual void SetNodeMass(const double* /*extra_kg*/) {
     throw Error("this model cannot take extra node masses");
   }
+  /// Sets positions and velocities (6N, world) and keeps the rest geometry of the last Reset
+  /// (ABI 1.4): a state estimate, not a new cloth. A model that can overrides this and declares
+  /// `static constexpr bool kSetsState = true;` (the adapter then fills set_state; otherwise it
+  /// stays NULL and the host falls back to, or refuses in favour of, reset with a message).
+  static constexpr bool kSetsState = false;
+  virtual void SetState(const double* /*state*/) {
+    throw Error("this model cannot set its state without a reset");
+  }
 
   // ABI bookkeeping: param_name returns pointers into this cache.
   std::vector<std::string> param_name_cache_;
@@ -357,6 +365,16 @@ clothmpc_model_vtable MakeModelVtable() {
         Model& model = Self<Model>(s);
         CheckLength(n, static_cast<size_t>(model.num_nodes()), "set_node_mass");
         model.SetNodeMass(m);
+      });
+    };
+  }
+  if constexpr (T::kSetsState) {
+    v.set_state = [](clothmpc_instance* s, const double* x, uint32_t n,
+                     clothmpc_error* e) noexcept {
+      return Guard(e, [&] {
+        Model& model = Self<Model>(s);
+        CheckLength(n, 6 * static_cast<size_t>(model.num_nodes()), "set_state");
+        model.SetState(x);
       });
     };
   }

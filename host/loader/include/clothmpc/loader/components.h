@@ -77,6 +77,11 @@ class ModelComponent final : public Component {
   /// Extra point masses [kg] (N) with weight and inertia. @throws RuntimeError when the model
   /// cannot (TakesNodeMass false), naming it.
   void SetNodeMass(const Eigen::VectorXd& extra_kg);
+  /// Whether the model sets a state without a new rest shape (ABI 1.4 set_state).
+  bool SetsState() const;
+  /// Positions and velocities (6N, world), keeping the rest geometry of the last Reset.
+  /// @throws RuntimeError when the model cannot (SetsState false), naming it.
+  void SetState(const Eigen::VectorXd& state);
 
  private:
   const clothmpc_model_vtable* vt_;

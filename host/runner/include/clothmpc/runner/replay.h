@@ -78,8 +78,8 @@ struct ReplayResult {
   std::vector<double> lower_corner_error_m;  ///< per frame, mean of the two corners' 3D errors
   Drive drive = Drive::kMesh;      ///< what drove the model (resolved)
   Eigen::MatrixXd input;           ///< 6 x T: the driving upper corners at the frame times
-  /// The no-model baseline on the same frames: each lower corner moves rigidly with its upper
-  /// corner (the recorded one) from frame 0's offset, "the cloth moves with the grasp". A model
+  /// The no-model baseline on the same frames: each lower corner moves rigidly with its driving
+  /// upper corner (`input`) from frame 0's offset, "the cloth moves with the grasp". A model
   /// that does not beat it has learned nothing a sceptic needs a model for.
   double rigid_lower_corner_rmse_m = 0;
   /// 1 - lower_corner_rmse_m / rigid_lower_corner_rmse_m (> 0: better than the baseline).

@@ -1,0 +1,331 @@
+#include "clothmpc/runner/horizon.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "clothmpc/common/atomic_file.h"
+#include "clothmpc/common/error.h"
+#include "clothmpc/mesh/frames.h"
+
+namespace clothmpc::runner {
+
+VelocityEstimate ParseVelocityEstimate(const std::string& name) {
+  if (name == "backward") return VelocityEstimate::kBackward;
+  if (name == "central") return VelocityEstimate::kCentral;
+  if (name == "zero") return VelocityEstimate::kZero;
+  throw InputError("--velocity " + name + ": expected backward, central or zero");
+}
+
+const char* VelocityEstimateName(VelocityEstimate v) {
+  switch (v) {
+    case VelocityEstimate::kBackward: return "backward";
+    case VelocityEstimate::kCentral: return "central";
+    case VelocityEstimate::kZero: return "zero";
+  }
+  return "?";
+}
+
+HorizonStartMode ParseHorizonStart(const std::string& name) {
+  if (name == "state") return HorizonStartMode::kState;
+  if (name == "reset") return HorizonStartMode::kReset;
+  if (name == "offset") return HorizonStartMode::kOffset;
+  if (name == "observer") return HorizonStartMode::kObserver;
+  throw InputError("--horizon-start " + name + ": expected state, reset, offset or observer");
+}
+
+const char* HorizonStartName(HorizonStartMode m) {
+  switch (m) {
+    case HorizonStartMode::kState: return "state";
+    case HorizonStartMode::kReset: return "reset";
+    case HorizonStartMode::kOffset: return "offset";
+    case HorizonStartMode::kObserver: return "observer";
+  }
+  return "?";
+}
+
+double HorizonResult::skill_vs_rigid() const {
+  return rigid.at_horizon_m > 0 ? 1 - model.at_horizon_m / rigid.at_horizon_m : 0;
+}
+
+double HorizonResult::skill_vs_constant_velocity() const {
+  return constant_velocity.at_horizon_m > 0 ? 1 - model.at_horizon_m / constant_velocity.at_horizon_m : 0;
+}
+
+namespace {
+
+// Sums of squared corner errors and their counts, at and over the horizon.
+struct Sums {
+  double at = 0, over = 0;
+  long n_at = 0, n_over = 0;
+  HorizonScore Score() const {
+    return {n_at > 0 ? std::sqrt(at / static_cast<double>(n_at)) : 0.0,
+            n_over > 0 ? std::sqrt(over / static_cast<double>(n_over)) : 0.0};
+  }
+  void Add(const Sums& o) {
+    at += o.at;
+    over += o.over;
+    n_at += o.n_at;
+    n_over += o.n_over;
+  }
+};
+
+Eigen::Vector3d Node(const Eigen::MatrixXd& positions, int n, int k, Eigen::Index t) {
+  return {positions(k, t), positions(n + k, t), positions(2 * n + k, t)};
+}
+
+Eigen::Vector3d NodeOf(const Eigen::VectorXd& p, int n, int k) { return {p[k], p[n + k], p[2 * n + k]}; }
+
+}  // namespace
+
+HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Recording& rec_in,
+                            const HorizonOptions& options) {
+  if (!(options.horizon_s > 0) || !std::isfinite(options.horizon_s)) {
+    throw InputError("--horizon-s " + std::to_string(options.horizon_s) + ": expected a horizon > 0 s");
+  }
+  if (!(options.every_s >= 0) || !std::isfinite(options.every_s)) {
+    throw InputError("--horizon-every-s " + std::to_string(options.every_s) + ": expected a spacing >= 0 s");
+  }
+  HorizonResult out;
+  out.horizon_s = options.horizon_s;
+  out.velocity = options.velocity;
+  const mesh::Grid grid{model.n_rows(), model.n_cols()};
+  const recording::Recording rec = recording::ToGrid(rec_in, grid);
+  const int n = grid.num_nodes(), T = rec.num_frames();
+  const Drive drive = ResolveDrive(rec, options.replay.drive);
+  const Eigen::MatrixXd U = DrivingCornersAt(rec, drive, rec.t_s, options.replay.tcp_offset_m);
+  const double h = model.info().ts_s > 0 ? model.info().ts_s : rec.UniformStep();
+  if (!(h > 0)) throw InputError("the model has no step of its own and the recording is not uniform in time");
+  out.model_ts_s = h;
+  const double H = options.horizon_s;
+  if (T < 2 || rec.t_s.back() - rec.t_s.front() < H) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "the recording spans %.3f s; a horizon of %.3f s needs a longer one",
+                  T > 0 ? rec.t_s.back() - rec.t_s.front() : 0.0, H);
+    throw InputError(buf);
+  }
+
+  // The first reset gives the model its rest shape, as Replay does (frame 0 at rest, or flat).
+  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(6 * n);
+  x0.head(3 * n) = rec.positions.col(0);
+  if (options.replay.start == Start::kFlat) {
+    const Eigen::Vector3d ul = U.col(0).head<3>(), ur = U.col(0).tail<3>(), d = ur - ul;
+    const double w = d.norm();
+    x0 = mesh::FlatMesh(grid, w, w, 0.5 * (ul + ur) - Eigen::Vector3d(0, 0, w / 2), std::atan2(d.y(), d.x()));
+  }
+  out.start = options.start;
+  if (out.start == HorizonStartMode::kState && !model.SetsState()) out.start = HorizonStartMode::kReset;
+  // kOffset: the model's own trajectory along the whole recording, once.
+  Eigen::MatrixXd open_loop;
+  if (out.start == HorizonStartMode::kOffset) {
+    const ReplayResult replay = Replay(model, rec, options.replay);
+    open_loop = replay.model;
+    out.model_steps += replay.model_steps;
+  }
+  model.Reset(x0);
+
+  // The state measured at frame i: its positions, velocities by the chosen differences.
+  auto measured = [&](int i) {
+    Eigen::VectorXd x(6 * n);
+    x.head(3 * n) = rec.positions.col(i);
+    const bool at_first = i == 0, at_last = i + 1 >= T;
+    switch (options.velocity) {
+      case VelocityEstimate::kBackward:
+        if (at_first) {
+          x.tail(3 * n).setZero();
+        } else {
+          x.tail(3 * n) = (rec.positions.col(i) - rec.positions.col(i - 1)) / (rec.t_s[i] - rec.t_s[i - 1]);
+        }
+        break;
+      case VelocityEstimate::kCentral: {
+        const int a = at_first ? 0 : i - 1, b = at_last ? i : i + 1;
+        x.tail(3 * n) = (rec.positions.col(b) - rec.positions.col(a)) / (rec.t_s[b] - rec.t_s[a]);
+        break;
+      }
+      case VelocityEstimate::kZero: x.tail(3 * n).setZero(); break;
+    }
+    return x;
+  };
+
+  // kObserver: the estimate at every frame. The model steps on its own grid t_0 + k Ts, driven
+  // as in the replay; a frame is blended in at the first step at or after its time.
+  std::vector<Eigen::VectorXd> estimate;
+  if (out.start == HorizonStartMode::kObserver) {
+    if (!model.SetsState()) throw InputError(model.name() + " has no set_state; --horizon-start observer needs it");
+    if (!(options.vision_weight > 0 && options.vision_weight <= 1)) {
+      throw InputError("vision weight " + std::to_string(options.vision_weight) + ": expected W_V in (0, 1]");
+    }
+    out.vision_weight = options.vision_weight;
+    const double W = options.vision_weight, t0 = rec.t_s.front();
+    Eigen::VectorXd x = (1 - W) * model.State() + W * measured(0);
+    model.SetState(x);
+    estimate.push_back(x);
+    long k = 0;
+    for (int i = 1; i < T; ++i) {
+      std::vector<double> times;
+      while (t0 + static_cast<double>(k) * h + 1e-9 < rec.t_s[i]) times.push_back(t0 + static_cast<double>(++k) * h);
+      if (!times.empty()) {
+        const Eigen::MatrixXd d = DrivingCornersAt(rec, drive, times, options.replay.tcp_offset_m);
+        for (Eigen::Index c = 0; c < d.cols(); ++c) {
+          clothmpc_grasp g{};
+          g.struct_size = sizeof(g);
+          for (int a = 0; a < 3; ++a) {
+            g.left_W[a] = d(a, c);
+            g.right_W[a] = d(3 + a, c);
+          }
+          model.Step(g, h);
+          ++out.model_steps;
+        }
+      }
+      x = (1 - W) * model.State() + W * measured(i);
+      model.SetState(x);
+      estimate.push_back(x);
+    }
+  }
+
+  // Start frames: every frame whose window ends inside the recording, at least every_s apart;
+  // a backward difference needs the frame before, a central one the frame after.
+  std::vector<int> starts;
+  double next = -std::numeric_limits<double>::infinity();
+  const int first = options.velocity == VelocityEstimate::kBackward ? 1 : 0;
+  for (int i = first; i + 1 < T; ++i) {
+    if (rec.t_s[i] + H > rec.t_s.back() + 1e-9) break;
+    if (rec.t_s[i] < next - 1e-12) continue;
+    starts.push_back(i);
+    next = rec.t_s[i] + options.every_s;
+  }
+  if (starts.empty()) throw InputError("no start frame leaves a whole horizon inside the recording");
+
+  const int ll = grid.lower_left(), lr = grid.lower_right();
+  const long K = static_cast<long>(std::ceil(H / h - 1e-9));
+  Sums pooled_model, pooled_rigid, pooled_cv;
+  Eigen::MatrixXd S(3 * n, K + 1);
+  std::vector<double> step_times(static_cast<size_t>(K));
+  for (int i : starts) {
+    const double ti = rec.t_s[i];
+    const Eigen::VectorXd x = measured(i);
+    if (out.start == HorizonStartMode::kState) {
+      model.SetState(x);
+    } else if (out.start == HorizonStartMode::kReset) {
+      model.Reset(x);
+    } else if (out.start == HorizonStartMode::kObserver) {
+      model.SetState(estimate[static_cast<size_t>(i)]);
+    }
+    if (out.start != HorizonStartMode::kOffset) S.col(0) = model.State().head(3 * n);
+    for (long k = 0; k < K; ++k) step_times[static_cast<size_t>(k)] = ti + static_cast<double>(k + 1) * h;
+    const Eigen::MatrixXd drive_k = out.start == HorizonStartMode::kOffset
+                                        ? Eigen::MatrixXd()
+                                        : DrivingCornersAt(rec, drive, step_times, options.replay.tcp_offset_m);
+    for (long k = 0; k < K && out.start != HorizonStartMode::kOffset; ++k) {
+      clothmpc_grasp g{};
+      g.struct_size = sizeof(g);
+      for (int a = 0; a < 3; ++a) {
+        g.left_W[a] = drive_k(a, k);
+        g.right_W[a] = drive_k(3 + a, k);
+      }
+      model.Step(g, h);
+      ++out.model_steps;
+      S.col(k + 1) = model.State().head(3 * n);
+    }
+    Sums m, r, c;
+    int last = -1;
+    std::vector<std::array<double, 3>> last_errors;  // model, rigid, cv at the window's last frame
+    for (int j = i + 1; j < T && rec.t_s[j] <= ti + H + 1e-9; ++j) {
+      const double s = (rec.t_s[j] - ti) / h;
+      const long k = std::clamp(static_cast<long>(std::ceil(s - 1e-9)), 1L, K);
+      const double w = std::clamp(s - static_cast<double>(k - 1), 0.0, 1.0);
+      const Eigen::VectorXd pm = out.start == HorizonStartMode::kOffset ? Eigen::VectorXd(open_loop.col(j))
+                                                                         : Eigen::VectorXd((1 - w) * S.col(k - 1) + w * S.col(k));
+      last_errors.clear();
+      for (const auto& [lower, side] : {std::pair<int, int>{ll, 0}, {lr, 3}}) {
+        const Eigen::Vector3d real = Node(rec.positions, n, lower, j);
+        const Eigen::Vector3d Li = Node(rec.positions, n, lower, i);
+        // kOffset: the model's displacement since the start, from the measured start.
+        const Eigen::Vector3d offset =
+            out.start == HorizonStartMode::kOffset ? Eigen::Vector3d(Li - Node(open_loop, n, lower, i)) : Eigen::Vector3d::Zero();
+        const Eigen::Vector3d rigid = U.col(j).segment<3>(side) + (Li - U.col(i).segment<3>(side));
+        const Eigen::Vector3d cv = Li + NodeOf(x.tail(3 * n), n, lower) * (rec.t_s[j] - ti);
+        const double em = (NodeOf(pm, n, lower) + offset - real).squaredNorm();
+        const double er = (rigid - real).squaredNorm(), ec = (cv - real).squaredNorm();
+        m.over += em;
+        r.over += er;
+        c.over += ec;
+        m.n_over += 1;
+        r.n_over += 1;
+        c.n_over += 1;
+        last_errors.push_back({em, er, ec});
+      }
+      last = j;
+    }
+    if (last < 0) continue;  // no frame inside this window (a gap longer than H)
+    for (const auto& e : last_errors) {
+      m.at += e[0];
+      r.at += e[1];
+      c.at += e[2];
+      m.n_at += 1;
+      r.n_at += 1;
+      c.n_at += 1;
+    }
+    out.starts.push_back({ti, rec.t_s[last] - ti, m.Score(), r.Score(), c.Score()});
+    pooled_model.Add(m);
+    pooled_rigid.Add(r);
+    pooled_cv.Add(c);
+  }
+  out.model = pooled_model.Score();
+  out.rigid = pooled_rigid.Score();
+  out.constant_velocity = pooled_cv.Score();
+  return out;
+}
+
+nlohmann::json HorizonJson(const HorizonResult& r) {
+  auto score = [](const HorizonScore& s) {
+    return nlohmann::json{{"at_horizon_m", s.at_horizon_m}, {"over_horizon_m", s.over_horizon_m}};
+  };
+  const double skill_over =
+      r.rigid.over_horizon_m > 0 ? 1 - r.model.over_horizon_m / r.rigid.over_horizon_m : 0;
+  double lead = 0;
+  for (const HorizonStart& s : r.starts) lead += s.lead_s;
+  return {{"horizon_s", r.horizon_s},
+          {"starts", r.starts.size()},
+          {"mean_lead_s", r.starts.empty() ? 0.0 : lead / static_cast<double>(r.starts.size())},
+          {"velocity", VelocityEstimateName(r.velocity)},
+          {"start", HorizonStartName(r.start)},
+          {"start_state", r.start == HorizonStartMode::kState
+                              ? "set_state: each start frame's positions and velocities, the rest shape of the first reset"
+                              : r.start == HorizonStartMode::kReset
+                                    ? "reset at every start: each start frame's positions and velocities are also the rest shape"
+                                    : r.start == HorizonStartMode::kOffset
+                                          ? "offset: the model's open-loop trajectory, its lower corners moved by the offset measured at the start"
+                                          : "observer: the B-SOM's estimate, every frame blended in with the vision weight"},
+          {"vision_weight", r.vision_weight},
+          {"model_ts_s", r.model_ts_s},
+          {"model", score(r.model)},
+          {"rigid", score(r.rigid)},
+          {"constant_velocity", score(r.constant_velocity)},
+          {"skill_vs_rigid", r.skill_vs_rigid()},
+          {"skill_over_horizon_vs_rigid", skill_over},
+          {"skill_vs_constant_velocity", r.skill_vs_constant_velocity()},
+          {"model_beats_rigid", r.skill_vs_rigid() > 0},
+          {"model_beats_constant_velocity", r.skill_vs_constant_velocity() > 0}};
+}
+
+void WriteHorizonCsv(const std::filesystem::path& dir, const HorizonResult& r) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw RuntimeError(dir.string() + ": cannot create folder: " + ec.message());
+  std::ostringstream csv;
+  csv << "t_start_s,lead_s,model_at_m,rigid_at_m,constant_velocity_at_m,model_over_m,rigid_over_m,constant_velocity_over_m\n";
+  char buf[256];
+  for (const HorizonStart& s : r.starts) {
+    std::snprintf(buf, sizeof(buf), "%.6f,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", s.t_s, s.lead_s, s.model.at_horizon_m,
+                  s.rigid.at_horizon_m, s.constant_velocity.at_horizon_m, s.model.over_horizon_m,
+                  s.rigid.over_horizon_m, s.constant_velocity.over_horizon_m);
+    csv << buf;
+  }
+  WriteFileAtomically(dir / "horizon.csv", csv.str());
+}
+
+}  // namespace clothmpc::runner

@@ -1,0 +1,268 @@
+// Prediction at the MPC's horizon (runner/horizon.h, clothmpc replay --horizon-s, learn model
+// "objective": "horizon") and the model ABI's set_state (a state estimate keeps the rest shape).
+// Every recording here is made in the test: a cloth moving rigidly with its grasp (the rigid
+// baseline is then exact), and the FEM SOM's own motion (truth from one model, scored with it
+// and with the linear COM).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.h"
+#include "clothmpc/common/atomic_file.h"
+#include "clothmpc/common/error.h"
+#include "clothmpc/mesh/frames.h"
+#include "clothmpc/recording/recording.h"
+#include "clothmpc/runner/experiment.h"
+#include "clothmpc/runner/horizon.h"
+#include "clothmpc/runner/replay.h"
+
+namespace clothmpc {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using clothmpc::testing::CliResult;
+using clothmpc::testing::RunCli;
+
+constexpr double kTs = 0.02;
+
+json LinearModel() {
+  return {{"plugin", "model/linear_com"}, {"n_rows", 4},
+          {"stiffness_n_per_m", {-41.7998405537012, -39.1879707090799, -91.4967890838762}},
+          {"damping_n_s_per_m", {-1.72864429464933, -1.33085664353071, -2.2554123678956}},
+          {"delta_l0z_m", 0.0709542759848484}, {"local_frame", false}};
+}
+
+// An n x n cloth (0.3 m) whose nodes all move with the upper corners: a lateral swing and a
+// push along the normal for move_s, then a hold.
+recording::Recording Rigid(int n, double move_s, double hold_s) {
+  recording::Recording r;
+  r.grid = {n, n};
+  const int frames = static_cast<int>(std::lround((move_s + hold_s) / kTs)) + 1, N = n * n;
+  const Eigen::VectorXd x0 = mesh::FlatMesh(r.grid, 0.3, 0.3, Eigen::Vector3d(0, -0.4, 0.2), 0.0);
+  r.positions.resize(3 * N, frames);
+  for (int t = 0; t < frames; ++t) {
+    const double s = std::min(t * kTs, move_s);
+    const double ramp = 0.5 * (1 - std::cos(M_PI * s / move_s));
+    const Eigen::Vector3d d(0.05 * std::sin(2 * M_PI * s / move_s) * ramp, 0.10 * ramp, 0.03 * ramp);
+    r.t_s.push_back(t * kTs);
+    for (int k = 0; k < N; ++k) {
+      for (int a = 0; a < 3; ++a) r.positions(a * N + k, t) = x0[a * N + k] + d[a];
+    }
+  }
+  r.meta = {{"source", "horizon_test"}};
+  return r;
+}
+
+class Horizon : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = clothmpc::testing::FreshDir(std::string("horizon_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::unique_ptr<loader::ModelComponent> Model(const json& entry, double ts = kTs) {
+    const fs::path cfg = dir_ / ("model_" + std::to_string(made_++) + ".json");
+    WriteFileAtomically(cfg, json{{"som", entry}}.dump(2));
+    configs_.push_back(runner::LoadAndValidate(cfg, {}, false));
+    return runner::CreateModel(configs_.back(), "/som", ts);
+  }
+
+  // The FEM SOM n 5 driven by the rigid recording's upper corners: its own motion is the truth.
+  recording::Recording FemTruth() {
+    const recording::Recording drive = Rigid(5, 2.0, 0.6);
+    auto fem = Model({{"plugin", "model/fem_som"}, {"n_rows", 5}});
+    recording::Recording truth = drive;
+    truth.positions = runner::Replay(*fem, drive).model;
+    return truth;
+  }
+
+  fs::path dir_;
+  int made_ = 0;
+  std::vector<runner::ValidatedConfig> configs_;
+};
+
+TEST_F(Horizon, TheRigidBaselineIsExactWhenTheClothMovesWithTheGrasp) {
+  auto com = Model(LinearModel());
+  runner::HorizonOptions o;
+  o.horizon_s = 0.3;
+  const runner::HorizonResult r = runner::HorizonReplay(*com, Rigid(4, 2.0, 0.5), o);
+  EXPECT_LT(r.rigid.at_horizon_m, 1e-12);
+  EXPECT_LT(r.rigid.over_horizon_m, 1e-12);
+  EXPECT_GT(r.constant_velocity.at_horizon_m, 1e-3) << "the swing accelerates: a constant velocity misses it";
+  EXPECT_GT(r.model.at_horizon_m, 1e-3) << "a springy model hanging from frame 0 sags and swings";
+  EXPECT_LT(r.skill_vs_rigid(), 0);
+  // Every frame but the first (its backward difference) and the last 0.3 s starts a window.
+  EXPECT_EQ(static_cast<int>(r.starts.size()), 126 - 1 - 15);
+  for (const runner::HorizonStart& s : r.starts) EXPECT_NEAR(s.lead_s, 0.3, 1e-9);
+  const json j = runner::HorizonJson(r);
+  EXPECT_EQ(j["start"], "state");
+  EXPECT_FALSE(j["model_beats_rigid"].get<bool>());
+}
+
+TEST_F(Horizon, TheTrueModelPredictsItsOwnMotionAndBeatsTheLinearComOnIt) {
+  const recording::Recording truth = FemTruth();
+  runner::HorizonOptions o;
+  o.horizon_s = 0.5;
+  auto fem = Model({{"plugin", "model/fem_som"}, {"n_rows", 5}});
+  const runner::HorizonResult own = runner::HorizonReplay(*fem, truth, o);
+  EXPECT_GT(own.skill_vs_rigid(), 0.8) << own.model.at_horizon_m << " vs rigid " << own.rigid.at_horizon_m;
+  EXPECT_GT(own.skill_vs_constant_velocity(), 0.8);
+  EXPECT_GT(own.rigid.at_horizon_m, 5e-3) << "the FEM cloth lags and swings: the rigid baseline must miss it";
+  // The linear COM on the FEM's motion (n 4 of the 5 x 5: the recording is resampled): worse.
+  auto com = Model(LinearModel());
+  const runner::HorizonResult other = runner::HorizonReplay(*com, truth, o);
+  EXPECT_GT(other.model.at_horizon_m, 2 * own.model.at_horizon_m);
+}
+
+TEST_F(Horizon, SetStateKeepsTheRestShapeAndResetTakesANewOne) {
+  for (const json& entry : {LinearModel(), json{{"plugin", "model/fem_som"}, {"n_rows", 4}},
+                            json{{"plugin", "model/bullet_som"}, {"n_rows", 4}}}) {
+    const std::string name = entry["plugin"];
+    auto m = Model(entry);
+    ASSERT_TRUE(m->SetsState()) << name;
+    const mesh::Grid g{4, 4};
+    const Eigen::VectorXd x0 = mesh::FlatMesh(g, 0.3, 0.3, Eigen::Vector3d(0, -0.4, 0.2), 0.0);
+    Eigen::VectorXd x1 = x0;  // the lower row 2 cm lower, moving down at 0.1 m/s
+    for (int c = 0; c < 4; ++c) {
+      x1[2 * 16 + c] -= 0.02;
+      x1[3 * 16 + 2 * 16 + c] = -0.1;
+    }
+    clothmpc_grasp still{};
+    still.struct_size = sizeof(still);
+    for (int a = 0; a < 3; ++a) {
+      still.left_W[a] = x0[a * 16 + g.upper_left()];
+      still.right_W[a] = x0[a * 16 + g.upper_right()];
+    }
+    auto roll = [&](int steps) {
+      for (int k = 0; k < steps; ++k) m->Step(still, kTs);
+      return Eigen::VectorXd(m->State());
+    };
+    m->Reset(x0);
+    const Eigen::VectorXd a = roll(10);
+    m->SetState(x0);
+    EXPECT_LT((m->State() - x0).cwiseAbs().maxCoeff(), 1e-12) << name << ": the state is what was set";
+    EXPECT_LT((roll(10) - a).cwiseAbs().maxCoeff(), 1e-9) << name << ": set_state(x0) replays reset(x0)'s motion";
+    m->SetState(x1);
+    EXPECT_LT((m->State() - x1).cwiseAbs().maxCoeff(), 1e-12) << name;
+    const Eigen::VectorXd from_set = roll(10);
+    m->Reset(x1);
+    const Eigen::VectorXd from_reset = roll(10);
+    EXPECT_GT((from_set - from_reset).head(48).cwiseAbs().maxCoeff(), 1e-3)
+        << name << ": after set_state the stretched row pulls back to the rest shape of x0; after reset it is the rest";
+  }
+}
+
+TEST_F(Horizon, AnOutputEffectHasNoSetStateAndTheHorizonResetsAtEveryStart) {
+  json drag = LinearModel();
+  drag["effects"] = {{{"plugin", "effect/drag"}, {"linear_n_s_per_m3", 1.0}}};
+  EXPECT_TRUE(Model(drag)->SetsState());
+  json late = LinearModel();
+  late["effects"] = {{{"plugin", "effect/sensor_latency"}, {"latency_s", 0.04}}};
+  auto m = Model(late);
+  EXPECT_FALSE(m->SetsState()) << "an estimate cannot go back through an output effect";
+  runner::HorizonOptions o;
+  o.horizon_s = 0.2;
+  const runner::HorizonResult r = runner::HorizonReplay(*m, Rigid(4, 1.0, 0.3), o);
+  EXPECT_EQ(runner::HorizonJson(r)["start"], "reset");
+  o.start = runner::HorizonStartMode::kObserver;
+  EXPECT_THROW(runner::HorizonReplay(*m, Rigid(4, 1.0, 0.3), o), InputError);
+}
+
+TEST_F(Horizon, AnObserverAtFullVisionWeightStartsFromTheFrames) {
+  const recording::Recording truth = FemTruth();
+  auto fem = Model({{"plugin", "model/fem_som"}, {"n_rows", 5}});
+  runner::HorizonOptions o;
+  o.horizon_s = 0.3;
+  const runner::HorizonResult state = runner::HorizonReplay(*fem, truth, o);
+  o.start = runner::HorizonStartMode::kObserver;
+  o.vision_weight = 1.0;
+  const runner::HorizonResult full = runner::HorizonReplay(*fem, truth, o);
+  EXPECT_NEAR(full.model.at_horizon_m, state.model.at_horizon_m, 1e-12);
+  o.vision_weight = 0.2;
+  const runner::HorizonResult blended = runner::HorizonReplay(*fem, truth, o);
+  EXPECT_NE(blended.model.at_horizon_m, state.model.at_horizon_m);
+  EXPECT_EQ(runner::HorizonJson(blended)["vision_weight"], 0.2);
+  o.vision_weight = 0;
+  EXPECT_THROW(runner::HorizonReplay(*fem, truth, o), InputError);
+}
+
+TEST_F(Horizon, ReplayWritesTheHorizonFirstAndRefusesBadOptions) {
+  const fs::path rec = dir_ / "rec";
+  recording::Write(rec, Rigid(4, 1.0, 0.5));
+  const fs::path cfg = dir_ / "c.json";
+  WriteFileAtomically(cfg, json{{"som", LinearModel()}, {"controller", {{"ts_s", kTs}, {"horizon_steps", 10}}}}.dump(2));
+  const std::string base = "replay '" + cfg.string() + "' --recording '" + rec.string() + "' --out '";
+  const CliResult ok = RunCli(base + (dir_ / "out").string() + "'");
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("at the horizon 0.20 s"), std::string::npos) << ok.out << ": Hp Ts of the config";
+  EXPECT_LT(ok.out.find("at the horizon"), ok.out.find("open loop")) << "the horizon comes first";
+  const json j = json::parse(std::ifstream(dir_ / "out" / "replay.json"));
+  EXPECT_EQ(j["horizon"]["horizon_s"], 0.2);
+  EXPECT_LT(j["horizon"]["rigid"]["at_horizon_m"].get<double>(), 1e-12);
+  std::ifstream csv(dir_ / "out" / "horizon.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "t_start_s,lead_s,model_at_m,rigid_at_m,constant_velocity_at_m,model_over_m,rigid_over_m,constant_velocity_over_m");
+  struct Bad {
+    std::string flags, says;
+  };
+  for (const Bad& b : {Bad{"--horizon-s 0", "--horizon-s 0: expected a horizon in (0, 60] s"},
+                       Bad{"--horizon-s x", "--horizon-s x"}, Bad{"--horizon-every-s -1", "expected a spacing"},
+                       Bad{"--horizon-start soon", "expected state, reset, offset or observer"},
+                       Bad{"--velocity fast", "expected backward, central or zero"},
+                       Bad{"--horizon-s 5", "spans 1.500 s; a horizon of 5.000 s needs a longer one"}}) {
+    const fs::path out = dir_ / "bad";
+    const CliResult r = RunCli(base + out.string() + "' " + b.flags);
+    EXPECT_EQ(r.exit_code, 2) << b.flags;
+    EXPECT_NE(r.err.find(b.says), std::string::npos) << b.flags << ": " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << b.flags << ": nothing written";
+  }
+  EXPECT_EQ(RunCli(base + (dir_ / "off").string() + "' --no-horizon").exit_code, 0);
+  EXPECT_FALSE(fs::exists(dir_ / "off" / "horizon.csv"));
+}
+
+TEST_F(Horizon, LearnModelOnTheHorizonShipsAConfigThatReplaysToItsReward) {
+  // Truth: the FEM's motion; the linear COM learns its stiffness and damping for the horizon.
+  const recording::Recording truth = FemTruth();
+  const fs::path rec = dir_ / "fem_truth";
+  recording::Write(rec, truth);
+  const json learn = {
+      {"model", LinearModel()}, {"recordings", {rec.string()}}, {"validation_recordings", {rec.string()}},
+      {"n", 4}, {"ts_s", kTs}, {"objective", "horizon"}, {"horizon", {{"horizon_s", 0.4}, {"every_s", 0.1}}},
+      {"learner", "bobyqa"}, {"nlopt", {{"max_evaluations", 60}}},
+      {"parameters", {{"free", {"kx_n_per_m", "kz_n_per_m", "bz_n_s_per_m"}},
+                      {"scale", {100, 100, 100, 1, 1, 1, 0.01}},
+                      {"mean", {-0.418, -0.392, -0.915, -1.73, -1.33, -2.26, 7.1}},
+                      {"variance", {0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 1}},
+                      {"lower", {-10, -10, -10, -10, -10, -10, 0}}, {"upper", {0, 0, 0, 0, 0, 0, 60}}}}};
+  const fs::path cfg = dir_ / "learn.json";
+  WriteFileAtomically(cfg, learn.dump(2));
+  const CliResult r = RunCli("learn model '" + cfg.string() + "' --quiet --out '" + (dir_ / "learned").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json result = json::parse(std::ifstream(dir_ / "learned" / "result.json"));
+  const json& initial = result["details"]["validation_initial"];
+  const json& learned = result["details"]["validation_learned"];
+  EXPECT_LT(learned["horizon_rms_m"].get<double>(), initial["horizon_rms_m"].get<double>());
+  EXPECT_TRUE(learned.contains("horizon_rigid_rms_m"));
+  EXPECT_TRUE(result["validation"][0].contains("rigid_lower_corner_rmse_m"));
+  // The shipped config replays (as the linear COM at /com) to the learning's own reward.
+  const fs::path fitted = dir_ / "learned" / "fitted.json";
+  const json f = json::parse(std::ifstream(fitted));
+  EXPECT_NE(f["description"].get<std::string>().find("clothmpc learn model"), std::string::npos);
+  EXPECT_EQ(f["controller"]["horizon_steps"], 20);
+  const CliResult rp = RunCli("replay '" + fitted.string() + "' --model /com --recording '" + rec.string() +
+                              "' --horizon-every-s 0.1 --out '" + (dir_ / "rp").string() + "'");
+  ASSERT_EQ(rp.exit_code, 0) << rp.err;
+  const json j = json::parse(std::ifstream(dir_ / "rp" / "replay.json"));
+  const double at = j["horizon"]["model"]["at_horizon_m"];
+  EXPECT_NEAR(-1e4 * at * at, result["reward_cm2"].get<double>(), 1e-9 * std::abs(result["reward_cm2"].get<double>()) + 1e-12);
+}
+
+}  // namespace
+}  // namespace clothmpc
