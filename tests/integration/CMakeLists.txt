@@ -1,7 +1,7 @@
 # The CLI end to end, on the shipped configs and the authors' data.
 clothmpc_add_test(integration_cli_test SOURCES cli_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS integration
-  DATA_PACK "Cli[.]ImportAndReplayARealRecording")
+  DATA_PACK "Cli[.]ImportAndReplayARealRecording" "Cli[.]ImportThePackSessionsFindsItsElevenRecordingsAndSkipsTheCalibration")
 add_dependencies(integration_cli_test clothmpc clothmpc_fixture_plugins clothmpc_solver_sleepy)
 target_compile_definitions(integration_cli_test PRIVATE
   CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
@@ -182,3 +182,12 @@ clothmpc_add_test(integration_diagnose_cross_test SOURCES diagnose_cross_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "diagnose;integration;cross_model")
 add_dependencies(integration_diagnose_cross_test ${CLOTHMPC_DIAGNOSE_TEST_DEPENDS})
 target_compile_definitions(integration_diagnose_cross_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+# tools/validation_table: synthetic sessions (clothmpc synth), the baseline and skill columns,
+# the pooled rows, resuming, bad input; one pack recording with the Gaussian recipe.
+clothmpc_add_test(integration_validation_table_test SOURCES validation_table_test.cc
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;validation"
+  DATA_PACK "ValidationTable[.]APackRecordingWithTheGaussianRecipe")
+add_dependencies(integration_validation_table_test clothmpc clothmpc_model_linear_com clothmpc_solver_ipopt
+  clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
+target_compile_definitions(integration_validation_table_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")

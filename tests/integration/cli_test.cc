@@ -269,5 +269,150 @@ TEST(Cli, ImportAndReplayARealRecording) {
   EXPECT_EQ(r.err, "trimming needs a uniform step: give --ts S, or --no-trim\n");
 }
 
+// A pack mesh CSV of a 4 x 4 cloth in the vision node's order (column by column from the
+// top-left of the image, as the reorder rule expects), camera frame, frames 0.1 s apart: the
+// whole cloth moves along camera x at `speed_m_s`; `spike` lifts node 5 of frame 10 by 10 cm.
+std::string PackMesh(int frames, double speed_m_s, bool spike = false) {
+  std::ostringstream s;
+  s.precision(9);
+  s << "rec_ns,stamp_ns,seq,n";
+  for (const char* a : {"x", "y", "z"}) {
+    for (int k = 0; k < 16; ++k) s << "," << a << k;
+  }
+  s << "\n";
+  for (int t = 0; t < frames; ++t) {
+    const long long stamp = 1622100000000000000LL + 100000000LL * t;
+    s << stamp + 5000000 << "," << stamp << "," << t << ",4";
+    for (int k = 0; k < 16; ++k) s << "," << 0.09 * (k / 4) + speed_m_s * 0.1 * t;  // x: image column
+    for (int k = 0; k < 16; ++k) s << "," << 0.09 * (k % 4);                          // y: down the image
+    for (int k = 0; k < 16; ++k) s << "," << 1.2 + (spike && t == 10 && k == 5 ? 0.1 : 0.0);  // depth
+    s << "\n";
+  }
+  return s.str();
+}
+
+const char* kCampose = "rec_ns,px,py,pz,qx,qy,qz,qw\n1,0,0,0,0,0,0,1\n";
+
+std::set<std::string> Entries(const fs::path& dir) {
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+  return names;
+}
+
+TEST(Cli, ImportTakesASessionsMeshRecordingsByContentWhateverTheirNames) {
+  const fs::path d = FreshDir("import_by_content");
+  const fs::path session = d / "session";
+  fs::create_directories(session);
+  WriteFile(session / "take_A.csv", PackMesh(30, 0.05));
+  WriteFile(session / "take_B_mesh.csv", PackMesh(25, 0.05));
+  WriteFile(session / "take_A_tcp.csv", "rec_ns,stamp_ns,seq,px,py,pz,qx,qy,qz,qw\n1,2,0,0.1,-0.4,0.3,0,0,0,1\n");
+  WriteFile(session / "n4_calibration_campose.csv", kCampose);
+  WriteFile(session / "notes.txt", "");
+  const CliResult r = RunCli("import '" + session.string() + "' --out '" + (d / "out").string() + "' --ts 0.05");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Both mesh files, named by their stem without _mesh; nothing for the others.
+  EXPECT_EQ(Entries(d / "out"), (std::set<std::string>{"take_A", "take_B"}));
+  const nlohmann::json meta = ReadJson(d / "out" / "take_A" / "meta.json");
+  EXPECT_EQ(meta["n_rows"], 4);
+  EXPECT_EQ(meta["camera_pose_file"], (session / "n4_calibration_campose.csv").string());
+  // The skipped files, each with why, in one line.
+  EXPECT_EQ(r.err, "clothmpc import: " + session.string() + ": skipped 3 files that are not pack mesh recordings: "
+                   "n4_calibration_campose.csv (columns rec_ns,px,py,pz,...), notes.txt (empty), "
+                   "take_A_tcp.csv (columns rec_ns,stamp_ns,seq,px,...)\n");
+  EXPECT_THAT(r.out, HasSubstr((d / "out" / "take_B").string() + ": "));
+
+  // A damaged file with the mesh header is an error (file:line), not a skipped file, and the
+  // import writes nothing.
+  std::string corrupt = PackMesh(5, 0.05);
+  corrupt.insert(corrupt.find('\n', corrupt.find('\n') + 1) + 1, "1,2,3,4,0.5\n");
+  WriteFile(session / "take_C.csv", corrupt);
+  const CliResult bad = RunCli("import '" + session.string() + "' --out '" + (d / "bad").string() + "' --ts 0.05");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(bad.err, (session / "take_C.csv").string() + ":3: 5 columns, expected 52 (4 + 16 nodes x 3)\n");
+  EXPECT_FALSE(fs::exists(d / "bad"));
+
+  // Two files that would land in one folder.
+  fs::remove(session / "take_C.csv");
+  WriteFile(session / "take_A_mesh.csv", PackMesh(30, 0.05));
+  const CliResult twice = RunCli("import '" + session.string() + "' --out '" + (d / "twice").string() + "' --ts 0.05");
+  EXPECT_EQ(twice.exit_code, 2);
+  EXPECT_EQ(twice.err, session.string() + ": take_A.csv and take_A_mesh.csv would both be imported into " +
+                           (d / "twice" / "take_A").string() + "; rename one\n");
+  EXPECT_FALSE(fs::exists(d / "twice"));
+}
+
+TEST(Cli, ImportWithoutACameraPoseOrMeshRecordingsSaysSoAndWritesNothing) {
+  const fs::path d = FreshDir("import_no_campose");
+  const fs::path session = d / "session";
+  fs::create_directories(session);
+  WriteFile(session / "take_A.csv", PackMesh(30, 0.05));
+  WriteFile(session / "calib.csv", kCampose);  // not the pack's calibration name
+  const CliResult r = RunCli("import '" + session.string() + "' --out '" + (d / "out").string() + "' --ts 0.05");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, (session / "take_A.csv").string() + ": no camera pose for this 4x4 mesh recording: " +
+                       (session / "n4_calibration_campose.csv").string() + " does not exist (the pack keeps one calibration "
+                       "per mesh size, n<n>_calibration_campose.csv, beside its recordings); give the camera pose with --campose FILE\n");
+  EXPECT_FALSE(fs::exists(d / "out"));
+  const CliResult given = RunCli("import '" + session.string() + "' --campose '" + (session / "calib.csv").string() +
+                                 "' --out '" + (d / "out").string() + "' --ts 0.05");
+  ASSERT_EQ(given.exit_code, 0) << given.err;
+  EXPECT_EQ(Entries(d / "out"), (std::set<std::string>{"take_A"}));
+
+  // A folder without mesh recordings: one line, exit 2.
+  const fs::path none = d / "none";
+  fs::create_directories(none);
+  WriteFile(none / "take_A_tcp.csv", "rec_ns,stamp_ns,seq,px,py,pz,qx,qy,qz,qw\n1,2,0,0.1,-0.4,0.3,0,0,0,1\n");
+  const CliResult empty = RunCli("import '" + none.string() + "' --out '" + (d / "none_out").string() + "' --ts 0.05");
+  EXPECT_EQ(empty.exit_code, 2);
+  EXPECT_EQ(empty.err, none.string() + ": no pack mesh recordings in this folder (a mesh recording's first line is "
+                       "rec_ns,stamp_ns,seq,n,x0,..,y0,..,z0,..); skipped 1 file that is not a pack mesh recording: "
+                       "take_A_tcp.csv (columns rec_ns,stamp_ns,seq,px,...)\n");
+  EXPECT_FALSE(fs::exists(d / "none_out"));
+}
+
+TEST(Cli, ImportOutlierStepSaysHowMuchItReplaced) {
+  const fs::path d = FreshDir("import_outliers");
+  WriteFile(d / "n4_calibration_campose.csv", kCampose);
+  // One spike on a slow motion (5 mm per frame): one node sample of 28 x 16 replaced.
+  WriteFile(d / "slow.csv", PackMesh(30, 0.05, true));
+  CliResult r = RunCli("import '" + (d / "slow.csv").string() + "' --out '" + (d / "slow").string() + "' --ts 0.05 --outliers");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, (d / "slow").string() + ": outliers: replaced 1 of 448 node samples (0.2 %) that moved >= 4 cm from the previous frame\n");
+  const nlohmann::json meta = ReadJson(d / "slow" / "meta.json");
+  nlohmann::json step;
+  for (const nlohmann::json& s : meta["processing"]) {
+    if (s["step"] == "outliers") step = s;
+  }
+  EXPECT_EQ(step["replaced"], 1);
+  EXPECT_EQ(step["total"], 448);
+  EXPECT_DOUBLE_EQ(step["fraction"].get<double>(), 1.0 / 448);
+  // A fast motion (5 cm per frame, above the 4 cm threshold): every sample is "an outlier".
+  WriteFile(d / "fast.csv", PackMesh(30, 0.5));
+  r = RunCli("import '" + (d / "fast.csv").string() + "' --out '" + (d / "fast").string() + "' --ts 0.05 --outliers");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, (d / "fast").string() + ": outliers: replaced 448 of 448 node samples (100.0 %) that moved >= 4 cm from "
+                   "the previous frame; more than 5 % is more than outliers: 4 cm between frames is less than a fast motion "
+                   "moves in one frame, so real motion was replaced; import without --outliers\n");
+  // Without --outliers nothing is said.
+  r = RunCli("import '" + (d / "fast.csv").string() + "' --out '" + (d / "plain").string() + "' --ts 0.05");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+}
+
+TEST(Cli, ImportThePackSessionsFindsItsElevenRecordingsAndSkipsTheCalibration) {
+  const fs::path session = DataPack() / "cloth_id" / "valid_2021_05_27";
+  ASSERT_TRUE(fs::exists(session)) << "the authors' data pack is missing (looked at " << DataPack() << ")";
+  const fs::path d = FreshDir("import_pack_session");
+  const CliResult r = RunCli("import '" + session.string() + "' --out '" + (d / "out").string() + "' --ts 0.015");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::set<std::string> got = Entries(d / "out");
+  EXPECT_EQ(got.size(), 11u);
+  EXPECT_TRUE(got.count("n10_traj8_1") && got.count("n10_traj13_1"));
+  EXPECT_EQ(r.err, "clothmpc import: " + session.string() + ": skipped 2 files that are not pack mesh recordings: "
+                   "n10_calibration_campose.csv (columns rec_ns,px,py,pz,...), n10_calibration_joints.csv (columns rec_ns,stamp_ns,seq,q1,...)\n");
+  EXPECT_EQ(ReadJson(d / "out" / "n10_traj8_1" / "meta.json")["camera_pose_file"],
+            (session / "n10_calibration_campose.csv").string());
+}
+
 }  // namespace
 }  // namespace clothmpc::testing

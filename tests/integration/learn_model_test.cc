@@ -4,7 +4,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "cli_runner.h"
 
@@ -94,6 +97,26 @@ TEST(LearnModel, NloptLearnerRunsOnTheSameReward) {
   EXPECT_GE(res["reward_cm2"].get<double>(), e1[2]);
 }
 
+TEST(LearnModel, APackMeshRecordingIsKnownByItsHeaderNotItsName) {
+  REQUIRE_DATA_PACK();
+  const fs::path d = FreshDir("learn_by_content");
+  const fs::path pack = DataPack() / "cloth_id" / "train_2021_06_23";
+  fs::create_symlink(pack / "n4_traj8_1_mesh.csv", d / "take_A.csv");
+  fs::create_symlink(pack / "n4_calibration_campose.csv", d / "n4_calibration_campose.csv");
+  const std::string tiny = "configs/learn/linear_com_n4_ts15.json --quiet --set /epochs=1 --set /samples=4 ";
+  const CliResult r = RunCli("learn model " + tiny + "--set '/recordings=[\"" + (d / "take_A.csv").string() + "\"]' --out '" +
+                             (d / "out").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadJson(d / "out" / "result.json")["recordings"][0]["recording"], "take_A");
+  // A CSV that is not a mesh recording says what it is.
+  const CliResult bad = RunCli("learn model " + tiny + "--set '/recordings=[\"" + (d / "n4_calibration_campose.csv").string() +
+                               "\"]' --out '" + (d / "bad").string() + "'");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("n4_calibration_campose.csv: columns rec_ns,px,py,pz,...; expected a recording folder (meta.json) or a pack "
+                         "mesh CSV (first line rec_ns,stamp_ns,seq,n,x0,..,y0,..,z0,..)"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(d / "bad"));
+}
+
 TEST(LearnModel, BadInputIsOneLineExit2AndWritesNothing) {
   const fs::path out = FreshDir("learn_bad");
   fs::remove_all(out);
@@ -179,6 +202,54 @@ TEST(LearnModel, AllReportListsTheRowsNotLearnedYetAndLearnsNothing) {
   EXPECT_NE(md.find("| 4 | 15 | authors | -123.2 |"), std::string::npos) << md;
   EXPECT_EQ(ReadFile(out / "ThetaMdl_LUT.csv"), "");
   EXPECT_FALSE(fs::exists(out / "n4_ts15")) << "--report learns nothing";
+
+  // The no-model baseline beside every row: per recording, its skill, and pooled.
+  EXPECT_NE(md.find("| RMSE traj 8–9 | RMSE all | baseline all | skill all |"), std::string::npos) << md;
+  EXPECT_NE(md.find("## Against the no-model baseline, per validation recording"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 4 | 15 | baseline RMSE cm | "), std::string::npos) << md;
+  EXPECT_NE(md.find("| 4 | 15 | authors skill | "), std::string::npos) << md;
+  std::istringstream csv(ReadFile(out / "report.csv"));
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::string> names;
+  for (std::stringstream h(line); std::getline(h, line, ',');) names.push_back(line);
+  std::vector<std::string> recordings;
+  for (const std::string& c : names) {
+    if (c.rfind("skill_n10_", 0) == 0) recordings.push_back(c.substr(6));
+  }
+  ASSERT_EQ(recordings.size(), 11u) << "every mesh recording of valid_2021_05_27";
+  int rows = 0;
+  std::map<std::string, double> n4_ts15;
+  while (std::getline(csv, line)) {
+    std::map<std::string, std::string> row;
+    std::stringstream f(line);
+    for (size_t i = 0; i < names.size() && std::getline(f, line, ','); ++i) row[names[i]] = line;
+    ASSERT_EQ(row["who"], "authors") << "ours are pending";
+    ++rows;
+    double sum_skill = 0, sum_baseline = 0;
+    int beats = 0;
+    for (const std::string& r : recordings) {
+      const double e = std::stod(row["rmse_" + r + "_m"]), b = std::stod(row["baseline_rmse_" + r + "_m"]), k = std::stod(row["skill_" + r]);
+      EXPECT_GT(b, 0.005) << r;
+      EXPECT_NEAR(k, 1 - e / b, 1e-5 + 1e-5 * std::abs(k)) << r;
+      sum_skill += k, sum_baseline += b, beats += k > 0;
+      if (row["n"] == "4" && row["ts_s"] == "0.015") n4_ts15["rmse_" + r] = e, n4_ts15["baseline_" + r] = b;
+    }
+    EXPECT_NEAR(std::stod(row["skill_mean_all"]), sum_skill / 11, 1e-5 + 1e-5 * std::abs(sum_skill / 11));
+    EXPECT_NEAR(std::stod(row["baseline_rmse_mean_all_m"]), sum_baseline / 11, 1e-6);
+    EXPECT_EQ(row["beats_baseline"], std::to_string(beats));
+    EXPECT_EQ(row["recordings"], "11");
+  }
+  EXPECT_EQ(rows, 8);
+  // The same numbers as `clothmpc replay` of the authors' row on the same import.
+  ASSERT_EQ(RunCli("import '" + (DataPack() / "cloth_id/valid_2021_05_27/n10_traj8_1_mesh.csv").string() + "' --out '" +
+                   (out / "check" / "rec").string() + "' --ts 0.015").exit_code, 0);
+  const CliResult replay = RunCli("replay configs/validation/linear_com_n4.json --set /controller/ts_s=0.015 --recording '" +
+                                  (out / "check" / "rec").string() + "' --out '" + (out / "check" / "replay").string() + "'");
+  ASSERT_EQ(replay.exit_code, 0) << replay.err;
+  const nlohmann::json j = ReadJson(out / "check" / "replay" / "replay.json");
+  EXPECT_NEAR(j["lower_corner_rmse_m"].get<double>(), n4_ts15["rmse_n10_traj8_1"], 1e-5 * n4_ts15["rmse_n10_traj8_1"]);
+  EXPECT_NEAR(j["baseline"]["lower_corner_rmse_m"].get<double>(), n4_ts15["baseline_n10_traj8_1"], 1e-5 * n4_ts15["baseline_n10_traj8_1"]);
 }
 
 TEST(LearnModel, ResumeAcceptsAFolderFromBeforeANewOptionalKey) {

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -296,7 +298,10 @@ Recording Process(const Recording& raw, const Eigen::Isometry3d& X_WC, const Pac
         }
       }
     }
-    steps.push_back({{"step", "outliers"}, {"threshold_m", s.outlier_threshold_m}, {"replaced", replaced}});
+    // Frames 1..T-2 are examined (the first and last have no pair of neighbours).
+    const long total = static_cast<long>(std::max(0, r.num_frames() - 2)) * N;
+    steps.push_back({{"step", "outliers"}, {"threshold_m", s.outlier_threshold_m}, {"replaced", replaced},
+                     {"total", total}, {"fraction", total > 0 ? static_cast<double>(replaced) / static_cast<double>(total) : 0.0}});
   }
   if (s.smoothing == "three_tap") {
     r.positions = SmoothTime(r.positions, {0.6, 1.0, 0.6});
@@ -355,7 +360,130 @@ Recording Process(const Recording& raw, const Eigen::Isometry3d& X_WC, const Pac
 }
 
 fs::path CameraPoseFileFor(const fs::path& mesh_csv, int n) {
-  return mesh_csv.parent_path() / ("n" + std::to_string(n) + "_calibration_campose.csv");
+  const fs::path campose = mesh_csv.parent_path() / ("n" + std::to_string(n) + "_calibration_campose.csv");
+  std::error_code ec;
+  if (!fs::exists(campose, ec)) {
+    throw InputError(mesh_csv.string() + ": no camera pose for this " + std::to_string(n) + "x" + std::to_string(n) +
+                     " mesh recording: " + campose.string() + " does not exist (the pack keeps one calibration per mesh size, "
+                     "n<n>_calibration_campose.csv, beside its recordings)");
+  }
+  return campose;
+}
+
+bool IsPackMeshHeader(const std::string& first_line) {
+  const std::vector<std::string> h = Split(Trimmed(first_line));
+  if (h.size() < 4 + 3 || (h.size() - 4) % 3 != 0) return false;
+  if (h[0] != "rec_ns" || h[1] != "stamp_ns" || h[2] != "seq" || h[3] != "n") return false;
+  const size_t N = (h.size() - 4) / 3;
+  const char* axes[] = {"x", "y", "z"};
+  for (size_t a = 0; a < 3; ++a) {
+    for (size_t k = 0; k < N; ++k) {
+      if (h[4 + a * N + k] != axes[a] + std::to_string(k)) return false;
+    }
+  }
+  return true;
+}
+
+namespace {
+
+// The first line of a regular file, at most `limit` bytes (a header of a 100 x 100 mesh is
+// about 200 kB); false when it cannot be read.
+bool FirstLine(const fs::path& file, std::string* line, std::string* why) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    *why = std::string("cannot be read (") + std::strerror(errno) + ")";
+    return false;
+  }
+  constexpr size_t kLimit = size_t{4} << 20;
+  line->clear();
+  for (char c; line->size() < kLimit && in.get(c) && c != '\n';) line->push_back(c);
+  return true;
+}
+
+std::string ColumnsText(const std::string& line) {
+  const std::vector<std::string> f = Split(Trimmed(line));
+  std::string s;
+  for (size_t i = 0; i < f.size() && i < 4; ++i) s += (i ? "," : "") + f[i].substr(0, 24);
+  return OneLine(s + (f.size() > 4 ? ",..." : ""));
+}
+
+}  // namespace
+
+bool IsPackMeshFile(const fs::path& file, std::string* why) {
+  std::string reason, line;
+  std::error_code ec;
+  const fs::file_status st = fs::status(file, ec);
+  bool mesh = false;
+  if (ec || !fs::exists(st)) {
+    reason = "does not exist";
+  } else if (fs::is_directory(st)) {
+    reason = "is a directory";
+  } else if (!fs::is_regular_file(st)) {
+    reason = "is not a regular file";  // a FIFO would block the reader
+  } else if (FirstLine(file, &line, &reason)) {
+    mesh = IsPackMeshHeader(line);
+    if (!mesh) reason = Trimmed(line).empty() ? std::string("empty") : "columns " + ColumnsText(line);
+  }
+  if (why != nullptr) *why = reason;
+  return mesh;
+}
+
+PackSession ScanPackSession(const fs::path& dir) {
+  PackSession s;
+  std::error_code ec;
+  fs::directory_iterator it(dir, ec);
+  if (ec) throw InputError(dir.string() + ": cannot list the folder (" + ec.message() + ")");
+  std::vector<fs::path> entries;
+  for (const auto& e : it) entries.push_back(e.path());
+  std::sort(entries.begin(), entries.end());
+  for (const fs::path& e : entries) {
+    std::string why;
+    if (IsPackMeshFile(e, &why)) {
+      s.meshes.push_back(e);
+    } else {
+      s.skipped.emplace_back(e, why);
+    }
+  }
+  return s;
+}
+
+std::string SkippedText(const PackSession& session) {
+  if (session.skipped.empty()) return "";
+  std::string s = "skipped " + std::to_string(session.skipped.size()) +
+                  (session.skipped.size() == 1 ? " file that is not a pack mesh recording: " : " files that are not pack mesh recordings: ");
+  for (size_t i = 0; i < session.skipped.size(); ++i) {
+    s += (i ? ", " : "") + OneLine(session.skipped[i].first.filename().string()) + " (" + session.skipped[i].second + ")";
+  }
+  return s;
+}
+
+std::string PackRecordingName(const fs::path& mesh_csv) {
+  std::string stem = mesh_csv.stem().string();
+  if (stem.size() > 5 && stem.substr(stem.size() - 5) == "_mesh") stem.resize(stem.size() - 5);
+  return stem;
+}
+
+std::optional<std::string> OutlierReport(const nlohmann::json& processing) {
+  if (!processing.is_array()) return std::nullopt;
+  for (const nlohmann::json& step : processing) {
+    if (!step.is_object() || step.value("step", std::string()) != "outliers") continue;
+    const long replaced = step.value("replaced", 0L), total = step.value("total", 0L);
+    const double fraction = step.value("fraction", 0.0), threshold = step.value("threshold_m", 0.04);
+    char text[512];
+    std::snprintf(text, sizeof(text), "outliers: replaced %ld of %ld node samples (%.1f %%) that moved >= %g cm from the previous frame",
+                  replaced, total, 100 * fraction, 100 * threshold);
+    std::string line = text;
+    // A few per cent are dropouts and jumps of the vision; beyond that the threshold is cutting
+    // real motion: a node of a fast trajectory moves more than 4 cm in one camera frame (10 Hz).
+    if (fraction > kOutlierFractionWarning) {
+      std::snprintf(text, sizeof(text), "; more than %.0f %% is more than outliers: %g cm between frames is less than a fast motion "
+                    "moves in one frame, so real motion was replaced; import without --outliers", 100 * kOutlierFractionWarning,
+                    100 * threshold);
+      line += text;
+    }
+    return line;
+  }
+  return std::nullopt;
 }
 
 }  // namespace clothmpc::recording

@@ -138,6 +138,95 @@ TEST(PackImport, BadPackFilesGiveFileLineErrors) {
   EXPECT_THROW(ReadPackMesh(d / "h.csv"), InputError);
 }
 
+std::string MeshHeader(int N, const char* last_axis = "z") {
+  std::string h = "rec_ns,stamp_ns,seq,n";
+  for (const char* a : {"x", "y", last_axis})
+    for (int k = 0; k < N; ++k) h += std::string(",") + a + std::to_string(k);
+  return h;
+}
+
+TEST(PackImport, MeshRecordingsAreKnownByTheirHeaderNotTheirName) {
+  EXPECT_TRUE(IsPackMeshHeader(MeshHeader(16)));
+  EXPECT_TRUE(IsPackMeshHeader(MeshHeader(100) + "\r"));
+  // Not a square, but a mesh header: ReadPackMesh then says what is wrong (file:1).
+  EXPECT_TRUE(IsPackMeshHeader(MeshHeader(15)));
+  EXPECT_FALSE(IsPackMeshHeader(MeshHeader(16, "w")));
+  // The pack's SOM state starts like a mesh (then vx.., vy.., vz..): not a mesh recording.
+  std::string som = MeshHeader(16);
+  for (const char* a : {"vx", "vy", "vz"})
+    for (int k = 0; k < 16; ++k) som += std::string(",") + a + std::to_string(k);
+  EXPECT_FALSE(IsPackMeshHeader(som));
+  EXPECT_FALSE(IsPackMeshHeader("rec_ns,px,py,pz,qx,qy,qz,qw"));
+  EXPECT_FALSE(IsPackMeshHeader(""));
+
+  const fs::path d = Temp("session_scan");
+  fs::create_directories(d / "sub");
+  std::ofstream(d / "take_A.csv") << MeshHeader(16) << "\n";
+  std::ofstream(d / "b_mesh.csv") << MeshHeader(9) << "\n";
+  std::ofstream(d / "b_somstate.csv") << som << "\n";
+  std::ofstream(d / "b_tcp.csv") << "rec_ns,stamp_ns,seq,px,py,pz,qx,qy,qz,qw\n";
+  std::ofstream(d / "empty.csv");
+  const PackSession s = ScanPackSession(d);
+  ASSERT_EQ(s.meshes.size(), 2u);
+  EXPECT_EQ(s.meshes[0], d / "b_mesh.csv");
+  EXPECT_EQ(s.meshes[1], d / "take_A.csv");
+  EXPECT_EQ(PackRecordingName(s.meshes[0]), "b");
+  EXPECT_EQ(PackRecordingName(s.meshes[1]), "take_A");
+  EXPECT_EQ(PackRecordingName(d / "n10_traj8_1_mesh.csv"), "n10_traj8_1");
+  EXPECT_EQ(SkippedText(s), "skipped 4 files that are not pack mesh recordings: b_somstate.csv (columns rec_ns,stamp_ns,seq,n,...), "
+                            "b_tcp.csv (columns rec_ns,stamp_ns,seq,px,...), empty.csv (empty), sub (is a directory)");
+  std::string why;
+  EXPECT_FALSE(IsPackMeshFile(d / "nope.csv", &why));
+  EXPECT_EQ(why, "does not exist");
+}
+
+TEST(PackImport, CameraPoseLookupNamesTheMissingCalibration) {
+  const fs::path d = Temp("campose_lookup");
+  fs::create_directories(d);
+  std::ofstream(d / "n4_calibration_campose.csv") << "rec_ns,px,py,pz,qx,qy,qz,qw\n1,0,0,0,0,0,0,1\n";
+  EXPECT_EQ(CameraPoseFileFor(d / "take_A.csv", 4), d / "n4_calibration_campose.csv");
+  try {
+    CameraPoseFileFor(d / "take_B.csv", 7);
+    FAIL() << "no n7 calibration";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), (d / "take_B.csv").string() + ": no camera pose for this 7x7 mesh recording: " +
+                                         (d / "n7_calibration_campose.csv").string() +
+                                         " does not exist (the pack keeps one calibration per mesh size, "
+                                         "n<n>_calibration_campose.csv, beside its recordings)");
+  }
+}
+
+TEST(PackImport, OutlierStepRecordsReplacedTotalAndFraction) {
+  // 3 x 3 nodes, 12 frames, still but for two spikes: frames 1..10 of 9 nodes are examined.
+  Recording raw;
+  raw.grid = {3, 3};
+  raw.positions = Eigen::MatrixXd::Zero(27, 12);
+  for (int t = 0; t < 12; ++t) raw.t_s.push_back(0.1 * t);
+  raw.positions(2 * 9 + 4, 3) = 0.1;  // node 4, z, frame 3: 10 cm
+  raw.positions(7, 8) = -0.05;        // node 7, x, frame 8: 5 cm
+  PackProcessing steps;
+  steps.reorder = steps.nan_fill = steps.transform = steps.trim = false;
+  steps.smoothing = "none";
+  steps.outliers = true;
+  const Recording r = Process(raw, Eigen::Isometry3d::Identity(), steps);
+  const nlohmann::json& step = r.meta["processing"].back();
+  EXPECT_EQ(step["step"], "outliers");
+  EXPECT_EQ(step["replaced"], 2);
+  EXPECT_EQ(step["total"], 90);
+  EXPECT_DOUBLE_EQ(step["fraction"].get<double>(), 2.0 / 90);
+  EXPECT_EQ(r.positions.cwiseAbs().maxCoeff(), 0.0) << "both spikes replaced by their neighbours' mean";
+  EXPECT_EQ(OutlierReport(r.meta["processing"]).value(),
+            "outliers: replaced 2 of 90 node samples (2.2 %) that moved >= 4 cm from the previous frame");
+  // Every node moving 5 cm per frame: all of it "outliers", which the report calls motion.
+  for (int t = 0; t < 12; ++t) raw.positions.col(t).setConstant(0.05 * t);
+  const Recording fast = Process(raw, Eigen::Isometry3d::Identity(), steps);
+  EXPECT_EQ(fast.meta["processing"].back()["replaced"], 90);
+  EXPECT_THAT(OutlierReport(fast.meta["processing"]).value(),
+              HasSubstr("(100.0 %) that moved >= 4 cm from the previous frame; more than 5 % is more than outliers"));
+  steps.outliers = false;
+  EXPECT_FALSE(OutlierReport(Process(raw, Eigen::Isometry3d::Identity(), steps).meta["processing"]).has_value());
+}
+
 TEST(PackImport, ReorderRuleOnTheUsualEmissionOrder) {
   // The vision node emits column by column from the top-left of the image: raw index
   // c*n + (row from top). Camera x grows to the right, camera y grows downwards.

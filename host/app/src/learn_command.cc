@@ -61,7 +61,9 @@ const char* kLearnHelp =
     "--all learns the whole LUT (configs/learn/linear_com_n{4,7}_ts{10,15,20,25}.json; --set\n"
     "applies to each) into DIR (default runs/learn_lut) and writes ThetaMdl_LUT.csv and\n"
     "report.{md,csv}: per row the parameters and the open-loop lower-corner RMSE of ours and of\n"
-    "the authors' LUT on the validation session valid_2021_05_27 (never used for fitting).\n"
+    "the authors' LUT on every mesh recording of the validation session valid_2021_05_27 (never\n"
+    "used for fitting), beside the no-model baseline's RMSE (each lower corner rigid with its upper\n"
+    "corner) and the row's skill 1 - RMSE / baseline per recording and pooled.\n"
     "--all --report writes the report of the rows finished so far, learning nothing.\n"
     "--per-recording is the authors' own procedure: one run per recording (DIR/per_recording/),\n"
     "then the REPS-weighted mean (ε 0.5, rewards clipped at −1200) of the learned θ.\n"
@@ -95,7 +97,7 @@ const json& LearnSchema() {
     "plugin_path": {"type": "array", "items": {"type": "string"}, "default": [], "description": "extra plug-in folders"},
     "model": {"x-component": "model", "description": "the model whose parameters are learned (n_rows/n_cols default to n)"},
     "recordings": {"type": "array", "minItems": 1, "items": {"type": "string"},
-      "description": "canonical recording folders (meta.json) or pack mesh CSVs (*_mesh.csv, imported with /import at ts_s); \"data:PATH\" is relative to the data pack, other relative paths to this file"},
+      "description": "canonical recording folders (meta.json) or pack mesh CSVs (known by their first line rec_ns,stamp_ns,seq,n,x0,.., whatever their name; imported with /import at ts_s); \"data:PATH\" is relative to the data pack, other relative paths to this file"},
     "n": {"type": "integer", "minimum": 2, "maximum": 50, "description": "mesh side of the model; recordings are reduced (nested) or resampled to it"},
     "ts_s": {"type": "number", "minimum": 0.001, "maximum": 1, "unit": "s", "description": "the model's step and the recordings' resampling step (at least 1 ms: no model of the project steps finer)"},
     "import": {"type": "object", "default": {}, "description": "processing of pack mesh CSVs (method-notes §6)", "properties": {
@@ -168,12 +170,13 @@ recording::Recording LoadRecording(const fs::path& path, const recording::PackPr
     // own steps and compared at each frame's time (runner::Replay).
     return recording::Read(path);
   }
-  const std::string f = path.filename().string();
-  if (f.size() > 9 && f.substr(f.size() - 9) == "_mesh.csv" && fs::is_regular_file(path, ec)) {
+  // A pack mesh CSV is known by its header, whatever its name.
+  std::string why;
+  if (recording::IsPackMeshFile(path, &why)) {
     const recording::Recording raw = recording::ReadPackMesh(path);
     return recording::Process(raw, recording::ReadCameraPose(recording::CameraPoseFileFor(path, raw.grid.n_rows)), steps);
   }
-  throw InputError("not found, or neither a recording folder (meta.json) nor a pack mesh CSV (*_mesh.csv)");
+  throw InputError(why + "; expected a recording folder (meta.json) or a pack mesh CSV (first line rec_ns,stamp_ns,seq,n,x0,..,y0,..,z0,..)");
 }
 
 fs::path ResolveRecording(const config::Document& doc, const std::string& pointer, const std::string& s) {
@@ -189,9 +192,8 @@ fs::path ResolveRecording(const config::Document& doc, const std::string& pointe
 }
 
 std::string RecordingName(const fs::path& path) {
-  std::string name = path.filename().string();
-  if (name.size() > 9 && name.substr(name.size() - 9) == "_mesh.csv") name = name.substr(0, name.size() - 9);
-  return name;
+  std::error_code ec;
+  return fs::is_directory(path, ec) ? path.filename().string() : recording::PackRecordingName(path);
 }
 
 Eigen::VectorXd Numbers(const json& a) {
@@ -569,13 +571,20 @@ std::vector<LutRow> ReadLut(const fs::path& file) {
   return rows;
 }
 
-double ValidationRmse(const loader::Registry& registry, int n, double ts, const Eigen::VectorXd& theta,
-                      const recording::Recording& rec) {
+// One LUT row replayed on one validation recording: the model's lower-corner RMSE and the
+// no-model baseline's on the same frames (runner::ReplayResult).
+struct ValidationFit {
+  double rmse_m = 0, baseline_rmse_m = 0, skill = 0;
+};
+
+ValidationFit ValidationReplay(const loader::Registry& registry, int n, double ts, const Eigen::VectorXd& theta,
+                               const recording::Recording& rec) {
   const json entry = {{"plugin", "model/linear_com"}, {"n_rows", n}, {"n_cols", n}, {"local_frame", false},
                       {"stiffness_n_per_m", {theta[0], theta[1], theta[2]}},
                       {"damping_n_s_per_m", {theta[3], theta[4], theta[5]}}, {"delta_l0z_m", theta[6]}};
   auto model = loader::Create<loader::ModelComponent>(registry, CLOTHMPC_KIND_MODEL, entry, {{"ts_s", ts}});
-  return runner::Replay(*model, rec).lower_corner_rmse_m;
+  const runner::ReplayResult r = runner::Replay(*model, rec);
+  return {r.lower_corner_rmse_m, r.rigid_lower_corner_rmse_m, r.skill_vs_rigid};
 }
 
 // The θ of a finished row folder (lut_row.csv: n, Ts, 7 values); false when not finished.
@@ -603,13 +612,11 @@ int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, 
     }
   }
   const std::vector<LutRow> theirs = ReadLut(authors_lut);
-  std::vector<fs::path> valid_files;
-  for (const auto& e : fs::directory_iterator(valid_dir)) {
-    const std::string f = e.path().filename().string();
-    if (f.find("_traj") != std::string::npos && f.size() > 9 && f.substr(f.size() - 9) == "_mesh.csv") valid_files.push_back(e.path());
-  }
-  std::sort(valid_files.begin(), valid_files.end());
-  if (valid_files.empty()) throw InputError(valid_dir.string() + ": no <n>_traj<T>_<k>_mesh.csv recordings");
+  // The session's mesh recordings by content (the campose and joints files are not).
+  std::error_code ec;
+  if (!fs::is_directory(valid_dir, ec)) throw InputError(valid_dir.string() + ": the validation session is not in the data pack");
+  const std::vector<fs::path> valid_files = recording::ScanPackSession(valid_dir).meshes;
+  if (valid_files.empty()) throw InputError(valid_dir.string() + ": no pack mesh recordings (first line rec_ns,stamp_ns,seq,n,x0,..)");
 
   const Clock::time_point t0 = Clock::now();
   std::vector<LutRow> ours;
@@ -637,30 +644,44 @@ int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, 
     for (Eigen::Index i = 0; i < 7; ++i) lut += "," + Num(r.theta[i]);
     lut += "\n";
   }
+  std::error_code made;
+  fs::create_directories(out, made);  // --report on a fresh DIR: no row folder has made it yet
   WriteFileAtomically(out / "ThetaMdl_LUT.csv", lut);
 
   // Validation: every recording of 2021-05-27 (vision 10 x 10), imported with the three-tap
   // recipe at each Ts, replayed with both LUT rows (10 -> 4 nested, 10 -> 7 bilinear).
   loader::Registry registry;
   registry.Scan(loader::SearchPath());
-  std::ostringstream csv, md;
+  std::ostringstream csv, md, vs;  // vs: the table against the no-model baseline
   csv << "n,ts_s,who,kx,ky,kz,bx,by,bz,dl0z,train_reward_cm2";
   std::vector<std::string> names;
   for (const fs::path& f : valid_files) {
-    std::string s = f.filename().string();
-    names.push_back(s.substr(0, s.size() - 9));
+    names.push_back(recording::PackRecordingName(f));
     csv << ",rmse_" << names.back() << "_m";
   }
-  csv << ",rmse_mean_traj8_9_m,rmse_mean_all_m\n";
+  csv << ",rmse_mean_traj8_9_m,rmse_mean_all_m";
+  for (const std::string& name : names) csv << ",baseline_rmse_" << name << "_m";
+  for (const std::string& name : names) csv << ",skill_" << name;
+  csv << ",baseline_rmse_mean_all_m,skill_mean_all,beats_baseline,recordings\n";
   md << "# Learned LUT vs the authors' (clothmpc learn model --all)\n\n"
      << "Training: train_2021_06_23 (configs/learn/*.json); validation: every recording of valid_2021_05_27\n"
      << "(vision 10 x 10, three-tap recipe, resampled to Ts), open loop from frame 0 at rest.\n"
      << "RMSE = open-loop lower-corner RMSE [cm]; reward = mean row-weighted training reward [cm²].\n"
+     << "Baseline = the no-model baseline on the same frames (each lower corner moves rigidly with its\n"
+     << "recorded upper corner from frame 0's offset); skill = 1 − RMSE / baseline RMSE (> 0: the row\n"
+     << "beats the baseline), \"skill all\" the mean over the recordings and on how many it beats it.\n"
      << (report_only ? std::string("Report of the rows learned so far (--report); ") + std::to_string(pending) +
                            " of 8 pending (resume them with clothmpc learn model --all).\n\n"
                      : "Learning took " + Num(learn_s, "%.0f") + " s with -j " + std::to_string(threads) + ".\n\n")
-     << "| n | Ts ms | who | kx | ky | kz | bx | by | bz | Δl0z m | train reward | RMSE traj 8–9 | RMSE all |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+     << "| n | Ts ms | who | kx | ky | kz | bx | by | bz | Δl0z m | train reward | RMSE traj 8–9 | RMSE all | baseline all | skill all |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  vs << "| n | Ts ms | who";
+  for (const std::string& name : names) vs << " | " << name;
+  vs << " | all |\n|---|---|---";
+  for (size_t j = 0; j <= names.size(); ++j) vs << "|---";
+  vs << "|\n";
+  // A skill cell: signed, ✗ when the row does not beat the baseline on that recording.
+  auto skill_cell = [](double skill) { return Num(skill, "%+.2f") + (skill > 0 ? "" : " ✗"); };
   std::map<int, std::vector<recording::Recording>> valid_by_ts;
   double paper_ours = 0, paper_theirs = 0;
   for (size_t k = 0; k < problems.size(); ++k) {
@@ -679,30 +700,50 @@ int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, 
       if (r.n == p.n && std::abs(r.ts - p.ts_s) < 1e-9) authors = &r;
     }
     Rollouts train(p, 1);
+    bool baseline_written = false;  // one baseline line per (n, Ts): both rows replay the same frames
     for (int who = 0; who < 2; ++who) {
       if (who == 1 && authors == nullptr) continue;
       if (who == 0 && !finished[k]) {
-        md << "| " << p.n << " | " << ts_ms << " | **clothmpc** | pending |||||||||||\n";
+        md << "| " << p.n << " | " << ts_ms << " | **clothmpc** | pending ||||||||||||\n";
         continue;
       }
       const Eigen::VectorXd theta = who == 0 ? ours[k].theta : authors->theta;
       const double train_reward = train.Reward(theta.cwiseQuotient(p.scale), 0);
-      double sum89 = 0, sum_all = 0;
-      int c89 = 0;
+      double sum89 = 0, sum_all = 0, sum_baseline = 0, sum_skill = 0;
+      int c89 = 0, beats = 0;
+      std::vector<ValidationFit> fits;
       csv << p.n << "," << p.ts_s << "," << (who == 0 ? "clothmpc" : "authors");
       for (Eigen::Index i = 0; i < 7; ++i) csv << "," << Num(theta[i]);
       csv << "," << Num(train_reward);
       for (size_t j = 0; j < valid_files.size(); ++j) {
-        const double e = ValidationRmse(registry, p.n, p.ts_s, theta, valid_by_ts[ts_ms][j]);
+        fits.push_back(ValidationReplay(registry, p.n, p.ts_s, theta, valid_by_ts[ts_ms][j]));
+        const double e = fits.back().rmse_m;
         csv << "," << Num(e, "%.6g");
         sum_all += e;
+        sum_baseline += fits.back().baseline_rmse_m;
+        sum_skill += fits.back().skill;
+        beats += fits.back().skill > 0;
         if (names[j].find("_traj8_") != std::string::npos || names[j].find("_traj9_") != std::string::npos) sum89 += e, ++c89;
       }
-      const double m89 = c89 ? sum89 / c89 : NAN, mall = sum_all / valid_files.size();
-      csv << "," << Num(m89, "%.6g") << "," << Num(mall, "%.6g") << "\n";
+      const double count = static_cast<double>(valid_files.size());
+      const double m89 = c89 ? sum89 / c89 : NAN, mall = sum_all / count, mbase = sum_baseline / count, mskill = sum_skill / count;
+      csv << "," << Num(m89, "%.6g") << "," << Num(mall, "%.6g");
+      for (const ValidationFit& f : fits) csv << "," << Num(f.baseline_rmse_m, "%.6g");
+      for (const ValidationFit& f : fits) csv << "," << Num(f.skill, "%.6g");
+      csv << "," << Num(mbase, "%.6g") << "," << Num(mskill, "%.6g") << "," << beats << "," << valid_files.size() << "\n";
       md << "| " << p.n << " | " << ts_ms << " | " << (who == 0 ? "**clothmpc**" : "authors");
       for (Eigen::Index i = 0; i < 7; ++i) md << " | " << Num(theta[i], i == 6 ? "%.4f" : "%.4g");
-      md << " | " << Num(train_reward, "%.3f") << " | " << Num(100 * m89, "%.2f") << " | " << Num(100 * mall, "%.2f") << " |\n";
+      md << " | " << Num(train_reward, "%.3f") << " | " << Num(100 * m89, "%.2f") << " | " << Num(100 * mall, "%.2f")
+         << " | " << Num(100 * mbase, "%.2f") << " | " << skill_cell(mskill) << " (" << beats << "/" << valid_files.size() << ") |\n";
+      if (!baseline_written) {
+        vs << "| " << p.n << " | " << ts_ms << " | baseline RMSE cm";
+        for (const ValidationFit& f : fits) vs << " | " << Num(100 * f.baseline_rmse_m, "%.2f");
+        vs << " | " << Num(100 * mbase, "%.2f") << " (mean) |\n";
+        baseline_written = true;
+      }
+      vs << "| " << p.n << " | " << ts_ms << " | " << (who == 0 ? "**clothmpc** skill" : "authors skill");
+      for (const ValidationFit& f : fits) vs << " | " << skill_cell(f.skill);
+      vs << " | " << skill_cell(mskill) << " (mean), beats " << beats << "/" << valid_files.size() << " |\n";
       if (p.n == 4 && ts_ms == 15) {
         // The paper's figure (Fig. learn_model_evo): traj 8 trial 1 at 15 ms, Gaussian recipe.
         for (const fs::path& f : valid_files) {
@@ -712,13 +753,17 @@ int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, 
           g.smoothing = "gaussian";
           const recording::Recording raw = recording::ReadPackMesh(f);
           const recording::Recording rec = recording::Process(raw, recording::ReadCameraPose(recording::CameraPoseFileFor(f, raw.grid.n_rows)), g);
-          (who == 0 ? paper_ours : paper_theirs) = ValidationRmse(registry, p.n, p.ts_s, theta, rec);
+          (who == 0 ? paper_ours : paper_theirs) = ValidationReplay(registry, p.n, p.ts_s, theta, rec).rmse_m;
         }
       }
     }
   }
   md << "\nThe paper's figure (n 4, Ts 15 ms, valid_2021_05_27 traj 8 trial 1, Gaussian recipe): paper 1.5 cm, "
-     << "authors' LUT here " << Num(100 * paper_theirs, "%.2f") << " cm, clothmpc's LUT **" << Num(100 * paper_ours, "%.2f") << " cm**.\n";
+     << "authors' LUT here " << Num(100 * paper_theirs, "%.2f") << " cm, clothmpc's LUT **" << Num(100 * paper_ours, "%.2f") << " cm**.\n"
+     << "\n## Against the no-model baseline, per validation recording\n\n"
+     << "Baseline lower-corner RMSE [cm] per (n, Ts) and each row's skill 1 − RMSE / baseline (✗: the row does not\n"
+     << "beat the baseline on that recording).\n\n"
+     << vs.str();
   WriteFileAtomically(out / "report.csv", csv.str());
   WriteFileAtomically(out / "report.md", md.str());
   if (!quiet) {

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -96,14 +97,19 @@ const char* kImportHelp =
     "\n"
     "Converts the authors' open-loop recordings (data pack cloth_id/<session>/<n>_traj<T>_<k>_mesh.csv:\n"
     "camera frame, raw vision order) into the canonical recording format (meta.json + mesh.csv).\n"
-    "SOURCE is one mesh CSV, or a session folder (every *_traj*_mesh.csv, into DIR/<name>/).\n"
-    "The camera pose is the last row of <n>_calibration_campose.csv next to it (--campose FILE\n"
-    "overrides). Processing (method-notes §6), each step named and optional:\n"
+    "SOURCE is one mesh CSV, or a session folder: every file in it whose first line is the pack's\n"
+    "mesh header (rec_ns,stamp_ns,seq,n,x0..,y0..,z0..), whatever its name, into DIR/<name>/\n"
+    "(<name> = the file name without .csv and a trailing _mesh); the other files (tcp, joints,\n"
+    "campose, ...) are skipped and listed in one line on stderr. The camera pose is the last row\n"
+    "of n<n>_calibration_campose.csv (the same mesh size n) next to it; --campose FILE gives it\n"
+    "for recordings named otherwise. Processing (the authors'), each step named and optional:\n"
     "  --no-reorder        keep the raw vision order\n"
     "  --no-nan-fill       keep NaN depths (the import then fails)\n"
     "  --no-transform      stay in the camera frame\n"
     "  --drop-swapped      drop frames whose corners the reorder rule swapped\n"
-    "  --outliers          replace node jumps >= 4 cm between frames (unused by the authors)\n"
+    "  --outliers          replace node jumps >= 4 cm between frames (unused by the authors); says\n"
+    "                      on stderr how many node samples it replaced (and warns above 5 %:\n"
+    "                      a fast motion moves more than 4 cm per frame)\n"
     "  --smoothing K       three_tap (default; reproduces the authors' rewards), gaussian, none\n"
     "  --ts S              resample to a uniform step S [s] (default 0: keep the camera times)\n"
     "  --resize N          bilinear resize to N x N\n"
@@ -477,15 +483,27 @@ int Import(const Args& a) {
   if (fs::is_regular_file(source / "meta.json", ec)) return ImportCanonical(a, source);
   if (steps.trim && steps.resample_ts_s <= 0) throw InputError("trimming needs a uniform step: give --ts S, or --no-trim");
   if (a.trim_end_s >= 0) throw InputError("--trim-s: only for a canonical recording folder (meta.json); the pack's recordings trim with --ts");
+  std::string skipped;  // the session's other files, said once the import has succeeded
   if (fs::is_directory(source, ec)) {
-    for (const auto& e : fs::directory_iterator(source)) {
-      const std::string f = e.path().filename().string();
-      if (f.find("_traj") != std::string::npos && f.size() > 9 && f.substr(f.size() - 9) == "_mesh.csv") {
-        jobs.emplace_back(e.path(), fs::path(a.out) / f.substr(0, f.size() - 9));
-      }
+    // A mesh recording is known by its header, not its name: the other files of a session
+    // (tcp, joints, campose, somstate, notes) are skipped and listed.
+    const recording::PackSession session = recording::ScanPackSession(source);
+    if (session.meshes.empty()) {
+      throw InputError(source.string() + ": no pack mesh recordings in this folder (a mesh recording's first line is "
+                       "rec_ns,stamp_ns,seq,n,x0,..,y0,..,z0,..)" +
+                       (session.skipped.empty() ? std::string("; it is empty") : "; " + recording::SkippedText(session)));
     }
-    std::sort(jobs.begin(), jobs.end());
-    if (jobs.empty()) throw InputError(source.string() + ": no <n>_traj<T>_<k>_mesh.csv files in this folder");
+    std::map<std::string, fs::path> names;
+    for (const fs::path& mesh : session.meshes) {
+      const std::string name = recording::PackRecordingName(mesh);
+      const auto [it, fresh] = names.emplace(name, mesh);
+      if (!fresh) {
+        throw InputError(source.string() + ": " + it->second.filename().string() + " and " + mesh.filename().string() +
+                         " would both be imported into " + (fs::path(a.out) / name).string() + "; rename one");
+      }
+      jobs.emplace_back(mesh, fs::path(a.out) / name);
+    }
+    skipped = recording::SkippedText(session);
   } else {
     jobs.emplace_back(source, fs::path(a.out));
   }
@@ -493,16 +511,27 @@ int Import(const Args& a) {
   std::vector<std::pair<fs::path, recording::Recording>> done;
   for (const auto& [mesh_csv, out] : jobs) {
     const recording::Recording raw = recording::ReadPackMesh(mesh_csv);
-    const fs::path campose = a.campose.empty() ? recording::CameraPoseFileFor(mesh_csv, raw.grid.n_rows) : fs::path(a.campose);
+    fs::path campose = a.campose;
+    if (campose.empty() && steps.transform) {
+      try {
+        campose = recording::CameraPoseFileFor(mesh_csv, raw.grid.n_rows);
+      } catch (const InputError& e) {
+        throw InputError(std::string(e.what()) + "; give the camera pose with --campose FILE");
+      }
+    }
     const Eigen::Isometry3d X_WC = steps.transform ? recording::ReadCameraPose(campose) : Eigen::Isometry3d::Identity();
     recording::Recording r = recording::Process(raw, X_WC, steps);
-    r.meta["camera_pose_file"] = campose.string();
+    if (!campose.empty()) r.meta["camera_pose_file"] = campose.string();
     done.emplace_back(out, std::move(r));
   }
+  if (!skipped.empty()) std::cerr << "clothmpc import: " << source.string() << ": " << skipped << "\n";
   for (const auto& [out, r] : done) {
     recording::Write(out, r);
     std::cout << out.string() << ": " << r.num_frames() << " frames, " << r.grid.n_rows << "x" << r.grid.n_cols
               << (r.UniformStep() > 0 ? ", step " + std::to_string(r.UniformStep()) + " s" : std::string(", camera times")) << "\n";
+    if (const std::optional<std::string> outliers = recording::OutlierReport(r.meta["processing"])) {
+      std::cerr << out.string() << ": " << *outliers << "\n";
+    }
   }
   return 0;
 }

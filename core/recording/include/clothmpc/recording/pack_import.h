@@ -6,7 +6,10 @@
 #define CLOTHMPC_RECORDING_PACK_IMPORT_H_
 
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -21,6 +24,7 @@ struct PackProcessing {
   bool drop_swapped = false;  ///< drop frames whose corners the reorder rule swapped
   /// Replace node jumps >= outlier_threshold_m between frames by the neighbours' mean. The
   /// authors computed it but did not use it for the recorded rewards (method-notes §6).
+  /// meta.json records replaced, total (node samples examined) and fraction.
   bool outliers = false;
   double outlier_threshold_m = 0.04;
   /// "three_tap" ((0.6, 1, 0.6)/2.2: the recipe that reproduces the authors' rewards),
@@ -51,8 +55,45 @@ bool ReorderFrame(Eigen::Ref<Eigen::VectorXd> frame, int n);
 Recording Process(const Recording& raw, const Eigen::Isometry3d& camera_pose,
                   const PackProcessing& steps);
 
-/// Finds the calibration of a pack recording: <dir>/<n>_calibration_campose.csv of the same n.
+/// Finds the calibration of a pack recording: <dir>/n<n>_calibration_campose.csv of the same
+/// mesh size n (the pack's names; the camera was re-calibrated for every mesh size).
+/// @throws InputError naming the mesh file and the expected calibration file when there is none.
 std::filesystem::path CameraPoseFileFor(const std::filesystem::path& mesh_csv, int n);
+
+/// True when `first_line` is the pack's mesh header: rec_ns,stamp_ns,seq,n,x0..x{N-1},
+/// y0..y{N-1},z0..z{N-1} for some N >= 1. Whether N is a square is left to ReadPackMesh, so
+/// that a damaged mesh recording is reported (file:line), not skipped.
+bool IsPackMeshHeader(const std::string& first_line);
+
+/// Whether `file` is a pack mesh recording by its content (IsPackMeshHeader of its first line),
+/// whatever its name. Special files are not opened. When it is not, `why` (if given) says why
+/// in a few words: "is a directory", "empty", "columns rec_ns,px,py,pz,...".
+bool IsPackMeshFile(const std::filesystem::path& file, std::string* why = nullptr);
+
+/// A session folder by content: its mesh recordings (sorted) and every other entry with why it
+/// is not one (tcp, joints, campose, somstate, anything else). Sub-folders are not searched.
+struct PackSession {
+  std::vector<std::filesystem::path> meshes;
+  std::vector<std::pair<std::filesystem::path, std::string>> skipped;  ///< entry, why
+};
+PackSession ScanPackSession(const std::filesystem::path& dir);
+
+/// One line naming the skipped entries and why: "skipped 2 files that are not pack mesh
+/// recordings: a_tcp.csv (columns rec_ns,stamp_ns,seq,px,...), notes (empty)"; "" when none.
+std::string SkippedText(const PackSession& session);
+
+/// A mesh recording's name: the file stem without a trailing "_mesh" (n10_traj8_1_mesh.csv ->
+/// n10_traj8_1, take_A.csv -> take_A).
+std::string PackRecordingName(const std::filesystem::path& mesh_csv);
+
+/// Above this fraction of replaced node samples the outlier step is replacing motion, not
+/// outliers (OutlierReport says so).
+constexpr double kOutlierFractionWarning = 0.05;
+
+/// The outlier step's one-line account from a processed recording's meta.json "processing"
+/// (replaced of total node samples, the fraction, and a warning when that is more than
+/// outliers); nullopt when the step did not run.
+std::optional<std::string> OutlierReport(const nlohmann::json& processing);
 
 }  // namespace clothmpc::recording
 
