@@ -1,7 +1,7 @@
 # The CLI end to end, on the shipped configs and the authors' data.
 clothmpc_add_test(integration_cli_test SOURCES cli_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS integration
-  DATA_PACK "Cli[.]ImportAndReplayARealRecording")
+  DATA_PACK "Cli[.]ImportAndReplayARealRecording" "Cli[.]ImportThePackSessionsFindsItsElevenRecordingsAndSkipsTheCalibration")
 add_dependencies(integration_cli_test clothmpc clothmpc_fixture_plugins clothmpc_solver_sleepy)
 target_compile_definitions(integration_cli_test PRIVATE
   CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
@@ -191,3 +191,12 @@ clothmpc_add_test(integration_horizon_test SOURCES horizon_test.cc
 add_dependencies(integration_horizon_test clothmpc clothmpc_model_linear_com clothmpc_model_fem_som clothmpc_model_bullet_som
   clothmpc_effect_drag clothmpc_effect_sensor_latency)
 target_compile_definitions(integration_horizon_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+# tools/validation_table: synthetic sessions (clothmpc synth), the baseline and skill columns,
+# the pooled rows, resuming, bad input; one pack recording with the Gaussian recipe.
+clothmpc_add_test(integration_validation_table_test SOURCES validation_table_test.cc
+  LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;validation"
+  DATA_PACK "ValidationTable[.]APackRecordingWithTheGaussianRecipe")
+add_dependencies(integration_validation_table_test clothmpc clothmpc_model_linear_com clothmpc_solver_ipopt
+  clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
+target_compile_definitions(integration_validation_table_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
