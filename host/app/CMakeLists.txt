@@ -14,7 +14,9 @@ target_sources(clothmpc PRIVATE src/sweep_command.cc src/sweep/matrix.cc src/swe
 # clothmpc plot: the ablation figures of a sweep folder (tools/plot/sweep_plot.py).
 target_sources(clothmpc PRIVATE src/plot_command.cc)
 # clothmpc replay-closed-loop: the controller and B-SOM on the authors' real closed-loop runs.
-target_sources(clothmpc PRIVATE src/replay_closed_loop_command.cc)
+target_sources(clothmpc PRIVATE src/replay_closed_loop_command.cc src/closed_loop_index.cc)
+# clothmpc sim-vs-real: the simulated scheme run as each real closed-loop run, both errors the same way.
+target_sources(clothmpc PRIVATE src/sim_vs_real_command.cc)
 # ROS 1 bags: clothmpc import --rosbag, and /output/rosbag (core/rosbag_io).
 target_sources(clothmpc PRIVATE src/rosbag_command.cc)
 target_link_libraries(clothmpc PRIVATE clothmpc::rosbag_io clothmpc::ros_msgs)

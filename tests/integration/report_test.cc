@@ -397,6 +397,64 @@ TEST(Report, JsonPrintsTheReportAndCornerSelectsTheTables) {
   EXPECT_THAT(md, ::testing::Not(HasSubstr("## left lower corner")));
 }
 
+// A real run's log (clothmpc sim-vs-real writes one): no true corners y_* and no capture times.
+// The offset comes from the first row with a vision sample, the held vision is compared as
+// logged, and what needs y is not available.
+TEST(Report, ALogWithoutTrueCornersTakesTheOffsetFromTheFirstVisionSample) {
+  const fs::path dir = MakeRun("report_no_y");
+  std::istringstream in(ReadFile(dir / "log.csv"));
+  std::string line;
+  std::getline(in, line);
+  std::vector<bool> keep;
+  std::string header;
+  {
+    std::istringstream hs(line);
+    for (std::string f; std::getline(hs, f, ',');) {
+      keep.push_back(f.rfind("y_", 0) != 0 && f != "vis_capture_s");
+      if (keep.back()) header += (header.empty() ? "" : ",") + f;
+    }
+  }
+  std::ostringstream out;
+  out << header << "\n";
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::string f, kept;
+    for (size_t c = 0; std::getline(ls, f, ','); ++c) {
+      if (keep[c]) kept += (kept.empty() ? "" : ",") + f;
+    }
+    out << kept << "\n";
+  }
+  WriteFile(dir / "log.csv", out.str());
+  const CliResult r = RunCli("report '" + dir.string() + "' --no-plot");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = ReadJson(dir / "report.json");
+  // The first sample is held from row 9 on (sample 1, captured at row 4).
+  const int first = 9;
+  ASSERT_EQ(SampleOf(first), 1);
+  ASSERT_EQ(SampleOf(first - 1), -1);
+  EXPECT_NEAR(rep["offset_t_s"].get<double>(), T(first), 1e-12);
+  Vec3 offset[2];
+  for (int c = 0; c < 2; ++c) {
+    offset[c] = Vis(first, c) - PAct(first);
+    EXPECT_LT((Xyz(rep["offset_m"][kCorner[c]]) - offset[c]).norm(), kTol) << kCorner[c];
+  }
+  EXPECT_EQ(rep["columns"]["true_corners"], false);
+  const json& d = rep["differences"];
+  for (const char* key : {"e_tracking", "f_vision", "g_estimate"}) EXPECT_TRUE(d[key].contains("unavailable")) << key;
+  EXPECT_TRUE(rep["kpi1_from_log_m"].is_null());
+  const std::function<bool(int)> all = [](int) { return true; };
+  for (int c = 0; c < 2; ++c) {
+    // Held as logged: ref - vis on every row with a sample; (a) with the vision's offset.
+    ExpectStats(d["d_total"][kCorner[c]]["all"], Reduce([c](int i) -> Vec3 { return Ref(i, c) - Vis(i, c); }, all),
+                std::string("d_total ") + kCorner[c]);
+    ExpectStats(d["a_mpc"][kCorner[c]]["all"], Reduce([&, c](int i) -> Vec3 { return Ref(i, c) - PDes(i) - offset[c]; }, all),
+                std::string("a_mpc ") + kCorner[c]);
+    ExpectStats(d["c_cloth_vision"][kCorner[c]]["all"],
+                Reduce([&, c](int i) -> Vec3 { return PAct(i) + offset[c] - Vis(i, c); }, all), std::string("c ") + kCorner[c]);
+  }
+  EXPECT_THAT(ReadFile(dir / "report.md"), HasSubstr("offset = vis - actual TCP position at the first row with both"));
+}
+
 // The pinned one-line errors: exit 2, nothing written.
 TEST(Report, MalformedLogGivesTheOneLineErrorAndWritesNothing) {
   const fs::path dir = MakeRun("report_malformed");
@@ -446,7 +504,7 @@ TEST(Report, MalformedLogGivesTheOneLineErrorAndWritesNothing) {
   const CliResult r2 = RunCli("report '" + dir2.string() + "'");
   EXPECT_EQ(r2.exit_code, 2);
   EXPECT_EQ(r2.err, (dir2 / "log.csv").string() +
-                        ":1: no column \"tcp_act_qw\"; clothmpc report needs t_s, ref_*, y_*, tcp_des_*, tcp_act_*\n");
+                        ":1: no column \"tcp_act_qw\"; clothmpc report needs t_s, ref_*, tcp_des_*, tcp_act_*, and y_* or vis_*\n");
   EXPECT_FALSE(fs::exists(dir2 / "report.json"));
 
   // No run folder; an unfinished run (no kpis.json).

@@ -4,9 +4,10 @@
 usage: run_report.py RUN_DIR [--corner left|right|both]
 
 Per corner (rows) and axis x, y, z (columns): the reference, the MPC output (desired TCP)
-+ offset, the actual TCP + offset, the vision lower corner and the true lower corner y, with
-the disturbance windows shaded (camera blocking magenta, pushes grey, wind blue, as the
-paper's figures) and the vision samples the observer rejected (LATE, FAR, INVALID) marked.
++ offset, the actual TCP + offset, the vision lower corner and the true lower corner y (a
+real run's log has none), with the disturbance windows shaded (camera blocking magenta,
+pushes grey, wind blue, as the paper's figures) and the vision samples the observer rejected
+(LATE, FAR, INVALID) marked.
 Reads RUN_DIR/log.csv and RUN_DIR/report.json (the offsets and windows `clothmpc report`
 computed, so that the definitions live in one place) and writes RUN_DIR/report.png and
 RUN_DIR/report.pdf, each atomically (a temporary file in RUN_DIR, then rename).
@@ -92,7 +93,8 @@ def main(argv):
             if has_vis:
                 vis = log[f"vis_{a}{suffix}_m"]
                 ax.plot(t, vis, color="r", lw=0.9, label="vision")
-            ax.plot(t, log[f"y_{a}{suffix}_m"], color="tab:green", lw=1.0, label="true lower corner y")
+            if f"y_{a}{suffix}_m" in log:  # a real run's log has no true corners
+                ax.plot(t, log[f"y_{a}{suffix}_m"], color="tab:green", lw=1.0, label="true lower corner y")
             if has_vis and outcome is not None:
                 bottom = blended_transform_factory(ax.transData, ax.transAxes)
                 for code, (marker, label) in REJECTED.items():

@@ -29,6 +29,7 @@
 #include "replay_closed_loop_command.h"
 #include "rosbag_command.h"
 #include "report_command.h"
+#include "sim_vs_real_command.h"
 #include "sweep_command.h"
 
 namespace fs = std::filesystem;
@@ -53,6 +54,7 @@ const char* kUsage =
     "  clothmpc diagnose CONFIG --recording DIR [--recording DIR]... --out DIR [...]\n"
     "  clothmpc report RUN_DIR [--corner left|right|both] [--no-plot | --plot] [--json]\n"
     "  clothmpc replay-closed-loop RUN_DIR|--all [--config CONFIG] [--set ...] [--out DIR]\n"
+    "  clothmpc sim-vs-real RUN...|--all [--cloth CONFIG] [--config CONFIG] [--set ...] [--out DIR] [-j N]\n"
     "  clothmpc learn model CONFIG|--all [--set ...] [-j N] [--out DIR] [--per-recording] [--quiet]\n"
     "  clothmpc learn controller CONFIG|--all [FOLDER] [--set ...] [-j N] [--out DIR] [--quiet]\n"
     "  clothmpc sweep MATRIX [-j N] [--resume] [--out DIR] [--time-limit-s S] [--dry-run]\n"
@@ -573,6 +575,7 @@ int Main(int argc, char** argv) {
   if (command == "sweep") return app::SweepCommand(argc, argv, 2);  // parses its own options
   if (command == "plot") return app::PlotCommand(argc, argv, 2);  // parses its own options
   if (command == "replay-closed-loop") return app::ReplayClosedLoopCommand(argc, argv, 2);
+  if (command == "sim-vs-real") return app::SimVsRealCommand(argc, argv, 2);  // parses its own options
   if (command == "synth") return app::SynthCommand(argc, argv, 2);        // parses its own options
   if (command == "diagnose") return app::DiagnoseCommand(argc, argv, 2);  // parses its own options
   if (command == "import" && app::WantsRosbagImport(argc, argv, 2)) return app::ImportRosbagCommand(argc, argv, 2);

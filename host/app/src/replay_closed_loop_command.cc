@@ -32,6 +32,7 @@
 #include "clothmpc/rosbag_io/message_decoder.h"
 #include "clothmpc/runner/closed_loop_replay.h"
 #include "clothmpc/runner/experiment.h"
+#include "closed_loop_index.h"
 
 namespace clothmpc::app {
 namespace {
@@ -74,58 +75,7 @@ const std::pair<const char*, const char*> kRequired[] = {{"/reference/trajectory
 const char* const kCarried[] = {"/reference/trajectory", "/controller/ts_s", "/controller/horizon_steps",
                                 "/observer/vision_weight", "/com"};
 
-struct IndexRow {
-  std::string session, experiment;
-  int traj = 0, hp = 0;
-  double ts_s = 0, w_v = 0;
-  int line = 0;  ///< in index.csv
-};
-
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> f;
-  std::string cur;
-  bool quoted = false;
-  for (char c : line) {
-    if (c == '"') {
-      quoted = !quoted;
-    } else if (c == ',' && !quoted) {
-      f.push_back(cur);
-      cur.clear();
-    } else if (c != '\r') {
-      cur += c;
-    }
-  }
-  f.push_back(cur);
-  return f;
-}
-
-std::vector<IndexRow> ReadIndex(const fs::path& file) {
-  CheckInputFile(file, kMaxTableFileBytes, "the closed-loop index (a CSV file)");
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot read the closed-loop index");
-  std::string line;
-  std::getline(in, line);
-  const std::vector<std::string> header = SplitCsv(line);
-  auto col = [&](const char* name) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) throw InputError(file.string() + ":1: no column " + name);
-    return static_cast<size_t>(it - header.begin());
-  };
-  const size_t cs = col("session"), ce = col("experiment"), ct = col("traj"), cts = col("Ts_s"), ch = col("Hp"), cw = col("W_V");
-  std::vector<IndexRow> rows;
-  int n = 1;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty()) continue;
-    const std::vector<std::string> f = SplitCsv(line);
-    try {
-      rows.push_back({f.at(cs), f.at(ce), std::stoi(f.at(ct)), std::stoi(f.at(ch)), std::stod(f.at(cts)), std::stod(f.at(cw)), n});
-    } catch (const std::exception&) {
-      throw InputError(file.string() + ":" + std::to_string(n) + ": expected session, experiment, traj, Ts_s, Hp, W_V");
-    }
-  }
-  return rows;
-}
+using IndexRow = ClosedLoopIndexRow;
 
 std::string Num(double v, const char* fmt = "%.9g");
 
@@ -218,7 +168,7 @@ RunSource OpenRun(const std::string& named) {
   const fs::path data = DataDir();
   if (!data.empty() && fs::is_regular_file(data / "closed_loop" / "index.csv", ec)) {
     const fs::path index = data / "closed_loop" / "index.csv";
-    for (const IndexRow& row : ReadIndex(index)) {
+    for (const IndexRow& row : ReadClosedLoopIndex(index)) {
       if (fs::equivalent(data / "closed_loop" / row.session / row.experiment, dir, ec)) {
         r.recorded = IndexSettings(index, row);
         break;
@@ -488,7 +438,7 @@ int ReplayClosedLoopCommand(int argc, char** argv, int first) {
     if (!positional.empty()) throw InputError("clothmpc replay-closed-loop --all takes no RUN; see --help");
     const fs::path data = DataDir();
     if (data.empty()) throw InputError("clothmpc replay-closed-loop --all: the authors' data pack is not found ($CLOTHMPC_DATA, else ../shared/data)");
-    const std::vector<IndexRow> index = ReadIndex(data / "closed_loop" / "index.csv");
+    const std::vector<IndexRow> index = ReadClosedLoopIndex(data / "closed_loop" / "index.csv");
     const fs::path base = out.empty() ? fs::path("runs") / "replay_closed_loop" : out;
     std::ostringstream md, csv;
     md << "# The project's controller and B-SOM on the authors' real closed-loop runs (clothmpc replay-closed-loop --all)\n\n"

@@ -57,7 +57,8 @@ const char* kHelp =
     "  (c) cloth+vision   (actual TCP + offset) - vision\n"
     "  (d) total          ref - vision               (a) + (b) + (c) = (d) row by row\n"
     "  (e) tracking       ref - y (KPI1's error)     (f) vision error  vision - y\n"
-    "offset per corner = y - actual TCP position at the first row. Rows with NaN in an operand\n"
+    "offset per corner = y - actual TCP position at the first row (a log without y_*, a real\n"
+    "run's: the first vision sample instead, and no (e), (f)). Rows with NaN in an operand\n"
     "are left out of that difference and counted; (d), (e), (f) are also given outside the\n"
     "camera-blocking windows and outside every disturbance window of /disturbances.\n"
     "Writes RUN_DIR/report.json and report.md (atomically) and, unless --no-plot, report.png and\n"
@@ -158,7 +159,7 @@ class Log {
     const auto it = index_.find(name);
     if (it == index_.end()) {
       throw InputError(file_.string() + ":1: no column \"" + name +
-                       "\"; clothmpc report needs t_s, ref_*, y_*, tcp_des_*, tcp_act_*");
+                       "\"; clothmpc report needs t_s, ref_*, tcp_des_*, tcp_act_*, and y_* or vis_*");
     }
     return it->second;
   }
@@ -471,15 +472,9 @@ std::string Plot(const fs::path& run_dir, const std::string& corner) {
          (WIFEXITED(status) ? std::to_string(WEXITSTATUS(status)) : std::string("(signal)"));
 }
 
-}  // namespace
-
-int ReportCommand(int argc, char** argv, int first) {
-  const Options opt = ParseOptions(argc, argv, first);
-  if (opt.help) {
-    std::cout << kHelp;
-    return 0;
-  }
-  const fs::path dir = opt.run_dir;
+// Reads the run folder, writes report.json and report.md (atomically) and returns report.json;
+// `text` receives the tables as printed (the corners of `corner`).
+json MakeReport(const fs::path& dir, const std::string& corner, std::string& text_out) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(dir.string() + ": not a run folder (no such directory)");
 
@@ -502,10 +497,16 @@ int ReportCommand(int argc, char** argv, int first) {
   const size_t n = log.rows();
   const std::vector<double> t = log.Column("t_s");
   const std::vector<Vec6> ref = log.Corners("ref_");
-  const std::vector<Vec6> y = log.Corners("y_");
+  // A real run's log has no y: the cloth's true corners are not measured, only seen.
+  const bool has_y = log.HasCorners("y_");
+  const bool has_vis = log.HasCorners("vis_");
+  if (!has_y && !has_vis) {
+    throw InputError(log.file().string() + ":1: no y_*_m and no vis_*_m columns; clothmpc report needs the lower corners, "
+                     "true (y_*) or seen (vis_*)");
+  }
+  const std::vector<Vec6> y = has_y ? log.Corners("y_") : std::vector<Vec6>(n, Vec6::Constant(kNaN));
   const std::vector<Pose> des = Poses(log, "tcp_des_");
   const std::vector<Pose> act = Poses(log, "tcp_act_");
-  const bool has_vis = log.HasCorners("vis_");
   const bool has_est = log.HasCorners("est_");
   const std::vector<Vec6> vis_held = has_vis ? log.Corners("vis_") : std::vector<Vec6>(n, Vec6::Constant(kNaN));
   const std::vector<Vec6> est = has_est ? log.Corners("est_") : std::vector<Vec6>();
@@ -545,14 +546,27 @@ int ReportCommand(int argc, char** argv, int first) {
   // The fixed offset of Sec. V-F ("the initial distance between them"): per corner, the lower
   // corner minus the actual TCP position at the first row. The same offset goes onto the
   // desired and the actual TCP, so (a) + (b) + (c) = (d) row by row.
+  // Without y (a real run) the seen corners stand in for the true ones: the first row with a
+  // vision sample and an actual TCP.
   Vec3 offset[2];
-  for (int c = 0; c < 2; ++c) {
-    offset[c] = Corner(y[0], c) - act[0].p;
-    if (!offset[c].allFinite()) {
-      throw InputError(log.file().string() + ":2: y_*_m or tcp_act_{x,y,z}_m is NaN in the first row; "
-                       "the fixed offset (lower corner - TCP) needs both");
+  size_t offset_row = 0;
+  if (has_y) {
+    for (int c = 0; c < 2; ++c) {
+      offset[c] = Corner(y[0], c) - act[0].p;
+      if (!offset[c].allFinite()) {
+        throw InputError(log.file().string() + ":2: y_*_m or tcp_act_{x,y,z}_m is NaN in the first row; "
+                         "the fixed offset (lower corner - TCP) needs both");
+      }
     }
+  } else {
+    while (offset_row < n && !(vis[offset_row].allFinite() && act[offset_row].p.allFinite())) ++offset_row;
+    if (offset_row == n) {
+      throw InputError(log.file().string() + ": no row has both vis_*_m and tcp_act_{x,y,z}_m; the fixed offset "
+                       "(seen lower corner - TCP, the log has no y_*_m) needs both");
+    }
+    for (int c = 0; c < 2; ++c) offset[c] = Corner(vis[offset_row], c) - act[offset_row].p;
   }
+  const std::string offset_source = has_y ? "y" : "vis";
 
   // --- The differences of Sec. V-F.
   std::vector<Difference> diffs;
@@ -585,6 +599,13 @@ int ReportCommand(int argc, char** argv, int first) {
   if (!has_vis) {
     for (Difference& d : diffs) {
       if (d.definition.find("vis") != std::string::npos) d.unavailable = "log.csv has no vis_*_m columns";
+    }
+  }
+  if (!has_y) {
+    for (Difference& d : diffs) {
+      if (d.key == "e_tracking" || d.key == "f_vision" || d.key == "g_estimate") {
+        d.unavailable = "log.csv has no y_*_m columns (the cloth's true corners; a real run has none)";
+      }
     }
   }
   // Orientation errors as positions over the rigid piece (Sec. V-F): the corner-line midpoint
@@ -646,9 +667,11 @@ int ReportCommand(int argc, char** argv, int first) {
   report["t_first_s"] = Num(t.front());
   report["t_last_s"] = Num(t.back());
   report["tcp_offset_m"] = dh;
-  report["offset_definition"] = "per corner: y - tcp_act position at the first row (t = t_first_s)";
+  report["offset_definition"] = has_y ? "per corner: y - tcp_act position at the first row (t = t_first_s)"
+                                      : "per corner: vis - tcp_act position at the first row with both (t = offset_t_s; the log has no y)";
+  report["offset_t_s"] = Num(t[offset_row]);
   report["offset_m"] = {{"left", Xyz(offset[0])}, {"right", Xyz(offset[1])}};
-  report["columns"] = {{"vision", has_vis}, {"estimate", has_est}, {"vis_capture_s", log.Has("vis_capture_s")},
+  report["columns"] = {{"true_corners", has_y}, {"vision", has_vis}, {"estimate", has_est}, {"vis_capture_s", log.Has("vis_capture_s")},
                        {"vis_outcome", log.Has("vis_outcome")}};
   json jw = json::array();
   for (const Window& w : windows) jw.push_back({{"kind", w.kind}, {"t_start_s", w.t_start_s}, {"t_end_s", Num(w.t_end_s)}});
@@ -682,8 +705,8 @@ int ReportCommand(int argc, char** argv, int first) {
   report["differences"] = jd;
   // KPI1 (eq. KPI1) from (e) over the logged rows; kpis.json's includes the t = 0 sample too.
   const json& e_all = jd["e_tracking"];
-  double kpi1_log = 0;
-  for (int c = 0; c < 2; ++c) {
+  double kpi1_log = e_all.contains("unavailable") ? kNaN : 0;
+  for (int c = 0; c < 2 && !std::isnan(kpi1_log); ++c) {
     const json& r = e_all[kCornerName[c]]["all"]["rmse_m"];
     if (r.is_null()) {
       kpi1_log = kNaN;
@@ -714,12 +737,13 @@ int ReportCommand(int argc, char** argv, int first) {
 
   // --- Tables (report.md, stdout), for the corners asked for.
   std::vector<int> corners;
-  if (opt.corner != "right") corners.push_back(0);
-  if (opt.corner != "left") corners.push_back(1);
+  if (corner != "right") corners.push_back(0);
+  if (corner != "left") corners.push_back(1);
   std::ostringstream md, text;
   md << "# Error decomposition: " << dir.string() << "\n\n"
      << "The differences of the paper's Sec. V-F (Error Analysis), per corner and axis, in mm. "
-     << "offset = y - actual TCP position at the first row (t = " << t.front() << " s); "
+     << "offset = " << offset_source << " - actual TCP position at the first row" << (has_y ? "" : " with both") << " (t = "
+     << t[offset_row] << " s); "
      << "(a) + (b) + (c) = (d) row by row. Rows with NaN in an operand are left out (\"NaN\").\n\n";
   char buf[256];
   std::snprintf(buf, sizeof(buf), "%zu rows, t %.3f .. %.3f s, Δh %.3f m", n, t.front(), t.back(), dh);
@@ -755,7 +779,8 @@ int ReportCommand(int argc, char** argv, int first) {
     text << "\n  orientation errors over the rigid piece [mm] (Δh " << dh * 1e3 << " mm)\n" << tab.Text("  ");
   }
   {
-    md << "Definitions (per row; offset o = y - tcp_act at the first row; z_T = the TCP's z axis):\n\n";
+    md << "Definitions (per row; offset o = " << offset_source << " - tcp_act at the first row" << (has_y ? "" : " with both")
+       << "; z_T = the TCP's z axis):\n\n";
     text << "  where ";
     bool first_def = true;
     for (const Difference& d : diffs) {
@@ -792,7 +817,7 @@ int ReportCommand(int argc, char** argv, int first) {
   {
     std::ostringstream k;
     k << "KPI1 " << Mm(kpis.value("kpi1_m", json(nullptr))) << " mm (kpis.json, with t = 0), "
-      << Mm(json(kpi1_log)) << " mm from (e) over the logged rows";
+      << Mm(Num(kpi1_log)) << " mm from (e) over the logged rows";
     if (report.contains("vision_outcome_rows")) {
       const json& oc = report["vision_outcome_rows"];
       k << "; vision outcomes per row: passed " << oc["passed"] << ", accepted " << oc["accepted"] << ", late "
@@ -810,10 +835,30 @@ int ReportCommand(int argc, char** argv, int first) {
   // --- Write (atomically), then plot.
   WriteFileAtomically(dir / "report.json", report.dump(2) + "\n");
   WriteFileAtomically(dir / "report.md", md.str());
+  text_out = text.str();
+  return report;
+}
+
+}  // namespace
+
+json WriteRunReport(const fs::path& dir) {
+  std::string text;
+  return MakeReport(dir, "both", text);
+}
+
+int ReportCommand(int argc, char** argv, int first) {
+  const Options opt = ParseOptions(argc, argv, first);
+  if (opt.help) {
+    std::cout << kHelp;
+    return 0;
+  }
+  const fs::path dir = opt.run_dir;
+  std::string text;
+  const json report = MakeReport(dir, opt.corner, text);
   if (opt.json) {
     std::cout << report.dump(2) << "\n";
   } else {
-    std::cout << text.str();
+    std::cout << text;
   }
   std::string plot_error;
   if (opt.plot != PlotMode::kOff) plot_error = Plot(dir, opt.corner);

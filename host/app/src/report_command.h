@@ -4,6 +4,10 @@
 #ifndef CLOTHMPC_APP_REPORT_COMMAND_H_
 #define CLOTHMPC_APP_REPORT_COMMAND_H_
 
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
 namespace clothmpc::app {
 
 /// Runs `clothmpc report` with the arguments argv[first..argc) (RUN_DIR and its options; it
@@ -12,6 +16,11 @@ namespace clothmpc::app {
 /// @throws InputError (exit 2, nothing written) for bad arguments, a missing or malformed run
 ///         file ("FILE:LINE: ..."), a missing log column; RuntimeError when writing fails.
 int ReportCommand(int argc, char** argv, int first);
+
+/// The report of one run folder as `clothmpc report DIR --no-plot` writes it (report.json and
+/// report.md, atomically), printing nothing; returns report.json's content.
+/// @throws InputError and RuntimeError as ReportCommand.
+nlohmann::json WriteRunReport(const std::filesystem::path& dir);
 
 }  // namespace clothmpc::app
 

@@ -1,0 +1,215 @@
+// `clothmpc sim-vs-real`: the simulated scheme run as one of the authors' real closed-loop runs
+// (data pack), both tracking errors computed the same way; the real one against the pack's
+// naive_KPI1_m and an independent computation of the pack's recipe; resume; bad input.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_runner.h"
+
+namespace clothmpc::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// The shortest run of the pack: trajectory 12 (800 rows) at Ts 25 ms, 20 s.
+const std::string kExperiment = "cl10_traj12_ts25_hp20_feedback_w10";
+const fs::path kRun = fs::path("closed_loop") / "session_2021_07_14" / kExperiment;
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream s(line);
+  for (std::string x; std::getline(s, x, ',');) f.push_back(x);
+  if (!line.empty() && line.back() == ',') f.emplace_back();
+  return f;
+}
+
+// A CSV with a header as rows of name -> text.
+std::vector<std::map<std::string, std::string>> ReadCsv(const fs::path& file) {
+  std::stringstream in(ReadFile(file));
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> head = Split(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = Split(line);
+    std::map<std::string, std::string> row;
+    for (size_t i = 0; i < head.size() && i < f.size(); ++i) row[head[i]] = f[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// The pack README's naive KPI1, computed here from the run's CSVs without the project's code:
+// the lower corners (nodes 0, 3) of each som_state_4x4 row against reference row
+// round((stamp - t0) / Ts), t0 the first u_tcp stamp, over the states from t0 to the end of the
+// reference; per-coordinate RMSE, then (|e_L| + |e_R|) / 2.
+double NaiveKpi1(const fs::path& run, const fs::path& ref_l, const fs::path& ref_r, double ts_s) {
+  auto rows_of = [](const fs::path& f) {
+    std::vector<std::vector<double>> rows;
+    std::stringstream in(ReadFile(f));
+    for (std::string line; std::getline(in, line);) {
+      std::vector<double> v;
+      for (const std::string& x : Split(line)) v.push_back(std::stod(x));
+      rows.push_back(v);
+    }
+    return rows;
+  };
+  const auto left = rows_of(ref_l), right = rows_of(ref_r);
+  const auto u = ReadCsv(run / "u_tcp.csv");
+  const double t0 = std::stod(u.front().at("stamp_ns"));
+  double sq[6] = {0, 0, 0, 0, 0, 0};
+  int n = 0;
+  for (const auto& s : ReadCsv(run / "som_state_4x4.csv")) {
+    const double t = (std::stod(s.at("stamp_ns")) - t0) * 1e-9;
+    const long k = std::lround(t / ts_s);
+    if (t < 0 || k > static_cast<long>(left.size()) - 1) continue;
+    for (int a = 0; a < 3; ++a) {
+      const char* axis[3] = {"x", "y", "z"};
+      sq[a] += std::pow(std::stod(s.at(std::string(axis[a]) + "0")) - left[k][a], 2);
+      sq[3 + a] += std::pow(std::stod(s.at(std::string(axis[a]) + "3")) - right[k][a], 2);
+    }
+    ++n;
+  }
+  const double eL = std::sqrt((sq[0] + sq[1] + sq[2]) / n), eR = std::sqrt((sq[3] + sq[4] + sq[5]) / n);
+  return 0.5 * (eL + eR);
+}
+
+double Num(const std::string& s) { return std::stod(s); }
+
+TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
+  ASSERT_TRUE(fs::exists(DataPack() / kRun / "som_state_4x4.csv"))
+      << "the authors' data pack is missing (looked at " << DataPack() << "); this test did not run";
+  const fs::path out = FreshDir("sim_vs_real");
+  const CliResult r = RunCli("sim-vs-real " + kExperiment + " --no-plot --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  const std::string header = ReadFile(out / "report.csv").substr(0, ReadFile(out / "report.csv").find('\n'));
+  EXPECT_EQ(header,
+            "run,trajectory,ts_s,horizon_steps,vision_weight,real_error_m,sim_error_m,difference_m,within_1cm,"
+            "real_a_mpc_m,real_b_robot_m,real_c_cloth_vision_m,real_d_bias_m,sim_a_mpc_m,sim_b_robot_m,sim_c_cloth_vision_m,"
+            "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s");
+  const auto rows = ReadCsv(out / "report.csv");
+  ASSERT_EQ(rows.size(), 1u);
+  const auto& row = rows[0];
+  EXPECT_EQ(row.at("run"), "session_2021_07_14/" + kExperiment);
+  EXPECT_EQ(row.at("trajectory"), "12");
+  EXPECT_EQ(row.at("horizon_steps"), "20");
+  EXPECT_DOUBLE_EQ(Num(row.at("ts_s")), 0.025);
+  EXPECT_DOUBLE_EQ(Num(row.at("vision_weight")), 0.1);
+
+  // The real run's error is the pack's naive KPI1 (0.1091 m in index.csv, printed to 0.1 mm),
+  // and the README's recipe computed here independently gives it to rounding.
+  const double real = Num(row.at("real_error_m"));
+  EXPECT_NEAR(real, Num(row.at("naive_kpi1_m_in_index")), 0.5e-4);
+  EXPECT_NEAR(real, 0.1091, 0.5e-4);
+  EXPECT_NEAR(real, NaiveKpi1(DataPack() / kRun, DataPack() / "trajectories" / "ref_12L.csv",
+                              DataPack() / "trajectories" / "ref_12R.csv", 0.025), 1e-9);
+  // The simulated run: a finite error of the same kind, the difference and the 1 cm verdict consistent.
+  const double sim = Num(row.at("sim_error_m")), diff = Num(row.at("difference_m"));
+  EXPECT_GT(sim, 0.0);
+  EXPECT_LT(sim, 0.2);
+  EXPECT_NEAR(diff, sim - real, 1e-12);
+  EXPECT_EQ(row.at("within_1cm"), std::abs(diff) <= 0.01 ? "yes" : "no");
+  // The decomposition of both; the true corners (e), (f) only in the simulation; the same 20 s
+  // window of vision states at 20 Hz on both.
+  for (const char* c : {"real_a_mpc_m", "real_b_robot_m", "real_c_cloth_vision_m", "real_d_bias_m", "sim_a_mpc_m",
+                        "sim_b_robot_m", "sim_c_cloth_vision_m", "sim_d_bias_m", "sim_e_tracking_m", "sim_f_vision_m"}) {
+    EXPECT_GT(Num(row.at(c)), 0.0) << c;
+  }
+  // The simulated camera is mm-accurate at its capture times; the vision as published trails the
+  // cloth by its 0.1 s latency and the 10 Hz hold, about a centimetre here, less than the total.
+  EXPECT_LT(Num(row.at("sim_f_vision_m")), 0.02);
+  EXPECT_LT(Num(row.at("sim_f_vision_m")), sim);
+  const int real_states = std::stoi(row.at("real_vision_states")), sim_states = std::stoi(row.at("sim_vision_states"));
+  EXPECT_GT(real_states, 350);
+  EXPECT_NEAR(sim_states, real_states, 0.05 * real_states);
+  const json real_report = ReadJson(out / kExperiment / "real" / "report.json");
+  EXPECT_TRUE(real_report["differences"]["e_tracking"].contains("unavailable"));
+  EXPECT_EQ(real_report["offset_definition"].get<std::string>().rfind("per corner: vis - tcp_act", 0), 0u);
+  const json sim_report = ReadJson(out / kExperiment / "sim" / "report.json");
+  EXPECT_FALSE(sim_report["differences"]["e_tracking"].contains("unavailable"));
+  const json c = ReadJson(out / kExperiment / "comparison.json");
+  EXPECT_DOUBLE_EQ(c["real"]["tracking_error_m"].get<double>(), real);
+
+  // The simulated run: the run's settings, the authors' LUT row (no parameters given), the cloth
+  // of the default --cloth, on the deterministic clock.
+  const json cfg = ReadJson(out / kExperiment / "run" / "config.resolved.json");
+  EXPECT_EQ(cfg["reference"]["trajectory"], 12);
+  EXPECT_EQ(cfg["reference"]["source"], "data_pack");
+  EXPECT_DOUBLE_EQ(cfg["controller"]["ts_s"].get<double>(), 0.025);
+  EXPECT_EQ(cfg["controller"]["horizon_steps"], 20);
+  EXPECT_DOUBLE_EQ(cfg["observer"]["vision_weight"].get<double>(), 0.1);
+  EXPECT_EQ(cfg["clock"], "deterministic");
+  EXPECT_EQ(cfg["som"]["plugin"], "model/bullet_som");
+  EXPECT_EQ(cfg["som"]["n_rows"], 10);
+  for (const char* m : {"com", "bsom"}) {
+    EXPECT_EQ(cfg[m]["plugin"], "model/linear_com") << m;
+    EXPECT_FALSE(cfg[m].contains("stiffness_n_per_m")) << m << ": the LUT row, not given parameters";
+  }
+  for (const char* f : {"report.md", "report.csv"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_THAT(ReadFile(out / "report.md"), ::testing::HasSubstr("| session_2021_07_14/" + kExperiment + " | 12 | 25 | 20 | 0.10 |"));
+
+  // Again: the simulation is found done and not run again; the same table.
+  const auto kpis_time = fs::last_write_time(out / kExperiment / "run" / "kpis.json");
+  const std::string table = ReadFile(out / "report.csv");
+  const CliResult again = RunCli("sim-vs-real " + kExperiment + " --no-plot --out '" + out.string() + "'");
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_THAT(again.err, ::testing::HasSubstr(kExperiment + ": simulated before"));
+  EXPECT_EQ(fs::last_write_time(out / kExperiment / "run" / "kpis.json"), kpis_time);
+  EXPECT_EQ(ReadFile(out / "report.csv"), table);
+  fs::remove_all(out);
+}
+
+int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+// A cloth that is not a cloth config: one line naming the file, exit 2, nothing written.
+TEST(SimVsReal, ABadClothIsOneLineAndWritesNothing) {
+  const fs::path dir = FreshDir("sim_vs_real_cloth");
+  const CliResult missing = RunCli("sim-vs-real --all --cloth " + (dir / "nope.json").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_EQ(Lines(missing.err), 1) << missing.err;
+  EXPECT_THAT(missing.err, ::testing::StartsWith((dir / "nope.json").string()));
+  WriteFile(dir / "nosom.json", R"({"description": "no cloth here", "com": {"plugin": "model/linear_com"}})");
+  const CliResult nosom = RunCli("sim-vs-real --all --cloth " + (dir / "nosom.json").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(nosom.exit_code, 2);
+  EXPECT_EQ(nosom.err, (dir / "nosom.json").string() +
+                           ": /som missing; expected the simulated cloth, a model entry {\"plugin\": \"model/...\", ...} "
+                           "(e.g. configs/validation/bullet_som_n10.json)\n");
+  const CliResult jobs = RunCli("sim-vs-real --all -j 0 --out " + (dir / "out").string());
+  EXPECT_EQ(jobs.exit_code, 2);
+  EXPECT_EQ(jobs.err, "-j 0: expected an integer in [1, 256]\n");
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+// An unknown run, and a cloth whose plug-in does not exist (found when the run's config is
+// validated, named by the cloth's file): one line, exit 2, nothing written.
+TEST(SimVsReal, AnUnknownRunOrAnUnknownClothPluginIsOneLineAndWritesNothing) {
+  ASSERT_TRUE(fs::exists(DataPack() / "closed_loop" / "index.csv"))
+      << "the authors' data pack is missing (looked at " << DataPack() << "); this test did not run";
+  const fs::path dir = FreshDir("sim_vs_real_bad");
+  const CliResult unknown = RunCli("sim-vs-real cl99_traj10 --out " + (dir / "out").string());
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_EQ(Lines(unknown.err), 1) << unknown.err;
+  EXPECT_THAT(unknown.err, ::testing::StartsWith("cl99_traj10: not a run of "));
+  EXPECT_THAT(unknown.err, ::testing::HasSubstr("closed_loop/index.csv; expected one of cl8_traj10_ts20_hp25_feedback_w20, "));
+  WriteFile(dir / "cloth.json", R"({"som": {"plugin": "model/no_such_cloth", "n_rows": 10}})");
+  const CliResult plugin = RunCli("sim-vs-real " + kExperiment + " --cloth " + (dir / "cloth.json").string() + " --out " +
+                                  (dir / "out").string());
+  EXPECT_EQ(plugin.exit_code, 2);
+  EXPECT_EQ(Lines(plugin.err), 1) << plugin.err;
+  EXPECT_THAT(plugin.err, ::testing::StartsWith((dir / "cloth.json").string() + ": /som/plugin"));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace clothmpc::testing
