@@ -131,6 +131,11 @@ TEST(LearnModel, BadInputIsOneLineExit2AndWritesNothing) {
       {"/ts_s=0", "/ts_s = 0"},
       {"/model/n_rows=5", "/model/n_rows = 5; expected the learning run's n = 4"},
       {"/recordings/0=nothing_here", "/recordings/0 = \"nothing_here\""},
+      // Two --set in one case (the quotes close and reopen): NLopt's initial step must fit the box.
+      {"/learner=bobyqa' --set '/parameters/variance/6=1000",
+       "/parameters/variance/6 = 1000; expected an initial step sqrt(variance) (here 31.622777) of at most half the box of delta_l0z_m (30.000000)"},
+      {"/objective=horizon' --set '/horizon/start=soon", "/horizon/start = \"soon\""},
+      {"/objective=closed_loop", "/objective = \"closed_loop\""},
   };
   for (const Case& c : cases) {
     const CliResult r = RunCli("learn model configs/learn/linear_com_n4_ts15.json --set '" + c.set + "' --out '" + out.string() + "'");

@@ -117,6 +117,18 @@ NloptLearnerResult RunNloptLearner(const Eigen::VectorXd& x0, const RewardFuncti
   out.stop_reason = ResultText(status);
   out.wall_s = std::chrono::duration<double>(Clock::now() - run.start).count();
   if (o.progress != nullptr && o.progress_in_place) *o.progress << "\n";
+  if (out.best_theta.size() != x0.size()) {
+    // NLopt refused the problem before its first evaluation; BOBYQA does so when an initial
+    // step is larger than the distance to a bound it has to keep.
+    std::string steps;
+    for (unsigned i = 0; i < n && o.initial_step.size() == x0.size(); ++i) {
+      steps += (i ? ", " : "") + std::to_string(o.initial_step[i]) + " in [" + std::to_string(o.lower[i]) + ", " +
+               std::to_string(o.upper[i]) + "]";
+    }
+    throw InputError("NLopt " + o.algorithm + " stopped before its first evaluation (" + out.stop_reason +
+                     "); initial steps (sqrt of /parameters/variance) and boxes: " + steps +
+                     "; expected every step smaller than its box");
+  }
   return out;
 }
 

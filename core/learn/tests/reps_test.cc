@@ -267,5 +267,21 @@ TEST(NloptLearner, StopsAtTheTargetReward) {
   EXPECT_THROW(([&] { o.algorithm = "cmaes"; RunNloptLearner(Eigen::Vector3d::Zero(), Quadratic, o); }()), InputError);
 }
 
+TEST(NloptLearner, AProblemNloptRefusesIsAnErrorNotAnEmptyResult) {
+  // BOBYQA refuses an initial step larger than the box: it used to return no θ at all, and the
+  // caller indexed the empty vector.
+  NloptLearnerOptions o;
+  o.lower = Eigen::Vector3d(0.01, -5, -5);
+  o.upper = Eigen::Vector3d(1.0, 5, 5);
+  o.initial_step = Eigen::Vector3d(1.0, 0.5, 0.5);
+  try {
+    RunNloptLearner(Eigen::Vector3d(1.0, 0, 0), Quadratic, o);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("stopped before its first evaluation (invalid arguments)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("1.000000 in [0.010000, 1.000000]"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace clothmpc::learn

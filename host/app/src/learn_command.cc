@@ -299,6 +299,18 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
     }
     if (p.free.empty()) throw InputError(Issue(doc, "/parameters/free", "expected at least one parameter (" + names + ")"));
   }
+  // NLopt's local learners start with steps sqrt(variance); BOBYQA refuses a step that does
+  // not fit in half the box, so say which one before anything runs or is written.
+  if (v["learner"] != "reps") {
+    for (Eigen::Index k : p.free) {
+      const double step = std::sqrt(variance[k]), half = 0.5 * (upper[k] - lower[k]);
+      if (!(step <= half)) {
+        throw InputError(Issue(doc, "/parameters/variance/" + std::to_string(k),
+                               "expected an initial step sqrt(variance) (here " + std::to_string(step) + ") of at most half the box of " +
+                                   p.param_names[static_cast<size_t>(k)] + " (" + std::to_string(half) + ") for the NLopt learners"));
+      }
+    }
+  }
   const Eigen::Index nf = static_cast<Eigen::Index>(p.free.size());
   p.mean0.resize(nf), p.variance0.resize(nf), p.lower.resize(nf), p.upper.resize(nf);
   for (Eigen::Index j = 0; j < nf; ++j) {

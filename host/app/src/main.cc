@@ -589,9 +589,11 @@ int Replay(const Args& a) {
     throw InputError(a.recording + ": ", e);
   }
   runner::ValidatedConfig cfg = runner::LoadAndValidate(config, a.sets, false);
-  // Uniform frames: one model step per frame (the authors'). Camera frame times (jitter, gaps):
-  // the model steps at the config's /controller/ts_s and is compared at each frame's time.
-  const double dt = rec.UniformStep() > 0 ? rec.UniformStep() : cfg.doc.value["controller"]["ts_s"].get<double>();
+  // A config that states /controller/ts_s (a fitted model is discrete at its own step): the
+  // model steps at it and is compared at each frame's time. Otherwise uniform frames give the
+  // step (one model step per frame, the authors'), and camera frame times the default Ts.
+  const double config_ts = cfg.doc.value["controller"]["ts_s"].get<double>();
+  const double dt = cfg.doc.origin.count("/controller/ts_s") > 0 || !(rec.UniformStep() > 0) ? config_ts : rec.UniformStep();
   std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, a.model, dt);
   // The horizon first: it is how the MPC uses the model (every Ts, Hp Ts ahead of the estimate).
   const bool horizon = !Has(a, "--no-horizon");

@@ -130,7 +130,7 @@ class LinearClothModel final {
   void Reset(const Eigen::VectorXd& state_W);
 
   /// Sets the state (6N, world) and keeps the rest shape, hence A, B and f: the MPC's
-  /// prediction from a state estimate (paper Eq. (6)). @throws sdk::Error before the first
+  /// prediction from a state estimate (x_{k|k} = x_k in the paper's OOP). @throws sdk::Error before the first
   /// reset, for a wrong size or a non-finite entry.
   void SetState(const Eigen::VectorXd& state_W);
 

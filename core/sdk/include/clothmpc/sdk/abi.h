@@ -208,7 +208,7 @@ typedef struct clothmpc_model_vtable {
   /* --- ABI 1.4 (optional: NULL, or beyond struct_size, when the model cannot) --- */
   /** Sets positions and velocities (6N, world, canonical order) and keeps everything `reset`
    *  derived from its state: rest lengths, rest shape, node areas. A state estimate (the MPC's
-   *  x_0 of paper Eq. (6), a vision frame) is not a new cloth; `reset` would make the estimate's
+   *  x_{k|k} of the paper's OOP, a vision frame) is not a new cloth; `reset` would make the estimate's
    *  shape the cloth's rest shape. Clears a pending external force. */
   clothmpc_status (*set_state)(clothmpc_instance* self, const double* state, uint32_t length,
                                clothmpc_error* error);

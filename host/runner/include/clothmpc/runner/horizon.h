@@ -1,4 +1,4 @@
-// Prediction at the MPC's horizon: the way the controller uses its model (paper Eqs. (5)-(6)).
+// Prediction at the MPC's horizon: the way the controller uses its model (the OOP of the paper's Sec. III-B: x_{k|k} = x_k, then Hp steps of the model).
 // The MPC never replays a whole recording from frame 0; every Ts it predicts Hp Ts ahead from
 // the current estimate x_0 with its planned inputs. HorizonReplay scores a model the same way on
 // a recording: from each start frame it sets the state estimated from the recording (positions
