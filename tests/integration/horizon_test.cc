@@ -5,6 +5,7 @@
 // and with the linear COM).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -223,6 +224,19 @@ TEST_F(Horizon, ReplayWritesTheHorizonFirstAndRefusesBadOptions) {
     EXPECT_NE(r.err.find(b.says), std::string::npos) << b.flags << ": " << r.err;
     EXPECT_FALSE(fs::exists(out)) << b.flags << ": nothing written";
   }
+  // Provenance: the recording as read, what was done to it, the parameters and their source.
+  EXPECT_EQ(j["recording_as_read"]["n_rows"], 4);
+  EXPECT_NEAR(j["recording_as_read"]["uniform_step_s"].get<double>(), kTs, 1e-12);
+  EXPECT_FALSE(j["recording_as_read"].contains("brought_to_model_grid"));
+  EXPECT_EQ(j["parameters"]["kx_n_per_m"], LinearModel()["stiffness_n_per_m"][0]);
+  const json given = j["model_entry_keys_given"];
+  EXPECT_NE(std::find(given.begin(), given.end(), "stiffness_n_per_m"), given.end()) << given;
+  EXPECT_EQ(std::find(given.begin(), given.end(), "mass_kg"), given.end()) << given << ": a default, not given";
+  const fs::path rec7 = dir_ / "rec7";
+  recording::Write(rec7, Rigid(7, 1.0, 0.5));
+  ASSERT_EQ(RunCli("replay '" + cfg.string() + "' --recording '" + rec7.string() + "' --out '" + (dir_ / "out7").string() + "'").exit_code, 0);
+  EXPECT_EQ(json::parse(std::ifstream(dir_ / "out7" / "replay.json"))["recording_as_read"]["brought_to_model_grid"],
+            "nested sub-mesh (every node is a recorded node)");
   EXPECT_EQ(RunCli(base + (dir_ / "off").string() + "' --no-horizon").exit_code, 0);
   EXPECT_FALSE(fs::exists(dir_ / "off" / "horizon.csv"));
 }
