@@ -109,6 +109,14 @@ TEST_P(Hidden, NamedFittedAndTheGapShrinks) {
   const json d = ReadJson(dir / "diag" / "diagnosis.json");
   c.check(d, hidden);
   const double before = d["heldout_rmse_before_m"]["mesh"], after = d["heldout_rmse_after_m"]["mesh"];
+  // The no-model baseline beside the lower corners, on the same held-out frames: the same
+  // recording before and after, and a model of the cloth that made it beats it once fitted.
+  const json& hb = d["heldout_rmse_before_m"];
+  const json& ha = d["heldout_rmse_after_m"];
+  EXPECT_EQ(hb["rigid_lower_corners"], ha["rigid_lower_corners"]);
+  EXPECT_NEAR(ha["skill_vs_rigid"].get<double>(),
+              1 - ha["lower_corners"].get<double>() / ha["rigid_lower_corners"].get<double>(), 1e-12);
+  if (c.judge_gap) EXPECT_GT(ha["skill_vs_rigid"].get<double>(), 0) << c.name;
   json fitted = json::array();
   for (const json& e : d["effects"]) fitted.push_back(e["entry"]);
   // One line per case for the README's table (ctest -V).

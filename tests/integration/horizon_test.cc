@@ -278,5 +278,36 @@ TEST_F(Horizon, LearnModelOnTheHorizonShipsAConfigThatReplaysToItsReward) {
   EXPECT_NEAR(-1e4 * at * at, result["reward_cm2"].get<double>(), 1e-9 * std::abs(result["reward_cm2"].get<double>()) + 1e-12);
 }
 
+TEST_F(Horizon, TheShippedFittedConfigsLoadAndTheirLutsHoldTheSameRows) {
+  const fs::path fitted = fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "fitted";
+  int com = 0, som = 0;
+  for (const auto& e : fs::directory_iterator(fitted)) {
+    if (e.path().extension() != ".json") continue;
+    const json f = json::parse(std::ifstream(e.path()));
+    ASSERT_TRUE(f.contains("description") && f["description"].get<std::string>().find("clothmpc learn model") != std::string::npos)
+        << e.path() << ": says how it was made";
+    const double ts = f["controller"]["ts_s"];
+    configs_.push_back(runner::LoadAndValidate(e.path(), {}, false));
+    const bool linear = f.contains("com");
+    auto m = runner::CreateModel(configs_.back(), linear ? "/com" : "/som", ts);
+    ASSERT_TRUE(m->Params().allFinite()) << e.path();
+    if (!linear) {
+      ++som;
+      continue;
+    }
+    ++com;
+    // The same (n, Ts) row from the shipped LUT of the same objective, through lut_file.
+    const std::string name = e.path().stem().string();
+    const std::string objective = name.substr(name.rfind('_') + 1);
+    json entry = {{"plugin", "model/linear_com"}, {"n_rows", f["com"]["n_rows"]},
+                  {"lut_file", (fitted / ("ThetaMdl_LUT_" + objective + ".csv")).string()}};
+    auto from_lut = Model(entry, ts);
+    const Eigen::VectorXd a = m->Params(), b = from_lut->Params();
+    for (Eigen::Index i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-9 * std::abs(a[i]) + 1e-12) << name << " parameter " << i;
+  }
+  EXPECT_EQ(com, 16) << "the linear COM at n 4 and 7, four Ts, two objectives";
+  EXPECT_GE(som, 2);
+}
+
 }  // namespace
 }  // namespace clothmpc

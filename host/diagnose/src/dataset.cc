@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <cstdio>
 #include <limits>
 
@@ -240,27 +241,41 @@ Eigen::VectorXd CornerSquaredError(const runner::ReplayResult& r) {
   return out;
 }
 
+Eigen::VectorXd RigidCornerSquaredError(const runner::ReplayResult& r) {
+  const int n = r.grid.num_nodes();
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(r.real.cols());
+  for (const auto& [lower, side] : {std::pair<int, int>{r.grid.lower_left(), 0}, {r.grid.lower_right(), 3}}) {
+    for (int a = 0; a < 3; ++a) {
+      const double offset = r.real(a * n + lower, 0) - r.input(side + a, 0);
+      out += (r.input.row(side + a).array() + offset - r.real.row(a * n + lower).array()).square().matrix().transpose();
+    }
+  }
+  return out / 2;
+}
+
 Scores Score(const Dataset& data, const std::vector<runner::ReplayResult>& replays) {
   Scores s;
   const size_t R = replays.size();
-  std::vector<Eigen::VectorXd> mesh(R), corner(R);
+  std::vector<Eigen::VectorXd> mesh(R), corner(R), rigid(R);
   for (size_t i = 0; i < R; ++i) {
     mesh[i] = MeshSquaredError(replays[i]);
     corner[i] = CornerSquaredError(replays[i]);
+    rigid[i] = RigidCornerSquaredError(replays[i]);
   }
-  std::vector<double> h_sum(R, 0), hc_sum(R, 0);
+  std::vector<double> h_sum(R, 0), hc_sum(R, 0), hr_sum(R, 0);
   std::vector<long> h_n(R, 0);
-  double fit_sum = 0, ho_sum = 0, hoc_sum = 0;
+  double fit_sum = 0, ho_sum = 0, hoc_sum = 0, hor_sum = 0;
   long fit_n = 0, ho_n = 0;
   for (const Block& b : data.blocks) {
     const size_t i = static_cast<size_t>(b.recording);
     const double m = mesh[i].segment(b.first, b.last - b.first).sum();
     const double c = corner[i].segment(b.first, b.last - b.first).sum();
+    const double rc = rigid[i].segment(b.first, b.last - b.first).sum();
     const long n = b.last - b.first;
     s.block_mse.push_back(m / static_cast<double>(n));
     if (b.heldout) {
-      ho_sum += m, hoc_sum += c, ho_n += n;
-      h_sum[i] += m, hc_sum[i] += c, h_n[i] += n;
+      ho_sum += m, hoc_sum += c, hor_sum += rc, ho_n += n;
+      h_sum[i] += m, hc_sum[i] += c, hr_sum[i] += rc, h_n[i] += n;
     } else {
       fit_sum += m, fit_n += n;
     }
@@ -269,9 +284,11 @@ Scores Score(const Dataset& data, const std::vector<runner::ReplayResult>& repla
   s.fit_mse = fit_n ? fit_sum / static_cast<double>(fit_n) : nan;
   s.heldout_mse = ho_n ? ho_sum / static_cast<double>(ho_n) : nan;
   s.heldout_corner_mse = ho_n ? hoc_sum / static_cast<double>(ho_n) : nan;
+  s.heldout_rigid_corner_mse = ho_n ? hor_sum / static_cast<double>(ho_n) : nan;
   for (size_t i = 0; i < R; ++i) {
     s.heldout_rmse_m.push_back(h_n[i] ? std::sqrt(h_sum[i] / static_cast<double>(h_n[i])) : nan);
     s.heldout_corner_rmse_m.push_back(h_n[i] ? std::sqrt(hc_sum[i] / static_cast<double>(h_n[i])) : nan);
+    s.heldout_rigid_corner_rmse_m.push_back(h_n[i] ? std::sqrt(hr_sum[i] / static_cast<double>(h_n[i])) : nan);
   }
   s.finite = std::isfinite(s.fit_mse) && std::isfinite(s.heldout_mse);
   return s;

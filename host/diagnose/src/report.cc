@@ -13,12 +13,22 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+double Skill(double model_mse, double baseline_mse) {
+  return baseline_mse > 0 ? 1 - std::sqrt(model_mse / baseline_mse) : 0.0;
+}
+
 json Rmse(const Scores& s, const Dataset& data) {
   json per = json::array();
   for (size_t i = 0; i < data.names.size(); ++i) {
-    per.push_back({{"recording", data.names[i]}, {"mesh", s.heldout_rmse_m[i]}, {"lower_corners", s.heldout_corner_rmse_m[i]}});
+    const double m = s.heldout_corner_rmse_m[i], b = s.heldout_rigid_corner_rmse_m[i];
+    per.push_back({{"recording", data.names[i]}, {"mesh", s.heldout_rmse_m[i]}, {"lower_corners", m},
+                   {"rigid_lower_corners", b}, {"skill_vs_rigid", Skill(m * m, b * b)}});
   }
-  return {{"mesh", std::sqrt(s.heldout_mse)}, {"lower_corners", std::sqrt(s.heldout_corner_mse)}, {"per_recording", per}};
+  return {{"mesh", std::sqrt(s.heldout_mse)}, {"lower_corners", std::sqrt(s.heldout_corner_mse)},
+          {"rigid_lower_corners", std::sqrt(s.heldout_rigid_corner_mse)},
+          {"skill_vs_rigid", Skill(s.heldout_corner_mse, s.heldout_rigid_corner_mse)},
+          {"baseline", "rigid: each lower corner moves with its driving upper corner from frame 0's offset, on the same held-out frames"},
+          {"per_recording", per}};
 }
 
 json Parameters(const Fit& f) {
@@ -214,6 +224,17 @@ std::string DiagnosisText(const Diagnosis& d, const Dataset& data, const ReportI
                 Mm(std::sqrt(d.after.scores.heldout_mse)).c_str(), Mm(std::sqrt(d.before.scores.heldout_corner_mse)).c_str(),
                 Mm(std::sqrt(d.after.scores.heldout_corner_mse)).c_str());
   o << buf;
+  {
+    const Scores& b = d.before.scores;
+    const Scores& a = d.after.scores;
+    const double skill_b = Skill(b.heldout_corner_mse, b.heldout_rigid_corner_mse);
+    const double skill_a = Skill(a.heldout_corner_mse, a.heldout_rigid_corner_mse);
+    std::snprintf(buf, sizeof(buf),
+                  "no-model baseline (lower corners rigid with the grasp, same held-out frames): %s mm; skill %+.2f -> %+.2f%s\n",
+                  Mm(std::sqrt(b.heldout_rigid_corner_mse)).c_str(), skill_b, skill_a,
+                  skill_a > 0 ? "" : " (the model does NOT beat it)");
+    o << buf;
+  }
   o << "augmented config: " << (out / "augmented_config.json").string() << "\n";
   return o.str();
 }

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "clothmpc/diagnose/dataset.h"
+#include "clothmpc/runner/replay.h"
 
 namespace clothmpc::diagnose {
 namespace {
@@ -51,6 +52,30 @@ TEST(NoiseSigma, ReadsTheNoiseOnCameraFrameTimes) {
   }
   // Without noise the estimate is the motion's leak only, far below a millimetre.
   EXPECT_LT(NoiseSigmaAt(Noisy(t, 0.0, 7, 0.2), t), 1e-4);
+}
+
+TEST(RigidBaseline, IsZeroWhenTheLowerCornersMoveWithTheDriveAndMeasuresTheirLag) {
+  // A 2 x 2 cloth: lower corners 0, 1; upper 2, 3. The drive moves 1 cm a frame along x; the
+  // lower corners follow it exactly, then one frame late.
+  runner::ReplayResult r;
+  r.grid = {2, 2};
+  const int T = 20, n = 4;
+  r.real = Eigen::MatrixXd::Zero(3 * n, T);
+  r.model = r.real;
+  r.input = Eigen::MatrixXd::Zero(6, T);
+  for (int t = 0; t < T; ++t) {
+    r.input(0, t) = 0.01 * t;          // upper left x
+    r.input(3, t) = 0.3 + 0.01 * t;    // upper right x
+    r.real(0, t) = 0.01 * t;           // lower left follows
+    r.real(1, t) = 0.3 + 0.01 * t;
+    r.real(2 * n + 0, t) = r.real(2 * n + 1, t) = -0.3;
+    r.input(2, t) = r.input(5, t) = 0.0;
+  }
+  EXPECT_LT(RigidCornerSquaredError(r).maxCoeff(), 1e-24);
+  for (int t = 1; t < T; ++t) r.real(0, t) = 0.01 * (t - 1);  // the left corner one frame late
+  const Eigen::VectorXd e = RigidCornerSquaredError(r);
+  EXPECT_NEAR(e[0], 0.0, 1e-24);
+  EXPECT_NEAR(e[5], 0.5 * 0.01 * 0.01, 1e-12) << "mean over the two corners of the squared 1 cm";
 }
 
 }  // namespace

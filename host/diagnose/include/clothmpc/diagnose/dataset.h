@@ -90,6 +90,10 @@ std::vector<runner::ReplayResult> ReplayAll(loader::ModelComponent& model, const
 struct Scores {
   double fit_mse = 0, heldout_mse = 0, heldout_corner_mse = 0;  ///< [m²], pooled over frames
   std::vector<double> heldout_rmse_m, heldout_corner_rmse_m;    ///< per recording (NaN: none)
+  /// The no-model baseline on the same held-out frames: each lower corner rigid with its
+  /// driving upper corner from frame 0's offset (runner::ReplayResult's rigid baseline).
+  double heldout_rigid_corner_mse = 0;
+  std::vector<double> heldout_rigid_corner_rmse_m;
   std::vector<double> block_mse;                                 ///< per Dataset::blocks entry
   bool finite = true;
 };
@@ -98,6 +102,8 @@ Scores Score(const Dataset& data, const std::vector<runner::ReplayResult>& repla
 /// Per frame mean over nodes of |model - real|² (3D), and the same over the two lower corners.
 Eigen::VectorXd MeshSquaredError(const runner::ReplayResult& r);
 Eigen::VectorXd CornerSquaredError(const runner::ReplayResult& r);
+/// The same for the rigid no-model baseline (needs r.input, the driving corners per frame).
+Eigen::VectorXd RigidCornerSquaredError(const runner::ReplayResult& r);
 
 }  // namespace clothmpc::diagnose
 
