@@ -306,7 +306,7 @@ TEST_F(Horizon, TheShippedFittedConfigsLoadAndTheirLutsHoldTheSameRows) {
     for (Eigen::Index i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-9 * std::abs(a[i]) + 1e-12) << name << " parameter " << i;
   }
   EXPECT_EQ(com, 16) << "the linear COM at n 4 and 7, four Ts, two objectives";
-  EXPECT_GE(som, 2);
+  EXPECT_EQ(som, 4) << "the Bullet and the FEM SOM, two objectives";
 }
 
 }  // namespace
