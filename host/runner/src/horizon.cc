@@ -79,6 +79,17 @@ Eigen::Vector3d Node(const Eigen::MatrixXd& positions, int n, int k, Eigen::Inde
 
 Eigen::Vector3d NodeOf(const Eigen::VectorXd& p, int n, int k) { return {p[k], p[n + k], p[2 * n + k]}; }
 
+// One step of h with the grasped corners ending at `corners` (xL, yL, zL, xR, yR, zR).
+void StepTo(loader::ModelComponent& model, const Eigen::VectorXd& corners, double h) {
+  clothmpc_grasp g{};
+  g.struct_size = sizeof(g);
+  for (int a = 0; a < 3; ++a) {
+    g.left_W[a] = corners[a];
+    g.right_W[a] = corners[3 + a];
+  }
+  model.Step(g, h);
+}
+
 }  // namespace
 
 HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Recording& rec_in,
@@ -170,13 +181,7 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
       if (!times.empty()) {
         const Eigen::MatrixXd d = DrivingCornersAt(rec, drive, times, options.replay.tcp_offset_m);
         for (Eigen::Index c = 0; c < d.cols(); ++c) {
-          clothmpc_grasp g{};
-          g.struct_size = sizeof(g);
-          for (int a = 0; a < 3; ++a) {
-            g.left_W[a] = d(a, c);
-            g.right_W[a] = d(3 + a, c);
-          }
-          model.Step(g, h);
+          StepTo(model, d.col(c), h);
           ++out.model_steps;
         }
       }
@@ -220,13 +225,7 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
                                         ? Eigen::MatrixXd()
                                         : DrivingCornersAt(rec, drive, step_times, options.replay.tcp_offset_m);
     for (long k = 0; k < K && out.start != HorizonStartMode::kOffset; ++k) {
-      clothmpc_grasp g{};
-      g.struct_size = sizeof(g);
-      for (int a = 0; a < 3; ++a) {
-        g.left_W[a] = drive_k(a, k);
-        g.right_W[a] = drive_k(3 + a, k);
-      }
-      model.Step(g, h);
+      StepTo(model, drive_k.col(k), h);
       ++out.model_steps;
       S.col(k + 1) = model.State().head(3 * n);
     }
