@@ -134,7 +134,8 @@ const char* kReplayHelp =
     "                      [--set ...] [--out DIR]\n"
     "\n"
     "First the prediction at the MPC's horizon, as the controller uses the model: from every\n"
-    "frame (at least --horizon-every-s S apart; default every frame), the state estimated from\n"
+    "frame (at least --horizon-every-s S apart; default 0.1 s, the camera's rate; 0 = every\n"
+    "frame), the state estimated from\n"
     "the recording (that frame's positions; velocities by --velocity backward (default), central\n"
     "or zero differences), rolled H ahead (default the config's Hp Ts) driven as below, the\n"
     "lower corners scored at each frame of the window; beside it two no-model predictors on the\n"
@@ -168,7 +169,7 @@ struct Args {
   int resize = 0;
   double trim_begin_s = 0, trim_end_s = -1;  // --trim-s A:B (end < 0: none)
   double horizon_s = -1;        // --horizon-s (< 0: the config's Hp Ts)
-  double horizon_every_s = 0;   // --horizon-every-s
+  double horizon_every_s = 0.1;  // --horizon-every-s: a window per camera frame, not per step
   std::string velocity = "backward";
   std::string horizon_start = "state";
   std::vector<std::string> switches;
