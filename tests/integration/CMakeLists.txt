@@ -198,8 +198,9 @@ clothmpc_add_test(integration_horizon_test SOURCES horizon_test.cc
   LINK clothmpc_test_cli_runner clothmpc::runner clothmpc::recording clothmpc::mesh clothmpc::common nlohmann_json::nlohmann_json
   LABELS "integration;horizon")
 add_dependencies(integration_horizon_test clothmpc clothmpc_model_linear_com clothmpc_model_fem_som clothmpc_model_bullet_som
-  clothmpc_effect_drag clothmpc_effect_sensor_latency)
-target_compile_definitions(integration_horizon_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+  clothmpc_effect_drag clothmpc_effect_sensor_latency clothmpc_effect_hem_mass clothmpc_model_old_sdk)
+target_compile_definitions(integration_horizon_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
+  CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
 
 # tools/validation_table: synthetic sessions (clothmpc synth), the baseline and skill columns,
 # the pooled rows, resuming, bad input; one pack recording with the Gaussian recipe.

@@ -278,6 +278,46 @@ TEST_F(Horizon, LearnModelOnTheHorizonShipsAConfigThatReplaysToItsReward) {
   EXPECT_NEAR(-1e4 * at * at, result["reward_cm2"].get<double>(), 1e-9 * std::abs(result["reward_cm2"].get<double>()) + 1e-12);
 }
 
+TEST_F(Horizon, AModelBuiltAgainstSdk12LoadsRunsAndFallsBackWhereItMust) {
+  // model/old_sdk presents the vtable size and ABI minor of an SDK 1.2 plug-in: no
+  // set_node_mass (1.3), no set_state (1.4).
+  const std::string plugins = CLOTHMPC_TEST_PLUGIN_DIR;
+  const json entry = {{"plugin", "model/old_sdk"}};
+  const fs::path cfg = dir_ / "old.json";
+  WriteFileAtomically(cfg, json{{"plugin_path", {plugins}}, {"som", entry},
+                                {"controller", {{"ts_s", kTs}, {"horizon_steps", 10}}}}.dump(2));
+  const CliResult list = RunCli("plugins --json", "CLOTHMPC_PLUGIN_PATH=" + plugins);
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  bool listed = false;
+  for (const json& p : json::parse(list.out)) {
+    if (p["name"] == "model/old_sdk") listed = p["abi"] == "1.2";
+  }
+  EXPECT_TRUE(listed) << list.out;
+  const fs::path rec = dir_ / "rec";
+  recording::Write(rec, Rigid(4, 1.0, 0.5));
+  const CliResult r = RunCli("replay '" + cfg.string() + "' --recording '" + rec.string() + "' --out '" + (dir_ / "out").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(std::ifstream(dir_ / "out" / "replay.json"));
+  EXPECT_EQ(j["horizon"]["start"], "reset") << "no set_state: reset at every start";
+  EXPECT_LT(j["lower_corner_rmse_m"].get<double>(), 1e-9) << "it moves rigidly with the grasp, as the recording";
+  // What needs an entry it lacks is refused by name.
+  json hem = entry;
+  hem["effects"] = {{{"plugin", "effect/hem_mass"}, {"extra_mass_kg", 0.01}}};
+  const fs::path bad = dir_ / "hem.json";
+  WriteFileAtomically(bad, json{{"plugin_path", {plugins}}, {"som", hem}}.dump(2));
+  const CliResult refused = RunCli("replay '" + bad.string() + "' --recording '" + rec.string() + "' --out '" + (dir_ / "hem").string() + "'");
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("no set_node_mass"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(dir_ / "hem"));
+  // In process: the loader sees the short vtable.
+  const fs::path in = dir_ / "in.json";
+  WriteFileAtomically(in, json{{"plugin_path", {plugins}}, {"som", entry}}.dump(2));
+  configs_.push_back(runner::LoadAndValidate(in, {}, false));
+  auto m = runner::CreateModel(configs_.back(), "/som", kTs);
+  EXPECT_FALSE(m->SetsState());
+  EXPECT_FALSE(m->TakesNodeMass());
+}
+
 TEST_F(Horizon, TheShippedFittedConfigsLoadAndTheirLutsHoldTheSameRows) {
   const fs::path fitted = fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "fitted";
   int com = 0, som = 0;
