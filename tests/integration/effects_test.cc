@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "cli_runner.h"
+#include "test_models.h"
 #include "clothmpc/common/error.h"
 #include "clothmpc/mesh/mesh.h"
 #include "clothmpc/recording/recording.h"
@@ -27,13 +28,7 @@ using nlohmann::json;
 
 constexpr double kTs = 0.02;
 
-// The linear SOM of configs/sim_lin.json (the authors' n 4, 20 ms row), world frame.
-json LinearModel() {
-  return {{"plugin", "model/linear_com"}, {"n_rows", 4},
-          {"stiffness_n_per_m", {-41.7998405537012, -39.1879707090799, -91.4967890838762}},
-          {"damping_n_s_per_m", {-1.72864429464933, -1.33085664353071, -2.2554123678956}},
-          {"delta_l0z_m", 0.0709542759848484}, {"local_frame", false}};
-}
+json LinearModel() { return clothmpc::testing::LinearComN4Ts20(); }
 json FemModel() { return {{"plugin", "model/fem_som"}, {"n_rows", 5}}; }
 
 // Every effect at zero magnitude (the wind's still-air drag switched off too). A linear model

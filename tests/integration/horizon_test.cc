@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.h"
+#include "test_models.h"
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
 #include "clothmpc/mesh/frames.h"
@@ -32,12 +33,7 @@ using clothmpc::testing::RunCli;
 
 constexpr double kTs = 0.02;
 
-json LinearModel() {
-  return {{"plugin", "model/linear_com"}, {"n_rows", 4},
-          {"stiffness_n_per_m", {-41.7998405537012, -39.1879707090799, -91.4967890838762}},
-          {"damping_n_s_per_m", {-1.72864429464933, -1.33085664353071, -2.2554123678956}},
-          {"delta_l0z_m", 0.0709542759848484}, {"local_frame", false}};
-}
+json LinearModel() { return clothmpc::testing::LinearComN4Ts20(); }
 
 // An n x n cloth (0.3 m) whose nodes all move with the upper corners: a lateral swing and a
 // push along the normal for move_s, then a hold.
