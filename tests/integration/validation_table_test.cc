@@ -98,7 +98,8 @@ TEST(ValidationTable, BaselineAndSkillPerRecordingAndPooledPerSession) {
 
   std::string header;
   const std::vector<Row> rows = ReadCsv(d / "out" / "validation.csv", &header);
-  EXPECT_EQ(header, "session,model,recording,lower_corner_rmse_m,mesh_rmse_m,reward_cm2,baseline_rmse_m,skill,beats_baseline,recordings");
+  EXPECT_EQ(header, "session,model,recording,lower_corner_rmse_m,mesh_rmse_m,reward_cm2,baseline_rmse_m,skill,beats_baseline,recordings,"
+                    "horizon_s,horizon_model_m,horizon_rigid_m,horizon_constant_velocity_m,horizon_skill,horizon_beats_rigid");
   ASSERT_EQ(rows.size(), 2u * 2 + 2 * 1 + 2 * 2);  // per recording and model, plus a pooled row per session and model
   std::map<std::string, std::vector<const Row*>> per;  // session/model -> its recordings' rows
   std::map<std::string, const Row*> pooled;
@@ -117,9 +118,11 @@ TEST(ValidationTable, BaselineAndSkillPerRecordingAndPooledPerSession) {
   for (const std::string key : {"synA/match", "synA/lifted", "synB/match", "synB/lifted"}) {
     ASSERT_TRUE(pooled.count(key)) << key;
     const std::vector<const Row*>& recs = per[key];
-    double e2 = 0, b2 = 0, skill = 0;
+    double e2 = 0, b2 = 0, skill = 0, h2 = 0, hr2 = 0;
     int beats = 0;
     for (const Row* row : recs) {
+      h2 += D(*row, "horizon_model_m") * D(*row, "horizon_model_m");
+      hr2 += D(*row, "horizon_rigid_m") * D(*row, "horizon_rigid_m");
       e2 += D(*row, "lower_corner_rmse_m") * D(*row, "lower_corner_rmse_m");
       b2 += D(*row, "baseline_rmse_m") * D(*row, "baseline_rmse_m");
       skill += D(*row, "skill");
@@ -131,6 +134,9 @@ TEST(ValidationTable, BaselineAndSkillPerRecordingAndPooledPerSession) {
     EXPECT_NEAR(D(*pooled[key], "skill"), skill / n, 1e-5 * std::abs(skill / n) + 1e-6) << key;
     EXPECT_EQ(pooled[key]->at("beats_baseline"), std::to_string(beats)) << key;
     EXPECT_EQ(pooled[key]->at("recordings"), std::to_string(recs.size())) << key;
+    // The horizon: pooled RMS of the recordings' errors at it, the skill of those.
+    EXPECT_NEAR(D(*pooled[key], "horizon_model_m"), std::sqrt(h2 / n), 1e-5 * std::sqrt(h2 / n) + 1e-9) << key;
+    EXPECT_NEAR(D(*pooled[key], "horizon_skill"), 1 - std::sqrt(h2 / hr2), 1e-4) << key;
   }
   // The model that made the recordings beats the baseline everywhere; the lifted one nowhere.
   EXPECT_EQ(pooled["synA/match"]->at("beats_baseline"), "2");
