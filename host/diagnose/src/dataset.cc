@@ -227,30 +227,28 @@ Eigen::VectorXd MeshSquaredError(const runner::ReplayResult& r) {
   return out;
 }
 
-Eigen::VectorXd CornerSquaredError(const runner::ReplayResult& r) {
-  const int n = r.grid.num_nodes();
-  const Eigen::MatrixXd e = r.model - r.real;
-  Eigen::VectorXd out(e.cols());
-  for (Eigen::Index t = 0; t < e.cols(); ++t) {
+namespace {
+
+// Per frame, the mean over the two lower corners of |model - real|² (3D).
+Eigen::VectorXd LowerCornerSquaredError(const Eigen::MatrixXd& model, const Eigen::MatrixXd& real, const mesh::Grid& grid) {
+  const int n = grid.num_nodes();
+  Eigen::VectorXd out(real.cols());
+  for (Eigen::Index t = 0; t < real.cols(); ++t) {
     double s = 0;
-    for (int k : {r.grid.lower_left(), r.grid.lower_right()}) {
-      for (int a = 0; a < 3; ++a) s += e(a * n + k, t) * e(a * n + k, t);
+    for (int k : {grid.lower_left(), grid.lower_right()}) {
+      for (int a = 0; a < 3; ++a) s += (model(a * n + k, t) - real(a * n + k, t)) * (model(a * n + k, t) - real(a * n + k, t));
     }
     out[t] = s / 2;
   }
   return out;
 }
 
+}  // namespace
+
+Eigen::VectorXd CornerSquaredError(const runner::ReplayResult& r) { return LowerCornerSquaredError(r.model, r.real, r.grid); }
+
 Eigen::VectorXd RigidCornerSquaredError(const runner::ReplayResult& r) {
-  const int n = r.grid.num_nodes();
-  Eigen::VectorXd out = Eigen::VectorXd::Zero(r.real.cols());
-  for (const auto& [lower, side] : {std::pair<int, int>{r.grid.lower_left(), 0}, {r.grid.lower_right(), 3}}) {
-    for (int a = 0; a < 3; ++a) {
-      const double offset = r.real(a * n + lower, 0) - r.input(side + a, 0);
-      out += (r.input.row(side + a).array() + offset - r.real.row(a * n + lower).array()).square().matrix().transpose();
-    }
-  }
-  return out / 2;
+  return LowerCornerSquaredError(runner::RigidBaseline(r.real, r.input, r.grid), r.real, r.grid);
 }
 
 Scores Score(const Dataset& data, const std::vector<runner::ReplayResult>& replays) {

@@ -133,6 +133,18 @@ bool StepsPerFrame(const recording::Recording& rec, double ts_s) {
   return step > 0 && std::abs(step - ts_s) <= 1e-9;
 }
 
+Eigen::MatrixXd RigidBaseline(const Eigen::MatrixXd& real, const Eigen::MatrixXd& input, const mesh::Grid& grid) {
+  const int n = grid.num_nodes();
+  Eigen::MatrixXd rigid = real;
+  for (const auto& [lower, side] : {std::pair<int, int>{grid.lower_left(), 0}, {grid.lower_right(), 3}}) {
+    for (int a = 0; a < 3; ++a) {
+      const double offset = real(a * n + lower, 0) - input(side + a, 0);
+      rigid.row(a * n + lower) = input.row(side + a).array() + offset;
+    }
+  }
+  return rigid;
+}
+
 ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& rec_in, const ReplayOptions& options) {
   ReplayResult out;
   out.grid = {model.n_rows(), model.n_cols()};
@@ -200,16 +212,9 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
   out.lower_corner_rmse_m = recording::LowerCornerRmse(out.real, out.model, out.grid);
   const int ll = out.grid.lower_left(), lr = out.grid.lower_right();
   {
-    // The rigid baseline: lower corner = its driving upper corner (what the model is given:
-    // the recorded upper corner, the command or the TCP's) + their offset at frame 0.
-    Eigen::MatrixXd rigid = out.real;
-    for (const auto& [lower, side] : {std::pair<int, int>{ll, 0}, {lr, 3}}) {
-      for (int a = 0; a < 3; ++a) {
-        const double offset = out.real(a * n + lower, 0) - out.input(side + a, 0);
-        rigid.row(a * n + lower) = out.input.row(side + a).array() + offset;
-      }
-    }
-    out.rigid_lower_corner_rmse_m = recording::LowerCornerRmse(out.real, rigid, out.grid);
+    // The baseline is given what the model is given: the recorded upper corner, the command
+    // or the TCP's.
+    out.rigid_lower_corner_rmse_m = recording::LowerCornerRmse(out.real, RigidBaseline(out.real, out.input, out.grid), out.grid);
     out.skill_vs_rigid = out.rigid_lower_corner_rmse_m > 0 ? 1 - out.lower_corner_rmse_m / out.rigid_lower_corner_rmse_m : 0;
   }
   for (int t = 0; t < T; ++t) {

@@ -89,6 +89,10 @@ struct ReplayResult {
   int model_steps = 0;             ///< steps the model took
 };
 
+/// The rigid no-model baseline: `real` (3N x T) with each lower corner replaced by its driving
+/// upper corner (`input`, 6 x T: xL, yL, zL, xR, yR, zR) plus their offset at frame 0.
+Eigen::MatrixXd RigidBaseline(const Eigen::MatrixXd& real, const Eigen::MatrixXd& input, const mesh::Grid& grid);
+
 /// Replays `model` on `rec`: one step per frame when the frames are uniform at the model's
 /// step (StepsPerFrame), else on the model's own step grid (see the top of this file).
 /// @throws InputError when options.drive needs a track the recording lacks.
