@@ -121,6 +121,7 @@ TEST_P(ModelConformance, ParametersRoundTripAndAreNamed) {
     EXPECT_FALSE(std::string(name).empty());
   }
   EXPECT_EQ(v().param_name(model_->get(), static_cast<uint32_t>(count)), nullptr);
+  if (count == 0) return;  // nothing to learn (the SDK's base refuses set_params then)
   ASSERT_EQ(v().set_params(model_->get(), p.data(), static_cast<uint32_t>(count), model_->error()),
             CLOTHMPC_OK)
       << model_->message();

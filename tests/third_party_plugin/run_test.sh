@@ -24,3 +24,8 @@ JSON
 test -s "$work/run/kpis.json" || { echo "FAIL: no kpis.json"; exit 1; }
 grep -q '"som": "model/rigid_sheet"' "$work/run/kpis.json" || { echo "FAIL: plant was not the plug-in"; exit 1; }
 echo "third-party plug-in built out of tree and ran: $(grep kpi1_m "$work/run/kpis.json")"
+# The conformance suites, installed with the SDK, on the new plug-in alone (docs/plugin-guide.md).
+CLOTHMPC_CONFORMANCE_PLUGINS="$(ls "$work"/plugin/libclothmpc_model_rigid_sheet.so)" \
+  "$work/prefix/bin/clothmpc_conformance" > "$work/conformance.log" 2>&1 \
+  || { tail -40 "$work/conformance.log"; echo "FAIL: model/rigid_sheet fails clothmpc_conformance"; exit 1; }
+echo "clothmpc_conformance on model/rigid_sheet: $(grep -E '^\[  PASSED  \]' "$work/conformance.log")"
