@@ -108,171 +108,215 @@ Eigen::MatrixXd Interpolate(const Eigen::MatrixXd& m, const std::vector<double>&
   return runner::SampleTrack(track, to);
 }
 
-}  // namespace
-
-Located Locate(const Dataset& data, const std::vector<runner::ReplayResult>& base, const FeatureThresholds& th) {
-  if (!data.uniform_frames) {
-    // The features (velocities, phases, spectra, lags) are defined on a uniform step: irregular
-    // frames are brought to one (the median frame interval) for them alone. The scores and the
-    // decisions of name.cc use the frames as measured.
-    Dataset uniform = data;
-    std::vector<runner::ReplayResult> on_grid = base;
-    const double dt = data.feature_step_s;
-    for (size_t i = 0; i < base.size(); ++i) {
-      const recording::Recording& r = data.recordings[i];
-      uniform.recordings[i] = recording::Resample(r, dt, r.t_s.front(), r.t_s.back());
-      const std::vector<double>& to = uniform.recordings[i].t_s;
-      runner::ReplayResult& g = on_grid[i];
-      g.real = Interpolate(base[i].real, base[i].t_s, to);
-      g.model = Interpolate(base[i].model, base[i].t_s, to);
-      g.input = Interpolate(base[i].input, base[i].t_s, to);
-      g.t_s = to;
-    }
-    uniform.ts_s = dt;
-    uniform.uniform_frames = true;
-    return Locate(uniform, on_grid, th);
+// Irregular frames brought to a uniform step (the median frame interval) for the features
+// alone: velocities, phases, spectra and lags are defined on one. The scores and the decisions
+// of name.cc use the frames as measured.
+std::pair<Dataset, std::vector<runner::ReplayResult>> OnUniformGrid(const Dataset& data,
+                                                                    const std::vector<runner::ReplayResult>& base) {
+  Dataset uniform = data;
+  std::vector<runner::ReplayResult> on_grid = base;
+  const double dt = data.feature_step_s;
+  for (size_t i = 0; i < base.size(); ++i) {
+    const recording::Recording& r = data.recordings[i];
+    uniform.recordings[i] = recording::Resample(r, dt, r.t_s.front(), r.t_s.back());
+    const std::vector<double>& to = uniform.recordings[i].t_s;
+    runner::ReplayResult& g = on_grid[i];
+    g.real = Interpolate(base[i].real, base[i].t_s, to);
+    g.model = Interpolate(base[i].model, base[i].t_s, to);
+    g.input = Interpolate(base[i].input, base[i].t_s, to);
+    g.t_s = to;
   }
-  Located L;
-  const mesh::Grid& g = data.grid;
-  const int n = g.num_nodes();
-  const double dt = data.ts_s;
-  Eigen::VectorXd node_sq = Eigen::VectorXd::Zero(n), row_sq = Eigen::VectorXd::Zero(g.n_rows);
+  uniform.ts_s = dt;
+  uniform.uniform_frames = true;
+  return {std::move(uniform), std::move(on_grid)};
+}
+
+// The residual r = model - measured summed over the frames of every recording (the first frame
+// of each is left out), with the velocity cross-correlations and the swing spectra.
+struct ResidualSums {
+  Eigen::VectorXd node_sq, row_sq;
   Eigen::Vector3d axis_sq = Eigen::Vector3d::Zero(), mean_r = Eigen::Vector3d::Zero();
   double total_sq = 0, normal_sq = 0, along_rows_sq = 0, upper_sq = 0;
   long frames = 0;
   double phase_sq[kNumPhases] = {0, 0, 0, 0};
   long phase_n[kNumPhases] = {0, 0, 0, 0};
-  Eigen::VectorXd all_r, all_v;
   std::vector<double> rv_r, rv_v;
-  const int max_lag = std::max(2, static_cast<int>(std::lround(0.6 / dt)));  // lags up to 0.6 s (the real runs: 0.3 s and more)
-  Eigen::VectorXd lag_sum = Eigen::VectorXd::Zero(2 * max_lag + 1), lag_ct_sum = lag_sum, lag_tm_sum = lag_sum;
+  int max_lag = 0;
+  Eigen::VectorXd lag_sum, lag_ct_sum, lag_tm_sum;
+  double amp_meas = 0, amp_model = 0;
+};
+
+ResidualSums StartSums(const mesh::Grid& g, double dt, Located& L) {
+  ResidualSums s;
+  s.node_sq = Eigen::VectorXd::Zero(g.num_nodes());
+  s.row_sq = Eigen::VectorXd::Zero(g.n_rows);
+  s.max_lag = std::max(2, static_cast<int>(std::lround(0.6 / dt)));  // lags up to 0.6 s (the real runs: 0.3 s and more)
+  s.lag_sum = Eigen::VectorXd::Zero(2 * s.max_lag + 1);
+  s.lag_ct_sum = s.lag_sum;
+  s.lag_tm_sum = s.lag_sum;
   const double f_max = std::min(10.0, 0.45 / dt);
   const int nf = static_cast<int>(std::floor((f_max - 0.1) / 0.02)) + 1;
   L.frequencies_hz = Eigen::VectorXd::LinSpaced(nf, 0.1, 0.1 + 0.02 * (nf - 1));
   L.power_measured = L.power_model = L.power_residual = Eigen::VectorXd::Zero(nf);
-  double amp_meas = 0, amp_model = 0;
-  for (size_t i = 0; i < base.size(); ++i) {
-    const runner::ReplayResult& rep = base[i];
-    const Eigen::MatrixXd r = rep.model - rep.real;
-    const Eigen::Index T = r.cols();
-    const Eigen::MatrixXd v_real = Velocity(rep.real, dt), v_model = Velocity(rep.model, dt);
-    const std::vector<int> phase = Phases(rep.input, dt);
-    for (Eigen::Index t = 1; t < T; ++t) {
-      double frame_sq = 0;
-      for (int k = 0; k < n; ++k) {
-        const Eigen::Vector3d rk(r(k, t), r(n + k, t), r(2 * n + k, t));
-        const double s = rk.squaredNorm();
-        node_sq[k] += s;
-        row_sq[k / g.n_cols] += s;
-        axis_sq += rk.cwiseAbs2();
-        mean_r += rk;
-        normal_sq += std::pow(rk.dot(Normal(rep.real, g, k, t)), 2);
-        along_rows_sq += std::pow(rk.dot(RowDirection(rep.real, g, k, t)), 2);
-        if (k == g.upper_left() || k == g.upper_right()) upper_sq += s;
-        frame_sq += s;
-        for (int a = 0; a < 3; ++a) {
-          rv_r.push_back(rk[a]);
-          rv_v.push_back(v_real(a * n + k, t));
-        }
+  return s;
+}
+
+// Adds recording i (its base replay `rep`) to the sums; the first recording gives the heat map.
+void AddRecording(const Dataset& data, size_t i, const runner::ReplayResult& rep, double dt, ResidualSums& s,
+                  Located& L) {
+  const mesh::Grid& g = data.grid;
+  const int n = g.num_nodes();
+  const Eigen::MatrixXd r = rep.model - rep.real;
+  const Eigen::Index T = r.cols();
+  const Eigen::MatrixXd v_real = Velocity(rep.real, dt), v_model = Velocity(rep.model, dt);
+  const std::vector<int> phase = Phases(rep.input, dt);
+  for (Eigen::Index t = 1; t < T; ++t) {
+    double frame_sq = 0;
+    for (int k = 0; k < n; ++k) {
+      const Eigen::Vector3d rk(r(k, t), r(n + k, t), r(2 * n + k, t));
+      const double sq = rk.squaredNorm();
+      s.node_sq[k] += sq;
+      s.row_sq[k / g.n_cols] += sq;
+      s.axis_sq += rk.cwiseAbs2();
+      s.mean_r += rk;
+      s.normal_sq += std::pow(rk.dot(Normal(rep.real, g, k, t)), 2);
+      s.along_rows_sq += std::pow(rk.dot(RowDirection(rep.real, g, k, t)), 2);
+      if (k == g.upper_left() || k == g.upper_right()) s.upper_sq += sq;
+      frame_sq += sq;
+      for (int a = 0; a < 3; ++a) {
+        s.rv_r.push_back(rk[a]);
+        s.rv_v.push_back(v_real(a * n + k, t));
       }
-      total_sq += frame_sq;
-      phase_sq[phase[static_cast<size_t>(t)]] += frame_sq / n;
-      ++phase_n[phase[static_cast<size_t>(t)]];
-      ++frames;
     }
-    lag_sum += CrossCorrelation(v_real, v_model, max_lag) * static_cast<double>(T);
-    if (data.all_have_tcp) {
-      const Eigen::MatrixXd cmd = runner::DrivingCorners(data.recordings[i], runner::Drive::kCommand);
-      const Eigen::MatrixXd tcp = runner::DrivingCorners(data.recordings[i], runner::Drive::kTcp, data.tcp_offset_m);
-      const Eigen::MatrixXd upper = runner::DrivingCorners(data.recordings[i], runner::Drive::kMesh);
-      lag_ct_sum += CrossCorrelation(Velocity(tcp, dt), Velocity(cmd, dt), max_lag) * static_cast<double>(T);
-      lag_tm_sum += CrossCorrelation(Velocity(upper, dt), Velocity(tcp, dt), max_lag) * static_cast<double>(T);
-    }
-    const Eigen::MatrixXd sw_real = Swing(rep.real, g), sw_model = Swing(rep.model, g);
-    L.power_measured += PowerSpectrum(sw_real, dt, L.frequencies_hz);
-    L.power_model += PowerSpectrum(sw_model, dt, L.frequencies_hz);
-    L.power_residual += PowerSpectrum(r, dt, L.frequencies_hz) / n;
-    amp_meas += (sw_real.colwise() - sw_real.rowwise().mean()).squaredNorm();
-    amp_model += (sw_model.colwise() - sw_model.rowwise().mean()).squaredNorm();
-    if (i == 0) {
-      L.heatmap.resize(n, T);
-      for (Eigen::Index t = 0; t < T; ++t) {
-        for (int k = 0; k < n; ++k) L.heatmap(k, t) = Eigen::Vector3d(r(k, t), r(n + k, t), r(2 * n + k, t)).norm();
-      }
-      L.heatmap_t_s = rep.t_s;
-    }
+    s.total_sq += frame_sq;
+    s.phase_sq[phase[static_cast<size_t>(t)]] += frame_sq / n;
+    ++s.phase_n[phase[static_cast<size_t>(t)]];
+    ++s.frames;
   }
-  const double mse = frames > 0 ? total_sq / (static_cast<double>(frames) * n) : 0.0;
-  const double rmse = std::sqrt(mse);
-  json& s = L.summary;
-  s["mesh_rmse_m"] = rmse;
-  s["noise_sigma_m"] = data.noise_sigma_m;
-  // Per axis and node pattern.
-  s["axis_rmse_m"] = {{"x", Rms(axis_sq[0], frames * n)}, {"y", Rms(axis_sq[1], frames * n)}, {"z", Rms(axis_sq[2], frames * n)}};
+  s.lag_sum += CrossCorrelation(v_real, v_model, s.max_lag) * static_cast<double>(T);
+  if (data.all_have_tcp) {
+    const Eigen::MatrixXd cmd = runner::DrivingCorners(data.recordings[i], runner::Drive::kCommand);
+    const Eigen::MatrixXd tcp = runner::DrivingCorners(data.recordings[i], runner::Drive::kTcp, data.tcp_offset_m);
+    const Eigen::MatrixXd upper = runner::DrivingCorners(data.recordings[i], runner::Drive::kMesh);
+    s.lag_ct_sum += CrossCorrelation(Velocity(tcp, dt), Velocity(cmd, dt), s.max_lag) * static_cast<double>(T);
+    s.lag_tm_sum += CrossCorrelation(Velocity(upper, dt), Velocity(tcp, dt), s.max_lag) * static_cast<double>(T);
+  }
+  const Eigen::MatrixXd sw_real = Swing(rep.real, g), sw_model = Swing(rep.model, g);
+  L.power_measured += PowerSpectrum(sw_real, dt, L.frequencies_hz);
+  L.power_model += PowerSpectrum(sw_model, dt, L.frequencies_hz);
+  L.power_residual += PowerSpectrum(r, dt, L.frequencies_hz) / n;
+  s.amp_meas += (sw_real.colwise() - sw_real.rowwise().mean()).squaredNorm();
+  s.amp_model += (sw_model.colwise() - sw_model.rowwise().mean()).squaredNorm();
+  if (i == 0) {
+    L.heatmap.resize(n, T);
+    for (Eigen::Index t = 0; t < T; ++t) {
+      for (int k = 0; k < n; ++k) L.heatmap(k, t) = Eigen::Vector3d(r(k, t), r(n + k, t), r(2 * n + k, t)).norm();
+    }
+    L.heatmap_t_s = rep.t_s;
+  }
+}
+
+// What the features are decided on, from the sums (each also written into the summary).
+struct Measures {
+  double rmse = 0, upper_rmse = 0, vertical = 0, normal = 0, along_rows = 0, offset_share = 0;
+  Eigen::Vector3d mean_r = Eigen::Vector3d::Zero();
+  double spearman = 0, hem = 0;
+  double phase_rmse[kNumPhases] = {0, 0, 0, 0};
+  long phase_n[kNumPhases] = {0, 0, 0, 0};
+  double moving_rmse = 0, turn_rmse = 0, vel_corr = 0, amp_ratio = 1;
+  SpectralPeak measured, model;
+};
+
+// The residual's pattern: per axis, node and row, its direction, offset and growth with the
+// distance from the grasp, per phase of the grasp's motion.
+void SummarisePattern(const Dataset& data, ResidualSums& s, Located& L, Measures& m) {
+  const mesh::Grid& g = data.grid;
+  const int n = g.num_nodes();
+  const long frames = s.frames;
+  const double mse = frames > 0 ? s.total_sq / (static_cast<double>(frames) * n) : 0.0;
+  m.rmse = std::sqrt(mse);
+  json& j = L.summary;
+  j["mesh_rmse_m"] = m.rmse;
+  j["noise_sigma_m"] = data.noise_sigma_m;
+  j["axis_rmse_m"] = {{"x", Rms(s.axis_sq[0], frames * n)}, {"y", Rms(s.axis_sq[1], frames * n)}, {"z", Rms(s.axis_sq[2], frames * n)}};
   std::vector<double> node_rmse(static_cast<size_t>(n)), row_rmse(static_cast<size_t>(g.n_rows));
-  for (int k = 0; k < n; ++k) node_rmse[static_cast<size_t>(k)] = Rms(node_sq[k], frames);
-  for (int r = 0; r < g.n_rows; ++r) row_rmse[static_cast<size_t>(r)] = Rms(row_sq[r], static_cast<double>(frames) * g.n_cols);
-  s["node_rmse_m"] = node_rmse;
-  s["row_rmse_m_bottom_to_top"] = row_rmse;
-  const double upper_rmse = Rms(upper_sq, 2.0 * frames);
-  s["upper_corner_rmse_m"] = upper_rmse;
-  const double vertical = total_sq > 0 ? axis_sq[2] / total_sq : 0, normal = total_sq > 0 ? normal_sq / total_sq : 0;
-  const double along_rows = total_sq > 0 ? along_rows_sq / total_sq : 0;
-  s["vertical_share"] = vertical;
-  s["normal_share"] = normal;
-  s["along_rows_share"] = along_rows;
-  mean_r /= std::max(1.0, static_cast<double>(frames) * n);
-  const double offset_share = mse > 0 ? mean_r.squaredNorm() / mse : 0;
-  s["mean_residual_m"] = {mean_r[0], mean_r[1], mean_r[2]};
-  s["uniform_offset_share"] = offset_share;
+  for (int k = 0; k < n; ++k) node_rmse[static_cast<size_t>(k)] = Rms(s.node_sq[k], frames);
+  for (int r = 0; r < g.n_rows; ++r) row_rmse[static_cast<size_t>(r)] = Rms(s.row_sq[r], static_cast<double>(frames) * g.n_cols);
+  j["node_rmse_m"] = node_rmse;
+  j["row_rmse_m_bottom_to_top"] = row_rmse;
+  m.upper_rmse = Rms(s.upper_sq, 2.0 * frames);
+  j["upper_corner_rmse_m"] = m.upper_rmse;
+  m.vertical = s.total_sq > 0 ? s.axis_sq[2] / s.total_sq : 0;
+  m.normal = s.total_sq > 0 ? s.normal_sq / s.total_sq : 0;
+  m.along_rows = s.total_sq > 0 ? s.along_rows_sq / s.total_sq : 0;
+  j["vertical_share"] = m.vertical;
+  j["normal_share"] = m.normal;
+  j["along_rows_share"] = m.along_rows;
+  s.mean_r /= std::max(1.0, static_cast<double>(frames) * n);
+  m.mean_r = s.mean_r;
+  m.offset_share = mse > 0 ? s.mean_r.squaredNorm() / mse : 0;
+  j["mean_residual_m"] = {s.mean_r[0], s.mean_r[1], s.mean_r[2]};
+  j["uniform_offset_share"] = m.offset_share;
   Eigen::VectorXd dist(g.n_rows), rr(g.n_rows);
   for (int r = 0; r < g.n_rows; ++r) dist[r] = g.n_rows - 1 - r, rr[r] = row_rmse[static_cast<size_t>(r)];
-  const double spearman = SpearmanCorrelation(dist, rr);
-  s["row_rmse_vs_distance_spearman"] = spearman;
-  const double hem = g.n_rows >= 2 && row_rmse[1] > 0 ? row_rmse[0] / row_rmse[1] : 0;
-  s["hem_ratio"] = hem;
-  // Phases.
+  m.spearman = SpearmanCorrelation(dist, rr);
+  j["row_rmse_vs_distance_spearman"] = m.spearman;
+  m.hem = g.n_rows >= 2 && row_rmse[1] > 0 ? row_rmse[0] / row_rmse[1] : 0;
+  j["hem_ratio"] = m.hem;
   json ph = json::object();
-  double phase_rmse[kNumPhases];
   for (int p = 0; p < kNumPhases; ++p) {
-    phase_rmse[p] = Rms(phase_sq[p], static_cast<double>(phase_n[p]));
-    ph[kPhaseNames[p]] = {{"rmse_m", phase_rmse[p]}, {"frames", phase_n[p]}};
+    m.phase_rmse[p] = Rms(s.phase_sq[p], static_cast<double>(s.phase_n[p]));
+    m.phase_n[p] = s.phase_n[p];
+    ph[kPhaseNames[p]] = {{"rmse_m", m.phase_rmse[p]}, {"frames", s.phase_n[p]}};
   }
-  s["phases"] = ph;
-  const double moving_rmse = Rms(phase_sq[1] + phase_sq[2] + phase_sq[3], static_cast<double>(phase_n[1] + phase_n[2] + phase_n[3]));
-  const double turn_rmse = Rms(phase_sq[2] + phase_sq[3], static_cast<double>(phase_n[2] + phase_n[3]));
-  // Velocity correlation.
-  const Eigen::VectorXd vr = Eigen::Map<const Eigen::VectorXd>(rv_r.data(), static_cast<Eigen::Index>(rv_r.size()));
-  const Eigen::VectorXd vv = Eigen::Map<const Eigen::VectorXd>(rv_v.data(), static_cast<Eigen::Index>(rv_v.size()));
-  const double vel_corr = Correlation(vr, vv);
-  s["velocity_correlation"] = vel_corr;
+  j["phases"] = ph;
+  m.moving_rmse = Rms(s.phase_sq[1] + s.phase_sq[2] + s.phase_sq[3], static_cast<double>(s.phase_n[1] + s.phase_n[2] + s.phase_n[3]));
+  m.turn_rmse = Rms(s.phase_sq[2] + s.phase_sq[3], static_cast<double>(s.phase_n[2] + s.phase_n[3]));
+}
+
+// The residual in time: its correlation with the velocity, the lags, the swing's spectrum.
+void SummariseDynamics(const Dataset& data, const ResidualSums& s, const std::vector<runner::ReplayResult>& base,
+                       double dt, Located& L, Measures& m) {
+  json& j = L.summary;
+  const Eigen::VectorXd vr = Eigen::Map<const Eigen::VectorXd>(s.rv_r.data(), static_cast<Eigen::Index>(s.rv_r.size()));
+  const Eigen::VectorXd vv = Eigen::Map<const Eigen::VectorXd>(s.rv_v.data(), static_cast<Eigen::Index>(s.rv_v.size()));
+  m.vel_corr = Correlation(vr, vv);
+  j["velocity_correlation"] = m.vel_corr;
   // Lag (> 0: the measurement trails the model).
   double total_T = 0;
   for (const auto& rep : base) total_T += static_cast<double>(rep.real.cols());
-  L.lag_curve = lag_sum / total_T;
+  const int max_lag = s.max_lag;
+  L.lag_curve = s.lag_sum / total_T;
   L.lag_curve_s = Eigen::VectorXd::LinSpaced(2 * max_lag + 1, -max_lag * dt, max_lag * dt);
   L.lag_s = PeakLag(L.lag_curve, max_lag) * dt;
-  s["lag_s"] = L.lag_s;
-  s["lag_correlation_at_0"] = L.lag_curve[max_lag];
-  s["lag_correlation_at_peak"] = L.lag_curve.maxCoeff();
+  j["lag_s"] = L.lag_s;
+  j["lag_correlation_at_0"] = L.lag_curve[max_lag];
+  j["lag_correlation_at_peak"] = L.lag_curve.maxCoeff();
   if (data.all_have_tcp) {
     L.has_tcp_lags = true;
-    L.lag_command_to_tcp_s = PeakLag(lag_ct_sum / total_T, max_lag) * dt;
-    L.lag_tcp_to_mesh_s = PeakLag(lag_tm_sum / total_T, max_lag) * dt;
-    s["lag_command_to_tcp_s"] = L.lag_command_to_tcp_s;
-    s["lag_tcp_to_mesh_s"] = L.lag_tcp_to_mesh_s;
+    L.lag_command_to_tcp_s = PeakLag(s.lag_ct_sum / total_T, max_lag) * dt;
+    L.lag_tcp_to_mesh_s = PeakLag(s.lag_tm_sum / total_T, max_lag) * dt;
+    j["lag_command_to_tcp_s"] = L.lag_command_to_tcp_s;
+    j["lag_tcp_to_mesh_s"] = L.lag_tcp_to_mesh_s;
   }
-  // Spectrum of the swing.
-  const SpectralPeak pm = Peak(L.power_measured, L.frequencies_hz), pmod = Peak(L.power_model, L.frequencies_hz);
-  const double amp_ratio = amp_model > 0 ? std::sqrt(amp_meas / amp_model) : 1.0;
-  s["swing"] = {{"measured_frequency_hz", pm.frequency_hz}, {"model_frequency_hz", pmod.frequency_hz},
-                {"measured_damping_ratio", pm.damping_ratio}, {"model_damping_ratio", pmod.damping_ratio},
-                {"amplitude_ratio_measured_to_model", amp_ratio}};
-  // The features.
+  m.measured = Peak(L.power_measured, L.frequencies_hz);
+  m.model = Peak(L.power_model, L.frequencies_hz);
+  m.amp_ratio = s.amp_model > 0 ? std::sqrt(s.amp_meas / s.amp_model) : 1.0;
+  j["swing"] = {{"measured_frequency_hz", m.measured.frequency_hz}, {"model_frequency_hz", m.model.frequency_hz},
+                {"measured_damping_ratio", m.measured.damping_ratio}, {"model_damping_ratio", m.model.damping_ratio},
+                {"amplitude_ratio_measured_to_model", m.amp_ratio}};
+}
+
+// Each located feature (locate.h) against its threshold, with the numbers that decided it.
+void FlagFeatures(const Dataset& data, const Measures& m, double dt, const FeatureThresholds& th, Located& L) {
+  json& s = L.summary;
   auto flag = [&](const std::string& name, bool on, const std::string& why) {
     s["features"][name] = {{"present", on}, {"why", why}};
     if (on) L.present.insert(name);
   };
+  const double rmse = m.rmse, upper_rmse = m.upper_rmse;
+  const SpectralPeak& pm = m.measured;
+  const SpectralPeak& pmod = m.model;
   char buf[256];
   const bool gap = rmse > 2 * data.noise_sigma_m;  // nothing to locate within the noise
   std::snprintf(buf, sizeof(buf), "peak of the velocity cross-correlation at %+.1f ms (threshold %.1f ms)", L.lag_s * 1e3,
@@ -281,36 +325,53 @@ Located Locate(const Dataset& data, const std::vector<runner::ReplayResult>& bas
   flag("lag", gap && L.lag_s >= std::max(th.lag_min_s, dt / 2), buf);
   std::snprintf(buf, sizeof(buf), "upper-corner RMSE %.2f mm = %.2f of the mesh RMSE", upper_rmse * 1e3, rmse > 0 ? upper_rmse / rmse : 0);
   flag("grasp_residual", gap && upper_rmse >= th.grasp_residual_ratio * rmse && upper_rmse > 2 * data.noise_sigma_m, buf);
-  std::snprintf(buf, sizeof(buf), "corr(residual, velocity) = %.2f", vel_corr);
-  flag("velocity_correlation", gap && std::abs(vel_corr) >= th.velocity_correlation, buf);
+  std::snprintf(buf, sizeof(buf), "corr(residual, velocity) = %.2f", m.vel_corr);
+  flag("velocity_correlation", gap && std::abs(m.vel_corr) >= th.velocity_correlation, buf);
   const double df = pmod.frequency_hz > 0 ? (pm.frequency_hz - pmod.frequency_hz) / pmod.frequency_hz : 0;
   std::snprintf(buf, sizeof(buf), "swing at %.2f Hz measured vs %.2f Hz model (%+.0f %%)", pm.frequency_hz, pmod.frequency_hz, df * 100);
   flag("frequency", gap && std::abs(df) >= th.frequency_shift, buf);
   const double zmax = std::max(pm.damping_ratio, pmod.damping_ratio);
   const double dz = zmax > 0 ? (pm.damping_ratio - pmod.damping_ratio) / zmax : 0;
   std::snprintf(buf, sizeof(buf), "damping ratio %.3f measured vs %.3f model; swing amplitude ratio %.2f", pm.damping_ratio,
-                pmod.damping_ratio, amp_ratio);
-  flag("damping", gap && (std::abs(dz) >= th.damping_change || amp_ratio < 1 - th.damping_change / 2), buf);
-  std::snprintf(buf, sizeof(buf), "%.0f %% of the residual energy is vertical", vertical * 100);
-  flag("vertical", gap && vertical >= th.vertical_share, buf);
-  std::snprintf(buf, sizeof(buf), "%.0f %% of the residual energy is along the cloth normal", normal * 100);
-  flag("normal", gap && normal >= th.normal_share, buf);
+                pmod.damping_ratio, m.amp_ratio);
+  flag("damping", gap && (std::abs(dz) >= th.damping_change || m.amp_ratio < 1 - th.damping_change / 2), buf);
+  std::snprintf(buf, sizeof(buf), "%.0f %% of the residual energy is vertical", m.vertical * 100);
+  flag("vertical", gap && m.vertical >= th.vertical_share, buf);
+  std::snprintf(buf, sizeof(buf), "%.0f %% of the residual energy is along the cloth normal", m.normal * 100);
+  flag("normal", gap && m.normal >= th.normal_share, buf);
   // Sideways in the cloth's plane: what its quads shearing (or not) changes when the grasp
   // moves along the rows; forces along the normal and loads along the columns do not.
-  std::snprintf(buf, sizeof(buf), "%.0f %% of the residual energy is along the cloth's rows (sideways in its plane)", along_rows * 100);
-  flag("along_rows", gap && along_rows >= th.along_rows_share, buf);
-  std::snprintf(buf, sizeof(buf), "the mean residual (%.1f, %.1f, %.1f) mm carries %.0f %% of the energy", mean_r[0] * 1e3,
-                mean_r[1] * 1e3, mean_r[2] * 1e3, offset_share * 100);
-  flag("uniform_offset", gap && offset_share >= th.uniform_offset_share, buf);
-  std::snprintf(buf, sizeof(buf), "static RMSE %.2f mm vs moving %.2f mm", phase_rmse[kStatic] * 1e3, moving_rmse * 1e3);
-  flag("static_offset", gap && phase_n[kStatic] > 0 && moving_rmse > 0 && phase_rmse[kStatic] >= th.static_ratio * moving_rmse, buf);
-  std::snprintf(buf, sizeof(buf), "Spearman(row distance from the grasp, row RMSE) = %.2f", spearman);
-  flag("grows_with_distance", gap && spearman >= th.distance_spearman, buf);
-  std::snprintf(buf, sizeof(buf), "bottom row RMSE / next row = %.2f", hem);
-  flag("hem", gap && hem >= th.hem_ratio, buf);
-  std::snprintf(buf, sizeof(buf), "acceleration + direction-change RMSE %.2f mm vs constant velocity %.2f mm", turn_rmse * 1e3,
-                phase_rmse[kConstantVelocity] * 1e3);
-  flag("acceleration_phase", gap && phase_n[kConstantVelocity] > 0 && turn_rmse >= th.acceleration_ratio * phase_rmse[kConstantVelocity], buf);
+  std::snprintf(buf, sizeof(buf), "%.0f %% of the residual energy is along the cloth's rows (sideways in its plane)", m.along_rows * 100);
+  flag("along_rows", gap && m.along_rows >= th.along_rows_share, buf);
+  std::snprintf(buf, sizeof(buf), "the mean residual (%.1f, %.1f, %.1f) mm carries %.0f %% of the energy", m.mean_r[0] * 1e3,
+                m.mean_r[1] * 1e3, m.mean_r[2] * 1e3, m.offset_share * 100);
+  flag("uniform_offset", gap && m.offset_share >= th.uniform_offset_share, buf);
+  std::snprintf(buf, sizeof(buf), "static RMSE %.2f mm vs moving %.2f mm", m.phase_rmse[kStatic] * 1e3, m.moving_rmse * 1e3);
+  flag("static_offset", gap && m.phase_n[kStatic] > 0 && m.moving_rmse > 0 && m.phase_rmse[kStatic] >= th.static_ratio * m.moving_rmse, buf);
+  std::snprintf(buf, sizeof(buf), "Spearman(row distance from the grasp, row RMSE) = %.2f", m.spearman);
+  flag("grows_with_distance", gap && m.spearman >= th.distance_spearman, buf);
+  std::snprintf(buf, sizeof(buf), "bottom row RMSE / next row = %.2f", m.hem);
+  flag("hem", gap && m.hem >= th.hem_ratio, buf);
+  std::snprintf(buf, sizeof(buf), "acceleration + direction-change RMSE %.2f mm vs constant velocity %.2f mm", m.turn_rmse * 1e3,
+                m.phase_rmse[kConstantVelocity] * 1e3);
+  flag("acceleration_phase", gap && m.phase_n[kConstantVelocity] > 0 && m.turn_rmse >= th.acceleration_ratio * m.phase_rmse[kConstantVelocity], buf);
+}
+
+}  // namespace
+
+Located Locate(const Dataset& data, const std::vector<runner::ReplayResult>& base, const FeatureThresholds& th) {
+  if (!data.uniform_frames) {
+    const auto [uniform, on_grid] = OnUniformGrid(data, base);
+    return Locate(uniform, on_grid, th);
+  }
+  Located L;
+  const double dt = data.ts_s;
+  ResidualSums sums = StartSums(data.grid, dt, L);
+  for (size_t i = 0; i < base.size(); ++i) AddRecording(data, i, base[i], dt, sums, L);
+  Measures m;
+  SummarisePattern(data, sums, L, m);
+  SummariseDynamics(data, sums, base, dt, L, m);
+  FlagFeatures(data, m, dt, th, L);
   return L;
 }
 

@@ -32,6 +32,117 @@ Eigen::Matrix4d TrueCameraPose(const json& sensor) {
   return T;
 }
 
+
+// The arm's actual path: the command through the SOM's robot-side effects (actuation delay).
+std::vector<std::unique_ptr<loader::EffectComponent>> RobotSideEffects(const runner::Experiment& ex,
+                                                                      const json& som_entry, const mesh::Grid& g,
+                                                                      double ts, const Eigen::VectorXd& x0) {
+  std::vector<std::unique_ptr<loader::EffectComponent>> robot_side;
+  if (!som_entry.contains("effects")) return robot_side;
+  json ctx = ex.context;
+  ctx["n_rows"] = g.n_rows, ctx["n_cols"] = g.n_cols, ctx["ts_s"] = ts, ctx["cloth_mass_kg"] = 0.0,
+  ctx["model"] = ex.som->name();
+  for (const json& e : som_entry["effects"]) {
+    if (e.value("plugin", "") != "effect/actuation_delay") continue;
+    robot_side.push_back(loader::Create<loader::EffectComponent>(ex.cfg.registry, CLOTHMPC_KIND_EFFECT, e, ctx));
+    clothmpc_cloth_view view{};
+    view.struct_size = sizeof(view);
+    view.n_rows = g.n_rows, view.n_cols = g.n_cols, view.state = x0.data(), view.t_s = 0;
+    robot_side.back()->Reset(view);
+  }
+  return robot_side;
+}
+
+// Takes every measurement the sensor has delivered by t; the newest becomes the step's frame
+// (world positions, through the vision chain for a camera). False when there is none.
+bool TakeFrame(loader::SensorComponent& sensor, vision::VisionChain& chain, double t, std::vector<double>& pos,
+               std::vector<double>& vel, std::vector<Eigen::VectorXd>& frames, recording::Recording& rec,
+               SynthSummary& s) {
+  bool got = false;
+  while (true) {
+    clothmpc_measurement m{};
+    m.struct_size = sizeof(m);
+    m.positions = pos.data();
+    m.velocities = vel.data();
+    m.capacity_nodes = static_cast<uint32_t>(pos.size() / 3);
+    if (!sensor.Poll(t, m)) break;
+    const int nm = static_cast<int>(m.n_rows * m.n_cols);
+    Eigen::VectorXd p(3 * nm);
+    if (m.frame == CLOTHMPC_FRAME_WORLD) {
+      for (int i = 0; i < 3 * nm; ++i) p[i] = pos[static_cast<size_t>(i)];
+      rec.grid = {static_cast<int>(m.n_rows), static_cast<int>(m.n_cols)};
+    } else {
+      const vision::VisionSample vs = chain.Process(m);
+      if (!vs.usable) {
+        ++s.vision_unusable;
+        if (frames.empty()) throw RuntimeError("synth: the first vision sample is unusable (" + vs.reason + "); check /sensor");
+        p = frames.back();
+      } else {
+        p = vs.state.head(3 * vs.grid.num_nodes());
+        rec.grid = vs.grid;
+      }
+    }
+    if (got) frames.back() = p;  // the newest of several
+    else frames.push_back(p);
+    got = true;
+  }
+  return got;
+}
+
+// The frame times: one per step, or a camera's own clock (jittered intervals, lost frames).
+std::vector<double> FrameTimes(const SynthOptions& o, size_t steps, double ts, std::mt19937_64& rng, SynthSummary& s) {
+  std::vector<double> times;
+  if (o.frame_interval_max_s > 0) {
+    std::uniform_real_distribution<double> interval(o.frame_interval_min_s, o.frame_interval_max_s), drop(0.0, 1.0);
+    const double end = static_cast<double>(steps - 1) * ts;
+    times.push_back(0.0);
+    for (double t = interval(rng); t <= end + 1e-12; t += interval(rng)) {
+      if (drop(rng) < o.drop_fraction) {
+        ++s.dropped;
+        continue;
+      }
+      times.push_back(t);
+    }
+  } else {
+    for (size_t k = 0; k < steps; ++k) times.push_back(static_cast<double>(k) * ts);
+  }
+  return times;
+}
+
+// The recording's positions at `times`: the cloth interpolated between the two steps around each
+// camera frame, plus the white node noise.
+void FillPositions(const SynthOptions& o, const std::vector<Eigen::VectorXd>& frames, const std::vector<double>& times,
+                   double ts, std::mt19937_64& rng, recording::Recording& rec) {
+  std::normal_distribution<double> noise(0.0, 1.0);
+  rec.positions.resize(3 * rec.grid.num_nodes(), static_cast<Eigen::Index>(times.size()));
+  for (size_t j = 0; j < times.size(); ++j) {
+    Eigen::VectorXd p = frames[std::min(j, frames.size() - 1)];
+    if (o.frame_interval_max_s > 0) {
+      const double u = times[j] / ts;
+      const size_t k = std::min(frames.size() - 1, static_cast<size_t>(std::floor(u)));
+      const double w = k + 1 < frames.size() ? u - static_cast<double>(k) : 0.0;
+      p = (1 - w) * frames[k] + w * frames[std::min(k + 1, frames.size() - 1)];
+    }
+    if (o.node_noise_m > 0) {
+      for (Eigen::Index i = 0; i < p.size(); ++i) p[i] += o.node_noise_m * noise(rng);
+    }
+    rec.positions.col(static_cast<Eigen::Index>(j)) = p;
+    rec.t_s.push_back(o.frame_interval_max_s > 0 ? times[j] : static_cast<double>(j) * ts);
+  }
+}
+
+// Atomic as a folder: written beside, renamed into place.
+void WriteRecordingAtomically(const fs::path& out, const recording::Recording& rec) {
+  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  const fs::path tmp = parent / ("." + out.filename().string() + ".synth-" + std::to_string(::getpid()));
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  recording::Write(tmp, rec);
+  if (fs::exists(out, ec)) fs::remove_all(out, ec);
+  fs::rename(tmp, out, ec);
+  if (ec) throw RuntimeError(out.string() + ": cannot move the recording into place: " + ec.message());
+}
+
 }  // namespace
 
 SynthSummary Synthesize(runner::ValidatedConfig cfg, const SynthOptions& o, const fs::path& out) {
@@ -70,25 +181,12 @@ SynthSummary Synthesize(runner::ValidatedConfig cfg, const SynthOptions& o, cons
     c.right_W += up_r;
     return c;
   };
-  // The arm's actual path: the command through the SOM's robot-side effects (actuation delay).
   std::vector<std::unique_ptr<loader::EffectComponent>> robot_side;
-  if (o.with_tcp && som_entry.contains("effects")) {
-    json ctx = ex->context;
-    ctx["n_rows"] = g.n_rows, ctx["n_cols"] = g.n_cols, ctx["ts_s"] = ts, ctx["cloth_mass_kg"] = 0.0, ctx["model"] = s.som;
-    for (const json& e : som_entry["effects"]) {
-      if (e.value("plugin", "") != "effect/actuation_delay") continue;
-      robot_side.push_back(loader::Create<loader::EffectComponent>(ex->cfg.registry, CLOTHMPC_KIND_EFFECT, e, ctx));
-      clothmpc_cloth_view view{};
-      view.struct_size = sizeof(view);
-      view.n_rows = g.n_rows, view.n_cols = g.n_cols, view.state = x0.data(), view.t_s = 0;
-      robot_side.back()->Reset(view);
-    }
-  }
+  if (o.with_tcp) robot_side = RobotSideEffects(*ex, som_entry, g, ts, x0);
   vision::VisionChainOptions vo;
   vo.T_WC = T_WC;
   vision::VisionChain chain(vo);
   std::mt19937_64 rng(o.seed * 7919ull + 17ull);
-  std::normal_distribution<double> noise(0.0, 1.0);
   std::vector<double> pos(static_cast<size_t>(3 * 200 * 200)), vel(pos.size());
   recording::Recording rec;
   recording::Track grasp, tcp;
@@ -121,86 +219,20 @@ SynthSummary Synthesize(runner::ValidatedConfig cfg, const SynthOptions& o, cons
     view.struct_size = sizeof(view);
     view.n_rows = g.n_rows, view.n_cols = g.n_cols, view.state = x.data(), view.t_s = t;
     ex->sensor->Sense(view, &pose);
-    bool got = false;
-    while (true) {
-      clothmpc_measurement m{};
-      m.struct_size = sizeof(m);
-      m.positions = pos.data();
-      m.velocities = vel.data();
-      m.capacity_nodes = static_cast<uint32_t>(pos.size() / 3);
-      if (!ex->sensor->Poll(t, m)) break;
-      const int nm = static_cast<int>(m.n_rows * m.n_cols);
-      Eigen::VectorXd p(3 * nm);
-      if (m.frame == CLOTHMPC_FRAME_WORLD) {
-        for (int i = 0; i < 3 * nm; ++i) p[i] = pos[static_cast<size_t>(i)];
-        rec.grid = {static_cast<int>(m.n_rows), static_cast<int>(m.n_cols)};
-      } else {
-        const vision::VisionSample vs = chain.Process(m);
-        if (!vs.usable) {
-          ++s.vision_unusable;
-          if (frames.empty()) throw RuntimeError("synth: the first vision sample is unusable (" + vs.reason + "); check /sensor");
-          p = frames.back();
-        } else {
-          p = vs.state.head(3 * vs.grid.num_nodes());
-          rec.grid = vs.grid;
-        }
-      }
-      if (got) frames.back() = p;  // the newest of several
-      else frames.push_back(p);
-      got = true;
-    }
+    const bool got = TakeFrame(*ex->sensor, chain, t, pos, vel, frames, rec, s);
     if (!got) {
       throw RuntimeError("synth: " + s.sensor + " delivered nothing at t = " + std::to_string(t) +
                          " s; it must deliver one sample per step (sensor/ideal without period, or sensor/rgbd_sim)");
     }
   }
-  const int nr = rec.grid.num_nodes();
-  // The frame times: one per step, or a camera's own clock (jittered intervals, lost frames),
-  // the cloth interpolated between the two steps around each.
-  std::vector<double> times;
-  if (o.frame_interval_max_s > 0) {
-    std::uniform_real_distribution<double> interval(o.frame_interval_min_s, o.frame_interval_max_s), drop(0.0, 1.0);
-    const double end = static_cast<double>(frames.size() - 1) * ts;
-    times.push_back(0.0);
-    for (double t = interval(rng); t <= end + 1e-12; t += interval(rng)) {
-      if (drop(rng) < o.drop_fraction) {
-        ++s.dropped;
-        continue;
-      }
-      times.push_back(t);
-    }
-  } else {
-    for (size_t k = 0; k < frames.size(); ++k) times.push_back(static_cast<double>(k) * ts);
-  }
-  rec.positions.resize(3 * nr, static_cast<Eigen::Index>(times.size()));
-  for (size_t j = 0; j < times.size(); ++j) {
-    Eigen::VectorXd p = frames[std::min(j, frames.size() - 1)];
-    if (o.frame_interval_max_s > 0) {
-      const double u = times[j] / ts;
-      const size_t k = std::min(frames.size() - 1, static_cast<size_t>(std::floor(u)));
-      const double w = k + 1 < frames.size() ? u - static_cast<double>(k) : 0.0;
-      p = (1 - w) * frames[k] + w * frames[std::min(k + 1, frames.size() - 1)];
-    }
-    if (o.node_noise_m > 0) {
-      for (Eigen::Index i = 0; i < p.size(); ++i) p[i] += o.node_noise_m * noise(rng);
-    }
-    rec.positions.col(static_cast<Eigen::Index>(j)) = p;
-    rec.t_s.push_back(o.frame_interval_max_s > 0 ? times[j] : static_cast<double>(j) * ts);
-  }
+  const std::vector<double> times = FrameTimes(o, frames.size(), ts, rng, s);
+  FillPositions(o, frames, times, ts, rng, rec);
   rec.grasp = grasp;
   if (o.with_tcp) rec.tcp = tcp;
   rec.meta = {{"source", "clothmpc synth"}, {"seed", o.seed}};
   s.frames = rec.num_frames();
   s.grid = rec.grid;
-  // Atomic as a folder: written beside, renamed into place.
-  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  const fs::path tmp = parent / ("." + out.filename().string() + ".synth-" + std::to_string(::getpid()));
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  recording::Write(tmp, rec);
-  if (fs::exists(out, ec)) fs::remove_all(out, ec);
-  fs::rename(tmp, out, ec);
-  if (ec) throw RuntimeError(out.string() + ": cannot move the recording into place: " + ec.message());
+  WriteRecordingAtomically(out, rec);
   return s;
 }
 
