@@ -1,5 +1,6 @@
 #include "clothmpc/rosbag_io/bag.h"
 
+#include <optional>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -194,65 +195,81 @@ BagImport ImportBag(const fs::path& file, const BagImportOptions& o) {
   return ImportMessages(BagReader(file), file.string(), o);
 }
 
-BagImport ImportMessages(const MessageSource& bag, const std::string& file, const BagImportOptions& o) {
+namespace {
+
+// The topics of each role (the authors' names unless --topic says otherwise) and which mesh is
+// the recording's: the world-frame vision state, or a raw camera mesh through the vision chain.
+struct ImportTopics {
+  std::string desired, tcp, joints, state, raw_mesh, raw_filtered, campose;
+  std::string source;      ///< state_som, cloth_mesh or cloth_mesh_filtered
+  std::string mesh_topic;  ///< the topic of `source`
+};
+
+ImportTopics ChooseTopics(const MessageSource& bag, const std::string& file, const BagImportOptions& o) {
   using namespace ros_msgs;
-  BagImport out;
-  json used = json::object();
-
-  const std::string desired = TopicFor(bag, o, "desired", kDesiredTcpTopic);
-  const std::string tcp = TopicFor(bag, o, "tcp", kActualTcpTopic);
-  const std::string joints = TopicFor(bag, o, "joints", kJointStatesTopic);
-  const std::string state = TopicFor(bag, o, "state", kSomStateTopic);
-  const std::string raw_mesh = TopicFor(bag, o, "mesh", kClothMeshTopic);
-  const std::string raw_filtered = TopicFor(bag, o, "mesh_filtered", kClothMeshFilteredTopic);
-  const std::string campose = TopicFor(bag, o, "camera_pose", kCameraPoseTopic);
-
-  std::string source = o.mesh_source;
-  if (source == "auto") source = !state.empty() ? "state_som" : !raw_mesh.empty() ? "cloth_mesh" : "cloth_mesh_filtered";
-  const std::string mesh_topic = source == "state_som" ? state : source == "cloth_mesh" ? raw_mesh
-                                 : source == "cloth_mesh_filtered" ? raw_filtered : "";
+  ImportTopics tp;
+  tp.desired = TopicFor(bag, o, "desired", kDesiredTcpTopic);
+  tp.tcp = TopicFor(bag, o, "tcp", kActualTcpTopic);
+  tp.joints = TopicFor(bag, o, "joints", kJointStatesTopic);
+  tp.state = TopicFor(bag, o, "state", kSomStateTopic);
+  tp.raw_mesh = TopicFor(bag, o, "mesh", kClothMeshTopic);
+  tp.raw_filtered = TopicFor(bag, o, "mesh_filtered", kClothMeshFilteredTopic);
+  tp.campose = TopicFor(bag, o, "camera_pose", kCameraPoseTopic);
+  std::string& source = tp.source;
+  source = o.mesh_source;
+  if (source == "auto") source = !tp.state.empty() ? "state_som" : !tp.raw_mesh.empty() ? "cloth_mesh" : "cloth_mesh_filtered";
+  tp.mesh_topic = source == "state_som" ? tp.state : source == "cloth_mesh" ? tp.raw_mesh
+                  : source == "cloth_mesh_filtered" ? tp.raw_filtered : "";
   if (source != "state_som" && source != "cloth_mesh" && source != "cloth_mesh_filtered") {
     throw InputError("--mesh-source " + o.mesh_source + ": expected auto, state_som, cloth_mesh or cloth_mesh_filtered");
   }
-  if (mesh_topic.empty() && o.mesh_source == "auto") {
+  if (tp.mesh_topic.empty() && o.mesh_source == "auto") {
     throw InputError(file + ": no mesh topic (" + kSomStateTopic + ", " + kClothMeshTopic + " or " +
                      kClothMeshFilteredTopic + "); topics in the bag: " + TopicList(bag));
   }
-  if (mesh_topic.empty()) {
+  if (tp.mesh_topic.empty()) {
     throw InputError(file + ": no " + (source == "state_som" ? std::string(kSomStateTopic)
                                                 : source == "cloth_mesh" ? kClothMeshTopic : kClothMeshFilteredTopic) +
                      " for --mesh-source " + source + "; topics in the bag: " + TopicList(bag));
   }
+  return tp;
+}
 
-  const std::vector<Pose> commands = desired.empty() ? std::vector<Pose>{} : Poses(bag, desired, file);
-  const std::vector<Pose> measured = tcp.empty() ? std::vector<Pose>{} : Poses(bag, tcp, file);
-  const std::vector<BagMessage> meshes = bag.Read(mesh_topic);
-  if (meshes.empty()) throw InputError(file + ": " + mesh_topic + " has no messages");
-  const int64_t t0 = !commands.empty() ? commands.front().stamp_ns
-                     : !measured.empty() ? measured.front().stamp_ns
-                                         : StampOr(meshes.front().value, meshes.front().bag_time_ns);
-  auto rel = [&](int64_t ns) { return static_cast<double>(ns - t0) * 1e-9; };
-
-  // The mesh.
-  recording::Recording& r = out.recording;
-  std::vector<Eigen::VectorXd> frames;
-  int n = 0, dropped_time = 0, dropped_duplicates = 0, dropped_unusable = 0, dropped_size = 0;
+// The camera pose a raw mesh is moved into world frame with: given, or the bag's last
+// /mpc_controller/camera_pose.
+Eigen::Isometry3d CameraPose(const MessageSource& bag, const std::string& file, const BagImportOptions& o,
+                             const ImportTopics& tp, json& used) {
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
-  if (source != "state_som") {
-    if (o.camera_pose) {
-      X_WC = *o.camera_pose;
-      used["camera_pose"] = "given";
-    } else {
-      if (campose.empty()) {
-        throw InputError(file + ": the raw mesh " + mesh_topic + " needs the camera pose, and the bag has no " +
-                         kCameraPoseTopic + ": give --campose FILE (a calibration bag or campose CSV)");
-      }
-      X_WC = Isometry(Poses(bag, campose, file).back());
-      used["camera_pose"] = campose + " (last message)";
+  if (o.camera_pose) {
+    X_WC = *o.camera_pose;
+    used["camera_pose"] = "given";
+  } else {
+    if (tp.campose.empty()) {
+      throw InputError(file + ": the raw mesh " + tp.mesh_topic + " needs the camera pose, and the bag has no " +
+                       ros_msgs::kCameraPoseTopic + ": give --campose FILE (a calibration bag or campose CSV)");
     }
-    used["T_WC"] = json::array();
-    for (int i = 0; i < 4; ++i) used["T_WC"].push_back({X_WC(i, 0), X_WC(i, 1), X_WC(i, 2), X_WC(i, 3)});
+    X_WC = Isometry(Poses(bag, tp.campose, file).back());
+    used["camera_pose"] = tp.campose + " (last message)";
   }
+  used["T_WC"] = json::array();
+  for (int i = 0; i < 4; ++i) used["T_WC"].push_back({X_WC(i, 0), X_WC(i, 1), X_WC(i, 2), X_WC(i, 3)});
+  return X_WC;
+}
+
+struct MeshCounts {
+  int dropped_time = 0, dropped_duplicates = 0, dropped_unusable = 0, dropped_size = 0;
+  size_t frames = 0;
+};
+
+// The mesh messages as world positions at their stamps (relative to t0) into r: a state as it
+// is, a raw mesh by the authors' recipe; meshes of another size, not after the previous one,
+// unusable or (unless kept) repeated are counted and left out.
+MeshCounts ReadMeshes(const std::vector<BagMessage>& meshes, const std::string& source, const Eigen::Isometry3d& X_WC,
+                      const BagImportOptions& o, int64_t t0, recording::Recording& r) {
+  auto rel = [&](int64_t ns) { return static_cast<double>(ns - t0) * 1e-9; };
+  MeshCounts c;
+  std::vector<Eigen::VectorXd> frames;
+  int n = 0;
   for (const BagMessage& m : meshes) {
     const json& v = m.value;
     const int64_t stamp = StampOr(v, m.bag_time_ns);
@@ -262,7 +279,7 @@ BagImport ImportMessages(const MessageSource& bag, const std::string& file, cons
       const std::vector<double> s = Numbers(v, "states");
       side = SideOf(v, s.size() / 6);
       if (side < 2 || s.size() != static_cast<size_t>(6 * side * side)) {
-        ++dropped_size;
+        ++c.dropped_size;
         continue;
       }
       p = Eigen::Map<const Eigen::VectorXd>(s.data(), 3 * side * side);
@@ -271,13 +288,12 @@ BagImport ImportMessages(const MessageSource& bag, const std::string& file, cons
       side = SideOf(v, x.size());
       const size_t nn = static_cast<size_t>(side) * side;
       if (side < 2 || x.size() != nn || y.size() != nn || z.size() != nn) {
-        ++dropped_size;
+        ++c.dropped_size;
         continue;
       }
-      // The authors' recipe for a raw mesh (data README "camera -> world recipe", the pack
-      // import's processing): reorder, fill each NaN coordinate from its 4-neighbours,
-      // p_W = T_WC p_C. A frame with NaN left (no valid neighbour) is dropped, as update_som
-      // does not publish it.
+      // The authors' recipe for a raw mesh (docs/simulation.md, the pack import's processing):
+      // reorder, fill each NaN coordinate from its 4-neighbours, p_W = T_WC p_C. A frame with
+      // NaN left (no valid neighbour) is dropped, as update_som does not publish it.
       recording::Recording one;
       one.grid = {side, side};
       one.t_s = {rel(stamp)};
@@ -293,130 +309,126 @@ BagImport ImportMessages(const MessageSource& bag, const std::string& file, cons
       try {
         p = recording::Process(one, X_WC, steps).positions.col(0);
       } catch (const InputError&) {
-        ++dropped_unusable;
+        ++c.dropped_unusable;
         continue;
       }
     }
     if (n == 0) n = side;
     if (side != n) {
-      ++dropped_size;
+      ++c.dropped_size;
       continue;
     }
     const double t = rel(stamp);
     if (!r.t_s.empty() && !(t > r.t_s.back())) {
-      ++dropped_time;
+      ++c.dropped_time;
       continue;
     }
     if (!o.keep_duplicates && !frames.empty() && p == frames.back()) {
-      ++dropped_duplicates;
+      ++c.dropped_duplicates;
       continue;
     }
     r.t_s.push_back(t);
     frames.push_back(p);
   }
-  if (frames.empty()) throw InputError(file + ": " + mesh_topic + ": no usable mesh");
+  c.frames = frames.size();
+  if (frames.empty()) return c;
   r.grid = {n, n};
   r.positions.resize(3 * n * n, static_cast<Eigen::Index>(frames.size()));
   for (size_t i = 0; i < frames.size(); ++i) r.positions.col(static_cast<Eigen::Index>(i)) = frames[i];
+  return c;
+}
 
-  // The commanded grasp from u_TCP (the rigid piece, data pack README §4), the measured TCP.
-  auto track = [&](const std::vector<Pose>& poses, bool corners) {
-    recording::Track t;
-    t.values.resize(static_cast<Eigen::Index>(poses.size()), corners ? 6 : 7);
+// Poses at their stamps (relative to t0, each after the previous): the commanded corners
+// through the rigid piece (the data pack README §4), or the measured TCP as is.
+recording::Track PoseTrack(const std::vector<Pose>& poses, bool corners, const BagImportOptions& o, int64_t t0) {
+  recording::Track t;
+  t.values.resize(static_cast<Eigen::Index>(poses.size()), corners ? 6 : 7);
+  Eigen::Index row = 0;
+  for (const Pose& p : poses) {
+    const double ts = static_cast<double>(p.stamp_ns - t0) * 1e-9;
+    if (!t.t_s.empty() && !(ts > t.t_s.back())) continue;
+    t.t_s.push_back(ts);
+    if (corners) {
+      const mesh::CornerPair c = mesh::CornersFromTcp(Isometry(p), o.width_m, o.tcp_offset_m);
+      t.values.row(row) << c.left_W.transpose(), c.right_W.transpose();
+    } else {
+      t.values.row(row) << p.p.transpose(), p.q.transpose();
+    }
+    ++row;
+  }
+  t.values.conservativeResize(row, t.values.cols());
+  return t;
+}
+
+std::optional<recording::Track> JointTrack(const MessageSource& bag, const std::string& joints, int64_t t0) {
+  recording::Track jt;
+  std::vector<std::vector<double>> rows;
+  for (const BagMessage& m : bag.Read(joints)) {
+    std::vector<double> q = Numbers(m.value, "position");
+    if (q.empty()) continue;
+    q.resize(7, std::numeric_limits<double>::quiet_NaN());
+    const double ts = static_cast<double>(StampOr(m.value, m.bag_time_ns) - t0) * 1e-9;
+    if (!jt.t_s.empty() && !(ts > jt.t_s.back())) continue;
+    jt.t_s.push_back(ts);
+    rows.push_back(q);
+  }
+  jt.values.resize(static_cast<Eigen::Index>(rows.size()), 7);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    for (int j = 0; j < 7; ++j) jt.values(static_cast<Eigen::Index>(i), j) = rows[i][j];
+  }
+  if (rows.empty()) return std::nullopt;
+  return jt;
+}
+
+// The uniform step asked for: --ts S, or the command's median step rounded to the millisecond.
+double ResampleStep(const BagImportOptions& o, const recording::Recording& r, const ImportTopics& tp,
+                    const std::string& file) {
+  if (!o.resample_at_command_step) return o.resample_ts_s;
+  if (!r.grasp || r.grasp->t_s.size() < 2) {
+    throw InputError(file + ": resampling at the command's step needs " + (tp.desired.empty() ? "a command topic" : tp.desired) + " with 2 or more messages");
+  }
+  std::vector<double> steps;
+  for (size_t i = 1; i < r.grasp->t_s.size(); ++i) steps.push_back(r.grasp->t_s[i] - r.grasp->t_s[i - 1]);
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  const double ts = std::round(steps[steps.size() / 2] * 1e3) * 1e-3;
+  if (!(ts > 0)) throw InputError(file + ": the command's median step rounds to 0 ms; give --ts S");
+  return ts;
+}
+
+// A uniform step (diagnose, replay): the mesh resampled from its first frame after t0 to the
+// end of the command, every clock shifted to that frame. Returns the shift.
+double ResampleUniform(double resample_ts, const std::string& mesh_topic, const std::string& file,
+                       recording::Recording& r, std::optional<recording::Track>& joints) {
+  const double start = std::max(0.0, r.t_s.front());
+  const double end = r.grasp ? std::min(r.t_s.back(), r.grasp->t_s.back()) : r.t_s.back();
+  if (r.t_s.size() < 2 || !(end - start >= resample_ts)) {
+    throw InputError(file + ": " + mesh_topic + " spans less than one step of " + std::to_string(resample_ts) +
+                     " s after t0 (and before the command ends); nothing to resample");
+  }
+  r = recording::Resample(r, resample_ts, start, end);
+  for (size_t i = 0; i < r.t_s.size(); ++i) r.t_s[i] = static_cast<double>(i) * resample_ts;
+  auto shift = [&](recording::Track& t, bool window) {
+    recording::Track kept;
+    kept.values.resize(t.values.rows(), t.values.cols());
     Eigen::Index row = 0;
-    for (const Pose& p : poses) {
-      const double ts = rel(p.stamp_ns);
-      if (!t.t_s.empty() && !(ts > t.t_s.back())) continue;
-      t.t_s.push_back(ts);
-      if (corners) {
-        const mesh::CornerPair c = mesh::CornersFromTcp(Isometry(p), o.width_m, o.tcp_offset_m);
-        t.values.row(row) << c.left_W.transpose(), c.right_W.transpose();
-      } else {
-        t.values.row(row) << p.p.transpose(), p.q.transpose();
-      }
-      ++row;
+    for (size_t i = 0; i < t.t_s.size(); ++i) {
+      const double ts = t.t_s[i] - start;
+      if (window && (ts < -1.0 || ts > end - start + 1.0)) continue;
+      kept.t_s.push_back(ts);
+      kept.values.row(row++) = t.values.row(static_cast<Eigen::Index>(i));
     }
-    t.values.conservativeResize(row, t.values.cols());
-    return t;
+    kept.values.conservativeResize(row, t.values.cols());
+    t = std::move(kept);
   };
-  if (!commands.empty()) r.grasp = track(commands, true);
-  if (!measured.empty()) r.tcp = track(measured, false);
-  if (!joints.empty()) {
-    recording::Track jt;
-    std::vector<std::vector<double>> rows;
-    for (const BagMessage& m : bag.Read(joints)) {
-      std::vector<double> q = Numbers(m.value, "position");
-      if (q.empty()) continue;
-      q.resize(7, std::numeric_limits<double>::quiet_NaN());
-      const double ts = rel(StampOr(m.value, m.bag_time_ns));
-      if (!jt.t_s.empty() && !(ts > jt.t_s.back())) continue;
-      jt.t_s.push_back(ts);
-      rows.push_back(q);
-    }
-    jt.values.resize(static_cast<Eigen::Index>(rows.size()), 7);
-    for (size_t i = 0; i < rows.size(); ++i) {
-      for (int j = 0; j < 7; ++j) jt.values(static_cast<Eigen::Index>(i), j) = rows[i][j];
-    }
-    if (!rows.empty()) out.joints = std::move(jt);
-  }
+  if (r.grasp) shift(*r.grasp, false);
+  if (r.tcp) shift(*r.tcp, true);
+  if (joints) shift(*joints, true);
+  return start;
+}
 
-  // A uniform step (diagnose, replay): the mesh resampled, every clock shifted to frame 0.
-  double resample_ts = o.resample_ts_s;
-  if (o.resample_at_command_step) {
-    if (!r.grasp || r.grasp->t_s.size() < 2) {
-      throw InputError(file + ": resampling at the command's step needs " + (desired.empty() ? "a command topic" : desired) + " with 2 or more messages");
-    }
-    std::vector<double> steps;
-    for (size_t i = 1; i < r.grasp->t_s.size(); ++i) steps.push_back(r.grasp->t_s[i] - r.grasp->t_s[i - 1]);
-    std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
-    resample_ts = std::round(steps[steps.size() / 2] * 1e3) * 1e-3;
-    if (!(resample_ts > 0)) throw InputError(file + ": the command's median step rounds to 0 ms; give --ts S");
-  }
-  double shifted_by = 0;
-  if (resample_ts > 0) {
-    const double start = std::max(0.0, r.t_s.front());
-    const double end = r.grasp ? std::min(r.t_s.back(), r.grasp->t_s.back()) : r.t_s.back();
-    if (r.t_s.size() < 2 || !(end - start >= resample_ts)) {
-      throw InputError(file + ": " + mesh_topic + " spans less than one step of " + std::to_string(resample_ts) +
-                       " s after t0 (and before the command ends); nothing to resample");
-    }
-    r = recording::Resample(r, resample_ts, start, end);
-    for (size_t i = 0; i < r.t_s.size(); ++i) r.t_s[i] = static_cast<double>(i) * resample_ts;
-    auto shift = [&](recording::Track& t, bool window) {
-      recording::Track kept;
-      kept.values.resize(t.values.rows(), t.values.cols());
-      Eigen::Index row = 0;
-      for (size_t i = 0; i < t.t_s.size(); ++i) {
-        const double ts = t.t_s[i] - start;
-        if (window && (ts < -1.0 || ts > end - start + 1.0)) continue;
-        kept.t_s.push_back(ts);
-        kept.values.row(row++) = t.values.row(static_cast<Eigen::Index>(i));
-      }
-      kept.values.conservativeResize(row, t.values.cols());
-      t = std::move(kept);
-    };
-    if (r.grasp) shift(*r.grasp, false);
-    if (r.tcp) shift(*r.tcp, true);
-    if (out.joints) shift(*out.joints, true);
-    shifted_by = start;
-    used["resample_ts_s"] = resample_ts;
-    used["frame0_after_t0_s"] = shifted_by;
-    used["resampled_frames"] = r.num_frames();
-  }
-
-  used["mesh"] = {{"topic", mesh_topic}, {"source", source}, {"messages", meshes.size()},
-                  {"frames", frames.size()}, {"dropped_duplicates", dropped_duplicates},
-                  {"dropped_not_after_previous", dropped_time}, {"dropped_unusable", dropped_unusable},
-                  {"dropped_size", dropped_size}};
-  if (!desired.empty()) used["grasp"] = {{"topic", desired}, {"rows", r.grasp->t_s.size()},
-                                         {"width_m", o.width_m}, {"tcp_offset_m", o.tcp_offset_m}};
-  if (!tcp.empty()) used["tcp"] = {{"topic", tcp}, {"rows", r.tcp->t_s.size()}};
-  if (out.joints) used["joints"] = {{"topic", joints}, {"rows", out.joints->t_s.size()}};
-  used["t0_ns"] = t0;
-  used["t0_from"] = !commands.empty() ? desired : !measured.empty() ? tcp : mesh_topic;
-  out.summary = used;
-  r.meta["source"] = file;
-  r.meta["rosbag"] = used;
+// meta.json's "processing": what was done to the mesh, in order.
+json ProcessingSteps(const std::string& source, const BagImportOptions& o, int dropped_duplicates, double resample_ts,
+                     double shifted_by) {
   json processing = json::array();
   if (source == "state_som") {
     processing.push_back({{"step", "state_som"}, {"what", "world-frame vision state as recorded (canonical order)"}});
@@ -429,7 +441,55 @@ BagImport ImportMessages(const MessageSource& bag, const std::string& file, cons
                           {"from", o.resample_at_command_step ? "the command's median step" : "--ts"},
                           {"t0_shifted_by_s", shifted_by}});
   }
-  r.meta["processing"] = processing;
+  return processing;
+}
+
+}  // namespace
+
+BagImport ImportMessages(const MessageSource& bag, const std::string& file, const BagImportOptions& o) {
+  BagImport out;
+  json used = json::object();
+  const ImportTopics tp = ChooseTopics(bag, file, o);
+  const std::vector<Pose> commands = tp.desired.empty() ? std::vector<Pose>{} : Poses(bag, tp.desired, file);
+  const std::vector<Pose> measured = tp.tcp.empty() ? std::vector<Pose>{} : Poses(bag, tp.tcp, file);
+  const std::vector<BagMessage> meshes = bag.Read(tp.mesh_topic);
+  if (meshes.empty()) throw InputError(file + ": " + tp.mesh_topic + " has no messages");
+  const int64_t t0 = !commands.empty() ? commands.front().stamp_ns
+                     : !measured.empty() ? measured.front().stamp_ns
+                                         : StampOr(meshes.front().value, meshes.front().bag_time_ns);
+
+  recording::Recording& r = out.recording;
+  const Eigen::Isometry3d X_WC = tp.source != "state_som" ? CameraPose(bag, file, o, tp, used)
+                                                          : Eigen::Isometry3d::Identity();
+  const MeshCounts counts = ReadMeshes(meshes, tp.source, X_WC, o, t0, r);
+  if (counts.frames == 0) throw InputError(file + ": " + tp.mesh_topic + ": no usable mesh");
+  if (!commands.empty()) r.grasp = PoseTrack(commands, true, o, t0);
+  if (!measured.empty()) r.tcp = PoseTrack(measured, false, o, t0);
+  if (!tp.joints.empty()) out.joints = JointTrack(bag, tp.joints, t0);
+
+  const double resample_ts = ResampleStep(o, r, tp, file);
+  double shifted_by = 0;
+  if (resample_ts > 0) {
+    shifted_by = ResampleUniform(resample_ts, tp.mesh_topic, file, r, out.joints);
+    used["resample_ts_s"] = resample_ts;
+    used["frame0_after_t0_s"] = shifted_by;
+    used["resampled_frames"] = r.num_frames();
+  }
+
+  used["mesh"] = {{"topic", tp.mesh_topic}, {"source", tp.source}, {"messages", meshes.size()},
+                  {"frames", counts.frames}, {"dropped_duplicates", counts.dropped_duplicates},
+                  {"dropped_not_after_previous", counts.dropped_time}, {"dropped_unusable", counts.dropped_unusable},
+                  {"dropped_size", counts.dropped_size}};
+  if (!tp.desired.empty()) used["grasp"] = {{"topic", tp.desired}, {"rows", r.grasp->t_s.size()},
+                                            {"width_m", o.width_m}, {"tcp_offset_m", o.tcp_offset_m}};
+  if (!tp.tcp.empty()) used["tcp"] = {{"topic", tp.tcp}, {"rows", r.tcp->t_s.size()}};
+  if (out.joints) used["joints"] = {{"topic", tp.joints}, {"rows", out.joints->t_s.size()}};
+  used["t0_ns"] = t0;
+  used["t0_from"] = !commands.empty() ? tp.desired : !measured.empty() ? tp.tcp : tp.mesh_topic;
+  out.summary = used;
+  r.meta["source"] = file;
+  r.meta["rosbag"] = used;
+  r.meta["processing"] = ProcessingSteps(tp.source, o, counts.dropped_duplicates, resample_ts, shifted_by);
   return out;
 }
 
