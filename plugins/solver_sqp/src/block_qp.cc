@@ -314,11 +314,10 @@ bool DualActiveSetQp::Add(const ActiveItem& p, int* guard) {
   }
 }
 
-DualActiveSetQp::Status DualActiveSetQp::Solve(const BlockCholesky& chol, const QpData& data) {
+void DualActiveSetQp::StartBuffers(const BlockCholesky& chol, const QpData& data) {
   chol_ = &chol;
   data_ = data;
-  const Partition& part = chol.partition();
-  n_ = part.n();
+  n_ = chol.partition().n();
   const int m = data.m;
   q_ = 0;
   changes_ = 0;
@@ -337,13 +336,11 @@ DualActiveSetQp::Status DualActiveSetQp::Solve(const BlockCholesky& chol, const 
     R_.resize(0, 0);
     u_.resize(0);
   }
+}
 
-  // The unconstrained minimiser in v: v = -L⁻¹c.
-  part.Pack(data.c, vu_.data());
-  chol.SolveL(vu_.data());
-  vu_ = -vu_;
-
-  // Rows: equalities are always active; inequalities are checked and added as needed.
+// Rows: equalities are always active; inequalities are checked and added as needed.
+std::vector<int> DualActiveSetQp::SortRows(const QpData& data) {
+  const int m = data.m;
   std::vector<int> equalities;
   ineq_rows_.clear();
   row_scale_.assign(static_cast<size_t>(m), 0.0);
@@ -357,81 +354,81 @@ DualActiveSetQp::Status DualActiveSetQp::Solve(const BlockCholesky& chol, const 
       row_scale_[static_cast<size_t>(i)] = row.lpNorm<1>();
     }
   }
+  return equalities;
+}
 
-  // Equalities in bulk: X_E = L⁻¹ J_E' group by group, R from the Cholesky factor of the
-  // Schur complement X_E'X_E = Σ_g J_{E,g} W_g⁻¹ J_{E,g}' (size m_E).
+// Equalities in bulk: X_E = L⁻¹ J_E' group by group, R from the Cholesky factor of the Schur
+// complement X_E'X_E = Σ_g J_{E,g} W_g⁻¹ J_{E,g}' (size m_E).
+void DualActiveSetQp::AddEqualities(const BlockCholesky& chol, const QpData& data, const std::vector<int>& equalities) {
+  const Partition& part = chol.partition();
   const int me = static_cast<int>(equalities.size());
-  bool bulk_ok = false;
-  if (me > 0) {
-    EnsureCapacity(me);
-    for (int g = 0; g < part.num_groups(); ++g) {
-      const std::vector<int>& vars = part.vars(g);
-      auto block = X_.block(part.offset(g), 0, part.size(g), me);
-      for (int e = 0; e < me; ++e) {
-        const double* row = data.J + static_cast<size_t>(equalities[static_cast<size_t>(e)]) * n_;
-        for (int k = 0; k < part.size(g); ++k) block(k, e) = row[vars[static_cast<size_t>(k)]];
-      }
-      chol.L(g).triangularView<Eigen::Lower>().solveInPlace(block);
+  if (me == 0) return;
+  EnsureCapacity(me);
+  for (int g = 0; g < part.num_groups(); ++g) {
+    const std::vector<int>& vars = part.vars(g);
+    auto block = X_.block(part.offset(g), 0, part.size(g), me);
+    for (int e = 0; e < me; ++e) {
+      const double* row = data.J + static_cast<size_t>(equalities[static_cast<size_t>(e)]) * n_;
+      for (int k = 0; k < part.size(g); ++k) block(k, e) = row[vars[static_cast<size_t>(k)]];
     }
-    MatrixXd S = MatrixXd::Zero(me, me);
-    S.selfadjointView<Eigen::Lower>().rankUpdate(X_.leftCols(me).transpose());
-    Eigen::LLT<MatrixXd, Eigen::Lower> llt(S);
-    bulk_ok = llt.info() == Eigen::Success;
-    if (bulk_ok) {
-      const MatrixXd& L = llt.matrixLLT();
-      for (int e = 0; e < me; ++e) {
-        if (!(L(e, e) * L(e, e) > kDependent * S(e, e))) bulk_ok = false;
-      }
-    }
-    if (bulk_ok) {
-      R_.leftCols(me).setZero();
-      R_.topLeftCorner(me, me) = llt.matrixU();
-      for (int e = 0; e < me; ++e) {
-        const ActiveItem item{ActiveItem::kRow, ActiveItem::kEquality,
-                              equalities[static_cast<size_t>(e)]};
-        items_.push_back(item);
-        b_.push_back(Rhs(item));
-        MarkActive(item, true);
-        u_(e) = 0.0;
-      }
-      q_ = me;
-    } else {
-      // Dependent equalities: one by one, the dependent ones are left out (redundant when
-      // consistent; the SQP's merit function deals with an inconsistent linearisation).
-      R_.setZero();
-      for (int i : equalities) AppendIfIndependent({ActiveItem::kRow, ActiveItem::kEquality, i});
+    chol.L(g).triangularView<Eigen::Lower>().solveInPlace(block);
+  }
+  MatrixXd S = MatrixXd::Zero(me, me);
+  S.selfadjointView<Eigen::Lower>().rankUpdate(X_.leftCols(me).transpose());
+  Eigen::LLT<MatrixXd, Eigen::Lower> llt(S);
+  bool bulk_ok = llt.info() == Eigen::Success;
+  if (bulk_ok) {
+    const MatrixXd& L = llt.matrixLLT();
+    for (int e = 0; e < me; ++e) {
+      if (!(L(e, e) * L(e, e) > kDependent * S(e, e))) bulk_ok = false;
     }
   }
-  // Fixed variables are equalities too.
-  for (int j = 0; j < n_; ++j) {
-    if (data.bound_lo[j] == data.bound_hi[j]) {
-      AppendIfIndependent({ActiveItem::kBound, ActiveItem::kEquality, j});
+  if (bulk_ok) {
+    R_.leftCols(me).setZero();
+    R_.topLeftCorner(me, me) = llt.matrixU();
+    for (int e = 0; e < me; ++e) {
+      const ActiveItem item{ActiveItem::kRow, ActiveItem::kEquality, equalities[static_cast<size_t>(e)]};
+      items_.push_back(item);
+      b_.push_back(Rhs(item));
+      MarkActive(item, true);
+      u_(e) = 0.0;
     }
+    q_ = me;
+  } else {
+    // Dependent equalities: one by one, the dependent ones are left out (redundant when
+    // consistent; the SQP's merit function deals with an inconsistent linearisation).
+    R_.setZero();
+    for (int i : equalities) AppendIfIndependent({ActiveItem::kRow, ActiveItem::kEquality, i});
   }
-  // Warm start: the last active inequalities, where they still make sense.
-  if (data.warm != nullptr) {
-    for (const ActiveItem& item : *data.warm) {
-      if (item.side == ActiveItem::kEquality) continue;
-      if (item.kind == ActiveItem::kBound) {
-        if (item.index < 0 || item.index >= n_) continue;
-        const double lo = data.bound_lo[item.index], hi = data.bound_hi[item.index];
-        if (lo == hi || (item.side == ActiveItem::kLower ? lo : hi) ==
-                            (item.side == ActiveItem::kLower ? -kInf : kInf))
-          continue;
-      } else {
-        if (item.index < 0 || item.index >= m) continue;
-        const double lo = data.row_lo[item.index], hi = data.row_hi[item.index];
-        if (lo == hi || (item.side == ActiveItem::kLower ? lo : hi) ==
-                            (item.side == ActiveItem::kLower ? -kInf : kInf))
-          continue;
-      }
-      if (IsActive(item)) continue;
-      AppendIfIndependent(item);
-    }
-  }
+}
 
-  // A dual-feasible start: the EQP on the working set, dropping inequalities whose
-  // multipliers come out negative until none does.
+// Warm start: the last active inequalities, where they still make sense.
+void DualActiveSetQp::AddWarmStart(const QpData& data) {
+  if (data.warm == nullptr) return;
+  const int m = data.m;
+  for (const ActiveItem& item : *data.warm) {
+    if (item.side == ActiveItem::kEquality) continue;
+    if (item.kind == ActiveItem::kBound) {
+      if (item.index < 0 || item.index >= n_) continue;
+      const double lo = data.bound_lo[item.index], hi = data.bound_hi[item.index];
+      if (lo == hi || (item.side == ActiveItem::kLower ? lo : hi) ==
+                          (item.side == ActiveItem::kLower ? -kInf : kInf))
+        continue;
+    } else {
+      if (item.index < 0 || item.index >= m) continue;
+      const double lo = data.row_lo[item.index], hi = data.row_hi[item.index];
+      if (lo == hi || (item.side == ActiveItem::kLower ? lo : hi) ==
+                          (item.side == ActiveItem::kLower ? -kInf : kInf))
+        continue;
+    }
+    if (IsActive(item)) continue;
+    AppendIfIndependent(item);
+  }
+}
+
+// A dual-feasible start: the EQP on the working set, dropping inequalities whose multipliers
+// come out negative until none does.
+void DualActiveSetQp::DropNegativeMultipliers() {
   SolveActive();
   for (;;) {
     int worst = -1;
@@ -446,58 +443,78 @@ DualActiveSetQp::Status DualActiveSetQp::Solve(const BlockCholesky& chol, const 
     Delete(worst);
     SolveActive();
   }
+}
+
+// The most violated inactive bound or inequality row at the current step d (false: none).
+bool DualActiveSetQp::MostViolated(const QpData& data, ActiveItem* item) const {
+  const double d_max = d_.lpNorm<Eigen::Infinity>();
+  double worst = 0.0;
+  bool found = false;
+  for (int j = 0; j < n_; ++j) {
+    if (bound_active_[static_cast<size_t>(j)] != 0) continue;
+    const double lo = data.bound_lo[j], hi = data.bound_hi[j];
+    if (lo == hi) continue;
+    const double dj = d_[j];
+    if (lo - dj > kFeasible * std::max(1.0, std::abs(lo)) && lo - dj > worst) {
+      worst = lo - dj;
+      *item = {ActiveItem::kBound, ActiveItem::kLower, j};
+      found = true;
+    }
+    if (dj - hi > kFeasible * std::max(1.0, std::abs(hi)) && dj - hi > worst) {
+      worst = dj - hi;
+      *item = {ActiveItem::kBound, ActiveItem::kUpper, j};
+      found = true;
+    }
+  }
+  for (int i : ineq_rows_) {
+    if (row_active_[static_cast<size_t>(i)] != 0) continue;
+    const Eigen::Map<const VectorXd> row(data.J + static_cast<size_t>(i) * n_, n_);
+    const double jd = row.dot(d_);
+    const double lo = data.row_lo[i], hi = data.row_hi[i];
+    const double scale = row_scale_[static_cast<size_t>(i)];
+    if (!(scale > 0.0)) continue;  // a zero row: nothing a step can change
+    const double round = scale * d_max;
+    // Ranked by the distance to the row's hyperplane in the d metric of the 1-norm.
+    if (lo > -kInf && lo - jd > kFeasible * std::max({1.0, std::abs(lo), round}) && (lo - jd) / scale > worst) {
+      worst = (lo - jd) / scale;
+      *item = {ActiveItem::kRow, ActiveItem::kLower, i};
+      found = true;
+    }
+    if (hi < kInf && jd - hi > kFeasible * std::max({1.0, std::abs(hi), round}) && (jd - hi) / scale > worst) {
+      worst = (jd - hi) / scale;
+      *item = {ActiveItem::kRow, ActiveItem::kUpper, i};
+      found = true;
+    }
+  }
+  return found;
+}
+
+DualActiveSetQp::Status DualActiveSetQp::Solve(const BlockCholesky& chol, const QpData& data) {
+  StartBuffers(chol, data);
+  // The unconstrained minimiser in v: v = -L⁻¹c.
+  chol.partition().Pack(data.c, vu_.data());
+  chol.SolveL(vu_.data());
+  vu_ = -vu_;
+  AddEqualities(chol, data, SortRows(data));
+  // Fixed variables are equalities too.
+  for (int j = 0; j < n_; ++j) {
+    if (data.bound_lo[j] == data.bound_hi[j]) {
+      AppendIfIndependent({ActiveItem::kBound, ActiveItem::kEquality, j});
+    }
+  }
+  AddWarmStart(data);
+  DropNegativeMultipliers();
 
   // Goldfarb-Idnani: add the most violated constraint until none is.
-  const int limit = 5 * (n_ + m) + 50;
+  const int limit = 5 * (n_ + data.m) + 50;
   int guard = 0;
   bool cleaned = false;
   for (;;) {
     if (Stop()) return Status::kStopped;
     if (guard > limit) return Status::kIterationLimit;
     ComputeD();
-    const double d_max = d_.lpNorm<Eigen::Infinity>();
     ActiveItem worst_item;
-    double worst = 0.0;
-    bool found = false;
-    for (int j = 0; j < n_; ++j) {
-      if (bound_active_[static_cast<size_t>(j)] != 0) continue;
-      const double lo = data.bound_lo[j], hi = data.bound_hi[j];
-      if (lo == hi) continue;
-      const double dj = d_[j];
-      if (lo - dj > kFeasible * std::max(1.0, std::abs(lo)) && lo - dj > worst) {
-        worst = lo - dj;
-        worst_item = {ActiveItem::kBound, ActiveItem::kLower, j};
-        found = true;
-      }
-      if (dj - hi > kFeasible * std::max(1.0, std::abs(hi)) && dj - hi > worst) {
-        worst = dj - hi;
-        worst_item = {ActiveItem::kBound, ActiveItem::kUpper, j};
-        found = true;
-      }
-    }
-    for (int i : ineq_rows_) {
-      if (row_active_[static_cast<size_t>(i)] != 0) continue;
-      const Eigen::Map<const VectorXd> row(data.J + static_cast<size_t>(i) * n_, n_);
-      const double jd = row.dot(d_);
-      const double lo = data.row_lo[i], hi = data.row_hi[i];
-      const double scale = row_scale_[static_cast<size_t>(i)];
-      if (!(scale > 0.0)) continue;  // a zero row: nothing a step can change
-      const double round = scale * d_max;
-      // Ranked by the distance to the row's hyperplane in the d metric of the 1-norm.
-      if (lo > -kInf && lo - jd > kFeasible * std::max({1.0, std::abs(lo), round}) &&
-          (lo - jd) / scale > worst) {
-        worst = (lo - jd) / scale;
-        worst_item = {ActiveItem::kRow, ActiveItem::kLower, i};
-        found = true;
-      }
-      if (hi < kInf && jd - hi > kFeasible * std::max({1.0, std::abs(hi), round}) &&
-          (jd - hi) / scale > worst) {
-        worst = (jd - hi) / scale;
-        worst_item = {ActiveItem::kRow, ActiveItem::kUpper, i};
-        found = true;
-      }
-    }
-    if (!found) {
+    if (!MostViolated(data, &worst_item)) {
       if (cleaned) break;
       // The incremental updates carry rounding: re-solve the final working set exactly once
       // and check again.

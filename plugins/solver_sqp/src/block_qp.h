@@ -139,6 +139,15 @@ class DualActiveSetQp {
   // b of item in the >= form n'd >= b.
   double Rhs(const ActiveItem& item) const;
   void EnsureCapacity(int q);
+  // The steps of Solve: the buffers for a problem of this size; the rows sorted into equalities
+  // (returned) and inequalities; the working set of the equalities, the fixed variables and the
+  // warm start; a dual-feasible start; the most violated inactive constraint.
+  void StartBuffers(const BlockCholesky& chol, const QpData& data);
+  std::vector<int> SortRows(const QpData& data);
+  void AddEqualities(const BlockCholesky& chol, const QpData& data, const std::vector<int>& equalities);
+  void AddWarmStart(const QpData& data);
+  void DropNegativeMultipliers();
+  bool MostViolated(const QpData& data, ActiveItem* item) const;
   // Appends with the R column already computed: a = R⁻ᵀ X'x, rho = ||x - X R⁻¹ a||.
   void Append(const ActiveItem& item, const double* x, const double* a, double rho, double u);
   // Appends if independent of the active set (warm start); returns false when dependent.
