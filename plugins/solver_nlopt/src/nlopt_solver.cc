@@ -295,16 +295,11 @@ NloptSolver::NloptSolver(const nlohmann::json& config, const sdk::Context& conte
       local_(FindLocalAlgorithm(settings_.local_algorithm)),
       seed_(context.seed) {}
 
-void NloptSolver::Solve(const clothmpc_problem& problem, clothmpc_solution& solution) {
-  const Clock::time_point start = Clock::now();
-  const sdk::ProblemView view(problem);
-  CheckProblem(view, solution);
-  const unsigned n = static_cast<unsigned>(problem.num_vars);
-  const int m = problem.num_constraints;
+namespace {
 
-  // con_lb == con_ub: an equality; otherwise one inequality per finite side.
-  ConstraintSet equalities{nullptr, {}}, inequalities{nullptr, {}};
-  for (int i = 0; i < m; ++i) {
+// con_lb == con_ub: an equality; otherwise one inequality per finite side.
+void SplitConstraints(const clothmpc_problem& problem, ConstraintSet& equalities, ConstraintSet& inequalities) {
+  for (int i = 0; i < problem.num_constraints; ++i) {
     if (problem.con_lb[i] == problem.con_ub[i]) {
       equalities.rows.push_back({i, 1.0, problem.con_lb[i]});
       continue;
@@ -314,25 +309,30 @@ void NloptSolver::Solve(const clothmpc_problem& problem, clothmpc_solution& solu
       inequalities.rows.push_back({i, -1.0, problem.con_lb[i]});
     }
   }
-  const std::string chosen = "/algorithm = \"" + settings_.algorithm + "\"";
-  if (!equalities.rows.empty() && !algorithm_->equality) {
+}
+
+// The chosen algorithm must handle the problem's constraints and bounds: one line otherwise.
+void CheckAlgorithmFits(const clothmpc_problem& problem, const NloptSettings& settings, const Algorithm& algorithm,
+                        const Algorithm& local, const ConstraintSet& equalities, const ConstraintSet& inequalities) {
+  const std::string chosen = "/algorithm = \"" + settings.algorithm + "\"";
+  if (!equalities.rows.empty() && !algorithm.equality) {
     throw sdk::Error(Prefix() + chosen + " cannot handle the problem's " +
                      std::to_string(equalities.rows.size()) +
                      " equality constraints (con_lb == con_ub); algorithms that can: " +
                      EqualityAlgorithmNames() + ".");
   }
-  if (!inequalities.rows.empty() && !algorithm_->inequality) {
+  if (!inequalities.rows.empty() && !algorithm.inequality) {
     throw sdk::Error(Prefix() + chosen + " cannot handle inequality constraints.");
   }
-  if (algorithm_->id == NLOPT_AUGLAG_EQ && !inequalities.rows.empty() && !local_->inequality) {
+  if (algorithm.id == NLOPT_AUGLAG_EQ && !inequalities.rows.empty() && !local.inequality) {
     throw sdk::Error(Prefix() + chosen + " hands the problem's " +
                      std::to_string(inequalities.rows.size()) +
                      " inequality constraints to /local_algorithm = \"" +
-                     settings_.local_algorithm +
+                     settings.local_algorithm +
                      "\", which cannot handle them; use slsqp, mma, ccsaq or cobyla.");
   }
-  if (algorithm_->needs_finite_bounds) {
-    for (unsigned j = 0; j < n; ++j) {
+  if (algorithm.needs_finite_bounds) {
+    for (unsigned j = 0; j < static_cast<unsigned>(problem.num_vars); ++j) {
       if (!std::isfinite(problem.var_lb[j]) || !std::isfinite(problem.var_ub[j])) {
         throw sdk::Error(Prefix() + chosen + " needs finite bounds on every variable; variable " +
                          std::to_string(j) + " has [" + FormatNumber(problem.var_lb[j]) + ", " +
@@ -340,94 +340,62 @@ void NloptSolver::Solve(const clothmpc_problem& problem, clothmpc_solution& solu
       }
     }
   }
+}
 
-  // NLopt refuses a start outside the box (NLOPT_INVALID_ARGS): project the warm start.
-  std::vector<double> x(problem.initial_guess, problem.initial_guess + n);
-  for (unsigned j = 0; j < n; ++j) x[j] = std::clamp(x[j], problem.var_lb[j], problem.var_ub[j]);
-  const std::vector<double> start_point = x;
-  Kkt kkt;
-
-  clothmpc_solve_status status = CLOTHMPC_SOLVE_CANCELLED;
-  int evaluations = 0;
-  std::vector<double> g;
-  double violation = 0.0;
-  if (!view.ShouldStop()) {
-    OptPtr opt(nlopt_create(algorithm_->id, n), &nlopt_destroy);
-    if (!opt) throw sdk::Error(Prefix() + "nlopt_create failed for " + settings_.algorithm + ".");
-    Evaluator evaluator(view, opt.get(), start, problem.time_limit_s);
-    equalities.evaluator = inequalities.evaluator = &evaluator;
-    const auto check = [&](nlopt_result r, const char* what) {
-      if (r < 0) {
-        throw sdk::Error(Prefix() + what + " failed: " + nlopt_get_errmsg(opt.get()) + ".");
-      }
-    };
-    auto set_stopping = [&](nlopt_opt o) {
-      check(nlopt_set_xtol_rel(o, settings_.xtol_rel), "nlopt_set_xtol_rel");
-      check(nlopt_set_ftol_rel(o, settings_.ftol_rel), "nlopt_set_ftol_rel");
-      check(nlopt_set_ftol_abs(o, settings_.ftol_abs), "nlopt_set_ftol_abs");
-    };
-    check(nlopt_set_lower_bounds(opt.get(), problem.var_lb), "nlopt_set_lower_bounds");
-    check(nlopt_set_upper_bounds(opt.get(), problem.var_ub), "nlopt_set_upper_bounds");
-    check(nlopt_set_min_objective(opt.get(), &ObjectiveThunk, &evaluator),
-          "nlopt_set_min_objective");
-    if (!equalities.rows.empty()) {
-      const std::vector<double> tol(equalities.rows.size(), settings_.constraint_tol);
-      check(nlopt_add_equality_mconstraint(opt.get(), static_cast<unsigned>(tol.size()),
-                                           &ConstraintThunk, &equalities, tol.data()),
-            "nlopt_add_equality_mconstraint");
+// The NLopt problem: bounds, objective, constraints with their tolerance, the stopping rules
+// and the local optimiser of the AUGLAG family (returned: it must outlive the solve).
+OptPtr Configure(nlopt_opt opt, const clothmpc_problem& problem, const NloptSettings& settings,
+                 const Algorithm& algorithm, const Algorithm& local, Evaluator& evaluator, ConstraintSet& equalities,
+                 ConstraintSet& inequalities) {
+  const unsigned n = static_cast<unsigned>(problem.num_vars);
+  const auto check = [&](nlopt_result r, const char* what) {
+    if (r < 0) {
+      throw sdk::Error(Prefix() + what + " failed: " + nlopt_get_errmsg(opt) + ".");
     }
-    if (!inequalities.rows.empty()) {
-      const std::vector<double> tol(inequalities.rows.size(), settings_.constraint_tol);
-      check(nlopt_add_inequality_mconstraint(opt.get(), static_cast<unsigned>(tol.size()),
-                                             &ConstraintThunk, &inequalities, tol.data()),
-            "nlopt_add_inequality_mconstraint");
-    }
-    set_stopping(opt.get());
-    check(nlopt_set_maxeval(opt.get(), settings_.maxeval), "nlopt_set_maxeval");
-    if (problem.time_limit_s > 0.0) {
-      check(nlopt_set_maxtime(opt.get(), problem.time_limit_s), "nlopt_set_maxtime");
-    }
-    if (algorithm_->needs_local) {
-      OptPtr local(nlopt_create(local_->id, n), &nlopt_destroy);
-      if (!local) throw sdk::Error(Prefix() + "nlopt_create failed for the local algorithm.");
-      set_stopping(local.get());
-      check(nlopt_set_local_optimizer(opt.get(), local.get()), "nlopt_set_local_optimizer");
-    }
-    // ISRES draws from NLopt's global generator: seed it per solve for reproducible runs.
-    if (algorithm_->needs_finite_bounds) nlopt_srand(static_cast<unsigned long>(seed_));
-
-    double f = 0.0;
-    const nlopt_result result = nlopt_optimize(opt.get(), x.data(), &f);
-    evaluator.RethrowIfFailed();
-    if (result == NLOPT_INVALID_ARGS) {
-      throw sdk::Error(Prefix() + "NLopt rejected the problem: " + nlopt_get_errmsg(opt.get()) +
-                       ".");
-    }
-    evaluations = evaluator.evaluations();
-    // The algorithms keep to the box up to rounding; make it exact.
-    for (unsigned j = 0; j < n; ++j) {
-      x[j] = std::clamp(x[j], problem.var_lb[j], problem.var_ub[j]);
-    }
-    violation = MaxViolation(view, x.data(), g);
-    // After a stop for time or at the host's request, return at once: no first-order check.
-    const bool interrupted = evaluator.stop_reason() != StopReason::kNone ||
-                             result == NLOPT_MAXTIME_REACHED || result == NLOPT_FORCED_STOP;
-    if (!interrupted) kkt = CheckKkt(view, x.data(), start_point.data(), g, kActiveTol);
-    const bool feasible =
-        !interrupted && violation <= std::max(settings_.constraint_tol, kFeasibilityTol);
-    const bool first_order_ok = feasible && kkt.stationarity <= kStationarityTol;
-    status = ToSolveStatus(result, feasible, first_order_ok, evaluator.stop_reason());
-  } else {
-    violation = MaxViolation(view, x.data(), g);
+  };
+  auto set_stopping = [&](nlopt_opt o) {
+    check(nlopt_set_xtol_rel(o, settings.xtol_rel), "nlopt_set_xtol_rel");
+    check(nlopt_set_ftol_rel(o, settings.ftol_rel), "nlopt_set_ftol_rel");
+    check(nlopt_set_ftol_abs(o, settings.ftol_abs), "nlopt_set_ftol_abs");
+  };
+  check(nlopt_set_lower_bounds(opt, problem.var_lb), "nlopt_set_lower_bounds");
+  check(nlopt_set_upper_bounds(opt, problem.var_ub), "nlopt_set_upper_bounds");
+  check(nlopt_set_min_objective(opt, &ObjectiveThunk, &evaluator), "nlopt_set_min_objective");
+  if (!equalities.rows.empty()) {
+    const std::vector<double> tol(equalities.rows.size(), settings.constraint_tol);
+    check(nlopt_add_equality_mconstraint(opt, static_cast<unsigned>(tol.size()), &ConstraintThunk, &equalities,
+                                         tol.data()),
+          "nlopt_add_equality_mconstraint");
   }
+  if (!inequalities.rows.empty()) {
+    const std::vector<double> tol(inequalities.rows.size(), settings.constraint_tol);
+    check(nlopt_add_inequality_mconstraint(opt, static_cast<unsigned>(tol.size()), &ConstraintThunk,
+                                           &inequalities, tol.data()),
+          "nlopt_add_inequality_mconstraint");
+  }
+  set_stopping(opt);
+  check(nlopt_set_maxeval(opt, settings.maxeval), "nlopt_set_maxeval");
+  if (problem.time_limit_s > 0.0) check(nlopt_set_maxtime(opt, problem.time_limit_s), "nlopt_set_maxtime");
+  OptPtr local_opt(nullptr, &nlopt_destroy);
+  if (algorithm.needs_local) {
+    local_opt.reset(nlopt_create(local.id, n));
+    if (!local_opt) throw sdk::Error(Prefix() + "nlopt_create failed for the local algorithm.");
+    set_stopping(local_opt.get());
+    check(nlopt_set_local_optimizer(opt, local_opt.get()), "nlopt_set_local_optimizer");
+  }
+  return local_opt;
+}
 
+void WriteSolution(const sdk::ProblemView& view, const clothmpc_problem& problem, const std::vector<double>& x,
+                   const Kkt& kkt, clothmpc_solve_status status, int evaluations, double violation,
+                   Clock::time_point start, clothmpc_solution& solution) {
+  const int m = problem.num_constraints;
   std::copy(x.begin(), x.end(), solution.w);
   if (solution.multipliers != nullptr && m > 0) {
     if (kkt.lambda.empty()) {
       // Nothing was computed: hand back what the host gave.
       if (problem.initial_multipliers != nullptr) {
-        std::copy(problem.initial_multipliers, problem.initial_multipliers + m,
-                  solution.multipliers);
+        std::copy(problem.initial_multipliers, problem.initial_multipliers + m, solution.multipliers);
       } else {
         std::fill(solution.multipliers, solution.multipliers + m, 0.0);
       }
@@ -440,6 +408,59 @@ void NloptSolver::Solve(const clothmpc_problem& problem, clothmpc_solution& solu
   solution.objective = view.Objective(x.data());
   solution.max_constraint_violation = violation;
   solution.solve_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+void NloptSolver::Solve(const clothmpc_problem& problem, clothmpc_solution& solution) {
+  const Clock::time_point start = Clock::now();
+  const sdk::ProblemView view(problem);
+  CheckProblem(view, solution);
+  const unsigned n = static_cast<unsigned>(problem.num_vars);
+  ConstraintSet equalities{nullptr, {}}, inequalities{nullptr, {}};
+  SplitConstraints(problem, equalities, inequalities);
+  CheckAlgorithmFits(problem, settings_, *algorithm_, *local_, equalities, inequalities);
+
+  // NLopt refuses a start outside the box (NLOPT_INVALID_ARGS): project the warm start.
+  std::vector<double> x(problem.initial_guess, problem.initial_guess + n);
+  for (unsigned j = 0; j < n; ++j) x[j] = std::clamp(x[j], problem.var_lb[j], problem.var_ub[j]);
+  const std::vector<double> start_point = x;
+  Kkt kkt;
+  clothmpc_solve_status status = CLOTHMPC_SOLVE_CANCELLED;
+  int evaluations = 0;
+  std::vector<double> g;
+  double violation = 0.0;
+  if (!view.ShouldStop()) {
+    OptPtr opt(nlopt_create(algorithm_->id, n), &nlopt_destroy);
+    if (!opt) throw sdk::Error(Prefix() + "nlopt_create failed for " + settings_.algorithm + ".");
+    Evaluator evaluator(view, opt.get(), start, problem.time_limit_s);
+    equalities.evaluator = inequalities.evaluator = &evaluator;
+    const OptPtr local = Configure(opt.get(), problem, settings_, *algorithm_, *local_, evaluator, equalities,
+                                   inequalities);
+    // ISRES draws from NLopt's global generator: seed it per solve for reproducible runs.
+    if (algorithm_->needs_finite_bounds) nlopt_srand(static_cast<unsigned long>(seed_));
+
+    double f = 0.0;
+    const nlopt_result result = nlopt_optimize(opt.get(), x.data(), &f);
+    evaluator.RethrowIfFailed();
+    if (result == NLOPT_INVALID_ARGS) {
+      throw sdk::Error(Prefix() + "NLopt rejected the problem: " + nlopt_get_errmsg(opt.get()) + ".");
+    }
+    evaluations = evaluator.evaluations();
+    // The algorithms keep to the box up to rounding; make it exact.
+    for (unsigned j = 0; j < n; ++j) x[j] = std::clamp(x[j], problem.var_lb[j], problem.var_ub[j]);
+    violation = MaxViolation(view, x.data(), g);
+    // After a stop for time or at the host's request, return at once: no first-order check.
+    const bool interrupted = evaluator.stop_reason() != StopReason::kNone ||
+                             result == NLOPT_MAXTIME_REACHED || result == NLOPT_FORCED_STOP;
+    if (!interrupted) kkt = CheckKkt(view, x.data(), start_point.data(), g, kActiveTol);
+    const bool feasible = !interrupted && violation <= std::max(settings_.constraint_tol, kFeasibilityTol);
+    const bool first_order_ok = feasible && kkt.stationarity <= kStationarityTol;
+    status = ToSolveStatus(result, feasible, first_order_ok, evaluator.stop_reason());
+  } else {
+    violation = MaxViolation(view, x.data(), g);
+  }
+  WriteSolution(view, problem, x, kkt, status, evaluations, violation, start, solution);
 }
 
 }  // namespace clothmpc::solver_nlopt
