@@ -360,16 +360,80 @@ void ConfirmTogether(const runner::ValidatedConfig& cfg, const Dataset& data, co
 
 }  // namespace
 
-Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt) {
-  Diagnosis out;
-  out.scales = opt.scales;
-  out.refit_model = lib.refit_model;
-  const json::json_pointer ptr(opt.pointer);
-  out.base_entry = cfg.doc.value[ptr];
-  json base = out.base_entry;
+namespace {
+
+// Candidate c added to the current model and fitted (the effects found so far held at their
+// values, the re-fitted model parameters starting from the current fit), then judged.
+Fit FitCandidate(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
+                 const Fit& current, const Candidate& c, const Located& located) {
+  json entry = current.entry;
+  entry["effects"].push_back(EffectEntry(c, opt.cloth_mass_kg));
+  const size_t at = entry["effects"].size() - 1;
+  std::vector<Slot> slots;
+  for (size_t j = 0; j < current.slots.size(); ++j) {
+    if (current.slots[j].effect >= 0) continue;
+    slots.push_back(current.slots[j]);
+    slots.back().start = current.theta[static_cast<Eigen::Index>(j)];
+  }
+  const std::string prefix = PrefixAt(entry["effects"], at);
+  for (const FreeParameter& p : c.params) {
+    slots.push_back({prefix + "." + p.name, static_cast<int>(at), p.name, p.lower, p.upper, p.start});
+  }
+  Fit f;
+  std::string error;
+  try {
+    f = RunFit(cfg, data, opt.pointer, entry, slots, lib.settings.max_evaluations);
+  } catch (const std::exception& e) {
+    // A model that refuses this effect (e.g. a linear model and a grasp effect it cannot
+    // hold) is this candidate's failure, not the run's.
+    error = e.what();
+    f.entry = entry;
+    f.scores.finite = false;
+    f.scores.heldout_mse = std::numeric_limits<double>::infinity();
+  }
+  f.plugin = c.plugin;
+  f.label = c.label;
+  f.effect_params = static_cast<int>(c.params.size());
+  f.predicted = c.predicts;
+  Decide(current, f, data, lib.settings, located);
+  if (!error.empty()) f.verdict = "could not be fitted: " + error;
+  return f;
+}
+
+// Polish: every effect found so far and the round's winner fitted together (the earlier ones
+// were fitted without it), so the next round starts from the joint optimum; kept when better.
+void Polish(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
+            int r, const Fit& current, Fit& next) {
+  bool prior = false;
+  for (const Slot& sl : current.slots) prior = prior || sl.effect >= 0;
+  if (!prior) return;
+  std::vector<Slot> all;
+  for (size_t j = 0; j < current.slots.size(); ++j) {
+    if (current.slots[j].effect < 0) continue;
+    all.push_back(current.slots[j]);
+    all.back().start = current.theta[static_cast<Eigen::Index>(j)];
+  }
+  for (size_t j = 0; j < next.slots.size(); ++j) {
+    all.push_back(next.slots[j]);
+    all.back().start = next.theta[static_cast<Eigen::Index>(j)];
+  }
+  if (opt.progress) *opt.progress << "diagnose: round " << r << ": polishing the " << all.size() << " parameters of the named effects together\n";
+  Fit polished = RunFit(cfg, data, opt.pointer, next.entry, all, lib.settings.max_evaluations);
+  if (polished.scores.fit_mse <= next.scores.fit_mse) {
+    polished.plugin = next.plugin, polished.label = next.label, polished.effect_params = next.effect_params;
+    polished.predicted = next.predicted, polished.agrees = next.agrees, polished.verdict = next.verdict;
+    polished.p_value = next.p_value, polished.relative_improvement = next.relative_improvement;
+    polished.gap_fraction = next.gap_fraction, polished.score = next.score, polished.significant = true;
+    next = std::move(polished);
+  }
+}
+
+// The base, with the listed model parameters re-fitted (so that a candidate is compared with a
+// base that had the same chance).
+Fit FitBase(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
+            const json& base_entry) {
+  json base = base_entry;
   if (!base.contains("effects")) base["effects"] = json::array();
-  // The base, with the listed model parameters re-fitted (so that a candidate is compared
-  // with a base that had the same chance).
   std::vector<Slot> model_slots;
   for (const std::string& name : lib.refit_model) {
     for (const FreeParameter& p : lib.model_parameters) {
@@ -379,6 +443,17 @@ Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, cons
   if (opt.progress) *opt.progress << "diagnose: fitting the base model (" << model_slots.size() << " re-fitted parameters)\n";
   Fit current = RunFit(cfg, data, opt.pointer, base, model_slots, lib.settings.max_evaluations);
   current.label = "base model";
+  return current;
+}
+
+}  // namespace
+
+Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt) {
+  Diagnosis out;
+  out.scales = opt.scales;
+  out.refit_model = lib.refit_model;
+  out.base_entry = cfg.doc.value[json::json_pointer(opt.pointer)];
+  Fit current = FitBase(cfg, data, lib, opt, out.base_entry);
   out.before = current;
   learn::ThreadPool pool(std::max(1, opt.threads));
   std::mutex progress_mutex;
@@ -395,41 +470,9 @@ Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, cons
     }
     if (todo.empty()) break;
     round.fits.resize(todo.size());
-    std::vector<std::string> errors(todo.size());
     pool.ForEach(static_cast<int>(todo.size()), [&](int i, int) {
       const Candidate& c = *todo[static_cast<size_t>(i)];
-      json entry = current.entry;
-      entry["effects"].push_back(EffectEntry(c, opt.cloth_mass_kg));
-      const size_t at = entry["effects"].size() - 1;
-      // The effects found so far stay at their fitted values here (the winner is polished
-      // jointly with them below); re-fitted model parameters start from the current fit.
-      std::vector<Slot> slots;
-      for (size_t j = 0; j < current.slots.size(); ++j) {
-        if (current.slots[j].effect >= 0) continue;
-        slots.push_back(current.slots[j]);
-        slots.back().start = current.theta[static_cast<Eigen::Index>(j)];
-      }
-      const std::string prefix = PrefixAt(entry["effects"], at);
-      for (const FreeParameter& p : c.params) {
-        slots.push_back({prefix + "." + p.name, static_cast<int>(at), p.name, p.lower, p.upper, p.start});
-      }
-      Fit f;
-      try {
-        f = RunFit(cfg, data, opt.pointer, entry, slots, lib.settings.max_evaluations);
-      } catch (const std::exception& e) {
-        // A model that refuses this effect (e.g. a linear model and a grasp effect it cannot
-        // hold) is this candidate's failure, not the run's.
-        errors[static_cast<size_t>(i)] = e.what();
-        f.entry = entry;
-        f.scores.finite = false;
-        f.scores.heldout_mse = std::numeric_limits<double>::infinity();
-      }
-      f.plugin = c.plugin;
-      f.label = c.label;
-      f.effect_params = static_cast<int>(c.params.size());
-      f.predicted = c.predicts;
-      Decide(current, f, data, lib.settings, round.located);
-      if (!errors[static_cast<size_t>(i)].empty()) f.verdict = "could not be fitted: " + errors[static_cast<size_t>(i)];
+      Fit f = FitCandidate(cfg, data, lib, opt, current, c, round.located);
       if (opt.progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
         char buf[200];
@@ -443,31 +486,7 @@ Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, cons
     const bool found = round.winner >= 0;
     if (found) {
       Fit next = round.fits[static_cast<size_t>(round.winner)];
-      bool prior = false;
-      for (const Slot& sl : current.slots) prior = prior || sl.effect >= 0;
-      if (prior) {
-        // Polish: every effect found so far and the winner fitted together (the earlier ones
-        // were fitted without it), so the next round starts from the joint optimum.
-        std::vector<Slot> all;
-        for (size_t j = 0; j < current.slots.size(); ++j) {
-          if (current.slots[j].effect < 0) continue;
-          all.push_back(current.slots[j]);
-          all.back().start = current.theta[static_cast<Eigen::Index>(j)];
-        }
-        for (size_t j = 0; j < next.slots.size(); ++j) {
-          all.push_back(next.slots[j]);
-          all.back().start = next.theta[static_cast<Eigen::Index>(j)];
-        }
-        if (opt.progress) *opt.progress << "diagnose: round " << r << ": polishing the " << all.size() << " parameters of the named effects together\n";
-        Fit polished = RunFit(cfg, data, opt.pointer, next.entry, all, lib.settings.max_evaluations);
-        if (polished.scores.fit_mse <= next.scores.fit_mse) {
-          polished.plugin = next.plugin, polished.label = next.label, polished.effect_params = next.effect_params;
-          polished.predicted = next.predicted, polished.agrees = next.agrees, polished.verdict = next.verdict;
-          polished.p_value = next.p_value, polished.relative_improvement = next.relative_improvement;
-          polished.gap_fraction = next.gap_fraction, polished.score = next.score, polished.significant = true;
-          next = std::move(polished);
-        }
-      }
+      Polish(cfg, data, lib, opt, r, current, next);
       current = std::move(next);
     }
     out.rounds.push_back(std::move(round));
