@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <sstream>
@@ -412,6 +413,58 @@ TEST(Cli, ImportThePackSessionsFindsItsElevenRecordingsAndSkipsTheCalibration) {
                    "n10_calibration_campose.csv (columns rec_ns,px,py,pz,...), n10_calibration_joints.csv (columns rec_ns,stamp_ns,seq,q1,...)\n");
   EXPECT_EQ(ReadJson(d / "out" / "n10_traj8_1" / "meta.json")["camera_pose_file"],
             (session / "n10_calibration_campose.csv").string());
+}
+
+// The version is the one of project(VERSION) in the top-level CMakeLists.txt, never a copy.
+TEST(Cli, VersionIsTheProjectVersion) {
+  const std::string cmake = ReadFile(fs::path(CLOTHMPC_SOURCE_DIR) / "CMakeLists.txt");
+  const std::string key = "project(clothmpc VERSION ";
+  const size_t at = cmake.find(key);
+  ASSERT_NE(at, std::string::npos);
+  const std::string version = cmake.substr(at + key.size(), cmake.find(' ', at + key.size()) - at - key.size());
+  const CliResult r = RunCli("--version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.out.rfind("clothmpc " + version + " (plug-in ABI ", 0), 0u) << r.out;
+}
+
+// Every command and form prints its complete reference, and refuses a flag it does not take
+// (exit 2, one line naming the flag, nothing written).
+TEST(Cli, EveryCommandHasItsHelpAndRefusesAForeignFlag) {
+  const std::vector<std::string> commands = {"run", "validate", "plugins", "import", "import --rosbag",
+                                             "import --closed-loop", "replay", "synth", "diagnose", "report",
+                                             "replay-closed-loop", "sim-vs-real", "learn model", "learn controller",
+                                             "sweep", "plot", "schema"};
+  const fs::path dir = FreshDir("cli_foreign_flag");
+  for (const std::string& c : commands) {
+    const std::string name = c.rfind("import --", 0) == 0 ? "import" : c;
+    const CliResult help = RunCli(c + " --help");
+    EXPECT_EQ(help.exit_code, 0) << c;
+    EXPECT_EQ(help.out.rfind("usage: clothmpc " + name, 0), 0u) << c << "\n" << help.out;
+    EXPECT_THAT(help.out, HasSubstr("\noptions:\n")) << c;
+    EXPECT_THAT(help.out, HasSubstr("  -h, --help")) << c;
+    const std::string flag = "--no-such-flag";
+    const CliResult r = RunCliIn(dir, c + (c.rfind("import --", 0) == 0 ? " x" : "") + " " + flag + " --out o");
+    EXPECT_EQ(r.exit_code, 2) << c << "\n" << r.err;
+    EXPECT_THAT(r.err, HasSubstr("unknown option " + flag + ";")) << c;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_TRUE(fs::is_empty(dir)) << c;
+  }
+  // The help of the bag import lists its own flags, not the pack import's.
+  const CliResult bag = RunCli("import --rosbag --help");
+  EXPECT_THAT(bag.out, HasSubstr("  --mesh-source S"));
+  EXPECT_THAT(bag.out, ::testing::Not(HasSubstr("--no-reorder")));
+  EXPECT_THAT(RunCli("learn --help").out, HasSubstr("usage: clothmpc learn controller"));
+}
+
+// `run` takes no replay option: it used to be accepted and ignored.
+TEST(Cli, RunRefusesAReplayFlag) {
+  const fs::path dir = FreshDir("cli_run_drive");
+  const CliResult r = RunCli("run configs/default.json --drive mesh --out '" + (dir / "run").string() + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err,
+            "clothmpc run: unknown option --drive; it takes --set /json/pointer=value, --out DIR, --quiet, --help "
+            "(see clothmpc run --help)\n");
+  EXPECT_FALSE(fs::exists(dir / "run"));
 }
 
 }  // namespace

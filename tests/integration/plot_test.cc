@@ -282,7 +282,8 @@ TEST_F(Plot, BadInputsExit2WithTheirLineAndWriteNothing) {
        (no_kpi2 / "results.csv").string() +
            ":1: no column \"/solver\" (figure solvers takes it from /plot/groups); the axes are: /controller/horizon_steps"},
       {Q(none_finished), none_finished.string() + ": no finished runs (0 failed, 3 pending of 3); nothing to plot"},
-      {Q(no_kpi2) + " --bogus", "unknown option --bogus; see clothmpc plot --help"},
+      {Q(no_kpi2) + " --bogus",
+       "clothmpc plot: unknown option --bogus; it takes --out DIR, --figure NAME, --list, --help (see clothmpc plot --help)"},
   };
   for (const Case& c : cases) {
     const std::set<std::string> before = Listing(*dir_);

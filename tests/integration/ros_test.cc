@@ -118,6 +118,30 @@ TEST_F(RosLoop, LockstepAcrossProcessesMatchesTheInProcessRunOnALinearPlant) {
   EXPECT_THAT(ros.err, Not(HasSubstr("no longer in lockstep"))) << ros.err;
 }
 
+// With the wind of /disturbances: the simulator node steps the runner's own plant (robot,
+// disturbances, SOM, sensor), so the wind acts on its cloth as in the loop and the two runs
+// agree as closely as without it (the node used to refuse a wind it could not apply).
+TEST_F(RosLoop, LockstepAcrossProcessesMatchesTheInProcessRunWithWind) {
+  const std::string wind =
+      "/disturbances/wind={\"velocity_m_per_s\": [0.0, 3.0, 0.0], \"t_start_s\": 2.0, \"t_end_s\": 6.0}";
+  const std::string sets = kTruePose + " --set '" + kLinearSom + "' --set '" + wind + "'";
+  const CliResult in = RunCli("run configs/default.json " + sets + " --out " + (dir_ / "inproc").string() + " --quiet");
+  ASSERT_EQ(in.exit_code, 0) << in.err;
+  const CliResult calm = RunCli("run configs/default.json " + kTruePose + " --set '" + kLinearSom + "' --out " +
+                                (dir_ / "calm").string() + " --quiet");
+  ASSERT_EQ(calm.exit_code, 0) << calm.err;
+  StartNode("lockstep", {kLinearSom, wind});
+  const CliResult ros = Run("run configs/ros/wam_ros.json " + sets + " --out " + (dir_ / "ros").string() + " --quiet");
+  ASSERT_EQ(ros.exit_code, 0) << ros.err << "\nnode:\n" << node_.Log();
+  const json a = ReadJson(dir_ / "inproc" / "kpis.json"), b = ReadJson(dir_ / "ros" / "kpis.json"),
+             c = ReadJson(dir_ / "calm" / "kpis.json");
+  // The wind moves KPI1 by millimetres; across processes it stays within the linear plant's bound.
+  EXPECT_GT(std::abs(a["kpi1_m"].get<double>() - c["kpi1_m"].get<double>()), 1e-4);
+  EXPECT_NEAR(b["kpi1_m"].get<double>(), a["kpi1_m"].get<double>(), 1e-9)
+      << "in-process " << a["kpi1_m"] << " m, over ROS " << b["kpi1_m"] << " m";
+  ExpectSameFeedback(a, b);
+}
+
 // The same with the default plant, the inextensible FEM cloth: its projection (Newton to a
 // 0.1 % constraint tolerance) turns any perturbation into mm within a second, so here the
 // bound is the scheme's own sensitivity. Measured: in process, moving the camera pose by 1 nm

@@ -1,4 +1,4 @@
-#include "diagnose_command.h"
+#include "commands.h"
 
 #include <algorithm>
 #include <cmath>
@@ -26,55 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const char* kSynthHelp =
-    "usage: clothmpc synth CONFIG --out DIR [--set /json/pointer=value]... [--seed N] [--duration-s T]\n"
-    "                      [--with-tcp] [--node-noise-m S] [--frame-interval-s LO:HI] [--drop-fraction F]\n"
-    "                      [--force]\n"
-    "\n"
-    "Makes a canonical recording from the config's /som (with any \"effects\" in its entry) driven\n"
-    "open loop: the upper corners follow the /reference trajectory's motion (its lower-corner rows\n"
-    "shifted up to the upper corners), one step per /controller/ts_s, from the cloth hanging flat.\n"
-    "The cloth is seen by /sensor: sensor/rgbd_sim at one frame per step without latency, then the\n"
-    "vision chain at the true camera pose (depth noise, dropouts, grid recovery); sensor/ideal as\n"
-    "is. --node-noise-m adds white noise per node coordinate (the segmentation's).\n"
-    "--frame-interval-s LO:HI writes camera-like frames instead of one per step: intervals drawn\n"
-    "uniformly in [LO, HI] s, the cloth interpolated between steps, --drop-fraction F of them lost\n"
-    "(grasp.csv and tcp.csv stay at one row per step). DIR gets\n"
-    "meta.json (source and seed only: nothing names the effect), mesh.csv, grasp.csv (the command)\n"
-    "and with --with-tcp tcp.csv (the arm's path after the robot-side effect/actuation_delay).\n"
-    "--seed sets /seed (the sensor's noise). An existing non-empty DIR is refused unless --force.\n";
 
-const char* kDiagnoseHelp =
-    "usage: clothmpc diagnose CONFIG --recording DIR [--recording DIR]... --out DIR\n"
-    "                         [--model /som|/com|/bsom] [--candidates FILE] [--max-effects N]\n"
-    "                         [--holdout windows|recordings] [--block-s S] [--drive auto|mesh|command|tcp]\n"
-    "                         [--start flat|frame0] [--align-command] [--refit NAME]... [--no-refit]\n"
-    "                         [--max-evaluations N] [--noise-m S] [--model-ts S] [-j N] [--set ...]\n"
-    "                         [--no-plot] [--quiet]\n"
-    "\n"
-    "The discrepancy workflow: replays the model entry --model (default /som) open loop on each\n"
-    "recording (driven by grasp.csv when present), splits the frames into alternating fitting and\n"
-    "held-out blocks of --block-s (default 0.4 s; or holds out every second recording), locates\n"
-    "where model and measurement disagree (per node, axis, motion phase, swing frequency and\n"
-    "damping, lag, velocity correlation), fits every candidate effect of the library (default\n"
-    "configs/diagnose/candidates.json) with BOBYQA on the fitting blocks, scores it on the held-out\n"
-    "blocks, names the significant one (Wilcoxon over held-out blocks, minimum improvement above the\n"
-    "noise floor, complexity penalty, agreement with the located features) or \"no significant\n"
-    "missing effect\", adds it and repeats up to --max-effects (default 3); an effect found earlier\n"
-    "is dropped again when it is no longer significant given the later ones. The base fits before\n"
-    "it accuses: the library's refit_by_model parameters of the model (its damping, stiffness) are\n"
-    "fitted with the base and every candidate; --refit NAME (repeatable) replaces that list,\n"
-    "--no-refit fits none. Recordings may have any frame times (a camera's jitter and gaps): the\n"
-    "model steps at its own Ts (--model-ts S, default the config's /controller/ts_s, or the\n"
-    "frames' step when they are uniform) and is compared at each frame's time. --noise-m S gives\n"
-    "the white vision noise per coordinate (default: estimated from 4th divided differences).\n"
-    "--start: replays start from the cloth hanging flat from the driving corners (default: a noisy\n"
-    "frame 0 would be an inextensible model's rest shape) or from frame 0 (the authors').\n"
-    "--align-command shifts each command to start at frame 0's upper corners (a camera calibration\n"
-    "offset). DIR gets augmented_config.json (the config with the effects, for clothmpc run),\n"
-    "diagnosis.json, fits.csv, rmse.csv, round<k>_{heatmap,spectra,lag}.csv and diagnosis.png/pdf\n"
-    "(tools/plot/diagnose_plot.py). -j N fits N candidates at once. --max-evaluations N: BOBYQA's\n"
-    "budget per candidate after a coarse scan (default: the library's settings).\n";
 
 double NumberArg(const std::string& flag, const std::string& v, double lo, double hi) {
   char* end = nullptr;
@@ -98,52 +50,59 @@ std::string Plot(const fs::path& dir) {
 
 }  // namespace
 
-int SynthCommand(int argc, char** argv, int first) {
-  std::vector<std::string> positional, sets;
-  std::string out;
+const CommandSpec& SynthSpec() {
+  static const CommandSpec spec = {
+      "synth",
+      "a synthetic recording from the config's /som (with hidden effects)",
+      {{"CONFIG --out DIR",
+        {"--set", "--seed", "--duration-s", "--with-tcp", "--node-noise-m", "--frame-interval-s", "--drop-fraction", "--force"},
+        true}},
+      "Makes a canonical recording from the config's /som (with any \"effects\" in its entry) driven\n"
+      "open loop: the upper corners follow the /reference trajectory's motion (its lower-corner rows\n"
+      "shifted up to the upper corners), one step per /controller/ts_s, from the cloth hanging flat.\n"
+      "The cloth is seen by /sensor: sensor/rgbd_sim at one frame per step without latency, then the\n"
+      "vision chain at the true camera pose (depth noise, dropouts, grid recovery); sensor/ideal as\n"
+      "is. --node-noise-m adds white noise per node coordinate (the segmentation's).\n"
+      "--frame-interval-s LO:HI writes camera-like frames instead of one per step: intervals drawn\n"
+      "uniformly in [LO, HI] s, the cloth interpolated between steps, --drop-fraction F of them lost\n"
+      "(grasp.csv and tcp.csv stay at one row per step). DIR gets\n"
+      "meta.json (source and seed only: nothing names the effect), mesh.csv, grasp.csv (the command)\n"
+      "and with --with-tcp tcp.csv (the arm's path after the robot-side effect/actuation_delay).\n"
+      "--seed sets /seed (the sensor's noise). An existing non-empty DIR is refused unless --force.\n",
+      {{"--out", "DIR", "the recording folder"},
+       kSetFlag,
+       {"--seed", "N", "sets /seed (the sensor's noise)"},
+       {"--duration-s", "T", "the recording's length [s] (default: the reference's)"},
+       {"--with-tcp", "", "also write tcp.csv (the arm's path)"},
+       {"--node-noise-m", "S", "white noise per node coordinate [m]"},
+       {"--frame-interval-s", "LO:HI", "camera-like frames at intervals drawn uniformly in [LO, HI] s"},
+       {"--drop-fraction", "F", "the fraction of those frames lost"},
+       {"--force", "", "write into an existing non-empty DIR"}},
+      ""};
+  return spec;
+}
+
+int SynthCommand(const ParsedArgs& args) {
+  const std::vector<std::string>& positional = args.positional();
+  std::vector<std::string> sets = args.All("--set");
+  const std::string out = args.Get("--out");
   diagnose::SynthOptions o;
-  bool force = false, seed_given = false;
-  for (int i = first; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() {
-      if (i + 1 >= argc) throw InputError(s + " needs a value; see clothmpc synth --help");
-      return std::string(argv[++i]);
-    };
-    if (s == "--help" || s == "-h") {
-      std::cout << kSynthHelp;
-      return 0;
-    } else if (s == "--set") {
-      sets.push_back(value());
-    } else if (s == "--out") {
-      out = value();
-    } else if (s == "--seed") {
-      o.seed = static_cast<uint64_t>(NumberArg(s, value(), 0, 1e15));
-      seed_given = true;
-    } else if (s == "--duration-s") {
-      o.duration_s = NumberArg(s, value(), 0, 3600);
-    } else if (s == "--node-noise-m") {
-      o.node_noise_m = NumberArg(s, value(), 0, 0.1);
-    } else if (s == "--frame-interval-s") {
-      const std::string v = value();
-      const size_t colon = v.find(':');
-      if (colon == std::string::npos) throw InputError("--frame-interval-s " + v + ": expected LO:HI in seconds, e.g. 0.08:0.125");
-      o.frame_interval_min_s = NumberArg(s, v.substr(0, colon), 1e-3, 10);
-      o.frame_interval_max_s = NumberArg(s, v.substr(colon + 1), 1e-3, 10);
-      if (o.frame_interval_max_s < o.frame_interval_min_s) {
-        throw InputError("--frame-interval-s " + v + ": expected LO <= HI");
-      }
-    } else if (s == "--drop-fraction") {
-      o.drop_fraction = NumberArg(s, value(), 0, 0.5);
-    } else if (s == "--with-tcp") {
-      o.with_tcp = true;
-    } else if (s == "--force") {
-      force = true;
-    } else if (!s.empty() && s[0] == '-') {
-      throw InputError("unknown option " + s + "; see clothmpc synth --help");
-    } else {
-      positional.push_back(s);
+  const bool force = args.Has("--force"), seed_given = args.Has("--seed");
+  if (seed_given) o.seed = static_cast<uint64_t>(NumberArg("--seed", args.Get("--seed"), 0, 1e15));
+  if (args.Has("--duration-s")) o.duration_s = NumberArg("--duration-s", args.Get("--duration-s"), 0, 3600);
+  if (args.Has("--node-noise-m")) o.node_noise_m = NumberArg("--node-noise-m", args.Get("--node-noise-m"), 0, 0.1);
+  if (args.Has("--frame-interval-s")) {
+    const std::string s = "--frame-interval-s", v = args.Get(s);
+    const size_t colon = v.find(':');
+    if (colon == std::string::npos) throw InputError("--frame-interval-s " + v + ": expected LO:HI in seconds, e.g. 0.08:0.125");
+    o.frame_interval_min_s = NumberArg(s, v.substr(0, colon), 1e-3, 10);
+    o.frame_interval_max_s = NumberArg(s, v.substr(colon + 1), 1e-3, 10);
+    if (o.frame_interval_max_s < o.frame_interval_min_s) {
+      throw InputError("--frame-interval-s " + v + ": expected LO <= HI");
     }
   }
+  if (args.Has("--drop-fraction")) o.drop_fraction = NumberArg("--drop-fraction", args.Get("--drop-fraction"), 0, 0.5);
+  o.with_tcp = args.Has("--with-tcp");
   if (positional.size() != 1 || out.empty()) throw InputError("clothmpc synth takes one CONFIG and --out DIR; see --help");
   if (NonEmptyDir(out) && !force) throw InputError(out + ": exists and is not empty; choose another --out or give --force");
   std::error_code ec;
@@ -169,73 +128,89 @@ double ModelStep(const std::vector<recording::Recording>& recs, const runner::Va
   return cfg.doc.value["controller"]["ts_s"].get<double>();
 }
 
-int DiagnoseCommand(int argc, char** argv, int first) {
-  std::vector<std::string> positional, sets, recordings, refit;
-  std::string out, candidates, pointer = "/som", holdout = "windows", drive = "auto";
+const CommandSpec& DiagnoseSpec() {
+  static const CommandSpec spec = {
+      "diagnose",
+      "name the effect a model misses, from recordings",
+      {{"CONFIG --recording DIR [--recording DIR]... --out DIR",
+        {"--model", "--candidates", "--max-effects", "--holdout", "--block-s", "--drive", "--start", "--align-command",
+         "--refit", "--no-refit", "--max-evaluations", "--noise-m", "--model-ts", "-j", "--set", "--no-plot", "--quiet"},
+        true}},
+      "The discrepancy workflow: replays the model entry --model (default /som) open loop on each\n"
+      "recording (driven by grasp.csv when present), splits the frames into alternating fitting and\n"
+      "held-out blocks of --block-s (default 0.4 s; or holds out every second recording), locates\n"
+      "where model and measurement disagree (per node, axis, motion phase, swing frequency and\n"
+      "damping, lag, velocity correlation), fits every candidate effect of the library (default\n"
+      "configs/diagnose/candidates.json) with BOBYQA on the fitting blocks, scores it on the held-out\n"
+      "blocks, names the significant one (Wilcoxon over held-out blocks, minimum improvement above the\n"
+      "noise floor, complexity penalty, agreement with the located features) or \"no significant\n"
+      "missing effect\", adds it and repeats up to --max-effects (default 3); an effect found earlier\n"
+      "is dropped again when it is no longer significant given the later ones. The base fits before\n"
+      "it accuses: the library's refit_by_model parameters of the model (its damping, stiffness) are\n"
+      "fitted with the base and every candidate; --refit NAME (repeatable) replaces that list,\n"
+      "--no-refit fits none. Recordings may have any frame times (a camera's jitter and gaps): the\n"
+      "model steps at its own Ts (--model-ts S, default the config's /controller/ts_s, or the\n"
+      "frames' step when they are uniform) and is compared at each frame's time. --noise-m S gives\n"
+      "the white vision noise per coordinate (default: estimated from 4th divided differences).\n"
+      "--start: replays start from the cloth hanging flat from the driving corners (default: a noisy\n"
+      "frame 0 would be an inextensible model's rest shape) or from frame 0 (the authors').\n"
+      "--align-command shifts each command to start at frame 0's upper corners (a camera calibration\n"
+      "offset). DIR gets augmented_config.json (the config with the effects, for clothmpc run),\n"
+      "diagnosis.json, fits.csv, rmse.csv, round<k>_{heatmap,spectra,lag}.csv and diagnosis.png/pdf\n"
+      "(tools/plot/diagnose_plot.py). -j N fits N candidates at once. --max-evaluations N: BOBYQA's\n"
+      "budget per candidate after a coarse scan (default: the library's settings).\n",
+      {{"--recording", "DIR", "a recording (canonical folder)", true},
+       {"--out", "DIR", "the diagnosis folder"},
+       {"--model", "/som|/com|/bsom", "the config entry of the model (default /som)"},
+       {"--candidates", "FILE", "the effect library (default configs/diagnose/candidates.json)"},
+       {"--max-effects", "N", "at most N effects added (default 3)"},
+       {"--holdout", "windows|recordings", "alternating blocks of --block-s (default), or every second recording"},
+       {"--block-s", "S", "the length of the fitting and held-out blocks [s] (default 0.4)"},
+       {"--drive", "auto|mesh|command|tcp", "what drives the model (default auto: grasp.csv when present)"},
+       {"--start", "flat|frame0", "the replays' start (default flat)"},
+       {"--align-command", "", "shift each command to start at frame 0's upper corners"},
+       {"--refit", "NAME", "a model parameter fitted with the base and every candidate (replaces the library's list)",
+        true},
+       {"--no-refit", "", "fit no model parameter"},
+       {"--max-evaluations", "N", "BOBYQA's budget per candidate after a coarse scan"},
+       {"--noise-m", "S", "the white vision noise per coordinate [m] (default: estimated)"},
+       {"--model-ts", "S", "the model's step [s]"},
+       {"-j", "N", "N candidates fitted at once"},
+       kSetFlag,
+       {"--no-plot", "", "no diagnosis.png / .pdf"},
+       {"--quiet", "", "print nothing", false, {"-q"}}},
+      ""};
+  return spec;
+}
+
+int DiagnoseCommand(const ParsedArgs& args) {
+  const std::vector<std::string>& positional = args.positional();
+  const std::vector<std::string> sets = args.All("--set"), recordings = args.All("--recording"), refit = args.All("--refit");
+  const std::string out = args.Get("--out"), candidates = args.Get("--candidates"), pointer = args.Get("--model", "/som"),
+                    holdout = args.Get("--holdout", "windows"), drive = args.Get("--drive", "auto");
   diagnose::AlignOptions align;
   diagnose::DiagnoseOptions opt;
-  bool plot = true, quiet = false, no_refit = false;
+  const bool plot = !args.Has("--no-plot"), quiet = args.Has("--quiet"), no_refit = args.Has("--no-refit");
   long max_evaluations = 0;
   double model_ts = 0;
-  for (int i = first; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() {
-      if (i + 1 >= argc) throw InputError(s + " needs a value; see clothmpc diagnose --help");
-      return std::string(argv[++i]);
-    };
-    if (s == "--help" || s == "-h") {
-      std::cout << kDiagnoseHelp;
-      return 0;
-    } else if (s == "--set") {
-      sets.push_back(value());
-    } else if (s == "--out") {
-      out = value();
-    } else if (s == "--recording") {
-      recordings.push_back(value());
-    } else if (s == "--model") {
-      pointer = value();
-      if (pointer != "/som" && pointer != "/com" && pointer != "/bsom") {
-        throw InputError("--model " + pointer + ": expected /som, /com or /bsom");
-      }
-    } else if (s == "--candidates") {
-      candidates = value();
-    } else if (s == "--max-effects") {
-      opt.max_effects = static_cast<int>(NumberArg(s, value(), 0, 9));
-    } else if (s == "--holdout") {
-      holdout = value();
-      if (holdout != "windows" && holdout != "recordings") throw InputError("--holdout " + holdout + ": expected windows or recordings");
-    } else if (s == "--block-s") {
-      align.block_s = NumberArg(s, value(), 1e-3, 60);
-    } else if (s == "--drive") {
-      drive = value();
-    } else if (s == "--start") {
-      const std::string v = value();
-      if (v != "flat" && v != "frame0") throw InputError("--start " + v + ": expected flat or frame0");
-      align.start = v == "flat" ? runner::Start::kFlat : runner::Start::kFrame0;
-    } else if (s == "--align-command") {
-      align.align_command_offset = true;
-    } else if (s == "--refit") {
-      refit.push_back(value());
-    } else if (s == "--no-refit") {
-      no_refit = true;
-    } else if (s == "--noise-m") {
-      align.noise_sigma_m = NumberArg(s, value(), 1e-6, 0.1);
-    } else if (s == "--model-ts") {
-      model_ts = NumberArg(s, value(), 0.001, 1);
-    } else if (s == "--max-evaluations") {
-      max_evaluations = static_cast<long>(NumberArg(s, value(), 5, 1e6));
-    } else if (s == "-j") {
-      opt.threads = static_cast<int>(NumberArg(s, value(), 1, 64));
-    } else if (s == "--no-plot") {
-      plot = false;
-    } else if (s == "--quiet" || s == "-q") {
-      quiet = true;
-    } else if (!s.empty() && s[0] == '-') {
-      throw InputError("unknown option " + s + "; see clothmpc diagnose --help");
-    } else {
-      positional.push_back(s);
-    }
+  if (pointer != "/som" && pointer != "/com" && pointer != "/bsom") {
+    throw InputError("--model " + pointer + ": expected /som, /com or /bsom");
   }
+  if (args.Has("--max-effects")) opt.max_effects = static_cast<int>(NumberArg("--max-effects", args.Get("--max-effects"), 0, 9));
+  if (holdout != "windows" && holdout != "recordings") throw InputError("--holdout " + holdout + ": expected windows or recordings");
+  if (args.Has("--block-s")) align.block_s = NumberArg("--block-s", args.Get("--block-s"), 1e-3, 60);
+  if (args.Has("--start")) {
+    const std::string v = args.Get("--start");
+    if (v != "flat" && v != "frame0") throw InputError("--start " + v + ": expected flat or frame0");
+    align.start = v == "flat" ? runner::Start::kFlat : runner::Start::kFrame0;
+  }
+  align.align_command_offset = args.Has("--align-command");
+  if (args.Has("--noise-m")) align.noise_sigma_m = NumberArg("--noise-m", args.Get("--noise-m"), 1e-6, 0.1);
+  if (args.Has("--model-ts")) model_ts = NumberArg("--model-ts", args.Get("--model-ts"), 0.001, 1);
+  if (args.Has("--max-evaluations")) {
+    max_evaluations = static_cast<long>(NumberArg("--max-evaluations", args.Get("--max-evaluations"), 5, 1e6));
+  }
+  if (args.Has("-j")) opt.threads = static_cast<int>(NumberArg("-j", args.Get("-j"), 1, 64));
   if (positional.size() != 1 || out.empty() || recordings.empty()) {
     throw InputError("clothmpc diagnose takes one CONFIG, at least one --recording DIR and --out DIR; see --help");
   }

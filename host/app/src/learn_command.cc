@@ -2,8 +2,7 @@
 // of the linear COM (method-notes §4.2) for any model plug-in with a parameter list: open-loop
 // rollouts on real recordings (runner::Replay, the authors' sim_ol_theta_realcloth), the
 // row-weighted reward, REPS (core/learn, §4.1) or an NLopt learner.
-#include "learn_command.h"
-#include "learn_controller.h"
+#include "commands.h"
 #include "learn_util.h"
 
 #include <unistd.h>
@@ -46,46 +45,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-const char* kLearnHelp =
-    "usage: clothmpc learn model CONFIG [--set /json/pointer=value]... [-j N] [--out DIR] [--per-recording] [--quiet]\n"
-    "       clothmpc learn model --all [--report] [--set ...]... [-j N] [--out DIR] [--quiet]\n"
-    "\n"
-    "Identifies the parameters of a model plug-in from real recordings (method-notes §4.2): each\n"
-    "candidate θ is replayed open loop on every recording (frame 0 at rest, driven by the\n"
-    "recorded upper corners) and scored by the authors' row-weighted reward, averaged over the\n"
-    "recordings. Learners (/learner): reps (the authors' episodic REPS, §4.1), bobyqa, subplex\n"
-    "(NLopt local) and crs2 (NLopt global). -j N rolls out N samples in parallel (REPS).\n"
-    "DIR (default /output_dir, else runs/learn_<config name>) receives config.resolved.json,\n"
-    "epochs/ (REPS: every epoch's samples, rewards, mean and covariance) or evaluations.csv,\n"
-    "lut_row.csv (n, Ts, θ: the format of the data pack's model/ThetaMdl_LUT.csv) and\n"
-    "result.json, each written atomically. A killed REPS run resumes from its last complete\n"
-    "epoch when started again with the same config and DIR.\n"
-    "--all learns the whole LUT (configs/learn/linear_com_n{4,7}_ts{10,15,20,25}.json; --set\n"
-    "applies to each) into DIR (default runs/learn_lut) and writes ThetaMdl_LUT.csv and\n"
-    "report.{md,csv}: per row the parameters and the open-loop lower-corner RMSE of ours and of\n"
-    "the authors' LUT on every mesh recording of the validation session valid_2021_05_27 (never\n"
-    "used for fitting), beside the no-model baseline's RMSE (each lower corner rigid with its upper\n"
-    "corner) and the row's skill 1 - RMSE / baseline per recording and pooled.\n"
-    "--all --report writes the report of the rows finished so far, learning nothing.\n"
-    "--per-recording is the authors' own procedure: one run per recording (DIR/per_recording/),\n"
-    "then the REPS-weighted mean (ε 0.5, rewards clipped at −1200) of the learned θ.\n"
-    "/parameters/free names the parameters to learn (the others stay fixed), and\n"
-    "/validation_recordings are replayed with the initial and the learned θ (result.json).\n"
-    "\n"
-    "usage: clothmpc learn controller CONFIG [--set ...]... [-j N] [--out DIR] [--quiet]\n"
-    "       clothmpc learn controller --all [FOLDER] [--set ...]... [-j N] [--out DIR] [--quiet]\n"
-    "\n"
-    "Learns the MPC weights in closed-loop simulation (method-notes §4.3): structure W1 [q, r],\n"
-    "W2 [qx, qy, qz, r] or W3 [qx, qy, qz, κ] (R = Q 10^κ), reward RwdE (−KPI1 mm) or RwdET\n"
-    "(−KPI1 − TOV), constant or adaptive Q, u or Δu penalty. Each rollout is `clothmpc run` of\n"
-    "/experiment (with /set and the sample's weights) in its own process, -j N at once; a rollout\n"
-    "that fails, crashes or passes /rollout_time_limit_s scores min_reward. /learner reps (Exps3)\n"
-    "or greedy (Exps5: the lowest stable r at q = 1). DIR (default runs/learn_ctrl_<config name>)\n"
-    "receives config.resolved.json, epochs/ (REPS) or greedy.csv, final_run/ (the learned\n"
-    "weights re-simulated), config.learned.json (the experiment with them) and result.json; a\n"
-    "killed run resumes. --all runs every FOLDER/*.json but base*.json (default\n"
-    "configs/paper/learn_ctrl: the paper's 24) into DIR (default runs/learn_ctrl_<folder>) and\n"
-    "writes report.{md,csv} beside the authors' LearntCtrl_Data.csv, with the ranking check.\n";
 
 // ---------------------------------------------------------------------------------------------
 // The config of a learning run (configs/learn/*.json), validated like the experiment configs.
@@ -945,55 +904,57 @@ int LearnAll(const std::vector<std::string>& sets, const std::string& out_flag, 
 
 }  // namespace
 
-int LearnCommand(int argc, char** argv, int first) {
-  std::vector<std::string> positional, sets;
-  std::string out;
-  int threads = 1;
-  bool all = false, quiet = false, per_recording = false, report_only = false;
-  for (int i = first; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&](const std::string& flag) {
-      if (i + 1 >= argc) throw InputError(flag + " needs a value; see clothmpc learn --help");
-      return std::string(argv[++i]);
-    };
-    if (s == "--help" || s == "-h") {
-      std::cout << kLearnHelp;
-      return 0;
-    } else if (s == "--set") {
-      sets.push_back(value(s));
-    } else if (s.rfind("--set=", 0) == 0) {
-      sets.push_back(s.substr(6));
-    } else if (s == "--out") {
-      out = value(s);
-    } else if (s == "-j" || s == "--jobs" || (s.rfind("-j", 0) == 0 && s.size() > 2)) {
-      const std::string v = s.size() > 2 && s[1] == 'j' ? s.substr(2) : value(s);
-      char* end = nullptr;
-      const long j = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || j < 1 || j > 256) throw InputError("-j " + v + ": expected an integer in [1, 256]");
-      threads = static_cast<int>(j);
-    } else if (s == "--report") {
-      report_only = true;
-    } else if (s == "--per-recording") {
-      per_recording = true;
-    } else if (s == "--all") {
-      all = true;
-    } else if (s == "--quiet" || s == "-q") {
-      quiet = true;
-    } else if (!s.empty() && s[0] == '-') {
-      throw InputError("unknown option " + s + "; see clothmpc learn --help");
-    } else {
-      positional.push_back(s);
-    }
-  }
-  if (positional.empty()) throw InputError("clothmpc learn needs what to learn: model or controller; see clothmpc learn --help");
-  if (positional[0] == "controller") return LearnControllerCommand(positional, sets, out, threads, all, quiet);
-  if (positional[0] != "model") throw InputError("clothmpc learn " + positional[0] + ": unknown; expected model or controller");
+const CommandSpec& LearnModelSpec() {
+  static const CommandSpec spec = {
+      "learn model",
+      "identify a model's parameters from recordings (REPS, NLopt)",
+      {{"CONFIG", {"--set", "-j", "--out", "--per-recording", "--quiet"}, true},
+       {"--all", {"--report", "--set", "-j", "--out", "--quiet"}, true}},
+      "Identifies the parameters of a model plug-in from real recordings (method-notes §4.2): each\n"
+      "candidate θ is replayed open loop on every recording (frame 0 at rest, driven by the\n"
+      "recorded upper corners) and scored by the authors' row-weighted reward, averaged over the\n"
+      "recordings. Learners (/learner): reps (the authors' episodic REPS, §4.1), bobyqa, subplex\n"
+      "(NLopt local) and crs2 (NLopt global). -j N rolls out N samples in parallel (REPS).\n"
+      "DIR (default /output_dir, else runs/learn_<config name>) receives config.resolved.json,\n"
+      "epochs/ (REPS: every epoch's samples, rewards, mean and covariance) or evaluations.csv,\n"
+      "lut_row.csv (n, Ts, θ: the format of the data pack's model/ThetaMdl_LUT.csv) and\n"
+      "result.json, each written atomically. A killed REPS run resumes from its last complete\n"
+      "epoch when started again with the same config and DIR.\n"
+      "--all learns the whole LUT (configs/learn/linear_com_n{4,7}_ts{10,15,20,25}.json; --set\n"
+      "applies to each) into DIR (default runs/learn_lut) and writes ThetaMdl_LUT.csv and\n"
+      "report.{md,csv}: per row the parameters and the open-loop lower-corner RMSE of ours and of\n"
+      "the authors' LUT on every mesh recording of the validation session valid_2021_05_27 (never\n"
+      "used for fitting), beside the no-model baseline's RMSE (each lower corner rigid with its upper\n"
+      "corner) and the row's skill 1 - RMSE / baseline per recording and pooled.\n"
+      "--all --report writes the report of the rows finished so far, learning nothing.\n"
+      "--per-recording is the authors' own procedure: one run per recording (DIR/per_recording/),\n"
+      "then the REPS-weighted mean (ε 0.5, rewards clipped at −1200) of the learned θ.\n"
+      "/parameters/free names the parameters to learn (the others stay fixed), and\n"
+      "/validation_recordings are replayed with the initial and the learned θ (result.json).\n",
+      {kSetFlag,
+       {"-j", "N", "N samples rolled out in parallel (REPS)", false, {"--jobs"}},
+       {"--out", "DIR", "the learning folder (default /output_dir, else runs/learn_<config name>)"},
+       {"--per-recording", "", "the authors' procedure: one run per recording, then the REPS-weighted mean"},
+       {"--all", "", "the whole LUT (configs/learn/linear_com_n{4,7}_ts{10,15,20,25}.json)"},
+       {"--report", "", "with --all: the report of the rows finished so far, learning nothing"},
+       {"--quiet", "", "print nothing", false, {"-q"}}},
+      ""};
+  return spec;
+}
+
+int LearnModelCommand(const ParsedArgs& args) {
+  const std::vector<std::string>& positional = args.positional();
+  const std::vector<std::string> sets = args.All("--set");
+  const std::string out = args.Get("--out");
+  const int threads = JobsArg(args);
+  const bool all = args.Has("--all"), quiet = args.Has("--quiet"), per_recording = args.Has("--per-recording"),
+             report_only = args.Has("--report");
   if (all) {
-    if (positional.size() != 1) throw InputError("clothmpc learn model --all takes no CONFIG; see --help");
+    if (!positional.empty()) throw InputError("clothmpc learn model --all takes no CONFIG; see --help");
     return LearnAll(sets, out, threads, quiet, report_only);
   }
-  if (positional.size() != 2) throw InputError("clothmpc learn model takes exactly one CONFIG (or --all); see --help");
-  const Problem p = LoadProblem(positional[1], sets, out);
+  if (positional.size() != 1) throw InputError("clothmpc learn model takes exactly one CONFIG (or --all); see --help");
+  const Problem p = LoadProblem(positional[0], sets, out);
   if (per_recording) {
     LearnPerRecording(p, threads, quiet);
   } else {

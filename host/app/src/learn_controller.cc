@@ -2,7 +2,6 @@
 // (method-notes §4.3, paper Sec. V-B). Every rollout is one closed-loop experiment run as its
 // own `clothmpc run` process (a solver that crashes or hangs costs one rollout, not the
 // learning run), scored by RwdE = −KPI1 [mm] or RwdET = −(KPI1 + TOV).
-#include "learn_controller.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -26,10 +25,12 @@
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
 #include "clothmpc/common/paths.h"
+#include "clothmpc/learn/controller_weights.h"
 #include "clothmpc/learn/reps.h"
 #include "clothmpc/learn/thread_pool.h"
 #include "clothmpc/runner/experiment.h"
 #include "child_process.h"
+#include "commands.h"
 #include "learn_util.h"
 
 extern char** environ;
@@ -640,15 +641,44 @@ int LearnControllerAll(const fs::path& folder, const std::vector<std::string>& s
 
 }  // namespace
 
-int LearnControllerCommand(const std::vector<std::string>& positional, const std::vector<std::string>& sets,
-                           const std::string& out, int threads, bool all, bool quiet) {
-  if (all) {
-    if (positional.size() > 2) throw InputError("clothmpc learn controller --all takes at most one FOLDER; see --help");
-    const fs::path folder = positional.size() == 2 ? fs::path(positional[1]) : ProjectDir() / "configs" / "paper" / "learn_ctrl";
+const CommandSpec& LearnControllerSpec() {
+  static const CommandSpec spec = {
+      "learn controller",
+      "learn the MPC weights in closed-loop simulation (REPS, greedy)",
+      {{"CONFIG", {"--set", "-j", "--out", "--quiet"}, true}, {"--all [FOLDER]", {"--set", "-j", "--out", "--quiet"}, true}},
+      "Learns the MPC weights in closed-loop simulation (method-notes §4.3): structure W1 [q, r],\n"
+      "W2 [qx, qy, qz, r] or W3 [qx, qy, qz, κ] (R = Q 10^κ), reward RwdE (−KPI1 mm) or RwdET\n"
+      "(−KPI1 − TOV), constant or adaptive Q, u or Δu penalty. Each rollout is `clothmpc run` of\n"
+      "/experiment (with /set and the sample's weights) in its own process, -j N at once; a rollout\n"
+      "that fails, crashes or passes /rollout_time_limit_s scores min_reward. /learner reps (Exps3)\n"
+      "or greedy (Exps5: the lowest stable r at q = 1). DIR (default runs/learn_ctrl_<config name>)\n"
+      "receives config.resolved.json, epochs/ (REPS) or greedy.csv, final_run/ (the learned\n"
+      "weights re-simulated), config.learned.json (the experiment with them) and result.json; a\n"
+      "killed run resumes. --all runs every FOLDER/*.json but base*.json (default\n"
+      "configs/paper/learn_ctrl: the paper's 24) into DIR (default runs/learn_ctrl_<folder>) and\n"
+      "writes report.{md,csv} beside the authors' LearntCtrl_Data.csv, with the ranking check.\n",
+      {kSetFlag,
+       {"-j", "N", "N rollouts at once, each a clothmpc run process", false, {"--jobs"}},
+       {"--out", "DIR", "the learning folder (default runs/learn_ctrl_<config name>)"},
+       {"--all", "", "every FOLDER/*.json but base*.json (default configs/paper/learn_ctrl)"},
+       {"--quiet", "", "print nothing", false, {"-q"}}},
+      ""};
+  return spec;
+}
+
+int LearnControllerCommand(const ParsedArgs& args) {
+  const std::vector<std::string>& positional = args.positional();
+  const std::vector<std::string> sets = args.All("--set");
+  const std::string out = args.Get("--out");
+  const int threads = JobsArg(args);
+  const bool quiet = args.Has("--quiet");
+  if (args.Has("--all")) {
+    if (positional.size() > 1) throw InputError("clothmpc learn controller --all takes at most one FOLDER; see --help");
+    const fs::path folder = positional.size() == 1 ? fs::path(positional[0]) : ProjectDir() / "configs" / "paper" / "learn_ctrl";
     return LearnControllerAll(folder, sets, out, threads, quiet);
   }
-  if (positional.size() != 2) throw InputError("clothmpc learn controller takes exactly one CONFIG (or --all [FOLDER]); see --help");
-  const CtrlProblem p = LoadCtrlProblem(positional[1], sets, out);
+  if (positional.size() != 1) throw InputError("clothmpc learn controller takes exactly one CONFIG (or --all [FOLDER]); see --help");
+  const CtrlProblem p = LoadCtrlProblem(positional[0], sets, out);
   LearnOne(p, threads, quiet);
   return 0;
 }

@@ -1,20 +1,12 @@
 #include "learn_util.h"
 
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <fstream>
 #include <iostream>
 
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
-
-extern char** environ;
 
 namespace clothmpc::app {
 
@@ -30,6 +22,15 @@ std::vector<std::string> IssueLines(const std::vector<config::Issue>& issues) {
 std::string Issue(const config::Document& doc, const std::string& pointer, const std::string& allowed) {
   const json::json_pointer p(pointer);
   return config::FormatIssue(doc, pointer, doc.value.contains(p) ? config::ValueText(doc.value[p]) : "", allowed);
+}
+
+int JobsArg(const ParsedArgs& args) {
+  if (!args.Has("-j")) return 1;
+  const std::string v = args.Get("-j");
+  char* end = nullptr;
+  const long j = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || j < 1 || j > 256) throw InputError("-j " + v + ": expected an integer in [1, 256]");
+  return static_cast<int>(j);
 }
 
 std::string Num(double v, const char* fmt) {
@@ -72,35 +73,6 @@ void CheckOrWriteResolvedConfig(const json& resolved, const fs::path& out) {
   fs::create_directories(out, ec);
   if (ec) throw RuntimeError(out.string() + ": cannot create folder: " + ec.message());
   WriteFileAtomically(file, resolved.dump(2) + "\n");
-}
-
-std::string RunPythonScript(const fs::path& script, const std::vector<std::string>& script_args) {
-  std::string python = "python3";
-  if (const char* env = std::getenv("CLOTHMPC_PYTHON"); env != nullptr && *env != '\0') {
-    python = env;
-  } else if (::access("/usr/bin/python3", X_OK) == 0) {
-    python = "/usr/bin/python3";  // Debian's has python3-matplotlib; a pyenv one first on PATH often not
-  }
-  std::error_code ec;
-  if (!fs::is_regular_file(script, ec)) return script.string() + " not found (set CLOTHMPC_PROJECT_DIR to the project)";
-  std::vector<std::string> args = {python, script.string()};
-  args.insert(args.end(), script_args.begin(), script_args.end());
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::cout.flush();
-  std::fflush(stdout);
-  pid_t pid = 0;
-  const int rc = ::posix_spawnp(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) return "no Python interpreter " + python + " (" + std::strerror(rc) + "); set $CLOTHMPC_PYTHON";
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return "";
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 3) return python + " lacks numpy or matplotlib (install python3-matplotlib)";
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 127) return "no Python interpreter " + python + "; set $CLOTHMPC_PYTHON";
-  return python + " " + script.string() + " exited with status " +
-         (WIFEXITED(status) ? std::to_string(WEXITSTATUS(status)) : std::string("(signal)"));
 }
 
 }  // namespace clothmpc::app

@@ -10,6 +10,8 @@
 
 #include "clothmpc/config/config.h"
 #include "clothmpc/config/schema.h"
+#include "command_line.h"
+#include "python_script.h"
 
 namespace clothmpc::app {
 
@@ -19,6 +21,10 @@ std::vector<std::string> IssueLines(const std::vector<config::Issue>& issues);
 /// `FILE: /pointer = value; allowed` for the value at `pointer` of `doc`.
 std::string Issue(const config::Document& doc, const std::string& pointer, const std::string& allowed);
 
+/// The -j N of a learning command: 1 when not given.
+/// @throws InputError for a value that is not an integer in [1, 256].
+int JobsArg(const ParsedArgs& args);
+
 /// printf-formatted number (the CSV and Markdown tables).
 std::string Num(double v, const char* fmt = "%.15g");
 
@@ -26,11 +32,6 @@ std::string Num(double v, const char* fmt = "%.15g");
 /// checks that it is the same config (descriptions aside), so a resume continues the same run.
 /// @throws InputError when the folder holds another config; RuntimeError on I/O failure.
 void CheckOrWriteResolvedConfig(const nlohmann::json& resolved, const std::filesystem::path& out);
-
-/// Runs `script` with `args` under the plotting Python ($CLOTHMPC_PYTHON, else /usr/bin/python3,
-/// else python3 on PATH) and waits. Returns "" on success, else the one-line reason (no
-/// interpreter, numpy/matplotlib missing = the scripts' exit status 3, another status).
-std::string RunPythonScript(const std::filesystem::path& script, const std::vector<std::string>& args);
 
 }  // namespace clothmpc::app
 

@@ -2,7 +2,7 @@
 // real closed-loop run (the data pack's closed_loop/ runs, a clothmpc run, or any bag of the
 // authors' kind), compared with the commands the recorded node sent (u_TCP); README "Replay
 // of the real closed-loop runs".
-#include "replay_closed_loop_command.h"
+#include "commands.h"
 
 #include <algorithm>
 #include <charconv>
@@ -40,30 +40,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const char* kHelp =
-    "usage: clothmpc replay-closed-loop RUN [--config CONFIG] [--set /ptr=value]... [--out DIR] [--quiet]\n"
-    "       clothmpc replay-closed-loop RUN --write-bag FILE.bag [--set /ptr=value]...\n"
-    "       clothmpc replay-closed-loop --all [--config CONFIG] [--set ...]... [--out DIR] [--quiet]\n"
-    "\n"
-    "Feeds a recorded real closed-loop run through the project's controller and observer: the\n"
-    "recorded vision state (/mpc_controller/state_SOM) reaches the B-SOM at its recorded reception\n"
-    "time with its capture stamp, the MPC plans every Ts from the estimate, and each command, as\n"
-    "the TCP pose the node publishes, is set beside the recorded u_TCP of the same step.\n"
-    "RUN is read as named, never replaced by the data pack's copy:\n"
-    "  a run folder of the data pack's layout (u_tcp.csv, som_state_4x4.csv): inside the pack, its\n"
-    "    settings (trajectory, Ts, Hp, W_V) are its closed_loop/index.csv row; elsewhere, --set;\n"
-    "  a clothmpc run folder (config.resolved.json and run.bag): the settings of its config;\n"
-    "  a recording of clothmpc import --rosbag (its replay/ folder): the bag's settings, else --set;\n"
-    "  a ROS 1 bag: the settings it carries (/clothmpc/settings, written by --write-bag and by\n"
-    "    /output/rosbag), else --set (a foreign bag: /reference/trajectory, /controller/ts_s,\n"
-    "    /controller/horizon_steps, /observer/vision_weight; /com for another model).\n"
-    "--set overrides a recorded setting; a setting neither recorded nor given is an error that\n"
-    "names it. --write-bag writes RUN as a bag (its commands, vision states and settings) and\n"
-    "replays nothing: the bag alone replays as RUN does.\n"
-    "CONFIG defaults to configs/paper/replay_closed_loop.json (the authors' node settings).\n"
-    "DIR (default runs/replay_closed_loop/<run>) receives steps.csv and summary.json; --all\n"
-    "replays every run of index.csv into DIR (default runs/replay_closed_loop) and writes\n"
-    "report.md and report.csv.\n";
 
 // The settings a replay needs, by config pointer, with what they mean (for the error that names
 // a missing one).
@@ -402,38 +378,49 @@ json ReplayOne(const RunSource& run, const fs::path& config, const std::vector<s
 
 }  // namespace
 
-int ReplayClosedLoopCommand(int argc, char** argv, int first) {
-  std::vector<std::string> positional, sets;
-  fs::path config = ProjectDir() / "configs" / "paper" / "replay_closed_loop.json", out;
-  fs::path write_bag;
-  bool all = false, quiet = false;
-  for (int i = first; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() {
-      if (i + 1 >= argc) throw InputError(s + " needs a value; see clothmpc replay-closed-loop --help");
-      return std::string(argv[++i]);
-    };
-    if (s == "--help" || s == "-h") {
-      std::cout << kHelp;
-      return 0;
-    } else if (s == "--config") {
-      config = value();
-    } else if (s == "--set") {
-      sets.push_back(value());
-    } else if (s == "--out") {
-      out = value();
-    } else if (s == "--all") {
-      all = true;
-    } else if (s == "--write-bag") {
-      write_bag = value();
-    } else if (s == "--quiet" || s == "-q") {
-      quiet = true;
-    } else if (!s.empty() && s[0] == '-') {
-      throw InputError("unknown option " + s + "; see clothmpc replay-closed-loop --help");
-    } else {
-      positional.push_back(s);
-    }
-  }
+const CommandSpec& ReplayClosedLoopSpec() {
+  static const CommandSpec spec = {
+      "replay-closed-loop",
+      "the controller and B-SOM on the authors' real closed-loop runs",
+      {{"RUN", {"--config", "--set", "--out", "--quiet"}, true},
+       {"RUN --write-bag FILE.bag", {"--set"}, true},
+       {"--all", {"--config", "--set", "--out", "--quiet"}, true}},
+      "Feeds a recorded real closed-loop run through the project's controller and observer: the\n"
+      "recorded vision state (/mpc_controller/state_SOM) reaches the B-SOM at its recorded reception\n"
+      "time with its capture stamp, the MPC plans every Ts from the estimate, and each command, as\n"
+      "the TCP pose the node publishes, is set beside the recorded u_TCP of the same step.\n"
+      "RUN is read as named, never replaced by the data pack's copy:\n"
+      "  a run folder of the data pack's layout (u_tcp.csv, som_state_4x4.csv): inside the pack, its\n"
+      "    settings (trajectory, Ts, Hp, W_V) are its closed_loop/index.csv row; elsewhere, --set;\n"
+      "  a clothmpc run folder (config.resolved.json and run.bag): the settings of its config;\n"
+      "  a recording of clothmpc import --rosbag (its replay/ folder): the bag's settings, else --set;\n"
+      "  a ROS 1 bag: the settings it carries (/clothmpc/settings, written by --write-bag and by\n"
+      "    /output/rosbag), else --set (a foreign bag: /reference/trajectory, /controller/ts_s,\n"
+      "    /controller/horizon_steps, /observer/vision_weight; /com for another model).\n"
+      "--set overrides a recorded setting; a setting neither recorded nor given is an error that\n"
+      "names it. --write-bag writes RUN as a bag (its commands, vision states and settings) and\n"
+      "replays nothing: the bag alone replays as RUN does.\n"
+      "CONFIG defaults to configs/paper/replay_closed_loop.json (the authors' node settings).\n"
+      "DIR (default runs/replay_closed_loop/<run>) receives steps.csv and summary.json; --all\n"
+      "replays every run of index.csv into DIR (default runs/replay_closed_loop) and writes\n"
+      "report.md and report.csv.\n",
+      {{"--config", "CONFIG", "the scheme's config (default configs/paper/replay_closed_loop.json)"},
+       kSetFlag,
+       {"--out", "DIR", "the output folder (default runs/replay_closed_loop/<run>, --all: runs/replay_closed_loop)"},
+       {"--all", "", "every run of the data pack's closed_loop/index.csv"},
+       {"--write-bag", "FILE.bag", "write RUN as a bag (commands, vision states, settings); replay nothing"},
+       {"--quiet", "", "print nothing", false, {"-q"}}},
+      ""};
+  return spec;
+}
+
+int ReplayClosedLoopCommand(const ParsedArgs& args) {
+  const std::vector<std::string>& positional = args.positional();
+  const std::vector<std::string> sets = args.All("--set");
+  const fs::path config = args.Get("--config", (ProjectDir() / "configs" / "paper" / "replay_closed_loop.json").string());
+  const fs::path out = args.Get("--out");
+  const fs::path write_bag = args.Get("--write-bag");
+  const bool all = args.Has("--all"), quiet = args.Has("--quiet");
   if (all) {
     if (!positional.empty()) throw InputError("clothmpc replay-closed-loop --all takes no RUN; see --help");
     const fs::path data = DataDir();

@@ -1,11 +1,6 @@
 #include "report_command.h"
 
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -29,8 +24,8 @@
 #include "clothmpc/common/input_file.h"
 #include "clothmpc/common/paths.h"
 #include "clothmpc/mesh/frames.h"
-
-extern char** environ;
+#include "commands.h"
+#include "python_script.h"
 
 namespace clothmpc::app {
 namespace {
@@ -43,30 +38,6 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kPi = 3.14159265358979323846;
 constexpr const char* kFormat = "clothmpc-report/1";
-// Exit status of tools/plot/run_report.py when numpy or matplotlib cannot be imported.
-constexpr int kPlotMissingModule = 3;
-
-const char* kHelp =
-    "usage: clothmpc report RUN_DIR [--corner left|right|both] [--no-plot | --plot] [--json]\n"
-    "\n"
-    "The error decomposition of the paper's Sec. V-F over one run folder (config.resolved.json,\n"
-    "log.csv, kpis.json), per corner and axis (RMSE, max |e|, mean):\n"
-    "  (a) MPC            ref - (desired TCP + offset); orientation: MPC output vs the reference\n"
-    "  (b) robot          desired TCP - actual TCP; orientation: desired vs actual\n"
-    "                     (orientation errors as positions over the rigid piece, tcp_offset_m)\n"
-    "  (c) cloth+vision   (actual TCP + offset) - vision\n"
-    "  (d) total          ref - vision               (a) + (b) + (c) = (d) row by row\n"
-    "  (e) tracking       ref - y (KPI1's error)     (f) vision error  vision - y\n"
-    "offset per corner = y - actual TCP position at the first row (a log without y_*, a real\n"
-    "run's: the first vision sample instead, and no (e), (f)). Rows with NaN in an operand\n"
-    "are left out of that difference and counted; (d), (e), (f) are also given outside the\n"
-    "camera-blocking windows and outside every disturbance window of /disturbances.\n"
-    "Writes RUN_DIR/report.json and report.md (atomically) and, unless --no-plot, report.png and\n"
-    "report.pdf with tools/plot/run_report.py (python: $CLOTHMPC_PYTHON, else /usr/bin/python3,\n"
-    "else python3 on PATH; needs numpy and matplotlib). Without python or matplotlib the plot is\n"
-    "skipped with a warning (exit 0); with --plot that is a failure (exit 1).\n"
-    "  --corner C  the corners printed, written to report.md and plotted (report.json: both)\n"
-    "  --json      print report.json instead of the tables\n";
 
 const char* kCol[6] = {"xL", "xR", "yL", "yR", "zL", "zR"};
 const char* kCornerName[2] = {"left", "right"};
@@ -80,44 +51,20 @@ struct Options {
   std::string corner = "both";
   PlotMode plot = PlotMode::kAuto;
   bool json = false;
-  bool help = false;
 };
 
-Options ParseOptions(int argc, char** argv, int first) {
+Options ReadOptions(const ParsedArgs& p) {
   Options o;
-  std::vector<std::string> positional;
-  bool plot_on = false, plot_off = false;
-  for (int i = first; i < argc; ++i) {
-    const std::string s = argv[i];
-    if (s == "--help" || s == "-h") {
-      o.help = true;
-    } else if (s == "--corner" || s.rfind("--corner=", 0) == 0) {
-      if (s == "--corner") {
-        if (i + 1 >= argc) throw InputError("--corner needs a value: left, right or both");
-        o.corner = argv[++i];
-      } else {
-        o.corner = s.substr(9);
-      }
-      if (o.corner != "left" && o.corner != "right" && o.corner != "both") {
-        throw InputError("--corner " + o.corner + ": expected left, right or both");
-      }
-    } else if (s == "--no-plot") {
-      plot_off = true;
-    } else if (s == "--plot") {
-      plot_on = true;
-    } else if (s == "--json") {
-      o.json = true;
-    } else if (!s.empty() && s[0] == '-') {
-      throw InputError("unknown option " + s + "; see clothmpc report --help");
-    } else {
-      positional.push_back(s);
-    }
+  o.corner = p.Get("--corner", o.corner);
+  if (o.corner != "left" && o.corner != "right" && o.corner != "both") {
+    throw InputError("--corner " + o.corner + ": expected left, right or both");
   }
-  if (o.help) return o;
+  const bool plot_on = p.Has("--plot"), plot_off = p.Has("--no-plot");
   if (plot_on && plot_off) throw InputError("--plot and --no-plot exclude each other");
   o.plot = plot_on ? PlotMode::kOn : plot_off ? PlotMode::kOff : PlotMode::kAuto;
-  if (positional.size() != 1) throw InputError("clothmpc report takes exactly one RUN_DIR; see --help");
-  o.run_dir = positional[0];
+  o.json = p.Has("--json");
+  if (p.positional().size() != 1) throw InputError("clothmpc report takes exactly one RUN_DIR; see --help");
+  o.run_dir = p.positional()[0];
   return o;
 }
 
@@ -433,43 +380,28 @@ const std::vector<std::string> kStatsHead = {"difference", "RMSE x", "RMSE y", "
 
 // Runs tools/plot/run_report.py. Returns "" on success, else the one-line reason.
 std::string Plot(const fs::path& run_dir, const std::string& corner) {
-  std::string python;
-  if (const char* env = std::getenv("CLOTHMPC_PYTHON"); env != nullptr && *env != '\0') {
-    python = env;
-  } else if (::access("/usr/bin/python3", X_OK) == 0) {
-    python = "/usr/bin/python3";
-  } else {
-    python = "python3";
-  }
   const fs::path script = ProjectDir() / "tools" / "plot" / "run_report.py";
-  std::error_code ec;
-  if (!fs::is_regular_file(script, ec)) {
-    return "plot skipped: " + script.string() + " not found (set CLOTHMPC_PROJECT_DIR to the project)";
+  const ScriptRun r = RunPlotScript(script, {run_dir.string(), "--corner", corner});
+  switch (r.outcome) {
+    case ScriptRun::Outcome::kOk:
+      return "";
+    case ScriptRun::Outcome::kScriptMissing:
+      return "plot skipped: " + script.string() + " not found (set CLOTHMPC_PROJECT_DIR to the project)";
+    case ScriptRun::Outcome::kNoInterpreter:
+      if (!r.spawn_error.empty()) {
+        return "plot skipped: no Python interpreter " + r.python + " (" + r.spawn_error +
+               "); set $CLOTHMPC_PYTHON or install python3-matplotlib";
+      }
+      return "plot skipped: no Python interpreter " + r.python + "; set $CLOTHMPC_PYTHON";
+    case ScriptRun::Outcome::kExited:
+      if (r.status == kScriptMissingModule) {
+        return "plot skipped: " + r.python + " lacks numpy or matplotlib (install python3-matplotlib, or set $CLOTHMPC_PYTHON)";
+      }
+      return "plot failed: " + r.python + " " + script.string() + " exited with status " + std::to_string(r.status);
+    case ScriptRun::Outcome::kSignalled:
+      break;
   }
-  std::vector<std::string> args = {python, script.string(), run_dir.string(), "--corner", corner};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  std::cout.flush();
-  std::fflush(stdout);
-  const int rc = ::posix_spawnp(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) {
-    return "plot skipped: no Python interpreter " + python + " (" + std::strerror(rc) +
-           "); set $CLOTHMPC_PYTHON or install python3-matplotlib";
-  }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return "";
-  if (WIFEXITED(status) && WEXITSTATUS(status) == kPlotMissingModule) {
-    return "plot skipped: " + python + " lacks numpy or matplotlib (install python3-matplotlib, or set $CLOTHMPC_PYTHON)";
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
-    return "plot skipped: no Python interpreter " + python + "; set $CLOTHMPC_PYTHON";
-  }
-  return "plot failed: " + python + " " + script.string() + " exited with status " +
-         (WIFEXITED(status) ? std::to_string(WEXITSTATUS(status)) : std::string("(signal)"));
+  return "plot failed: " + r.python + " " + script.string() + " exited with status (signal)";
 }
 
 // Reads the run folder, writes report.json and report.md (atomically) and returns report.json;
@@ -846,12 +778,37 @@ json WriteRunReport(const fs::path& dir) {
   return MakeReport(dir, "both", text);
 }
 
-int ReportCommand(int argc, char** argv, int first) {
-  const Options opt = ParseOptions(argc, argv, first);
-  if (opt.help) {
-    std::cout << kHelp;
-    return 0;
-  }
+const CommandSpec& ReportSpec() {
+  static const CommandSpec spec = {
+      "report",
+      "the error decomposition of one run (paper Sec. V-F)",
+      {{"RUN_DIR"}},
+      "The error decomposition of the paper's Sec. V-F over one run folder (config.resolved.json,\n"
+      "log.csv, kpis.json), per corner and axis (RMSE, max |e|, mean):\n"
+      "  (a) MPC            ref - (desired TCP + offset); orientation: MPC output vs the reference\n"
+      "  (b) robot          desired TCP - actual TCP; orientation: desired vs actual\n"
+      "                     (orientation errors as positions over the rigid piece, tcp_offset_m)\n"
+      "  (c) cloth+vision   (actual TCP + offset) - vision\n"
+      "  (d) total          ref - vision               (a) + (b) + (c) = (d) row by row\n"
+      "  (e) tracking       ref - y (KPI1's error)     (f) vision error  vision - y\n"
+      "offset per corner = y - actual TCP position at the first row (a log without y_*, a real\n"
+      "run's: the first vision sample instead, and no (e), (f)). Rows with NaN in an operand\n"
+      "are left out of that difference and counted; (d), (e), (f) are also given outside the\n"
+      "camera-blocking windows and outside every disturbance window of /disturbances.\n"
+      "Writes RUN_DIR/report.json and report.md (atomically) and, unless --no-plot, report.png and\n"
+      "report.pdf with tools/plot/run_report.py (python: $CLOTHMPC_PYTHON, else /usr/bin/python3,\n"
+      "else python3 on PATH; needs numpy and matplotlib). Without python or matplotlib the plot is\n"
+      "skipped with a warning (exit 0); with --plot that is a failure (exit 1).\n",
+      {{"--corner", "C", "left, right or both (default): the corners printed, written to report.md\nand plotted (report.json: both)"},
+       {"--no-plot", "", "write no report.png / report.pdf"},
+       {"--plot", "", "the plot is required: without python or matplotlib exit 1"},
+       {"--json", "", "print report.json instead of the tables"}},
+      ""};
+  return spec;
+}
+
+int ReportCommand(const ParsedArgs& args) {
+  const Options opt = ReadOptions(args);
   const fs::path dir = opt.run_dir;
   std::string text;
   const json report = MakeReport(dir, opt.corner, text);

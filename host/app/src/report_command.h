@@ -10,16 +10,10 @@
 
 namespace clothmpc::app {
 
-/// Runs `clothmpc report` with the arguments argv[first..argc) (RUN_DIR and its options; it
-/// parses them itself). Returns the exit status: 0 ok, 1 when an explicitly requested plot
-/// (--plot) could not be drawn.
-/// @throws InputError (exit 2, nothing written) for bad arguments, a missing or malformed run
-///         file ("FILE:LINE: ..."), a missing log column; RuntimeError when writing fails.
-int ReportCommand(int argc, char** argv, int first);
-
 /// The report of one run folder as `clothmpc report DIR --no-plot` writes it (report.json and
 /// report.md, atomically), printing nothing; returns report.json's content.
-/// @throws InputError and RuntimeError as ReportCommand.
+/// @throws InputError (a missing or malformed run file, "FILE:LINE: ..."); RuntimeError when
+///         writing fails.
 nlohmann::json WriteRunReport(const std::filesystem::path& dir);
 
 }  // namespace clothmpc::app

@@ -1,5 +1,7 @@
 #include "rosbag_command.h"
 
+#include "commands.h"
+
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -18,40 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const char* kHelp =
-    "usage: clothmpc import --rosbag FILE.bag --out DIR [--mesh-source S] [--campose FILE]\n"
-    "                       [--width-m W] [--tcp-offset-m H] [--keep-duplicates] [--topic ROLE=NAME]...\n"
-    "                       [--ts S|command]\n"
-    "       clothmpc import --closed-loop RUN_DIR --out DIR [the same options]\n"
-    "\n"
-    "Converts a ROS 1 bag of the authors' kind (data pack README §4; or a run recorded with\n"
-    "/output/rosbag) into the canonical recording: mesh.csv (world frame, canonical order),\n"
-    "grasp.csv (the upper corners commanded by /mpc_controller/u_TCP: the rigid piece of width W,\n"
-    "default 0.30 m, Δh H, default 0.09 m), tcp.csv (/iri_wam_controller/libbarrett_link_tcp),\n"
-    "joints.csv (/joint_states) and meta.json (the topics used, counts, t0). Times are stamps\n"
-    "relative to the first u_TCP stamp. Messages are decoded by the definitions in the bag.\n"
-    "DIR/replay/ keeps what clothmpc replay-closed-loop DIR needs, in the data pack's layout:\n"
-    "u_tcp.csv (every command with its reception and header stamps and its orientation),\n"
-    "som_state_4x4.csv (every vision state with its reception and capture stamps) and\n"
-    "settings.json (the bag's /clothmpc/settings, when it has them).\n"
-    "--closed-loop RUN_DIR reads one of the data pack's closed-loop runs (closed_loop/<session>/\n"
-    "<experiment>: the CSVs its bag was converted to, data README §4) exactly as its bag would be\n"
-    "read: u_tcp.csv, tcp.csv, joints.csv, som_state_4x4.csv (4 x 4), mesh_camera.csv (13 x 13, raw)\n"
-    "and camera_pose.csv are the topics; --mesh-source cloth_mesh gives the full 13 x 13 mesh.\n"
-    "  --mesh-source S   auto (default: state_som when the bag has /mpc_controller/state_SOM, else\n"
-    "                    cloth_mesh), state_som (the world-frame vision state as recorded),\n"
-    "                    cloth_mesh / cloth_mesh_filtered (the raw camera mesh through the host's\n"
-    "                    vision chain: reorder, NaN fill, camera -> world)\n"
-    "  --campose FILE    the camera pose for a raw mesh: a calibration bag (last\n"
-    "                    /mpc_controller/camera_pose) or a campose CSV (last row); default: the\n"
-    "                    bag's own /mpc_controller/camera_pose\n"
-    "  --keep-duplicates keep consecutive identical state_SOM messages (the authors' node\n"
-    "                    republishes its latest state every 50 ms)\n"
-    "  --topic ROLE=NAME another topic for a role: mesh, mesh_filtered, state, tcp, joints,\n"
-    "                    desired, camera_pose\n"
-    "  --ts S|command    resample the mesh linearly at S seconds (command: the command's median\n"
-    "                    step, the run's Ts) and shift every clock so that frame 0 is at t = 0:\n"
-    "                    the uniform step clothmpc replay and clothmpc diagnose need\n";
 
 double Number(const std::string& flag, const std::string& v, double lo, double hi) {
   char* end = nullptr;
@@ -64,68 +32,86 @@ double Number(const std::string& flag, const std::string& v, double lo, double h
 
 }  // namespace
 
-bool WantsRosbagImport(int argc, char** argv, int first) {
-  for (int i = first; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--rosbag") == 0 || std::strncmp(argv[i], "--rosbag=", 9) == 0) return true;
-    if (std::strcmp(argv[i], "--closed-loop") == 0) return true;
-  }
-  return false;
+const CommandSpec& ImportRosbagSpec() {
+  static const CommandSpec spec = {
+      "import",
+      "a ROS 1 bag (or a pack closed-loop run) into a canonical recording",
+      {{"--rosbag FILE.bag --out DIR",
+        {"--mesh-source", "--campose", "--width-m", "--tcp-offset-m", "--keep-duplicates", "--topic", "--ts"}, true},
+       {"--closed-loop RUN_DIR --out DIR [the same options]", {}, true}},
+      "Converts a ROS 1 bag of the authors' kind (data pack README §4; or a run recorded with\n"
+      "/output/rosbag) into the canonical recording: mesh.csv (world frame, canonical order),\n"
+      "grasp.csv (the upper corners commanded by /mpc_controller/u_TCP: the rigid piece of width W,\n"
+      "default 0.30 m, Δh H, default 0.09 m), tcp.csv (/iri_wam_controller/libbarrett_link_tcp),\n"
+      "joints.csv (/joint_states) and meta.json (the topics used, counts, t0). Times are stamps\n"
+      "relative to the first u_TCP stamp. Messages are decoded by the definitions in the bag.\n"
+      "DIR/replay/ keeps what clothmpc replay-closed-loop DIR needs, in the data pack's layout:\n"
+      "u_tcp.csv (every command with its reception and header stamps and its orientation),\n"
+      "som_state_4x4.csv (every vision state with its reception and capture stamps) and\n"
+      "settings.json (the bag's /clothmpc/settings, when it has them).\n"
+      "--closed-loop RUN_DIR reads one of the data pack's closed-loop runs (closed_loop/<session>/\n"
+      "<experiment>: the CSVs its bag was converted to, data README §4) exactly as its bag would be\n"
+      "read: u_tcp.csv, tcp.csv, joints.csv, som_state_4x4.csv (4 x 4), mesh_camera.csv (13 x 13, raw)\n"
+      "and camera_pose.csv are the topics; --mesh-source cloth_mesh gives the full 13 x 13 mesh.\n",
+      {{"--rosbag", "FILE.bag", "the bag"},
+       {"--closed-loop", "RUN_DIR", "a data pack closed-loop run folder, read as its bag would be"},
+       {"--out", "DIR", "the recording folder"},
+       {"--mesh-source", "S",
+        "auto (default: state_som when the bag has /mpc_controller/state_SOM, else\n"
+        "cloth_mesh), state_som (the world-frame vision state as recorded),\n"
+        "cloth_mesh / cloth_mesh_filtered (the raw camera mesh through the host's\n"
+        "vision chain: reorder, NaN fill, camera -> world)"},
+       {"--campose", "FILE",
+        "the camera pose for a raw mesh: a calibration bag (last\n"
+        "/mpc_controller/camera_pose) or a campose CSV (last row); default: the\n"
+        "bag's own /mpc_controller/camera_pose"},
+       {"--width-m", "W", "the rigid piece's width [m] (default 0.30)"},
+       {"--tcp-offset-m", "H", "the TCP's height above the upper corners, Δh [m] (default 0.09)"},
+       {"--keep-duplicates", "",
+        "keep consecutive identical state_SOM messages (the authors' node\n"
+        "republishes its latest state every 50 ms)"},
+       {"--topic", "ROLE=NAME",
+        "another topic for a role: mesh, mesh_filtered, state, tcp, joints,\n"
+        "desired, camera_pose", true},
+       {"--ts", "S|command",
+        "resample the mesh linearly at S seconds (command: the command's median\n"
+        "step, the run's Ts) and shift every clock so that frame 0 is at t = 0:\n"
+        "the uniform step clothmpc replay and clothmpc diagnose need"}},
+      "",
+      "import --rosbag"};
+  return spec;
 }
 
-int ImportRosbagCommand(int argc, char** argv, int first) {
+int ImportRosbagCommand(const ParsedArgs& args) {
   rosbag_io::BagImportOptions o;
-  std::string bag, closed_loop, out, campose;
-  for (int i = first; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
-      std::cout << kHelp;
-      return 0;
+  if (!args.positional().empty()) {
+    throw InputError("clothmpc import " + std::string(args.Has("--closed-loop") ? "--closed-loop" : "--rosbag") +
+                     ": unknown argument " + args.positional()[0] + "; see --help");
+  }
+  const std::string bag = args.Get("--rosbag"), closed_loop = args.Get("--closed-loop"), out = args.Get("--out"),
+                    campose = args.Get("--campose");
+  o.mesh_source = args.Get("--mesh-source", o.mesh_source);
+  if (args.Has("--width-m")) o.width_m = Number("--width-m", args.Get("--width-m"), 1e-3, 10);
+  if (args.Has("--tcp-offset-m")) o.tcp_offset_m = Number("--tcp-offset-m", args.Get("--tcp-offset-m"), -10, 10);
+  if (args.Has("--ts")) {
+    const std::string v = args.Get("--ts");
+    if (v == "command") {
+      o.resample_at_command_step = true;
+    } else {
+      o.resample_ts_s = Number("--ts", v, 1e-4, 10);
     }
   }
-  for (int i = first; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() {
-      if (i + 1 >= argc) throw InputError(s + " needs a value; see --help");
-      return std::string(argv[++i]);
-    };
-    if (s == "--rosbag") {
-      bag = value();
-    } else if (s.rfind("--rosbag=", 0) == 0) {
-      bag = s.substr(9);
-    } else if (s == "--closed-loop") {
-      closed_loop = value();
-    } else if (s == "--out") {
-      out = value();
-    } else if (s == "--mesh-source") {
-      o.mesh_source = value();
-    } else if (s == "--campose") {
-      campose = value();
-    } else if (s == "--width-m") {
-      o.width_m = Number(s, value(), 1e-3, 10);
-    } else if (s == "--tcp-offset-m") {
-      o.tcp_offset_m = Number(s, value(), -10, 10);
-    } else if (s == "--ts") {
-      const std::string v = value();
-      if (v == "command") {
-        o.resample_at_command_step = true;
-      } else {
-        o.resample_ts_s = Number(s, v, 1e-4, 10);
-      }
-    } else if (s == "--keep-duplicates") {
-      o.keep_duplicates = true;
-    } else if (s == "--topic") {
-      const std::string v = value();
-      const size_t eq = v.find('=');
-      static const char* roles[] = {"mesh", "mesh_filtered", "state", "tcp", "joints", "desired", "camera_pose"};
-      bool known = false;
-      for (const char* r : roles) known = known || (eq != std::string::npos && v.substr(0, eq) == r);
-      if (!known || eq + 1 >= v.size()) {
-        throw InputError("--topic " + v + ": expected ROLE=NAME with ROLE one of mesh, mesh_filtered, state, tcp, "
-                         "joints, desired, camera_pose");
-      }
-      o.topics[v.substr(0, eq)] = v.substr(eq + 1);
-    } else {
-      throw InputError(std::string("clothmpc import ") + (closed_loop.empty() ? "--rosbag" : "--closed-loop") + ": unknown argument " + s + "; see --help");
+  o.keep_duplicates = args.Has("--keep-duplicates");
+  for (const std::string& v : args.All("--topic")) {
+    const size_t eq = v.find('=');
+    static const char* roles[] = {"mesh", "mesh_filtered", "state", "tcp", "joints", "desired", "camera_pose"};
+    bool known = false;
+    for (const char* r : roles) known = known || (eq != std::string::npos && v.substr(0, eq) == r);
+    if (!known || eq + 1 >= v.size()) {
+      throw InputError("--topic " + v + ": expected ROLE=NAME with ROLE one of mesh, mesh_filtered, state, tcp, "
+                       "joints, desired, camera_pose");
     }
+    o.topics[v.substr(0, eq)] = v.substr(eq + 1);
   }
   if (!bag.empty() && !closed_loop.empty()) throw InputError("clothmpc import takes --rosbag or --closed-loop, not both");
   if ((bag.empty() && closed_loop.empty()) || out.empty()) {

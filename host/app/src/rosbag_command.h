@@ -12,12 +12,6 @@
 
 namespace clothmpc::app {
 
-/// `clothmpc import --rosbag FILE.bag --out DIR [...]`; parses argv from `first`.
-int ImportRosbagCommand(int argc, char** argv, int first);
-
-/// True when argv (from `first`) has --rosbag.
-bool WantsRosbagImport(int argc, char** argv, int first);
-
 /// Records a run into DIR/run.bag: the tap the loop calls; Finish() closes the bag and moves it
 /// into place (run.bag.partial until then, so an interrupted run leaves no run.bag).
 class RunBagRecorder {

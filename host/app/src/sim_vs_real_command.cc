@@ -5,7 +5,7 @@
 // deterministic clock; then the tracking error of both, the vision's lower corners against the
 // reference, computed by the same code on the same kind of signal, and `clothmpc report`'s
 // decomposition of both (README "Simulated against real: clothmpc sim-vs-real").
-#include "sim_vs_real_command.h"
+#include "commands.h"
 
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -58,30 +58,6 @@ constexpr double kStatePeriodS = 0.05;
 // The question asked of the simulation: the same tracking error to within 1 cm.
 constexpr double kBandM = 0.01;
 
-const char* kHelp =
-    "usage: clothmpc sim-vs-real RUN... | --all [--cloth CONFIG] [--config CONFIG] [--set /ptr=value]...\n"
-    "                            [--out DIR] [-j N] [--no-plot] [--quiet]\n"
-    "\n"
-    "Does the simulated scheme predict the real one? For each real closed-loop run of the data\n"
-    "pack (closed_loop/index.csv; RUN is its experiment name, session/experiment, or its folder)\n"
-    "the simulated scheme of CONFIG (default configs/default.json: a SOM as the cloth, the\n"
-    "simulated WAM and RGB-D camera, the vision chain, EMA + B-SOM, the MPC with the linear COM)\n"
-    "runs with the run's trajectory (the pack's ref_<k>), Ts, Hp and W_V, the COM and B-SOM n 4\n"
-    "with the authors' LUT row for that Ts, and the cloth = /som of the --cloth config (default\n"
-    "configs/validation/bullet_som_n10.json), on the deterministic clock; --set overrides\n"
-    "anything of the simulated run. Both runs are then put in the same form: at each vision\n"
-    "state as update_som published it (20 Hz, the latest sample; the simulated run's log\n"
-    "sampled at 20 Hz), the reference row of that time, the commanded and the measured TCP.\n"
-    "The tracking error of each is KPI1's formula on the vision, 1/2 (RMSE||ref - vis||_L +\n"
-    "RMSE||ref - vis||_R), over the vision states from t = 0 (the first command) to the end of\n"
-    "the reference (and of the shorter of the two runs): on a real run, the pack's naive_KPI1_m.\n"
-    "Beside it, clothmpc report's decomposition of each: (a) MPC, (b) robot, (c) cloth + vision,\n"
-    "(d) total, and for the simulated run (e) tracking and (f) vision error.\n"
-    "DIR (default runs/sim_vs_real) receives per run DIR/<experiment>/run (the simulated run),\n"
-    "real/ and sim/ (the two in the same form, with clothmpc report's report.json and\n"
-    "report.md) and comparison.json, and for all DIR/report.md, report.csv and report.png\n"
-    "(tools/plot/sim_vs_real_plot.py; --no-plot skips it). A simulated run already in DIR with\n"
-    "the same resolved config is not run again. -j N runs N simulations at a time (default 1).\n";
 
 std::string Fmt(double v, const char* fmt) {
   if (!std::isfinite(v)) return "–";
@@ -589,48 +565,57 @@ const ClosedLoopIndexRow& FindRun(const std::string& named, const std::vector<Cl
 
 }  // namespace
 
-int SimVsRealCommand(int argc, char** argv, int first) {
-  std::vector<std::string> positional, user_sets;
-  fs::path cloth = ProjectDir() / "configs" / "validation" / "bullet_som_n10.json";
-  fs::path config = ProjectDir() / "configs" / "default.json";
-  fs::path out = fs::path("runs") / "sim_vs_real";
-  bool all = false, quiet = false, plot = true;
+const CommandSpec& SimVsRealSpec() {
+  static const CommandSpec spec = {
+      "sim-vs-real",
+      "the simulated scheme run as each real closed-loop run, both errors the same way",
+      {{"RUN... | --all"}},
+      "Does the simulated scheme predict the real one? For each real closed-loop run of the data\n"
+      "pack (closed_loop/index.csv; RUN is its experiment name, session/experiment, or its folder)\n"
+      "the simulated scheme of CONFIG (default configs/default.json: a SOM as the cloth, the\n"
+      "simulated WAM and RGB-D camera, the vision chain, EMA + B-SOM, the MPC with the linear COM)\n"
+      "runs with the run's trajectory (the pack's ref_<k>), Ts, Hp and W_V, the COM and B-SOM n 4\n"
+      "with the authors' LUT row for that Ts, and the cloth = /som of the --cloth config (default\n"
+      "configs/validation/bullet_som_n10.json), on the deterministic clock; --set overrides\n"
+      "anything of the simulated run. Both runs are then put in the same form: at each vision\n"
+      "state as update_som published it (20 Hz, the latest sample; the simulated run's log\n"
+      "sampled at 20 Hz), the reference row of that time, the commanded and the measured TCP.\n"
+      "The tracking error of each is KPI1's formula on the vision, 1/2 (RMSE||ref - vis||_L +\n"
+      "RMSE||ref - vis||_R), over the vision states from t = 0 (the first command) to the end of\n"
+      "the reference (and of the shorter of the two runs): on a real run, the pack's naive_KPI1_m.\n"
+      "Beside it, clothmpc report's decomposition of each: (a) MPC, (b) robot, (c) cloth + vision,\n"
+      "(d) total, and for the simulated run (e) tracking and (f) vision error.\n"
+      "DIR (default runs/sim_vs_real) receives per run DIR/<experiment>/run (the simulated run),\n"
+      "real/ and sim/ (the two in the same form, with clothmpc report's report.json and\n"
+      "report.md) and comparison.json, and for all DIR/report.md, report.csv and report.png\n"
+      "(tools/plot/sim_vs_real_plot.py; --no-plot skips it). A simulated run already in DIR with\n"
+      "the same resolved config is not run again. -j N runs N simulations at a time (default 1).\n",
+      {{"--all", "", "every run of the data pack's closed_loop/index.csv"},
+       {"--cloth", "CONFIG", "the cloth: /som of CONFIG (default configs/validation/bullet_som_n10.json)"},
+       {"--config", "CONFIG", "the simulated scheme (default configs/default.json)"},
+       kSetFlag,
+       {"--out", "DIR", "the output folder (default runs/sim_vs_real)"},
+       {"-j", "N", "N simulations at a time (default 1)", false, {"--jobs"}},
+       {"--no-plot", "", "no report.png"},
+       {"--quiet", "", "print nothing", false, {"-q"}}},
+      ""};
+  return spec;
+}
+
+int SimVsRealCommand(const ParsedArgs& args) {
+  const std::vector<std::string>& positional = args.positional();
+  const std::vector<std::string> user_sets = args.All("--set");
+  const fs::path cloth = args.Get("--cloth", (ProjectDir() / "configs" / "validation" / "bullet_som_n10.json").string());
+  const fs::path config = args.Get("--config", (ProjectDir() / "configs" / "default.json").string());
+  const fs::path out = args.Get("--out", (fs::path("runs") / "sim_vs_real").string());
+  const bool all = args.Has("--all"), quiet = args.Has("--quiet"), plot = !args.Has("--no-plot");
   int threads = 1;
-  for (int i = first; i < argc; ++i) {
-    const std::string s = argv[i];
-    auto value = [&]() {
-      if (i + 1 >= argc) throw InputError(s + " needs a value; see clothmpc sim-vs-real --help");
-      return std::string(argv[++i]);
-    };
-    if (s == "--help" || s == "-h") {
-      std::cout << kHelp;
-      return 0;
-    } else if (s == "--cloth") {
-      cloth = value();
-    } else if (s == "--config") {
-      config = value();
-    } else if (s == "--set") {
-      user_sets.push_back(value());
-    } else if (s == "--out") {
-      out = value();
-    } else if (s == "-j" || s == "--jobs" || (s.rfind("-j", 0) == 0 && s.size() > 2)) {
-      const bool attached = s != "-j" && s != "--jobs";
-      const std::string v = attached ? s.substr(2) : value();
-      char* end = nullptr;
-      const long n = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || n < 1 || n > 256) throw InputError("-j " + v + ": expected an integer in [1, 256]");
-      threads = static_cast<int>(n);
-    } else if (s == "--all") {
-      all = true;
-    } else if (s == "--no-plot") {
-      plot = false;
-    } else if (s == "--quiet" || s == "-q") {
-      quiet = true;
-    } else if (!s.empty() && s[0] == '-') {
-      throw InputError("unknown option " + s + "; see clothmpc sim-vs-real --help");
-    } else {
-      positional.push_back(s);
-    }
+  if (args.Has("-j")) {
+    const std::string v = args.Get("-j");
+    char* end = nullptr;
+    const long n = std::strtol(v.c_str(), &end, 10);
+    if (v.empty() || *end != '\0' || n < 1 || n > 256) throw InputError("-j " + v + ": expected an integer in [1, 256]");
+    threads = static_cast<int>(n);
   }
   if (all && !positional.empty()) throw InputError("clothmpc sim-vs-real: --all takes no RUN; see --help");
   if (!all && positional.empty()) throw InputError("clothmpc sim-vs-real takes RUN... or --all; see --help");

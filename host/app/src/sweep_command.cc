@@ -1,8 +1,12 @@
-// `clothmpc sweep`: the entry point. It parses the options, reads and resolves the matrix
-// (sweep/matrix, sweep/plan), then collects, prints the plan, or hands the runs to a backend
-// (sweep/local_pool, sweep/slurm_backend); an array task of the Slurm backend enters here too.
-#include "sweep_command.h"
-
+// `clothmpc sweep MATRIX.json`: runs a matrix of experiments (a base config crossed or zipped
+// over JSON-pointer axes, with seeded repetitions) as separate `clothmpc run` processes, one
+// folder per run named by a hash of what determines its result, resumable after any kill, and
+// collects every run's KPIs into results.csv (rebuilt from the run folders, never appended).
+// The runs go to a local process pool or, with --backend slurm, to a Slurm job array; the
+// pieces live in sweep/ (matrix, plan, results, local_pool, slurm_backend). This is the entry
+// point: it reads and resolves the matrix (every run config is validated before the first run
+// starts), then collects, prints the plan, or hands the runs to a backend; an array task of
+// the Slurm backend enters here too.
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -10,7 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "plot_command.h"
+#include "commands.h"
 #include "sweep/local_pool.h"
 #include "sweep/matrix.h"
 #include "sweep/options.h"
@@ -38,8 +42,60 @@ void PrintPlan(const sweep::Matrix& m, const std::vector<sweep::Run>& runs, cons
 
 }  // namespace
 
-int SweepCommand(int argc, char** argv, int first) {
-  const sweep::Options o = sweep::ParseOptions(argc, argv, first);
+const CommandSpec& SweepSpec() {
+  static const CommandSpec spec = {
+      "sweep",
+      "a matrix of runs (local pool or Slurm), resumable, results.csv",
+      {{"MATRIX.json",
+        {"-j", "--resume", "--out", "--time-limit-s", "--dry-run", "--backend", "--sbatch-arg", "--wait", "--plot"},
+        true},
+       {"MATRIX.json --collect", {"--out", "--plot"}, true}},
+      "Runs every point of a matrix file (format clothmpc-sweep/1):\n"
+      "  {\"format\": \"clothmpc-sweep/1\", \"name\": \"hp\", \"base\": \"../sim_lin.json\",\n"
+      "   \"set\": {\"/reference/extra_hold_s\": 0},             (optional, every run)\n"
+      "   \"axes\": [{\"pointer\": \"/controller/ts_s\", \"values\": [0.01, 0.02]},\n"
+      "            {\"pointer\": \"/solver\", \"values\": [{\"plugin\": \"solver/sqp\"}, ...]}],\n"
+      "   \"zip\": [[\"/a\", \"/b\"]],   (optional: these axes advance together; groups are crossed)\n"
+      "   \"repetitions\": 1, \"seed0\": 0,   (optional: N runs per point, /seed = seed0 + i)\n"
+      "   \"plot\": {\"figure\": \"...\"}}   (optional: read by clothmpc plot, not by the sweep)\n"
+      "base and relative paths in values (trajectory files, plugin_path, *_file) resolve against\n"
+      "the matrix file's folder. Every run config is validated before the first run starts.\n"
+      "Each run is `clothmpc run` in its own process, at most N at once (default: the number of\n"
+      "cores), into DIR/runs/<hash> (hash of the resolved config, plug-in versions, data files),\n"
+      "with point.json, stderr.txt and, for a run that fails, crashes or exceeds --time-limit-s\n"
+      "(killed), failed.json. DIR (default runs/sweeps/<name>) also receives matrix.resolved.json\n"
+      "and results.csv (rebuilt from the run folders). Started again on the same DIR (or with\n"
+      "--resume), finished runs (kpis.json) are skipped; failed and unfinished ones rerun.\n"
+      "--dry-run validates and prints the plan as JSON; nothing is written. --plot draws the\n"
+      "matrix's figure (clothmpc plot DIR) once every run has finished (local, --wait, --collect).\n"
+      "\n"
+      "--backend slurm validates and prepares the same run folders, then submits the runs still\n"
+      "to do as one Slurm job array with sbatch: DIR/slurm/job.sh (one array task per run, at\n"
+      "most N at once with -j N, --time from --time-limit-s, Slurm's output in the run folder as\n"
+      "slurm.out), DIR/slurm/tasks.txt (array index -> run folder) and DIR/slurm/job_id. Each\n"
+      "task does what the local pool does for one run. --sbatch-arg ARG passes ARG to sbatch\n"
+      "(repeatable, e.g. --sbatch-arg=--partition=cpu); --wait blocks until the array is done,\n"
+      "then collects. --collect rebuilds results.csv from the run folders and prints how many\n"
+      "runs are done, failed and unfinished.\n",
+      {{"-j", "N", "at most N runs at once (default: the number of cores; slurm: the array's throttle)", false,
+        {"--jobs"}},
+       {"--resume", "", "skip the finished runs of DIR (also without it when DIR holds the sweep)"},
+       {"--out", "DIR", "the sweep folder (default runs/sweeps/<name>)"},
+       {"--time-limit-s", "S", "kill a run after S seconds (failed.json)"},
+       {"--dry-run", "", "validate and print the plan as JSON; write nothing"},
+       {"--backend", "local|slurm", "the local process pool (default) or a Slurm job array"},
+       {"--sbatch-arg", "ARG", "passed to sbatch (--backend slurm)", true},
+       {"--wait", "", "block until the Slurm array is done, then collect (--backend slurm)"},
+       {"--collect", "", "rebuild results.csv from the run folders and count done, failed, unfinished"},
+       {"--plot", "", "draw the matrix's figure (clothmpc plot DIR) once every run has finished"},
+       {"--task", "DIR INDEX", "(internal) one array task of job.sh; takes only --time-limit-s", false, {}, 2}},
+      "Exit status: 0 every run finished (slurm without --wait: submitted), 1 some failed or\n"
+      "(--collect) unfinished, 2 bad input.\n"};
+  return spec;
+}
+
+int SweepCommand(const ParsedArgs& args) {
+  const sweep::Options o = sweep::ReadOptions(args);
   if (o.task) return sweep::RunSlurmTask(o.task_dir, o.task_index, o.time_limit_s);
   const bool slurm = o.backend == sweep::Backend::kSlurm;
   if (slurm && !o.dry_run) sweep::CheckSlurmCommands(o.wait);  // before anything is read or written
@@ -56,10 +112,7 @@ int SweepCommand(int argc, char** argv, int first) {
   // --plot: one command per figure (sweep, then `clothmpc plot DIR` when every run finished).
   auto then_plot = [&](int status) {
     if (!o.plot || status != 0 || (slurm && !o.wait && !o.collect)) return status;
-    std::string dir = out.string();
-    char plot[] = "plot";
-    char* args[] = {argv[0], plot, dir.data(), nullptr};
-    return PlotCommand(3, args, 2);
+    return PlotCommand(Parse(PlotSpec(), {out.string()}));
   };
   if (o.collect) return then_plot(sweep::Collect(out, m, runs));
   sweep::CheckSweepFolder(out, m, o.resume);

@@ -48,6 +48,7 @@
 #include "clothmpc/ros_msgs/topics.h"
 #include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/runner/experiment.h"
+#include "clothmpc/runner/plant.h"
 
 namespace clothmpc::ros_sim {
 namespace {
@@ -163,29 +164,16 @@ geometry_msgs::Pose PoseMsg(const clothmpc_pose& p) {
 
 class SimNode {
  public:
-  SimNode(const Options& o, runner::Experiment& ex) : o_(o), ex_(ex) {
+  SimNode(const Options& o, runner::Experiment& ex) : o_(o), ex_(ex), plant_(ex, runner::PlantEffectsOf(ex)) {
     const json& v = ex.cfg.doc.value;
-    const json& wind = v["disturbances"]["wind"]["velocity_m_per_s"];
-    if (wind[0] != 0.0 || wind[1] != 0.0 || wind[2] != 0.0) {
-      throw InputError(o.config.string() + ": /disturbances/wind is applied by the runner's loop, which this "
-                       "node does not run; model it with an effect on /som instead");
-    }
     ts_s_ = ex.ts_s;
     tcp_offset_m_ = v["controller"]["tcp_offset_m"].get<double>();
-    som_grid_ = {ex.som->n_rows(), ex.som->n_cols()};
-    // As the runner's loop starts (host/runner/src/closed_loop.cc): the cloth flat and vertical
-    // with its lower corners on r_0, the arm at the TCP pose of its upper corners.
-    const mesh::CornerPair lower0 = mesh::Deinterleave(ex.trajectory.rows[0]);
-    const Eigen::VectorXd x0 = mesh::InitialStateFromLowerCorners(som_grid_, lower0.left_W, lower0.right_W);
-    ex.som->Reset(x0);
+    som_grid_ = plant_.grid();
+    // The runner's plant, as `clothmpc run` starts it: the cloth flat and vertical with its
+    // lower corners on r_0, the arm at the TCP pose of its upper corners; the disturbances of
+    // /disturbances (the wind) act on it as in the loop.
+    const clothmpc_robot_command init = plant_.Reset(tcp_offset_m_);
     const int n = som_grid_.num_nodes();
-    const mesh::CornerPair upper{mesh::NodePosition(x0, n, som_grid_.upper_left()),
-                                 mesh::NodePosition(x0, n, som_grid_.upper_right())};
-    clothmpc_robot_command init{};
-    init.struct_size = sizeof(init);
-    init.X_WT = runner::ToSdkPose(mesh::TcpFromCorners(upper, tcp_offset_m_));
-    init.grasp = runner::ToSdkGrasp(upper);
-    ex.robot->Reset(init);
     hold_ = init.X_WT;
     const clothmpc_sensor_info& si = ex.sensor->info();
     const int mn = si.n_rows > 0 ? si.n_rows * si.n_cols : n;
@@ -308,36 +296,15 @@ class SimNode {
     }
   }
 
-  // One control step of the plant, in the order of the runner's loop: robot, SOM, sensor.
+  // One control step of the runner's plant (robot, disturbances, SOM, sensor) with the newest
+  // command.
   void Step(const clothmpc_pose& command) {
     const double t_k = k_ * ts_s_, t_next = (k_ + 1) * ts_s_;
     // Meshes that the camera delivers by the end of this step and that were captured before it
     // go out first, before the state of the step: a lockstep client then has them when it
     // has the state (they are on another connection).
     PublishMeshes(t_next);
-    clothmpc_robot_command c{};
-    c.struct_size = sizeof(c);
-    c.X_WT = command;
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = Eigen::Quaterniond(command.q_xyzw[3], command.q_xyzw[0], command.q_xyzw[1], command.q_xyzw[2])
-                     .normalized()
-                     .toRotationMatrix();
-    X.translation() = Eigen::Vector3d(command.p_W[0], command.p_W[1], command.p_W[2]);
-    const mesh::CornerPair corners = mesh::CornersFromTcp(X, ex_.cloth_width_m, tcp_offset_m_);
-    c.grasp = runner::ToSdkGrasp(corners);
-    c.t_s = t_k;
-    ex_.robot->Command(c);
-    ex_.robot->Advance(ts_s_);
-    state_ = ex_.robot->State();
-    ex_.som->Step(state_.grasp, ts_s_);
-    const Eigen::VectorXd x = ex_.som->State();
-    clothmpc_cloth_view view{};
-    view.struct_size = sizeof(view);
-    view.n_rows = som_grid_.n_rows;
-    view.n_cols = som_grid_.n_cols;
-    view.state = x.data();
-    view.t_s = t_next;
-    ex_.sensor->Sense(view, &state_.X_WT);
+    state_ = plant_.Step(runner::CommandFromTcp(command, t_k, ex_.cloth_width_m, tcp_offset_m_), k_);
     PublishMeshes(t_next);  // a camera without latency
     ++k_;
     PublishClock();
@@ -352,7 +319,7 @@ class SimNode {
       m.positions = meas_pos_.data();
       m.velocities = meas_vel_.data();
       m.capacity_nodes = static_cast<uint32_t>(meas_pos_.size() / 3);
-      if (!ex_.sensor->Poll(t_now, m)) return;
+      if (!plant_.Poll(t_now, m)) return;
       cloth_segmentation_msgs::ClothMesh msg;
       msg.header.seq = mesh_seq_++;
       msg.header.stamp = At(m.capture_time_s);
@@ -407,6 +374,7 @@ class SimNode {
 
   const Options& o_;
   runner::Experiment& ex_;
+  runner::Plant plant_;
   double ts_s_ = 0.02, tcp_offset_m_ = 0.09;
   mesh::Grid som_grid_;
   int mesh_frame_ = CLOTHMPC_FRAME_CAMERA_RAW;

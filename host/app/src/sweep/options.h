@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "../command_line.h"
+
 namespace clothmpc::app::sweep {
 
 enum class Backend { kLocal, kSlurm };
@@ -29,9 +31,10 @@ struct Options {
   int task_index = -1;
 };
 
-/// Parses argv[first..argc); prints --help and exits 0 on --help.
+/// Reads the parsed command line of `clothmpc sweep` (SweepSpec in commands.h) and checks
+/// its values and combinations.
 /// @throws InputError naming the option, its value and what is allowed.
-Options ParseOptions(int argc, char** argv, int first);
+Options ReadOptions(const ParsedArgs& args);
 
 }  // namespace clothmpc::app::sweep
 

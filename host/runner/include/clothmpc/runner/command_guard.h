@@ -1,0 +1,44 @@
+// The command guard of the closed loop: whatever a sequence asks, the corners commanded at one
+// step move at most max_step_m per axis of the local frame and stay in the workspace box.
+#ifndef CLOTHMPC_RUNNER_COMMAND_GUARD_H_
+#define CLOTHMPC_RUNNER_COMMAND_GUARD_H_
+
+#include <limits>
+
+#include <Eigen/Core>
+
+#include "clothmpc/config/config.h"
+#include "clothmpc/mesh/frames.h"
+
+namespace clothmpc::runner {
+
+/// /controller/workspace: the box [m] every commanded corner stays in (world frame; the
+/// default is no box).
+struct Workspace {
+  Eigen::Vector3d min_m = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Vector3d max_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+};
+
+/// The corners to command and whether the box shortened the step.
+struct GuardedCommand {
+  mesh::CornerPair corners;
+  bool workspace_clamped = false;
+};
+
+/// The command for one step from the last one `from` towards `proposed`: a non-finite corner
+/// holds `from`; each corner's step is clamped to ±max_step_m per axis of the local frame of
+/// `from` (the arm's velocity bound v_max of paper Sec. III-B, "System constraints", kept
+/// whatever the sequence: a late absolute sequence can jump), then shortened along its own
+/// direction until it is inside `box`, the workspace 𝕌 (`from` is inside, so both bounds hold;
+/// clamping each world axis could break the local one). A pure function.
+GuardedCommand GuardCommand(const mesh::CornerPair& from, const mesh::CornerPair& proposed, double max_step_m,
+                            const Workspace& box);
+
+/// Reads /controller/workspace of `doc` (null: no box) and checks that `start` is inside it.
+/// @throws InputError naming /controller/workspace when min_m is not below max_m on an axis or
+///         a start corner is outside the box.
+Workspace ReadWorkspace(const config::Document& doc, const mesh::CornerPair& start);
+
+}  // namespace clothmpc::runner
+
+#endif  // CLOTHMPC_RUNNER_COMMAND_GUARD_H_

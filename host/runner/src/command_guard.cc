@@ -1,0 +1,60 @@
+#include "clothmpc/runner/command_guard.h"
+
+#include <algorithm>
+#include <string>
+
+#include "clothmpc/common/error.h"
+#include "clothmpc/config/schema.h"
+
+namespace clothmpc::runner {
+
+GuardedCommand GuardCommand(const mesh::CornerPair& from, const mesh::CornerPair& proposed, double max_step_m,
+                            const Workspace& box) {
+  GuardedCommand out;
+  out.corners = proposed;
+  mesh::CornerPair& next = out.corners;
+  if (!next.left_W.allFinite() || !next.right_W.allFinite()) next = from;
+  const Eigen::Matrix3d R_WL = mesh::LocalFrame(from);
+  const double ub = max_step_m;
+  for (Eigen::Vector3d* corner : {&next.left_W, &next.right_W}) {
+    const Eigen::Vector3d& start = corner == &next.left_W ? from.left_W : from.right_W;
+    const Eigen::Vector3d d = R_WL.transpose() * (*corner - start);
+    *corner = start + R_WL * d.cwiseMax(-ub).cwiseMin(ub);
+    const Eigen::Vector3d step = *corner - start;
+    double scale = 1.0;
+    for (int a = 0; a < 3; ++a) {
+      if (start[a] + step[a] > box.max_m[a]) scale = std::min(scale, (box.max_m[a] - start[a]) / step[a]);
+      if (start[a] + step[a] < box.min_m[a]) scale = std::min(scale, (box.min_m[a] - start[a]) / step[a]);
+    }
+    if (scale < 1.0) {
+      *corner = start + std::max(0.0, scale) * step;
+      out.workspace_clamped = true;
+    }
+  }
+  return out;
+}
+
+Workspace ReadWorkspace(const config::Document& doc, const mesh::CornerPair& start) {
+  Workspace box;
+  const nlohmann::json& ws = doc.value["controller"]["workspace"];
+  if (ws.is_null()) return box;
+  for (int a = 0; a < 3; ++a) {
+    box.min_m[a] = ws["min_m"][a].get<double>();
+    box.max_m[a] = ws["max_m"][a].get<double>();
+    if (!(box.min_m[a] < box.max_m[a])) {
+      throw InputError(config::FormatIssue(doc, "/controller/workspace", config::ValueText(ws),
+                                           "expected min_m below max_m on every axis"));
+    }
+  }
+  for (const Eigen::Vector3d& c : {start.left_W, start.right_W}) {
+    if ((c.array() < box.min_m.array()).any() || (c.array() > box.max_m.array()).any()) {
+      throw InputError(config::FormatIssue(
+          doc, "/controller/workspace", config::ValueText(ws),
+          "the start of the reference puts an upper corner at [" + std::to_string(c[0]) + ", " +
+              std::to_string(c[1]) + ", " + std::to_string(c[2]) + "] m, outside the box"));
+    }
+  }
+  return box;
+}
+
+}  // namespace clothmpc::runner
