@@ -41,6 +41,7 @@ include(cmake/clothmpc_plugin.cmake)
 
 # Core packages, in dependency order.
 add_subdirectory(core/sdk)
+add_subdirectory(core/plugin_kit)
 add_subdirectory(core/common)
 add_subdirectory(core/config)
 add_subdirectory(core/mesh)
@@ -68,6 +69,7 @@ if(CLOTHMPC_BUILD_TESTS)
   target_compile_definitions(clothmpc_test_cli_runner PRIVATE
     CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>" CLOTHMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   clothmpc_set_warnings(clothmpc_test_cli_runner)
+  add_subdirectory(tests/support)
 endif()
 
 # Plug-ins: every folder plugins/<kind>_<name>/ is a member of the workspace.

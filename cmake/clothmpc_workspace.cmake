@@ -3,9 +3,9 @@
 include_guard(GLOBAL)
 include(GoogleTest)
 
-function(clothmpc_set_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
-endfunction()
+# clothmpc_set_warnings(<target>) is defined in clothmpc_plugin.cmake, which third-party
+# plug-ins get with find_package(clothmpc): the same flags for both.
+include(${CMAKE_CURRENT_LIST_DIR}/clothmpc_plugin.cmake)
 
 # clothmpc_add_package(<pkg> SOURCES ... [PUBLIC ...] [PRIVATE ...])
 # A static, position-independent library clothmpc_<pkg> (alias clothmpc::<pkg>) whose public

@@ -9,3 +9,7 @@ target_compile_features(clothmpc_sdk INTERFACE cxx_std_17)
 set_target_properties(clothmpc_sdk PROPERTIES EXPORT_NAME sdk)
 install(TARGETS clothmpc_sdk EXPORT clothmpcTargets)
 install(DIRECTORY include/ DESTINATION include)
+
+if(CLOTHMPC_BUILD_TESTS)
+  clothmpc_add_test(sdk_options_test SOURCES tests/options_test.cc LINK clothmpc::sdk)
+endif()

@@ -25,23 +25,14 @@ if(NOT TARGET clothmpc_bullet_float64)
   target_link_libraries(clothmpc_bullet_float64 INTERFACE ${clothmpc_bullet_libs})
 endif()
 
-add_library(clothmpc_bullet_som_core STATIC src/bullet_cloth.cc)
-target_include_directories(clothmpc_bullet_som_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# Bullet is PRIVATE: bullet_cloth.h hides it behind a pimpl.
-target_link_libraries(clothmpc_bullet_som_core PUBLIC clothmpc::sdk clothmpc::mesh Eigen3::Eigen
-  PRIVATE clothmpc_bullet_float64)
-set_target_properties(clothmpc_bullet_som_core PROPERTIES POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-target_compile_features(clothmpc_bullet_som_core PUBLIC cxx_std_17)
-clothmpc_set_warnings(clothmpc_bullet_som_core)
-
 clothmpc_add_plugin(model bullet_som SOURCES src/bullet_som_plugin.cc
-  LINK clothmpc_bullet_som_core)
-clothmpc_set_warnings(clothmpc_model_bullet_som)
+  CORE_SOURCES src/bullet_cloth.cc
+  CORE_LINK clothmpc::mesh Eigen3::Eigen
+  CORE_PRIVATE_LINK clothmpc_bullet_float64)
 
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(model_bullet_som_test SOURCES tests/bullet_som_test.cc
-    LINK clothmpc_bullet_som_core ${CMAKE_DL_LIBS})
+    LINK clothmpc_model_bullet_som_core ${CMAKE_DL_LIBS})
   # The C-vtable tests dlopen the built plug-in by its path.
   target_compile_definitions(model_bullet_som_test PRIVATE
     CLOTHMPC_BULLET_SOM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_model_bullet_som>")
@@ -50,7 +41,7 @@ endif()
 
 if(CLOTHMPC_BUILD_BENCHMARKS)
   add_executable(model_bullet_som_benchmark benchmarks/bullet_som_benchmark.cc)
-  target_link_libraries(model_bullet_som_benchmark PRIVATE clothmpc_bullet_som_core
+  target_link_libraries(model_bullet_som_benchmark PRIVATE clothmpc_model_bullet_som_core
     benchmark::benchmark)
   clothmpc_set_warnings(model_bullet_som_benchmark)
 endif()

@@ -1,20 +1,12 @@
 # model/linear_com: the linear mass-spring-damper COM (paper Sec. III-A; method-notes §1).
 # The math is a static PIC library that the plug-in, its tests and its benchmark link.
-add_library(clothmpc_linear_com_core STATIC src/linear_cloth_model.cc)
-target_include_directories(clothmpc_linear_com_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(clothmpc_linear_com_core PUBLIC clothmpc::sdk clothmpc::mesh Eigen3::Eigen)
-set_target_properties(clothmpc_linear_com_core PROPERTIES POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-target_compile_features(clothmpc_linear_com_core PUBLIC cxx_std_17)
-clothmpc_set_warnings(clothmpc_linear_com_core)
-
 clothmpc_add_plugin(model linear_com SOURCES src/linear_com_plugin.cc
-  LINK clothmpc_linear_com_core)
-clothmpc_set_warnings(clothmpc_model_linear_com)
+  CORE_SOURCES src/linear_cloth_model.cc
+  CORE_LINK clothmpc::mesh Eigen3::Eigen)
 
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(model_linear_com_test SOURCES tests/linear_com_test.cc
-    LINK clothmpc_linear_com_core ${CMAKE_DL_LIBS}
+    LINK clothmpc_model_linear_com_core ${CMAKE_DL_LIBS}
     DATA_PACK "LinearComLut[.]" "LinearComPlugin[.]")  # the authors' LUT
   # The C-vtable tests dlopen the built plug-in by its path.
   target_compile_definitions(model_linear_com_test PRIVATE
@@ -24,7 +16,7 @@ endif()
 
 if(CLOTHMPC_BUILD_BENCHMARKS)
   add_executable(model_linear_com_benchmark benchmarks/linear_com_benchmark.cc)
-  target_link_libraries(model_linear_com_benchmark PRIVATE clothmpc_linear_com_core
+  target_link_libraries(model_linear_com_benchmark PRIVATE clothmpc_model_linear_com_core
     benchmark::benchmark)
   clothmpc_set_warnings(model_linear_com_benchmark)
 endif()

@@ -1,16 +1,8 @@
 # observer/bsom: the paper's backup model with the vision feedback of Algorithm 1
-# (Sec. IV-C; method-notes §2.3, §2.4). Its include/ folder holds the header-only helpers that
-# the filter plug-ins observer/ema, observer/sma and observer/wma share with it (entry checks,
-# measurement checks, the moving-average engine, nested components).
-add_library(clothmpc_observer_common INTERFACE)
-add_library(clothmpc::observer_common ALIAS clothmpc_observer_common)
-target_include_directories(clothmpc_observer_common INTERFACE
-  ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(clothmpc_observer_common INTERFACE clothmpc::sdk Eigen3::Eigen)
-
+# (Sec. IV-C). The helpers it shares with the filter plug-ins (measurement checks, the
+# moving-average engine, nested components) live in core/plugin_kit.
 clothmpc_add_plugin(observer bsom SOURCES src/bsom_observer.cc
-  LINK clothmpc::observer_common clothmpc::mesh)
-clothmpc_set_warnings(clothmpc_observer_bsom)
+  LINK clothmpc::plugin_kit clothmpc::mesh)
 
 if(CLOTHMPC_BUILD_TESTS)
   # Algorithm 1 case by case, through the host's loader and nested-component services, with

@@ -1,7 +1,6 @@
 # observer/ema: the exponential moving average of the real setup (paper eq. 4_filtereq).
-# The engine is shared with observer/sma and observer/wma (observer_bsom/include).
-clothmpc_add_plugin(observer ema SOURCES src/observer_ema.cc LINK clothmpc::observer_common)
-clothmpc_set_warnings(clothmpc_observer_ema)
+# The engine is shared with observer/sma and observer/wma (core/plugin_kit).
+clothmpc_add_plugin(observer ema SOURCES src/observer_ema.cc LINK clothmpc::plugin_kit)
 
 if(CLOTHMPC_BUILD_TESTS)
   # The three filters on hand-made sequences, through their C vtables (loaded by the host's

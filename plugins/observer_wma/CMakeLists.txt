@@ -1,4 +1,3 @@
-# observer/wma: weighted moving average (paper Sec. IV-C); engine in observer_bsom/include,
+# observer/wma: weighted moving average (paper Sec. IV-C); engine in core/plugin_kit,
 # tests in observer_ema/tests (observer_filters_test).
-clothmpc_add_plugin(observer wma SOURCES src/observer_wma.cc LINK clothmpc::observer_common)
-clothmpc_set_warnings(clothmpc_observer_wma)
+clothmpc_add_plugin(observer wma SOURCES src/observer_wma.cc LINK clothmpc::plugin_kit)

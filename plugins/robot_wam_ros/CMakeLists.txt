@@ -1,7 +1,6 @@
 # robot/wam_ros: the WAM over ROS 1 (roscpp from Debian; the message headers from core/ros_msgs).
 clothmpc_add_plugin(robot wam_ros SOURCES src/wam_ros_plugin.cc
   LINK clothmpc::ros_msgs clothmpc::mesh Eigen3::Eigen)
-clothmpc_set_warnings(clothmpc_robot_wam_ros)
 
 if(CLOTHMPC_BUILD_TESTS)
   # The watchdog and the topics against a fake WAM driver in the test process (its own master

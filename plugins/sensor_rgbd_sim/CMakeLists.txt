@@ -4,25 +4,15 @@
 # its tests and its benchmark link. Embree comes from Debian (libembree-dev 3.13).
 find_package(embree 3 REQUIRED)
 
-add_library(clothmpc_rgbd_sim_core STATIC src/rgbd_sim.cc src/embree_renderer.cc
-  src/grid_recovery.cc)
-target_include_directories(clothmpc_rgbd_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# Embree is PRIVATE: embree_renderer.h hides it behind a pimpl.
-target_link_libraries(clothmpc_rgbd_sim_core PUBLIC clothmpc::sdk clothmpc::mesh Eigen3::Eigen
-  PRIVATE embree)
-set_target_properties(clothmpc_rgbd_sim_core PROPERTIES POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-target_compile_features(clothmpc_rgbd_sim_core PUBLIC cxx_std_17)
-clothmpc_set_warnings(clothmpc_rgbd_sim_core)
-
 clothmpc_add_plugin(sensor rgbd_sim SOURCES src/sensor_rgbd_sim_plugin.cc
-  LINK clothmpc_rgbd_sim_core)
-clothmpc_set_warnings(clothmpc_sensor_rgbd_sim)
+  CORE_SOURCES src/rgbd_sim.cc src/embree_renderer.cc src/grid_recovery.cc
+  CORE_LINK clothmpc::mesh Eigen3::Eigen
+  CORE_PRIVATE_LINK embree)
 
 if(CLOTHMPC_BUILD_TESTS)
   # The tests run the simulated camera into the host's vision chain (core/vision).
   clothmpc_add_test(sensor_rgbd_sim_test SOURCES tests/rgbd_sim_test.cc
-    LINK clothmpc_rgbd_sim_core clothmpc::vision clothmpc::common ${CMAKE_DL_LIBS} LABELS rgbd)
+    LINK clothmpc_sensor_rgbd_sim_core clothmpc::vision clothmpc::common ${CMAKE_DL_LIBS} LABELS rgbd)
   target_compile_definitions(sensor_rgbd_sim_test PRIVATE
     CLOTHMPC_RGBD_SIM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_sensor_rgbd_sim>")
   add_dependencies(sensor_rgbd_sim_test clothmpc_sensor_rgbd_sim)
@@ -30,7 +20,7 @@ endif()
 
 if(CLOTHMPC_BUILD_BENCHMARKS)
   add_executable(sensor_rgbd_sim_benchmark benchmarks/rgbd_sim_benchmark.cc)
-  target_link_libraries(sensor_rgbd_sim_benchmark PRIVATE clothmpc_rgbd_sim_core
+  target_link_libraries(sensor_rgbd_sim_benchmark PRIVATE clothmpc_sensor_rgbd_sim_core
     benchmark::benchmark)
   clothmpc_set_warnings(sensor_rgbd_sim_benchmark)
 endif()

@@ -1,7 +1,6 @@
 # sensor/ros_mesh: the cloth mesh of a ROS 1 vision node (roscpp from Debian; the message
 # headers from core/ros_msgs).
 clothmpc_add_plugin(sensor ros_mesh SOURCES src/ros_mesh_plugin.cc LINK clothmpc::ros_msgs)
-clothmpc_set_warnings(clothmpc_sensor_ros_mesh)
 
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(sensor_ros_mesh_test SOURCES tests/ros_mesh_test.cc

@@ -3,4 +3,3 @@
 clothmpc_add_plugin(solver ipopt
   SOURCES src/plugin.cc src/ipopt_solver.cc src/dense_tnlp.cc src/settings.cc
   LINK PkgConfig::IPOPT)
-clothmpc_set_warnings(clothmpc_solver_ipopt)

@@ -3,4 +3,3 @@
 clothmpc_add_plugin(solver nlopt
   SOURCES src/plugin.cc src/nlopt_solver.cc src/algorithms.cc src/settings.cc
   LINK NLopt::nlopt Eigen3::Eigen)
-clothmpc_set_warnings(clothmpc_solver_nlopt)

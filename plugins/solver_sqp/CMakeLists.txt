@@ -2,16 +2,9 @@
 # exploits its structure: the Lagrangian Hessian is block-diagonal per axis (GROUP_SEPARABLE)
 # and the rigid link has Hp rows, so each QP is three small Cholesky factors and an Hp x Hp
 # Schur complement. The solver is a static PIC library that the plug-in and its tests link.
-add_library(clothmpc_solver_sqp_core STATIC src/settings.cc src/block_qp.cc src/sqp_solver.cc)
-target_include_directories(clothmpc_solver_sqp_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(clothmpc_solver_sqp_core PUBLIC clothmpc::sdk Eigen3::Eigen)
-set_target_properties(clothmpc_solver_sqp_core PROPERTIES POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-target_compile_features(clothmpc_solver_sqp_core PUBLIC cxx_std_17)
-clothmpc_set_warnings(clothmpc_solver_sqp_core)
-
-clothmpc_add_plugin(solver sqp SOURCES src/plugin.cc LINK clothmpc_solver_sqp_core)
-clothmpc_set_warnings(clothmpc_solver_sqp)
+clothmpc_add_plugin(solver sqp SOURCES src/plugin.cc
+  CORE_SOURCES src/settings.cc src/block_qp.cc src/sqp_solver.cc
+  CORE_LINK Eigen3::Eigen)
 
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(solver_sqp_test SOURCES tests/sqp_solver_test.cc

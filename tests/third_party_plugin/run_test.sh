@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs clothmpc into a temporary prefix, builds tests/third_party_plugin against it with
-# find_package(clothmpc), and runs the installed host with the new plug-in as the plant.
+# find_package(clothmpc), runs the installed host with the new plug-in as the plant, and checks
+# that a plug-in linking a host library fails to configure.
 # Usage: run_test.sh <clothmpc build dir> <source dir>
 set -euo pipefail
 build="$1"; src="$2"
@@ -24,3 +25,18 @@ JSON
 test -s "$work/run/kpis.json" || { echo "FAIL: no kpis.json"; exit 1; }
 grep -q '"som": "model/rigid_sheet"' "$work/run/kpis.json" || { echo "FAIL: plant was not the plug-in"; exit 1; }
 echo "third-party plug-in built out of tree and ran: $(grep kpi1_m "$work/run/kpis.json")"
+# The one-way rule is a build error: a plug-in that links a host library fails to configure.
+mkdir -p "$work/forbidden"
+cat > "$work/forbidden/CMakeLists.txt" <<'CMAKE'
+cmake_minimum_required(VERSION 3.22)
+project(forbidden_plugin LANGUAGES CXX)
+find_package(clothmpc 0.1 REQUIRED)
+clothmpc_add_plugin(model forbidden SOURCES plugin.cc LINK clothmpc::runner)
+CMAKE
+touch "$work/forbidden/plugin.cc"
+if out="$(cmake -S "$work/forbidden" -B "$work/forbidden/build" -DCMAKE_PREFIX_PATH="$work/prefix" 2>&1)"; then
+  echo "FAIL: a plug-in linking clothmpc::runner configured"; exit 1
+fi
+echo "$out" | tr -s ' \n' ' ' | grep -q "plug-in model/forbidden: clothmpc_model_forbidden links clothmpc::runner" \
+  || { echo "FAIL: the configure error does not name the plug-in and the target:"; echo "$out"; exit 1; }
+echo "a plug-in linking clothmpc::runner fails to configure, as it should"

@@ -12,22 +12,27 @@ namespace {
 
 constexpr const char* kName = "effect/actuation_delay";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "The grasped corners follow the command delayed by delay_s (linear interpolation of the command history; whole steps exact). Default: no delay.",
-  "properties": {
-    "delay_s": {"type": "number", "minimum": 0, "maximum": 60, "default": 0.0, "unit": "s",
-      "description": "d, the actuation delay; at most max_delay_s"},
-    "max_delay_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 60, "default": 1.0, "unit": "s",
-      "description": "the longest delay a fit may set (the command history kept), not a parameter"}
-  }
-})json";
+// The entry's options; the Param() ones are the learnable parameters, in this order.
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      EffectOptions(kName,
+                    "The grasped corners follow the command delayed by delay_s (linear "
+                    "interpolation of the command history; whole steps exact). Default: no delay.")
+          .Number("delay_s", 0.0, "s", "d, the actuation delay; at most max_delay_s")
+          .Min(0).Max(60).Param()
+          .Number("max_delay_s", 1.0, "s",
+                  "the longest delay a fit may set (the command history kept), not a parameter")
+          // The schema states the physical bound (> 0); the plug-in keeps the tighter check
+          // it always had (>= 1e-9 s, a history of at least one sample).
+          .Min(1e-9).Max(60).Schema({{"minimum", nullptr}, {"exclusiveMinimum", 0}});
+  return table;
+}
 
 class ActuationDelay final : public EffectBase {
  public:
   ActuationDelay(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(kName, entry, {{"delay_s", "s", 0.0, 60.0, 0.0}}, {"max_delay_s"}),
-        max_delay_s_(Setting("max_delay_s", 1.0, 1e-9, 60.0, "s")) {
+      : EffectBase(Table(), entry),
+        max_delay_s_(Setting("max_delay_s")) {
     CheckParams("");
   }
 
@@ -83,4 +88,4 @@ class ActuationDelay final : public EffectBase {
 
 CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::ActuationDelay, "effect/actuation_delay", "0.1.0",
                        "the grasped corners follow the command delayed by delay_s",
-                       clothmpc::effects::kSchema)
+                       clothmpc::effects::Table().schema_text())

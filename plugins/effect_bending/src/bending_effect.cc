@@ -14,19 +14,23 @@ namespace {
 
 constexpr const char* kName = "effect/bending";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Discrete bending for small deflections: F = -k_b D^T D (x - x_rest), D the second differences along rows and columns, the rest shape from reset. Default: no stiffness.",
-  "properties": {
-    "bending_stiffness_n_per_m": {"type": "number", "minimum": 0, "maximum": 1e6, "default": 0.0, "unit": "N/m",
-      "description": "k_b, force per metre of second difference"}
-  }
-})json";
+// The entry's options; the Param() ones are the learnable parameters, in this order.
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      EffectOptions(kName,
+                    "Discrete bending for small deflections: F = -k_b D^T D (x - x_rest), D the "
+                    "second differences along rows and columns, the rest shape from reset. "
+                    "Default: no stiffness.")
+          .Number("bending_stiffness_n_per_m", 0.0, "N/m",
+                  "k_b, force per metre of second difference")
+          .Min(0).Max(1000000.0).Param();
+  return table;
+}
 
 class Bending final : public EffectBase {
  public:
   Bending(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(kName, entry, {{"bending_stiffness_n_per_m", "N/m", 0.0, 1e6, 0.0}}, {}) {}
+      : EffectBase(Table(), entry) {}
 
   uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
 
@@ -78,4 +82,4 @@ class Bending final : public EffectBase {
 
 CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::Bending, "effect/bending", "0.1.0",
                        "discrete bending springs on the second differences along rows and columns",
-                       clothmpc::effects::kSchema)
+                       clothmpc::effects::Table().schema_text())

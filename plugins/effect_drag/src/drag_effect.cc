@@ -18,24 +18,28 @@ namespace {
 
 constexpr const char* kName = "effect/drag";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Air drag along the cloth normal: F_i = -A_i (c1 v_n + c2 |v_n| v_n) n_i, v_n = v_i . n_i (still air). The force of the step's start state is held over the step (explicit): keep (c1 + c2 |v_n|) Ts below the cloth's mass per area (FEM: rho) or it overshoots. Default: no effect.",
-  "properties": {
-    "linear_n_s_per_m3": {"type": "number", "minimum": 0, "maximum": 1e6, "default": 0.0, "unit": "N s/m^3",
-      "description": "c1, the linear term (force per area per normal speed)"},
-    "quadratic_n_s2_per_m4": {"type": "number", "minimum": 0, "maximum": 1e6, "default": 0.0, "unit": "N s^2/m^4",
-      "description": "c2 = 1/2 rho C_d, the quadratic pressure drag (0.72 for a flat plate, C_d 1.2, in air)"}
-  }
-})json";
+// The entry's options; the Param() ones are the learnable parameters, in this order.
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      EffectOptions(kName,
+                    "Air drag along the cloth normal: F_i = -A_i (c1 v_n + c2 |v_n| v_n) n_i, v_n "
+                    "= v_i . n_i (still air). The force of the step's start state is held over "
+                    "the step (explicit): keep (c1 + c2 |v_n|) Ts below the cloth's mass per area "
+                    "(FEM: rho) or it overshoots. Default: no effect.")
+          .Number("linear_n_s_per_m3", 0.0, "N s/m^3",
+                  "c1, the linear term (force per area per normal speed)")
+          .Min(0).Max(1000000.0).Param()
+          .Number("quadratic_n_s2_per_m4", 0.0, "N s^2/m^4",
+                  "c2 = 1/2 rho C_d, the quadratic pressure drag (0.72 for a flat plate, C_d 1.2, "
+                  "in air)")
+          .Min(0).Max(1000000.0).Param();
+  return table;
+}
 
 class DragEffect final : public EffectBase {
  public:
   DragEffect(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(kName, entry,
-                   {{"linear_n_s_per_m3", "N s/m^3", 0.0, 1e6, 0.0},
-                    {"quadratic_n_s2_per_m4", "N s^2/m^4", 0.0, 1e6, 0.0}},
-                   {}) {}
+      : EffectBase(Table(), entry) {}
 
   uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
 
@@ -61,4 +65,4 @@ class DragEffect final : public EffectBase {
 
 CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::DragEffect, "effect/drag", "0.1.0",
                        "air drag along the cloth normal, linear and quadratic in the normal speed",
-                       clothmpc::effects::kSchema)
+                       clothmpc::effects::Table().schema_text())

@@ -16,26 +16,30 @@ namespace {
 
 constexpr const char* kName = "effect/gripper_compliance";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "The upper corners sag under the load they carry: z_out = z_in - c (m/2)(g + a_z), a_z the commanded vertical acceleration (finite differences of the command); x, y unchanged. Default: rigid (c = 0).",
-  "properties": {
-    "compliance_m_per_n": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.0, "unit": "m/N",
-      "description": "c, the vertical compliance of each corner's grasp"},
-    "cloth_mass_kg": {"type": "number", "minimum": 0, "maximum": 1000, "default": 0.0, "unit": "kg",
-      "description": "m, the cloth's mass; 0 = the host's, needed when c > 0; not a parameter"},
-    "gravity_m_per_s2": {"type": "number", "minimum": 0, "maximum": 100, "default": 9.8, "unit": "m/s^2",
-      "description": "g; not a parameter"}
-  }
-})json";
+// The entry's options; the Param() ones are the learnable parameters, in this order.
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      EffectOptions(kName,
+                    "The upper corners sag under the load they carry: z_out = z_in - c (m/2)(g + "
+                    "a_z), a_z the commanded vertical acceleration (finite differences of the "
+                    "command); x, y unchanged. Default: rigid (c = 0).")
+          .Number("compliance_m_per_n", 0.0, "m/N",
+                  "c, the vertical compliance of each corner's grasp")
+          .Min(0).Max(1).Param()
+          .Number("cloth_mass_kg", 0.0, "kg",
+                  "m, the cloth's mass; 0 = the host's, needed when c > 0; not a parameter")
+          .Min(0).Max(1000)
+          .Number("gravity_m_per_s2", 9.8, "m/s^2", "g; not a parameter")
+          .Min(0).Max(100);
+  return table;
+}
 
 class GripperCompliance final : public EffectBase {
  public:
   GripperCompliance(const nlohmann::json& entry, const sdk::Context& context)
-      : EffectBase(kName, entry, {{"compliance_m_per_n", "m/N", 0.0, 1.0, 0.0}},
-                   {"cloth_mass_kg", "gravity_m_per_s2"}),
+      : EffectBase(Table(), entry),
         mass_kg_(ClothMass(context)),
-        g_(Setting("gravity_m_per_s2", 9.8, 0.0, 100.0, "m/s^2")) {
+        g_(Setting("gravity_m_per_s2")) {
     CheckParams("");
   }
 
@@ -95,4 +99,4 @@ class GripperCompliance final : public EffectBase {
 
 CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::GripperCompliance, "effect/gripper_compliance", "0.1.0",
                        "the upper corners sag under the cloth's weight and inertia",
-                       clothmpc::effects::kSchema)
+                       clothmpc::effects::Table().schema_text())

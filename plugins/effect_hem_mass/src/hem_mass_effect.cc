@@ -10,19 +10,23 @@ namespace {
 
 constexpr const char* kName = "effect/hem_mass";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Extra mass on the bottom row (a hem): m_h / n_cols more point mass on each bottom-row node, with its weight and its inertia (the model's gravity acts on it). Needs a model that takes node masses (model/fem_som, model/bullet_som). Default: no extra mass.",
-  "properties": {
-    "extra_mass_kg": {"type": "number", "minimum": 0, "maximum": 100, "default": 0.0, "unit": "kg",
-      "description": "m_h, the extra mass of the whole bottom row"}
-  }
-})json";
+// The entry's options; the Param() ones are the learnable parameters, in this order.
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      EffectOptions(kName,
+                    "Extra mass on the bottom row (a hem): m_h / n_cols more point mass on each "
+                    "bottom-row node, with its weight and its inertia (the model's gravity acts "
+                    "on it). Needs a model that takes node masses (model/fem_som, "
+                    "model/bullet_som). Default: no extra mass.")
+          .Number("extra_mass_kg", 0.0, "kg", "m_h, the extra mass of the whole bottom row")
+          .Min(0).Max(100).Param();
+  return table;
+}
 
 class HemMass final : public EffectBase {
  public:
   HemMass(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(kName, entry, {{"extra_mass_kg", "kg", 0.0, 100.0, 0.0}}, {}) {}
+      : EffectBase(Table(), entry) {}
 
   uint32_t hooks() const override { return CLOTHMPC_EFFECT_MASS; }
 
@@ -36,4 +40,4 @@ class HemMass final : public EffectBase {
 
 CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::HemMass, "effect/hem_mass", "0.2.0",
                        "extra mass on the bottom row, with its weight and inertia",
-                       clothmpc::effects::kSchema)
+                       clothmpc::effects::Table().schema_text())

@@ -9,22 +9,26 @@ namespace {
 
 constexpr const char* kName = "effect/sag_offset";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "An extra vertical acceleration on every node's mass: F_i = -(M / N) delta_g z. Default: no offset.",
-  "properties": {
-    "delta_g_m_per_s2": {"type": "number", "minimum": -50, "maximum": 50, "default": 0.0, "unit": "m/s^2",
-      "description": "delta_g, the extra downward acceleration (negative: lighter)"},
-    "cloth_mass_kg": {"type": "number", "minimum": 0, "maximum": 1000, "default": 0.0, "unit": "kg",
-      "description": "M, the cloth's mass (the models' own mass: FEM rho x area; linear_com N x mass_kg); 0 = the host's, needed when delta_g is not 0; not a parameter"}
-  }
-})json";
+// The entry's options; the Param() ones are the learnable parameters, in this order.
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      EffectOptions(kName,
+                    "An extra vertical acceleration on every node's mass: F_i = -(M / N) delta_g "
+                    "z. Default: no offset.")
+          .Number("delta_g_m_per_s2", 0.0, "m/s^2",
+                  "delta_g, the extra downward acceleration (negative: lighter)")
+          .Min(-50).Max(50).Param()
+          .Number("cloth_mass_kg", 0.0, "kg",
+                  "M, the cloth's mass (the models' own mass: FEM rho x area; linear_com N x "
+                  "mass_kg); 0 = the host's, needed when delta_g is not 0; not a parameter")
+          .Min(0).Max(1000);
+  return table;
+}
 
 class SagOffset final : public EffectBase {
  public:
   SagOffset(const nlohmann::json& entry, const sdk::Context& context)
-      : EffectBase(kName, entry, {{"delta_g_m_per_s2", "m/s^2", -50.0, 50.0, 0.0}},
-                   {"cloth_mass_kg"}),
+      : EffectBase(Table(), entry),
         mass_kg_(ClothMass(context)) {
     CheckParams("");
   }
@@ -57,4 +61,4 @@ class SagOffset final : public EffectBase {
 
 CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::SagOffset, "effect/sag_offset", "0.1.0",
                        "an extra vertical acceleration of every node (a gravity offset)",
-                       clothmpc::effects::kSchema)
+                       clothmpc::effects::Table().schema_text())

@@ -11,22 +11,28 @@ namespace {
 
 constexpr const char* kName = "effect/sensor_latency";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "The model reports the state of latency_s ago (linear interpolation between steps; whole steps exact; the initial state until then). Default: no latency.",
-  "properties": {
-    "latency_s": {"type": "number", "minimum": 0, "maximum": 60, "default": 0.0, "unit": "s",
-      "description": "L, the sensing latency; at most max_latency_s"},
-    "max_latency_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 60, "default": 1.0, "unit": "s",
-      "description": "the longest latency a fit may set (the state history kept), not a parameter"}
-  }
-})json";
+// The entry's options; the Param() ones are the learnable parameters, in this order.
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      EffectOptions(kName,
+                    "The model reports the state of latency_s ago (linear interpolation between "
+                    "steps; whole steps exact; the initial state until then). Default: no "
+                    "latency.")
+          .Number("latency_s", 0.0, "s", "L, the sensing latency; at most max_latency_s")
+          .Min(0).Max(60).Param()
+          .Number("max_latency_s", 1.0, "s",
+                  "the longest latency a fit may set (the state history kept), not a parameter")
+          // The schema states the physical bound (> 0); the plug-in keeps the tighter check
+          // it always had (>= 1e-9 s, a history of at least one sample).
+          .Min(1e-9).Max(60).Schema({{"minimum", nullptr}, {"exclusiveMinimum", 0}});
+  return table;
+}
 
 class SensorLatency final : public EffectBase {
  public:
   SensorLatency(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(kName, entry, {{"latency_s", "s", 0.0, 60.0, 0.0}}, {"max_latency_s"}),
-        max_latency_s_(Setting("max_latency_s", 1.0, 1e-9, 60.0, "s")) {
+      : EffectBase(Table(), entry),
+        max_latency_s_(Setting("max_latency_s")) {
     CheckParams("");
   }
 
@@ -70,4 +76,4 @@ class SensorLatency final : public EffectBase {
 
 CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::SensorLatency, "effect/sensor_latency", "0.1.0",
                        "the model reports the state of latency_s ago",
-                       clothmpc::effects::kSchema)
+                       clothmpc::effects::Table().schema_text())

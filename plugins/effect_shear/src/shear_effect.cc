@@ -29,19 +29,22 @@ namespace {
 
 constexpr const char* kName = "effect/shear";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Shear springs on both diagonals of every quad, F = -k_s (|d| - L0) d/|d|, rest lengths from reset, d at the step's predicted midpoint x + v Ts/2 (stable for a force held over the step). Default: no stiffness.",
-  "properties": {
-    "shear_stiffness_n_per_m": {"type": "number", "minimum": 0, "maximum": 1e6, "default": 0.0, "unit": "N/m",
-      "description": "k_s, stiffness of each diagonal spring"}
-  }
-})json";
+// The entry's options; the Param() ones are the learnable parameters, in this order.
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      EffectOptions(kName,
+                    "Shear springs on both diagonals of every quad, F = -k_s (|d| - L0) d/|d|, "
+                    "rest lengths from reset, d at the step's predicted midpoint x + v Ts/2 "
+                    "(stable for a force held over the step). Default: no stiffness.")
+          .Number("shear_stiffness_n_per_m", 0.0, "N/m", "k_s, stiffness of each diagonal spring")
+          .Min(0).Max(1000000.0).Param();
+  return table;
+}
 
 class Shear final : public EffectBase {
  public:
   Shear(const nlohmann::json& entry, const sdk::Context& context)
-      : EffectBase(kName, entry, {{"shear_stiffness_n_per_m", "N/m", 0.0, 1e6, 0.0}}, {}),
+      : EffectBase(Table(), entry),
         half_step_s_(0.5 * context.ts_s) {}
 
   uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
@@ -97,4 +100,4 @@ class Shear final : public EffectBase {
 
 CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::Shear, "effect/shear", "0.1.0",
                        "shear springs on the diagonals of every quad",
-                       clothmpc::effects::kSchema)
+                       clothmpc::effects::Table().schema_text())

@@ -14,28 +14,32 @@ namespace {
 
 constexpr const char* kName = "effect/wind";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "A constant wind: F_i = -A_i 1/2 rho C_d |v_n| v_n n_i with v_n = (v_i - w) . n_i. Default: no wind (w = 0) in still air with the flat plate's C_d 1.2, i.e. the quadratic drag of the cloth's own motion; drag_coefficient 0 switches it off.",
-  "properties": {
-    "velocity_x_m_per_s": {"type": "number", "minimum": -100, "maximum": 100, "default": 0.0, "unit": "m/s", "description": "w_x, the wind (world)"},
-    "velocity_y_m_per_s": {"type": "number", "minimum": -100, "maximum": 100, "default": 0.0, "unit": "m/s", "description": "w_y"},
-    "velocity_z_m_per_s": {"type": "number", "minimum": -100, "maximum": 100, "default": 0.0, "unit": "m/s", "description": "w_z"},
-    "drag_coefficient": {"type": "number", "minimum": 0, "maximum": 100, "default": 1.2, "description": "C_d of the cloth as a flat plate"},
-    "air_density_kg_per_m3": {"type": "number", "minimum": 0, "maximum": 100, "default": 1.2, "unit": "kg/m^3", "description": "rho (fixed, not a parameter)"}
-  }
-})json";
+// The entry's options; the Param() ones are the learnable parameters, in this order.
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      EffectOptions(kName,
+                    "A constant wind: F_i = -A_i 1/2 rho C_d |v_n| v_n n_i with v_n = (v_i - w) . "
+                    "n_i. Default: no wind (w = 0) in still air with the flat plate's C_d 1.2, "
+                    "i.e. the quadratic drag of the cloth's own motion; drag_coefficient 0 "
+                    "switches it off.")
+          .Number("velocity_x_m_per_s", 0.0, "m/s", "w_x, the wind (world)")
+          .Min(-100).Max(100).Param()
+          .Number("velocity_y_m_per_s", 0.0, "m/s", "w_y")
+          .Min(-100).Max(100).Param()
+          .Number("velocity_z_m_per_s", 0.0, "m/s", "w_z")
+          .Min(-100).Max(100).Param()
+          .Number("drag_coefficient", 1.2, "", "C_d of the cloth as a flat plate")
+          .Min(0).Max(100).Param()
+          .Number("air_density_kg_per_m3", 1.2, "kg/m^3", "rho (fixed, not a parameter)")
+          .Min(0).Max(100);
+  return table;
+}
 
 class WindEffect final : public EffectBase {
  public:
   WindEffect(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(kName, entry,
-                   {{"velocity_x_m_per_s", "m/s", -100, 100, 0.0},
-                    {"velocity_y_m_per_s", "m/s", -100, 100, 0.0},
-                    {"velocity_z_m_per_s", "m/s", -100, 100, 0.0},
-                    {"drag_coefficient", "", 0, 100, 1.2}},
-                   {"air_density_kg_per_m3"}),
-        rho_(Setting("air_density_kg_per_m3", 1.2, 0, 100, "kg/m^3")) {}
+      : EffectBase(Table(), entry),
+        rho_(Setting("air_density_kg_per_m3")) {}
 
   uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
 
@@ -64,4 +68,4 @@ class WindEffect final : public EffectBase {
 
 CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::WindEffect, "effect/wind", "0.1.0",
                        "a constant wind: normal-pressure drag with the velocity relative to the air",
-                       clothmpc::effects::kSchema)
+                       clothmpc::effects::Table().schema_text())

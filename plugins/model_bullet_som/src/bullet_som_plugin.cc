@@ -44,8 +44,6 @@
 // clothilde-sim 2 1/s (§3.3). Large n needs more position iterations: at n 25 the defaults
 // stretch 3% hanging (10 iterations: 1.2%).
 #include <cmath>
-#include <cstdio>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -53,6 +51,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bullet_cloth.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::bullet_som {
@@ -60,130 +59,79 @@ namespace {
 
 constexpr const char* kName = "model/bullet_som";
 
-// The JSON schema of the component entry (the host strips "plugin" before validating it).
-// Its defaults equal Params{} and Options{} (pinned by a test).
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Bullet soft-body cloth (btSoftBody, position-based links) as the simulation-oriented model (paper Sec. IV-B). The grasped upper corners are kinematic and follow the grasp along a straight line in every step.",
-  "additionalProperties": false,
-  "properties": {
-    "n_rows": {"type": "integer", "minimum": 3, "maximum": 1000, "default": 10,
-               "description": "nodes per column of the mesh (n for a square mesh)"},
-    "n_cols": {"type": "integer", "minimum": 0, "maximum": 1000, "default": 0,
-               "description": "nodes per row; 0 = n_rows (square mesh); else >= 3"},
-    "mass_kg": {"type": "number", "exclusiveMinimum": 0, "default": 0.018, "unit": "kg",
-                "description": "total mass of the cloth, spread equally over all nodes (M/N each); default 0.3 m x 0.3 m at 0.2 kg/m^2. Learnable."},
-    "gravity_m_per_s2": {"type": "number", "minimum": 0, "default": 9.81, "unit": "m/s^2",
-                         "description": "gravity, along world -z"},
-    "substeps": {"type": "integer", "minimum": 1, "maximum": 100000, "default": 20,
-                 "description": "internal Bullet steps per model step, each of dt/substeps (exactly one btSoftRigidDynamicsWorld::stepSimulation(h, 1, h) each)"},
-    "shear_links": {"type": "boolean", "default": true,
-                    "description": "add both diagonals of every quad (shear links)"},
-    "bending_links": {"type": "boolean", "default": true,
-                      "description": "add links between nodes two apart along rows and columns (bending links)"},
-    "structural_stiffness": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 1.0,
-                             "description": "Bullet Material m_kLST of the row/column links: fraction of the length error removed per position iteration. Learnable."},
-    "shear_stiffness": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.5,
-                        "description": "m_kLST of the diagonal links. Learnable."},
-    "bending_stiffness": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.05,
-                          "description": "m_kLST of the distance-2 links. Learnable."},
-    "damping_per_s": {"type": "number", "minimum": 0, "default": 1.0, "unit": "1/s",
-                      "description": "velocity damping rate gamma; Bullet's kDP = 1 - exp(-gamma h) per internal step h, so it does not depend on Ts or substeps. Learnable."},
-    "drag_coefficient": {"type": "number", "minimum": 0, "default": 1.2,
-                         "description": "Bullet kDG: the drag coefficient C_d of the *LiftDrag aerodynamic models (1.2: a flat plate broadside to the flow); in V_TwoSided/F_TwoSided the force grows with |v|^3 and kDG carries s/m. Learnable."},
-    "lift_coefficient": {"type": "number", "minimum": 0, "default": 0.0,
-                         "description": "Bullet kLF: the lift coefficient. Learnable."},
-    "aero_model": {"type": "string", "default": "F_TwoSidedLiftDrag",
-                   "enum": ["V_Point", "V_TwoSided", "V_TwoSidedLiftDrag", "V_OneSided", "F_TwoSided", "F_TwoSidedLiftDrag", "F_OneSided"],
-                   "description": "Bullet aerodynamic model (m_cfg.aeromodel): V_* per node, F_* per triangle; *TwoSided act on both sides of the cloth; *LiftDrag use the textbook drag 1/2 rho C_d A |v|^2"},
-    "air_density_kg_per_m3": {"type": "number", "minimum": 0, "default": 1.2, "unit": "kg/m^3",
-                              "description": "density of the air (btSoftBodyWorldInfo::air_density); 0 = vacuum"},
-    "position_iterations": {"type": "integer", "minimum": 1, "maximum": 10000, "default": 4,
-                            "description": "Bullet m_cfg.piterations: link solver sweeps per internal step"},
-    "velocity_iterations": {"type": "integer", "minimum": 0, "maximum": 10000, "default": 0,
-                            "description": "Bullet m_cfg.viterations: velocity solver sweeps per internal step"},
-    "drift_iterations": {"type": "integer", "minimum": 0, "maximum": 10000, "default": 0,
-                         "description": "Bullet m_cfg.diterations: drift solver sweeps per internal step"}
-  }
-})json";
+// The options of the component entry (the host strips "plugin" before validating it). The
+// defaults are those of Params{} and Options{}, so the schema cannot drift from the code.
+const sdk::OptionTable& Table() {
+  static const Options d;
+  static const Params dp;
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kName,
+                       "Bullet soft-body cloth (btSoftBody, position-based links) as the "
+                       "simulation-oriented model (paper Sec. IV-B). The grasped upper corners "
+                       "are kinematic and follow the grasp along a straight line in every step.")
+          .Closed()
+          .Integer("n_rows", d.grid.n_rows, "nodes per column of the mesh (n for a square mesh)")
+          .Range(3, 1000)
+          .Integer("n_cols", 0, "nodes per row; 0 = n_rows (square mesh); else >= 3")
+          .Range(0, 1000)
+          .Number("mass_kg", dp.mass_kg, "kg",
+                  "total mass of the cloth, spread equally over all nodes (M/N each); default "
+                  "0.3 m x 0.3 m at 0.2 kg/m^2. Learnable.")
+          .Above(0)
+          .Number("gravity_m_per_s2", d.gravity_m_per_s2, "m/s^2", "gravity, along world -z")
+          .Min(0)
+          .Integer("substeps", d.substeps,
+                   "internal Bullet steps per model step, each of dt/substeps (exactly one "
+                   "btSoftRigidDynamicsWorld::stepSimulation(h, 1, h) each)")
+          .Range(1, 100000)
+          .Boolean("shear_links", d.shear_links, "add both diagonals of every quad (shear links)")
+          .Boolean("bending_links", d.bending_links,
+                   "add links between nodes two apart along rows and columns (bending links)")
+          .Number("structural_stiffness", dp.structural_stiffness, "",
+                  "Bullet Material m_kLST of the row/column links: fraction of the length error "
+                  "removed per position iteration. Learnable.")
+          .Above(0).Max(1)
+          .Number("shear_stiffness", dp.shear_stiffness, "",
+                  "m_kLST of the diagonal links. Learnable.")
+          .Above(0).Max(1)
+          .Number("bending_stiffness", dp.bending_stiffness, "",
+                  "m_kLST of the distance-2 links. Learnable.")
+          .Above(0).Max(1)
+          .Number("damping_per_s", dp.damping_per_s, "1/s",
+                  "velocity damping rate gamma; Bullet's kDP = 1 - exp(-gamma h) per internal "
+                  "step h, so it does not depend on Ts or substeps. Learnable.")
+          .Min(0)
+          .Number("drag_coefficient", dp.drag_coefficient, "",
+                  "Bullet kDG: the drag coefficient C_d of the *LiftDrag aerodynamic models "
+                  "(1.2: a flat plate broadside to the flow); in V_TwoSided/F_TwoSided the force "
+                  "grows with |v|^3 and kDG carries s/m. Learnable.")
+          .Min(0)
+          .Number("lift_coefficient", dp.lift_coefficient, "",
+                  "Bullet kLF: the lift coefficient. Learnable.")
+          .Min(0)
+          .Enum("aero_model", AeroModelNames()[static_cast<size_t>(d.aero_model)],
+                AeroModelNames(),
+                "Bullet aerodynamic model (m_cfg.aeromodel): V_* per node, F_* per triangle; "
+                "*TwoSided act on both sides of the cloth; *LiftDrag use the textbook drag 1/2 "
+                "rho C_d A |v|^2")
+          .Number("air_density_kg_per_m3", d.air_density_kg_per_m3, "kg/m^3",
+                  "density of the air (btSoftBodyWorldInfo::air_density); 0 = vacuum")
+          .Min(0)
+          .Integer("position_iterations", d.position_iterations,
+                   "Bullet m_cfg.piterations: link solver sweeps per internal step")
+          .Range(1, 10000)
+          .Integer("velocity_iterations", d.velocity_iterations,
+                   "Bullet m_cfg.viterations: velocity solver sweeps per internal step")
+          .Range(0, 10000)
+          .Integer("drift_iterations", d.drift_iterations,
+                   "Bullet m_cfg.diterations: drift solver sweeps per internal step")
+          .Range(0, 10000);
+  return table;
+}
 
 constexpr const char* kSummary =
     "Bullet soft-body cloth (btSoftBody) as the simulation-oriented model (Luque et al. "
     "Sec. IV-B); kinematic grasped corners, Bullet damping and aerodynamics";
-
-std::string Num(double v) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.12g", v);
-  return buffer;
-}
-
-[[noreturn]] void ConfigFail(const std::string& key, const nlohmann::json& value,
-                             const std::string& allowed) {
-  throw sdk::Error(std::string(kName) + ": /" + key + " = " + value.dump() + "; expected " +
-                   allowed);
-}
-
-// Defensive checks of the entry: the host validates it against kSchema, but the plug-in must
-// not trust that (a test or another host may create it).
-struct EntryReader {
-  const nlohmann::json& entry;
-
-  const nlohmann::json* Find(const std::string& key) const {
-    const auto it = entry.find(key);
-    return it == entry.end() ? nullptr : &*it;
-  }
-
-  int Integer(const std::string& key, int fallback, int minimum, int maximum) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    const std::string allowed =
-        "an integer in [" + std::to_string(minimum) + ", " + std::to_string(maximum) + "]";
-    if (!v->is_number_integer()) ConfigFail(key, *v, allowed);
-    const long long i = v->get<long long>();
-    if (i < minimum || i > maximum) ConfigFail(key, *v, allowed);
-    return static_cast<int>(i);
-  }
-
-  // A number in [minimum, maximum] (open at the minimum when `exclusive`); maximum may be inf.
-  double Number(const std::string& key, double fallback, double minimum, bool exclusive,
-                double maximum = HUGE_VAL) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    std::string allowed;
-    if (std::isfinite(maximum)) {
-      allowed = std::string("a number in ") + (exclusive ? "(" : "[") + Num(minimum) + ", " +
-                Num(maximum) + "]";
-    } else {
-      allowed = std::string("a number ") + (exclusive ? "> " : ">= ") + Num(minimum);
-    }
-    if (!v->is_number()) ConfigFail(key, *v, allowed);
-    const double x = v->get<double>();
-    if (!std::isfinite(x) || (exclusive ? !(x > minimum) : !(x >= minimum)) || x > maximum) {
-      ConfigFail(key, *v, allowed);
-    }
-    return x;
-  }
-
-  bool Boolean(const std::string& key, bool fallback) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    if (!v->is_boolean()) ConfigFail(key, *v, "true or false");
-    return v->get<bool>();
-  }
-
-  AeroModel Aero(const std::string& key, AeroModel fallback) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    const std::vector<std::string>& names = AeroModelNames();
-    std::string allowed = "one of";
-    for (size_t i = 0; i < names.size(); ++i) allowed += (i ? ", \"" : " \"") + names[i] + "\"";
-    if (!v->is_string()) ConfigFail(key, *v, allowed);
-    for (size_t i = 0; i < names.size(); ++i) {
-      if (v->get<std::string>() == names[i]) return static_cast<AeroModel>(i);
-    }
-    ConfigFail(key, *v, allowed);
-  }
-};
 
 struct Built {
   Options options;
@@ -191,59 +139,29 @@ struct Built {
 };
 
 Built ReadEntry(const nlohmann::json& entry) {
-  if (!entry.is_object()) {
-    throw sdk::Error(std::string(kName) + ": the component entry is " + entry.dump() +
-                     "; expected a JSON object");
-  }
-  static const std::set<std::string> kKnown = {
-      "plugin",          "n_rows",           "n_cols",           "mass_kg",
-      "gravity_m_per_s2", "substeps",        "shear_links",      "bending_links",
-      "structural_stiffness", "shear_stiffness", "bending_stiffness", "damping_per_s",
-      "drag_coefficient", "lift_coefficient", "aero_model",      "air_density_kg_per_m3",
-      "position_iterations", "velocity_iterations", "drift_iterations"};
-  for (auto it = entry.begin(); it != entry.end(); ++it) {
-    if (kKnown.count(it.key()) == 0) {
-      std::string known;
-      for (const std::string& k : kKnown) {
-        if (k == "plugin") continue;
-        known += (known.empty() ? "" : ", ") + k;
-      }
-      throw sdk::Error(std::string(kName) + ": /" + it.key() + " is not a known key; known: " +
-                       known);
-    }
-  }
-  const EntryReader read{entry};
-  const Options d;
-  const Params dp;
+  const sdk::Entry read(Table(), entry);
   Built b;
-  b.options.grid.n_rows = read.Integer("n_rows", d.grid.n_rows, 3, 1000);
-  const int n_cols = read.Integer("n_cols", 0, 0, 1000);
-  if (n_cols != 0 && n_cols < 3) {
-    ConfigFail("n_cols", entry.at("n_cols"), "0 (= n_rows) or an integer in [3, 1000]");
-  }
+  b.options.grid.n_rows = read.Integer("n_rows");
+  const int n_cols = read.Integer("n_cols");
+  if (n_cols != 0 && n_cols < 3) read.Fail("n_cols", "0 (= n_rows) or an integer in [3, 1000]");
   b.options.grid.n_cols = n_cols == 0 ? b.options.grid.n_rows : n_cols;
-  b.options.substeps = read.Integer("substeps", d.substeps, 1, 100000);
-  b.options.shear_links = read.Boolean("shear_links", d.shear_links);
-  b.options.bending_links = read.Boolean("bending_links", d.bending_links);
-  b.options.aero_model = read.Aero("aero_model", d.aero_model);
-  b.options.air_density_kg_per_m3 =
-      read.Number("air_density_kg_per_m3", d.air_density_kg_per_m3, 0.0, false);
-  b.options.gravity_m_per_s2 = read.Number("gravity_m_per_s2", d.gravity_m_per_s2, 0.0, false);
-  b.options.position_iterations =
-      read.Integer("position_iterations", d.position_iterations, 1, 10000);
-  b.options.velocity_iterations =
-      read.Integer("velocity_iterations", d.velocity_iterations, 0, 10000);
-  b.options.drift_iterations = read.Integer("drift_iterations", d.drift_iterations, 0, 10000);
+  b.options.substeps = read.Integer("substeps");
+  b.options.shear_links = read.Boolean("shear_links");
+  b.options.bending_links = read.Boolean("bending_links");
+  b.options.aero_model = static_cast<AeroModel>(read.Choice("aero_model"));
+  b.options.air_density_kg_per_m3 = read.Number("air_density_kg_per_m3");
+  b.options.gravity_m_per_s2 = read.Number("gravity_m_per_s2");
+  b.options.position_iterations = read.Integer("position_iterations");
+  b.options.velocity_iterations = read.Integer("velocity_iterations");
+  b.options.drift_iterations = read.Integer("drift_iterations");
 
-  b.params.mass_kg = read.Number("mass_kg", dp.mass_kg, 0.0, true);
-  b.params.structural_stiffness =
-      read.Number("structural_stiffness", dp.structural_stiffness, 0.0, true, 1.0);
-  b.params.shear_stiffness = read.Number("shear_stiffness", dp.shear_stiffness, 0.0, true, 1.0);
-  b.params.bending_stiffness =
-      read.Number("bending_stiffness", dp.bending_stiffness, 0.0, true, 1.0);
-  b.params.damping_per_s = read.Number("damping_per_s", dp.damping_per_s, 0.0, false);
-  b.params.drag_coefficient = read.Number("drag_coefficient", dp.drag_coefficient, 0.0, false);
-  b.params.lift_coefficient = read.Number("lift_coefficient", dp.lift_coefficient, 0.0, false);
+  b.params.mass_kg = read.Number("mass_kg");
+  b.params.structural_stiffness = read.Number("structural_stiffness");
+  b.params.shear_stiffness = read.Number("shear_stiffness");
+  b.params.bending_stiffness = read.Number("bending_stiffness");
+  b.params.damping_per_s = read.Number("damping_per_s");
+  b.params.drag_coefficient = read.Number("drag_coefficient");
+  b.params.lift_coefficient = read.Number("lift_coefficient");
   return b;
 }
 
@@ -251,7 +169,7 @@ Built ReadEntry(const nlohmann::json& entry) {
 class BulletSomModel final : public sdk::Model {
  public:
   static constexpr bool kTakesNodeMass = true;  // a hem (effect/hem_mass) with its inertia
-  /// Reads the component entry (see kSchema) and the context (ts_s, cloth_width_m).
+  /// Reads the component entry (see Table()) and the context (ts_s, cloth_width_m).
   /// @throws sdk::Error naming the key and the value.
   BulletSomModel(const nlohmann::json& config, const sdk::Context& context)
       : BulletSomModel(ReadEntry(config), context) {}
@@ -313,4 +231,5 @@ class BulletSomModel final : public sdk::Model {
 }  // namespace clothmpc::bullet_som
 
 CLOTHMPC_EXPORT_MODEL(clothmpc::bullet_som::BulletSomModel, "model/bullet_som", "0.1.0",
-                      clothmpc::bullet_som::kSummary, clothmpc::bullet_som::kSchema)
+                      clothmpc::bullet_som::kSummary,
+                      clothmpc::bullet_som::Table().schema_text())

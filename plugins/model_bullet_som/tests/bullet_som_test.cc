@@ -814,49 +814,6 @@ class BulletSomPlugin : public ::testing::Test {
   clothmpc_error error_{error_text_, sizeof(error_text_)};
 };
 
-TEST_F(BulletSomPlugin, DescriptorAndSchemaDefaultsMatchTheCode) {
-  EXPECT_EQ(descriptor_->struct_size, sizeof(clothmpc_plugin_descriptor));
-  EXPECT_EQ(descriptor_->abi_major, CLOTHMPC_ABI_MAJOR);
-  EXPECT_EQ(descriptor_->abi_minor, CLOTHMPC_ABI_MINOR);
-  EXPECT_EQ(descriptor_->kind, CLOTHMPC_KIND_MODEL);
-  EXPECT_STREQ(descriptor_->name, "model/bullet_som");
-  EXPECT_STREQ(descriptor_->version, "0.1.0");
-  EXPECT_EQ(vtable_->struct_size, sizeof(clothmpc_model_vtable));
-  const nlohmann::json schema = nlohmann::json::parse(descriptor_->params_schema_json);
-  EXPECT_EQ(schema.at("additionalProperties"), false);
-  const nlohmann::json& p = schema.at("properties");
-  EXPECT_EQ(p.size(), 18u);
-  for (auto it = p.begin(); it != p.end(); ++it) {
-    EXPECT_TRUE(it.value().contains("description")) << it.key();
-    EXPECT_TRUE(it.value().contains("default")) << it.key();
-  }
-  const Options o;
-  const Params d;
-  EXPECT_EQ(p.at("n_rows").at("default"), o.grid.n_rows);
-  EXPECT_EQ(p.at("n_cols").at("default"), 0);
-  EXPECT_EQ(p.at("substeps").at("default"), o.substeps);
-  EXPECT_EQ(p.at("shear_links").at("default"), o.shear_links);
-  EXPECT_EQ(p.at("bending_links").at("default"), o.bending_links);
-  EXPECT_EQ(p.at("aero_model").at("default"), AeroModelNames()[static_cast<int>(o.aero_model)]);
-  EXPECT_EQ(p.at("aero_model").at("enum"), nlohmann::json(AeroModelNames()));
-  EXPECT_EQ(p.at("air_density_kg_per_m3").at("default"), o.air_density_kg_per_m3);
-  EXPECT_EQ(p.at("gravity_m_per_s2").at("default"), o.gravity_m_per_s2);
-  EXPECT_EQ(p.at("position_iterations").at("default"), o.position_iterations);
-  EXPECT_EQ(p.at("velocity_iterations").at("default"), o.velocity_iterations);
-  EXPECT_EQ(p.at("drift_iterations").at("default"), o.drift_iterations);
-  EXPECT_EQ(p.at("mass_kg").at("default"), d.mass_kg);
-  EXPECT_EQ(p.at("damping_per_s").at("default"), d.damping_per_s);
-  EXPECT_EQ(p.at("drag_coefficient").at("default"), d.drag_coefficient);
-  EXPECT_EQ(p.at("lift_coefficient").at("default"), d.lift_coefficient);
-  EXPECT_EQ(p.at("structural_stiffness").at("default"), d.structural_stiffness);
-  EXPECT_EQ(p.at("shear_stiffness").at("default"), d.shear_stiffness);
-  EXPECT_EQ(p.at("bending_stiffness").at("default"), d.bending_stiffness);
-  EXPECT_EQ(p.at("mass_kg").at("unit"), "kg");
-  EXPECT_EQ(p.at("damping_per_s").at("unit"), "1/s");
-  EXPECT_EQ(p.at("gravity_m_per_s2").at("unit"), "m/s^2");
-  EXPECT_EQ(p.at("air_density_kg_per_m3").at("unit"), "kg/m^3");
-}
-
 TEST_F(BulletSomPlugin, CreateResetStepGetStateDestroy) {
   clothmpc_instance* self =
       Create({{"plugin", "model/bullet_som"}, {"n_rows", 10}}, Context(0.02, kWidth));

@@ -8,49 +8,58 @@
 #include <Eigen/Core>
 
 #include "clothmpc/mesh/mesh.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 #include "fem_cloth.h"
 
 namespace clothmpc::fem_som {
 namespace {
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Inextensible FEM cloth (Coltraro; the paper's SOM, method-notes §3.1)",
-  "properties": {
-    "n_rows": {"type": "integer", "minimum": 3, "maximum": 60, "default": 10, "description": "nodes per column"},
-    "n_cols": {"type": "integer", "minimum": 0, "maximum": 60, "default": 0, "description": "nodes per row; 0 = n_rows"},
-    "rho_kg_per_m2": {"type": "number", "exclusiveMinimum": 0, "default": 0.2, "unit": "kg/m^2", "description": "ρ, surface density (inertia)"},
-    "delta_kg_per_m2": {"type": "number", "minimum": 0, "default": 0.2, "unit": "kg/m^2", "description": "δ, gravitational mass density; δ < ρ models the air slowing the fall"},
-    "bending": {"type": "number", "minimum": 0, "default": 0.0, "description": "θ, bending stiffness (K = θ Lᵀ M⁻¹ L)"},
-    "alpha_per_s": {"type": "number", "minimum": 0, "default": 1.5, "unit": "1/s", "description": "α, mass-proportional Rayleigh damping"},
-    "beta_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s", "description": "β, bending-proportional Rayleigh damping"},
-    "gravity_m_per_s2": {"type": "number", "minimum": 0, "default": 9.8, "unit": "m/s^2"},
-    "tolerance_percent": {"type": "number", "exclusiveMinimum": 0, "default": 0.1, "unit": "%", "description": "projection stops when every constraint is within this of its reference value"},
-    "max_projection_iterations": {"type": "integer", "minimum": 1, "default": 50},
-    "substeps": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 1, "description": "internal implicit steps per control step (the paper: 1)"}
-  }
-})json";
+// The options of the component entry (the host strips "plugin" before validating it).
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable("model/fem_som",
+                       "Inextensible FEM cloth (Coltraro; the paper's SOM, method-notes §3.1)")
+          .Integer("n_rows", 10, "nodes per column").Range(3, 60)
+          .Integer("n_cols", 0, "nodes per row; 0 = n_rows").Range(0, 60)
+          .Number("rho_kg_per_m2", 0.2, "kg/m^2", "ρ, surface density (inertia)").Above(0)
+          .Number("delta_kg_per_m2", 0.2, "kg/m^2",
+                  "δ, gravitational mass density; δ < ρ models the air slowing the fall")
+          .Min(0)
+          .Number("bending", 0.0, "", "θ, bending stiffness (K = θ Lᵀ M⁻¹ L)").Min(0)
+          .Number("alpha_per_s", 1.5, "1/s", "α, mass-proportional Rayleigh damping").Min(0)
+          .Number("beta_s", 0.0, "s", "β, bending-proportional Rayleigh damping").Min(0)
+          .Number("gravity_m_per_s2", 9.8, "m/s^2", "").Min(0)
+          .Number("tolerance_percent", 0.1, "%",
+                  "projection stops when every constraint is within this of its reference value")
+          .Above(0)
+          .Integer("max_projection_iterations", 50, "").Min(1)
+          .Integer("substeps", 1, "internal implicit steps per control step (the paper: 1)")
+          .Range(1, 1000);
+  return table;
+}
 
 class FemSom final : public sdk::Model {
  public:
   static constexpr bool kTakesNodeMass = true;  // a hem (effect/hem_mass) with its inertia
   FemSom(const nlohmann::json& c, const sdk::Context& context)
-      : n_rows_(c.value("n_rows", 10)), n_cols_(c.value("n_cols", 0)), ts_(context.ts_s) {
-    if (n_cols_ == 0) n_cols_ = n_rows_;
-    if (n_rows_ < 3 || n_cols_ < 3) {
-      throw sdk::Error("model/fem_som: /n_rows = " + std::to_string(n_rows_) + "; expected an integer >= 3");
+      : FemSom(sdk::Entry(Table(), c), context) {}
+  FemSom(const sdk::Entry& read, const sdk::Context& context)
+      : n_rows_(read.Integer("n_rows")), n_cols_(read.Integer("n_cols")), ts_(context.ts_s) {
+    if (n_cols_ == 0) {
+      n_cols_ = n_rows_;
+    } else if (n_cols_ < 3) {
+      read.Fail("n_cols", "0 (= n_rows) or an integer in [3, 60]");
     }
-    p_.rho_kg_per_m2 = c.value("rho_kg_per_m2", 0.2);
-    p_.delta_kg_per_m2 = c.value("delta_kg_per_m2", 0.2);
-    p_.bending = c.value("bending", 0.0);
-    p_.alpha_per_s = c.value("alpha_per_s", 1.5);
-    p_.beta_s = c.value("beta_s", 0.0);
-    p_.gravity_m_per_s2 = c.value("gravity_m_per_s2", 9.8);
-    p_.tolerance_percent = c.value("tolerance_percent", 0.1);
-    p_.max_projection_iterations = c.value("max_projection_iterations", 50);
-    p_.substeps = c.value("substeps", 1);
-    if (!(p_.rho_kg_per_m2 > 0)) throw sdk::Error("model/fem_som: /rho_kg_per_m2 must be > 0");
+    p_.rho_kg_per_m2 = read.Number("rho_kg_per_m2");
+    p_.delta_kg_per_m2 = read.Number("delta_kg_per_m2");
+    p_.bending = read.Number("bending");
+    p_.alpha_per_s = read.Number("alpha_per_s");
+    p_.beta_s = read.Number("beta_s");
+    p_.gravity_m_per_s2 = read.Number("gravity_m_per_s2");
+    p_.tolerance_percent = read.Number("tolerance_percent");
+    p_.max_projection_iterations = read.Integer("max_projection_iterations");
+    p_.substeps = read.Integer("substeps");
     force_ = Eigen::VectorXd::Zero(3 * num_nodes());
     if (context.cloth_width_m > 0) {
       const mesh::Grid g{n_rows_, n_cols_};
@@ -148,4 +157,5 @@ class FemSom final : public sdk::Model {
 }  // namespace clothmpc::fem_som
 
 CLOTHMPC_EXPORT_MODEL(clothmpc::fem_som::FemSom, "model/fem_som", "0.1.0",
-                      "inextensible FEM cloth (Coltraro), the paper's SOM", clothmpc::fem_som::kSchema)
+                      "inextensible FEM cloth (Coltraro), the paper's SOM",
+                      clothmpc::fem_som::Table().schema_text())

@@ -3,16 +3,15 @@
 // the authors' LUT, method-notes §1.8) and forwards to LinearClothModel.
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 #include "linear_cloth_model.h"
 
@@ -21,173 +20,92 @@ namespace {
 
 constexpr const char* kName = "model/linear_com";
 
-// The JSON schema of the component entry (the host strips "plugin" before validating it).
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Linear mass-spring-damper COM (paper Sec. III-A; method-notes §1). Explicit stiffness, damping and delta_l0z override the authors' LUT row of (n_rows, Ts).",
-  "additionalProperties": false,
-  "properties": {
-    "n_rows": {"type": "integer", "minimum": 2, "default": 4,
-               "description": "nodes per column of the mesh (n in the paper for a square mesh)"},
-    "n_cols": {"type": "integer", "minimum": 0, "default": 0,
-               "description": "nodes per row; 0 = n_rows (square mesh); else >= 2"},
-    "stiffness_n_per_m": {"type": "array", "minItems": 3, "maxItems": 3,
-                          "items": {"type": "number", "maximum": 0},
-                          "unit": "N/m",
-                          "description": "[kx, ky, kz] in the local cloth frame, <= 0 (they multiply the graph Laplacian); overrides the LUT"},
-    "damping_n_s_per_m": {"type": "array", "minItems": 3, "maxItems": 3,
-                          "items": {"type": "number", "maximum": 0},
-                          "unit": "N s/m",
-                          "description": "[bx, by, bz] in the local cloth frame, <= 0; overrides the LUT"},
-    "delta_l0z_m": {"type": "number", "minimum": 0, "unit": "m",
-                    "description": "Δl0z (z_sum): lift of every non-top row of the rest shape; overrides the LUT"},
-    "lut_file": {"type": "string", "default": "",
-                 "description": "parameter LUT (n, Ts, kx, ky, kz, bx, by, bz, dl0z; no header); relative paths resolve against the config folder; \"\" = <data_dir>/model/ThetaMdl_LUT.csv"},
-    "ts_tolerance_s": {"type": "number", "exclusiveMinimum": 0, "default": 1e-6, "unit": "s",
-                       "description": "tolerance when matching Ts to the LUT and dt to Ts"},
-    "mass_kg": {"type": "number", "exclusiveMinimum": 0, "default": 0.1, "unit": "kg",
-                "description": "mass of every node (the same for every n)"},
-    "gravity_m_per_s2": {"type": "number", "minimum": 0, "default": 9.8, "unit": "m/s^2",
-                         "description": "gravity, along local -z"},
-    "local_frame": {"type": "boolean", "default": true,
-                    "description": "true: step in the local cloth frame of the upper corners (method-notes §1.6); false: world frame, as the open-loop learning rollouts"}
-  }
-})json";
+// The options of the component entry (the host strips "plugin" before validating it).
+const sdk::OptionTable& Table() {
+  // Both gains multiply the positive-semidefinite graph Laplacian, so they are <= 0.
+  static const std::string kGains =
+      "an array of 3 numbers, each <= 0 (they multiply the positive-semidefinite graph "
+      "Laplacian, method-notes §1.4)";
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kName,
+                       "Linear mass-spring-damper COM (paper Sec. III-A; method-notes §1). "
+                       "Explicit stiffness, damping and delta_l0z override the authors' LUT row "
+                       "of (n_rows, Ts).")
+          .Closed()
+          .Integer("n_rows", 4, "nodes per column of the mesh (n in the paper for a square mesh)")
+          .Min(2)
+          .Integer("n_cols", 0, "nodes per row; 0 = n_rows (square mesh); else >= 2").Min(0)
+          .Numbers("stiffness_n_per_m", sdk::kNoDefault, "N/m",
+                   "[kx, ky, kz] in the local cloth frame, <= 0 (they multiply the graph "
+                   "Laplacian); overrides the LUT")
+          .Items(3, 3).Max(0).Expect(kGains, "a number <= 0 (" + kGains + ")")
+          .Numbers("damping_n_s_per_m", sdk::kNoDefault, "N s/m",
+                   "[bx, by, bz] in the local cloth frame, <= 0; overrides the LUT")
+          .Items(3, 3).Max(0).Expect(kGains, "a number <= 0 (" + kGains + ")")
+          .Number("delta_l0z_m", sdk::kNoDefault, "m",
+                  "Δl0z (z_sum): lift of every non-top row of the rest shape; overrides the LUT")
+          .Min(0)
+          .String("lut_file", "",
+                  "parameter LUT (n, Ts, kx, ky, kz, bx, by, bz, dl0z; no header); relative "
+                  "paths resolve against the config folder; \"\" = "
+                  "<data_dir>/model/ThetaMdl_LUT.csv")
+          .Number("ts_tolerance_s", 1e-06, "s",
+                  "tolerance when matching Ts to the LUT and dt to Ts")
+          .Above(0)
+          .Number("mass_kg", 0.1, "kg", "mass of every node (the same for every n)").Above(0)
+          .Number("gravity_m_per_s2", 9.8, "m/s^2", "gravity, along local -z").Min(0)
+          .Boolean("local_frame", true,
+                   "true: step in the local cloth frame of the upper corners (method-notes "
+                   "§1.6); false: world frame, as the open-loop learning rollouts");
+  return table;
+}
 
 constexpr const char* kSummary =
     "linear mass-spring-damper COM (Luque et al. Sec. III-A); parameters from the authors' LUT "
     "or explicit";
 
-std::string Num(double v) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.12g", v);
-  return buffer;
+// A mesh size: A is dense 6N x 6N (n = 1000 already needs ~288 TB), so a larger value is a
+// typo; reported after the table's own check, as "an integer <= 1000".
+int MeshSize(const sdk::Entry& read, const std::string& key) {
+  if (read.Has(key) && read.Raw(key).is_number_integer() &&
+      read.Raw(key).get<long long>() > 1000) {
+    read.Fail(key, "an integer <= 1000");
+  }
+  return read.Integer(key);
 }
-
-[[noreturn]] void ConfigFail(const std::string& key, const nlohmann::json& value,
-                             const std::string& allowed) {
-  throw sdk::Error(std::string(kName) + ": /" + key + " = " + value.dump() + "; expected " +
-                   allowed);
-}
-
-// Defensive checks of the entry: the host validates it against kSchema, but the plug-in must
-// not trust that (it may be created by a test or another host).
-struct EntryReader {
-  const nlohmann::json& entry;
-
-  const nlohmann::json* Find(const std::string& key) const {
-    const auto it = entry.find(key);
-    return it == entry.end() ? nullptr : &*it;
-  }
-
-  int Integer(const std::string& key, int fallback, int minimum) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    if (!v->is_number_integer() || v->get<long long>() < minimum) {
-      ConfigFail(key, *v, "an integer >= " + std::to_string(minimum));
-    }
-    // A is dense 6N x 6N (n = 1000 already needs ~288 TB): a larger value is a typo.
-    if (v->get<long long>() > 1000) ConfigFail(key, *v, "an integer <= 1000");
-    return v->get<int>();
-  }
-
-  double Number(const std::string& key, double fallback, double minimum, bool exclusive) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    const std::string allowed = std::string("a number ") + (exclusive ? "> " : ">= ") +
-                                Num(minimum);
-    if (!v->is_number()) ConfigFail(key, *v, allowed);
-    const double x = v->get<double>();
-    if (!std::isfinite(x) || (exclusive ? !(x > minimum) : !(x >= minimum))) {
-      ConfigFail(key, *v, allowed);
-    }
-    return x;
-  }
-
-  std::optional<double> OptionalNumber(const std::string& key, double minimum) const {
-    if (Find(key) == nullptr) return std::nullopt;
-    return Number(key, 0.0, minimum, false);
-  }
-
-  std::optional<Eigen::Vector3d> OptionalNonPositive3(const std::string& key) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return std::nullopt;
-    const char* allowed = "an array of 3 numbers, each <= 0 (they multiply the "
-                          "positive-semidefinite graph Laplacian, method-notes §1.4)";
-    if (!v->is_array() || v->size() != 3) ConfigFail(key, *v, allowed);
-    Eigen::Vector3d out;
-    for (int a = 0; a < 3; ++a) {
-      const nlohmann::json& e = (*v)[a];
-      if (!e.is_number() || !std::isfinite(e.get<double>()) || e.get<double>() > 0.0) {
-        ConfigFail(key + "/" + std::to_string(a), e, "a number <= 0 (" + std::string(allowed) +
-                                                         ")");
-      }
-      out[a] = e.get<double>();
-    }
-    return out;
-  }
-
-  bool Boolean(const std::string& key, bool fallback) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    if (!v->is_boolean()) ConfigFail(key, *v, "true or false");
-    return v->get<bool>();
-  }
-
-  std::string String(const std::string& key) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return "";
-    if (!v->is_string()) ConfigFail(key, *v, "a string");
-    return v->get<std::string>();
-  }
-};
 
 LinearClothModel BuildModel(const nlohmann::json& entry, const sdk::Context& context) {
-  if (!entry.is_object()) {
-    throw sdk::Error(std::string(kName) + ": the component entry is " + entry.dump() +
-                     "; expected a JSON object");
-  }
-  static const std::set<std::string> kKnown = {
-      "plugin",       "n_rows",         "n_cols",  "stiffness_n_per_m", "damping_n_s_per_m",
-      "delta_l0z_m",  "lut_file",       "ts_tolerance_s", "mass_kg", "gravity_m_per_s2",
-      "local_frame"};
-  for (auto it = entry.begin(); it != entry.end(); ++it) {
-    if (kKnown.count(it.key()) == 0) {
-      std::string known;
-      for (const std::string& k : kKnown) {
-        if (k == "plugin") continue;
-        known += (known.empty() ? "" : ", ") + k;
-      }
-      throw sdk::Error(std::string(kName) + ": /" + it.key() + " is not a known key; known: " +
-                       known);
-    }
-  }
-  const EntryReader read{entry};
+  const sdk::Entry read(Table(), entry);
   mesh::Grid grid;
-  grid.n_rows = read.Integer("n_rows", 4, 2);
-  grid.n_cols = read.Integer("n_cols", 0, 0);
+  grid.n_rows = MeshSize(read, "n_rows");
+  grid.n_cols = MeshSize(read, "n_cols");
   if (grid.n_cols == 0) {
     grid.n_cols = grid.n_rows;  // 0 = square mesh
   } else if (grid.n_cols < 2) {
-    ConfigFail("n_cols", entry.at("n_cols"), "0 (= n_rows) or an integer >= 2");
+    read.Fail("n_cols", "0 (= n_rows) or an integer >= 2");
   }
   if (!(context.ts_s > 0.0) || !std::isfinite(context.ts_s)) {
-    throw sdk::Error(std::string(kName) + ": context ts_s = " + Num(context.ts_s) +
+    throw sdk::Error(std::string(kName) + ": context ts_s = " + sdk::NumberText(context.ts_s) +
                      " s (the host's /controller/ts_s); expected a number > 0: the model is "
                      "discrete at Ts");
   }
   Physics physics;
   physics.ts_s = context.ts_s;
-  physics.mass_kg = read.Number("mass_kg", 0.1, 0.0, true);
-  physics.gravity_m_per_s2 = read.Number("gravity_m_per_s2", 9.8, 0.0, false);
+  physics.mass_kg = read.Number("mass_kg");
+  physics.gravity_m_per_s2 = read.Number("gravity_m_per_s2");
   LinearClothModel::Options options;
-  options.ts_tolerance_s = read.Number("ts_tolerance_s", 1e-6, 0.0, true);
-  options.local_frame = read.Boolean("local_frame", true);
+  options.ts_tolerance_s = read.Number("ts_tolerance_s");
+  options.local_frame = read.Boolean("local_frame");
 
   ExplicitParams given;
-  given.stiffness_n_per_m = read.OptionalNonPositive3("stiffness_n_per_m");
-  given.damping_n_s_per_m = read.OptionalNonPositive3("damping_n_s_per_m");
-  given.delta_l0z_m = read.OptionalNumber("delta_l0z_m", 0.0);
+  const auto gains = [&](const std::string& key) -> std::optional<Eigen::Vector3d> {
+    if (!read.Has(key)) return std::nullopt;
+    const std::vector<double> v = read.Numbers(key);
+    return Eigen::Vector3d(v[0], v[1], v[2]);
+  };
+  given.stiffness_n_per_m = gains("stiffness_n_per_m");
+  given.damping_n_s_per_m = gains("damping_n_s_per_m");
+  given.delta_l0z_m = read.OptionalNumber("delta_l0z_m");
 
   // Default LUT: <data_dir>/model/ThetaMdl_LUT.csv; lut_file overrides, relative to the
   // folder of the top-level config.
@@ -214,7 +132,7 @@ LinearClothModel BuildModel(const nlohmann::json& entry, const sdk::Context& con
 /// linear matrices are those of the local cloth frame (method-notes §1.6).
 class LinearComModel final : public sdk::Model {
  public:
-  /// Reads the component entry (see kSchema) and the context (ts_s, data_dir, config_dir,
+  /// Reads the component entry (see Table()) and the context (ts_s, data_dir, config_dir,
   /// cloth_width_m). @throws sdk::Error naming the key and the value, or the LUT problem.
   LinearComModel(const nlohmann::json& config, const sdk::Context& context)
       : model_(BuildModel(config, context)) {}
@@ -289,4 +207,5 @@ class LinearComModel final : public sdk::Model {
 }  // namespace clothmpc::linear_com
 
 CLOTHMPC_EXPORT_MODEL(clothmpc::linear_com::LinearComModel, "model/linear_com", "0.1.0",
-                      clothmpc::linear_com::kSummary, clothmpc::linear_com::kSchema)
+                      clothmpc::linear_com::kSummary,
+                      clothmpc::linear_com::Table().schema_text())

@@ -22,13 +22,15 @@
 
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/mesh/mesh.h"
-#include "clothmpc/observers/entry_reader.h"
 #include "clothmpc/observers/measurement.h"
 #include "clothmpc/observers/nested.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::observers {
 namespace {
+
+using sdk::NumberText;
 
 constexpr const char* kName = "observer/bsom";
 
@@ -36,31 +38,58 @@ constexpr const char* kSummary =
     "the paper's backup model (B-SOM) with vision feedback, Algorithm 1: delay gate, "
     "bring-forward with the stored inputs, distance gate, W_V blend";
 
-// The JSON schema of the component entry (the host strips "plugin" before validating).
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "B-SOM observer (paper Sec. IV-C, Algorithm 1; method-notes §2.3, §2.4). The estimate is the backup model's state at its own size.",
-  "properties": {
-    "model": {"x-component": "model", "default": {"plugin": "model/linear_com"},
-      "description": "the backup model; the host fills it from /bsom when absent. A linear model is stepped with its own matrices (x+ = A x + B u + T_s f in the local frame of the upper corners), any other model through reset and step"},
-    "vision_weight": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.2,
-      "description": "W_V of eq. (4_xsom_update): x_SOM <- (1 - W_V) x_SOM + W_V x_V on the whole state; 0 = open loop"},
-    "max_delay_steps": {"type": "integer", "minimum": 0, "maximum": 1000, "default": 12,
-      "description": "Δt_max / T_s: a sample whose delay rounds to more steps is discarded (LATE); 12 in mpc_rt_node, 10 in mpc_cl_node (method-notes §7 item 8)"},
-    "max_distance_m": {"type": "number", "exclusiveMinimum": 0, "default": 0.03, "unit": "m",
-      "description": "Δd_max: a sample whose mean absolute position difference to the B-SOM over the 3N position entries exceeds it is discarded (FAR; method-notes §7 item 9)"},
-    "max_node_distance_m": {"type": "number", "minimum": 0, "default": 0.0, "unit": "m",
-      "description": "a second gate beyond the paper: a sample any node of which lies farther (Euclidean) than this from the B-SOM's is discarded (FAR). The mean gate lets a partly occluded mesh through when only a corner is wrong; 0 = off (the authors')"},
-    "delay_rounding": {"enum": ["floor", "ceil"], "default": "floor",
-      "description": "steps to bring a sample forward: floor(Δt/T_s) as the authors' code, or ceil(Δt/T_s) as the paper writes (method-notes §7 item 8)"},
-    "order_gate": {"type": ["boolean", "null"], "default": null,
-      "description": "beyond the paper: true = a sample captured no later than the newest accepted one (a duplicate, or one overtaken by a newer sample) is discarded as LATE instead of being blended again; null or false = the authors' (every sample within Δt_max is brought forward and blended; null keeps resumes of older runs valid)"},
-    "history_steps": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 12,
-      "description": "length of the ring buffer of applied commands used to bring samples forward; at least max_delay_steps"},
-    "filter": {"x-component": "observer",
-      "description": "optional filter observer (role FILTER, e.g. observer/ema) that every measurement goes through first; absent = none"}
-  }
-})json";
+// The options of the component entry (the host strips "plugin" before validating).
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kName,
+                       "B-SOM observer (paper Sec. IV-C, Algorithm 1; method-notes §2.3, §2.4). "
+                       "The estimate is the backup model's state at its own size.")
+          .Component("model", "model", {{"plugin", "model/linear_com"}},
+                     "the backup model; the host fills it from /bsom when absent. A linear "
+                     "model is stepped with its own matrices (x+ = A x + B u + T_s f in the "
+                     "local frame of the upper corners), any other model through reset and "
+                     "step")
+          .Number("vision_weight", 0.2, "",
+                  "W_V of eq. (4_xsom_update): x_SOM <- (1 - W_V) x_SOM + W_V x_V on the whole "
+                  "state; 0 = open loop")
+          .Range(0, 1)
+          .Integer("max_delay_steps", 12,
+                   "Δt_max / T_s: a sample whose delay rounds to more steps is discarded "
+                   "(LATE); 12 in mpc_rt_node, 10 in mpc_cl_node (method-notes §7 item 8)")
+          .Range(0, 1000)
+          .Number("max_distance_m", 0.03, "m",
+                  "Δd_max: a sample whose mean absolute position difference to the B-SOM over "
+                  "the 3N position entries exceeds it is discarded (FAR; method-notes §7 item "
+                  "9)")
+          .Above(0)
+          .Number("max_node_distance_m", 0.0, "m",
+                  "a second gate beyond the paper: a sample any node of which lies farther "
+                  "(Euclidean) than this from the B-SOM's is discarded (FAR). The mean gate "
+                  "lets a partly occluded mesh through when only a corner is wrong; 0 = off "
+                  "(the authors')")
+          // The schema leaves it unbounded above; the plug-in keeps its check of 1e9 m.
+          .Min(0).Max(1e9).Schema({{"maximum", nullptr}})
+          .Enum("delay_rounding", "floor", {"floor", "ceil"},
+                "steps to bring a sample forward: floor(Δt/T_s) as the authors' code, or "
+                "ceil(Δt/T_s) as the paper writes (method-notes §7 item 8)")
+          .Schema({{"type", nullptr}})
+          // Tri-state: null keeps resumes of older runs valid (read below).
+          .Boolean("order_gate", nullptr,
+                   "beyond the paper: true = a sample captured no later than the newest "
+                   "accepted one (a duplicate, or one overtaken by a newer sample) is "
+                   "discarded as LATE instead of being blended again; null or false = the "
+                   "authors' (every sample within Δt_max is brought forward and blended; null "
+                   "keeps resumes of older runs valid)")
+          .Schema({{"type", {"boolean", "null"}}})
+          .Integer("history_steps", 12,
+                   "length of the ring buffer of applied commands used to bring samples "
+                   "forward; at least max_delay_steps")
+          .Range(1, 1000)
+          .Component("filter", "observer", sdk::kNoDefault,
+                     "optional filter observer (role FILTER, e.g. observer/ema) that every "
+                     "measurement goes through first; absent = none");
+  return table;
+}
 
 // A delay of exactly k T_s computed in floating point (0.3 - 0.2 = 0.0999...) must count k
 // steps, as it does on the real clock's integer nanoseconds; the slack is in steps.
@@ -72,18 +101,15 @@ constexpr double kLinearConsistencyTolerance = 1e-9;
 
 class BsomObserver final : public sdk::Observer {
  public:
-  /// Reads the entry (see kSchema) and creates the backup model (and the filter) through the
+  /// Reads the entry (see Table()) and creates the backup model (and the filter) through the
   /// host. @throws sdk::Error naming the key and the value.
   BsomObserver(const nlohmann::json& config, const sdk::Context& context) {
-    const EntryReader read(kName, config,
-                           {"model", "vision_weight", "max_delay_steps", "max_distance_m",
-                            "max_node_distance_m",
-                            "delay_rounding", "history_steps", "filter", "order_gate"});
-    vision_weight_ = read.Number("vision_weight", 0.2, 0.0, false, 1.0, false);
-    max_delay_steps_ = read.Integer("max_delay_steps", 12, 0, 1000);
-    max_distance_m_ = read.NumberAbove("max_distance_m", 0.03, 0.0, true);
-    max_node_distance_m_ = read.Number("max_node_distance_m", 0.0, 0.0, false, 1e9, false);
-    ceil_ = read.Enum("delay_rounding", "floor", {"floor", "ceil"}) == "ceil";
+    const sdk::Entry read(Table(), config);
+    vision_weight_ = read.Number("vision_weight");
+    max_delay_steps_ = read.Integer("max_delay_steps");
+    max_distance_m_ = read.Number("max_distance_m");
+    max_node_distance_m_ = read.Number("max_node_distance_m");
+    ceil_ = read.String("delay_rounding") == "ceil";
     if (config.contains("order_gate") && !config["order_gate"].is_null()) {
       if (!config["order_gate"].is_boolean()) {
         throw sdk::Error(std::string(kName) + ": /order_gate = " + config["order_gate"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) +
@@ -91,7 +117,7 @@ class BsomObserver final : public sdk::Observer {
       }
       order_gate_ = config["order_gate"].get<bool>();
     }
-    history_steps_ = read.Integer("history_steps", 12, 1, 1000);
+    history_steps_ = read.Integer("history_steps");
     if (history_steps_ < max_delay_steps_) {
       throw sdk::Error(std::string(kName) + ": /history_steps = " +
                        std::to_string(history_steps_) + " is smaller than /max_delay_steps = " +
@@ -100,7 +126,7 @@ class BsomObserver final : public sdk::Observer {
                        "forward with every input applied since its capture)");
     }
     const nlohmann::json model_entry =
-        read.Component("model", "model", nlohmann::json{{"plugin", "model/linear_com"}});
+        read.Component("model");
     model_ = std::make_unique<NestedModel>(context.host, model_entry,
                                            std::string(kName) + ": /model");
     const clothmpc_model_info& info = model_->info();
@@ -127,7 +153,7 @@ class BsomObserver final : public sdk::Observer {
                                                std::string(kName) + ": /model (second instance)");
     }
     if (read.Has("filter")) {
-      const nlohmann::json filter_entry = read.Component("filter", "observer", nlohmann::json());
+      const nlohmann::json filter_entry = read.Component("filter");
       filter_ = std::make_unique<NestedObserver>(context.host, filter_entry,
                                                  std::string(kName) + ": /filter");
       if (filter_->info().role != CLOTHMPC_OBSERVER_FILTER) {
@@ -399,4 +425,5 @@ class BsomObserver final : public sdk::Observer {
 }  // namespace clothmpc::observers
 
 CLOTHMPC_EXPORT_OBSERVER(clothmpc::observers::BsomObserver, "observer/bsom", "0.1.0",
-                         clothmpc::observers::kSummary, clothmpc::observers::kSchema)
+                         clothmpc::observers::kSummary,
+                         clothmpc::observers::Table().schema_text())

@@ -4,8 +4,8 @@
 // (method-notes §2.5, §7 item 10); this is the equation of the paper.
 #include <nlohmann/json.hpp>
 
-#include "clothmpc/observers/entry_reader.h"
 #include "clothmpc/observers/moving_average.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::observers {
@@ -13,18 +13,21 @@ namespace {
 
 constexpr const char* kName = "observer/ema";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Exponential moving average of the node positions (paper eq. 4_filtereq); velocities are the backward difference of the filtered positions over the capture times.",
-  "properties": {
-    "alpha": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 0.66,
-      "description": "α of eq. (4_filtereq), the weight of the newest measurement; 1 = no filtering"}
-  }
-})json";
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kName,
+                       "Exponential moving average of the node positions (paper eq. 4_filtereq); "
+                       "velocities are the backward difference of the filtered positions over "
+                       "the capture times.")
+          .Number("alpha", 0.66, "",
+                  "α of eq. (4_filtereq), the weight of the newest measurement; 1 = no "
+                  "filtering")
+          .Above(0).Max(1);
+  return table;
+}
 
 MovingAverage FromEntry(const nlohmann::json& config) {
-  const EntryReader read(kName, config, {"alpha"});
-  return MovingAverage::Exponential(read.Number("alpha", 0.66, 0.0, true, 1.0, false));
+  return MovingAverage::Exponential(sdk::Entry(Table(), config).Number("alpha"));
 }
 
 class EmaObserver final : public MovingAverageObserver {
@@ -40,4 +43,4 @@ class EmaObserver final : public MovingAverageObserver {
 CLOTHMPC_EXPORT_OBSERVER(clothmpc::observers::EmaObserver, "observer/ema", "0.1.0",
                          "exponential moving average of the measured node positions (paper "
                          "eq. 4_filtereq, α = 0.66)",
-                         clothmpc::observers::kSchema)
+                         clothmpc::observers::Table().schema_text())

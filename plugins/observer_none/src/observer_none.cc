@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace {
@@ -62,4 +63,8 @@ class NoObserver final : public clothmpc::sdk::Observer {
 
 CLOTHMPC_EXPORT_OBSERVER(NoObserver, "observer/none", "0.1.0",
                          "no filter and no backup model: the estimate is the latest measurement",
-                         R"({"type": "object", "properties": {}})")
+                         // No options; the entry is not read (any key passes, as it always has).
+                         [] {
+                           static const clothmpc::sdk::OptionTable table("observer/none");
+                           return table.schema_text();
+                         }())

@@ -4,8 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "clothmpc/observers/entry_reader.h"
 #include "clothmpc/observers/moving_average.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::observers {
@@ -13,18 +13,20 @@ namespace {
 
 constexpr const char* kName = "observer/sma";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Simple moving average of the node positions over the last window_samples measurements (fewer at the start); velocities are the backward difference of the filtered positions over the capture times.",
-  "properties": {
-    "window_samples": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 3,
-      "description": "w: how many of the latest measurements are averaged; 1 = no filtering"}
-  }
-})json";
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kName,
+                       "Simple moving average of the node positions over the last "
+                       "window_samples measurements (fewer at the start); velocities are the "
+                       "backward difference of the filtered positions over the capture times.")
+          .Integer("window_samples", 3,
+                   "w: how many of the latest measurements are averaged; 1 = no filtering")
+          .Range(1, 1000);
+  return table;
+}
 
 MovingAverage FromEntry(const nlohmann::json& config) {
-  const EntryReader read(kName, config, {"window_samples"});
-  const int w = read.Integer("window_samples", 3, 1, 1000);
+  const int w = sdk::Entry(Table(), config).Integer("window_samples");
   return MovingAverage::Window(std::vector<double>(static_cast<size_t>(w), 1.0));
 }
 
@@ -41,4 +43,4 @@ class SmaObserver final : public MovingAverageObserver {
 CLOTHMPC_EXPORT_OBSERVER(clothmpc::observers::SmaObserver, "observer/sma", "0.1.0",
                          "simple moving average of the measured node positions over the last "
                          "w measurements",
-                         clothmpc::observers::kSchema)
+                         clothmpc::observers::Table().schema_text())

@@ -6,8 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "clothmpc/observers/entry_reader.h"
 #include "clothmpc/observers/moving_average.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::observers {
@@ -15,36 +15,34 @@ namespace {
 
 constexpr const char* kName = "observer/wma";
 
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Weighted moving average of the node positions over the last len(weights) measurements (fewer at the start, normalised by the weights present); velocities are the backward difference of the filtered positions over the capture times.",
-  "properties": {
-    "weights": {"type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 1,
-      "maxItems": 1000, "default": [3, 2, 1],
-      "description": "weight of the newest, second newest, ... measurement; normalised to sum 1; the first must be > 0"}
-  }
-})json";
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kName,
+                       "Weighted moving average of the node positions over the last "
+                       "len(weights) measurements (fewer at the start, normalised by the "
+                       "weights present); velocities are the backward difference of the "
+                       "filtered positions over the capture times.")
+          .Numbers("weights", nlohmann::json::array({3, 2, 1}), "",
+                   "weight of the newest, second newest, ... measurement; normalised to sum 1; "
+                   "the first must be > 0")
+          .Items(1, 1000).Min(0)
+          .Expect("an array of 1 to 1000 numbers >= 0, newest first, the first > 0",
+                  "a number >= 0");
+  return table;
+}
 
 MovingAverage FromEntry(const nlohmann::json& config) {
-  const EntryReader read(kName, config, {"weights"});
-  std::vector<double> weights = {3.0, 2.0, 1.0};
+  const sdk::Entry read(Table(), config);
+  // The newest measurement must count: a rule on the first item that the table's per-item
+  // range cannot state, checked first as the items are read in order.
   if (read.Has("weights")) {
     const nlohmann::json& v = read.Raw("weights");
-    const std::string allowed =
-        "an array of 1 to 1000 numbers >= 0, newest first, the first > 0";
-    if (!v.is_array() || v.empty() || v.size() > 1000) read.Fail("weights", v, allowed);
-    weights.clear();
-    for (size_t i = 0; i < v.size(); ++i) {
-      const nlohmann::json& e = v[i];
-      const bool ok = e.is_number() && std::isfinite(e.get<double>()) && e.get<double>() >= 0 &&
-                      (i > 0 || e.get<double>() > 0);
-      if (!ok) {
-        read.Fail("weights/" + std::to_string(i), e,
-                  i == 0 ? "a number > 0 (the newest measurement must count)" : "a number >= 0");
-      }
-      weights.push_back(e.get<double>());
+    if (v.is_array() && !v.empty() && v.size() <= 1000 &&
+        !(v[0].is_number() && std::isfinite(v[0].get<double>()) && v[0].get<double>() > 0)) {
+      read.Fail("weights/0", v[0], "a number > 0 (the newest measurement must count)");
     }
   }
+  std::vector<double> weights = read.Numbers("weights");
   // Normalised once: the weights sum to 1 over a full window (MovingAverage renormalises while
   // the window fills).
   double total = 0;
@@ -66,4 +64,4 @@ class WmaObserver final : public MovingAverageObserver {
 CLOTHMPC_EXPORT_OBSERVER(clothmpc::observers::WmaObserver, "observer/wma", "0.1.0",
                          "weighted moving average of the measured node positions (weights "
                          "newest first, normalised)",
-                         clothmpc::observers::kSchema)
+                         clothmpc::observers::Table().schema_text())

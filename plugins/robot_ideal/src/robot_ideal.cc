@@ -1,5 +1,6 @@
 // robot/ideal: a perfect robot. The actual TCP is the desired one and the grasped corners are
 // exactly where commanded, as in the paper's simulations (no Cartesian controller, no arm).
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace {
@@ -26,4 +27,8 @@ class IdealRobot final : public clothmpc::sdk::Robot {
 
 CLOTHMPC_EXPORT_ROBOT(IdealRobot, "robot/ideal", "0.1.0",
                       "perfect tracking: actual TCP = desired, corners where commanded",
-                      R"({"type": "object", "properties": {}})")
+                      // No options; the entry is not read (any key passes, as it always has).
+                      [] {
+                        static const clothmpc::sdk::OptionTable table("robot/ideal");
+                        return table.schema_text();
+                      }())

@@ -30,6 +30,7 @@
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/ros_msgs/node.h"
 #include "clothmpc/ros_msgs/topics.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::wam_ros {
@@ -38,44 +39,65 @@ namespace {
 constexpr const char* kName = "robot/wam_ros";
 using Steady = std::chrono::steady_clock;
 
-std::string Schema() {
-  using namespace ros_msgs;
-  nlohmann::json s = nlohmann::json::parse(R"json({
-  "type": "object", "additionalProperties": false,
-  "properties": {
-    "node_name": {"type": "string", "default": "clothmpc", "description": "ROS node name (the first ROS plug-in of the process names the node)"},
-    "anonymous": {"type": "boolean", "default": true, "description": "append a unique suffix to the node name (several runs on one master)"},
-    "sync": {"enum": ["free", "lockstep"], "default": "free", "description": "free: a real robot, Advance waits until ROS time reaches the step's end and takes the newest state; lockstep: a simulator on ROS sim time that steps once per command (clothmpc_wam_sim_node --mode lockstep), Advance waits for the state stamped at the step's end"},
-    "desired_topic": {"type": "string", "description": "geometry_msgs/PoseStamped published every step: the desired TCP pose (world)"},
-    "cartesian_goal_topic": {"type": "string", "default": "", "description": "also publish the pose as cartesian_msgs/CartesianCommand here (the authors' WAM controller: /iri_wam_controller/CartesianControllerNewGoal); empty = off"},
-    "cartesian_goal_duration_s": {"type": "number", "exclusiveMinimum": 0, "default": 0.01, "unit": "s", "description": "the goal's duration field (the authors: 0.01 s)"},
-    "actual_tcp_topic": {"type": "string", "description": "geometry_msgs/PoseStamped subscribed: the measured TCP pose (world)"},
-    "joint_states_topic": {"type": "string", "description": "sensor_msgs/JointState subscribed"},
-    "joint_names": {"type": "array", "items": {"type": "string"}, "maxItems": 7, "default": [], "description": "the joints to report, in order, by name; empty = the first 7 of each message"},
-    "require_joints": {"type": "boolean", "default": true, "description": "joint states count for the watchdog (false: only the TCP pose)"},
-    "frame_id": {"type": "string", "description": "header.frame_id of the published poses"},
-    "timeout_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 60, "default": 0.2, "unit": "s", "description": "watchdog: an input not received for longer (wall clock) is stale; lockstep: the longest wait for the step's state"},
-    "abort_after_s": {"type": "number", "minimum": 0, "default": 2.0, "unit": "s", "description": "stop the run (error) when the inputs stay stale this long (wall clock); 0 = never"},
-    "connect_timeout_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 600, "default": 10.0, "unit": "s", "description": "how long reset waits for the first TCP pose (and joints, and in lockstep a subscriber of the desired pose)"},
-    "max_start_error_m": {"type": "number", "exclusiveMinimum": 0, "default": 0.05, "unit": "m", "description": "reset fails when the measured TCP is farther than this from the initial command (the arm would jump)"},
-    "width_m": {"type": "number", "minimum": 0, "default": 0.0, "unit": "m", "description": "rigid piece (corner to corner) for the reported grasp; 0 = the cloth width from the reference"},
-    "tcp_offset_m": {"type": "number", "default": 0.09, "unit": "m", "description": "Δh: TCP to corner line (eq. 2_localoffset)"},
-    "epoch_param": {"type": "string", "description": "parameter that receives the ROS time of t = 0 at each reset (sensor/ros_mesh reads it); empty = none"}
-  }})json");
-  auto& p = s["properties"];
-  p["desired_topic"]["default"] = kDesiredTcpTopic;
-  p["actual_tcp_topic"]["default"] = kActualTcpTopic;
-  p["joint_states_topic"]["default"] = kJointStatesTopic;
-  p["frame_id"]["default"] = kWorldFrame;
-  p["epoch_param"]["default"] = kRunEpochParam;
-  return s.dump();
+// The options of the component entry (the defaults of the topics and parameters are the
+// ros_msgs constants that the other ROS nodes use).
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kName)
+          .Closed()
+          .String("node_name", "clothmpc",
+                  "ROS node name (the first ROS plug-in of the process names the node)")
+          .Boolean("anonymous", true,
+                   "append a unique suffix to the node name (several runs on one master)")
+          .Enum("sync", "free", {"free", "lockstep"},
+                "free: a real robot, Advance waits until ROS time reaches the step's end and "
+                "takes the newest state; lockstep: a simulator on ROS sim time that steps once "
+                "per command (clothmpc_wam_sim_node --mode lockstep), Advance waits for the state "
+                "stamped at the step's end")
+          .Schema({{"type", nullptr}})
+          .String("desired_topic", ros_msgs::kDesiredTcpTopic,
+                  "geometry_msgs/PoseStamped published every step: the desired TCP pose (world)")
+          .String("cartesian_goal_topic", "",
+                  "also publish the pose as cartesian_msgs/CartesianCommand here (the authors' "
+                  "WAM controller: /iri_wam_controller/CartesianControllerNewGoal); empty = off")
+          .Number("cartesian_goal_duration_s", 0.01, "s",
+                  "the goal's duration field (the authors: 0.01 s)")
+          .Above(0)
+          .String("actual_tcp_topic", ros_msgs::kActualTcpTopic,
+                  "geometry_msgs/PoseStamped subscribed: the measured TCP pose (world)")
+          .String("joint_states_topic", ros_msgs::kJointStatesTopic, "sensor_msgs/JointState subscribed")
+          .Strings("joint_names", nlohmann::json::array(),
+                   "the joints to report, in order, by name; empty = the first 7 of each message")
+          .Items(-1, 7)
+          .Boolean("require_joints", true,
+                   "joint states count for the watchdog (false: only the TCP pose)")
+          .String("frame_id", ros_msgs::kWorldFrame, "header.frame_id of the published poses")
+          .Number("timeout_s", 0.2, "s",
+                  "watchdog: an input not received for longer (wall clock) is stale; lockstep: "
+                  "the longest wait for the step's state")
+          .Above(0).Max(60)
+          .Number("abort_after_s", 2.0, "s",
+                  "stop the run (error) when the inputs stay stale this long (wall clock); 0 = "
+                  "never")
+          .Min(0)
+          .Number("connect_timeout_s", 10.0, "s",
+                  "how long reset waits for the first TCP pose (and joints, and in lockstep a "
+                  "subscriber of the desired pose)")
+          .Above(0).Max(600)
+          .Number("max_start_error_m", 0.05, "m",
+                  "reset fails when the measured TCP is farther than this from the initial "
+                  "command (the arm would jump)")
+          .Above(0)
+          .Number("width_m", 0.0, "m",
+                  "rigid piece (corner to corner) for the reported grasp; 0 = the cloth width "
+                  "from the reference")
+          .Min(0)
+          .Number("tcp_offset_m", 0.09, "m", "Δh: TCP to corner line (eq. 2_localoffset)")
+          .String("epoch_param", ros_msgs::kRunEpochParam,
+                  "parameter that receives the ROS time of t = 0 at each reset (sensor/ros_mesh "
+                  "reads it); empty = none");
+  return table;
 }
-
-const std::string& SchemaText() {
-  static const std::string s = Schema();
-  return s;
-}
-
 Eigen::Isometry3d PoseOf(const clothmpc_pose& p, const char* what) {
   const Eigen::Quaterniond q(p.q_xyzw[3], p.q_xyzw[0], p.q_xyzw[1], p.q_xyzw[2]);
   const double n = q.norm();
@@ -98,30 +120,30 @@ std::string Fmt(const char* f, double a, double b = 0, double c = 0) {
 class WamRosRobot final : public sdk::Robot {
  public:
   WamRosRobot(const nlohmann::json& config, const sdk::Context& context)
-      : WamRosRobot(ros_msgs::WithSchemaDefaults(config, SchemaText()), context, 0) {}
+      : WamRosRobot(sdk::Entry(Table(), config), context, 0) {}
 
-  WamRosRobot(const nlohmann::json& c, const sdk::Context& context, int /*filled*/)
-      : lockstep_(c.at("sync") == "lockstep"),
-        desired_topic_(c.at("desired_topic")),
-        goal_topic_(c.at("cartesian_goal_topic")),
-        goal_duration_s_(c.at("cartesian_goal_duration_s")),
-        tcp_topic_(c.at("actual_tcp_topic")),
-        joints_topic_(c.at("joint_states_topic")),
-        joint_names_(c.at("joint_names").get<std::vector<std::string>>()),
-        require_joints_(c.at("require_joints")),
-        frame_id_(c.at("frame_id")),
-        timeout_s_(c.at("timeout_s")),
-        abort_after_s_(c.at("abort_after_s")),
-        connect_timeout_s_(c.at("connect_timeout_s")),
-        max_start_error_m_(c.at("max_start_error_m")),
-        width_m_(c.at("width_m").get<double>() > 0 ? c.at("width_m").get<double>() : context.cloth_width_m),
-        tcp_offset_m_(c.at("tcp_offset_m")),
-        epoch_param_(c.at("epoch_param")) {
+  WamRosRobot(const sdk::Entry& c, const sdk::Context& context, int /*filled*/)
+      : lockstep_(c.String("sync") == "lockstep"),
+        desired_topic_(c.String("desired_topic")),
+        goal_topic_(c.String("cartesian_goal_topic")),
+        goal_duration_s_(c.Number("cartesian_goal_duration_s")),
+        tcp_topic_(c.String("actual_tcp_topic")),
+        joints_topic_(c.String("joint_states_topic")),
+        joint_names_(c.Strings("joint_names")),
+        require_joints_(c.Boolean("require_joints")),
+        frame_id_(c.String("frame_id")),
+        timeout_s_(c.Number("timeout_s")),
+        abort_after_s_(c.Number("abort_after_s")),
+        connect_timeout_s_(c.Number("connect_timeout_s")),
+        max_start_error_m_(c.Number("max_start_error_m")),
+        width_m_(c.Number("width_m") > 0 ? c.Number("width_m") : context.cloth_width_m),
+        tcp_offset_m_(c.Number("tcp_offset_m")),
+        epoch_param_(c.String("epoch_param")) {
     for (const std::string* t : {&desired_topic_, &tcp_topic_, &joints_topic_}) {
       if (t->empty()) throw sdk::Error(std::string(kName) + ": topic names must not be empty");
     }
     try {
-      ros_msgs::InitOnce(c.at("node_name"), c.at("anonymous"), kName);
+      ros_msgs::InitOnce(c.String("node_name"), c.Boolean("anonymous"), kName);
     } catch (const std::exception& e) {
       throw sdk::Error(e.what());
     }
@@ -403,4 +425,4 @@ class WamRosRobot final : public sdk::Robot {
 CLOTHMPC_EXPORT_ROBOT(clothmpc::wam_ros::WamRosRobot, "robot/wam_ros", "0.1.0",
                       "the WAM over ROS 1 (roscpp): publishes the desired TCP pose every step, reports the "
                       "measured TCP pose and joints; a watchdog holds the last safe pose when they go stale",
-                      ::clothmpc::wam_ros::SchemaText().c_str())
+                      ::clothmpc::wam_ros::Table().schema_text())

@@ -8,20 +8,34 @@
 #include <Eigen/Core>
 
 #include "clothmpc/mesh/mesh.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace {
 
 using clothmpc::sdk::Error;
 
+const clothmpc::sdk::OptionTable& Table() {
+  static const clothmpc::sdk::OptionTable table =
+      clothmpc::sdk::OptionTable("sensor/ideal")
+          .Number("period_s", 0.0, "s", "time between captures; 0 = every control step").Min(0)
+          .Number("latency_s", 0.0, "s", "delay between capture and delivery").Min(0)
+          .Integer("n_rows", 0,
+                   "mesh size delivered (sub-mesh or bilinear resampling); 0 = the cloth's")
+          .Min(0)
+          .Integer("n_cols", 0, "0 = n_rows").Min(0);
+  return table;
+}
+
 class IdealSensor final : public clothmpc::sdk::Sensor {
  public:
   IdealSensor(const nlohmann::json& config, const clothmpc::sdk::Context& /*context*/)
-      : period_s_(config.value("period_s", 0.0)),
-        latency_s_(config.value("latency_s", 0.0)),
-        n_rows_(config.value("n_rows", 0)),
-        n_cols_(config.value("n_cols", 0)) {
-    if (period_s_ < 0 || latency_s_ < 0) throw Error("period_s and latency_s must be >= 0");
+      : IdealSensor(clothmpc::sdk::Entry(Table(), config)) {}
+  explicit IdealSensor(const clothmpc::sdk::Entry& read)
+      : period_s_(read.Number("period_s")),
+        latency_s_(read.Number("latency_s")),
+        n_rows_(read.Integer("n_rows")),
+        n_cols_(read.Integer("n_cols")) {
     if (n_cols_ == 0) n_cols_ = n_rows_;
   }
 
@@ -86,12 +100,4 @@ class IdealSensor final : public clothmpc::sdk::Sensor {
 
 CLOTHMPC_EXPORT_SENSOR(IdealSensor, "sensor/ideal", "0.1.0",
                        "exact node positions and velocities (world), optional period and latency",
-                       R"json({"type": "object", "properties": {
-  "period_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s",
-    "description": "time between captures; 0 = every control step"},
-  "latency_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s",
-    "description": "delay between capture and delivery"},
-  "n_rows": {"type": "integer", "minimum": 0, "default": 0,
-    "description": "mesh size delivered (sub-mesh or bilinear resampling); 0 = the cloth's"},
-  "n_cols": {"type": "integer", "minimum": 0, "default": 0, "description": "0 = n_rows"}
-}})json")
+                       Table().schema_text())

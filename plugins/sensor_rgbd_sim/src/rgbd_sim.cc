@@ -1,10 +1,9 @@
 #include "rgbd_sim.h"
 
 #include <cmath>
-#include <cstdio>
-#include <set>
 #include <string>
 
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::rgbd_sim {
@@ -13,125 +12,148 @@ namespace {
 constexpr const char* kName = "sensor/rgbd_sim";
 constexpr double kEps = 1e-9;  // slack of the clock comparisons [s]
 
-// The component entry's schema. Defaults equal Options{}.
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "A simulated Kinect (pinhole depth camera ray-cast with Embree) and the cloth segmentation node: publishes the raw vision mesh (camera optical frame, column-major over the image, NaN where no depth) as the paper's Vision Node (Sec. IV, method-notes 2.5). The host's vision chain reorders, fills, calibrates and changes the base.",
-  "additionalProperties": false,
-  "properties": {
-    "width_px": {"type": "integer", "minimum": 16, "maximum": 8192, "default": 640, "unit": "px", "description": "image width (Kinect v1: 640)"},
-    "height_px": {"type": "integer", "minimum": 16, "maximum": 8192, "default": 480, "unit": "px", "description": "image height (Kinect v1: 480)"},
-    "fx_px": {"type": "number", "exclusiveMinimum": 0, "default": 525.0, "unit": "px", "description": "focal length along u (Kinect v1 depth/RGB: 525)"},
-    "fy_px": {"type": "number", "exclusiveMinimum": 0, "default": 525.0, "unit": "px", "description": "focal length along v"},
-    "cx_px": {"type": "number", "default": 319.5, "unit": "px", "description": "principal point u (pixel centres at integers)"},
-    "cy_px": {"type": "number", "default": 239.5, "unit": "px", "description": "principal point v"},
-    "camera_position_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "default": [0.1, -1.4, 0.2], "unit": "m", "description": "origin of the camera optical frame in world (X_WC translation); default the authors' T_RC"},
-    "camera_rotation_rows": {"type": "array", "items": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}, "minItems": 3, "maxItems": 3, "default": [[1, 0, 0], [0, 0, 1], [0, -1, 0]], "description": "R_WC by rows (columns: the camera x right, y down, z depth axes in world); a rotation (orthonormal to 1e-6, det +1); default the authors' T_RC (looking along world +y)"},
-    "frame_rate_hz": {"type": "number", "exclusiveMinimum": 0, "maximum": 1000, "default": 30.0, "unit": "Hz", "description": "camera frame rate: frame m is acquired at frame_phase_s + m / frame_rate_hz"},
-    "frame_phase_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s", "description": "acquisition time of camera frame 0"},
-    "publish_rate_hz": {"type": "number", "exclusiveMinimum": 0, "maximum": 1000, "default": 10.0, "unit": "Hz", "description": "the segmentation node takes the newest frame every 1/publish_rate_hz; <= frame_rate_hz"},
-    "publish_phase_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s", "description": "time of the segmentation node's first wake-up"},
-    "latency_s": {"type": "number", "minimum": 0, "maximum": 60, "default": 0.1, "unit": "s", "description": "delivery_time_s = capture_time_s + latency_s (the paper's Vision Node: about 0.1 s)"},
-    "noise": {"type": "boolean", "default": true, "description": "false: the noiseless camera (no depth noise, no dropouts)"},
-    "depth_sigma_a_m": {"type": "number", "minimum": 0, "default": 0.0, "unit": "m", "description": "depth noise sigma(z) = a + b z^2: the constant a"},
-    "depth_sigma_b_per_m": {"type": "number", "minimum": 0, "default": 0.00142, "unit": "1/m", "description": "depth noise sigma(z) = a + b z^2: b (Kinect v1, Khoshelham & Elberink 2012: 1.42e-3 1/m, 1.4 mm at 1 m, 3.6 cm at 5 m); Gaussian, per pixel"},
-    "dropout_probability": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.0, "description": "probability that a cloth pixel has no depth (independent per pixel and frame)"},
-    "n_rows": {"type": "integer", "minimum": 0, "maximum": 200, "default": 0, "description": "nodes of the published mesh along the image vertical; 0 = the cloth's n_rows; else >= 2"},
-    "n_cols": {"type": "integer", "minimum": 0, "maximum": 200, "default": 0, "description": "nodes along the image horizontal; 0 = n_rows (the cloth's n_cols when both are 0); else >= 2"},
-    "depth_window_half_px": {"type": "integer", "minimum": 0, "maximum": 50, "default": 2, "unit": "px", "description": "a node's depth is the median of the valid cloth pixels in the (2h+1) x (2h+1) window around it"},
-    "roi_margin_px": {"type": "integer", "minimum": 0, "maximum": 10000, "default": 4, "unit": "px", "description": "rays are cast only inside the projected bounding box of the cloth grown by this margin"},
-    "ray_packet": {"type": "integer", "enum": [1, 4, 8, 16], "default": 16, "description": "Embree ray query: 1 = rtcIntersect1 per pixel, 4/8/16 = rtcIntersect4/8/16 over 2x2/4x2/4x4 pixel tiles (the same image; 16 measured fastest here: 1.5 ms CPU per capture at n 10 vs 3.5 ms for 1, see the benchmark)"},
-    "occluders": {"type": "array", "default": [], "description": "boxes that block the camera (paper Sec. V-E): each an axis-aligned box in world moving linearly over its window, absent outside it",
-      "items": {"type": "object", "additionalProperties": false,
-        "required": ["t_start_s", "t_end_s", "size_m", "center_start_m", "center_end_m"],
-        "properties": {
-          "t_start_s": {"type": "number", "minimum": 0, "unit": "s", "description": "appears at"},
-          "t_end_s": {"type": "number", "minimum": 0, "unit": "s", "description": "disappears after; >= t_start_s"},
-          "size_m": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 3, "maxItems": 3, "unit": "m", "description": "edge lengths along world x, y, z"},
-          "center_start_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "unit": "m", "description": "centre at t_start_s (world)"},
-          "center_end_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "unit": "m", "description": "centre at t_end_s (world)"}}}}
-  }
-})json";
+nlohmann::json Json3(const Eigen::Vector3d& v) { return nlohmann::json::array({v[0], v[1], v[2]}); }
 
-std::string Num(double v) {
-  char b[64];
-  std::snprintf(b, sizeof(b), "%.12g", v);
-  return b;
-}
-
-[[noreturn]] void Fail(const std::string& key, const nlohmann::json& value,
-                       const std::string& allowed) {
-  throw sdk::Error(std::string(kName) + ": /" + key + " = " + value.dump() + "; expected " +
-                   allowed);
-}
-
-struct Reader {
-  const nlohmann::json& entry;
-  std::string prefix;  // JSON pointer of `entry` relative to the component entry
-
-  const nlohmann::json* Find(const std::string& key) const {
-    const auto it = entry.find(key);
-    return it == entry.end() ? nullptr : &*it;
-  }
-  std::string Key(const std::string& key) const { return prefix + key; }
-
-  void OnlyKnown(const std::set<std::string>& known) const {
-    for (auto it = entry.begin(); it != entry.end(); ++it) {
-      if (known.count(it.key())) continue;
-      std::string list;
-      for (const std::string& k : known) {
-        if (k != "plugin") list += (list.empty() ? "" : ", ") + k;
+// R_WC by rows; the default's entries are integers (an axis permutation), written as such.
+nlohmann::json RotationRows(const Eigen::Matrix3d& R) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int c = 0; c < 3; ++c) {
+      if (R(r, c) == std::floor(R(r, c))) {
+        row.push_back(static_cast<int>(R(r, c)));
+      } else {
+        row.push_back(R(r, c));
       }
-      throw sdk::Error(std::string(kName) + ": /" + Key(it.key()) +
-                       " is not a known key; known: " + list);
     }
+    rows.push_back(row);
   }
-  int Integer(const std::string& key, int fallback, int lo, int hi) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    const std::string allowed = "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-    if (!v->is_number_integer()) Fail(Key(key), *v, allowed);
-    const long long i = v->get<long long>();
-    if (i < lo || i > hi) Fail(Key(key), *v, allowed);
-    return static_cast<int>(i);
+  return rows;
+}
+
+// One occluder of /occluders.
+sdk::OptionTable OccluderTable() {
+  return sdk::OptionTable(kName)
+      .Closed()
+      .Keywords({{"required", {"t_start_s", "t_end_s", "size_m", "center_start_m", "center_end_m"}}})
+      .Number("t_start_s", sdk::kNoDefault, "s", "appears at").Min(0)
+      .Number("t_end_s", sdk::kNoDefault, "s", "disappears after; >= t_start_s").Min(0)
+      .Numbers("size_m", sdk::kNoDefault, "m", "edge lengths along world x, y, z")
+      .Items(3, 3).Above(0)
+      .Numbers("center_start_m", sdk::kNoDefault, "m", "centre at t_start_s (world)").Items(3, 3)
+      .Numbers("center_end_m", sdk::kNoDefault, "m", "centre at t_end_s (world)").Items(3, 3);
+}
+
+// The options of the component entry; the defaults are Options{}.
+const sdk::OptionTable& Table() {
+  static const Options d;
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kName,
+                       "A simulated Kinect (pinhole depth camera ray-cast with Embree) and the "
+                       "cloth segmentation node: publishes the raw vision mesh (camera optical "
+                       "frame, column-major over the image, NaN where no depth) as the paper's "
+                       "Vision Node (Sec. IV, method-notes 2.5). The host's vision chain "
+                       "reorders, fills, calibrates and changes the base.")
+          .Closed()
+          .Numbers("camera_position_m", Json3(d.camera_position_m), "m",
+                   "origin of the camera optical frame in world (X_WC translation); default the "
+                   "authors' T_RC")
+          .Items(3, 3)
+          .Custom("camera_rotation_rows", RotationRows(d.camera_rotation),
+                  "R_WC by rows (columns: the camera x right, y down, z depth axes in world); a "
+                  "rotation (orthonormal to 1e-6, det +1); default the authors' T_RC (looking "
+                  "along world +y)")
+          .Schema({{"type", "array"},
+                   {"items", {{"type", "array"}, {"items", {{"type", "number"}}},
+                              {"minItems", 3}, {"maxItems", 3}}},
+                   {"minItems", 3},
+                   {"maxItems", 3}})
+          .Number("cx_px", d.camera.cx_px, "px", "principal point u (pixel centres at integers)")
+          .Expect("a finite number")
+          .Number("cy_px", d.camera.cy_px, "px", "principal point v")
+          .Expect("a finite number")
+          .Number("depth_sigma_a_m", d.depth_sigma_a_m, "m",
+                  "depth noise sigma(z) = a + b z^2: the constant a")
+          .Min(0)
+          .Number("depth_sigma_b_per_m", d.depth_sigma_b_per_m, "1/m",
+                  "depth noise sigma(z) = a + b z^2: b (Kinect v1, Khoshelham & Elberink 2012: "
+                  "1.42e-3 1/m, 1.4 mm at 1 m, 3.6 cm at 5 m); Gaussian, per pixel")
+          .Min(0)
+          .Integer("depth_window_half_px", d.depth_window_half_px,
+                   "a node's depth is the median of the valid cloth pixels in the (2h+1) x (2h+1) "
+                   "window around it")
+          .Min(0).Max(50).Unit("px")
+          .Number("dropout_probability", d.dropout_probability, "",
+                  "probability that a cloth pixel has no depth (independent per pixel and frame)")
+          .Min(0).Max(1)
+          .Number("frame_phase_s", d.frame_phase_s, "s", "acquisition time of camera frame 0")
+          .Min(0)
+          .Number("frame_rate_hz", d.frame_rate_hz, "Hz",
+                  "camera frame rate: frame m is acquired at frame_phase_s + m / frame_rate_hz")
+          .Above(0).Max(1000)
+          .Number("fx_px", d.camera.fx_px, "px", "focal length along u (Kinect v1 depth/RGB: 525)")
+          .Above(0)
+          .Number("fy_px", d.camera.fy_px, "px", "focal length along v")
+          .Above(0)
+          .Integer("height_px", d.camera.height_px, "image height (Kinect v1: 480)")
+          .Min(16).Max(8192).Unit("px")
+          .Number("latency_s", d.latency_s, "s",
+                  "delivery_time_s = capture_time_s + latency_s (the paper's Vision Node: about "
+                  "0.1 s)")
+          .Min(0).Max(60)
+          .Integer("n_cols", d.n_cols,
+                   "nodes along the image horizontal; 0 = n_rows (the cloth's n_cols when both "
+                   "are 0); else >= 2")
+          .Min(0).Max(200)
+          .Integer("n_rows", d.n_rows,
+                   "nodes of the published mesh along the image vertical; 0 = the cloth's n_rows; "
+                   "else >= 2")
+          .Min(0).Max(200)
+          .Boolean("noise", d.noise, "false: the noiseless camera (no depth noise, no dropouts)")
+          .List("occluders", OccluderTable(), nlohmann::json::array(),
+                "boxes that block the camera (paper Sec. V-E): each an axis-aligned box in world "
+                "moving linearly over its window, absent outside it")
+          .Expect("an array of occluder objects",
+                  "an object {t_start_s, t_end_s, size_m, center_start_m, center_end_m}")
+          .Number("publish_phase_s", d.publish_phase_s, "s",
+                  "time of the segmentation node's first wake-up")
+          .Min(0)
+          .Number("publish_rate_hz", d.publish_rate_hz, "Hz",
+                  "the segmentation node takes the newest frame every 1/publish_rate_hz; <= "
+                  "frame_rate_hz")
+          .Above(0).Max(1000)
+          .Integer("ray_packet", d.ray_packet,
+                   "Embree ray query: 1 = rtcIntersect1 per pixel, 4/8/16 = rtcIntersect4/8/16 "
+                   "over 2x2/4x2/4x4 pixel tiles (the same image; 16 measured fastest here: 1.5 "
+                   "ms CPU per capture at n 10 vs 3.5 ms for 1, see the benchmark)")
+          // The schema lists the sizes; the plug-in checks the range first, then the size.
+          .Range(1, 16).Schema({{"enum", {1, 4, 8, 16}}, {"minimum", nullptr}, {"maximum", nullptr}})
+          .Integer("roi_margin_px", d.roi_margin_px,
+                   "rays are cast only inside the projected bounding box of the cloth grown by "
+                   "this margin")
+          .Min(0).Max(10000).Unit("px")
+          .Integer("width_px", d.camera.width_px, "image width (Kinect v1: 640)")
+          .Min(16).Max(8192).Unit("px");
+  return table;
+}
+
+// A 3-vector; a bad item is reported with the whole array, as the camera and occluder
+// geometry is written as one value.
+Eigen::Vector3d Vec3(const sdk::Entry& read, const std::string& key,
+                     const Eigen::Vector3d& fallback, bool positive = false) {
+  if (!read.Has(key)) return fallback;
+  const nlohmann::json& v = read.Raw(key);
+  const std::string allowed =
+      positive ? "an array of 3 numbers > 0" : "an array of 3 finite numbers";
+  if (!v.is_array() || v.size() != 3) read.Fail(key, v, allowed);
+  Eigen::Vector3d out;
+  for (int i = 0; i < 3; ++i) {
+    if (!v[i].is_number()) read.Fail(key, v, allowed);
+    out[i] = v[i].get<double>();
+    if (!std::isfinite(out[i]) || (positive && !(out[i] > 0))) read.Fail(key, v, allowed);
   }
-  double Number(const std::string& key, double fallback, double lo, bool exclusive,
-                double hi = HUGE_VAL) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    std::string allowed = "a finite number";
-    if (std::isfinite(lo) && std::isfinite(hi)) {
-      allowed = std::string("a number in ") + (exclusive ? "(" : "[") + Num(lo) + ", " + Num(hi) + "]";
-    } else if (std::isfinite(lo)) {
-      allowed = std::string("a number ") + (exclusive ? "> " : ">= ") + Num(lo);
-    }
-    if (!v->is_number()) Fail(Key(key), *v, allowed);
-    const double x = v->get<double>();
-    if (!std::isfinite(x) || (exclusive ? !(x > lo) : !(x >= lo)) || x > hi) Fail(Key(key), *v, allowed);
-    return x;
-  }
-  bool Boolean(const std::string& key, bool fallback) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    if (!v->is_boolean()) Fail(Key(key), *v, "true or false");
-    return v->get<bool>();
-  }
-  Eigen::Vector3d Vec3(const std::string& key, const Eigen::Vector3d& fallback,
-                       bool positive = false) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    const std::string allowed =
-        positive ? "an array of 3 numbers > 0" : "an array of 3 finite numbers";
-    if (!v->is_array() || v->size() != 3) Fail(Key(key), *v, allowed);
-    Eigen::Vector3d out;
-    for (int i = 0; i < 3; ++i) {
-      if (!(*v)[i].is_number()) Fail(Key(key), *v, allowed);
-      out[i] = (*v)[i].get<double>();
-      if (!std::isfinite(out[i]) || (positive && !(out[i] > 0))) Fail(Key(key), *v, allowed);
-    }
-    return out;
-  }
-};
+  return out;
+}
 
 }  // namespace
 
@@ -148,93 +170,85 @@ Eigen::Isometry3d Options::X_WC() const {
   return X;
 }
 
-const char* Schema() { return kSchema; }
+const char* Schema() { return Table().schema_text(); }
 
 Options ParseOptions(const nlohmann::json& entry) {
-  if (!entry.is_object()) {
-    throw sdk::Error(std::string(kName) + ": the component entry is " + entry.dump() +
-                     "; expected a JSON object");
-  }
-  const Reader read{entry, ""};
-  read.OnlyKnown({"plugin", "width_px", "height_px", "fx_px", "fy_px", "cx_px", "cy_px",
-                  "camera_position_m", "camera_rotation_rows", "frame_rate_hz", "frame_phase_s",
-                  "publish_rate_hz", "publish_phase_s", "latency_s", "noise", "depth_sigma_a_m",
-                  "depth_sigma_b_per_m", "dropout_probability", "n_rows", "n_cols",
-                  "depth_window_half_px", "roi_margin_px", "ray_packet", "occluders"});
+  const sdk::Entry read(Table(), entry);
   const Options d;
   Options o;
-  o.camera.width_px = read.Integer("width_px", d.camera.width_px, 16, 8192);
-  o.camera.height_px = read.Integer("height_px", d.camera.height_px, 16, 8192);
-  o.camera.fx_px = read.Number("fx_px", d.camera.fx_px, 0.0, true);
-  o.camera.fy_px = read.Number("fy_px", d.camera.fy_px, 0.0, true);
-  o.camera.cx_px = read.Number("cx_px", d.camera.cx_px, -HUGE_VAL, false);
-  o.camera.cy_px = read.Number("cy_px", d.camera.cy_px, -HUGE_VAL, false);
-  o.camera_position_m = read.Vec3("camera_position_m", d.camera_position_m);
-  if (const nlohmann::json* v = read.Find("camera_rotation_rows")) {
+  o.camera.width_px = read.Integer("width_px");
+  o.camera.height_px = read.Integer("height_px");
+  o.camera.fx_px = read.Number("fx_px");
+  o.camera.fy_px = read.Number("fy_px");
+  o.camera.cx_px = read.Number("cx_px");
+  o.camera.cy_px = read.Number("cy_px");
+  o.camera_position_m = Vec3(read, "camera_position_m", d.camera_position_m);
+  if (read.Has("camera_rotation_rows")) {
+    const nlohmann::json* v = &read.Raw("camera_rotation_rows");
     const std::string allowed =
         "3 rows of 3 numbers forming a rotation (orthonormal to 1e-6, determinant +1)";
-    if (!v->is_array() || v->size() != 3) Fail("camera_rotation_rows", *v, allowed);
+    if (!v->is_array() || v->size() != 3) read.Fail("camera_rotation_rows", *v, allowed);
     for (int r = 0; r < 3; ++r) {
       const nlohmann::json& row = (*v)[r];
-      if (!row.is_array() || row.size() != 3) Fail("camera_rotation_rows", *v, allowed);
+      if (!row.is_array() || row.size() != 3) read.Fail("camera_rotation_rows", *v, allowed);
       for (int c = 0; c < 3; ++c) {
-        if (!row[c].is_number()) Fail("camera_rotation_rows", *v, allowed);
+        if (!row[c].is_number()) read.Fail("camera_rotation_rows", *v, allowed);
         o.camera_rotation(r, c) = row[c].get<double>();
       }
     }
     const double orth = (o.camera_rotation * o.camera_rotation.transpose() -
                          Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
     if (!o.camera_rotation.allFinite() || !(orth < 1e-6) || o.camera_rotation.determinant() < 0) {
-      Fail("camera_rotation_rows", *v, allowed);
+      read.Fail("camera_rotation_rows", *v, allowed);
     }
   }
-  o.frame_rate_hz = read.Number("frame_rate_hz", d.frame_rate_hz, 0.0, true, 1000.0);
-  o.frame_phase_s = read.Number("frame_phase_s", d.frame_phase_s, 0.0, false);
-  o.publish_rate_hz = read.Number("publish_rate_hz", d.publish_rate_hz, 0.0, true, 1000.0);
+  o.frame_rate_hz = read.Number("frame_rate_hz");
+  o.frame_phase_s = read.Number("frame_phase_s");
+  o.publish_rate_hz = read.Number("publish_rate_hz");
   if (o.publish_rate_hz > o.frame_rate_hz * (1 + 1e-12)) {
-    Fail("publish_rate_hz", entry.at("publish_rate_hz"),
-         "a number in (0, frame_rate_hz = " + Num(o.frame_rate_hz) +
-             "]: the node cannot publish more frames than the camera takes");
+    read.Fail("publish_rate_hz", "a number in (0, frame_rate_hz = " +
+                                     sdk::NumberText(o.frame_rate_hz) +
+                                     "]: the node cannot publish more frames than the camera takes");
   }
-  o.publish_phase_s = read.Number("publish_phase_s", d.publish_phase_s, 0.0, false);
-  o.latency_s = read.Number("latency_s", d.latency_s, 0.0, false, 60.0);
-  o.noise = read.Boolean("noise", d.noise);
-  o.depth_sigma_a_m = read.Number("depth_sigma_a_m", d.depth_sigma_a_m, 0.0, false);
-  o.depth_sigma_b_per_m = read.Number("depth_sigma_b_per_m", d.depth_sigma_b_per_m, 0.0, false);
-  o.dropout_probability =
-      read.Number("dropout_probability", d.dropout_probability, 0.0, false, 1.0);
+  o.publish_phase_s = read.Number("publish_phase_s");
+  o.latency_s = read.Number("latency_s");
+  o.noise = read.Boolean("noise");
+  o.depth_sigma_a_m = read.Number("depth_sigma_a_m");
+  o.depth_sigma_b_per_m = read.Number("depth_sigma_b_per_m");
+  o.dropout_probability = read.Number("dropout_probability");
   for (const char* key : {"n_rows", "n_cols"}) {
-    const int n = read.Integer(key, 0, 0, 200);
-    if (n == 1) Fail(key, entry.at(key), "0 (the cloth's size) or an integer in [2, 200]");
+    const int n = read.Integer(key);
+    if (n == 1) read.Fail(key, "0 (the cloth's size) or an integer in [2, 200]");
     (std::string(key) == "n_rows" ? o.n_rows : o.n_cols) = n;
   }
-  o.depth_window_half_px = read.Integer("depth_window_half_px", d.depth_window_half_px, 0, 50);
-  o.roi_margin_px = read.Integer("roi_margin_px", d.roi_margin_px, 0, 10000);
-  o.ray_packet = read.Integer("ray_packet", d.ray_packet, 1, 16);
+  o.depth_window_half_px = read.Integer("depth_window_half_px");
+  o.roi_margin_px = read.Integer("roi_margin_px");
+  o.ray_packet = read.Integer("ray_packet");
   if (o.ray_packet != 1 && o.ray_packet != 4 && o.ray_packet != 8 && o.ray_packet != 16) {
-    Fail("ray_packet", entry.at("ray_packet"), "one of 1, 4, 8, 16");
+    read.Fail("ray_packet", "one of 1, 4, 8, 16");
   }
-  if (const nlohmann::json* v = read.Find("occluders")) {
-    if (!v->is_array()) Fail("occluders", *v, "an array of occluder objects");
-    for (size_t i = 0; i < v->size(); ++i) {
-      const nlohmann::json& item = (*v)[i];
-      const std::string where = "occluders/" + std::to_string(i);
-      if (!item.is_object()) Fail(where, item, "an object {t_start_s, t_end_s, size_m, center_start_m, center_end_m}");
-      const Reader r{item, where + "/"};
-      r.OnlyKnown({"t_start_s", "t_end_s", "size_m", "center_start_m", "center_end_m"});
-      for (const char* key : {"t_start_s", "t_end_s", "size_m", "center_start_m", "center_end_m"}) {
-        if (!item.contains(key)) {
-          throw sdk::Error(std::string(kName) + ": /" + where + "/" + key + " is required");
-        }
+  const std::vector<sdk::Entry> occluders = read.List("occluders");
+  for (size_t i = 0; i < occluders.size(); ++i) {
+    const sdk::Entry& r = occluders[i];
+    const std::string where = "occluders/" + std::to_string(i);
+    for (const char* key : {"t_start_s", "t_end_s", "size_m", "center_start_m", "center_end_m"}) {
+      if (!r.Has(key)) {
+        throw sdk::Error(std::string(kName) + ": /" + where + "/" + key + " is required");
       }
-      Occluder oc;
-      oc.t_start_s = r.Number("t_start_s", 0.0, 0.0, false);
-      oc.t_end_s = r.Number("t_end_s", 0.0, oc.t_start_s, false);
-      oc.size_m = r.Vec3("size_m", Eigen::Vector3d::Zero(), true);
-      oc.center_start_m = r.Vec3("center_start_m", Eigen::Vector3d::Zero());
-      oc.center_end_m = r.Vec3("center_end_m", Eigen::Vector3d::Zero());
-      o.occluders.push_back(oc);
     }
+    Occluder oc;
+    oc.t_start_s = r.Number("t_start_s");
+    // The end's bound is the start: a check the table cannot state.
+    const nlohmann::json& end = r.Raw("t_end_s");
+    if (!end.is_number() || !std::isfinite(end.get<double>()) ||
+        !(end.get<double>() >= oc.t_start_s)) {
+      r.Fail("t_end_s", end, "a number >= " + sdk::NumberText(oc.t_start_s));
+    }
+    oc.t_end_s = end.get<double>();
+    oc.size_m = Vec3(r, "size_m", Eigen::Vector3d::Zero(), true);
+    oc.center_start_m = Vec3(r, "center_start_m", Eigen::Vector3d::Zero());
+    oc.center_end_m = Vec3(r, "center_end_m", Eigen::Vector3d::Zero());
+    o.occluders.push_back(oc);
   }
   return o;
 }

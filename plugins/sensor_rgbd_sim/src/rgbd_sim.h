@@ -62,7 +62,7 @@ struct Options {
   Eigen::Isometry3d X_WC() const;
 };
 
-/// The JSON schema of the component entry; its defaults equal Options{} (pinned by a test).
+/// The JSON schema of the component entry, generated from its option table (defaults: Options{}).
 const char* Schema();
 
 /// Reads and checks a component entry. @throws std::runtime_error (sdk::Error in the plug-in)

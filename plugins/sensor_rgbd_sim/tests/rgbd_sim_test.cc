@@ -465,36 +465,6 @@ TEST(RgbdSimCalibration, TwentyNoisyFramesOfTheHangingClothGiveTheCameraPose) {
 // Options and the plug-in through its C vtable
 // ---------------------------------------------------------------------------------------------
 
-TEST(RgbdSimOptions, SchemaDefaultsAreTheOptionsDefaults) {
-  const nlohmann::json schema = nlohmann::json::parse(Schema());
-  nlohmann::json entry = nlohmann::json::object();
-  for (auto it = schema["properties"].begin(); it != schema["properties"].end(); ++it) {
-    ASSERT_TRUE(it.value().contains("default")) << it.key();
-    ASSERT_TRUE(it.value().contains("description")) << it.key();
-    entry[it.key()] = it.value()["default"];
-  }
-  const Options a = ParseOptions(entry), d;
-  EXPECT_EQ(a.camera.width_px, d.camera.width_px);
-  EXPECT_EQ(a.camera.fx_px, d.camera.fx_px);
-  EXPECT_EQ(a.camera.cy_px, d.camera.cy_px);
-  EXPECT_EQ(a.camera_position_m, d.camera_position_m);
-  EXPECT_EQ(a.camera_rotation, d.camera_rotation);
-  EXPECT_EQ(a.frame_rate_hz, d.frame_rate_hz);
-  EXPECT_EQ(a.publish_rate_hz, d.publish_rate_hz);
-  EXPECT_EQ(a.latency_s, d.latency_s);
-  EXPECT_EQ(a.noise, d.noise);
-  EXPECT_EQ(a.depth_sigma_a_m, d.depth_sigma_a_m);
-  EXPECT_EQ(a.depth_sigma_b_per_m, d.depth_sigma_b_per_m);
-  EXPECT_EQ(a.dropout_probability, d.dropout_probability);
-  EXPECT_EQ(a.n_rows, d.n_rows);
-  EXPECT_EQ(a.depth_window_half_px, d.depth_window_half_px);
-  EXPECT_EQ(a.roi_margin_px, d.roi_margin_px);
-  EXPECT_EQ(a.ray_packet, d.ray_packet);
-  EXPECT_TRUE(a.occluders.empty());
-  // The default camera is the authors' T_RC.
-  EXPECT_LT((d.X_WC().matrix() - vision::DefaultT_WC()).cwiseAbs().maxCoeff(), 1e-15);
-}
-
 TEST(RgbdSimOptions, EveryRayPacketGivesTheSameImage) {
   const Eigen::Matrix3Xd p = Positions(CurvedCloth(0.4), kGrid.num_nodes());
   Options o = Noiseless();

@@ -31,6 +31,7 @@
 #include "cloth_segmentation_msgs/ClothMesh.h"
 #include "clothmpc/ros_msgs/node.h"
 #include "clothmpc/ros_msgs/topics.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 #include "clothmpc_msgs/SimStep.h"
 #include "mpc_vision/SOMstate.h"
@@ -40,32 +41,47 @@ namespace {
 
 constexpr const char* kName = "sensor/ros_mesh";
 
-std::string Schema() {
-  nlohmann::json s = nlohmann::json::parse(R"json({
-  "type": "object", "additionalProperties": false,
-  "properties": {
-    "node_name": {"type": "string", "default": "clothmpc", "description": "ROS node name (the first ROS plug-in of the process names the node)"},
-    "anonymous": {"type": "boolean", "default": true, "description": "append a unique suffix to the node name"},
-    "message": {"enum": ["cloth_mesh", "som_state"], "default": "cloth_mesh", "description": "cloth_mesh: cloth_segmentation_msgs/ClothMesh, the raw camera-frame mesh (the host's vision chain runs); som_state: mpc_vision/SOMstate, a world-frame state with velocities"},
-    "topic": {"type": "string", "default": "", "description": "the topic; empty = /cloth_segmentation/cloth_mesh (cloth_mesh) or /mpc_controller/state_SOM (som_state)"},
-    "n_rows": {"type": "integer", "minimum": 2, "maximum": 200, "default": 10, "description": "mesh size the messages carry (size x size for ClothMesh); other sizes are dropped and reported"},
-    "n_cols": {"type": "integer", "minimum": 0, "maximum": 200, "default": 0, "description": "0 = n_rows"},
-    "queue_size": {"type": "integer", "minimum": 1, "maximum": 10000, "default": 100, "description": "meshes kept between polls (the oldest are dropped)"},
-    "epoch_param": {"type": "string", "description": "parameter with the ROS time of t = 0 (robot/wam_ros sets it); empty or absent: ROS time minus the host's time at the first sense"},
-    "sync": {"enum": ["free", "lockstep"], "default": "free", "description": "free: report the meshes received so far (a real camera); lockstep: with clothmpc_wam_sim_node --mode lockstep, wait at each step for the simulator's step barrier and the last mesh it names, so nothing is late"},
-    "step_topic": {"type": "string", "description": "lockstep: clothmpc_msgs/SimStep, the simulator's step barrier"},
-    "timeout_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 600, "default": 5.0, "unit": "s", "description": "lockstep: the longest wait (wall clock) for a step's barrier and meshes; past it the poll goes on without them, warns and counts"}
-  }})json");
-  s["properties"]["epoch_param"]["default"] = ros_msgs::kRunEpochParam;
-  s["properties"]["step_topic"]["default"] = ros_msgs::kSimStepTopic;
-  return s.dump();
+// The options of the component entry (the defaults of the topics and parameters are the
+// ros_msgs constants that the other ROS nodes use).
+const sdk::OptionTable& Table() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kName)
+          .Closed()
+          .String("node_name", "clothmpc",
+                  "ROS node name (the first ROS plug-in of the process names the node)")
+          .Boolean("anonymous", true, "append a unique suffix to the node name")
+          .Enum("message", "cloth_mesh", {"cloth_mesh", "som_state"},
+                "cloth_mesh: cloth_segmentation_msgs/ClothMesh, the raw camera-frame mesh (the "
+                "host's vision chain runs); som_state: mpc_vision/SOMstate, a world-frame state "
+                "with velocities")
+          .Schema({{"type", nullptr}})
+          .String("topic", "",
+                  "the topic; empty = /cloth_segmentation/cloth_mesh (cloth_mesh) or "
+                  "/mpc_controller/state_SOM (som_state)")
+          .Integer("n_rows", 10,
+                   "mesh size the messages carry (size x size for ClothMesh); other sizes are "
+                   "dropped and reported")
+          .Min(2).Max(200)
+          .Integer("n_cols", 0, "0 = n_rows")
+          .Min(0).Max(200)
+          .Integer("queue_size", 100, "meshes kept between polls (the oldest are dropped)")
+          .Min(1).Max(10000)
+          .String("epoch_param", ros_msgs::kRunEpochParam,
+                  "parameter with the ROS time of t = 0 (robot/wam_ros sets it); empty or absent: "
+                  "ROS time minus the host's time at the first sense")
+          .Enum("sync", "free", {"free", "lockstep"},
+                "free: report the meshes received so far (a real camera); lockstep: with "
+                "clothmpc_wam_sim_node --mode lockstep, wait at each step for the simulator's "
+                "step barrier and the last mesh it names, so nothing is late")
+          .Schema({{"type", nullptr}})
+          .String("step_topic", ros_msgs::kSimStepTopic,
+                  "lockstep: clothmpc_msgs/SimStep, the simulator's step barrier")
+          .Number("timeout_s", 5.0, "s",
+                  "lockstep: the longest wait (wall clock) for a step's barrier and meshes; past "
+                  "it the poll goes on without them, warns and counts")
+          .Above(0).Max(600);
+  return table;
 }
-
-const std::string& SchemaText() {
-  static const std::string s = Schema();
-  return s;
-}
-
 struct Pending {
   ros::Time stamp;
   ros::Time received;  // ROS time at reception
@@ -76,20 +92,20 @@ struct Pending {
 class RosMeshSensor final : public sdk::Sensor {
  public:
   RosMeshSensor(const nlohmann::json& config, const sdk::Context& context)
-      : RosMeshSensor(ros_msgs::WithSchemaDefaults(config, SchemaText()), context, 0) {}
+      : RosMeshSensor(sdk::Entry(Table(), config), context, 0) {}
 
-  RosMeshSensor(const nlohmann::json& c, const sdk::Context& /*context*/, int /*filled*/)
-      : som_state_(c.at("message") == "som_state"),
-        n_rows_(c.at("n_rows")),
-        n_cols_(c.at("n_cols").get<int>() > 0 ? c.at("n_cols").get<int>() : n_rows_),
-        queue_size_(c.at("queue_size")),
-        epoch_param_(c.at("epoch_param")),
-        lockstep_(c.at("sync") == "lockstep"),
-        timeout_s_(c.at("timeout_s")) {
-    std::string topic = c.at("topic");
+  RosMeshSensor(const sdk::Entry& c, const sdk::Context& /*context*/, int /*filled*/)
+      : som_state_(c.String("message") == "som_state"),
+        n_rows_(c.Integer("n_rows")),
+        n_cols_(c.Integer("n_cols") > 0 ? c.Integer("n_cols") : n_rows_),
+        queue_size_(c.Integer("queue_size")),
+        epoch_param_(c.String("epoch_param")),
+        lockstep_(c.String("sync") == "lockstep"),
+        timeout_s_(c.Number("timeout_s")) {
+    std::string topic = c.String("topic");
     if (topic.empty()) topic = som_state_ ? ros_msgs::kSomStateTopic : ros_msgs::kClothMeshTopic;
     try {
-      ros_msgs::InitOnce(c.at("node_name"), c.at("anonymous"), kName);
+      ros_msgs::InitOnce(c.String("node_name"), c.Boolean("anonymous"), kName);
     } catch (const std::exception& e) {
       throw sdk::Error(e.what());
     }
@@ -99,7 +115,7 @@ class RosMeshSensor final : public sdk::Sensor {
     sub_ = som_state_ ? nh_->subscribe(topic, queue_size_, &RosMeshSensor::OnState, this, hints)
                       : nh_->subscribe(topic, queue_size_, &RosMeshSensor::OnMesh, this, hints);
     if (lockstep_) {
-      const std::string step_topic = c.at("step_topic");
+      const std::string step_topic = c.String("step_topic");
       if (step_topic.empty()) throw sdk::Error(std::string(kName) + ": step_topic must not be empty with sync lockstep");
       sub_step_ = nh_->subscribe(step_topic, 100, &RosMeshSensor::OnStep, this, hints);
     }
@@ -297,4 +313,4 @@ class RosMeshSensor final : public sdk::Sensor {
 CLOTHMPC_EXPORT_SENSOR(clothmpc::ros_mesh::RosMeshSensor, "sensor/ros_mesh", "0.1.0",
                        "the cloth mesh of a ROS 1 vision node (cloth_segmentation_msgs/ClothMesh, camera frame; "
                        "or mpc_vision/SOMstate, world frame) for the host's vision chain and observer",
-                       ::clothmpc::ros_mesh::SchemaText().c_str())
+                       ::clothmpc::ros_mesh::Table().schema_text())

@@ -1,69 +1,56 @@
 #include "settings.h"
 
-#include <string>
-#include <vector>
-
-#include "clothmpc/sdk/plugin.h"
-
 namespace clothmpc::solver_ipopt {
-namespace {
 
-using nlohmann::json;
-
-[[noreturn]] void Fail(const std::string& key, const json& value, const std::string& expected) {
-  throw sdk::Error(std::string(kPluginName) + ": /" + key + " = " + value.dump() + "; expected " +
-                   expected + ".");
+const sdk::OptionTable& SettingsTable() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kPluginName,
+                       "Ipopt 3.11 (interior point, MUMPS) with the host's exact Lagrangian "
+                       "Hessian. Defaults are the authors' (method-notes §2.1): Ipopt's defaults, "
+                       "silent. The host's time_limit_s sets max_cpu_time and a wall-clock stop; "
+                       "should_stop() is polled every iteration.")
+          .Style({".", false, true})  // solver messages end with a full stop
+          .Closed()
+          .Number("tol", 1e-08, "",
+                  "Ipopt's tol: convergence tolerance of the scaled NLP error. It is absolute on "
+                  "the MPC cost (Ipopt never scales a small objective up): with costs of "
+                  "1e-6..1e-3 the barrier leaves up to ~(number of bounds) * tol / 11 of cost "
+                  "above the optimum, biasing the inputs towards the box centre. For the exact "
+                  "optimum scale the cost with options.obj_scaling_factor (1e6 reaches 1e-6 "
+                  "relative on the conformance problems).")
+          .Above(0)
+          .Integer("max_iter", 3000,
+                   "Ipopt's max_iter: iteration limit (status MAX_ITER when reached).")
+          .Min(0)
+          .Integer("print_level", 0, "Ipopt's console print_level (0: silent).")
+          .Min(0).Max(12)
+          .Enum("hessian_approximation", "exact", {"exact", "limited-memory"},
+                "exact: the host's eval_hess_lag; limited-memory: Ipopt's L-BFGS (eval_hess_lag "
+                "is not called).")
+          .Boolean("warm_start", true,
+                   "When the host gives constraint multipliers, start Ipopt from them with "
+                   "warm_start_init_point = yes (bound multipliers start at zero, lifted by "
+                   "Ipopt).")
+          .Object("options", nlohmann::json::object(),
+                  "Further Ipopt options, name -> number, integer or string, passed verbatim and "
+                  "checked against Ipopt's registry when the solver is created. tol, max_iter, "
+                  "print_level, hessian_approximation, warm_start_init_point and max_cpu_time are "
+                  "managed by the plug-in and rejected here.")
+          .Schema({{"additionalProperties", true}})
+          .Expect("an object of Ipopt option name -> value");
+  return table;
 }
 
-}  // namespace
-
-IpoptSettings IpoptSettings::FromJson(const json& config) {
+IpoptSettings IpoptSettings::FromJson(const nlohmann::json& config) {
+  // Read in the order of the entry's keys, as the host lists them.
+  const sdk::Entry read(SettingsTable(), config);
   IpoptSettings s;
-  if (!config.is_object()) {
-    throw sdk::Error(std::string(kPluginName) + ": the component entry is " + config.dump() +
-                     "; expected a JSON object.");
-  }
-  const std::vector<std::string> known = {"hessian_approximation", "max_iter", "options",
-                                          "print_level", "tol", "warm_start"};
-  for (const auto& [key, value] : config.items()) {
-    if (key == "plugin") continue;  // the host's selector, not a setting
-    bool is_known = false;
-    for (const std::string& k : known) is_known = is_known || k == key;
-    if (!is_known) {
-      std::string list;
-      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-      throw sdk::Error(std::string(kPluginName) + ": unknown key /" + key + "; known keys: " +
-                       list + ".");
-    }
-    if (key == "tol") {
-      if (!value.is_number() || !(value.get<double>() > 0.0)) Fail(key, value, "a number > 0");
-      s.tol = value.get<double>();
-    } else if (key == "max_iter") {
-      if (!value.is_number_integer() || value.get<long long>() < 0 ||
-          value.get<long long>() > 2147483647LL) {
-        Fail(key, value, "an integer >= 0");
-      }
-      s.max_iter = value.get<int>();
-    } else if (key == "print_level") {
-      if (!value.is_number_integer() || value.get<long long>() < 0 ||
-          value.get<long long>() > 12) {
-        Fail(key, value, "an integer in [0, 12]");
-      }
-      s.print_level = value.get<int>();
-    } else if (key == "hessian_approximation") {
-      if (!value.is_string() ||
-          (value.get<std::string>() != "exact" && value.get<std::string>() != "limited-memory")) {
-        Fail(key, value, "one of \"exact\", \"limited-memory\"");
-      }
-      s.hessian_approximation = value.get<std::string>();
-    } else if (key == "warm_start") {
-      if (!value.is_boolean()) Fail(key, value, "true or false");
-      s.warm_start = value.get<bool>();
-    } else if (key == "options") {
-      if (!value.is_object()) Fail(key, value, "an object of Ipopt option name -> value");
-      s.options = value;
-    }
-  }
+  s.hessian_approximation = read.String("hessian_approximation");
+  s.max_iter = read.Integer("max_iter");
+  s.options = read.Object("options");
+  s.print_level = read.Integer("print_level");
+  s.tol = read.Number("tol");
+  s.warm_start = read.Boolean("warm_start");
   return s;
 }
 

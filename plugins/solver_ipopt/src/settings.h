@@ -1,4 +1,4 @@
-// The component entry of solver/ipopt, read and checked (the schema is in plugin.cc).
+// The component entry of solver/ipopt, read and checked (SettingsTable() also gives the schema).
 #ifndef CLOTHMPC_PLUGINS_SOLVER_IPOPT_SETTINGS_H_
 #define CLOTHMPC_PLUGINS_SOLVER_IPOPT_SETTINGS_H_
 
@@ -6,10 +6,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "clothmpc/sdk/options.h"
+
 namespace clothmpc::solver_ipopt {
 
 /// The plug-in's name, used as the prefix of every message.
 inline constexpr const char* kPluginName = "solver/ipopt";
+
+/// The options of the component entry: the descriptor\'s schema and FromJson\'s checks.
+const sdk::OptionTable& SettingsTable();
 
 /// Settings of one solver/ipopt instance. Defaults are the authors' (method-notes §2.1):
 /// Ipopt's own defaults, silent.

@@ -1,75 +1,81 @@
 #include "settings.h"
 
-#include <vector>
-
-#include "clothmpc/sdk/plugin.h"
-
 namespace clothmpc::solver_nlopt {
-namespace {
 
-using nlohmann::json;
-
-[[noreturn]] void Fail(const std::string& key, const json& value, const std::string& expected) {
-  throw sdk::Error(std::string(kPluginName) + ": /" + key + " = " + value.dump() + "; expected " +
-                   expected + ".");
+const sdk::OptionTable& SettingsTable() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kPluginName,
+                       "NLopt 2.7 on the condensed MPC problem. The rigid link makes it "
+                       "equality-constrained: slsqp, auglag, auglag_eq, cobyla and isres accept "
+                       "equalities; mma and ccsaq accept only inequalities and are rejected at "
+                       "solve time when the problem has equalities. con_lb == con_ub is an "
+                       "equality, otherwise each finite side is an inequality. The host's "
+                       "time_limit_s sets maxtime; should_stop() is polled at every objective "
+                       "evaluation. iterations = objective evaluations; multipliers are "
+                       "least-squares estimates at the returned point. The authors used Ipopt: "
+                       "for fidelity prefer solver/ipopt (method-notes §8).")
+          .Style({".", false, true})  // solver messages end with a full stop
+          .Closed()
+          .Enum("algorithm", "slsqp", {"slsqp", "auglag", "auglag_eq", "cobyla", "isres", "mma", "ccsaq"},
+                "slsqp: SQP with BFGS (LD_SLSQP; equalities and inequalities). auglag: augmented "
+                "Lagrangian for every constraint, sub-problems (bounds only) by local_algorithm. "
+                "auglag_eq: augmented Lagrangian for the equalities, inequalities go to "
+                "local_algorithm. cobyla: derivative-free linear approximations (LN_COBYLA; "
+                "equalities as two inequalities; slow for 6·Hp variables). isres: global "
+                "evolution strategy (GN_ISRES; needs finite bounds; seeded from the context "
+                "seed). mma, ccsaq: inequality constraints only.")
+          .Enum("local_algorithm", "slsqp", {"slsqp", "lbfgs", "mma", "ccsaq", "tnewton", "cobyla", "bobyqa"},
+                "Sub-problem optimiser of auglag/auglag_eq (ignored otherwise). All of these "
+                "honour the bounds that AUGLAG passes on; for auglag_eq with inequality "
+                "constraints it must be slsqp, mma, ccsaq or cobyla. On the MPC problem (Hp 15) "
+                "slsqp needs more than the default 2000 evaluations (~1.4 s), lbfgs converges in "
+                "~400 (~20 ms); mma and ccsaq stall.")
+          .Number("xtol_rel", 1e-10, "",
+                  "Stop when a step changes every variable by less than xtol_rel times its value "
+                  "(0: off).")
+          .Min(0)
+          .Number("ftol_rel", 1e-12, "",
+                  "Stop when a step changes the objective by less than ftol_rel times its value "
+                  "(0: off).")
+          .Min(0)
+          .Number("ftol_abs", 0, "",
+                  "Stop when a step changes the objective by less than ftol_abs (0: off; the MPC "
+                  "cost is ~1e-6..1e-3, so a relative tolerance suits it better).")
+          .Min(0)
+          .Number("constraint_tol", 1e-10, "",
+                  "Absolute tolerance on each constraint handed to NLopt; a returned point counts "
+                  "as feasible within max(constraint_tol, 1e-9).")
+          .Min(0)
+          .Integer("maxeval", 2000,
+                   "Limit on objective evaluations (status MAX_ITER when reached; 0: no limit).")
+          .Min(0).Expect("an integer >= 0 (0: no limit)");
+  return table;
 }
 
-double NonNegative(const std::string& key, const json& value, bool strictly_positive) {
-  const bool ok = value.is_number() &&
-                  (strictly_positive ? value.get<double>() > 0.0 : value.get<double>() >= 0.0);
-  if (!ok) Fail(key, value, strictly_positive ? "a number > 0" : "a number >= 0");
-  return value.get<double>();
-}
-
-}  // namespace
-
-NloptSettings NloptSettings::FromJson(const json& config) {
+NloptSettings NloptSettings::FromJson(const nlohmann::json& config) {
+  // Read in the order of the entry's keys, as the host lists them.
+  const sdk::Entry read(SettingsTable(), config);
+  // The algorithms' own messages list every known name (the registry is algorithms.cc).
+  const auto name = [&](const std::string& key, auto find, const std::string& what,
+                        const std::string& known) {
+    if (read.Has(key)) {
+      const nlohmann::json& v = read.Raw(key);
+      if (!v.is_string() || find(v.get<std::string>()) == nullptr) {
+        throw sdk::Error(std::string(kPluginName) + ": /" + key + " = " + v.dump() +
+                         " is not a known " + what + "; known: " + known + ".");
+      }
+    }
+    return read.String(key);
+  };
   NloptSettings s;
-  if (!config.is_object()) {
-    throw sdk::Error(std::string(kPluginName) + ": the component entry is " + config.dump() +
-                     "; expected a JSON object.");
-  }
-  const std::vector<std::string> known = {"algorithm", "constraint_tol", "ftol_abs", "ftol_rel",
-                                          "local_algorithm", "maxeval", "xtol_rel"};
-  for (const auto& [key, value] : config.items()) {
-    if (key == "plugin") continue;  // the host's selector, not a setting
-    bool is_known = false;
-    for (const std::string& k : known) is_known = is_known || k == key;
-    if (!is_known) {
-      std::string list;
-      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-      throw sdk::Error(std::string(kPluginName) + ": unknown key /" + key + "; known keys: " +
-                       list + ".");
-    }
-    if (key == "algorithm") {
-      if (!value.is_string() || FindAlgorithm(value.get<std::string>()) == nullptr) {
-        throw sdk::Error(std::string(kPluginName) + ": /algorithm = " + value.dump() +
-                         " is not a known algorithm; known: " + AlgorithmNames() + ".");
-      }
-      s.algorithm = value.get<std::string>();
-    } else if (key == "local_algorithm") {
-      if (!value.is_string() || FindLocalAlgorithm(value.get<std::string>()) == nullptr) {
-        throw sdk::Error(std::string(kPluginName) + ": /local_algorithm = " + value.dump() +
-                         " is not a known local algorithm; known: " + LocalAlgorithmNames() +
-                         ".");
-      }
-      s.local_algorithm = value.get<std::string>();
-    } else if (key == "xtol_rel") {
-      s.xtol_rel = NonNegative(key, value, false);
-    } else if (key == "ftol_rel") {
-      s.ftol_rel = NonNegative(key, value, false);
-    } else if (key == "ftol_abs") {
-      s.ftol_abs = NonNegative(key, value, false);
-    } else if (key == "constraint_tol") {
-      s.constraint_tol = NonNegative(key, value, false);
-    } else if (key == "maxeval") {
-      if (!value.is_number_integer() || value.get<long long>() < 0 ||
-          value.get<long long>() > 2147483647LL) {
-        Fail(key, value, "an integer >= 0 (0: no limit)");
-      }
-      s.maxeval = value.get<int>();
-    }
-  }
+  s.algorithm = name("algorithm", FindAlgorithm, "algorithm", AlgorithmNames());
+  s.constraint_tol = read.Number("constraint_tol");
+  s.ftol_abs = read.Number("ftol_abs");
+  s.ftol_rel = read.Number("ftol_rel");
+  s.local_algorithm =
+      name("local_algorithm", FindLocalAlgorithm, "local algorithm", LocalAlgorithmNames());
+  s.maxeval = read.Integer("maxeval");
+  s.xtol_rel = read.Number("xtol_rel");
   if (s.xtol_rel == 0.0 && s.ftol_rel == 0.0 && s.ftol_abs == 0.0 && s.maxeval == 0) {
     throw sdk::Error(std::string(kPluginName) +
                      ": xtol_rel, ftol_rel, ftol_abs and maxeval are all 0, so NLopt would never "

@@ -1,4 +1,4 @@
-// The component entry of solver/nlopt, read and checked (the schema is in plugin.cc).
+// The component entry of solver/nlopt, read and checked (SettingsTable() also gives the schema).
 #ifndef CLOTHMPC_PLUGINS_SOLVER_NLOPT_SETTINGS_H_
 #define CLOTHMPC_PLUGINS_SOLVER_NLOPT_SETTINGS_H_
 
@@ -6,12 +6,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include "clothmpc/sdk/options.h"
+
 #include "algorithms.h"
 
 namespace clothmpc::solver_nlopt {
 
 /// The plug-in's name, used as the prefix of every message.
 inline constexpr const char* kPluginName = "solver/nlopt";
+
+/// The options of the component entry: the descriptor\'s schema and FromJson\'s checks.
+const sdk::OptionTable& SettingsTable();
 
 /// Settings of one solver/nlopt instance.
 struct NloptSettings {

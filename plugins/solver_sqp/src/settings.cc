@@ -1,64 +1,52 @@
 #include "settings.h"
 
-#include <string>
-#include <vector>
-
-#include "clothmpc/sdk/plugin.h"
-
 namespace clothmpc::solver_sqp {
-namespace {
 
-using nlohmann::json;
-
-[[noreturn]] void Fail(const std::string& key, const json& value, const std::string& expected) {
-  throw sdk::Error(std::string(kPluginName) + ": /" + key + " = " + value.dump() + "; expected " +
-                   expected + ".");
+const sdk::OptionTable& SettingsTable() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kPluginName,
+                       "SQP for the condensed MPC problem: exact Lagrangian Hessian factored per "
+                       "variable group (GROUP_SEPARABLE: one 2Hp x 2Hp Cholesky per axis), QP "
+                       "sub-problems by a dual active-set method on the Schur complement of the "
+                       "active rows (size Hp for the rigid link), warm-started from the last "
+                       "active set and multipliers, l1 merit line search with a second-order "
+                       "correction. time_limit_s and should_stop() are checked between iterations "
+                       "and at every active-set change.")
+          .Style({".", false, true})  // solver messages end with a full stop
+          .Closed()
+          .Number("tol", 1e-10, "",
+                  "Tolerance on the scaled KKT residual: stationarity relative to the gradient "
+                  "scale max(|grad f|, |J' lambda|), constraint violation in the rows' own units "
+                  "(m^2 for the rigid link) relative to max(1, |bound|), complementarity of the "
+                  "inequality rows. ACCEPTABLE below max(tol, 0.1 sqrt(tol)) when the iteration "
+                  "cannot go further.")
+          .Above(0).Below(1)
+          .Integer("max_iter", 50,
+                   "SQP iterations (QP sub-problems); status MAX_ITER when reached.")
+          .Min(0).Max(1000000)
+          .Enum("hessian", "exact", {"exact", "objective"},
+                "exact: the host's Lagrangian Hessian with the current multipliers (regularised, "
+                "or the objective's block, where a block is not positive definite); objective: "
+                "the objective's Hessian only, ignoring the constraint curvature (with "
+                "HESSIAN_CONSTANT it is factored once and kept across solves while it does not "
+                "change).")
+          .Boolean("active_set_warm_start", true,
+                   "Start each QP from the last active set (the previous iteration's; for the "
+                   "first, the previous solve's plus the bounds the initial guess sits on) and, "
+                   "when the host gives no initial_multipliers, from the previous solve's "
+                   "multipliers. false: every QP starts from the equalities only and every solve "
+                   "from the host's data alone (no memory between solves).");
+  return table;
 }
 
-}  // namespace
-
-SqpSettings SqpSettings::FromJson(const json& config) {
+SqpSettings SqpSettings::FromJson(const nlohmann::json& config) {
+  // Read in the order of the entry's keys, as the host lists them.
+  const sdk::Entry read(SettingsTable(), config);
   SqpSettings s;
-  if (!config.is_object()) {
-    throw sdk::Error(std::string(kPluginName) + ": the component entry is " + config.dump() +
-                     "; expected a JSON object.");
-  }
-  // The host validates against the schema first; these checks are the same rules, so that a
-  // plug-in created directly through the C ABI (tests, third-party hosts) cannot get a typo in.
-  const std::vector<std::string> known = {"active_set_warm_start", "hessian", "max_iter", "tol"};
-  for (const auto& [key, value] : config.items()) {
-    if (key == "plugin") continue;  // the host's selector, not a setting
-    bool is_known = false;
-    for (const std::string& k : known) is_known = is_known || k == key;
-    if (!is_known) {
-      std::string list;
-      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-      throw sdk::Error(std::string(kPluginName) + ": unknown key /" + key +
-                       "; known keys: " + list + ".");
-    }
-    if (key == "tol") {
-      if (!value.is_number() || !(value.get<double>() > 0.0) || !(value.get<double>() < 1.0)) {
-        Fail(key, value, "a number in (0, 1)");
-      }
-      s.tol = value.get<double>();
-    } else if (key == "max_iter") {
-      if (!value.is_number_integer() || value.get<long long>() < 0 ||
-          value.get<long long>() > 1000000LL) {
-        Fail(key, value, "an integer in [0, 1000000]");
-      }
-      s.max_iter = value.get<int>();
-    } else if (key == "hessian") {
-      if (!value.is_string() ||
-          (value.get<std::string>() != "exact" && value.get<std::string>() != "objective")) {
-        Fail(key, value, "one of \"exact\", \"objective\"");
-      }
-      s.hessian =
-          value.get<std::string>() == "exact" ? HessianMode::kExact : HessianMode::kObjective;
-    } else if (key == "active_set_warm_start") {
-      if (!value.is_boolean()) Fail(key, value, "true or false");
-      s.active_set_warm_start = value.get<bool>();
-    }
-  }
+  s.active_set_warm_start = read.Boolean("active_set_warm_start");
+  s.hessian = read.String("hessian") == "exact" ? HessianMode::kExact : HessianMode::kObjective;
+  s.max_iter = read.Integer("max_iter");
+  s.tol = read.Number("tol");
   return s;
 }
 

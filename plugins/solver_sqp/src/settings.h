@@ -1,13 +1,18 @@
-// The component entry of solver/sqp, read and checked (the schema is in plugin.cc).
+// The component entry of solver/sqp, read and checked (SettingsTable() also gives the schema).
 #ifndef CLOTHMPC_PLUGINS_SOLVER_SQP_SETTINGS_H_
 #define CLOTHMPC_PLUGINS_SOLVER_SQP_SETTINGS_H_
 
 #include <nlohmann/json.hpp>
 
+#include "clothmpc/sdk/options.h"
+
 namespace clothmpc::solver_sqp {
 
 /// The plug-in's name, used as the prefix of every message.
 inline constexpr const char* kPluginName = "solver/sqp";
+
+/// The options of the component entry: the descriptor\'s schema and FromJson\'s checks.
+const sdk::OptionTable& SettingsTable();
 
 /// Which Hessian the QP sub-problems use.
 enum class HessianMode {

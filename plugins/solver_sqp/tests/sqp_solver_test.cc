@@ -842,22 +842,6 @@ TEST(SqpSettings, RejectsBadEntriesNamingTheKey) {
             "solver/sqp: the component entry is []; expected a JSON object.");
 }
 
-TEST(SqpSettings, DefaultsAreTheSchemaDefaults) {
-  const std::shared_ptr<const loader::Plugin> plugin =
-      loader::LoadPluginFile(CLOTHMPC_SOLVER_SQP_PATH);
-  EXPECT_EQ(plugin->name, "solver/sqp");
-  EXPECT_EQ(plugin->kind, CLOTHMPC_KIND_SOLVER);
-  const json& properties = plugin->schema.at("properties");
-  const SqpSettings defaults = SqpSettings::FromJson(json::object());
-  EXPECT_EQ(properties.at("tol").at("default").get<double>(), defaults.tol);
-  EXPECT_EQ(properties.at("max_iter").at("default").get<int>(), defaults.max_iter);
-  EXPECT_EQ(properties.at("hessian").at("default").get<std::string>(), "exact");
-  EXPECT_EQ(defaults.hessian, HessianMode::kExact);
-  EXPECT_EQ(properties.at("active_set_warm_start").at("default").get<bool>(),
-            defaults.active_set_warm_start);
-  EXPECT_EQ(properties.size(), 4u);
-}
-
 TEST(SqpPlugin, SolvesThroughTheAbiAndReportsMisuse) {
   const std::shared_ptr<const loader::Plugin> plugin =
       loader::LoadPluginFile(CLOTHMPC_SOLVER_SQP_PATH);

@@ -1,6 +1,6 @@
 // For the effect plug-ins' unit tests only: loads a built effect plug-in through the host's
 // loader (so every call crosses the C ABI as in a run) and offers the cloth states the tests
-// use. Tests link clothmpc::loader and clothmpc::mesh.
+// use. Tests link clothmpc::effect_test_harness (tests/support).
 #ifndef CLOTHMPC_EFFECTS_EFFECT_TEST_HARNESS_H_
 #define CLOTHMPC_EFFECTS_EFFECT_TEST_HARNESS_H_
 

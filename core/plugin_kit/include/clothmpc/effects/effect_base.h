@@ -1,0 +1,93 @@
+// The part every effect/* plug-in shares: its options and parameters. The options are an SDK
+// option table (clothmpc/sdk/options.h) from which the schema is generated; those marked
+// Param() are the learnable parameters, numbers with a unit and an interval, read from the
+// component entry under THEIR OWN NAME (so a fitted value can be written back into the config
+// as is) and settable through set_params, both checked with one-line errors
+// "effect/drag: /linear_n_s_per_m3 = -1; expected a number in [0, 1000000] [N s/m^3]".
+#ifndef CLOTHMPC_EFFECTS_EFFECT_BASE_H_
+#define CLOTHMPC_EFFECTS_EFFECT_BASE_H_
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "clothmpc/sdk/options.h"
+#include "clothmpc/sdk/plugin.h"
+
+namespace clothmpc::effects {
+
+using sdk::NumberText;
+
+/// The option table of an effect `name`: its messages carry the unit ("a number >= 0 [s]").
+inline sdk::OptionTable EffectOptions(std::string name, std::string description) {
+  return sdk::OptionTable(std::move(name), std::move(description)).Style({"", true, false});
+}
+
+/// Base of the effect plug-ins: reads the entry against the table (parameters and fixed
+/// settings), holds the parameter values, implements the SDK's parameter calls.
+class EffectBase : public sdk::Effect {
+ public:
+  /// `table` must outlive the effect (declare it as a function-local static).
+  /// @throws sdk::Error for an entry that is not an object, an unknown key or a bad value.
+  EffectBase(const sdk::OptionTable& table, const nlohmann::json& entry)
+      : table_(table), entry_(table, entry) {
+    for (const sdk::Option& o : table_.options()) {
+      if (!o.param) continue;
+      params_.push_back(&o);
+      values_.push_back(entry_.Number(o.name));
+    }
+  }
+
+  std::vector<std::string> ParamNames() const override {
+    std::vector<std::string> names;
+    for (const sdk::Option* p : params_) names.push_back(p->name);
+    return names;
+  }
+  std::vector<double> GetParams() const override { return values_; }
+  void SetParams(const std::vector<double>& values) override {
+    for (size_t i = 0; i < params_.size(); ++i) {
+      if (!params_[i]->InRange(values[i])) {
+        throw sdk::Error(name() + ": set_params: " + params_[i]->name + " = " +
+                         NumberText(values[i]) + "; expected " + table_.Expected(*params_[i]));
+      }
+    }
+    const std::vector<double> old = values_;
+    values_ = values;
+    try {
+      CheckParams("set_params: ");
+    } catch (...) {
+      values_ = old;
+      throw;
+    }
+  }
+
+ protected:
+  /// Cross-checks of the parameter values (e.g. a delay within the history kept); throws
+  /// sdk::Error whose message starts with `where`. Called by SetParams; derived constructors
+  /// call it once their settings are read.
+  virtual void CheckParams(const std::string& /*where*/) const {}
+
+  double param(size_t i) const { return values_[i]; }
+  const std::string& name() const { return table_.plugin_name(); }
+
+  /// A fixed (non-learnable) number setting of the table, or its default when absent.
+  double Setting(const std::string& key) const { return entry_.Number(key); }
+
+  /// The cloth's mass: the entry's cloth_mass_kg when > 0, else the host's context (0 when
+  /// unknown). @pre the table declares cloth_mass_kg.
+  double ClothMass(const sdk::Context& context) const {
+    const double given = Setting("cloth_mass_kg");
+    return given > 0 ? given : context.cloth_mass_kg;
+  }
+
+ private:
+  const sdk::OptionTable& table_;
+  sdk::Entry entry_;
+  std::vector<const sdk::Option*> params_;
+  std::vector<double> values_;
+};
+
+}  // namespace clothmpc::effects
+
+#endif  // CLOTHMPC_EFFECTS_EFFECT_BASE_H_

@@ -1,0 +1,8 @@
+# Test-only helpers that need the host: the effect harness loads a built effect plug-in through
+# the host's loader, so that every call of a plug-in's unit test crosses the C ABI as in a run.
+add_library(clothmpc_effect_test_harness INTERFACE)
+add_library(clothmpc::effect_test_harness ALIAS clothmpc_effect_test_harness)
+target_include_directories(clothmpc_effect_test_harness INTERFACE
+  ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(clothmpc_effect_test_harness INTERFACE clothmpc::loader clothmpc::mesh
+  clothmpc::common Eigen3::Eigen)
