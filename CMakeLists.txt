@@ -50,7 +50,7 @@ add_subdirectory(core/mpc)
 add_subdirectory(core/recording)
 add_subdirectory(core/vision)
 add_subdirectory(core/learn)
-# ROS 1 (README "The real robot over ROS 1"): message headers, bag import and recording.
+# ROS 1 (docs/ros.md): message headers, bag import and recording.
 add_subdirectory(core/ros_msgs)
 add_subdirectory(core/rosbag_io)
 # Host.
@@ -86,7 +86,7 @@ if(CLOTHMPC_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-# What tools/demo runs (README "Quick start"): the CLI and every shipped plug-in, without the
+# What tools/demo runs (docs/getting-started.md): the CLI and every shipped plug-in, without the
 # tests, benchmarks and test-only plug-ins, so that a fresh machine reaches its first run sooner.
 get_property(shipped_plugins GLOBAL PROPERTY CLOTHMPC_SHIPPED_PLUGINS)
 add_custom_target(clothmpc_demo)

@@ -9,7 +9,7 @@
 # too. Used by clothmpc itself and, installed with find_package(clothmpc), by third-party
 # plug-ins.
 #
-# Dependencies run one way (README "Plug-ins"): a plug-in and its core link only the SDK
+# Dependencies run one way (docs/architecture.md): a plug-in and its core link only the SDK
 # (clothmpc::sdk), the plug-in kit (clothmpc::plugin_kit), clothmpc::mesh, clothmpc::ros_msgs
 # (the message layouts of the ROS-facing plug-ins), their own core library and third-party
 # targets. Any other clothmpc target is a configure error.

@@ -27,7 +27,7 @@ endfunction()
 # clothmpc_add_test(<name> SOURCES ... [LINK ...] [LABELS ...] [DATA_PACK regex...])
 # One GoogleTest executable; its tests are discovered when ctest runs (not at build time).
 # DATA_PACK: the tests (full gtest names, CMake regexes) that read the authors' data pack get
-# the label data_pack, which tools/test leaves out on a machine without the pack (README
+# the label data_pack, which tools/test leaves out on a machine without the pack (docs/getting-started.md
 # "Data pack"); LABELS data_pack marks every test of the executable.
 function(clothmpc_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LINK;LABELS;DATA_PACK" ${ARGN})

@@ -1,4 +1,4 @@
-# learn: episodic REPS (method-notes §4.1) and NLopt's derivative-free learners, generic over a
+# learn: episodic REPS (docs/method.md §4.1) and NLopt's derivative-free learners, generic over a
 # parameter vector and a reward callback; rollouts on a thread pool, per-epoch CSV checkpoints.
 clothmpc_add_package(learn SOURCES src/reps.cc src/reps_dual.cc src/checkpoint.cc
   src/thread_pool.cc src/nlopt_learner.cc src/controller_weights.cc

@@ -1,7 +1,7 @@
-# ros_msgs: ROS 1 for clothmpc (README "The real robot over ROS 1"). roscpp and the standard
+# ros_msgs: ROS 1 for clothmpc (docs/ros.md). roscpp and the standard
 # messages come from Debian (tools/setup); the authors' three custom messages, which are not
 # published, are defined in msg/ (the assumed definitions are documented there and in the
-# README) and their C++ headers are generated at build time by gencpp, so that the MD5 sums
+# docs/ros.md) and their C++ headers are generated at build time by gencpp, so that the MD5 sums
 # and the embedded definitions are exactly what a catkin build of the same .msg files gives.
 # Header-only: an INTERFACE target with the generated headers, roscpp and the helpers in
 # include/clothmpc/ros_msgs/ (topic names, conversions, a loopback master for tests).

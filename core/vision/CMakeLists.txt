@@ -1,4 +1,4 @@
-# vision: the paper's vision processing chain (method-notes §2.5, the authors' update_som and
+# vision: the paper's vision processing chain (docs/method.md §2.5, the authors' update_som and
 # calibration nodes): reorder, NaN fill, calibration of the camera pose, camera -> world,
 # finite-difference velocities. The host runs it on CLOTHMPC_FRAME_CAMERA_RAW measurements.
 clothmpc_add_package(vision SOURCES src/reorder.cc src/calibration.cc src/chain.cc

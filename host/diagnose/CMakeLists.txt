@@ -1,5 +1,4 @@
-# diagnose: the discrepancy workflow (`clothmpc diagnose` and `clothmpc synth`, README "The
-# discrepancy workflow"):
+# diagnose: the discrepancy workflow (`clothmpc diagnose` and `clothmpc synth`, docs/discrepancy.md):
 # align the recordings and split them into fitting and held-out windows, locate where model and
 # measurement disagree, name the missing effect from a library of effect plug-ins (fit, held-out
 # score, significance), add it to the config, report; and synthetic recordings with hidden effects.

@@ -1,4 +1,4 @@
-# model/fem_som: the paper's SOM, the inextensible FEM cloth (method-notes §3.1).
+# model/fem_som: the paper's SOM, the inextensible FEM cloth (docs/method.md §3).
 clothmpc_add_plugin(model fem_som SOURCES src/fem_som_plugin.cc LINK  clothmpc::mesh
   CORE_SOURCES src/fem_cloth.cc
   CORE_LINK Eigen3::Eigen)

@@ -1,4 +1,4 @@
-# model/linear_com: the linear mass-spring-damper COM (paper Sec. III-A; method-notes §1).
+# model/linear_com: the linear mass-spring-damper COM (paper Sec. III-A; docs/method.md §1).
 # The math is a static PIC library that the plug-in, its tests and its benchmark link.
 clothmpc_add_plugin(model linear_com SOURCES src/linear_com_plugin.cc
   CORE_SOURCES src/linear_cloth_model.cc

@@ -1,4 +1,4 @@
-# robot/wam_sim: the simulated Barrett WAM (method-notes §9). The kinematics, IK, joint servos
+# robot/wam_sim: the simulated Barrett WAM (docs/method.md §9). The kinematics, IK, joint servos
 # and clipping live in the plug-in's core library (Eigen, nlohmann_json and the header-only
 # SDK), which its tests and benchmark link too; the plug-in adds the SDK adapter and the rigid
 # piece (core/mesh).

@@ -1,4 +1,4 @@
-# solver/sqp: an SQP method of our own for the condensed MPC problem (method-notes §2.1) that
+# solver/sqp: an SQP method of our own for the condensed MPC problem (docs/method.md §2.1) that
 # exploits its structure: the Lagrangian Hessian is block-diagonal per axis (GROUP_SEPARABLE)
 # and the rigid link has Hp rows, so each QP is three small Cholesky factors and an Hp x Hp
 # Schur complement. The solver is a static PIC library that the plug-in and its tests link.

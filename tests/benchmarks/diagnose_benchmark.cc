@@ -1,5 +1,4 @@
-// bench_diagnose: `clothmpc diagnose` on what the CI suite cannot afford (README "The discrepancy
-// workflow", "Benchmark"): longer recordings (the paper's traj 10, 25 s, beside the 6 s probe),
+// bench_diagnose: `clothmpc diagnose` on what the CI suite cannot afford (docs/discrepancy.md, "Benchmark"): longer recordings (the paper's traj 10, 25 s, beside the 6 s probe),
 // the FEM SOM at the paper's n 10 beside the suite's n 5, and more seeds (each seed draws another
 // magnitude in the suite's ranges). One iteration = `clothmpc synth` with the hidden effect,
 // `clothmpc diagnose` against the model without it (the full candidate library, one round), and

@@ -54,6 +54,25 @@ TEST_P(Descriptor, IsOfThisAbiAndNamedByItsKind) {
   EXPECT_NE(header->destroy, nullptr);
 }
 
+// The schema the host validates the entry with and documents (docs/config.md): an object whose
+// every option has a snake_case name and a description. (Units on every number and a schema that
+// refuses unknown keys are not yet required: 10 and 17 shipped plug-ins lack them.)
+TEST_P(Descriptor, SchemaDescribesEveryOption) {
+  const clothmpc_plugin_descriptor& d = *GetParam().descriptor;
+  ASSERT_NE(d.params_schema_json, nullptr);
+  json schema;
+  ASSERT_NO_THROW(schema = json::parse(d.params_schema_json)) << "the schema is not JSON";
+  ASSERT_TRUE(schema.is_object());
+  EXPECT_EQ(schema.value("type", ""), "object");
+  ASSERT_TRUE(schema.contains("properties"));
+  for (const auto& [key, property] : schema["properties"].items()) {
+    SCOPED_TRACE("/" + key);
+    EXPECT_TRUE(std::regex_match(key, std::regex("[a-z][a-z0-9_]*"))) << "keys are snake_case";
+    ASSERT_TRUE(property.is_object());
+    EXPECT_FALSE(property.value("description", std::string()).empty()) << "no description";
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Every, Descriptor, ::testing::ValuesIn(Discovered()),
                          [](const auto& info) { return TestName(info.param); });
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(Descriptor);

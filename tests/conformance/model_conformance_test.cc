@@ -53,7 +53,9 @@ TEST_P(ModelConformance, ReportsAMeshAndAStep) {
   EXPECT_GT(info_.ts_s, 0.0);
   EXPECT_GE(info_.num_params, 0);
   EXPECT_TRUE(info_.is_linear == 0 || info_.is_linear == 1);
-  if (info_.is_linear == 1) EXPECT_NE(v().get_linear, nullptr) << "is_linear says get_linear works";
+  if (info_.is_linear == 1) {
+    EXPECT_NE(v().get_linear, nullptr) << "is_linear says get_linear works";
+  }
 }
 
 TEST_P(ModelConformance, ResetThenGetStateGivesTheStateBack) {

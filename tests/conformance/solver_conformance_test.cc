@@ -267,7 +267,7 @@ TestProblem InequalityQp() {
   return p;
 }
 
-// (3)/(4) The MPC of method-notes §2.1 in condensed form: w = [u_0; ...; u_{Hp-1}], each
+// (3)/(4) The MPC of docs/method.md §2.1 in condensed form: w = [u_0; ...; u_{Hp-1}], each
 // u_j = [xL, xR, yL, yR, zL, zR] (m per step), a quadratic cost with a random SPD Hessian of
 // the MPC's scale (~1e-3), the box |w_i| <= box and, for i = 1..Hp, the rigid link
 // ||d0 + sum_{j<i} (u_R,j - u_L,j)||^2 - l^2 = 0 with d0 = (0.3, 0, 0), l = 0.3.
@@ -373,7 +373,7 @@ void PrintTo(const SolverCase& solver_case, std::ostream* os) { *os << solver_ca
 
 std::vector<SolverCase> SolverCases() {
   return {
-      // The authors' configuration (method-notes §2.1).
+      // The authors' configuration (docs/method.md §2.1).
       {"ipopt", CLOTHMPC_SOLVER_IPOPT_PATH, R"({"plugin": "solver/ipopt"})", 1e-8},
       {"ipopt_limited_memory", CLOTHMPC_SOLVER_IPOPT_PATH,
        R"({"plugin": "solver/ipopt", "hessian_approximation": "limited-memory"})", 1e-8},

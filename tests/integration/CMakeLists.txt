@@ -99,7 +99,7 @@ add_dependencies(integration_effects_test clothmpc clothmpc_model_linear_com clo
   clothmpc_effect_sag_offset clothmpc_effect_gripper_compliance)
 target_compile_definitions(integration_effects_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
 
-# ROS 1 (README "The real robot over ROS 1"): the loop closed across processes (a master on
+# ROS 1 (docs/ros.md): the loop closed across processes (a master on
 # loopback, clothmpc_wam_sim_node, clothmpc run with robot/wam_ros + sensor/ros_mesh) against
 # the in-process run; the watchdog end to end; bags written by a run and in the authors' layout
 # imported back (tests/ros_support: the master, the child processes).
@@ -135,7 +135,7 @@ file(WRITE "${ros_serial_script}"
   "endforeach()\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${ros_serial_script}")
 
-# Reliability (README "Reliability"): hostile input through every loader, injected faults
+# Reliability (docs/reliability.md): hostile input through every loader, injected faults
 # (tests/fixtures/test_plugins: solver/fault, model/fault, sensor/fault), kill-and-resume loops
 # and a full disk.
 foreach(t hostile_input resume bounded_input)
@@ -167,7 +167,7 @@ add_dependencies(integration_faults_test clothmpc clothmpc_solver_fault clothmpc
 target_compile_definitions(integration_faults_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
   CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
 
-# clothmpc synth + diagnose (issue 8): the hidden-effect suite (every effect, FEM and Bullet SOM
+# clothmpc synth + diagnose (docs/discrepancy.md): the hidden-effect suite (every effect, FEM and Bullet SOM
 # n 5, the simulated Kinect; clean and two-effect cases), bad input, the command drive.
 clothmpc_add_test(integration_diagnose_test SOURCES diagnose_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "diagnose;integration")
@@ -180,8 +180,8 @@ set(CLOTHMPC_DIAGNOSE_TEST_DEPENDS clothmpc clothmpc_model_fem_som clothmpc_mode
 add_dependencies(integration_diagnose_test ${CLOTHMPC_DIAGNOSE_TEST_DEPENDS})
 target_compile_definitions(integration_diagnose_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
 
-# Recordings with camera frame times (README "Recordings with camera frame times") and the
-# cross-model hidden-effect subset (README "Across models"; the full set is bench_diagnose's).
+# Recordings with camera frame times (docs/discrepancy.md "Recordings with camera frame times") and the
+# cross-model hidden-effect subset (docs/discrepancy.md "Across models"; the full set is bench_diagnose's).
 clothmpc_add_test(integration_diagnose_irregular_test SOURCES diagnose_irregular_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "diagnose;integration")
 add_dependencies(integration_diagnose_irregular_test ${CLOTHMPC_DIAGNOSE_TEST_DEPENDS})

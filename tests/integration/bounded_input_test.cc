@@ -1,4 +1,4 @@
-// Bounded input beyond the hostile-input table (README "Reliability"): a plug-in named by a
+// Bounded input beyond the hostile-input table (docs/reliability.md): a plug-in named by a
 // relative path is the file in the working folder, not one on the dynamic loader's search path;
 // a sweep states its run count before it validates each run's config.
 #include <gmock/gmock.h>

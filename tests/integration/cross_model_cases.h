@@ -1,4 +1,4 @@
-// The cross-model hidden-effect set of `clothmpc diagnose` (README "Across models"): the truth
+// The cross-model hidden-effect set of `clothmpc diagnose` (docs/discrepancy.md "Across models"): the truth
 // is one SOM at n 10 and Ts 10 ms (configs/diagnose/cross/*_truth.json, the probe at 10 ms), the
 // base that diagnoses it is the OTHER SOM at n 5 and Ts 20 ms with the truth's mass
 // (*_base.json): Bullet's mass-spring body against the inextensible FEM, with another
@@ -55,7 +55,7 @@ inline double DragPressure(const json& e, int /*cells*/) {
 
 /// The library's effects at physical magnitudes for the 0.08 kg cloth. Shear is left out: the
 /// FEM truth's constraints hold its quads and the Bullet SOM has shear links of its own, so a
-/// shear effect is not observable across these two models (README "Across models").
+/// shear effect is not observable across these two models (docs/discrepancy.md "Across models").
 inline const std::vector<Effect>& Effects() {
   static const std::vector<Effect> e = {
       // Drag: c1, c2 in (3..7) rho: decay rates of 3-7 1/s at the probe's speeds.

@@ -1,4 +1,4 @@
-// The cross-model hidden-effect subset that CI runs (README "Across models"; cases in
+// The cross-model hidden-effect subset that CI runs (docs/discrepancy.md "Across models"; cases in
 // cross_model_cases.h, the full set of every effect, three seeds and both directions is
 // bench_diagnose's cross/...). The truth is one SOM at n 10, the base the other SOM at n 5,
 // the recordings camera-like (jittered frame times, lost frames, 3 mm noise). Asserted: a clean

@@ -1,4 +1,4 @@
-// Recordings as the world gives them (README "Recordings with camera frame times"): frame
+// Recordings as the world gives them (docs/discrepancy.md "Recordings with camera frame times"): frame
 // times jittered and with gaps, a command track at its own rate. The model steps at its own Ts
 // and is compared at each frame's own time (the model interpolated, never the data); the noise
 // is estimated on the irregular frames; a canonical recording is trimmed, resampled and resized

@@ -1,4 +1,4 @@
-// The hidden-effect suite of `clothmpc diagnose` (issue 8): for each candidate effect,
+// The hidden-effect suite of `clothmpc diagnose` (docs/discrepancy.md): for each candidate effect,
 // `clothmpc synth` makes a recording of the FEM SOM n 5 (some of the Bullet SOM n 5) on the probe
 // trajectory (configs/diagnose/probe_traj.json, 6 s at 20 ms; shear: the Bullet SOM without its
 // shear links on shear_probe_traj.json, 5 s at 10 ms) with that effect switched on at a
@@ -8,7 +8,7 @@
 // hidden one, and that the held-out gap shrinks by at least half. The gap is the held-out mesh
 // RMSE above the "oracle" floor: the RMSE of the config WITH the true effect (the same replay of
 // the same recording), which holds the vision's systematic error and the FEM's sensitivity to
-// its start (README "clothmpc diagnose"); the raw before/after RMSE is asserted to fall too.
+// its start (docs/discrepancy.md); the raw before/after RMSE is asserted to fall too.
 // The seeds are fixed here; a different seed draws a different magnitude. The base here is the
 // truth without the effect, tuned exactly, so it is diagnosed with --no-refit: the base's own
 // damping would take up a drag (the two are the same physics on the probe), which
@@ -116,10 +116,12 @@ TEST_P(Hidden, NamedFittedAndTheGapShrinks) {
   EXPECT_EQ(hb["rigid_lower_corners"], ha["rigid_lower_corners"]);
   EXPECT_NEAR(ha["skill_vs_rigid"].get<double>(),
               1 - ha["lower_corners"].get<double>() / ha["rigid_lower_corners"].get<double>(), 1e-12);
-  if (c.judge_gap) EXPECT_GT(ha["skill_vs_rigid"].get<double>(), 0) << c.name;
+  if (c.judge_gap) {
+    EXPECT_GT(ha["skill_vs_rigid"].get<double>(), 0) << c.name;
+  }
   json fitted = json::array();
   for (const json& e : d["effects"]) fitted.push_back(e["entry"]);
-  // One line per case for the README's table (ctest -V).
+  // One line per case for the table of docs/discrepancy.md (ctest -V).
   std::printf("[diagnose] %s: hidden %s; named %s; fitted %s; held-out mesh RMSE %.2f -> %.2f mm\n", c.name.c_str(),
               hidden.dump().c_str(), d["verdict"].dump().c_str(), fitted.dump().c_str(), before * 1e3, after * 1e3);
   if (hidden.empty() || !c.judge_gap) return;  // nothing to shrink (see those cases)
@@ -201,7 +203,7 @@ std::vector<Case> Cases() {
   cs.push_back({"hem_fem", "fem5", 108, false, 0, 1, hem, hem_check});
   cs.push_back({"hem_bullet", "bullet5", 109, false, 0, 1, hem, hem_check});
   // Bending: 0.2-0.4 N/m on the n 5 mesh, a cloth that visibly resists folding yet stays below
-  // the explicit force's stability limit at Ts 20 ms (README "Effects"). 30 %.
+  // the explicit force's stability limit at Ts 20 ms (docs/models.md "Effects"). 30 %.
   cs.push_back({"bending_fem", "fem5", 110, false, 0, 1,
                 [](std::mt19937_64& g) { return json::array({{{"plugin", "effect/bending"}, {"bending_stiffness_n_per_m", U(g, 0.2, 0.4)}}}); },
                 [](const json& d, const json& h) {
@@ -230,7 +232,7 @@ std::vector<Case> Cases() {
                 }});
   // Shear on a cloth that can shear: the Bullet SOM without its own shear links, whose quads only
   // gravity straightens, so effect/shear is its only shear resistance (bullet5_noshear.json,
-  // Ts 10 ms). 1-3 N/m: the soft, low-tension end (README "Hidden effects": a rough estimate for
+  // Ts 10 ms). 1-3 N/m: the soft, low-tension end (docs/discrepancy.md "Hidden effects": a rough estimate for
   // a light fabric hanging under its own weight, not a measurement); the springs' fastest mode, ω = 2 sqrt(k/m) for a 0.72 g
   // node, stays at ω Ts = 0.75-1.29 (the held force is stable to ω Ts = 1.95: 6.8 N/m). A 10 %
   // error in k doubles the held-out RMSE on this bench (1.1 -> 2.5 mm at 1 N/m), so 10 %. Named

@@ -1,4 +1,4 @@
-// Effects (README "Effects") end to end: `clothmpc run` and `clothmpc replay` with effect
+// Effects (docs/models.md "Effects") end to end: `clothmpc run` and `clothmpc replay` with effect
 // plug-ins on the linear and the FEM SOM. Zero-magnitude effects change nothing bit for bit;
 // a delay of k Ts shifts the replayed upper corners by exactly k steps; drag damps a swing;
 // a wrapped model lists its effects' parameters; `clothmpc learn model` recovers a delay from

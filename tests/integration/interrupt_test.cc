@@ -1,4 +1,4 @@
-// Stop safely, keep the record (README "Reliability", "Stop safely"): `clothmpc run` is sent a
+// Stop safely, keep the record (docs/reliability.md, "Stop safely"): `clothmpc run` is sent a
 // real SIGINT or SIGTERM mid-run, on the deterministic and on the wall clock. The loop stops at
 // its next step, commands the robot to hold its actual pose (the bag shows that command), writes
 // log.csv, kpis.json ("interrupted": true) and run.bag for the steps done, and exits 130 / 143.

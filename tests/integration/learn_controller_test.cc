@@ -62,7 +62,7 @@ TEST(LearnController, GreedySearchFindsTheStabilityEdgeOfRoverQ) {
   const nlohmann::json res = ReadJson(out / "result.json");
   EXPECT_EQ(res["learner"], "greedy");
   EXPECT_EQ(res["q"][0], 1.0);
-  // The authors' lowest stable r/q is 0.165-0.175 (method-notes §4.3); here (Ipopt and SQP
+  // The authors' lowest stable r/q is 0.165-0.175 (docs/method.md §4.3); here (Ipopt and SQP
   // agree) R/Q = 0.15 is unstable (KPI1 ~8 mm) and 0.17 gives 1.182 mm. Three short epochs
   // must land between the unstable side and the authors' final R/Q = 0.2.
   const double rq = res["r_over_q"][0].get<double>();

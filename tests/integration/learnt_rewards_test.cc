@@ -1,7 +1,7 @@
 // The authors' recorded open-loop rewards (data pack model/LearntMdl_Data.csv: one learned θ
 // and its final reward per experiment set, trajectory, trial, Ts and mesh sizes) reproduced by
 // importing the same recording with the authors' processing and replaying the same θ
-// (method-notes §4.2, §6).
+// (docs/method.md §4.2, §6).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -91,7 +91,7 @@ TEST(LearntRewards, ReplayReproducesTheAuthorsRewards) {
   loader::Registry registry;
   registry.Scan(loader::SearchPath());
   const std::vector<Row> rows = RowsInThePack();
-  // The 2021-05-27 rows that the first recipe does not reproduce within 5 %. method-notes §6:
+  // The 2021-05-27 rows that the first recipe does not reproduce within 5 %. docs/method.md §6:
   // that session was processed with other settings, not found (set 3: 42-66 % off; set 4:
   // 0.5-7 %, up to 37 % on trajectories 10 and 11; set 5: 7 of 9 exact). Set 5 traj 8 trial 2
   // at 20 ms: that θ makes the linear model diverge (both rewards about -2e31).
@@ -119,7 +119,7 @@ TEST(LearntRewards, ReplayReproducesTheAuthorsRewards) {
           << " " << r.reward << " " << ours << " " << rel << "\n";
   }
   std::cout << table.str();
-  EXPECT_EQ(rows_0623, 61);  // method-notes §6: 61 rows of the 2021-06-23 recordings
+  EXPECT_EQ(rows_0623, 61);  // docs/method.md §6: 61 rows of the 2021-06-23 recordings
   EXPECT_GT(rows_tried, 80);
   EXPECT_EQ(off, known) << "the set of rows outside 5 % changed";
 }

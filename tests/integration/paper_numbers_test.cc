@@ -1,4 +1,4 @@
-// The authors' recorded numbers are the tests (method-notes §8): the paper's linear closed loop
+// The authors' recorded numbers are the tests (docs/method.md §8): the paper's linear closed loop
 // on trajectory 6 must give KPI1 = 1.1856 mm within 1 % with every solver plug-in.
 #include <gtest/gtest.h>
 
@@ -14,7 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kAuthorsKpi1Mm = 1.1856;  // method-notes §8 / LearntCtrl_Data.csv W1_RwdE_Qk_Du
+constexpr double kAuthorsKpi1Mm = 1.1856;  // docs/method.md §8 / LearntCtrl_Data.csv W1_RwdE_Qk_Du
 
 class SimLinTraj6 : public ::testing::TestWithParam<std::string> {};
 

@@ -23,7 +23,7 @@ TEST(ReplayClosedLoop, TheControllerOnARealRunCommandsWhatTheAuthorsNodeCommande
   ASSERT_TRUE(fs::exists(DataPack() / kRun / "u_tcp.csv"))
       << "the authors' data pack is missing (looked at " << DataPack() << "); this test did not run";
   const fs::path out = FreshDir("replay_cl");
-  // solver/sqp: Ipopt's commands to 1e-3 relative here, 30x faster (README, Learning the controller).
+  // solver/sqp: Ipopt's commands to 1e-3 relative here, 30x faster (docs/learning.md, "Learning the controller").
   const CliResult r = RunCli("replay-closed-loop '" + (DataPack() / kRun).string() +
                              "' --set /solver/plugin=solver/sqp --quiet --out '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -192,7 +192,7 @@ TEST(ReplayClosedLoop, ABadValueInThePacksIndexNamesTheIndexFileAndLine) {
 
 // The Goal of the replay of any run: a pack run written out as a bag by the project's own bag
 // writer and replayed from that bag alone, outside the pack's folder and with no data pack at
-// all, gives that run's README row (cl8, the table's first) to the printed digit.
+// all, gives that run's row of docs/recordings.md (cl8, the table's first) to the printed digit.
 TEST(ReplayClosedLoop, APackRunWrittenAsABagReplaysFromTheBagAloneToItsReadmeRow) {
   const fs::path run = DataPack() / "closed_loop" / "session_2021_07_14" / "cl8_traj10_ts20_hp25_feedback_w20";
   ASSERT_TRUE(fs::exists(run / "u_tcp.csv")) << "the authors' data pack is missing (looked at " << DataPack() << ")";
@@ -210,7 +210,7 @@ TEST(ReplayClosedLoop, APackRunWrittenAsABagReplaysFromTheBagAloneToItsReadmeRow
     std::snprintf(b, sizeof b, fmt, v);
     return std::string(b);
   };
-  // README, "Replay of the real closed-loop runs": | ... | 1413 | 32.9 | 102.9 | 0.50 | 19.2 | 1.07 | 73.7 | 373 / 566 |
+  // docs/recordings.md "Replay of the real closed-loop runs": | ... | 1413 | 32.9 | 102.9 | 0.50 | 19.2 | 1.07 | 73.7 | 373 / 566 |
   const std::string row = std::to_string(s["steps"].get<int>()) + " | " + f(1e3 * s["tcp_position_rmse_m"].get<double>(), "%.1f") +
                           " | " + f(1e3 * s["tcp_position_max_m"].get<double>(), "%.1f") + " | " + f(s["best_lag_s"].get<double>(), "%.2f") +
                           " | " + f(1e3 * s["tcp_position_rmse_at_best_lag_m"].get<double>(), "%.1f") + " | " +

@@ -564,7 +564,7 @@ TEST(Report, MissingPythonOrMatplotlibWarnsUnlessThePlotWasAskedFor) {
 #else  // CLOTHMPC_REPORT_PIPELINE
 
 // The real pipeline: (e) is KPI1's error. KPI1 in kpis.json counts the t = 0 sample, which
-// log.csv does not hold; for sim_lin_traj6 its error is zero (the README: "the initial sample
+// log.csv does not hold; for sim_lin_traj6 its error is zero (docs/results.md: "the initial sample
 // (t = 0, zero error)"), so rmse_kpi^2 (N + 1) = rmse_log^2 N. Both are checked: (e) against a
 // recomputation from log.csv, and (e) rescaled against kpis.json.
 TEST(ReportPipeline, TrackingErrorIsKpi1sError) {

@@ -1,4 +1,4 @@
-// The loop closed across processes over ROS 1 (README "The real robot over ROS 1"): a master on
+// The loop closed across processes over ROS 1 (docs/ros.md): a master on
 // loopback (its own port, ROS_HOME in a temporary folder; tests/ros_support), the simulator node
 // clothmpc_wam_sim_node on configs/default.json (robot/wam_sim, sensor/rgbd_sim, the FEM cloth)
 // and `clothmpc run configs/ros/wam_ros.json` (robot/wam_ros, sensor/ros_mesh), each a child
@@ -192,7 +192,7 @@ TEST_F(RosLoop, CalibratesTheCameraOverRos) {
   ASSERT_TRUE(k.contains("vision")) << k.dump();
   EXPECT_GE(k["vision"]["calibration"]["accepted"].get<int>(), 18) << k["vision"].dump();  // of 20
   const json& T = k["vision"]["T_WC"];
-  // In process the calibration finds the camera within 1.2 mm (README): it looks at the cloth
+  // In process the calibration finds the camera within 1.2 mm (docs/ros.md): it looks at the cloth
   // frozen flat at its start. Here the cloth is the simulator's, released at the start and
   // sagging while the camera looks (the authors' real setting): measured 4.1 mm (19 samples
   // accepted, lockstep, so every run gives the same).
@@ -225,7 +225,7 @@ TEST_F(RosLoop, RunStopsWhenTheRobotGoesAway) {
   EXPECT_FALSE(fs::exists(dir_ / "ros" / "kpis.json"));
 }
 
-// Stop safely over ROS (README "Reliability", "Stop safely"): SIGINT to a run on the wall clock
+// Stop safely over ROS (docs/reliability.md, "Stop safely"): SIGINT to a run on the wall clock
 // with robot/wam_ros and the simulator node. The run stops at its next step, publishes its hold
 // (the actual TCP pose as the last desired pose: in the bag), keeps its record and exits 130.
 TEST_F(RosLoop, ASignalStopsTheRunTheRobotHoldsAndTheRecordIsKept) {

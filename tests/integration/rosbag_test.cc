@@ -1,4 +1,4 @@
-// ROS 1 bags end to end (README "The real robot over ROS 1"): a run records run.bag with the
+// ROS 1 bags end to end (docs/ros.md): a run records run.bag with the
 // authors' topics (/output/rosbag), `clothmpc import --rosbag` reads it back into the canonical
 // recording, which matches the run's log within float32 precision; and a bag built here from
 // the data pack's closed-loop CSVs (data README §4: the authors' topic names and types) imports

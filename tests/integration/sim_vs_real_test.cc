@@ -106,7 +106,7 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   EXPECT_DOUBLE_EQ(Num(row.at("vision_weight")), 0.1);
 
   // The real run's error is the pack's naive KPI1 (0.1091 m in index.csv, printed to 0.1 mm),
-  // and the README's recipe computed here independently gives it to rounding.
+  // and the data pack README's recipe computed here independently gives it to rounding.
   const double real = Num(row.at("real_error_m"));
   EXPECT_NEAR(real, Num(row.at("naive_kpi1_m_in_index")), 0.5e-4);
   EXPECT_NEAR(real, 0.1091, 0.5e-4);

@@ -1,5 +1,5 @@
 # A plug-in written outside the clothmpc tree, against the installed SDK only: exactly what
-# the README's "Write a plug-in" section tells a newcomer to do.
+# docs/plugin-guide.md tells a newcomer to do.
 cmake_minimum_required(VERSION 3.22)
 project(rigid_sheet_plugin LANGUAGES CXX)
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Summarises bench_diagnose's cross-model runs (README "Across models").
+"""Summarises bench_diagnose's cross-model runs (docs/discrepancy.md "Across models").
 
 usage: tools/diagnose/cross_summary.py BENCH.json|BENCH.txt [...]
 

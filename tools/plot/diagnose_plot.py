@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The figure of `clothmpc diagnose` (issue 8: locate, name, show the gap shrink).
+"""The figure of `clothmpc diagnose` (docs/discrepancy.md: locate, name, show the gap shrink).
 
 usage: diagnose_plot.py DIAGNOSIS_DIR
 

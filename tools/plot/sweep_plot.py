@@ -768,7 +768,7 @@ def subset_stats(sweep, fname, o, cells):
 
 
 # ---------------------------------------------------------------------------------------
-# rq_sweep: method-notes §4.3 "Sweep" (Sec. V-B, R/Q = 0.2).
+# rq_sweep: docs/method.md §4.3 "Sweep" (Sec. V-B, R/Q = 0.2).
 
 def fig_rq_sweep(sweep, o, plt, np):
     """KPI1 against R/Q (log x) at constant q: the error falls with R/Q down to a threshold
@@ -824,7 +824,7 @@ def fig_rq_sweep(sweep, o, plt, np):
     ax.set_ylabel(f"KPI$_1$ [{o['unit']}]")
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=7)
-    title(fig, sweep, "KPI$_1$ against R/Q (method-notes §4.3 sweep; the paper's final R/Q = 0.2)")
+    title(fig, sweep, "KPI$_1$ against R/Q (docs/method.md §4.3 sweep; the paper's final R/Q = 0.2)")
     finish(fig)
     numbers = {"kpi": o["kpi"], "min": best[o["kpi"]], "r_over_q_at_min": best["r_over_q"], "margin": o["margin"],
                "stable_from_r_over_q": stable_from, "chosen_r_over_q": o["chosen"],

@@ -165,7 +165,7 @@ void Validator::CheckComponent(Document& doc, json& value, const std::string& ki
   }
   json plugin_name = value["plugin"];
   value.erase("plugin");
-  // A model entry may carry "effects" (README "Effects"): the host strips it before the model
+  // A model entry may carry "effects" (docs/models.md "Effects"): the host strips it before the model
   // sees the entry and wraps the model, so it is checked here as a list of effect entries.
   std::optional<json> effects;
   if (kind == "model" && value.contains("effects")) {

@@ -1,4 +1,4 @@
-// The per-epoch files of a REPS run (README "Learning"): each written atomically, the
+// The per-epoch files of a REPS run (docs/learning.md): each written atomically, the
 // distribution file last, so that a folder always holds complete epochs only.
 //   epoch_NNNN_samples.csv       sample, reward, theta_0..theta_{d-1}   (M rows, saturated rewards)
 //   epoch_NNNN_distribution.csv  row, mean, cov_0..cov_{d-1}            (d rows: μ, Σ after the update;

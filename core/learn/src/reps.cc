@@ -1,4 +1,4 @@
-// The REPS epoch loop (method-notes §4.1): draw, roll out in parallel, saturate, weight,
+// The REPS epoch loop (docs/method.md §4.1): draw, roll out in parallel, saturate, weight,
 // update, checkpoint.
 #include <chrono>
 #include <cmath>

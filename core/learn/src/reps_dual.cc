@@ -1,4 +1,4 @@
-// The REPS dual and the weighted update (method-notes §4.1).
+// The REPS dual and the weighted update (docs/method.md §4.1).
 #include <algorithm>
 #include <cmath>
 #include <limits>

@@ -1,4 +1,4 @@
-// The controller-weight structures of method-notes §4.3, and REPS with the authors' projection
+// The controller-weight structures of docs/method.md §4.3, and REPS with the authors' projection
 // (weights divided by their maximum) on a reward that only depends on the ratio r/q.
 #include <gtest/gtest.h>
 

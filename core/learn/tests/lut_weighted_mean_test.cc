@@ -1,5 +1,5 @@
 // The authors' LUT (data pack model/ThetaMdl_LUT.csv) is the REPS-weighted mean (ε = 0.5) of
-// their per-recording learned θ (model/LearntMdl_Data.csv) after their filter (method-notes
+// their per-recording learned θ (model/LearntMdl_Data.csv) after their filter (docs/method.md
 // §4.2): RepsWeightedMean must rebuild all 8 rows from the 84 runs.
 #include <gtest/gtest.h>
 
@@ -51,7 +51,7 @@ TEST(LutWeightedMean, RebuildsTheAuthorsLutFromTheirPerRecordingRuns) {
     const int ts_ms = static_cast<int>(std::lround(1000 * std::stod(f[col("Ts")])));
     groups[{std::stoi(f[col("nCOM")]), ts_ms}].push_back(row);
   }
-  // Row counts per (n, Ts) as method-notes §4.2 lists them.
+  // Row counts per (n, Ts) as docs/method.md §4.2 lists them.
   const std::map<std::pair<int, int>, size_t> counts = {{{4, 10}, 23}, {{4, 15}, 7}, {{4, 20}, 7}, {{4, 25}, 6},
                                                         {{7, 10}, 16}, {{7, 15}, 6}, {{7, 20}, 5}, {{7, 25}, 4}};
   std::ifstream lut(data / "model" / "ThetaMdl_LUT.csv");

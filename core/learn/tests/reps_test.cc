@@ -1,4 +1,4 @@
-// REPS (method-notes §4.1) on problems with known answers: a quadratic reward, the dual against
+// REPS (docs/method.md §4.1) on problems with known answers: a quadratic reward, the dual against
 // its closed-form optimality condition and a brute-force minimisation, resume = uninterrupted.
 #include <gtest/gtest.h>
 

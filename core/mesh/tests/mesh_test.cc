@@ -21,7 +21,7 @@ TEST(Mesh, InitialStateHasLowerCornersOnReference) {
 }
 
 TEST(Mesh, SubMeshMapMatchesTakeReducedMesh) {
-  // method-notes §1.5: small node i -> (i mod nS) p + floor(i / nS) p nL.
+  // docs/method.md §1.5: small node i -> (i mod nS) p + floor(i / nS) p nL.
   for (auto [nl, ns] : {std::pair{10, 4}, {13, 7}, {13, 4}, {7, 4}, {4, 4}}) {
     const std::vector<int> nodes = SubMeshNodes({nl, nl}, {ns, ns});
     const int p = (nl - 1) / (ns - 1);

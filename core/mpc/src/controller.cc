@@ -17,7 +17,7 @@ Controller::Controller(const LinearModel& com, const ProblemOptions& options, Wa
 
 clothmpc_problem Controller::Prepare(const PlanRequest& request, double time_limit_s,
                                      int32_t (*should_stop)(void*), void* stop_user) {
-  // method-notes §1.6: A, B, f are never rotated; the state and the window are rotated into
+  // docs/method.md §1.6: A, B, f are never rotated; the state and the window are rotated into
   // the local frame of the current command instead (absolute positions: the model is
   // translation invariant).
   R_WL_ = mesh::LocalFrame(request.command_W);

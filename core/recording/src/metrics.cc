@@ -9,7 +9,7 @@ double RowWeightedReward(const Eigen::MatrixXd& real, const Eigen::MatrixXd& mod
   double reward = 0.0;
   for (int k = 0; k < n; ++k) {
     const int row = k / grid.n_cols;
-    const double w = static_cast<double>(grid.n_rows - row) / grid.n_rows;  // method-notes §4.2
+    const double w = static_cast<double>(grid.n_rows - row) / grid.n_rows;  // docs/method.md §4.2
     for (int a = 0; a < 3; ++a) {
       const Eigen::ArrayXd e = 100.0 * (real.row(a * n + k) - model.row(a * n + k)).array();
       reward -= w * w * e.square().sum() / static_cast<double>(frames);

@@ -38,7 +38,7 @@ nlohmann::json Decoded(const M& m) {
   return l.Decode(b.data(), b.size());
 }
 
-// The MD5 sums gencpp computes for the definitions in core/ros_msgs/msg (the README lists them):
+// The MD5 sums gencpp computes for the definitions in core/ros_msgs/msg (docs/ros.md lists them):
 // a bag whose connection carries another sum was written with another definition, which the
 // importer still reads by field name.
 TEST(RosMessages, AssumedDefinitionsArePinned) {

@@ -1,4 +1,4 @@
-// The authors' calibration node (method-notes §2.5; paper eq. 4_tcw_tew_tec).
+// The authors' calibration node (docs/method.md §2.5; paper eq. 4_tcw_tew_tec).
 #include <cmath>
 #include <string>
 

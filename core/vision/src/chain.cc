@@ -1,4 +1,4 @@
-// The host side of a camera (update_som, method-notes §2.5): reorder, fill, change of base,
+// The host side of a camera (update_som, docs/method.md §2.5): reorder, fill, change of base,
 // finite-difference velocities; and the calibration phase.
 #include <cstdio>
 #include <string>

@@ -1,4 +1,4 @@
-// Reorder and NaN fill of update_som (method-notes §2.5).
+// Reorder and NaN fill of update_som (docs/method.md §2.5).
 #include <algorithm>
 #include <cmath>
 #include <limits>

@@ -1,5 +1,5 @@
 // `clothmpc import SOURCE --out DIR`: the authors' open-loop recordings, or a canonical recording
-// folder, into the canonical recording format (README "Recordings").
+// folder, into the canonical recording format (docs/recordings.md).
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>

@@ -1,5 +1,5 @@
 // `clothmpc learn model CONFIG` and `clothmpc learn model --all`: the authors' identification
-// of the linear COM (method-notes §4.2) for any model plug-in with a parameter list: open-loop
+// of the linear COM (docs/method.md §4.2) for any model plug-in with a parameter list: open-loop
 // rollouts on real recordings (runner::Replay, the authors' sim_ol_theta_realcloth), the
 // row-weighted reward, REPS (core/learn, §4.1) or an NLopt learner.
 #include "commands.h"
@@ -61,7 +61,7 @@ const json& LearnSchema() {
       "description": "canonical recording folders (meta.json) or pack mesh CSVs (known by their first line rec_ns,stamp_ns,seq,n,x0,.., whatever their name; imported with /import at ts_s); \"data:PATH\" is relative to the data pack, other relative paths to this file"},
     "n": {"type": "integer", "minimum": 2, "maximum": 50, "description": "mesh side of the model; recordings are reduced (nested) or resampled to it"},
     "ts_s": {"type": "number", "minimum": 0.001, "maximum": 1, "unit": "s", "description": "the model's step and the recordings' resampling step (at least 1 ms: no model of the project steps finer)"},
-    "import": {"type": "object", "default": {}, "description": "processing of pack mesh CSVs (method-notes §6)", "properties": {
+    "import": {"type": "object", "default": {}, "description": "processing of pack mesh CSVs (docs/method.md §6)", "properties": {
       "smoothing": {"type": "string", "enum": ["three_tap", "gaussian", "none"], "default": "three_tap", "description": "three_tap reproduces the authors' recorded rewards"},
       "outliers": {"type": "boolean", "default": false, "description": "the 4 cm outlier replacement (unused by the authors)"},
       "trim": {"type": "boolean", "default": true, "description": "trim to the moving span, pad 50 still samples"}}},
@@ -614,7 +614,7 @@ Outcome Learn(const Problem& p, int threads, bool quiet) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// --per-recording: the authors' own procedure (method-notes §4.2): one learning run per
+// --per-recording: the authors' own procedure (docs/method.md §4.2): one learning run per
 // recording, then the REPS-weighted mean (ε 0.5) of the learned θ by their final rewards,
 // clipped at −1200 (analyze_model_results.m).
 // ---------------------------------------------------------------------------------------------
@@ -910,7 +910,7 @@ const CommandSpec& LearnModelSpec() {
       "identify a model's parameters from recordings (REPS, NLopt)",
       {{"CONFIG", {"--set", "-j", "--out", "--per-recording", "--quiet"}, true},
        {"--all", {"--report", "--set", "-j", "--out", "--quiet"}, true}},
-      "Identifies the parameters of a model plug-in from real recordings (method-notes §4.2): each\n"
+      "Identifies the parameters of a model plug-in from real recordings (docs/method.md §4.2): each\n"
       "candidate θ is replayed open loop on every recording (frame 0 at rest, driven by the\n"
       "recorded upper corners) and scored by the authors' row-weighted reward, averaged over the\n"
       "recordings. Learners (/learner): reps (the authors' episodic REPS, §4.1), bobyqa, subplex\n"

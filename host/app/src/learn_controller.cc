@@ -1,5 +1,5 @@
 // `clothmpc learn controller CONFIG` and `--all [FOLDER]`: the authors' controller learning
-// (method-notes §4.3, paper Sec. V-B). Every rollout is one closed-loop experiment run as its
+// (docs/method.md §4.3, paper Sec. V-B). Every rollout is one closed-loop experiment run as its
 // own `clothmpc run` process (a solver that crashes or hangs costs one rollout, not the
 // learning run), scored by RwdE = −KPI1 [mm] or RwdET = −(KPI1 + TOV).
 
@@ -248,7 +248,7 @@ class Rollouts {
     return r;
   }
 
-  /// RwdE = −KPI1 [mm]; RwdET adds TOV = max(τ̄/Ts − 1, 0) (method-notes §2.2, §4.3).
+  /// RwdE = −KPI1 [mm]; RwdET adds TOV = max(τ̄/Ts − 1, 0) (docs/method.md §2.2, §4.3).
   double Reward(const RolloutResult& r) const {
     if (!r.ok) return -std::numeric_limits<double>::infinity();
     double reward = -1000.0 * r.kpi1_m;
@@ -508,7 +508,7 @@ std::string Variant(const json& res) {
   return std::string(res["q_mode"] == "adaptive" ? "Qa" : "Qk") + "_" + (res["penalty"] == "du" ? "Du" : "u");
 }
 
-// The authors' ranking (method-notes §4.3): within every structure × reward group, constant Q
+// The authors' ranking (docs/method.md §4.3): within every structure × reward group, constant Q
 // with Δu is best, adaptive Q worse than constant, adaptive Q with u worst.
 struct Ranking {
   int groups = 0, qk_du_best = 0, qa_worse = 0, qa_u_worst = 0;
@@ -617,7 +617,7 @@ int LearnControllerAll(const fs::path& folder, const std::vector<std::string>& s
   }
   const Ranking ro = Rank(ours), ra = Rank(theirs);
   if (ro.groups > 0) {
-    md << "\n## Ranking (method-notes §4.3: \"Qk + Δu is best in every group, and Qa is worst\")\n\n"
+    md << "\n## Ranking (docs/method.md §4.3: \"Qk + Δu is best in every group, and Qa is worst\")\n\n"
        << "Groups of four (Qk/Qa × u/Δu) per structure and reward.\n\n"
        << "| claim | ours | authors' |\n|---|---|---|\n"
        << "| constant Q with Δu has the lowest KPI1 | " << ro.qk_du_best << " of " << ro.groups << " | " << ra.qk_du_best << " of "
@@ -646,7 +646,7 @@ const CommandSpec& LearnControllerSpec() {
       "learn controller",
       "learn the MPC weights in closed-loop simulation (REPS, greedy)",
       {{"CONFIG", {"--set", "-j", "--out", "--quiet"}, true}, {"--all [FOLDER]", {"--set", "-j", "--out", "--quiet"}, true}},
-      "Learns the MPC weights in closed-loop simulation (method-notes §4.3): structure W1 [q, r],\n"
+      "Learns the MPC weights in closed-loop simulation (docs/method.md §4.3): structure W1 [q, r],\n"
       "W2 [qx, qy, qz, r] or W3 [qx, qy, qz, κ] (R = Q 10^κ), reward RwdE (−KPI1 mm) or RwdET\n"
       "(−KPI1 − TOV), constant or adaptive Q, u or Δu penalty. Each rollout is `clothmpc run` of\n"
       "/experiment (with /set and the sample's weights) in its own process, -j N at once; a rollout\n"

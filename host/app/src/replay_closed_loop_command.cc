@@ -1,7 +1,6 @@
 // `clothmpc replay-closed-loop RUN | --all`: the project's controller and B-SOM on a recorded
 // real closed-loop run (the data pack's closed_loop/ runs, a clothmpc run, or any bag of the
-// authors' kind), compared with the commands the recorded node sent (u_TCP); README "Replay
-// of the real closed-loop runs".
+// authors' kind), compared with the commands the recorded node sent (u_TCP); docs/recordings.md "Replay of the real closed-loop runs".
 #include "commands.h"
 
 #include <algorithm>
@@ -227,7 +226,7 @@ RawRun ReadRawRun(const rosbag_io::MessageSource& m, const std::string& label) {
 }
 
 // A float32 message value as the data pack's CSV holds it (its shortest decimal) read back as a
-// double: the numbers the pack's runs were replayed with (README table), whether the run comes
+// double: the numbers the pack's runs were replayed with (the table of docs/recordings.md), whether the run comes
 // from the pack's CSVs or from a bag, where the value is the float itself.
 double AsPackDecimal(double float32_value) {
   if (!std::isfinite(float32_value)) return float32_value;
@@ -245,7 +244,7 @@ Eigen::Isometry3d Pose(const RawCommand& c) {
 }
 
 // Times relative to the first command's stamp. The stamps are taken as doubles before the
-// difference, as the pack's CSV was read when the README's table was made (a stamp of 2021 has
+// difference, as the pack's CSV was read when the table of docs/recordings.md was made (a stamp of 2021 has
 // a 256 ns resolution as a double): the same run gives the same numbers from either form.
 runner::ClosedLoopRecording ToRecording(const RawRun& raw) {
   runner::ClosedLoopRecording rec;

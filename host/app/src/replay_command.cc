@@ -1,5 +1,5 @@
 // `clothmpc replay CONFIG --recording DIR`: a model on a recording, at the MPC's horizon and open
-// loop from frame 0 (README "Replay").
+// loop from frame 0 (docs/recordings.md).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

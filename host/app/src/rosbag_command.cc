@@ -126,8 +126,7 @@ int ImportRosbagCommand(const ParsedArgs& args) {
   const rosbag_io::BagImport imp = !bag.empty() ? rosbag_io::ImportBag(bag, o)
                                                 : rosbag_io::ImportMessages(rosbag_io::ClosedLoopCsvSource(closed_loop),
                                                                             closed_loop, o);
-  // Beside the recording, the run as the replay reads it (README "Replay of the real closed-loop
-  // runs"): `clothmpc replay-closed-loop OUT` replays the imported bag.
+  // Beside the recording, the run as the replay reads it (docs/recordings.md "Replay of the real closed-loop runs"): `clothmpc replay-closed-loop OUT` replays the imported bag.
   const std::map<std::string, std::string> replay =
       !bag.empty() ? rosbag_io::ReplayInputsCsv(rosbag_io::BagReader(bag), o)
                    : rosbag_io::ReplayInputsCsv(rosbag_io::ClosedLoopCsvSource(closed_loop), o);

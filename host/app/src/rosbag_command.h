@@ -1,4 +1,4 @@
-// ROS 1 bags in the CLI (README "The real robot over ROS 1"): `clothmpc import --rosbag` and
+// ROS 1 bags in the CLI (docs/ros.md): `clothmpc import --rosbag` and
 // the run recorder of /output/rosbag.
 #ifndef CLOTHMPC_APP_ROSBAG_COMMAND_H_
 #define CLOTHMPC_APP_ROSBAG_COMMAND_H_

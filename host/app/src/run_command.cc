@@ -53,7 +53,7 @@ int Run(const ParsedArgs& a) {
     bag->Settings(v);
     options.tap = bag->tap();
   }
-  // SIGINT / SIGTERM stop the loop at its next step and keep the record (README "Reliability",
+  // SIGINT / SIGTERM stop the loop at its next step and keep the record (docs/reliability.md,
   // "Stop safely"): installed only now, so that a signal while loading ends the command at once,
   // and before the header, which tells a supervisor that the run has begun.
   InstallInterruptHandlers();

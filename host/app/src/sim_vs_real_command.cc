@@ -4,7 +4,7 @@
 // trajectory, Ts, Hp and W_V, the authors' LUT row for its Ts and the cloth of --cloth, on the
 // deterministic clock; then the tracking error of both, the vision's lower corners against the
 // reference, computed by the same code on the same kind of signal, and `clothmpc report`'s
-// decomposition of both (README "Simulated against real: clothmpc sim-vs-real").
+// decomposition of both (docs/recordings.md "Simulated against real").
 #include "commands.h"
 
 #include <sys/types.h>

@@ -1,5 +1,4 @@
-// clothmpc_wam_sim_node: the real setup's ROS side, simulated (README "The real robot over
-// ROS 1"). It loads the plant of a clothmpc config through the project's loader (its /som, its
+// clothmpc_wam_sim_node: the real setup's ROS side, simulated (docs/ros.md). It loads the plant of a clothmpc config through the project's loader (its /som, its
 // /robot, e.g. robot/wam_sim, and its /sensor, e.g. sensor/rgbd_sim, created exactly as
 // `clothmpc run` creates them: same schema, seeds and disturbances) and speaks what a WAM with
 // its Cartesian controller and a Kinect with the segmentation node speak:

@@ -126,7 +126,7 @@ class Loop final : public ControlSteps {
       // The COM's upper corners are its input: with a filter (or no observer) the measured
       // corners lag the command on a real arm, and the MPC would keep adding displacements
       // to a command that is already ahead (wind-up). The B-SOM holds them at the command by
-      // construction (README "Architecture", step 7), so here they are set to the command too.
+      // construction (docs/architecture.md, step 7), so here they are set to the command too.
       const int n = com_grid_.num_nodes();
       for (const auto& [node, p] : {std::pair<int, Eigen::Vector3d>{com_grid_.upper_left(), command_.left_W},
                                     std::pair<int, Eigen::Vector3d>{com_grid_.upper_right(), command_.right_W}}) {
@@ -188,7 +188,7 @@ class Loop final : public ControlSteps {
     return r;
   }
 
-  // One control step k after the controller (README "Architecture", steps 3-8): the element
+  // One control step k after the controller (docs/architecture.md, steps 3-8): the element
   // of the current sequence through the guard, robot -> SOM -> sensor (the plant), observer,
   // log.
   void Advance(int k, bool fresh, const SolveOutcome* finished) {

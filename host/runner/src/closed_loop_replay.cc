@@ -32,7 +32,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
   const double tcp_offset = ex.cfg.doc.value["controller"]["tcp_offset_m"].get<double>();
 
   // The start: the robot's first recorded command (the authors' node starts from the pose
-  // the arm holds), the cloth hanging flat and vertical from it (method-notes §1.1).
+  // the arm holds), the cloth hanging flat and vertical from it (docs/method.md §1.1).
   mesh::CornerPair command = mesh::CornersFromTcp(rec.commands.front().X_WT, ex.cloth_width_m, tcp_offset);
   const Eigen::Vector3d down(0, 0, ex.cloth_width_m);
   const Eigen::VectorXd x0 = mesh::InitialStateFromLowerCorners(est_grid, command.left_W - down, command.right_W - down);
@@ -66,7 +66,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     const double t = k * ts;
     ReplayStep row;
     row.t_s = t;
-    // 1. Vision delivered by now, oldest first (method-notes §2.4: the B-SOM brings each
+    // 1. Vision delivered by now, oldest first (docs/method.md §2.4: the B-SOM brings each
     //    sample forward over its delay, gates it and blends it with W_V).
     for (; next < rec.vision.size() && rec.vision[next].delivery_s <= t; ++next) {
       const RecordedVision& v = rec.vision[next];

@@ -1,4 +1,4 @@
-// The host's own schema: the fixed paths of the config contract (README "Config reference").
+// The host's own schema: the fixed paths of the config contract (docs/configuration.md).
 #include "clothmpc/runner/experiment.h"
 
 namespace clothmpc::runner {
@@ -20,13 +20,13 @@ const nlohmann::json& ExperimentSchema() {
       "source": {"enum": ["auto", "project", "data_pack"], "default": "auto",
         "description": "where a numbered trajectory is taken from; auto = the project's file first"},
       "alignment": {"enum": ["cpp", "matlab"], "default": "cpp",
-        "description": "cpp: y_1 is compared with r_{k+1} (mpc_rt_node); matlab: a one-sample lead, y_1 with r_{k+2} (method-notes §2.2)"},
+        "description": "cpp: y_1 is compared with r_{k+1} (mpc_rt_node); matlab: a one-sample lead, y_1 with r_{k+2} (docs/method.md §2.2)"},
       "extra_hold_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s",
         "description": "time to keep running on the last reference row"}
     }},
-    "com": {"x-component": "model", "description": "the control-oriented model (linear); may carry \"effects\": [effect entries] (force effects enter its matrices; README \"Effects\")"},
-    "som": {"x-component": "model", "description": "the plant: the simulation-oriented model (or the linear SOM); may carry \"effects\": [effect entries] (README \"Effects\")"},
-    "bsom": {"x-component": "model", "description": "the backup model of the observer/bsom; may carry \"effects\": [effect entries] (README \"Effects\")"},
+    "com": {"x-component": "model", "description": "the control-oriented model (linear); may carry \"effects\": [effect entries] (force effects enter its matrices; docs/models.md \"Effects\")"},
+    "som": {"x-component": "model", "description": "the plant: the simulation-oriented model (or the linear SOM); may carry \"effects\": [effect entries] (docs/models.md \"Effects\")"},
+    "bsom": {"x-component": "model", "description": "the backup model of the observer/bsom; may carry \"effects\": [effect entries] (docs/models.md \"Effects\")"},
     "solver": {"x-component": "solver"},
     "controller": {"type": "object", "default": {}, "properties": {
       "ts_s": {"type": "number", "minimum": 0.001, "maximum": 1, "default": 0.02, "unit": "s",
@@ -80,7 +80,7 @@ const nlohmann::json& ExperimentSchema() {
     "observer": {"x-component": "observer", "default": {"plugin": "observer/none"}},
     "robot": {"x-component": "robot", "default": {"plugin": "robot/ideal"}},
     "sensor": {"x-component": "sensor", "default": {"plugin": "sensor/ideal"}},
-    "vision": {"type": "object", "default": {}, "description": "the host's vision chain (core/vision, method-notes §2.5), used when the sensor delivers camera-frame meshes", "properties": {
+    "vision": {"type": "object", "default": {}, "description": "the host's vision chain (core/vision, docs/method.md §2.5), used when the sensor delivers camera-frame meshes", "properties": {
       "camera_pose": {"type": ["string", "object"], "default": "calibrate",
         "description": "calibrate: estimate T_WC before the run as the authors' calibration node; default: the authors' fallback T_RC; or {position_m, rotation_rows}",
         "properties": {
@@ -99,7 +99,7 @@ const nlohmann::json& ExperimentSchema() {
       }}
     }},
     "disturbances": {"type": "object", "default": {},
-      "description": "the paper's disturbances (Sec. V-E) and more; each is handed to the component that models it (README \"Disturbances\")",
+      "description": "the paper's disturbances (Sec. V-E) and more; each is handed to the component that models it (docs/simulation.md \"Disturbances\")",
       "properties": {
         "camera_block": {"type": "array", "default": [],
           "description": "occluders between camera and cloth, appended to /sensor/occluders (needs a sensor that models them: sensor/rgbd_sim)",
@@ -123,7 +123,7 @@ const nlohmann::json& ExperimentSchema() {
       "progress": {"enum": ["auto", "on", "off"], "default": "auto",
         "description": "progress line on stderr (auto: when stderr is a terminal)"},
       "rosbag": {"type": "boolean", "default": false,
-        "description": "also write run.bag: a ROS 1 bag with the authors' topics (u_TCP, the Cartesian goal, the measured TCP, joint states, the raw camera mesh, state_SOM, the camera pose; README \"The real robot over ROS 1\")"}
+        "description": "also write run.bag: a ROS 1 bag with the authors' topics (u_TCP, the Cartesian goal, the measured TCP, joint states, the raw camera mesh, state_SOM, the camera pose; docs/ros.md)"}
     }}
   },
   "required": ["reference", "com", "som", "solver"]

@@ -69,7 +69,7 @@ void Feedback::Predict(const clothmpc_grasp& grasp, double t_s) { ex_.observer->
 
 Eigen::VectorXd Feedback::Estimate() const { return ex_.observer->Estimate(grid_.state_size()); }
 
-// The camera's pose for the vision chain (README "Vision"): given, the authors' default,
+// The camera's pose for the vision chain (docs/simulation.md): given, the authors' default,
 // or calibrated as their calibration node does, from a second instance of the same sensor
 // (without the disturbance schedule) looking at the cloth hanging at its start pose while
 // the robot holds it, for /vision/calibration/duration_s.
@@ -154,7 +154,7 @@ void Feedback::SetUpVision(const Eigen::VectorXd& x_som0, const mesh::Grid& som_
   if (tap_ != nullptr) tap_->CameraPose(Eigen::Isometry3d(vision_->camera_pose()));
 }
 
-// README "Architecture", steps 6-7: each sample of the sensor, a camera's through the vision
+// docs/architecture.md, steps 6-7: each sample of the sensor, a camera's through the vision
 // chain, corrected into the observer.
 int Feedback::Correct(Plant& plant, double t_next, KpiAccumulator& kpis) {
   int last = -1;

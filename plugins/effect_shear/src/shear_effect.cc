@@ -6,7 +6,7 @@
 // shortens the other; rigid motions feel nothing. On a square quad k_s is the membrane's shear
 // rigidity G (force per width per radian, Kawabata's G): both give the quad ½ G a² γ².
 //
-// Where in the step: the host holds the force of a step's start over the whole step (README
+// Where in the step: the host holds the force of a step's start over the whole step (docs/models.md
 // "Effects"). For a spring that is the forward-Euler force, and a model that integrates the
 // held force with position gain β (x += Ts v + β Ts² a: ½ exact, 21/40 for Bullet's 20
 // symplectic substeps, 1 for the FEM's implicit Euler) multiplies the spring mode's

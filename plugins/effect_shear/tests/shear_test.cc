@@ -164,7 +164,7 @@ double LargestExcursion(loader::EffectComponent& e, const Eigen::VectorXd& rest,
 TEST(Shear, TheHeldForceKeepsTheSpringModeBoundedForBulletAndTheFem) {
   // k 3 N/m at Ts 10 ms: ω = sqrt(k/m) = 64.5 rad/s, ω Ts = 0.65. Held from the step's start,
   // Bullet's substeps multiply the mode's phase-space area by 1 + 0.475 (ω Ts)² = 1.2 per step;
-  // at the predicted midpoint by 1 − 0.025 (ω Ts)² (README "Effects"). The FEM's integration
+  // at the predicted midpoint by 1 − 0.025 (ω Ts)² (docs/models.md "Effects"). The FEM's integration
   // (one step, β = 1) stays bounded too while ω Ts < sqrt(2): 1.3 here at Ts 20 ms.
   const Eigen::VectorXd rest = Flat(2, 2, 0.075, 0.075);
   auto at_10ms = MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"shear_stiffness_n_per_m", 3.0}}, 2, 2, 0.01);

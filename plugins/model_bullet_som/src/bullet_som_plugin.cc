@@ -34,13 +34,13 @@
 // A = A_node/2; V_Point, V_OneSided and F_OneSided act on one side of the cloth only. Areas are
 // those of the rest shape. The grasped corners feel no force.
 //
-// Defaults and why: a 0.3 m x 0.3 m cloth of 0.2 kg/m^2 (the paper's rho, method-notes §3.1)
+// Defaults and why: a 0.3 m x 0.3 m cloth of 0.2 kg/m^2 (the paper's rho, docs/method.md §3)
 // weighs 0.018 kg. structural_stiffness 1 with 20 substeps x 4 position iterations keeps it
 // nearly inextensible like the paper's SOM (hanging: 0.2% stretch at n 10, 0.4% at n 13; in a
 // 0.5 m/s swing <= 1.9% up to Ts 25 ms) at >= 10x real time for n 10 and 13. The textbook
 // flat-plate drag (F_TwoSidedLiftDrag, C_d 1.2, air 1.2 kg/m^3) is a real effect for so light a
 // cloth (its broadside terminal speed is 1.7 m/s). damping_per_s 1.0 lets a swing die out in
-// a few periods; the paper's SOM damps far more (alpha/rho = 7.5 1/s, method-notes §3.1),
+// a few periods; the paper's SOM damps far more (alpha/rho = 7.5 1/s, docs/method.md §3),
 // clothilde-sim 2 1/s (§3.3). Large n needs more position iterations: at n 25 the defaults
 // stretch 3% hanging (10 iterations: 1.2%).
 #include <cmath>

@@ -103,7 +103,7 @@ void Hold(BulletCloth& cloth, const mesh::CornerPair& grasp, double ts_s, double
 }
 
 // ---------------------------------------------------------------------------------------------
-// Node order (method-notes §1.1-1.2): Bullet node k is canonical node k
+// Node order (docs/method.md §1.1-1.2): Bullet node k is canonical node k
 // ---------------------------------------------------------------------------------------------
 
 // A 4 x 5 mesh (non-square, so a row/column swap shows), every node moved off the flat grid
@@ -348,7 +348,7 @@ TEST(BulletSomStability, HangingFromTheFlatSquareStaysNearlyInextensible) {
     const double sag = x0[2 * n * n] - x[2 * n * n];  // lower-left corner, z
     std::printf("n %d hanging: max strain %.5f, lower corner sag %.6f m\n", n, strain, sag);
     // Measured 0.18% (n 10) and 0.43% (n 13); the bound 1% is the "nearly inextensible"
-    // claim of the defaults (the paper's SOM is inextensible, method-notes §3.1). The lower
+    // claim of the defaults (the paper's SOM is inextensible, docs/method.md §3). The lower
     // corner sags 0.2 mm (n 10) and 0.4 mm (n 13); 5 mm would be a stretchy cloth.
     EXPECT_LT(strain, 0.01);
     EXPECT_LT(std::abs(sag), 0.005);

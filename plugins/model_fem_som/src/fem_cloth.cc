@@ -104,7 +104,7 @@ void FemCloth::BuildOperators() {
   const Eigen::VectorXd minv = mass_.cwiseInverse();
   Kben_ = Sparse(L_.transpose() * minv.asDiagonal() * L_);
 
-  // Constraints (method-notes §3.1): stretch along ξ and η at interior nodes, angle at
+  // Constraints (docs/method.md §3): stretch along ξ and η at interior nodes, angle at
   // interior nodes and the four corners, the squared length of every boundary edge.
   for (const GpRecord& rec : records) {
     for (int l = 0; l < 4; ++l) {
@@ -442,11 +442,11 @@ void FemCloth::Project(double /*h*/) {
   Eigen::VectorXd r(m);
   double worst = Residual(r);
   for (int it = 0; it < p_.max_projection_iterations; ++it) {
-    // At least one iteration; then stop at the tolerance (method-notes §3.1 step 2).
+    // At least one iteration; then stop at the tolerance (docs/method.md §3 step 2).
     if (it > 0 && worst <= p_.tolerance_percent) break;
     // Newton on the constraints with J M⁻¹ Jᵀ rebuilt at the current φ every iteration: a
     // factor kept from an earlier iteration (simplified Newton) was tried and rejected
-    // (README "FEM SOM speed"): the error then does not fall even twofold per iteration.
+    // (docs/models.md): the error then does not fall even twofold per iteration.
     AssembleSchur();
     NewtonStep(r);
     worst = Residual(r);

@@ -1,4 +1,4 @@
-// The inextensible FEM cloth the paper ran as its SOM (Coltraro et al.; method-notes §3.1):
+// The inextensible FEM cloth the paper ran as its SOM (Coltraro et al.; docs/method.md §3):
 // bilinear quads on the n_r x n_c mesh, lumped mass, the surface Laplacian and the bending
 // operator K_ben = L' M^-1 L, Rayleigh damping D = α M + β K_ben, gravity scaled by the
 // "aerodynamic" virtual-mass density δ, and quasi-isometry constraints (stretch and angle per

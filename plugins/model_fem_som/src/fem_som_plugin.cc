@@ -1,5 +1,5 @@
 // model/fem_som: the paper's simulation-oriented model, Coltraro's inextensible FEM cloth
-// (method-notes §3.1), as an SDK model plug-in. The grasped corners are fixed nodes moved by
+// (docs/method.md §3), as an SDK model plug-in. The grasped corners are fixed nodes moved by
 // the grasp; the reset state is the undeformed reference (mass, operators, constraint
 // targets are computed on it).
 #include <memory>
@@ -19,7 +19,7 @@ namespace {
 const sdk::OptionTable& Table() {
   static const sdk::OptionTable table =
       sdk::OptionTable("model/fem_som",
-                       "Inextensible FEM cloth (Coltraro; the paper's SOM, method-notes §3.1)")
+                       "Inextensible FEM cloth (Coltraro; the paper's SOM, docs/method.md §3)")
           .Integer("n_rows", 10, "nodes per column").Range(3, 60)
           .Integer("n_cols", 0, "nodes per row; 0 = n_rows").Range(0, 60)
           .Number("rho_kg_per_m2", 0.2, "kg/m^2", "ρ, surface density (inertia)").Above(0)
@@ -29,11 +29,11 @@ const sdk::OptionTable& Table() {
           .Number("bending", 0.0, "", "θ, bending stiffness (K = θ Lᵀ M⁻¹ L)").Min(0)
           .Number("alpha_per_s", 1.5, "1/s", "α, mass-proportional Rayleigh damping").Min(0)
           .Number("beta_s", 0.0, "s", "β, bending-proportional Rayleigh damping").Min(0)
-          .Number("gravity_m_per_s2", 9.8, "m/s^2", "").Min(0)
+          .Number("gravity_m_per_s2", 9.8, "m/s^2", "gravity along -z; the weight is δ g per area").Min(0)
           .Number("tolerance_percent", 0.1, "%",
                   "projection stops when every constraint is within this of its reference value")
           .Above(0)
-          .Integer("max_projection_iterations", 50, "").Min(1)
+          .Integer("max_projection_iterations", 50, "Newton iterations of the projection onto the constraints per step, at most").Min(1)
           .Integer("substeps", 1, "internal implicit steps per control step (the paper: 1)")
           .Range(1, 1000);
   return table;

@@ -1,4 +1,4 @@
-// Physics of the inextensible FEM cloth (method-notes §3.1), each with a stated tolerance.
+// Physics of the inextensible FEM cloth (docs/method.md §3), each with a stated tolerance.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -138,7 +138,7 @@ namespace {
 // every node is the same cloth as one of density ρ + Δρ and gravitational density δ + Δρ
 // (the damping α M is not mass-proportional in ρ, so it is the same in both). The projection's
 // Levenberg shift sees the two mass scalings differently, and the inextensible cloth amplifies
-// any difference over a swing (README "Cloth models"), so the two are compared over the first
+// any difference over a swing (docs/models.md), so the two are compared over the first
 // steps, where they agree to the projection's tolerance.
 TEST(FemSom, ExtraNodeMassIsInertiaAndWeight) {
   FemParameters p;

@@ -8,7 +8,7 @@
 namespace clothmpc::linear_com {
 namespace {
 
-// LUT row n 4, Ts 0.02 (method-notes §1.8); the values only set the sparsity, not the cost.
+// LUT row n 4, Ts 0.02 (docs/method.md §1.8); the values only set the sparsity, not the cost.
 Params LutLikeParams() {
   Params p;
   p.stiffness_n_per_m = {-41.7998405537012, -39.1879707090799, -91.4967890838762};

@@ -28,7 +28,7 @@ std::string Num(double v) {
 
 [[noreturn]] void Fail(const std::string& message) { throw sdk::Error(kPrefix + message); }
 
-// The up-to-4 structural neighbours of node k (method-notes §1.3: "2-4 structural neighbours").
+// The up-to-4 structural neighbours of node k (docs/method.md §1.3: "2-4 structural neighbours").
 template <class Visit>
 void ForEachNeighbour(const mesh::Grid& grid, int k, Visit&& visit) {
   const int r = k / grid.n_cols;
@@ -74,14 +74,14 @@ Params FromVector(const std::vector<double>& v) {
 }
 
 void CheckParams(const Params& p) {
-  // method-notes §1.4: k, b multiply the PSD Laplacian, so they must be <= 0; learning
+  // docs/method.md §1.4: k, b multiply the PSD Laplacian, so they must be <= 0; learning
   // rejects k or b > 0 and z_sum < 0 for the same reason.
   for (int a = 0; a < 3; ++a) {
     const double k = p.stiffness_n_per_m[a];
     if (!std::isfinite(k) || k > 0.0) {
       Fail("stiffness_n_per_m[" + std::to_string(a) + "] (" + ParamNames()[a] + ") = " + Num(k) +
            "; expected a finite number <= 0 (k multiplies the positive-semidefinite graph "
-           "Laplacian, method-notes §1.4)");
+           "Laplacian, docs/method.md §1.4)");
     }
   }
   for (int a = 0; a < 3; ++a) {
@@ -90,7 +90,7 @@ void CheckParams(const Params& p) {
       Fail("damping_n_s_per_m[" + std::to_string(a) + "] (" + ParamNames()[3 + a] + ") = " +
            Num(b) +
            "; expected a finite number <= 0 (b multiplies the positive-semidefinite graph "
-           "Laplacian, method-notes §1.4)");
+           "Laplacian, docs/method.md §1.4)");
     }
   }
   if (!std::isfinite(p.delta_l0z_m) || p.delta_l0z_m < 0.0) {
@@ -129,7 +129,7 @@ Eigen::VectorXd LiftRestShape(const mesh::Grid& grid, const Eigen::VectorXd& pos
                               double delta_l0z_m) {
   const int n = grid.num_nodes();
   Eigen::VectorXd lifted = positions;
-  // method-notes §1.3 / §7 item 3: every row except the top one is lifted, so only the
+  // docs/method.md §1.3 / §7 item 3: every row except the top one is lifted, so only the
   // vertical links between the top row and the row below get shorter.
   for (int k = 0; k < n - grid.n_cols; ++k) lifted[2 * n + k] += delta_l0z_m;
   return lifted;
@@ -141,7 +141,7 @@ Eigen::VectorXd BuildConstantTerm(const mesh::Grid& grid, const Physics& physics
   const int n = grid.num_nodes();
   const int n3 = 3 * n;
   const double m = physics.mass_kg;
-  // s = L p̄ with the FULL Laplacian (not L~) and the lifted rest shape (method-notes §1.3):
+  // s = L p̄ with the FULL Laplacian (not L~) and the lifted rest shape (docs/method.md §1.3):
   // f[3N + aN + k] = -(k_a/m) s_k[a] - g [a == z] (§1.4).
   const Eigen::VectorXd rest = LiftRestShape(grid, rest_positions, params.delta_l0z_m);
   Eigen::VectorXd f = Eigen::VectorXd::Zero(2 * n3);
@@ -153,7 +153,7 @@ Eigen::VectorXd BuildConstantTerm(const mesh::Grid& grid, const Physics& physics
       f[n3 + a * n + k] = -k_over_m * s - (a == 2 ? physics.gravity_m_per_s2 : 0.0);
     }
   }
-  // The controlled velocities stay 0 (method-notes §1.4).
+  // The controlled velocities stay 0 (docs/method.md §1.4).
   for (int c : ControlledCoordinates(grid)) f[n3 + c] = 0.0;
   return f;
 }
@@ -171,7 +171,7 @@ LinearMatrices BuildLinearMatrices(const mesh::Grid& grid, const Physics& physic
   const auto is_controlled = [&](int k) { return k == ul || k == ur; };
 
   LinearMatrices out;
-  // A = [[I, Ts I], [(Ts/m) blkdiag(k)⊗L~, I + (Ts/m) blkdiag(b)⊗L~]] (method-notes §1.4),
+  // A = [[I, Ts I], [(Ts/m) blkdiag(k)⊗L~, I + (Ts/m) blkdiag(b)⊗L~]] (docs/method.md §1.4),
   // written entry by entry from the neighbour lists instead of forming Kronecker products.
   out.A = Eigen::MatrixXd::Zero(2 * n3, 2 * n3);
   for (int i = 0; i < n3; ++i) {
@@ -198,7 +198,7 @@ LinearMatrices BuildLinearMatrices(const mesh::Grid& grid, const Physics& physic
   out.B = Eigen::MatrixXd::Zero(2 * n3, 6);
   for (int i = 0; i < 6; ++i) {
     const int c = cc[i];
-    // method-notes §1.4: a controlled position keeps its identity and moves by u only ...
+    // docs/method.md §1.4: a controlled position keeps its identity and moves by u only ...
     out.A.row(c).segment(n3, n3).setZero();
     // ... and its velocity is always 0.
     out.A.row(n3 + c).setZero();
@@ -273,7 +273,7 @@ void LinearClothModel::ResetFlat(double width_m) {
   if (!(width_m > 0.0) || !std::isfinite(width_m)) {
     Fail("cloth width = " + Num(width_m) + " m; expected a finite number > 0");
   }
-  // method-notes §1.1 create_lin_mesh with yaw 0 (centre at the origin): already in the local
+  // docs/method.md §1.1 create_lin_mesh with yaw 0 (centre at the origin): already in the local
   // frame, since its corner line is along world x.
   const Eigen::VectorXd flat =
       mesh::FlatMesh(grid_, width_m, width_m, Eigen::Vector3d::Zero(), 0.0);
@@ -292,7 +292,7 @@ void LinearClothModel::Reset(const Eigen::VectorXd& state_W) {
            "; expected a finite number");
     }
   }
-  // method-notes §1.3: the rest shape is the reset mesh expressed in the local frame (cloth in
+  // docs/method.md §1.3: the rest shape is the reset mesh expressed in the local frame (cloth in
   // the XZ plane); with local_frame false the world positions are used directly (§1.3, open-
   // loop learning). Absolute positions are rotated: the model is translation invariant.
   const Eigen::Matrix3d R_WL = FrameOf(state_W);
@@ -369,7 +369,7 @@ Eigen::Matrix3d LinearClothModel::FrameOf(const Eigen::VectorXd& state_W) const 
   upper.left_W = mesh::NodePosition(state_W, n, grid_.upper_left());
   upper.right_W = mesh::NodePosition(state_W, n, grid_.upper_right());
   try {
-    return mesh::LocalFrame(upper);  // method-notes §1.6: R_cl = [X Y Z]
+    return mesh::LocalFrame(upper);  // docs/method.md §1.6: R_cl = [X Y Z]
   } catch (const std::exception& e) {
     Fail(e.what());
   }
@@ -379,7 +379,7 @@ void LinearClothModel::AdvanceLocal(const Eigen::VectorXd& x_L, const Vector6d& 
                                     const Eigen::VectorXd* force_L,
                                     Eigen::VectorXd& next_L) const {
   const int n = num_nodes();
-  // x+ = A x + B u + Ts f: Ts multiplies f (method-notes §1.4, §7 item 5).
+  // x+ = A x + B u + Ts f: Ts multiplies f (docs/method.md §1.4, §7 item 5).
   next_L.noalias() = A_sparse_ * x_L;
   next_L += ts_f_;
   for (int i = 0; i < 6; ++i) next_L[cc_[i]] += u_L[i];  // B u: B[cc[i], i] = 1
@@ -387,7 +387,7 @@ void LinearClothModel::AdvanceLocal(const Eigen::VectorXd& x_L, const Vector6d& 
     const double scale = physics_.ts_s / physics_.mass_kg;
     for (int a = 0; a < 3; ++a) {
       for (int k = 0; k < n; ++k) {
-        // Controlled nodes feel no force: their velocity stays 0 (method-notes §1.4).
+        // Controlled nodes feel no force: their velocity stays 0 (docs/method.md §1.4).
         if (!is_controlled_node_[k]) next_L[3 * n + a * n + k] += scale * (*force_L)[a * n + k];
       }
     }
@@ -405,13 +405,13 @@ void LinearClothModel::Step(const mesh::CornerPair& grasp_W, double dt_s) {
     Fail("step: the grasp holds a non-finite coordinate");
   }
   const int n = num_nodes();
-  // method-notes §1.6: A, B, f are never rotated; the state is rotated into the local frame
+  // docs/method.md §1.6: A, B, f are never rotated; the state is rotated into the local frame
   // of the CURRENT upper corners, stepped, and rotated back.
   const Eigen::Matrix3d R_WL = FrameOf(state_W_);
   const Eigen::Matrix3d R_LW = R_WL.transpose();
   const Eigen::Vector3d left_W = mesh::NodePosition(state_W_, n, grid_.upper_left());
   const Eigen::Vector3d right_W = mesh::NodePosition(state_W_, n, grid_.upper_right());
-  // u = per-step displacement of the upper corners, in the local frame (method-notes §1.2).
+  // u = per-step displacement of the upper corners, in the local frame (docs/method.md §1.2).
   const Eigen::Vector3d du_left_L = R_LW * (grasp_W.left_W - left_W);
   const Eigen::Vector3d du_right_L = R_LW * (grasp_W.right_W - right_W);
   Vector6d u_L;
@@ -439,7 +439,7 @@ void LinearClothModel::Step(const mesh::CornerPair& grasp_W, double dt_s) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The LUT (method-notes §1.8)
+// The LUT (docs/method.md §1.8)
 // ---------------------------------------------------------------------------------------------
 
 std::vector<LutRow> ReadParamsLut(const std::filesystem::path& path) {
@@ -504,7 +504,7 @@ Params LookupParams(const std::vector<LutRow>& rows, const std::filesystem::path
                     double ts_s, double ts_tolerance_s) {
   const LutRow* found = nullptr;
   for (const LutRow& r : rows) {
-    // method-notes §7 item 22: the authors matched Ts by exact float equality; we use a
+    // docs/method.md §7 item 18: the authors matched Ts by exact float equality; we use a
     // tolerance so that 0.02 read from a config matches 0.02 read from the CSV.
     if (r.n != n || !(std::abs(r.ts_s - ts_s) <= ts_tolerance_s)) continue;
     if (found != nullptr) {

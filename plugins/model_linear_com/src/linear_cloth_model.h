@@ -1,5 +1,5 @@
 // The linear mass-spring-damper control-oriented model (COM) of the paper, Sec. III-A,
-// eq. (state_space_model), as the authors coded it (method-notes §1.2-§1.4, §1.6, §1.8).
+// eq. (state_space_model), as the authors coded it (docs/method.md §1.2-§1.4, §1.6, §1.8).
 // The math lives here, in a static library that the plug-in and its tests link; the plug-in
 // (linear_com_plugin.cc) only parses the configuration and adapts this class to the SDK.
 #ifndef CLOTHMPC_PLUGINS_MODEL_LINEAR_COM_LINEAR_CLOTH_MODEL_H_
@@ -22,15 +22,15 @@ namespace clothmpc::linear_com {
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 /// The learnable parameters θ = (kx, ky, kz, bx, by, bz, Δl0z), along the axes of the local
-/// cloth frame L (method-notes §1.4). Stiffness and damping are NEGATIVE: they multiply the
-/// positive-semidefinite graph Laplacian (method-notes §7 item 4).
+/// cloth frame L (docs/method.md §1.4). Stiffness and damping are NEGATIVE: they multiply the
+/// positive-semidefinite graph Laplacian (docs/method.md §7 item 4).
 struct Params {
   /// (kx, ky, kz) [N/m], each <= 0.
   Eigen::Vector3d stiffness_n_per_m = Eigen::Vector3d::Zero();
   /// (bx, by, bz) [N s/m], each <= 0.
   Eigen::Vector3d damping_n_s_per_m = Eigen::Vector3d::Zero();
   /// Δl0z (the authors' `z_sum`) [m], >= 0: every node below the top row of the rest shape is
-  /// lifted by it along local z (method-notes §1.3, §7 item 3).
+  /// lifted by it along local z (docs/method.md §1.3, §7 item 3).
   double delta_l0z_m = 0.0;
 };
 
@@ -47,35 +47,35 @@ std::vector<double> ToVector(const Params& params);
 /// Inverse of ToVector(). @throws sdk::Error when values.size() != 7.
 Params FromVector(const std::vector<double>& values);
 
-/// Checks the signs of θ (learning rejects k or b > 0 and Δl0z < 0, method-notes §1.4) and
+/// Checks the signs of θ (learning rejects k or b > 0 and Δl0z < 0, docs/method.md §1.4) and
 /// that every value is finite. @throws sdk::Error naming the key, the index and the value.
 void CheckParams(const Params& params);
 
 /// Physical constants of the discretised model.
 struct Physics {
   double ts_s = 0.0;              ///< sampling time T_s [s], > 0 (the model is discrete at T_s)
-  double mass_kg = 0.1;           ///< mass of EVERY node [kg], for every n (method-notes §7 item 18)
-  double gravity_m_per_s2 = 9.8;  ///< g [m/s^2], acting along local -z (method-notes §1.6)
+  double mass_kg = 0.1;           ///< mass of EVERY node [kg], for every n (docs/method.md §7 item 16)
+  double gravity_m_per_s2 = 9.8;  ///< g [m/s^2], acting along local -z (docs/method.md §1.6)
 };
 
 /// Returns the 4-neighbour graph Laplacian L = diag(deg) - Adj of `grid` (N x N, dense).
 Eigen::MatrixXd GridLaplacian(const mesh::Grid& grid);
 
 /// Returns cc = [kUL, kUR, N+kUL, N+kUR, 2N+kUL, 2N+kUR]: the state indices of the grasped
-/// (controlled) coordinates, the columns of B and the order of u (method-notes §1.2).
+/// (controlled) coordinates, the columns of B and the order of u (docs/method.md §1.2).
 std::array<int, 6> ControlledCoordinates(const mesh::Grid& grid);
 
 /// Returns lc = [0, n_cols-1, N, N+n_cols-1, 2N, 2N+n_cols-1]: the state indices of the lower
-/// corners, so that y = C x = [xL, xR, yL, yR, zL, zR] (method-notes §1.2).
+/// corners, so that y = C x = [xL, xR, yL, yR, zL, zR] (docs/method.md §1.2).
 std::array<int, 6> OutputCoordinates(const mesh::Grid& grid);
 
 /// Returns the rest shape p̄ (3N, blocks [x; y; z]): `positions` with every node below the top
-/// row lifted by `delta_l0z_m` along +z (`lift_z`, method-notes §1.3). Frame: that of
+/// row lifted by `delta_l0z_m` along +z (`lift_z`, docs/method.md §1.3). Frame: that of
 /// `positions` (the local cloth frame when the model uses one).
 Eigen::VectorXd LiftRestShape(const mesh::Grid& grid, const Eigen::VectorXd& positions,
                               double delta_l0z_m);
 
-/// The matrices of x+ = A x + B u + T_s f, y = C x (method-notes §1.4), in the local frame.
+/// The matrices of x+ = A x + B u + T_s f, y = C x (docs/method.md §1.4), in the local frame.
 struct LinearMatrices {
   Eigen::MatrixXd A;  ///< 6N x 6N
   Eigen::MatrixXd B;  ///< 6N x 6
@@ -100,7 +100,7 @@ class LinearClothModel final {
  public:
   struct Options {
     /// true: rotate into the local cloth frame of the current upper corners at every step
-    /// (method-notes §1.6); false: world frame throughout, as in open-loop learning (§1.3).
+    /// (docs/method.md §1.6); false: world frame throughout, as in open-loop learning (§1.3).
     bool local_frame = true;
     /// |dt - T_s| allowed in Step() [s].
     double ts_tolerance_s = 1e-6;
@@ -120,12 +120,12 @@ class LinearClothModel final {
   bool is_reset() const { return is_reset_; }
 
   /// Defines the rest shape and the state as the flat vertical square of side `width_m`
-  /// (`create_lin_mesh` with yaw 0, centred at the origin, zero velocity; method-notes §1.1).
+  /// (`create_lin_mesh` with yaw 0, centred at the origin, zero velocity; docs/method.md §1.1).
   /// @throws sdk::Error when width_m <= 0.
   void ResetFlat(double width_m);
 
   /// Sets the state (6N, world frame) and redefines the rest shape from its positions, rotated
-  /// into the local frame of its upper corners when options().local_frame (method-notes §1.3).
+  /// into the local frame of its upper corners when options().local_frame (docs/method.md §1.3).
   /// Clears a pending external force. @throws sdk::Error for a wrong size or a non-finite entry.
   void Reset(const Eigen::VectorXd& state_W);
 
@@ -184,7 +184,7 @@ class LinearClothModel final {
   Eigen::VectorXd work_x_L_, work_next_L_, work_force_L_;  // reused by Step(), no allocation
 };
 
-/// One row of the authors' parameter LUT (`ThetaMdl_LUT.csv`, method-notes §1.8).
+/// One row of the authors' parameter LUT (`ThetaMdl_LUT.csv`, docs/method.md §1.8).
 struct LutRow {
   int n = 0;          ///< mesh side (square meshes only)
   double ts_s = 0.0;  ///< T_s [s]
@@ -197,7 +197,7 @@ struct LutRow {
 std::vector<LutRow> ReadParamsLut(const std::filesystem::path& path);
 
 /// Returns θ of the row whose n equals `n` and whose Ts is within `ts_tolerance_s` of `ts_s`
-/// (never float equality; method-notes §7 item 22). @throws sdk::Error naming the file, n and
+/// (never float equality; docs/method.md §7 item 18). @throws sdk::Error naming the file, n and
 /// Ts, listing every (n, Ts) row present and how to give the values explicitly.
 Params LookupParams(const std::vector<LutRow>& rows, const std::filesystem::path& path, int n,
                     double ts_s, double ts_tolerance_s);

@@ -1,6 +1,6 @@
 // model/linear_com: the linear control-oriented model (COM) of the paper, Sec. III-A, as an
 // SDK model plug-in. Parses and checks the component entry, resolves θ (explicit values over
-// the authors' LUT, method-notes §1.8) and forwards to LinearClothModel.
+// the authors' LUT, docs/method.md §1.8) and forwards to LinearClothModel.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -25,10 +25,10 @@ const sdk::OptionTable& Table() {
   // Both gains multiply the positive-semidefinite graph Laplacian, so they are <= 0.
   static const std::string kGains =
       "an array of 3 numbers, each <= 0 (they multiply the positive-semidefinite graph "
-      "Laplacian, method-notes §1.4)";
+      "Laplacian, docs/method.md §1.4)";
   static const sdk::OptionTable table =
       sdk::OptionTable(kName,
-                       "Linear mass-spring-damper COM (paper Sec. III-A; method-notes §1). "
+                       "Linear mass-spring-damper COM (paper Sec. III-A; docs/method.md §1). "
                        "Explicit stiffness, damping and delta_l0z override the authors' LUT row "
                        "of (n_rows, Ts).")
           .Closed()
@@ -55,7 +55,7 @@ const sdk::OptionTable& Table() {
           .Number("mass_kg", 0.1, "kg", "mass of every node (the same for every n)").Above(0)
           .Number("gravity_m_per_s2", 9.8, "m/s^2", "gravity, along local -z").Min(0)
           .Boolean("local_frame", true,
-                   "true: step in the local cloth frame of the upper corners (method-notes "
+                   "true: step in the local cloth frame of the upper corners (docs/method.md "
                    "§1.6); false: world frame, as the open-loop learning rollouts");
   return table;
 }
@@ -122,14 +122,14 @@ LinearClothModel BuildModel(const nlohmann::json& entry, const sdk::Context& con
       ResolveParams(given, grid, physics.ts_s, options.ts_tolerance_s, lut);
 
   LinearClothModel model(grid, physics, params, options);
-  // Before any reset the rest shape is the flat square of the reference width (method-notes
+  // Before any reset the rest shape is the flat square of the reference width (docs/method.md
   // §1.1, create_lin_mesh with yaw 0); without a width, step/get_linear ask for a reset.
   if (context.cloth_width_m > 0.0) model.ResetFlat(context.cloth_width_m);
   return model;
 }
 
 /// The COM behind the SDK model interface. World-frame state in, world-frame state out; the
-/// linear matrices are those of the local cloth frame (method-notes §1.6).
+/// linear matrices are those of the local cloth frame (docs/method.md §1.6).
 class LinearComModel final : public sdk::Model {
  public:
   /// Reads the component entry (see Table()) and the context (ts_s, data_dir, config_dir,

@@ -52,7 +52,7 @@ class WithDataPack : public ::testing::Test {
   }
 };
 
-// The LUT row n 4, Ts 0.02 s, copied from the CSV (method-notes §1.8) in full precision.
+// The LUT row n 4, Ts 0.02 s, copied from the CSV (docs/method.md §1.8) in full precision.
 Params LutN4Ts002() {
   Params p;
   p.stiffness_n_per_m = {-41.7998405537012, -39.1879707090799, -91.4967890838762};
@@ -91,7 +91,7 @@ const std::string kLutRows =
     "(4, 0.01), (4, 0.015), (4, 0.02), (4, 0.025), (7, 0.01), (7, 0.015), (7, 0.02), (7, 0.025)";
 
 // ---------------------------------------------------------------------------------------------
-// Matrices (method-notes §1.4)
+// Matrices (docs/method.md §1.4)
 // ---------------------------------------------------------------------------------------------
 
 // A 3x3 mesh, Ts = 0.01 s, m = 0.1 kg (Ts/m = 0.1), k = (-10, -20, -30) N/m,
@@ -302,7 +302,7 @@ TEST(LinearComStability, SpectralRadiusForLutLikeParameters) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Rest shape and the super-elastic problem (paper Sec. III-A; method-notes §1.3)
+// Rest shape and the super-elastic problem (paper Sec. III-A; docs/method.md §1.3)
 // ---------------------------------------------------------------------------------------------
 
 // Holds the upper corners of a flat 4x4 cloth of side 0.3 m (lower corners at z = -0.15 m)
@@ -348,7 +348,7 @@ TEST(LinearComRestShape, DeltaL0zCorrectsTheSagUnderGravity) {
   EXPECT_NEAR(sag_lifted_L, 0.0086114, 1e-6);
   EXPECT_GT(sag_plain_L, 0.05);
   EXPECT_LT(std::abs(sag_lifted_L), 0.2 * sag_plain_L);
-  // method-notes §1.3: Δl0z shifts the hanging shape up by exactly Δl0z (every row below the
+  // docs/method.md §1.3: Δl0z shifts the hanging shape up by exactly Δl0z (every row below the
   // top is lifted in p̄, so p - p̄ and hence every force is unchanged); the top row stays.
   for (int k = 0; k < N; ++k) {
     const double shift = k < 12 ? LutN4Ts002().delta_l0z_m : 0.0;
@@ -398,7 +398,7 @@ TEST(LinearComRestShape, DeltaL0zCorrectsTheSagUnderGravity) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The local cloth frame (method-notes §1.6)
+// The local cloth frame (docs/method.md §1.6)
 // ---------------------------------------------------------------------------------------------
 
 TEST(LinearComFrames, YawRotationInvariance) {
@@ -563,7 +563,7 @@ TEST(LinearComParams, SetParamsRebuildsAAndF) {
   bad.stiffness_n_per_m.y() = 5.0;
   EXPECT_EQ(ThrownMessage([&] { model.SetParams(bad); }),
             "model/linear_com: stiffness_n_per_m[1] (ky_n_per_m) = 5; expected a finite number "
-            "<= 0 (k multiplies the positive-semidefinite graph Laplacian, method-notes §1.4)");
+            "<= 0 (k multiplies the positive-semidefinite graph Laplacian, docs/method.md §1.4)");
   bad = p;
   bad.damping_n_s_per_m.z() = 0.5;
   EXPECT_THAT(ThrownMessage([&] { model.SetParams(bad); }),
@@ -591,7 +591,7 @@ TEST(LinearComParams, NothingWorksBeforeAReset) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The LUT (method-notes §1.8)
+// The LUT (docs/method.md §1.8)
 // ---------------------------------------------------------------------------------------------
 
 using LinearComLut = WithDataPack;

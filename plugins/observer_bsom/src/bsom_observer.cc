@@ -1,6 +1,6 @@
 // observer/bsom: the paper's backup simulation-oriented model (B-SOM, Sec. IV-B and IV-C) with
 // the vision feedback of Algorithm 1, as the authors coded it in the RT node
-// (`somstateReceived`, method-notes §2.3, §2.4):
+// (`somstateReceived`, docs/method.md §2.3, §2.4):
 //   predict: one T_s step of the backup model with the applied grasp, which also enters a
 //            ring buffer of the last `history_steps` commands;
 //   correct: (optionally filter,) reduce the mesh to the model's size, s = floor(Δt/T_s)
@@ -42,7 +42,7 @@ constexpr const char* kSummary =
 const sdk::OptionTable& Table() {
   static const sdk::OptionTable table =
       sdk::OptionTable(kName,
-                       "B-SOM observer (paper Sec. IV-C, Algorithm 1; method-notes §2.3, §2.4). "
+                       "B-SOM observer (paper Sec. IV-C, Algorithm 1; docs/method.md §2.3, §2.4). "
                        "The estimate is the backup model's state at its own size.")
           .Component("model", "model", {{"plugin", "model/linear_com"}},
                      "the backup model; the host fills it from /bsom when absent. A linear "
@@ -55,12 +55,12 @@ const sdk::OptionTable& Table() {
           .Range(0, 1)
           .Integer("max_delay_steps", 12,
                    "Δt_max / T_s: a sample whose delay rounds to more steps is discarded "
-                   "(LATE); 12 in mpc_rt_node, 10 in mpc_cl_node (method-notes §7 item 8)")
+                   "(LATE); 12 in mpc_rt_node, 10 in mpc_cl_node (docs/method.md §7 item 8)")
           .Range(0, 1000)
           .Number("max_distance_m", 0.03, "m",
                   "Δd_max: a sample whose mean absolute position difference to the B-SOM over "
-                  "the 3N position entries exceeds it is discarded (FAR; method-notes §7 item "
-                  "9)")
+                  "the 3N position entries exceeds it is discarded (FAR; docs/method.md §7 item "
+                  "8)")
           .Above(0)
           .Number("max_node_distance_m", 0.0, "m",
                   "a second gate beyond the paper: a sample any node of which lies farther "
@@ -71,7 +71,7 @@ const sdk::OptionTable& Table() {
           .Min(0).Max(1e9).Schema({{"maximum", nullptr}})
           .Enum("delay_rounding", "floor", {"floor", "ceil"},
                 "steps to bring a sample forward: floor(Δt/T_s) as the authors' code, or "
-                "ceil(Δt/T_s) as the paper writes (method-notes §7 item 8)")
+                "ceil(Δt/T_s) as the paper writes (docs/method.md §7 item 8)")
           .Schema({{"type", nullptr}})
           // Tri-state: null keeps resumes of older runs valid (read below).
           .Boolean("order_gate", nullptr,
@@ -176,7 +176,7 @@ class BsomObserver final : public sdk::Observer {
     const mesh::Grid given{n_rows, n_cols};
     const Eigen::VectorXd x_given = Eigen::Map<const Eigen::VectorXd>(state, given.state_size());
     const Eigen::VectorXd x0 = mesh::ToGrid(x_given, given, grid_);
-    // The rest shape of a linear backup model is that of the initial state (method-notes
+    // The rest shape of a linear backup model is that of the initial state (docs/method.md
     // §1.3), for the whole run: its matrices are taken once, here.
     model_->Reset(x0);
     if (linear_) TakeMatrices(x0);
@@ -271,7 +271,7 @@ class BsomObserver final : public sdk::Observer {
     }
 
     // §2.4 step 5 (line 19, eq. 4_xsom_update) on the whole state: positions, grasped corners
-    // and velocities (method-notes §7 item 11).
+    // and velocities (docs/method.md §7 item 9).
     if (vision_weight_ > 0) {
       x_som_ = (1.0 - vision_weight_) * x_som_ + vision_weight_ * x_v;
       // A nonlinear model takes the blended state by reset, which for every model of the ABI
@@ -356,7 +356,7 @@ class BsomObserver final : public sdk::Observer {
     }
   }
 
-  // One T_s of the linear backup model as the RT node steps it (method-notes §1.6, §2.4
+  // One T_s of the linear backup model as the RT node steps it (docs/method.md §1.6, §2.4
   // step 3): R_WL from the state's own upper corners, u = R_WL^T (command - corners) per
   // corner, x+ = A x_L + B u + T_s f in the local frame, rotated back to world.
   Eigen::VectorXd StepLinear(const Eigen::VectorXd& x_W, const clothmpc_grasp& grasp) const {

@@ -1,4 +1,4 @@
-// observer/bsom, Algorithm 1 case by case (paper Sec. IV-C; method-notes §2.4), through the
+// observer/bsom, Algorithm 1 case by case (paper Sec. IV-C; docs/method.md §2.4), through the
 // host's loader and its nested-component services (runner::HostServices), with the real
 // model/linear_com as the backup model (the parameters of configs/sim_lin.json).
 //
@@ -238,7 +238,7 @@ TEST_F(BsomTest, AFarSampleIsDiscardedOnTheMeanAbsolutePositionDifference) {
   EXPECT_EQ(o->Correct(s_far.m, 5 * kTs, nullptr), CLOTHMPC_FEEDBACK_FAR);
   EXPECT_EQ(o->Estimate(96), x);
   // One node 0.5 m off along x: the mean over the 48 entries is 1.04 cm, accepted (the code's
-  // gate is a mean, not a norm; method-notes §7 item 9).
+  // gate is a mean, not a norm; docs/method.md §7 item 8).
   Eigen::VectorXd outlier = x;
   outlier[3] += 0.5;
   Sample s_outlier(outlier, kGrid, 5 * kTs);

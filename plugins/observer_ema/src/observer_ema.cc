@@ -1,7 +1,7 @@
 // observer/ema: the exponential moving average of the real setup (paper Sec. IV-C,
 // eq. 4_filtereq), y_f(k) = α y(k) + (1 - α) y_f(k-1) on the node positions, α = 0.66 as the
 // authors chose (0.5 for their W_V = 1 runs). The authors' filter node is not published
-// (method-notes §2.5, §7 item 10); this is the equation of the paper.
+// (docs/method.md §2.5, §7 item 9); this is the equation of the paper.
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/observers/moving_average.h"

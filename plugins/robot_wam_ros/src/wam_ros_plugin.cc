@@ -1,5 +1,5 @@
 // robot/wam_ros: the WAM (or anything that speaks the same topics) over ROS 1 through roscpp
-// (README "The real robot over ROS 1"). Each control step it publishes the desired TCP pose
+// (docs/ros.md). Each control step it publishes the desired TCP pose
 // (geometry_msgs/PoseStamped, optionally also the authors' Cartesian-controller goal), and it
 // reports the measured TCP pose and joints it subscribes to. A watchdog refuses to command
 // while those inputs are stale: it keeps publishing the last pose it commanded while they were

@@ -1,4 +1,4 @@
-// Kinematics of the 7-DoF Barrett WAM (method-notes §9): standard Denavit-Hartenberg forward
+// Kinematics of the 7-DoF Barrett WAM (docs/method.md §9): standard Denavit-Hartenberg forward
 // kinematics, the geometric Jacobian and a damped-least-squares inverse kinematics with joint
 // limits and a null-space posture term. Eigen only: no SDK, no JSON, so that a ROS simulator
 // node can link it as well as the robot/wam_sim plug-in.
@@ -17,7 +17,7 @@ constexpr int kNumJoints = 7;
 using Vector7d = Eigen::Matrix<double, kNumJoints, 1>;
 using Jacobian = Eigen::Matrix<double, 6, kNumJoints>;
 
-/// The authors' start posture (the DMP target before each run; method-notes §2.3, §9) [rad].
+/// The authors' start posture (the DMP target before each run; docs/method.md §2.3, §9) [rad].
 Vector7d StartPosture();
 
 /// The arm's geometry: standard DH per joint, i = 1..7, T_{i-1,i} = Rz(θ_i + offset_i) Tz(d_i)
@@ -28,7 +28,7 @@ struct WamGeometry {
                                            -M_PI / 2, M_PI / 2, 0};
   std::array<double, kNumJoints> d_m{0, 0, 0.55, 0, 0.30, 0, 0.06};  ///< d7 = flange distance
   std::array<double, kNumJoints> theta_offset_rad{0, 0, 0, 0, 0, 0, 0};
-  /// Joint limits [rad] as commonly published for the 7-DoF WAM (method-notes §9).
+  /// Joint limits [rad] as commonly published for the 7-DoF WAM (docs/method.md §9).
   Vector7d lower_rad = (Vector7d() << -2.6, -2.0, -2.8, -0.9, -4.76, -1.6, -3.0).finished();
   Vector7d upper_rad = (Vector7d() << 2.6, 2.0, 2.8, 3.1, 1.24, 1.6, 3.0).finished();
   /// Pose of the robot base (DH frame 0) in world. Identity: world = robot base (abi.h).

@@ -19,7 +19,7 @@ const char* EntrySchema();
 /// What the entry holds besides the simulator options.
 struct EntryOptions {
   WamSimOptions sim;
-  double tcp_offset_m = 0.09;  ///< the rigid piece Δh (method-notes §1.7)
+  double tcp_offset_m = 0.09;  ///< the rigid piece Δh (docs/method.md §1.7)
   double width_m = 0.0;        ///< 0: the context's cloth_width_m, else the initial grasp's
 };
 

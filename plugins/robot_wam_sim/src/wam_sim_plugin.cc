@@ -1,7 +1,7 @@
 // robot/wam_sim: the simulated Barrett WAM as a robot plug-in. Adapts WamSim (wam_sim.h) to the
 // SDK: the desired TCP pose of each command goes through the safety clipping, the IK and the
 // joint servos; the state reports the actual TCP (FK), the joints and the grasp of the rigid
-// piece, mesh::CornersFromTcp(X_WT actual, width, tcp_offset_m) (method-notes §1.7).
+// piece, mesh::CornersFromTcp(X_WT actual, width, tcp_offset_m) (docs/method.md §1.7).
 #include <cmath>
 #include <exception>
 #include <string>

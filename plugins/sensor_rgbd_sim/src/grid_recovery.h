@@ -1,5 +1,5 @@
 // Grid recovery from the segmented depth image: what the segmentation node (M. Arduengo's
-// cloth_segmentation, method-notes §2.5) publishes, emulated.
+// cloth_segmentation, docs/method.md §2.5) publishes, emulated.
 #ifndef CLOTHMPC_RGBD_SIM_GRID_RECOVERY_H_
 #define CLOTHMPC_RGBD_SIM_GRID_RECOVERY_H_
 

@@ -52,7 +52,7 @@ const sdk::OptionTable& Table() {
                        "A simulated Kinect (pinhole depth camera ray-cast with Embree) and the "
                        "cloth segmentation node: publishes the raw vision mesh (camera optical "
                        "frame, column-major over the image, NaN where no depth) as the paper's "
-                       "Vision Node (Sec. IV, method-notes 2.5). The host's vision chain "
+                       "Vision Node (Sec. IV, docs/method.md 2.5). The host's vision chain "
                        "reorders, fills, calibrates and changes the base.")
           .Closed()
           .Numbers("camera_position_m", Json3(d.camera_position_m), "m",

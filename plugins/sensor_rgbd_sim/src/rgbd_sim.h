@@ -1,6 +1,6 @@
 // sensor/rgbd_sim: a simulated Kinect looking at the true cloth, followed by the cloth
 // segmentation node that turns each published frame into a mesh of nodes in the camera frame
-// (the paper's Vision Node, Sec. IV; method-notes §2.5). What it publishes is the raw vision
+// (the paper's Vision Node, Sec. IV; docs/method.md §2.5). What it publishes is the raw vision
 // mesh (CLOTHMPC_FRAME_CAMERA_RAW); the host's core/vision chain does the rest.
 #ifndef CLOTHMPC_RGBD_SIM_RGBD_SIM_H_
 #define CLOTHMPC_RGBD_SIM_RGBD_SIM_H_

@@ -1,4 +1,4 @@
-// sensor/ros_mesh: the cloth mesh of a ROS 1 vision node (README "The real robot over ROS 1"),
+// sensor/ros_mesh: the cloth mesh of a ROS 1 vision node (docs/ros.md),
 // so that the host's vision chain and the B-SOM observer run on real feedback unchanged.
 //   "message": "cloth_mesh"  cloth_segmentation_msgs/ClothMesh (x[], y[], z[] float32, size):
 //                            the segmentation node's raw mesh, camera frame, its own order, NaN

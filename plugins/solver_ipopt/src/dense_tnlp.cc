@@ -57,7 +57,7 @@ bool DenseTnlp::get_starting_point(Index n, bool init_x, Number* x, bool init_z,
   // Ipopt asks for z and lambda only under warm_start_init_point = yes, which the solver sets
   // only when the host gave multipliers. The ABI carries no bound multipliers: zeros, which
   // Ipopt lifts to warm_start_mult_bound_push (this is what CasADi passes for lam_x0 = 0 in
-  // the authors' MATLAB code, method-notes §2.1).
+  // the authors' MATLAB code, docs/method.md §2.1).
   if (init_z) {
     std::fill(z_L, z_L + n, 0.0);
     std::fill(z_U, z_U + n, 0.0);

@@ -196,7 +196,7 @@ Ipopt::SmartPtr<Ipopt::IpoptApplication> MakeApplication(const IpoptSettings& s,
   o.SetIntegerValue("max_iter", s.max_iter);
   o.SetIntegerValue("print_level", s.print_level);
   o.SetStringValue("hessian_approximation", s.hessian_approximation);
-  o.SetStringValue("sb", "yes");  // no banner (the authors' C++ node, method-notes §2.1)
+  o.SetStringValue("sb", "yes");  // no banner (the authors' C++ node, docs/method.md §2.1)
   for (const auto& [name, value] : user.items()) SetUserOption(*app, name, value);
   // Initialise from an empty stream: Initialize() without arguments would read ./ipopt.opt,
   // so the result would depend on the working directory of the host.

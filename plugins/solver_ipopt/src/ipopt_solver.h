@@ -1,4 +1,4 @@
-// solver/ipopt: the condensed MPC problem (method-notes §2.1) solved by Ipopt's interior-point
+// solver/ipopt: the condensed MPC problem (docs/method.md §2.1) solved by Ipopt's interior-point
 // method with the host's exact Hessian, as the authors did through CasADi.
 #ifndef CLOTHMPC_PLUGINS_SOLVER_IPOPT_IPOPT_SOLVER_H_
 #define CLOTHMPC_PLUGINS_SOLVER_IPOPT_IPOPT_SOLVER_H_

@@ -6,7 +6,7 @@ const sdk::OptionTable& SettingsTable() {
   static const sdk::OptionTable table =
       sdk::OptionTable(kPluginName,
                        "Ipopt 3.11 (interior point, MUMPS) with the host's exact Lagrangian "
-                       "Hessian. Defaults are the authors' (method-notes §2.1): Ipopt's defaults, "
+                       "Hessian. Defaults are the authors' (docs/method.md §2.1): Ipopt's defaults, "
                        "silent. The host's time_limit_s sets max_cpu_time and a wall-clock stop; "
                        "should_stop() is polled every iteration.")
           .Style({".", false, true})  // solver messages end with a full stop

@@ -16,7 +16,7 @@ inline constexpr const char* kPluginName = "solver/ipopt";
 /// The options of the component entry: the descriptor\'s schema and FromJson\'s checks.
 const sdk::OptionTable& SettingsTable();
 
-/// Settings of one solver/ipopt instance. Defaults are the authors' (method-notes §2.1):
+/// Settings of one solver/ipopt instance. Defaults are the authors' (docs/method.md §2.1):
 /// Ipopt's own defaults, silent.
 struct IpoptSettings {
   double tol = 1e-8;

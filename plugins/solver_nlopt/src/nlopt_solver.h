@@ -1,5 +1,5 @@
-// solver/nlopt: the condensed MPC problem (method-notes §2.1) solved by an NLopt algorithm,
-// SLSQP by default (the SciPy comparison of method-notes §8).
+// solver/nlopt: the condensed MPC problem (docs/method.md §2.1) solved by an NLopt algorithm,
+// SLSQP by default (the SciPy comparison of docs/method.md §8).
 #ifndef CLOTHMPC_PLUGINS_SOLVER_NLOPT_NLOPT_SOLVER_H_
 #define CLOTHMPC_PLUGINS_SOLVER_NLOPT_NLOPT_SOLVER_H_
 

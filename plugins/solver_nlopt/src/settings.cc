@@ -13,7 +13,7 @@ const sdk::OptionTable& SettingsTable() {
                        "time_limit_s sets maxtime; should_stop() is polled at every objective "
                        "evaluation. iterations = objective evaluations; multipliers are "
                        "least-squares estimates at the returned point. The authors used Ipopt: "
-                       "for fidelity prefer solver/ipopt (method-notes §8).")
+                       "for fidelity prefer solver/ipopt (docs/method.md §8).")
           .Style({".", false, true})  // solver messages end with a full stop
           .Closed()
           .Enum("algorithm", "slsqp", {"slsqp", "auglag", "auglag_eq", "cobyla", "isres", "mma", "ccsaq"},

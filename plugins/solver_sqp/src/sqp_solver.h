@@ -1,4 +1,4 @@
-// solver/sqp: a structure-exploiting SQP method for the condensed MPC problem (method-notes
+// solver/sqp: a structure-exploiting SQP method for the condensed MPC problem (docs/method.md
 // §2.1): min f(w) s.t. var_lb <= w <= var_ub, con_lb <= g(w) <= con_ub.
 //
 // Each iteration evaluates the Lagrangian Hessian W = ∇²f + Σ λ_i ∇²g_i (or ∇²f only), factors

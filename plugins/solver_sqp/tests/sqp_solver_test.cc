@@ -409,7 +409,7 @@ TEST(SqpInTheClosedLoop, ReproducesTheAuthorsKpi) {
   EXPECT_EQ(k.solver_failures, 0);
   EXPECT_EQ(k.fallback_steps, 0);
   EXPECT_EQ(k.solves, k.steps);
-  // method-notes §8: the authors' setting (Δu, R/Q = 0.2, Hp 25) gives KPI1 = 1.1856 mm with
+  // docs/method.md §8: the authors' setting (Δu, R/Q = 0.2, Hp 25) gives KPI1 = 1.1856 mm with
   // Ipopt (solver/ipopt here: 1.185599 mm). Within the printed digits: ±0.05 µm.
   EXPECT_NEAR(k.kpi1_m, 1.1856e-3, 5e-8);
   // The commanded corners keep the cloth width to rounding (the link holds to 1e-10 m²).

@@ -1,8 +1,8 @@
-# The cloth mesh of the segmentation node (M. Arduengo's cloth_segmentation; method-notes §2.5):
+# The cloth mesh of the segmentation node (M. Arduengo's cloth_segmentation; docs/method.md §2.5):
 # size x size nodes in the camera optical frame (x right, y down, z depth) [m], in the node's
 # own order (column-major over the image), NaN where a node has no depth; header.stamp is the
-# image acquisition time. Assumed definition: the package is not public; see the README,
-# "The real robot over ROS 1".
+# image acquisition time. Assumed definition: the package is not public; see docs/ros.md,
+# "Topics and message definitions".
 Header header
 float32[] x
 float32[] y

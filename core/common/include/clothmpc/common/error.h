@@ -12,7 +12,7 @@ namespace clothmpc {
 
 /// `text` with every control character written as an escape (\n, \r, \t, \xNN), so that a
 /// message quoting what the user wrote (a JSON key or string, a file name, a --set) stays on one
-/// line and prints no terminal control codes (README "Reliability").
+/// line and prints no terminal control codes (docs/reliability.md).
 std::string OneLine(std::string_view text);
 
 /// A user-caused failure: the message names where (file, JSON pointer, line), the value and

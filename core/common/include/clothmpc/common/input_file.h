@@ -1,7 +1,7 @@
 // Bounded input: every reader checks what a path names before it opens it, so that a FIFO
 // blocks nobody, /dev/zero or /dev/urandom is not read until memory runs out, and a file far
-// larger than any input of its kind is refused before a byte of it is held (README
-// "Reliability", hostile-input table, "special file" and "too large" columns).
+// larger than any input of its kind is refused before a byte of it is held (docs/reliability.md,
+// hostile-input table, "special file" and "too large" columns).
 #ifndef CLOTHMPC_COMMON_INPUT_FILE_H_
 #define CLOTHMPC_COMMON_INPUT_FILE_H_
 
@@ -32,7 +32,7 @@ void CheckInputFile(const std::filesystem::path& path, std::uintmax_t max_bytes,
 /// @throws InputError as CheckInputFile, or "PATH: cannot open (REASON)".
 std::string ReadInputFile(const std::filesystem::path& path, std::uintmax_t max_bytes, std::string_view what);
 
-/// "64 MiB", "1 GiB": a byte bound as the messages and the README state it.
+/// "64 MiB", "1 GiB": a byte bound as the messages and docs/reliability.md state it.
 std::string ByteBoundText(std::uintmax_t bytes);
 
 }  // namespace clothmpc

@@ -1,4 +1,4 @@
-// Stopping on SIGINT or SIGTERM (README "Reliability", "Stop safely"): the way every lab ends
+// Stopping on SIGINT or SIGTERM (docs/reliability.md, "Stop safely"): the way every lab ends
 // an experiment. The first signal is only recorded; the closed loop looks at it once per control
 // step, holds the robot and writes the steps done. A second signal ends the process at once.
 #ifndef CLOTHMPC_COMMON_INTERRUPT_H_

@@ -1,4 +1,4 @@
-// The config contract (README "Config reference"): one JSON file wires one experiment.
+// The config contract (docs/configuration.md): one JSON file wires one experiment.
 // Loading resolves `/extends` chains (a base file whose values this file overrides,
 // recursively), applies `--set /pointer=value` overrides, and remembers which file set each
 // value so that every error can name it: `FILE: /json/pointer = value; what is allowed`.

@@ -1,4 +1,4 @@
-// The controller-weight structures the authors learned with REPS (method-notes §4.3):
+// The controller-weight structures the authors learned with REPS (docs/method.md §4.3):
 //   W1 θ = [q, r]            Q = q I,               R = r I
 //   W2 θ = [qx, qy, qz, r]   Q = diag(qx, qy, qz),  R = r I
 //   W3 θ = [qx, qy, qz, κ]   Q = diag(qx, qy, qz),  R = Q · 10^κ (R proportional to Q)
@@ -32,7 +32,7 @@ std::vector<bool> WeightMask(WeightStructure s);
 /// variance 1.
 void InitialDistribution(WeightStructure s, Eigen::VectorXd* mean, Eigen::VectorXd* variance);
 
-/// A sample is redrawn when a weight is < 0 or > 1, or every weight is 0 (method-notes §4.3).
+/// A sample is redrawn when a weight is < 0 or > 1, or every weight is 0 (docs/method.md §4.3).
 bool FeasibleWeights(WeightStructure s, const Eigen::VectorXd& theta);
 
 /// θ with its weight entries divided by their maximum (the cost only depends on the ratios;

@@ -1,4 +1,4 @@
-// Derivative-free learners from NLopt behind the same reward as REPS (issue 6 "Beyond REPS"):
+// Derivative-free learners from NLopt behind the same reward as REPS (docs/learning.md):
 // the local LN_BOBYQA and LN_SBPLX (Subplex) and the global GN_CRS2_LM, all on a box.
 #ifndef CLOTHMPC_LEARN_NLOPT_LEARNER_H_
 #define CLOTHMPC_LEARN_NLOPT_LEARNER_H_

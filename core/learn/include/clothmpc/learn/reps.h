@@ -1,4 +1,4 @@
-// Episodic REPS as the authors ran it (method-notes §4.1; Peters et al. 2010): a Gaussian
+// Episodic REPS as the authors ran it (docs/method.md §4.1; Peters et al. 2010): a Gaussian
 // search distribution over a parameter vector, a KL bound ε on each update, the dual solved
 // with NLopt, sample reuse of the previous epoch, extra exploration λ, reward saturation and
 // redraw of samples that break the constraints. Generic: any parameter vector, any reward.
@@ -24,12 +24,12 @@ using RewardFunction = std::function<double(const Eigen::VectorXd& theta, int wo
 /// True when a sample satisfies the constraints; a sample that does not is redrawn.
 using Constraint = std::function<bool(const Eigen::VectorXd& theta)>;
 /// Maps a feasible sample onto the set the reward is defined on (e.g. controller weights
-/// divided by their maximum, method-notes §4.3). Applied to every sample before its rollout
+/// divided by their maximum, docs/method.md §4.3). Applied to every sample before its rollout
 /// and to μ after every update; the update sees the projected samples.
 using Projection = std::function<Eigen::VectorXd(const Eigen::VectorXd& theta)>;
 
 struct RepsOptions {
-  int samples = 50;             ///< M, rollouts per epoch (method-notes §4.2: 50)
+  int samples = 50;             ///< M, rollouts per epoch (docs/method.md §4.2: 50)
   int epochs = 20;              ///< epochs in total (a resumed run continues up to this)
   double epsilon = 0.5;         ///< KL bound ε of the dual
   double min_reward = -1000;    ///< rewards are saturated below at minRwd
@@ -73,7 +73,7 @@ struct RepsResult {
   long rollouts = 0;
 };
 
-/// The dual of the episodic REPS step (method-notes §4.1):
+/// The dual of the episodic REPS step (docs/method.md §4.1):
 /// g(η) = η ε + η log((1/M) Σ_i exp((R_i − R_max)/η)) + R_max; its derivative into `grad`.
 double RepsDual(const Eigen::VectorXd& rewards, double eta, double epsilon, double* grad = nullptr);
 
@@ -90,7 +90,7 @@ Eigen::VectorXd RepsWeights(const Eigen::VectorXd& rewards, double eta);
 void WeightedUpdate(const Eigen::MatrixXd& samples, const Eigen::VectorXd& weights,
                     Eigen::VectorXd* mean, Eigen::MatrixXd* cov);
 
-/// The authors' LUT construction (method-notes §4.2, `analyze_model_results.m`): the mean of
+/// The authors' LUT construction (docs/method.md §4.2, `analyze_model_results.m`): the mean of
 /// independently learned θ (rows of `thetas`) weighted by the REPS weights of their final
 /// rewards, η from the dual with bound ε. Rewards are used as given (clip them first).
 /// @throws InputError for no rows or a size mismatch.

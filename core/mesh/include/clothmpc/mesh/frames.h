@@ -1,5 +1,5 @@
 // The local cloth frame, the TCP pose of the single arm and the rigid piece
-// (paper Sec. III-A "Cloth model orientation", eq. 2_localoffset; method-notes §1.6, §1.7).
+// (paper Sec. III-A "Cloth model orientation", eq. 2_localoffset; docs/method.md §1.6, §1.7).
 #ifndef CLOTHMPC_MESH_FRAMES_H_
 #define CLOTHMPC_MESH_FRAMES_H_
 

@@ -1,5 +1,5 @@
 // The cloth mesh: node order, state layout, initial geometry, nested sub-meshes and bilinear
-// resampling (method-notes §1.1, §1.2, §1.5, §6 step 6). Re-exported to plug-ins on purpose.
+// resampling (docs/method.md §1.1, §1.2, §1.5, §6 step 6). Re-exported to plug-ins on purpose.
 #ifndef CLOTHMPC_MESH_MESH_H_
 #define CLOTHMPC_MESH_MESH_H_
 
@@ -33,13 +33,13 @@ Eigen::Vector3d NodePosition(const Eigen::VectorXd& state, int num_nodes, int k)
 Eigen::Vector3d NodeVelocity(const Eigen::VectorXd& state, int num_nodes, int k);
 void SetNodePosition(Eigen::VectorXd& state, int num_nodes, int k, const Eigen::Vector3d& p);
 
-/// The flat vertical cloth of `create_lin_mesh` (method-notes §1.1): in the local plane node
+/// The flat vertical cloth of `create_lin_mesh` (docs/method.md §1.1): in the local plane node
 /// (r, c) sits at (-w/2 + c w/(n_cols-1), 0, -h/2 + r h/(n_rows-1)), rotated by `yaw_rad`
 /// about world z and translated by `centre_W`. Returns the 6N state with zero velocity.
 Eigen::VectorXd FlatMesh(const Grid& grid, double width_m, double height_m,
                          const Eigen::Vector3d& centre_W, double yaw_rad);
 
-/// The closed-loop start (method-notes §1.1): a flat vertical square cloth whose lower corners
+/// The closed-loop start (docs/method.md §1.1): a flat vertical square cloth whose lower corners
 /// sit on the first reference row. d = R - L, width = |d|, centre = (L + R)/2 + (0, 0, width/2),
 /// yaw = atan2(d_y, d_x).
 Eigen::VectorXd InitialStateFromLowerCorners(const Grid& grid, const Eigen::Vector3d& lower_left_W,
@@ -56,7 +56,7 @@ bool IsNested(const Grid& large, const Grid& small);
 /// Reduces a 6N state of `large` to `small` by the nested node map.
 Eigen::VectorXd ReduceState(const Eigen::VectorXd& state, const Grid& large, const Grid& small);
 
-/// Bilinear resampling of a state over the (row, col) parameter grid (method-notes §6 step 6),
+/// Bilinear resampling of a state over the (row, col) parameter grid (docs/method.md §6 step 6),
 /// for sizes that do not nest (e.g. an 8x8 recording and a 4x4 COM). Equals ReduceState when
 /// the sizes nest.
 Eigen::VectorXd ResampleState(const Eigen::VectorXd& state, const Grid& from, const Grid& to);

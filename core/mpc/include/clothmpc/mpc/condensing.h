@@ -1,4 +1,4 @@
-// Condensing the linear COM over the horizon (method-notes §2.1 "Condensed form"):
+// Condensing the linear COM over the horizon (docs/method.md §2.1 "Condensed form"):
 // with x_{i+1} = A x_i + B u_i + Ts f and y_i = C x_i,
 //   Y = [y_1; ...; y_Hp] = Phi x_0 + Gamma U + c,
 //   Phi_i = C A^i,  Gamma_{i,j} = C A^{i-1-j} B (j < i),  c_i = C sum_{j<i} A^j Ts f.
@@ -15,7 +15,7 @@ struct LinearModel {
   Eigen::MatrixXd A;  ///< 6N x 6N
   Eigen::MatrixXd B;  ///< 6N x 6
   Eigen::MatrixXd C;  ///< 6 x 6N (rows select [xL, xR, yL, yR, zL, zR] of the lower corners)
-  Eigen::VectorXd f;  ///< 6N, multiplied by ts (the `Ts·f` convention, method-notes §1.4)
+  Eigen::VectorXd f;  ///< 6N, multiplied by ts (the `Ts·f` convention, docs/method.md §1.4)
   double ts_s = 0.0;
   int n_rows = 0;
   int n_cols = 0;

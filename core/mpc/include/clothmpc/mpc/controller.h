@@ -1,5 +1,5 @@
 // The MPC of the paper around one CornerProblem: local cloth frame in, absolute world corner
-// sequence out (method-notes §1.6, §2.2, §2.3). Stateless between steps except for the warm
+// sequence out (docs/method.md §1.6, §2.2, §2.3). Stateless between steps except for the warm
 // start, so it can live on the optimiser thread while the control loop plays sequences.
 #ifndef CLOTHMPC_MPC_CONTROLLER_H_
 #define CLOTHMPC_MPC_CONTROLLER_H_
@@ -20,7 +20,7 @@ enum class Parametrisation { kCorners, kTcpPose };
 
 enum class WarmStart {
   kShifted,   ///< previous solution shifted by one step, rotated into the new local frame
-  kReference  ///< the authors' guess: reference increments (method-notes §2.1)
+  kReference  ///< the authors' guess: reference increments (docs/method.md §2.1)
 };
 
 /// What the control loop hands the optimiser at step k (the RT node's OptiData).

@@ -1,4 +1,4 @@
-// The MPC open-loop problem of eq. (optprob_onearm) as the authors coded it (method-notes
+// The MPC open-loop problem of eq. (optprob_onearm) as the authors coded it (docs/method.md
 // §2.1): the decision variables are only the inputs w = [u_0; ...; u_{Hp-1}] (per-step
 // displacements of the upper corners in the local frame, [xL, xR, yL, yR, zL, zR] each),
 //   J = sum_{i=1}^{Hp} (y_i - r_i)' W_Q Q_a (y_i - r_i) + sum_{i=0}^{Hp-1} Δu_i' W_R Δu_i
@@ -21,7 +21,7 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 
 enum class Penalty { kDeltaU, kU };
 /// Adaptive Q of eq. (adaptive_Q): off, one norm over the 6-vector (MATLAB), or one norm per
-/// corner (C++ get_adaptive_Q). method-notes §7 item 7.
+/// corner (C++ get_adaptive_Q). docs/method.md §7 item 7.
 enum class AdaptiveQ { kOff, kJoint, kPerCorner };
 enum class Link { kOff, kEquality };
 
@@ -41,7 +41,7 @@ struct ProblemOptions {
   double max_step_m = 0.05;      ///< ubound
   Link link = Link::kEquality;
   double link_tolerance_m2 = 0.0;  ///< gbound
-  double link_length_m = 0.3;      ///< L, the cloth width (method-notes §1.1)
+  double link_length_m = 0.3;      ///< L, the cloth width (docs/method.md §1.1)
   StateBounds state_bounds;
 };
 

@@ -1,7 +1,7 @@
 // The online moving-average filters the authors compared on the vision mesh (paper Sec. IV-C,
 // "Real Setup"): simple (SMA), weighted (WMA) and exponential (EMA, eq. 4_filtereq), on the
 // node positions of each measurement; velocities are the backward difference of the filtered
-// positions over the capture times, as update_som computes them (method-notes §2.5). One
+// positions over the capture times, as update_som computes them (docs/method.md §2.5). One
 // engine and one observer class serve the three plug-ins observer/sma, observer/wma and
 // observer/ema; each plug-in only reads its keys and names itself.
 #ifndef CLOTHMPC_OBSERVERS_MOVING_AVERAGE_H_

@@ -1,4 +1,4 @@
-// Open-loop comparison of a model run against a recording (method-notes §4.2).
+// Open-loop comparison of a model run against a recording (docs/method.md §4.2).
 #ifndef CLOTHMPC_RECORDING_METRICS_H_
 #define CLOTHMPC_RECORDING_METRICS_H_
 

@@ -1,6 +1,6 @@
 // The authors' open-loop recordings (data pack cloth_id/<session>/<n>_traj<T>_<trial>_mesh.csv:
 // camera frame, raw vision order, NaN depth) into the canonical format, with the authors'
-// processing (ConvertVisionTrajData.m; method-notes §6, data README §3), every step named and
+// processing (ConvertVisionTrajData.m; docs/method.md §6, data README §3), every step named and
 // optional.
 #ifndef CLOTHMPC_RECORDING_PACK_IMPORT_H_
 #define CLOTHMPC_RECORDING_PACK_IMPORT_H_
@@ -23,7 +23,7 @@ struct PackProcessing {
   bool transform = true;  ///< camera -> world with the last calibration row
   bool drop_swapped = false;  ///< drop frames whose corners the reorder rule swapped
   /// Replace node jumps >= outlier_threshold_m between frames by the neighbours' mean. The
-  /// authors computed it but did not use it for the recorded rewards (method-notes §6).
+  /// authors computed it but did not use it for the recorded rewards (docs/method.md §6).
   /// meta.json records replaced, total (node samples examined) and fraction.
   bool outliers = false;
   double outlier_threshold_m = 0.04;
@@ -46,7 +46,7 @@ Eigen::Isometry3d ReadCameraPose(const std::filesystem::path& campose_csv);
 /// @throws InputError "FILE:LINE: ..." (missing columns, wrong node count, non-monotonic time).
 Recording ReadPackMesh(const std::filesystem::path& mesh_csv);
 
-/// The authors' reorder rule (data README "Raw vision order") applied to one frame in place
+/// The authors' reorder rule (data docs/simulation.md) applied to one frame in place
 /// (3N). Returns true when the rule took a branch that swaps corners (the flaw of the
 /// authors' pipeline at strong in-plane rotations).
 bool ReorderFrame(Eigen::Ref<Eigen::VectorXd> frame, int n);

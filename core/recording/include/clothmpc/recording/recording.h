@@ -1,4 +1,4 @@
-// The project's canonical recording of a cloth (README "Recording format"): a folder with
+// The project's canonical recording of a cloth (docs/recordings.md): a folder with
 //   meta.json   {"format": "clothmpc-recording/1", "n_rows", "n_cols", "frame": "world",
 //                "units": "m, s", "source": ..., "processing": [...]}
 //   mesh.csv    t_s, x0..x{N-1}, y0.., z0..   (canonical node order, world frame, metres)
@@ -36,7 +36,7 @@ struct Recording {
   /// The common step when the samples are uniform within 1e-9 s (relative 1e-6), else 0.
   double UniformStep() const;
   /// The 6N state of frame t: positions and the backward-difference velocity (0 at t = 0),
-  /// as the authors' processing (method-notes §6 step 8).
+  /// as the authors' processing (docs/method.md §6 step 8).
   Eigen::VectorXd State(int t) const;
 };
 

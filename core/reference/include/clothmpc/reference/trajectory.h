@@ -1,8 +1,8 @@
 // Reference trajectories of the two lower corners (paper Fig. "trajectory tracking problem";
-// method-notes §5). Row k is the target at control step k (t = k Ts): there is no intrinsic
+// docs/method.md §5). Row k is the target at control step k (t = k Ts): there is no intrinsic
 // time base, as in the authors' files.
 //
-// The project's own format, `clothmpc-trajectory/1` (JSON; README "Trajectory format"):
+// The project's own format, `clothmpc-trajectory/1` (JSON; docs/recordings.md "Trajectory format"):
 //   {"format": "clothmpc-trajectory/1", "name": ..., "frame": "world",
 //    "start": {"left_m": [x, y, z], "right_m": [x, y, z]},
 //    "segments": [ ... ]}            (each segment appends rows after the last one)
@@ -58,7 +58,7 @@ Trajectory ResolveNumbered(int k, const std::string& source,
                            const std::filesystem::path& project_dir,
                            const std::filesystem::path& data_dir);
 
-/// Rows k..k+count-1, holding the last row past the end (mpc_rt_node; method-notes §2.2).
+/// Rows k..k+count-1, holding the last row past the end (mpc_rt_node; docs/method.md §2.2).
 std::vector<Row> Window(const Trajectory& t, int k, int count);
 
 }  // namespace clothmpc::reference

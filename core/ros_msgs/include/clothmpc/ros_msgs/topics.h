@@ -1,4 +1,4 @@
-// The topics of the authors' real setup (method-notes §2.3-2.5; data pack README §4), the
+// The topics of the authors' real setup (docs/method.md §2.3-2.5; data pack README §4), the
 // defaults of robot/wam_ros, sensor/ros_mesh, clothmpc_wam_sim_node and the run bags.
 #ifndef CLOTHMPC_ROS_MSGS_TOPICS_H_
 #define CLOTHMPC_ROS_MSGS_TOPICS_H_
@@ -26,7 +26,7 @@ inline constexpr const char* kTrueCameraPoseTopic = "/clothmpc_sim/camera_pose_t
 /// clothmpc_msgs/SimStep (latched): clothmpc_wam_sim_node --mode lockstep's step barrier.
 inline constexpr const char* kSimStepTopic = "/clothmpc_sim/step";
 /// std_msgs/String, once per bag the project writes: a JSON object of the settings that a
-/// replay of the bag needs, by config pointer ({"/controller/ts_s": 0.02, ...}); README
+/// replay of the bag needs, by config pointer ({"/controller/ts_s": 0.02, ...}); docs/recordings.md
 /// "Replay of the real closed-loop runs".
 inline constexpr const char* kSettingsTopic = "/clothmpc/settings";
 /// The parameter robot/wam_ros sets at each reset: the ROS time of the run's t = 0, as

@@ -116,8 +116,7 @@ void WriteBagImport(const std::filesystem::path& dir, const BagImport& import);
 /// The last message on the camera pose topic of `bag` as T_WC. @throws InputError when absent.
 Eigen::Isometry3d LastCameraPose(const std::filesystem::path& bag, const std::string& topic = "");
 
-/// Writes a run as a bag with the authors' topics and types (README "The real robot over ROS
-/// 1"): ROS time = epoch + run time; header stamps as the authors' nodes set them (capture time
+/// Writes a run as a bag with the authors' topics and types (docs/ros.md): ROS time = epoch + run time; header stamps as the authors' nodes set them (capture time
 /// for meshes and vision states, the command's step time for u_TCP), bag time the moment the
 /// host had the message. Messages are written as they come (any topic order).
 class RunBagWriter {

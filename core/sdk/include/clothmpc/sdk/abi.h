@@ -5,7 +5,7 @@
  * pointer + length arrays, opaque handles and plain structs that start with their size.
  * No C++ type, exception or JSON object ever crosses. Configuration crosses as JSON text.
  *
- * Rules (see the README, "Write a plug-in"):
+ * Rules (see the docs/plugin-guide.md):
  *  - A plug-in exports exactly one symbol, `clothmpc_plugin_entry`, returning a pointer to a
  *    constant descriptor that lives as long as the library.
  *  - Within ABI major 1, structs only grow at their end; every struct starts with
@@ -14,7 +14,7 @@
  *    message into the host-owned clothmpc_error buffer. Functions never throw.
  *  - Each object is destroyed by the library that created it (vtable->destroy).
  *
- * Conventions for all arrays (see README "Frames and units"):
+ * Conventions for all arrays (see docs/architecture.md "Frames and units"):
  *  - SI units: metres, seconds, newtons, kilograms.
  *  - World frame W = robot base, z up, right-handed.
  *  - A cloth state of an n_rows x n_cols mesh (N nodes) is 6N doubles
@@ -104,8 +104,8 @@ typedef struct clothmpc_cloth_view {
 typedef enum clothmpc_frame {
   CLOTHMPC_FRAME_WORLD = 0,
   CLOTHMPC_FRAME_CAMERA = 1, /**< optical: x right, y down, z depth; canonical node order */
-  /** What a vision node publishes (method-notes §2.5): camera optical frame, the node's own
-   *  order (column-major over the image, see README "Vision"), NaN where depth is missing, no
+  /** What a vision node publishes (docs/method.md §2.5): camera optical frame, the node's own
+   *  order (column-major over the image, see docs/simulation.md), NaN where depth is missing, no
    *  velocities. The host's vision chain reorders, fills, calibrates and changes the base. */
   CLOTHMPC_FRAME_CAMERA_RAW = 2
 } clothmpc_frame;
@@ -164,7 +164,7 @@ typedef struct clothmpc_model_info {
 } clothmpc_model_info;
 
 /** Host-owned buffers for a linear model x+ = A x + B u + ts_s * f, y = C x, in the local
- *  cloth frame (paper Sec. III-A; method-notes §1.4). u is the displacement of the two upper
+ *  cloth frame (paper Sec. III-A; docs/method.md §1.4). u is the displacement of the two upper
  *  corners during one step, ordered [xL, xR, yL, yR, zL, zR]; y = [xL, xR, yL, yR, zL, zR] of
  *  the lower corners. Sizes: A 6N x 6N, B 6N x 6, f 6N, C 6 x 6N (column-major). */
 typedef struct clothmpc_linear_model {
@@ -386,7 +386,7 @@ typedef struct clothmpc_sensor_vtable {
 } clothmpc_sensor_vtable;
 
 /* ---------------------------------------------------------------------------------------------
- * effect: a physical effect that augments any model (the discrepancy workflow, README
+ * effect: a physical effect that augments any model (the discrepancy workflow, docs/models.md
  * "Effects"). The host wraps a model entry that carries "effects": [...] so that every step
  *   u' = transform_grasp of the effects in order (actuation: delay, gripper compliance),
  *   F  = the host's own external force + the sum of the effects' force (drag, bending, ...),
@@ -459,7 +459,7 @@ typedef struct clothmpc_plugin_descriptor {
   const char* name;      /**< "kind/name", e.g. "solver/ipopt" */
   const char* version;   /**< semantic version of the plug-in */
   const char* summary;   /**< one line for `clothmpc plugins` */
-  const char* params_schema_json; /**< JSON schema of the component entry (see README) */
+  const char* params_schema_json; /**< JSON schema of the component entry (docs/plugin-guide.md) */
   const void* vtable;    /**< the kind's vtable; starts with clothmpc_vtable_header */
 } clothmpc_plugin_descriptor;
 

@@ -553,7 +553,7 @@ clothmpc_effect_vtable MakeEffectVtable() {
 }  // namespace detail
 }  // namespace clothmpc::sdk
 
-// One macro per kind. SCHEMA is the JSON schema text of the component entry (see README).
+// One macro per kind. SCHEMA is the JSON schema text of the component entry (docs/plugin-guide.md).
 #define CLOTHMPC_EXPORT_PLUGIN_(KIND_ENUM, VTABLE_T, MAKER, CLASS, NAME, VERSION, SUMMARY,    \
                                 SCHEMA)                                                       \
   extern "C" CLOTHMPC_ABI_EXPORT const clothmpc_plugin_descriptor* clothmpc_plugin_entry(void) { \

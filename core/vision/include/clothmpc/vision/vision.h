@@ -1,4 +1,4 @@
-// The paper's vision processing chain (Sec. IV "Vision feedback", method-notes §2.5, the
+// The paper's vision processing chain (Sec. IV "Vision feedback", docs/method.md §2.5, the
 // authors' `update_som` and `calibration` nodes): a raw vision mesh in the camera optical frame
 // is reordered into the canonical node order, its missing nodes are filled, it is moved into
 // the world frame with the calibrated camera pose and given finite-difference velocities.
@@ -40,7 +40,7 @@ struct Reordered {
   Orientation orientation;
 };
 
-/// The authors' reorder rule (update_som / calibration, method-notes §2.5). raw_C holds the
+/// The authors' reorder rule (update_som / calibration, docs/method.md §2.5). raw_C holds the
 /// n_fast * n_slow nodes of a vision mesh in camera optical coordinates; it is reshaped
 /// column-major into an n_fast x n_slow matrix M (raw node k is M(k % n_fast, k / n_fast)),
 ///  1. transposed when column 0 of M spans < 40 % of the x range of the mesh,
@@ -55,7 +55,7 @@ struct Reordered {
 ///   fewer than two finite nodes.
 Reordered Reorder(const Eigen::Matrix3Xd& raw_C, int n_fast, int n_slow);
 
-/// The authors' NaN fill (data README "NaN depth fill", update_som): each non-finite
+/// The authors' NaN fill (data docs/simulation.md, update_som): each non-finite
 /// coordinate of a node (on the real camera only z is ever NaN) becomes the mean of the same
 /// coordinate of its 4-neighbours (k-n, k+n, k-1, k+1) that are finite, in canonical order and
 /// in place, so a value filled earlier in the pass counts; the pass is repeated (at most
@@ -74,7 +74,7 @@ enum class OffsetAxis {
 };
 
 struct TcpFromMeshOptions {
-  double tcp_offset_m = 0.09;  ///< Δh, the rigid piece (method-notes §1.7)
+  double tcp_offset_m = 0.09;  ///< Δh, the rigid piece (docs/method.md §1.7)
   OffsetAxis offset_axis = OffsetAxis::kCameraY;
   /// Project the rotation onto the nearest rotation (SVD) before returning. Off by default
   /// for one sample: the calibration averages the authors' raw matrices and orthonormalises

@@ -1,4 +1,4 @@
-// The candidate library (README "The discrepancy workflow", step 3):
+// The candidate library (docs/discrepancy.md, step 3):
 // configs/diagnose/candidates.json names, for each effect plug-in, its free parameters with box
 // bounds and start values (absolute, or relative to the cloth they are added to: its mass, its
 // mass per area, its weight per width), the entry keys it is given fixed, and the located

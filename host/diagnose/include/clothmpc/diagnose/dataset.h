@@ -1,4 +1,4 @@
-// Align and compare (README "The discrepancy workflow", step 1): the recordings brought to the
+// Align and compare (docs/discrepancy.md, step 1): the recordings brought to the
 // model's mesh, what drives the model in each (the command when grasp.csv is there), the split
 // into fitting and held-out windows (or whole recordings), the vision noise floor; and the
 // errors of a replay on them. Recordings may have any frame times (a camera's jitter and

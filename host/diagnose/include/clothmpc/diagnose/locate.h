@@ -1,4 +1,4 @@
-// Locate (issue 8 step 2): where the base model and the measurement disagree. Residual
+// Locate (docs/discrepancy.md, step 2): where the base model and the measurement disagree. Residual
 // r = model - measured per node, per axis, per phase of the grasp's motion (static, constant
 // velocity, acceleration, direction change), in frequency (the swing's dominant frequency and
 // damping, measured vs model), in time (the lag by cross-correlation), its correlation with

@@ -1,4 +1,4 @@
-// Name, add, iterate (README "The discrepancy workflow", steps 3-5). Each candidate effect is added to the current model
+// Name, add, iterate (docs/discrepancy.md, steps 3-5). Each candidate effect is added to the current model
 // (the base, or the base with the effects found so far), its parameters fitted with BOBYQA
 // (core/learn) on the fitting windows together with the effects already found and the model
 // parameters listed for re-fitting, and scored on the held-out windows. A candidate is

@@ -1,4 +1,4 @@
-// Report (issue 8 steps 4-6): the augmented config (the base config with the found effects and
+// Report (docs/discrepancy.md, steps 4-6): the augmented config (the base config with the found effects and
 // their fitted parameters on the diagnosed model entry), diagnosis.json, the plot data, and the
 // text for stdout.
 #ifndef CLOTHMPC_DIAGNOSE_REPORT_H_

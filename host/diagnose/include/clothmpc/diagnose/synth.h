@@ -1,5 +1,5 @@
-// `clothmpc synth`: recordings with hidden effects (issue 8 "Tested on data in which the effect
-// is hidden"). The config's /som (with any effects in its entry) is driven open loop: the grasp
+// `clothmpc synth`: recordings with hidden effects (docs/discrepancy.md: data in which
+// the effect is hidden). The config's /som (with any effects in its entry) is driven open loop: the grasp
 // follows the /reference trajectory's motion (its lower-corner rows shifted up to the upper
 // corners), one step per /controller/ts_s, from the cloth hanging flat at the first row. The
 // cloth goes through the configured /sensor: sensor/rgbd_sim (ray-cast Kinect depth noise and

@@ -1,5 +1,5 @@
 // The closed loop of the paper's control scheme (Fig. "closed-loop control scheme"), one
-// control step in the order of the README's architecture section: reference window ->
+// control step in the order of docs/architecture.md: reference window ->
 // estimate -> controller -> robot -> grasp -> SOM -> sensor -> observer -> log.
 #ifndef CLOTHMPC_RUNNER_CLOSED_LOOP_H_
 #define CLOTHMPC_RUNNER_CLOSED_LOOP_H_

@@ -1,5 +1,5 @@
-// The project's controller and observer on a recorded real closed-loop run (issue 9,
-// "replay of the authors' real closed-loop runs"): the recorded vision stream is fed to the
+// The project's controller and observer on a recorded real closed-loop run
+// (docs/recordings.md, "Replay of the real closed-loop runs"): the recorded vision stream is fed to the
 // observer at the times it reached the authors' node, the MPC plans every Ts from the
 // estimate, and the commands it would have sent are set beside the recorded u_TCP.
 #ifndef CLOTHMPC_RUNNER_CLOSED_LOOP_REPLAY_H_

@@ -1,4 +1,4 @@
-// A model entry with "effects" (README "Effects"): the host creates the model from the entry
+// A model entry with "effects" (docs/models.md "Effects"): the host creates the model from the entry
 // without the key, creates each effect plug-in, and wraps them in a model of its own, a
 // clothmpc_model_vtable implemented by the host. Every consumer of models (the loader's
 // ModelComponent for /som, /com, replay and learning, and plug-ins that create a nested model

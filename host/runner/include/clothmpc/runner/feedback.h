@@ -39,7 +39,7 @@ class Feedback {
  public:
   /// Resets the observer at the SOM's start `x_som0` (plus /disturbances/observer_offset_m) and,
   /// for a camera sensor, sets up the vision chain's camera pose (given, the authors' default,
-  /// or calibrated: README "Simulated RGB-D vision"), with the robot held at `init`.
+  /// or calibrated: docs/simulation.md), with the robot held at `init`.
   /// @throws InputError for a bad /vision/camera_pose; RuntimeError when the calibration has no
   ///         usable sample.
   Feedback(Experiment& ex, const Eigen::VectorXd& x_som0, const mesh::Grid& som_grid,

@@ -65,7 +65,7 @@ enum class Start {
 struct ReplayOptions {
   Drive drive = Drive::kAuto;
   Start start = Start::kFrame0;
-  double tcp_offset_m = 0.09;  ///< Δh, the rigid piece (README "Frames and units"), for kTcp
+  double tcp_offset_m = 0.09;  ///< Δh, the rigid piece (docs/architecture.md "Frames and units"), for kTcp
 };
 
 struct ReplayResult {
