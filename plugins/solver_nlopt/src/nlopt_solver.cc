@@ -386,7 +386,7 @@ OptPtr Configure(nlopt_opt opt, const clothmpc_problem& problem, const NloptSett
   return local_opt;
 }
 
-void WriteSolution(const sdk::ProblemView& view, const clothmpc_problem& problem, const std::vector<double>& x,
+void WriteNloptSolution(const sdk::ProblemView& view, const clothmpc_problem& problem, const std::vector<double>& x,
                    const Kkt& kkt, clothmpc_solve_status status, int evaluations, double violation,
                    Clock::time_point start, clothmpc_solution& solution) {
   const int m = problem.num_constraints;
@@ -460,7 +460,7 @@ void NloptSolver::Solve(const clothmpc_problem& problem, clothmpc_solution& solu
   } else {
     violation = MaxViolation(view, x.data(), g);
   }
-  WriteSolution(view, problem, x, kkt, status, evaluations, violation, start, solution);
+  WriteNloptSolution(view, problem, x, kkt, status, evaluations, violation, start, solution);
 }
 
 }  // namespace clothmpc::solver_nlopt
