@@ -1,4 +1,5 @@
 #include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/host_step.h"
 
 #include <atomic>
 #include <chrono>
@@ -69,7 +70,7 @@ class Loop final : public ControlSteps {
     model.B = lin.B;
     model.C = lin.C;
     model.f = lin.f;
-    model.ts_s = lin.ts_s > 0 ? lin.ts_s : ex.ts_s;
+    model.ts_s = CheckedStep(ex.ts_s, lin.ts_s, "/com: " + ex.com->name());
     model.n_rows = com_grid_.n_rows;
     model.n_cols = com_grid_.n_cols;
     controller_ = std::make_unique<mpc::Controller>(model, ex.problem_options, ex.warm_start,

@@ -1,4 +1,5 @@
 #include "clothmpc/runner/closed_loop_replay.h"
+#include "clothmpc/runner/host_step.h"
 
 #include <chrono>
 #include <cmath>
@@ -44,7 +45,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
   model.B = lin.B;
   model.C = lin.C;
   model.f = lin.f;
-  model.ts_s = lin.ts_s > 0 ? lin.ts_s : ts;
+  model.ts_s = CheckedStep(ts, lin.ts_s, "/com: " + ex.com->name());
   model.n_rows = com_grid.n_rows;
   model.n_cols = com_grid.n_cols;
   mpc::Controller controller(model, ex.problem_options, ex.warm_start, ex.parametrisation);

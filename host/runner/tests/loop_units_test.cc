@@ -8,6 +8,7 @@
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/runner/command_guard.h"
+#include "clothmpc/runner/host_step.h"
 #include "clothmpc/runner/kpi_accumulator.h"
 #include "clothmpc/runner/sequence_player.h"
 
@@ -181,4 +182,17 @@ TEST(KpiAccumulator, MotionGivesTheLargestLocalStepAndTheLinkError) {
 }
 
 }  // namespace
+// The host owns Ts: a plug-in that agrees (or reports none) gets the host's, another is refused.
+TEST(HostStep, APluginThatDisagreesWithTheHostsTsIsAnError) {
+  EXPECT_EQ(CheckedStep(0.02, 0.02, "/com: model/linear_com"), 0.02);
+  EXPECT_EQ(CheckedStep(0.02, 0.0, "/com: model/linear_com"), 0.02);
+  try {
+    CheckedStep(0.02, 0.015, "/com: model/linear_com");
+    FAIL() << "a Ts of 15 ms under a host at 20 ms was accepted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("/com: model/linear_com steps at Ts = 0.015 s, the "
+                                               "experiment's /controller/ts_s is 0.02 s"));
+  }
+}
+
 }  // namespace clothmpc::runner
