@@ -93,7 +93,8 @@ def packages(path):
         "core/vision": (4.3, 1.6, CORE), "core/recording": (6.3, 1.6, CORE),
         "core/config": (8.3, 1.6, CORE), "core/reference": (10.1, 1.6, CORE),
         "core/mesh": (3.3, 0.3, CORE), "core/sdk": (7.3, 0.3, CORE),
-        "core/common": (5.3, 0.3, CORE),
+        "core/common": (5.3, 0.3, CORE), "core/plugin_kit": (10.1, 2.9, CORE),
+        "core/ros_msgs": (9.3, 0.3, CORE),
     }
     for name, (x, y, colour) in pos.items():
         box(ax, x, y, w, h, name, "", colour)
@@ -101,7 +102,8 @@ def packages(path):
     def centre(name, side):
         x, y, _ = pos[name]
         return {"top": (x + w / 2, y + h), "bottom": (x + w / 2, y)}[side]
-    edges = [("plugins/*", "core/sdk"), ("plugins/*", "core/mesh"), ("host/app", "host/runner"),
+    edges = [("plugins/*", "core/sdk"), ("plugins/*", "core/mesh"), ("plugins/*", "core/plugin_kit"),
+             ("plugins/*", "core/ros_msgs"), ("core/plugin_kit", "core/sdk"), ("host/ros_sim", "core/ros_msgs"), ("host/app", "host/runner"),
              ("host/app", "host/diagnose"), ("host/diagnose", "host/runner"),
              ("host/ros_sim", "host/runner"), ("host/runner", "host/loader"),
              ("host/runner", "core/mpc"), ("host/runner", "core/vision"),
@@ -114,7 +116,7 @@ def packages(path):
         ax.add_patch(FancyArrowPatch(centre(a, "bottom"), centre(b, "top"), arrowstyle="-|>",
                                      mutation_scale=11, lw=0.9, color="#555555"))
     ax.text(0.3, 6.35, "Packages: an arrow points at what a package uses; none points up "
-            "(core never uses host; a plug-in only the SDK and the mesh helpers;\n"
+            "(core never uses host; a plug-in only the SDK, the kit, the mesh helpers and the ROS messages;\n"
             "every package uses core/common)", fontsize=10.5)
     save(fig, path)
 
