@@ -12,4 +12,5 @@ install(DIRECTORY include/ DESTINATION include)
 
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(sdk_options_test SOURCES tests/options_test.cc LINK clothmpc::sdk)
+  clothmpc_add_test(sdk_adapters_test SOURCES tests/adapters_test.cc LINK clothmpc::sdk)
 endif()

@@ -261,6 +261,8 @@ std::string PrepareEnvironment(const Plugin& p) {
   return "";
 }
 
+json Record(const Plugin& p) { return Records().contains(p.name) ? Records()[p.name] : json::object(); }
+
 double Limit(const Plugin& p, const std::string& key, double fallback) {
   if (!Records().contains(p.name) || !Records()[p.name].contains("limits")) return fallback;
   return Records()[p.name]["limits"].value(key, fallback);

@@ -55,6 +55,9 @@ std::string PrepareEnvironment(const Plugin& p);
 /// A bound of a suite for this plug-in: its record's "limits" entry, else `fallback`. A limit
 /// wider than the suite's carries its reason in the record ("why"), so the deviation is stated.
 double Limit(const Plugin& p, const std::string& key, double fallback);
+/// The plug-in's record in entries.json ({} when it has none), for what a suite reads of its
+/// own (the solver suite's "variants": other settings of the same plug-in to run).
+nlohmann::json Record(const Plugin& p);
 /// The process the plug-in talks to (a robot driver, a camera node), absent in the suites;
 /// "" when it needs none.
 std::string Partner(const Plugin& p);

@@ -54,9 +54,43 @@ TEST_P(Descriptor, IsOfThisAbiAndNamedByItsKind) {
   EXPECT_NE(header->destroy, nullptr);
 }
 
+// True when the option holds numbers: a number, an integer, either among several types, or an
+// array of them.
+bool IsNumeric(const json& property) {
+  const json type = property.value("type", json());
+  auto numeric = [](const json& t) { return t == "number" || t == "integer"; };
+  if (numeric(type)) return true;
+  if (type.is_array()) {
+    for (const json& t : type) {
+      if (numeric(t)) return true;
+    }
+  }
+  return type == "array" && property.contains("items") && numeric(property["items"].value("type", json()));
+}
+
+// Every option of `schema` (an object's), nested objects and list items included: snake_case,
+// described, and with a unit when it holds numbers ("1" for counts and ratios).
+void ExpectOptionsDescribed(const json& schema, const std::string& pointer) {
+  if (!schema.contains("properties")) return;
+  for (const auto& [key, property] : schema["properties"].items()) {
+    SCOPED_TRACE(pointer + "/" + key);
+    EXPECT_TRUE(std::regex_match(key, std::regex("[a-z][a-z0-9_]*"))) << "keys are snake_case";
+    ASSERT_TRUE(property.is_object());
+    EXPECT_FALSE(property.value("description", std::string()).empty()) << "no description";
+    if (IsNumeric(property)) {
+      EXPECT_TRUE(property.contains("unit")) << "a numeric option without a unit";
+    }
+    ExpectOptionsDescribed(property, pointer + "/" + key);
+    if (property.value("type", json()) == "array" && property.contains("items") && property["items"].is_object()) {
+      ExpectOptionsDescribed(property["items"], pointer + "/" + key + "/*");
+    }
+  }
+}
+
 // The schema the host validates the entry with and documents (docs/config.md): an object whose
-// every option has a snake_case name and a description. (Units on every number and a schema that
-// refuses unknown keys are not yet required: 10 and 17 shipped plug-ins lack them.)
+// every option, nested ones included, has a snake_case name, a description and, when it holds
+// numbers, a unit. (A schema that refuses unknown keys is not yet required: each plug-in
+// refuses them when it reads its entry, with "did you mean".)
 TEST_P(Descriptor, SchemaDescribesEveryOption) {
   const clothmpc_plugin_descriptor& d = *GetParam().descriptor;
   ASSERT_NE(d.params_schema_json, nullptr);
@@ -65,12 +99,7 @@ TEST_P(Descriptor, SchemaDescribesEveryOption) {
   ASSERT_TRUE(schema.is_object());
   EXPECT_EQ(schema.value("type", ""), "object");
   ASSERT_TRUE(schema.contains("properties"));
-  for (const auto& [key, property] : schema["properties"].items()) {
-    SCOPED_TRACE("/" + key);
-    EXPECT_TRUE(std::regex_match(key, std::regex("[a-z][a-z0-9_]*"))) << "keys are snake_case";
-    ASSERT_TRUE(property.is_object());
-    EXPECT_FALSE(property.value("description", std::string()).empty()) << "no description";
-  }
+  ExpectOptionsDescribed(schema, "");
 }
 
 INSTANTIATE_TEST_SUITE_P(Every, Descriptor, ::testing::ValuesIn(Discovered()),

@@ -161,7 +161,7 @@ target_compile_definitions(integration_interrupt_test PRIVATE CLOTHMPC_BIN="$<TA
 
 clothmpc_add_test(integration_faults_test SOURCES faults_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;reliability")
-add_dependencies(integration_faults_test clothmpc clothmpc_solver_fault clothmpc_model_fault clothmpc_sensor_fault
+add_dependencies(integration_faults_test clothmpc clothmpc_solver_fault clothmpc_solver_sdk13 clothmpc_model_fault clothmpc_sensor_fault
   clothmpc_model_linear_com clothmpc_solver_sqp clothmpc_observer_none clothmpc_observer_bsom clothmpc_robot_ideal
   clothmpc_sensor_ideal)
 target_compile_definitions(integration_faults_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
@@ -198,7 +198,7 @@ clothmpc_add_test(integration_horizon_test SOURCES horizon_test.cc
   LINK clothmpc_test_cli_runner clothmpc::runner clothmpc::recording clothmpc::mesh clothmpc::common nlohmann_json::nlohmann_json
   LABELS "integration;horizon")
 add_dependencies(integration_horizon_test clothmpc clothmpc_model_linear_com clothmpc_model_fem_som clothmpc_model_bullet_som
-  clothmpc_effect_drag clothmpc_effect_sensor_latency clothmpc_effect_hem_mass clothmpc_model_old_sdk)
+  clothmpc_effect_drag clothmpc_effect_sensor_latency clothmpc_effect_hem_mass clothmpc_model_old_sdk clothmpc_model_sdk13)
 target_compile_definitions(integration_horizon_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
   CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
 

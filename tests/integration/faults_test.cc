@@ -85,7 +85,9 @@ void ExpectSafeCommands(const Table& log, double ub, const json& box = nullptr) 
     for (int i = 0; i < 6; ++i) {
       const double v = log.at(r, c[i]);
       ASSERT_TRUE(std::isfinite(v)) << "step " << r << " " << c[i];
-      if (r > 0) EXPECT_LE(std::abs(v - log.at(r - 1, c[i])), std::sqrt(3.0) * ub + kStepTolerance) << "step " << r;
+      if (r > 0) {
+        EXPECT_LE(std::abs(v - log.at(r - 1, c[i])), std::sqrt(3.0) * ub + kStepTolerance) << "step " << r;
+      }
       if (!box.is_null()) {
         EXPECT_GE(v, box["min_m"][i / 2].get<double>() - kStepTolerance) << "step " << r << " " << c[i];
         EXPECT_LE(v, box["max_m"][i / 2].get<double>() + kStepTolerance) << "step " << r << " " << c[i];
@@ -146,6 +148,18 @@ INSTANTIATE_TEST_SUITE_P(Faults, SolverFaults,
                          ::testing::Values(SolverFault{"throw", true}, SolverFault{"nan", true},
                                            SolverFault{"infeasible", true}, SolverFault{"wild", false}),
                          [](const auto& info) { return info.param.fault; });
+
+TEST(Compatibility, ASolverWrittenInCAgainstSdk13ClosesTheLoop) {
+  // solver/sdk13 is plain C built against the ABI header exactly as SDK 1.3 shipped it
+  // (tests/fixtures/sdk_1_3): the host of today runs it like any solver.
+  const fs::path dir = FreshDir("compat_sdk13_solver");
+  const CliResult r = RunConfig(Config(dir, {{"solver", {{"plugin", "solver/sdk13"}}}}), dir / "out");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json k = ReadJson(dir / "out" / "kpis.json");
+  EXPECT_GT(k["steps"].get<int>(), 0);
+  EXPECT_EQ(k["solver_failures"], 0);
+  ExpectSafeCommands(ReadTable(dir / "out" / "log.csv"), kMaxStep);
+}
 
 TEST(Workspace, CommandsStayInTheBoxWhateverTheSolverReturns) {
   const fs::path dir = FreshDir("fault_workspace");

@@ -314,6 +314,29 @@ TEST_F(Horizon, AModelBuiltAgainstSdk12LoadsRunsAndFallsBackWhereItMust) {
   EXPECT_FALSE(m->TakesNodeMass());
 }
 
+TEST_F(Horizon, AModelWrittenInCAgainstSdk13LoadsAndRuns) {
+  // model/sdk13 is plain C built against the ABI header exactly as SDK 1.3 shipped it
+  // (tests/fixtures/sdk_1_3): the previous minor, with no C++ adapter in between.
+  const std::string plugins = CLOTHMPC_TEST_PLUGIN_DIR;
+  const CliResult list = RunCli("plugins --json", "CLOTHMPC_PLUGIN_PATH=" + plugins);
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  bool listed = false;
+  for (const json& p : json::parse(list.out)) {
+    if (p["name"] == "model/sdk13") listed = p["abi"] == "1.3";
+  }
+  EXPECT_TRUE(listed) << list.out;
+  const fs::path cfg = dir_ / "sdk13.json";
+  WriteFileAtomically(cfg, json{{"plugin_path", {plugins}}, {"som", {{"plugin", "model/sdk13"}}},
+                                {"controller", {{"ts_s", kTs}, {"horizon_steps", 10}}}}.dump(2));
+  const fs::path rec = dir_ / "rec13";
+  recording::Write(rec, Rigid(4, 1.0, 0.5));
+  const CliResult r = RunCli("replay '" + cfg.string() + "' --recording '" + rec.string() + "' --out '" + (dir_ / "out13").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(std::ifstream(dir_ / "out13" / "replay.json"));
+  EXPECT_EQ(j["horizon"]["start"], "reset") << "no set_state (1.4): reset at every start";
+  EXPECT_LT(j["lower_corner_rmse_m"].get<double>(), 1e-9);
+}
+
 TEST_F(Horizon, TheShippedFittedConfigsLoadAndTheirLutsHoldTheSameRows) {
   const fs::path fitted = fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "fitted";
   int com = 0, som = 0;

@@ -51,11 +51,12 @@ TEST(BadPlugins, UnknownKind) {
                                          "solver, observer, robot, sensor, effect)");
 }
 
-TEST(BadPlugins, VtableSmallerThanTheHosts) {
+TEST(BadPlugins, VtableEndingBeforeARequiredEntry) {
+  // The solver's `solve` has been required since 1.0: a vtable without it is not a solver.
   EXPECT_EQ(LoadError("small_vtable"),
             "plugin " + File("small_vtable") + ": solver vtable of 8 bytes, expected " +
                 std::to_string(sizeof(clothmpc_solver_vtable)) +
-                "; rebuild it against clothmpc SDK 1.2 or later");
+                "; rebuild it against clothmpc SDK 1.0 or later");
 }
 
 TEST(BadPlugins, EffectBuiltAgainstSdk11IsToldToRebuild) {

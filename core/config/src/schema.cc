@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/sdk/names.h"
 
 namespace clothmpc::config {
 namespace fs = std::filesystem;
@@ -62,19 +63,6 @@ std::string RangeText(const json& schema, bool integer) {
   if (has_lo) return std::string(lo_open ? " > " : " >= ") + FormatNumber(lo);
   if (has_hi) return std::string(hi_open ? " < " : " <= ") + FormatNumber(hi);
   return "";
-}
-
-size_t EditDistance(const std::string& a, const std::string& b) {
-  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
 }
 
 std::string Escape(const std::string& key) { return EscapeToken(key); }
@@ -261,17 +249,8 @@ void Validator::Check(Document& doc, json& value, const json& schema, const std:
       }
       if (additional.is_boolean() && additional.get<bool>()) continue;
       std::vector<std::string> keys;
-      std::string suggestion;
-      size_t best = 3;
-      for (auto p = properties.begin(); p != properties.end(); ++p) {
-        keys.push_back(p.key());
-        const size_t d = EditDistance(it.key(), p.key());
-        const bool prefix = p.key().rfind(it.key(), 0) == 0 || it.key().rfind(p.key(), 0) == 0;
-        if (d < best || (prefix && suggestion.empty())) {
-          best = std::min(best, d);
-          suggestion = p.key();
-        }
-      }
+      for (auto p = properties.begin(); p != properties.end(); ++p) keys.push_back(p.key());
+      const std::string suggestion = sdk::ClosestName(it.key(), keys);
       std::string allowed = "unknown key";
       if (!suggestion.empty()) allowed += " (did you mean \"" + suggestion + "\"?)";
       if (keys.empty()) {

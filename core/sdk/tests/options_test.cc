@@ -50,7 +50,8 @@ TEST(OptionTable, GeneratesTheSchema) {
   EXPECT_EQ(s["description"], "a test model");
   EXPECT_EQ(s["additionalProperties"], false);
   const json& p = s["properties"];
-  EXPECT_EQ(p["n_rows"], json::parse(R"({"type": "integer", "minimum": 2, "default": 4,
+  // A count states its unit too: "1", SI's dimensionless.
+  EXPECT_EQ(p["n_rows"], json::parse(R"({"type": "integer", "minimum": 2, "default": 4, "unit": "1",
                                           "description": "nodes per column"})"));
   EXPECT_EQ(p["n_rows"]["minimum"].dump(), "2");  // an int bound stays an integer
   EXPECT_EQ(p["substeps"]["maximum"], 1000);
@@ -107,8 +108,10 @@ TEST(Entry, EveryMessageNamesThePointerTheValueAndWhatIsAllowed) {
   EXPECT_EQ(ErrorOf([&] { Entry(t, json::array()); }),
             "model/test: the component entry is []; expected a JSON object");
   EXPECT_EQ(ErrorOf([&] { Entry(t, {{"n_row", 4}}); }),
-            "model/test: /n_row is not a known key; known: filter, filters, k, local_frame, "
+            "model/test: /n_row is not a known key (did you mean \"n_rows\"?); known: filter, filters, k, local_frame, "
             "lut_file, mass_kg, mode, model, n_rows, offset_m, options, substeps");
+  // A key that is no plausible typo of any gets no suggestion.
+  EXPECT_EQ(ErrorOf([&] { Entry(t, {{"zzzzzz", 4}}); }).find("did you mean"), std::string::npos);
   EXPECT_EQ(read({{"n_rows", 1}}, [](const Entry& e) { e.Integer("n_rows"); }),
             "model/test: /n_rows = 1; expected an integer >= 2");
   EXPECT_EQ(read({{"n_rows", 2.5}}, [](const Entry& e) { e.Integer("n_rows"); }),
@@ -164,7 +167,7 @@ TEST(Entry, StylesOfTheSolversAndTheEffects) {
                                  .Style({".", false, true})
                                  .Number("tol", 1e-8, "", "tolerance").Above(0);
   EXPECT_EQ(ErrorOf([&] { Entry(solver, {{"tl", 1}}); }),
-            "solver/x: unknown key /tl; known keys: tol.");
+            "solver/x: unknown key /tl (did you mean \"tol\"?); known keys: tol.");
   EXPECT_EQ(ErrorOf([&] { Entry(solver, {{"tol", -1}}).Number("tol"); }),
             "solver/x: /tol = -1; expected a number > 0.");
   EXPECT_EQ(ErrorOf([&] { Entry(solver, 1); }),
@@ -196,6 +199,15 @@ TEST(OptionTable, ExpectedTextCanBeReplaced) {
                 .Expected(*OptionTable("y").Numbers("v", kNoDefault, "", "").Items(1, 5).Min(0)
                      .Find("v")),
             "an array of 1 to 5 numbers, each >= 0");
+}
+
+TEST(ClosestName, SuggestsOnlyPlausibleTypos) {
+  const std::vector<std::string> known = {"n_rows", "n_cols", "mass_kg", "max_iter"};
+  EXPECT_EQ(ClosestName("n_row", known), "n_rows");
+  EXPECT_EQ(ClosestName("mass", known), "mass_kg") << "a prefix";
+  EXPECT_EQ(ClosestName("max_itr", known), "max_iter");
+  EXPECT_EQ(ClosestName("velocity", known), "");
+  EXPECT_EQ(EditDistance("kitten", "sitting"), 3u);
 }
 
 }  // namespace

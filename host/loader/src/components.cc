@@ -3,12 +3,23 @@
 #include <cstddef>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/sdk/compat.h"
 
 namespace clothmpc::loader {
 
 namespace {
 constexpr size_t kErrorCapacity = 2048;
+
+// An out struct the plug-in filled must hold at least the fields it has had since it entered
+// the ABI (core/sdk compat.h): what the host reads of it.
+template <class Struct>
+void ExpectFilled(const Struct& s, const std::string& who, const char* call) {
+  if (s.struct_size < sdk::compat::MinimumSize<Struct>()) {
+    throw RuntimeError(who + ": " + call + " filled " + std::to_string(s.struct_size) + " bytes, expected at least " +
+                       std::to_string(sdk::compat::MinimumSize<Struct>()));
+  }
 }
+}  // namespace
 
 Component::Component(std::shared_ptr<const Plugin> plugin, const nlohmann::json& entry,
                      const nlohmann::json& context, const clothmpc_host_api* host)
@@ -53,12 +64,14 @@ ModelComponent::ModelComponent(std::shared_ptr<const Plugin> plugin, const nlohm
       vt_(static_cast<const clothmpc_model_vtable*>(plugin->vtable)) {
   info_.struct_size = sizeof(info_);
   Check(vt_->get_info(self(), &info_, error()), "get_info");
+  ExpectFilled(info_, name(), "get_info");
 }
 
 ModelComponent::ModelComponent(std::shared_ptr<const Plugin> plugin, clothmpc_instance* instance)
     : Component(plugin, instance), vt_(static_cast<const clothmpc_model_vtable*>(plugin->vtable)) {
   info_.struct_size = sizeof(info_);
   Check(vt_->get_info(self(), &info_, error()), "get_info");
+  ExpectFilled(info_, name(), "get_info");
 }
 
 void ModelComponent::Reset(const Eigen::VectorXd& state) {
@@ -103,8 +116,7 @@ void ModelComponent::SetParams(const Eigen::VectorXd& values) {
 }
 
 bool ModelComponent::TakesNodeMass() const {
-  return vt_->struct_size >= offsetof(clothmpc_model_vtable, set_node_mass) + sizeof(vt_->set_node_mass) &&
-         vt_->set_node_mass != nullptr;
+  return CLOTHMPC_HAS_ENTRY(vt_, clothmpc_model_vtable, set_node_mass);
 }
 
 void ModelComponent::SetNodeMass(const Eigen::VectorXd& extra_kg) {
@@ -115,8 +127,7 @@ void ModelComponent::SetNodeMass(const Eigen::VectorXd& extra_kg) {
 }
 
 bool ModelComponent::SetsState() const {
-  return vt_->struct_size >= offsetof(clothmpc_model_vtable, set_state) + sizeof(vt_->set_state) &&
-         vt_->set_state != nullptr;
+  return CLOTHMPC_HAS_ENTRY(vt_, clothmpc_model_vtable, set_state);
 }
 
 void ModelComponent::SetState(const Eigen::VectorXd& state) {
@@ -168,6 +179,7 @@ ObserverComponent::ObserverComponent(std::shared_ptr<const Plugin> plugin,
       vt_(static_cast<const clothmpc_observer_vtable*>(plugin->vtable)) {
   info_.struct_size = sizeof(info_);
   Check(vt_->get_info(self(), &info_, error()), "get_info");
+  ExpectFilled(info_, name(), "get_info");
 }
 
 void ObserverComponent::Reset(const Eigen::VectorXd& state, int n_rows, int n_cols, double t_s) {
@@ -215,6 +227,7 @@ clothmpc_robot_state RobotComponent::State() const {
   clothmpc_robot_state s{};
   s.struct_size = sizeof(s);
   Check(vt_->get_state(self(), &s, error()), "get_state");
+  ExpectFilled(s, name(), "get_state");
   return s;
 }
 
@@ -227,6 +240,7 @@ SensorComponent::SensorComponent(std::shared_ptr<const Plugin> plugin,
       vt_(static_cast<const clothmpc_sensor_vtable*>(plugin->vtable)) {
   info_.struct_size = sizeof(info_);
   Check(vt_->get_info(self(), &info_, error()), "get_info");
+  ExpectFilled(info_, name(), "get_info");
 }
 
 void SensorComponent::Sense(const clothmpc_cloth_view& truth, const clothmpc_pose* X_WT) {
@@ -248,8 +262,8 @@ EffectComponent::EffectComponent(std::shared_ptr<const Plugin> plugin,
       vt_(static_cast<const clothmpc_effect_vtable*>(plugin->vtable)) {
   info_.struct_size = sizeof(info_);
   Check(vt_->get_info(self(), &info_, error()), "get_info");
-  const bool has_node_mass = vt_->struct_size >= offsetof(clothmpc_effect_vtable, node_mass) + sizeof(vt_->node_mass) &&
-                             vt_->node_mass != nullptr;
+  ExpectFilled(info_, name(), "get_info");
+  const bool has_node_mass = CLOTHMPC_HAS_ENTRY(vt_, clothmpc_effect_vtable, node_mass);
   if ((info_.hooks & CLOTHMPC_EFFECT_MASS) != 0 && !has_node_mass) {
     throw RuntimeError(name() + " declares the mass hook but has no node_mass (clothmpc SDK 1.3)");
   }

@@ -13,6 +13,7 @@
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/common/input_file.h"
+#include "clothmpc/sdk/compat.h"
 
 namespace clothmpc::loader {
 namespace fs = std::filesystem;
@@ -21,21 +22,6 @@ namespace {
 
 constexpr const char* kKindNames[] = {"", "model", "solver", "observer", "robot", "sensor",
                                       "effect"};
-
-// The vtable size the host needs for each kind: every entry up to the last required one.
-// Optional entries added since (model set_node_mass, effect node_mass: ABI 1.3) are used only
-// when the plug-in's struct_size covers them, so a 1.2 plug-in still loads and runs.
-size_t ExpectedVtableSize(int kind) {
-  switch (kind) {
-    case CLOTHMPC_KIND_MODEL: return offsetof(clothmpc_model_vtable, set_node_mass);
-    case CLOTHMPC_KIND_SOLVER: return sizeof(clothmpc_solver_vtable);
-    case CLOTHMPC_KIND_OBSERVER: return sizeof(clothmpc_observer_vtable);
-    case CLOTHMPC_KIND_ROBOT: return sizeof(clothmpc_robot_vtable);
-    case CLOTHMPC_KIND_SENSOR: return sizeof(clothmpc_sensor_vtable);
-    case CLOTHMPC_KIND_EFFECT: return offsetof(clothmpc_effect_vtable, node_mass);
-    default: return 0;
-  }
-}
 
 // dlopen maps a shared library's segments as the ELF header lays them out; a file cut short
 // (a copy interrupted, a full disk during an install) maps pages past its end, and touching
@@ -122,9 +108,9 @@ std::shared_ptr<const Plugin> LoadPluginFile(const fs::path& named) {
                      std::to_string(CLOTHMPC_ABI_MAJOR) + ".x; rebuild it against clothmpc SDK " +
                      std::to_string(CLOTHMPC_ABI_MAJOR) + ".");
   }
-  if (d->struct_size < sizeof(clothmpc_plugin_descriptor)) {
+  if (d->struct_size < sdk::compat::MinimumSize<clothmpc_plugin_descriptor>()) {
     throw InputError(where + "descriptor of " + std::to_string(d->struct_size) +
-                     " bytes, expected " + std::to_string(sizeof(clothmpc_plugin_descriptor)) +
+                     " bytes, expected " + std::to_string(sdk::compat::MinimumSize<clothmpc_plugin_descriptor>()) +
                      "; rebuild it against clothmpc SDK " + std::to_string(CLOTHMPC_ABI_MAJOR) +
                      ".");
   }
@@ -143,11 +129,15 @@ std::shared_ptr<const Plugin> LoadPluginFile(const fs::path& named) {
   if (header == nullptr || header->create == nullptr || header->destroy == nullptr) {
     throw InputError(where + kind + " vtable is missing or lacks create/destroy");
   }
-  if (header->struct_size < ExpectedVtableSize(d->kind)) {
+  // The compatibility rule (core/sdk compat.h): refused only when the vtable ends before an
+  // entry every plug-in of its kind must have; optional entries past its end are asked for
+  // one by one (CLOTHMPC_HAS_ENTRY), so a vtable that grows breaks no installed plug-in.
+  const sdk::compat::VtableLayout layout = sdk::compat::LayoutOf(d->kind);
+  if (header->struct_size < layout.RequiredSize()) {
     throw InputError(where + kind + " vtable of " + std::to_string(header->struct_size) +
-                     " bytes, expected " + std::to_string(ExpectedVtableSize(d->kind)) +
-                     "; rebuild it against clothmpc SDK " + std::to_string(CLOTHMPC_ABI_MAJOR) +
-                     ".2 or later");
+                     " bytes, expected " + std::to_string(layout.RequiredSize()) +
+                     "; rebuild it against clothmpc SDK " + std::to_string(CLOTHMPC_ABI_MAJOR) + "." +
+                     std::to_string(layout.RebuildMinor(header->struct_size)) + " or later");
   }
   auto plugin = std::make_shared<Plugin>();
   plugin->name = name;

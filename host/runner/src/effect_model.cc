@@ -5,6 +5,7 @@
 #include <map>
 
 #include "clothmpc/config/config.h"
+#include "clothmpc/sdk/plugin.h"
 #include "effect_stack.h"
 
 namespace clothmpc::runner {
@@ -221,89 +222,71 @@ void EffectStack::SetParams(const double* values, uint32_t length) {
   linear_.reset();
 }
 
-const char* EffectStack::ParamName(uint32_t index) const {
-  return index < param_names_.size() ? param_names_[index].c_str() : nullptr;
-}
-
 // --- the C vtable of the wrapped model ---------------------------------------------------------
 
 namespace {
 
-void WriteError(clothmpc_error* error, const std::string& message) {
-  if (error == nullptr || error->message == nullptr || error->capacity == 0) return;
-  const size_t n = std::min<size_t>(message.size(), error->capacity - 1);
-  std::memcpy(error->message, message.data(), n);
-  error->message[n] = '\0';
-}
-
-template <class Body>
-clothmpc_status Guard(clothmpc_error* error, Body&& body) noexcept {
-  try {
-    body();
-    return CLOTHMPC_OK;
-  } catch (const std::exception& e) {
-    WriteError(error, e.what());
-  } catch (...) {
-    WriteError(error, "unknown exception in the effect wrapper");
+// The wrapped model as an sdk::Model, so that the SDK's adapter (core/sdk adapters.h) makes its
+// vtable with the checks every model plug-in gets. Made by the host only (MakeInstance).
+class StackModel : public sdk::Model {
+ public:
+  // The adapter's create() needs this form; a stack is never made from an entry alone.
+  StackModel(const json& /*entry*/, const sdk::Context& /*context*/) {
+    throw sdk::Error("a model with effects is created by the host, not through create()");
   }
-  return CLOTHMPC_ERROR;
-}
+  explicit StackModel(std::unique_ptr<EffectStack> stack) : stack_(std::move(stack)), info_(stack_->Info()) {}
 
-EffectStack& Self(clothmpc_instance* s) { return *reinterpret_cast<EffectStack*>(s); }
+  int n_rows() const override { return info_.n_rows; }
+  int n_cols() const override { return info_.n_cols; }
+  double ts_s() const override { return info_.ts_s; }
+  bool is_linear() const override { return info_.is_linear != 0; }
+  void Reset(const double* state) override { stack_->Reset(state, Length(6)); }
+  void GetState(double* state) const override { stack_->GetState(state, Length(6)); }
+  void Step(const clothmpc_grasp& grasp, double dt_s) override { stack_->Step(grasp, dt_s); }
+  void SetExternalForce(const double* force_N) override { stack_->SetExternalForce(force_N, Length(3)); }
+  std::vector<std::string> ParamNames() const override { return stack_->param_names(); }
+  std::vector<double> GetParams() const override {
+    std::vector<double> values(stack_->param_names().size());
+    stack_->GetParams(values.data(), static_cast<uint32_t>(values.size()));
+    return values;
+  }
+  void SetParams(const std::vector<double>& values) override {
+    stack_->SetParams(values.data(), static_cast<uint32_t>(values.size()));
+  }
+  void GetLinear(clothmpc_linear_model& out) const override { stack_->GetLinear(out); }
 
-clothmpc_model_vtable MakeVtable() {
-  clothmpc_model_vtable v{};
-  v.struct_size = sizeof(v);
-  // Made by the host only (CreateModelInstance), never from an entry through create().
-  v.create = [](const char*, const char*, const clothmpc_host_api*,
-                clothmpc_error* e) noexcept -> clothmpc_instance* {
-    WriteError(e, "a model with effects is created by the host, not through create()");
-    return nullptr;
-  };
-  v.destroy = [](clothmpc_instance* s) noexcept { delete reinterpret_cast<EffectStack*>(s); };
-  v.get_info = [](clothmpc_instance* s, clothmpc_model_info* info, clothmpc_error* e) noexcept {
-    return Guard(e, [&] { *info = Self(s).Info(); });
-  };
-  v.reset = [](clothmpc_instance* s, const double* x, uint32_t n, clothmpc_error* e) noexcept {
-    return Guard(e, [&] { Self(s).Reset(x, n); });
-  };
-  v.get_state = [](clothmpc_instance* s, double* x, uint32_t n, clothmpc_error* e) noexcept {
-    return Guard(e, [&] { Self(s).GetState(x, n); });
-  };
-  v.step = [](clothmpc_instance* s, const clothmpc_grasp* g, double dt,
-              clothmpc_error* e) noexcept { return Guard(e, [&] { Self(s).Step(*g, dt); }); };
-  v.set_external_force = [](clothmpc_instance* s, const double* f, uint32_t n,
-                            clothmpc_error* e) noexcept {
-    return Guard(e, [&] { Self(s).SetExternalForce(f, n); });
-  };
-  v.get_params = [](clothmpc_instance* s, double* p, uint32_t n, clothmpc_error* e) noexcept {
-    return Guard(e, [&] { Self(s).GetParams(p, n); });
-  };
-  v.set_params = [](clothmpc_instance* s, const double* p, uint32_t n,
-                    clothmpc_error* e) noexcept {
-    return Guard(e, [&] { Self(s).SetParams(p, n); });
-  };
-  v.param_name = [](clothmpc_instance* s, uint32_t i) noexcept -> const char* {
-    return Self(s).ParamName(i);
-  };
-  v.get_linear = [](clothmpc_instance* s, clothmpc_linear_model* out,
-                    clothmpc_error* e) noexcept {
-    return Guard(e, [&] { Self(s).GetLinear(*out); });
-  };
-  return v;
-}
+ protected:
+  uint32_t Length(int per_node) const { return static_cast<uint32_t>(per_node * num_nodes()); }
+  std::unique_ptr<EffectStack> stack_;
+
+ private:
+  clothmpc_model_info info_{};
+};
 
 // The stack has set_state exactly when its base has it and no effect is on the output.
+class StackModelWithState final : public StackModel {
+ public:
+  using StackModel::StackModel;
+  void SetState(const double* state) override { stack_->SetState(state, Length(6)); }
+};
+
 const clothmpc_model_vtable& Vtable(bool sets_state) {
-  static const clothmpc_model_vtable plain = MakeVtable();
-  static const clothmpc_model_vtable with_state = [] {
-    clothmpc_model_vtable v = MakeVtable();
-    v.set_state = [](clothmpc_instance* s, const double* x, uint32_t n, clothmpc_error* e) noexcept {
-      return Guard(e, [&] { Self(s).SetState(x, n); });
-    };
-    return v;
-  }();
+  static const clothmpc_model_vtable plain = sdk::detail::MakeModelVtable<StackModel>();
+  static const clothmpc_model_vtable with_state = sdk::detail::MakeModelVtable<StackModelWithState>();
   return sets_state ? with_state : plain;
+}
+
+// The handle the vtable's entries expect: the adapter's instance record around the stack.
+clothmpc_instance* MakeInstance(std::unique_ptr<EffectStack> stack, const void** vtable) {
+  const bool sets_state = stack->SetsState();
+  auto instance = std::make_unique<sdk::detail::Instance<sdk::Model>>();
+  if (sets_state) {
+    instance->object = std::make_unique<StackModelWithState>(std::move(stack));
+  } else {
+    instance->object = std::make_unique<StackModel>(std::move(stack));
+  }
+  *vtable = &Vtable(sets_state);
+  return reinterpret_cast<clothmpc_instance*>(instance.release());
 }
 
 // Creates the base model and the effects of `entry` ("effects" present).
@@ -393,18 +376,15 @@ std::unique_ptr<loader::ModelComponent> CreateModelComponent(const loader::Regis
   auto plugin = std::make_shared<loader::Plugin>(
       *registry.Find(CLOTHMPC_KIND_MODEL, entry["plugin"].get<std::string>()));
   plugin->name = stack->name();
-  plugin->vtable = &Vtable(stack->SetsState());
   plugin->descriptor = nullptr;
-  auto* instance = reinterpret_cast<clothmpc_instance*>(stack.release());
+  clothmpc_instance* instance = MakeInstance(std::move(stack), &plugin->vtable);
   return std::make_unique<loader::ModelComponent>(std::move(plugin), instance);
 }
 
 void CreateModelInstance(const loader::Registry& registry, const json& entry, const json& context,
                          const clothmpc_host_api* host, const void** vtable,
                          clothmpc_instance** instance) {
-  std::unique_ptr<EffectStack> stack = MakeStack(registry, entry, context, host, nullptr);
-  *vtable = &Vtable(stack->SetsState());
-  *instance = reinterpret_cast<clothmpc_instance*>(stack.release());
+  *instance = MakeInstance(MakeStack(registry, entry, context, host, nullptr), vtable);
 }
 
 }  // namespace clothmpc::runner

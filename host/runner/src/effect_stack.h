@@ -35,7 +35,7 @@ class EffectStack {
   void SetExternalForce(const double* force_N, uint32_t length);
   void GetParams(double* values, uint32_t length) const;
   void SetParams(const double* values, uint32_t length);
-  const char* ParamName(uint32_t index) const;
+  const std::vector<std::string>& param_names() const { return param_names_; }
   /// The base model's matrices with the effects' forces linearised at the reset state
   /// (effect_linear.cc). @throws RuntimeError for a nonlinear model or after a step.
   void GetLinear(clothmpc_linear_model& out);

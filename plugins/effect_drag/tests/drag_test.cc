@@ -99,7 +99,7 @@ TEST(Drag, RefusesBadParameters) {
     MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"linear", 1}}, kRows, kCols);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("/linear is not a known key; known: linear_n_s_per_m3, "
+    EXPECT_THAT(e.what(), HasSubstr("/linear is not a known key (did you mean \"linear_n_s_per_m3\"?); known: linear_n_s_per_m3, "
                                     "quadratic_n_s2_per_m4"));
   }
   auto e = Drag(1, 1);

@@ -168,7 +168,6 @@ Built ReadEntry(const nlohmann::json& entry) {
 /// The Bullet cloth behind the SDK model interface. World-frame state in and out.
 class BulletSomModel final : public sdk::Model {
  public:
-  static constexpr bool kTakesNodeMass = true;  // a hem (effect/hem_mass) with its inertia
   /// Reads the component entry (see Table()) and the context (ts_s, cloth_width_m).
   /// @throws sdk::Error naming the key and the value.
   BulletSomModel(const nlohmann::json& config, const sdk::Context& context)
@@ -184,7 +183,6 @@ class BulletSomModel final : public sdk::Model {
 
   void GetState(double* state) const override { cloth_.GetState(state); }
 
-  static constexpr bool kSetsState = true;  // an estimate keeps the links' rest lengths
   void SetState(const double* state) override {
     cloth_.SetState(Eigen::Map<const Eigen::VectorXd>(state, 6 * cloth_.num_nodes()));
   }

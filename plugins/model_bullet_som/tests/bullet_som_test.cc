@@ -879,7 +879,7 @@ TEST_F(BulletSomPlugin, CreateResetStepGetStateDestroy) {
   EXPECT_STREQ(error_text_, "set_params: buffer of 6 doubles, expected 7");
   const clothmpc_grasp grasp{sizeof(clothmpc_grasp), {0, 0, 0}, {0.3, 0, 0}};
   EXPECT_EQ(vtable_->step(self, &grasp, 0.0, &error_), CLOTHMPC_ERROR);
-  EXPECT_STREQ(error_text_, "model/bullet_som: step dt_s = 0 s; expected a finite number > 0");
+  EXPECT_STREQ(error_text_, "step: dt_s = 0 s; expected a finite number > 0");  // the SDK adapter's check
   EXPECT_EQ(vtable_->reset(self, x0.data(), 599, &error_), CLOTHMPC_ERROR);
   EXPECT_STREQ(error_text_, "reset: buffer of 599 doubles, expected 600");
   clothmpc_linear_model lin{};
@@ -900,7 +900,7 @@ TEST_F(BulletSomPlugin, WithoutAWidthTheModelWaitsForAReset) {
 
 TEST_F(BulletSomPlugin, ConfigErrorsArePinned) {
   EXPECT_EQ(CreateError({{"n_row", 10}}),
-            "model/bullet_som: /n_row is not a known key; known: aero_model, "
+            "model/bullet_som: /n_row is not a known key (did you mean \"n_rows\"?); known: aero_model, "
             "air_density_kg_per_m3, bending_links, bending_stiffness, damping_per_s, "
             "drag_coefficient, drift_iterations, gravity_m_per_s2, lift_coefficient, mass_kg, "
             "n_cols, n_rows, position_iterations, shear_links, shear_stiffness, "

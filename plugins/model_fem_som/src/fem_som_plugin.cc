@@ -41,7 +41,6 @@ const sdk::OptionTable& Table() {
 
 class FemSom final : public sdk::Model {
  public:
-  static constexpr bool kTakesNodeMass = true;  // a hem (effect/hem_mass) with its inertia
   FemSom(const nlohmann::json& c, const sdk::Context& context)
       : FemSom(sdk::Entry(Table(), c), context) {}
   FemSom(const sdk::Entry& read, const sdk::Context& context)
@@ -82,7 +81,6 @@ class FemSom final : public sdk::Model {
 
   // A state estimate keeps the cloth built at the last reset (its rest lengths, the
   // inextensibility constraints' reference); a reset would take them from the estimate.
-  static constexpr bool kSetsState = true;
   void SetState(const double* state) override {
     Require();
     const int n = num_nodes();

@@ -147,7 +147,6 @@ class LinearComModel final : public sdk::Model {
     model_.Reset(Eigen::Map<const Eigen::VectorXd>(state, 6 * n));
   }
 
-  static constexpr bool kSetsState = true;  // the MPC's x_0 without a new rest shape
   void SetState(const double* state) override {
     model_.SetState(Eigen::Map<const Eigen::VectorXd>(state, 6 * model_.num_nodes()));
   }

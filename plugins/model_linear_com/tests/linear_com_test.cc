@@ -736,30 +736,7 @@ class LinearComPlugin : public WithDataPack {
   clothmpc_error error_{error_text_, sizeof(error_text_)};
 };
 
-TEST_F(LinearComPlugin, DescriptorAndSchema) {
-  EXPECT_EQ(descriptor_->struct_size, sizeof(clothmpc_plugin_descriptor));
-  EXPECT_EQ(descriptor_->abi_major, CLOTHMPC_ABI_MAJOR);
-  EXPECT_EQ(descriptor_->abi_minor, CLOTHMPC_ABI_MINOR);
-  EXPECT_EQ(descriptor_->kind, CLOTHMPC_KIND_MODEL);
-  EXPECT_STREQ(descriptor_->name, "model/linear_com");
-  EXPECT_STREQ(descriptor_->version, "0.1.0");
-  EXPECT_EQ(vtable_->struct_size, sizeof(clothmpc_model_vtable));
-  const nlohmann::json schema = nlohmann::json::parse(descriptor_->params_schema_json);
-  EXPECT_EQ(schema.at("additionalProperties"), false);
-  const nlohmann::json& p = schema.at("properties");
-  EXPECT_EQ(p.at("n_rows").at("default"), 4);
-  EXPECT_EQ(p.at("n_cols").at("default"), 0);
-  EXPECT_EQ(p.at("lut_file").at("default"), "");
-  EXPECT_EQ(p.at("ts_tolerance_s").at("default"), 1e-6);
-  EXPECT_EQ(p.at("mass_kg").at("default"), 0.1);
-  EXPECT_EQ(p.at("gravity_m_per_s2").at("default"), 9.8);
-  EXPECT_EQ(p.at("local_frame").at("default"), true);
-  EXPECT_FALSE(p.at("stiffness_n_per_m").contains("default"));
-  EXPECT_FALSE(p.at("damping_n_s_per_m").contains("default"));
-  EXPECT_FALSE(p.at("delta_l0z_m").contains("default"));
-  EXPECT_EQ(p.at("stiffness_n_per_m").at("unit"), "N/m");
-  EXPECT_EQ(p.size(), 10u);
-}
+// The descriptor and the schema's shape are the conformance suite's (tests/conformance).
 
 TEST_F(LinearComPlugin, CreateResetStepGetLinearDestroy) {
   clothmpc_instance* self =

@@ -470,7 +470,7 @@ TEST_F(BsomTest, RejectsBadValuesNamingTheKeyAndTheValue) {
        "max_delay_steps (a sample must be brought forward with every input applied since its "
        "capture)"},
       {{{"vison_weight", 0.2}},
-       "/vison_weight is not a known key; known: delay_rounding, filter, history_steps, "
+       "/vison_weight is not a known key (did you mean \"vision_weight\"?); known: delay_rounding, filter, history_steps, "
        "max_delay_steps, max_distance_m, max_node_distance_m, model, order_gate, vision_weight"},
       {{{"model", {{"plugin", "solver/ipopt"}}}},
        "/model = {\"plugin\":\"solver/ipopt\"}; expected a component entry {\"plugin\": "

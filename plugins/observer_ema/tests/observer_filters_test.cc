@@ -262,7 +262,7 @@ TEST(Filters, RejectBadValuesNamingTheKeyAndTheValue) {
       {{{"plugin", "observer/ema"}, {"alpha", 1.5}}, "/alpha = 1.5; expected a number in (0, 1]"},
       {{{"plugin", "observer/ema"}, {"alpha", "0.5"}},
        "/alpha = \"0.5\"; expected a number in (0, 1]"},
-      {{{"plugin", "observer/ema"}, {"alpah", 0.5}}, "/alpah is not a known key; known: alpha"},
+      {{{"plugin", "observer/ema"}, {"alpah", 0.5}}, "/alpah is not a known key (did you mean \"alpha\"?); known: alpha"},
       {{{"plugin", "observer/sma"}, {"window_samples", 0}},
        "/window_samples = 0; expected an integer in [1, 1000]"},
       {{{"plugin", "observer/sma"}, {"window_samples", 2.5}},

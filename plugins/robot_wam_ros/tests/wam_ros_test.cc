@@ -25,7 +25,7 @@
 #include "clothmpc/ros_msgs/node.h"
 #include "clothmpc/ros_msgs/topics.h"
 #include "clothmpc/sdk/abi.h"
-#include "loopback_master.h"
+#include "ros_environment.h"
 
 namespace clothmpc::wam_ros {
 namespace {
@@ -33,35 +33,15 @@ namespace {
 using ::testing::HasSubstr;
 using Steady = std::chrono::steady_clock;
 
-// One master and one roscpp for the whole test process (roscpp is initialised once); the
-// driver's NodeHandle lives as long, so roscpp never shuts down between tests.
-class RosEnvironment : public ::testing::Environment {
- public:
-  void SetUp() override {
-    const std::string why = master_.Start();
-    ASSERT_EQ(why, "") << why;
-    int argc = 0;
-    ros::init(argc, nullptr, "wam_ros_test", ros::init_options::NoSigintHandler);
-    nh = new ros::NodeHandle();
-  }
-  void TearDown() override {
-    delete nh;
-    ros::shutdown();
-  }
-  static ros::NodeHandle* nh;
-
- private:
-  testing::LoopbackMaster master_{"wam_ros_test"};
-};
-ros::NodeHandle* RosEnvironment::nh = nullptr;
-[[maybe_unused]] const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new RosEnvironment);
+[[maybe_unused]] const auto* const kEnv =
+    ::testing::AddGlobalTestEnvironment(new testing::RosEnvironment("wam_ros_test"));
 
 // A WAM driver: publishes the measured TCP (`pose`) and joints every 5 ms while `alive`, and
 // records the desired poses and Cartesian goals it receives.
 class FakeDriver {
  public:
   explicit FakeDriver(const std::string& prefix) {
-    ros::NodeHandle& nh = *RosEnvironment::nh;
+    ros::NodeHandle& nh = testing::RosEnvironment::Handle();
     tcp_ = nh.advertise<geometry_msgs::PoseStamped>(prefix + "/tcp", 10);
     joints_ = nh.advertise<sensor_msgs::JointState>(prefix + "/joints", 10);
     ros::NodeHandle own;

@@ -2,124 +2,14 @@
 
 #include <cmath>
 #include <cstdio>
-#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "clothmpc/sdk/options.h"
+
 namespace clothmpc::wam {
 namespace {
-
-constexpr const char* kSchema = R"json({
-  "type": "object",
-  "description": "Simulated 7-DoF Barrett WAM: each command (a desired TCP pose) is clipped to the workspace and TCP speed limits, solved by damped-least-squares IK into joint targets, and tracked by second-order joint servos with velocity and acceleration limits; the grasp is the rigid piece of the actual TCP.",
-  "additionalProperties": false,
-  "properties": {
-    "d7_m": {"type": "number", "minimum": 0, "maximum": 0.5, "default": 0.06, "unit": "m",
-             "description": "DH d of joint 7: flange distance from the wrist centre (docs/method.md §9; some sources give 0.0609)"},
-    "joint_lower_rad": {"type": "array", "items": {"type": "number"}, "minItems": 7, "maxItems": 7,
-                        "default": [-2.6, -2.0, -2.8, -0.9, -4.76, -1.6, -3.0], "unit": "rad",
-                        "description": "lower joint limits J1..J7 (docs/method.md §9)"},
-    "joint_upper_rad": {"type": "array", "items": {"type": "number"}, "minItems": 7, "maxItems": 7,
-                        "default": [2.6, 2.0, 2.8, 3.1, 1.24, 1.6, 3.0], "unit": "rad",
-                        "description": "upper joint limits J1..J7 (docs/method.md §9); each above its lower limit"},
-    "base_position_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
-                        "default": [0, 0, 0], "unit": "m",
-                        "description": "position of the robot base (DH frame 0, iri_wam_link_base) in world; default: world = robot base (abi.h)"},
-    "base_rpy_rad": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
-                     "default": [0, 0, 0], "unit": "rad",
-                     "description": "orientation of the robot base in world, roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)"},
-    "tool_position_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
-                        "default": [0, 0, 0], "unit": "m",
-                        "description": "TCP position in the flange frame (DH frame 7); identity: the TCP is the flange, whose axes already follow TcpFromCorners (x = local Y, y = local X, z = down) at the start posture"},
-    "tool_rpy_rad": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
-                     "default": [0, 0, 0], "unit": "rad",
-                     "description": "TCP orientation in the flange frame, roll-pitch-yaw as base_rpy_rad"},
-    "rest_posture_rad": {"type": "array", "items": {"type": "number"}, "minItems": 7, "maxItems": 7,
-                         "default": [-1.5675, 0.1294, 0.0013, 2.0328, -0.0175, 1.0006, 0.0012], "unit": "rad",
-                         "description": "null-space posture target of the IK and the IK seed of reset; default the authors' start posture (docs/method.md §2.3, §9); within the joint limits"},
-    "tcp_offset_m": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.09, "unit": "m",
-                     "description": "the rigid piece: distance from the TCP down to the grasped corner line (eq. 2_localoffset, Δh)"},
-    "width_m": {"type": "number", "minimum": 0, "maximum": 5, "default": 0, "unit": "m",
-                "description": "distance between the grasped corners on the rigid piece; 0 = the context's cloth_width_m, else the width of the initial grasp"},
-    "natural_frequency_rad_s": {"type": ["number", "array"], "items": {"type": "number", "exclusiveMinimum": 0},
-                                "minItems": 7, "maxItems": 7, "exclusiveMinimum": 0, "maximum": 10000,
-                                "default": 9.0, "unit": "rad/s",
-                                "description": "servo natural frequency ωn, one for all joints or 7; calibrated so that the paper's error-analysis trajectory gives the reported desired-vs-actual TCP RMSE (1.7 cm)"},
-    "damping_ratio": {"type": ["number", "array"], "items": {"type": "number", "exclusiveMinimum": 0},
-                      "minItems": 7, "maxItems": 7, "exclusiveMinimum": 0, "maximum": 100,
-                      "default": 1.0, "unit": "1",
-                      "description": "servo damping ratio ζ, one for all joints or 7 (1 = critically damped, no overshoot)"},
-    "max_joint_velocity_rad_s": {"type": ["number", "array"], "items": {"type": "number", "exclusiveMinimum": 0},
-                                 "minItems": 7, "maxItems": 7, "exclusiveMinimum": 0,
-                                 "default": [2.0, 2.0, 2.0, 2.0, 3.0, 3.0, 3.0], "unit": "rad/s",
-                                 "description": "joint velocity limits, one for all joints or 7"},
-    "max_joint_acceleration_rad_s2": {"type": ["number", "array"], "items": {"type": "number", "exclusiveMinimum": 0},
-                                      "minItems": 7, "maxItems": 7, "exclusiveMinimum": 0,
-                                      "default": [10.0, 10.0, 10.0, 10.0, 20.0, 20.0, 20.0], "unit": "rad/s^2",
-                                      "description": "joint acceleration (torque) limits of the servo, one for all joints or 7; external pushes add on top"},
-    "substep_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 0.1, "default": 0.002, "unit": "s",
-                  "description": "internal integration step of the joint servos (semi-implicit Euler)"},
-    "command_duration_s": {"type": "number", "minimum": 0, "maximum": 10, "default": 0.01, "unit": "s",
-                           "description": "the joint target moves linearly to each new IK solution over this time (the authors' CartesianCommand duration); 0 = a step"},
-    "max_tcp_speed_m_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 100, "default": 1.0, "unit": "m/s",
-                          "description": "largest TCP speed a command may imply relative to the last command sent (1 m/s = 2 cm per 20 ms step; trajectory 15, the fastest shipped, needs 0.63 m/s); faster commands are scaled down and counted"},
-    "max_tcp_angular_speed_rad_s": {"type": "number", "exclusiveMinimum": 0, "maximum": 1000, "default": 2.0, "unit": "rad/s",
-                                    "description": "largest TCP rotation rate a command may imply relative to the last command sent; faster commands are slerped down and counted"},
-    "workspace": {
-      "type": "object", "additionalProperties": false, "default": {},
-      "description": "where commanded TCP positions may go (world frame); commands outside are projected in and counted",
-      "properties": {
-        "min_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
-                  "default": [-0.6, -0.85, 0.0], "unit": "m", "description": "lower corner of the box (x, y, z)"},
-        "max_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
-                  "default": [0.6, -0.1, 0.8], "unit": "m", "description": "upper corner of the box; each above min_m"},
-        "max_reach_m": {"type": "number", "exclusiveMinimum": 0, "maximum": 2, "default": 0.85, "unit": "m",
-                        "description": "largest distance of the TCP from the shoulder (the base origin); the arm stretched is 0.91 m"}
-      }
-    },
-    "ik": {
-      "type": "object", "additionalProperties": false, "default": {},
-      "description": "damped-least-squares inverse kinematics (position + orientation), joint clamping, null-space posture and limit-avoidance terms",
-      "properties": {
-        "position_tolerance_m": {"type": "number", "exclusiveMinimum": 0, "maximum": 0.1, "default": 1e-9, "unit": "m",
-                                 "description": "converged when the TCP position error is at most this"},
-        "orientation_tolerance_rad": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "default": 1e-9, "unit": "rad",
-                                      "description": "... and the rotation error angle at most this"},
-        "max_iterations": {"type": "integer", "minimum": 1, "maximum": 100000, "default": 100,
-                           "description": "iteration cap; a pose not reached by then keeps the previous joint target (counted in clipped_total)"},
-        "damping": {"type": "number", "minimum": 0, "maximum": 10, "default": 0.001, "unit": "1",
-                    "description": "base damping λ0 of the damped pseudo-inverse Jᵀ(JJᵀ + λ²I)⁻¹ with λ² = λ0² + |e|²/2 (e the pose error in m and rad: short steps far from the target, Gauss-Newton near it)"},
-        "max_step_rad": {"type": "number", "exclusiveMinimum": 0, "maximum": 10, "default": 0.2, "unit": "rad",
-                         "description": "largest change of any joint in one iteration"},
-        "nullspace_gain": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.1, "unit": "1",
-                           "description": "per-iteration pull toward rest_posture_rad, projected on the kernel of J"},
-        "limit_margin_fraction": {"type": "number", "minimum": 0, "maximum": 0.5, "default": 0.05, "unit": "1",
-                                  "description": "the limit-avoidance term acts within this share of each joint range from its limits"},
-        "limit_gain": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.5, "unit": "1",
-                       "description": "per-iteration push out of the limit margin, projected on the kernel of J"}
-      }
-    },
-    "pushes": {
-      "type": "array", "default": [],
-      "description": "scripted disturbances (paper Sec. V-E), each with a raised-cosine profile on [t_start_s, t_start_s + duration_s], peak at the middle",
-      "items": {
-        "type": "object", "additionalProperties": false,
-        "properties": {
-          "kind": {"type": "string", "enum": ["joint", "tcp"],
-                   "description": "joint: an external joint acceleration the servos must reject (a human moving the elbow); tcp: the rigid piece pressed and released (an offset of the actual TCP position)"},
-          "t_start_s": {"type": "number", "minimum": 0, "unit": "s", "description": "start time"},
-          "duration_s": {"type": "number", "exclusiveMinimum": 0, "unit": "s", "description": "length of the pulse"},
-          "joint_acceleration_rad_s2": {"type": "array", "items": {"type": "number"}, "minItems": 7, "maxItems": 7, "unit": "rad/s^2",
-                                        "description": "kind joint: peak external acceleration of J1..J7"},
-          "displacement_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "unit": "m",
-                             "description": "kind tcp: peak offset of the actual TCP position (world)"}
-        },
-        "required": ["kind", "t_start_s", "duration_s"]
-      }
-    }
-  }
-})json";
 
 std::string Num(double v) {
   char buffer[64];
@@ -127,250 +17,278 @@ std::string Num(double v) {
   return buffer;
 }
 
-[[noreturn]] void Fail(const std::string& path, const nlohmann::json& value,
-                       const std::string& allowed) {
-  throw std::invalid_argument(std::string(kPluginName) + ": " + path + " = " + value.dump() +
-                              "; " + allowed);
+// Messages give the unit: "/substep_s = 0; expected a number in (0, 0.1] [s]".
+const sdk::MessageStyle kStyle{"", true, false};
+
+template <class Vector>
+nlohmann::json Array(const Vector& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
 }
 
-// Reads the keys of one JSON object, rejecting unknown ones.
-class ObjectReader {
- public:
-  ObjectReader(const nlohmann::json& object, std::string path, std::set<std::string> known)
-      : object_(object), path_(std::move(path)), known_(std::move(known)) {
-    if (!object_.is_object()) Fail(path_.empty() ? "/" : path_, object_, "expected an object");
-    for (auto it = object_.begin(); it != object_.end(); ++it) {
-      if (known_.count(it.key()) != 0 || (path_.empty() && it.key() == "plugin")) continue;
-      std::string list;
-      for (const std::string& k : known_) list += (list.empty() ? "" : ", ") + k;
-      Fail(Path(it.key()), it.value(), "unknown key; allowed keys: " + list);
-    }
-  }
+// A servo quantity: one number for all joints, or 7 (the table cannot state "or").
+nlohmann::json PerJointSchema(double hi, const char* unit) {
+  nlohmann::json item = {{"type", "number"}, {"exclusiveMinimum", 0}};
+  nlohmann::json s = {{"type", {"number", "array"}}, {"items", item}, {"minItems", 7}, {"maxItems", 7},
+                      {"exclusiveMinimum", 0}, {"unit", unit}};
+  if (std::isfinite(hi)) s["maximum"] = hi, s["items"]["maximum"] = hi;
+  return s;
+}
 
-  std::string Path(const std::string& key) const { return path_ + "/" + key; }
-  const nlohmann::json* Find(const std::string& key) const {
-    const auto it = object_.find(key);
-    return it == object_.end() ? nullptr : &*it;
-  }
-  bool Has(const std::string& key) const { return Find(key) != nullptr; }
+const sdk::OptionTable& PushTable() {
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kPluginName)
+          .Style(kStyle)
+          .Closed()
+          .Keywords({{"required", {"kind", "t_start_s", "duration_s"}}})
+          .Enum("kind", sdk::kNoDefault, {"joint", "tcp"},
+                "joint: an external joint acceleration the servos must reject (a human moving the elbow); "
+                "tcp: the rigid piece pressed and released (an offset of the actual TCP position)")
+          .Number("t_start_s", sdk::kNoDefault, "s", "start time").Min(0)
+          .Number("duration_s", sdk::kNoDefault, "s", "length of the pulse").Above(0)
+          .Numbers("joint_acceleration_rad_s2", sdk::kNoDefault, "rad/s^2",
+                   "kind joint: peak external acceleration of J1..J7").Items(7, 7)
+          .Numbers("displacement_m", sdk::kNoDefault, "m", "kind tcp: peak offset of the actual TCP position (world)")
+          .Items(3, 3);
+  return table;
+}
 
-  // A number in the range; `lo_open`/`hi_open` make the ends exclusive; ±inf for none.
-  double Number(const std::string& key, double fallback, double lo, bool lo_open,
-                double hi = HUGE_VAL, bool hi_open = false, const std::string& unit = "") const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    return CheckNumber(Path(key), *v, lo, lo_open, hi, hi_open, unit);
-  }
+const sdk::OptionTable& WorkspaceTable() {
+  static const SafetyOptions d;
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kPluginName)
+          .Style(kStyle)
+          .Closed()
+          .Numbers("min_m", Array(d.box_min_m), "m", "lower corner of the box (x, y, z)").Items(3, 3)
+          .Numbers("max_m", Array(d.box_max_m), "m", "upper corner of the box; each above min_m").Items(3, 3)
+          .Number("max_reach_m", d.max_reach_m, "m",
+                  "largest distance of the TCP from the shoulder (the base origin); the arm stretched is 0.91 m")
+          .Above(0).Max(2);
+  return table;
+}
 
-  int Integer(const std::string& key, int fallback, int lo, int hi) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    if (!v->is_number_integer() || v->get<long long>() < lo || v->get<long long>() > hi) {
-      Fail(Path(key), *v, "expected an integer in [" + std::to_string(lo) + ", " +
-                              std::to_string(hi) + "]");
-    }
-    return static_cast<int>(v->get<long long>());
-  }
+const sdk::OptionTable& IkTable() {
+  static const IkOptions d;
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kPluginName)
+          .Style(kStyle)
+          .Closed()
+          .Number("position_tolerance_m", d.position_tolerance_m, "m", "converged when the TCP position error is at most this")
+          .Above(0).Max(0.1)
+          .Number("orientation_tolerance_rad", d.orientation_tolerance_rad, "rad", "... and the rotation error angle at most this")
+          .Above(0).Max(1)
+          .Integer("max_iterations", d.max_iterations,
+                   "iteration cap; a pose not reached by then keeps the previous joint target (counted in clipped_total)")
+          .Range(1, 100000)
+          .Number("damping", d.damping, "1",
+                  "base damping λ0 of the damped pseudo-inverse Jᵀ(JJᵀ + λ²I)⁻¹ with λ² = λ0² + |e|²/2 (e the pose error in m "
+                  "and rad: short steps far from the target, Gauss-Newton near it)")
+          .Range(0, 10)
+          .Number("max_step_rad", d.max_step_rad, "rad", "largest change of any joint in one iteration").Above(0).Max(10)
+          .Number("nullspace_gain", d.nullspace_gain, "1", "per-iteration pull toward rest_posture_rad, projected on the kernel of J")
+          .Range(0, 1)
+          .Number("limit_margin_fraction", d.limit_margin_fraction, "1",
+                  "the limit-avoidance term acts within this share of each joint range from its limits")
+          .Range(0, 0.5)
+          .Number("limit_gain", d.limit_gain, "1", "per-iteration push out of the limit margin, projected on the kernel of J")
+          .Range(0, 1);
+  return table;
+}
 
-  template <int N>
-  Eigen::Matrix<double, N, 1> Vector(const std::string& key,
-                                     const Eigen::Matrix<double, N, 1>& fallback,
-                                     const std::string& unit) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    const std::string allowed =
-        "expected an array of " + std::to_string(N) + " finite numbers [" + unit + "]";
-    if (!v->is_array() || v->size() != static_cast<size_t>(N)) Fail(Path(key), *v, allowed);
-    Eigen::Matrix<double, N, 1> out;
-    for (int i = 0; i < N; ++i) {
-      const nlohmann::json& x = (*v)[i];
-      if (!x.is_number() || !std::isfinite(x.get<double>())) {
-        Fail(Path(key) + "/" + std::to_string(i), x, allowed);
-      }
-      out[i] = x.get<double>();
-    }
-    return out;
-  }
+// The entry's options. Every default is the simulator's own (WamSimOptions{}, EntryOptions{}).
+const sdk::OptionTable& Table() {
+  static const WamSimOptions d;
+  static const EntryOptions e;
+  static const sdk::OptionTable table =
+      sdk::OptionTable(kPluginName,
+                       "Simulated 7-DoF Barrett WAM: each command (a desired TCP pose) is clipped to the workspace and TCP "
+                       "speed limits, solved by damped-least-squares IK into joint targets, and tracked by second-order "
+                       "joint servos with velocity and acceleration limits; the grasp is the rigid piece of the actual TCP.")
+          .Style(kStyle)
+          .Closed()
+          .Number("d7_m", d.geometry.d_m[6], "m",
+                  "DH d of joint 7: flange distance from the wrist centre (docs/method.md §9; some sources give 0.0609)")
+          .Range(0, 0.5)
+          .Numbers("joint_lower_rad", Array(d.geometry.lower_rad), "rad", "lower joint limits J1..J7 (docs/method.md §9)")
+          .Items(7, 7)
+          .Numbers("joint_upper_rad", Array(d.geometry.upper_rad), "rad",
+                   "upper joint limits J1..J7 (docs/method.md §9); each above its lower limit")
+          .Items(7, 7)
+          .Numbers("base_position_m", nlohmann::json::array({0, 0, 0}), "m",
+                   "position of the robot base (DH frame 0, iri_wam_link_base) in world; default: world = robot base (abi.h)")
+          .Items(3, 3)
+          .Numbers("base_rpy_rad", nlohmann::json::array({0, 0, 0}), "rad",
+                   "orientation of the robot base in world, roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)")
+          .Items(3, 3)
+          .Numbers("tool_position_m", nlohmann::json::array({0, 0, 0}), "m",
+                   "TCP position in the flange frame (DH frame 7); identity: the TCP is the flange, whose axes already "
+                   "follow TcpFromCorners (x = local Y, y = local X, z = down) at the start posture")
+          .Items(3, 3)
+          .Numbers("tool_rpy_rad", nlohmann::json::array({0, 0, 0}), "rad", "TCP orientation in the flange frame, roll-pitch-yaw as base_rpy_rad")
+          .Items(3, 3)
+          .Numbers("rest_posture_rad", Array(d.rest_rad), "rad",
+                   "null-space posture target of the IK and the IK seed of reset; default the authors' start posture "
+                   "(docs/method.md §2.3, §9); within the joint limits")
+          .Items(7, 7)
+          .Number("tcp_offset_m", e.tcp_offset_m, "m",
+                  "the rigid piece: distance from the TCP down to the grasped corner line (eq. 2_localoffset, Δh)")
+          .Range(0, 1)
+          .Number("width_m", e.width_m, "m",
+                  "distance between the grasped corners on the rigid piece; 0 = the context's cloth_width_m, else the width of the initial grasp")
+          .Range(0, 5)
+          .Custom("natural_frequency_rad_s", d.servo.natural_frequency_rad_s[0],
+                  "servo natural frequency ωn, one for all joints or 7; calibrated so that the paper's error-analysis "
+                  "trajectory gives the reported desired-vs-actual TCP RMSE (1.7 cm)")
+          .Schema(PerJointSchema(10000, "rad/s"))
+          .Custom("damping_ratio", d.servo.damping_ratio[0],
+                  "servo damping ratio ζ, one for all joints or 7 (1 = critically damped, no overshoot)")
+          .Schema(PerJointSchema(100, "1"))
+          .Custom("max_joint_velocity_rad_s", Array(d.servo.max_velocity_rad_s), "joint velocity limits, one for all joints or 7")
+          .Schema(PerJointSchema(HUGE_VAL, "rad/s"))
+          .Custom("max_joint_acceleration_rad_s2", Array(d.servo.max_acceleration_rad_s2),
+                  "joint acceleration (torque) limits of the servo, one for all joints or 7; external pushes add on top")
+          .Schema(PerJointSchema(HUGE_VAL, "rad/s^2"))
+          .Number("substep_s", d.servo.substep_s, "s", "internal integration step of the joint servos (semi-implicit Euler)")
+          .Above(0).Max(0.1)
+          .Number("command_duration_s", d.servo.command_duration_s, "s",
+                  "the joint target moves linearly to each new IK solution over this time (the authors' CartesianCommand duration); 0 = a step")
+          .Range(0, 10)
+          .Number("max_tcp_speed_m_s", d.safety.max_speed_m_s, "m/s",
+                  "largest TCP speed a command may imply relative to the last command sent (1 m/s = 2 cm per 20 ms step; "
+                  "trajectory 15, the fastest shipped, needs 0.63 m/s); faster commands are scaled down and counted")
+          .Above(0).Max(100)
+          .Number("max_tcp_angular_speed_rad_s", d.safety.max_angular_speed_rad_s, "rad/s",
+                  "largest TCP rotation rate a command may imply relative to the last command sent; faster commands are slerped down and counted")
+          .Above(0).Max(1000)
+          .Object("workspace", WorkspaceTable(), nlohmann::json::object(),
+                  "where commanded TCP positions may go (world frame); commands outside are projected in and counted")
+          .Object("ik", IkTable(), nlohmann::json::object(),
+                  "damped-least-squares inverse kinematics (position + orientation), joint clamping, null-space posture and "
+                  "limit-avoidance terms")
+          .List("pushes", PushTable(), nlohmann::json::array(),
+                "scripted disturbances (paper Sec. V-E), each with a raised-cosine profile on [t_start_s, t_start_s + "
+                "duration_s], peak at the middle");
+  return table;
+}
 
-  // One positive number for all joints, or 7.
-  Vector7d PerJoint(const std::string& key, const Vector7d& fallback, double hi,
-                    const std::string& unit) const {
-    const nlohmann::json* v = Find(key);
-    if (v == nullptr) return fallback;
-    const std::string allowed = "expected a number in (0, " + Num(hi) + "] or an array of 7 [" +
-                                unit + "]";
-    if (v->is_number()) {
-      return Vector7d::Constant(CheckNumber(Path(key), *v, 0, true, hi, false, unit));
-    }
-    if (!v->is_array() || v->size() != 7) Fail(Path(key), *v, allowed);
-    Vector7d out;
-    for (int i = 0; i < 7; ++i) {
-      out[i] = CheckNumber(Path(key) + "/" + std::to_string(i), (*v)[i], 0, true, hi, false, unit);
-    }
-    return out;
-  }
+template <int N>
+Eigen::Matrix<double, N, 1> Vector(const sdk::Entry& entry, const std::string& key) {
+  const std::vector<double> v = entry.Numbers(key);
+  return Eigen::Map<const Eigen::Matrix<double, N, 1>>(v.data());
+}
 
-  static double CheckNumber(const std::string& path, const nlohmann::json& v, double lo,
-                            bool lo_open, double hi, bool hi_open, const std::string& unit) {
-    std::string allowed;
-    if (std::isfinite(hi)) {
-      allowed = std::string("expected a number in ") + (lo_open ? "(" : "[") + Num(lo) + ", " +
-                Num(hi) + (hi_open ? ")" : "]");
-    } else {
-      allowed = std::string("expected a number ") + (lo_open ? "> " : ">= ") + Num(lo);
-    }
-    if (!unit.empty()) allowed += " [" + unit + "]";
-    if (!v.is_number()) Fail(path, v, allowed);
-    const double x = v.get<double>();
-    const bool bad = !std::isfinite(x) || (lo_open ? !(x > lo) : !(x >= lo)) ||
-                     (hi_open ? !(x < hi) : !(x <= hi));
-    if (bad) Fail(path, v, allowed);
-    return x;
-  }
+// One positive number for all joints, or 7 (the option's own check: the table has no "or").
+Vector7d PerJoint(const sdk::Entry& entry, const std::string& key, double hi, const std::string& unit) {
+  const nlohmann::json& v = entry.Has(key) ? entry.Raw(key) : entry.table().At(key).fallback;
+  const std::string range = "a number in (0, " + Num(hi) + "]";
+  auto check = [&](const std::string& pointer, const nlohmann::json& x, const std::string& allowed) {
+    if (!x.is_number() || !(x.get<double>() > 0) || !(x.get<double>() <= hi)) entry.Fail(pointer, x, allowed);
+    return x.get<double>();
+  };
+  if (v.is_number()) return Vector7d::Constant(check(key, v, range + " [" + unit + "]"));
+  if (!v.is_array() || v.size() != 7) entry.Fail(key, v, range + " or an array of 7 [" + unit + "]");
+  Vector7d out;
+  for (int i = 0; i < 7; ++i) out[i] = check(key + "/" + std::to_string(i), v[i], range + " [" + unit + "]");
+  return out;
+}
 
- private:
-  const nlohmann::json& object_;
-  std::string path_;
-  std::set<std::string> known_;
-};
-
-Push ReadPush(const nlohmann::json& entry, size_t index) {
-  const std::string path = "/pushes/" + std::to_string(index);
-  const ObjectReader r(entry, path, {"kind", "t_start_s", "duration_s",
-                                     "joint_acceleration_rad_s2", "displacement_m"});
+Push ReadPush(const sdk::Entry& r) {
   Push p;
-  const nlohmann::json* kind = r.Find("kind");
-  if (kind == nullptr) Fail(r.Path("kind"), nullptr, "required; expected \"joint\" or \"tcp\"");
-  if (*kind == "joint") {
-    p.kind = Push::Kind::kJoint;
-  } else if (*kind == "tcp") {
-    p.kind = Push::Kind::kTcp;
-  } else {
-    Fail(r.Path("kind"), *kind, "expected \"joint\" or \"tcp\"");
-  }
+  if (!r.Has("kind")) r.Fail("kind", nullptr, "\"joint\" or \"tcp\" (required)");
   for (const char* key : {"t_start_s", "duration_s"}) {
-    if (!r.Has(key)) Fail(r.Path(key), nullptr, "required; expected a number [s]");
+    if (!r.Has(key)) r.Fail(key, nullptr, "a number [s] (required)");
   }
-  p.t_start_s = r.Number("t_start_s", 0, 0, false, HUGE_VAL, false, "s");
-  p.duration_s = r.Number("duration_s", 0, 0, true, HUGE_VAL, false, "s");
-  const bool joint = p.kind == Push::Kind::kJoint;
+  const bool joint = r.String("kind") == "joint";
+  p.kind = joint ? Push::Kind::kJoint : Push::Kind::kTcp;
+  p.t_start_s = r.Number("t_start_s");
+  p.duration_s = r.Number("duration_s");
   const std::string needed = joint ? "joint_acceleration_rad_s2" : "displacement_m";
   const std::string other = joint ? "displacement_m" : "joint_acceleration_rad_s2";
   if (!r.Has(needed)) {
-    Fail(r.Path(needed), nullptr,
-         std::string("required for kind \"") + (joint ? "joint" : "tcp") +
-             "\"; expected an array of " + (joint ? "7 numbers [rad/s^2]" : "3 numbers [m]"));
+    r.Fail(needed, nullptr,
+           std::string("an array of ") + (joint ? "7 numbers [rad/s^2]" : "3 numbers [m]") + " (required for kind \"" +
+               (joint ? "joint" : "tcp") + "\")");
   }
-  if (r.Has(other)) {
-    Fail(r.Path(other), *r.Find(other),
-         std::string("not allowed for kind \"") + (joint ? "joint" : "tcp") + "\"; use " + needed);
-  }
+  if (r.Has(other)) r.Fail(other, r.Raw(other), "nothing: not allowed for kind \"" + std::string(joint ? "joint" : "tcp") + "\"; use " + needed);
   if (joint) {
-    p.joint_acceleration_rad_s2 =
-        r.Vector<7>("joint_acceleration_rad_s2", Vector7d::Zero(), "rad/s^2");
+    p.joint_acceleration_rad_s2 = Vector<7>(r, "joint_acceleration_rad_s2");
   } else {
-    p.displacement_m = r.Vector<3>("displacement_m", Eigen::Vector3d::Zero(), "m");
+    p.displacement_m = Vector<3>(r, "displacement_m");
   }
   return p;
 }
 
-}  // namespace
-
-const char* EntrySchema() { return kSchema; }
-
-EntryOptions ReadEntry(const nlohmann::json& entry) {
-  const ObjectReader r(
-      entry, "",
-      {"d7_m", "joint_lower_rad", "joint_upper_rad", "base_position_m", "base_rpy_rad",
-       "tool_position_m", "tool_rpy_rad", "rest_posture_rad", "tcp_offset_m", "width_m",
-       "natural_frequency_rad_s", "damping_ratio", "max_joint_velocity_rad_s",
-       "max_joint_acceleration_rad_s2", "substep_s", "command_duration_s", "max_tcp_speed_m_s",
-       "max_tcp_angular_speed_rad_s", "workspace", "ik", "pushes"});
-  EntryOptions out;
-  WamSimOptions& o = out.sim;
-  const WamSimOptions d;
-  WamGeometry& g = o.geometry;
-  g.d_m[6] = r.Number("d7_m", d.geometry.d_m[6], 0, false, 0.5, false, "m");
-  g.lower_rad = r.Vector<7>("joint_lower_rad", d.geometry.lower_rad, "rad");
-  g.upper_rad = r.Vector<7>("joint_upper_rad", d.geometry.upper_rad, "rad");
+// The cross-checks the table cannot state: limits ordered, the rest posture within them.
+void CheckGeometry(const sdk::Entry& r, const WamGeometry& g, const Vector7d& rest) {
   for (int j = 0; j < 7; ++j) {
     if (!(g.lower_rad[j] < g.upper_rad[j])) {
-      Fail("/joint_upper_rad/" + std::to_string(j), g.upper_rad[j],
-           "expected a number above /joint_lower_rad/" + std::to_string(j) + " = " +
-               Num(g.lower_rad[j]) + " [rad]");
+      r.Fail("joint_upper_rad/" + std::to_string(j), g.upper_rad[j],
+             "a number above /joint_lower_rad/" + std::to_string(j) + " = " + Num(g.lower_rad[j]) + " [rad]");
+    }
+    if (rest[j] < g.lower_rad[j] || rest[j] > g.upper_rad[j]) {
+      r.Fail("rest_posture_rad/" + std::to_string(j), rest[j],
+             "a number within the joint limits [" + Num(g.lower_rad[j]) + ", " + Num(g.upper_rad[j]) + "] [rad]");
     }
   }
-  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+}
+
+}  // namespace
+
+const char* EntrySchema() { return Table().schema_text(); }
+
+EntryOptions ReadEntry(const nlohmann::json& entry_json) {
+  const sdk::Entry r(Table(), entry_json);
+  EntryOptions out;
+  WamSimOptions& o = out.sim;
+  WamGeometry& g = o.geometry;
+  g.d_m[6] = r.Number("d7_m");
+  g.lower_rad = Vector<7>(r, "joint_lower_rad");
+  g.upper_rad = Vector<7>(r, "joint_upper_rad");
   g.X_WB = Eigen::Isometry3d::Identity();
-  g.X_WB.translation() = r.Vector<3>("base_position_m", zero, "m");
-  g.X_WB.linear() = RotationFromRpy(r.Vector<3>("base_rpy_rad", zero, "rad"));
+  g.X_WB.translation() = Vector<3>(r, "base_position_m");
+  g.X_WB.linear() = RotationFromRpy(Vector<3>(r, "base_rpy_rad"));
   g.X_FT = Eigen::Isometry3d::Identity();
-  g.X_FT.translation() = r.Vector<3>("tool_position_m", zero, "m");
-  g.X_FT.linear() = RotationFromRpy(r.Vector<3>("tool_rpy_rad", zero, "rad"));
-  o.rest_rad = r.Vector<7>("rest_posture_rad", d.rest_rad, "rad");
-  for (int j = 0; j < 7; ++j) {
-    if (o.rest_rad[j] < g.lower_rad[j] || o.rest_rad[j] > g.upper_rad[j]) {
-      Fail("/rest_posture_rad/" + std::to_string(j), o.rest_rad[j],
-           "expected a number within the joint limits [" + Num(g.lower_rad[j]) + ", " +
-               Num(g.upper_rad[j]) + "] [rad]");
-    }
-  }
-  out.tcp_offset_m = r.Number("tcp_offset_m", out.tcp_offset_m, 0, false, 1, false, "m");
-  out.width_m = r.Number("width_m", out.width_m, 0, false, 5, false, "m");
+  g.X_FT.translation() = Vector<3>(r, "tool_position_m");
+  g.X_FT.linear() = RotationFromRpy(Vector<3>(r, "tool_rpy_rad"));
+  o.rest_rad = Vector<7>(r, "rest_posture_rad");
+  CheckGeometry(r, g, o.rest_rad);
+  out.tcp_offset_m = r.Number("tcp_offset_m");
+  out.width_m = r.Number("width_m");
 
   ServoOptions& s = o.servo;
-  s.natural_frequency_rad_s =
-      r.PerJoint("natural_frequency_rad_s", d.servo.natural_frequency_rad_s, 10000, "rad/s");
-  s.damping_ratio = r.PerJoint("damping_ratio", d.servo.damping_ratio, 100, "1");
-  s.max_velocity_rad_s =
-      r.PerJoint("max_joint_velocity_rad_s", d.servo.max_velocity_rad_s, HUGE_VAL, "rad/s");
-  s.max_acceleration_rad_s2 = r.PerJoint("max_joint_acceleration_rad_s2",
-                                         d.servo.max_acceleration_rad_s2, HUGE_VAL, "rad/s^2");
-  s.substep_s = r.Number("substep_s", d.servo.substep_s, 0, true, 0.1, false, "s");
-  s.command_duration_s =
-      r.Number("command_duration_s", d.servo.command_duration_s, 0, false, 10, false, "s");
+  s.natural_frequency_rad_s = PerJoint(r, "natural_frequency_rad_s", 10000, "rad/s");
+  s.damping_ratio = PerJoint(r, "damping_ratio", 100, "1");
+  s.max_velocity_rad_s = PerJoint(r, "max_joint_velocity_rad_s", HUGE_VAL, "rad/s");
+  s.max_acceleration_rad_s2 = PerJoint(r, "max_joint_acceleration_rad_s2", HUGE_VAL, "rad/s^2");
+  s.substep_s = r.Number("substep_s");
+  s.command_duration_s = r.Number("command_duration_s");
 
   SafetyOptions& w = o.safety;
-  w.max_speed_m_s = r.Number("max_tcp_speed_m_s", d.safety.max_speed_m_s, 0, true, 100, false, "m/s");
-  w.max_angular_speed_rad_s = r.Number("max_tcp_angular_speed_rad_s",
-                                       d.safety.max_angular_speed_rad_s, 0, true, 1000, false,
-                                       "rad/s");
-  if (const nlohmann::json* ws = r.Find("workspace")) {
-    const ObjectReader rw(*ws, "/workspace", {"min_m", "max_m", "max_reach_m"});
-    w.box_min_m = rw.Vector<3>("min_m", d.safety.box_min_m, "m");
-    w.box_max_m = rw.Vector<3>("max_m", d.safety.box_max_m, "m");
-    for (int a = 0; a < 3; ++a) {
-      if (!(w.box_min_m[a] < w.box_max_m[a])) {
-        Fail("/workspace/max_m/" + std::to_string(a), w.box_max_m[a],
-             "expected a number above /workspace/min_m/" + std::to_string(a) + " = " +
-                 Num(w.box_min_m[a]) + " [m]");
-      }
+  w.max_speed_m_s = r.Number("max_tcp_speed_m_s");
+  w.max_angular_speed_rad_s = r.Number("max_tcp_angular_speed_rad_s");
+  const sdk::Entry ws = r.Nested("workspace");
+  w.box_min_m = Vector<3>(ws, "min_m");
+  w.box_max_m = Vector<3>(ws, "max_m");
+  for (int a = 0; a < 3; ++a) {
+    if (!(w.box_min_m[a] < w.box_max_m[a])) {
+      ws.Fail("max_m/" + std::to_string(a), w.box_max_m[a],
+              "a number above /workspace/min_m/" + std::to_string(a) + " = " + Num(w.box_min_m[a]) + " [m]");
     }
-    w.max_reach_m = rw.Number("max_reach_m", d.safety.max_reach_m, 0, true, 2, false, "m");
   }
-  if (const nlohmann::json* ik = r.Find("ik")) {
-    const ObjectReader ri(*ik, "/ik",
-                          {"position_tolerance_m", "orientation_tolerance_rad", "max_iterations",
-                           "damping", "max_step_rad", "nullspace_gain", "limit_margin_fraction",
-                           "limit_gain"});
-    IkOptions& k = o.ik;
-    k.position_tolerance_m =
-        ri.Number("position_tolerance_m", d.ik.position_tolerance_m, 0, true, 0.1, false, "m");
-    k.orientation_tolerance_rad = ri.Number("orientation_tolerance_rad",
-                                            d.ik.orientation_tolerance_rad, 0, true, 1, false,
-                                            "rad");
-    k.max_iterations = ri.Integer("max_iterations", d.ik.max_iterations, 1, 100000);
-    k.damping = ri.Number("damping", d.ik.damping, 0, false, 10);
-    k.max_step_rad = ri.Number("max_step_rad", d.ik.max_step_rad, 0, true, 10, false, "rad");
-    k.nullspace_gain = ri.Number("nullspace_gain", d.ik.nullspace_gain, 0, false, 1);
-    k.limit_margin_fraction =
-        ri.Number("limit_margin_fraction", d.ik.limit_margin_fraction, 0, false, 0.5);
-    k.limit_gain = ri.Number("limit_gain", d.ik.limit_gain, 0, false, 1);
-  }
-  if (const nlohmann::json* pushes = r.Find("pushes")) {
-    if (!pushes->is_array()) Fail("/pushes", *pushes, "expected an array of push objects");
-    for (size_t i = 0; i < pushes->size(); ++i) o.pushes.push_back(ReadPush((*pushes)[i], i));
-  }
+  w.max_reach_m = ws.Number("max_reach_m");
+
+  const sdk::Entry ik = r.Nested("ik");
+  IkOptions& k = o.ik;
+  k.position_tolerance_m = ik.Number("position_tolerance_m");
+  k.orientation_tolerance_rad = ik.Number("orientation_tolerance_rad");
+  k.max_iterations = ik.Integer("max_iterations");
+  k.damping = ik.Number("damping");
+  k.max_step_rad = ik.Number("max_step_rad");
+  k.nullspace_gain = ik.Number("nullspace_gain");
+  k.limit_margin_fraction = ik.Number("limit_margin_fraction");
+  k.limit_gain = ik.Number("limit_gain");
+  for (const sdk::Entry& push : r.List("pushes")) o.pushes.push_back(ReadPush(push));
   return out;
 }
 

@@ -79,63 +79,20 @@ class WamSimPlugin : public ::testing::Test {
   clothmpc_error error_{};
 };
 
-TEST_F(WamSimPlugin, DescriptorNamesARobotWithAValidSchema) {
-  EXPECT_STREQ(descriptor_->name, "robot/wam_sim");
-  EXPECT_EQ(descriptor_->kind, CLOTHMPC_KIND_ROBOT);
-  EXPECT_EQ(descriptor_->abi_major, CLOTHMPC_ABI_MAJOR);
-  EXPECT_EQ(vt_->struct_size, sizeof(clothmpc_robot_vtable));
-  const nlohmann::json schema = nlohmann::json::parse(descriptor_->params_schema_json);
-  EXPECT_EQ(schema["type"], "object");
-  EXPECT_EQ(schema["additionalProperties"], false);
-  for (auto it = schema["properties"].begin(); it != schema["properties"].end(); ++it) {
-    EXPECT_TRUE(it.value().contains("description")) << it.key();
-    EXPECT_TRUE(it.value().contains("default")) << it.key();
-  }
-}
+// The descriptor and the schema's shape are the conformance suite's (tests/conformance).
 
-// The schema's defaults, filled in by the host, must read back as the built-in defaults.
-TEST_F(WamSimPlugin, SchemaDefaultsEqualTheBuiltInDefaults) {
-  const nlohmann::json schema = nlohmann::json::parse(descriptor_->params_schema_json);
-  nlohmann::json filled = nlohmann::json::object();
-  for (auto it = schema["properties"].begin(); it != schema["properties"].end(); ++it) {
-    filled[it.key()] = it.value()["default"];
-    if (it.value().contains("properties")) {
-      for (auto p = it.value()["properties"].begin(); p != it.value()["properties"].end(); ++p) {
-        filled[it.key()][p.key()] = p.value()["default"];
-      }
-    }
-  }
-  const EntryOptions a = ReadEntry(filled), b;
-  const WamSimOptions& x = a.sim;
-  const WamSimOptions& y = b.sim;
-  EXPECT_EQ(x.geometry.d_m, y.geometry.d_m);
-  EXPECT_EQ(x.geometry.lower_rad, y.geometry.lower_rad);
-  EXPECT_EQ(x.geometry.upper_rad, y.geometry.upper_rad);
-  EXPECT_TRUE(x.geometry.X_WB.isApprox(y.geometry.X_WB, 0));
-  EXPECT_TRUE(x.geometry.X_FT.isApprox(y.geometry.X_FT, 0));
-  EXPECT_EQ(x.rest_rad, y.rest_rad);
-  EXPECT_EQ(x.servo.natural_frequency_rad_s, y.servo.natural_frequency_rad_s);
-  EXPECT_EQ(x.servo.damping_ratio, y.servo.damping_ratio);
-  EXPECT_EQ(x.servo.max_velocity_rad_s, y.servo.max_velocity_rad_s);
-  EXPECT_EQ(x.servo.max_acceleration_rad_s2, y.servo.max_acceleration_rad_s2);
-  EXPECT_EQ(x.servo.substep_s, y.servo.substep_s);
-  EXPECT_EQ(x.servo.command_duration_s, y.servo.command_duration_s);
-  EXPECT_EQ(x.safety.box_min_m, y.safety.box_min_m);
-  EXPECT_EQ(x.safety.box_max_m, y.safety.box_max_m);
-  EXPECT_EQ(x.safety.max_reach_m, y.safety.max_reach_m);
-  EXPECT_EQ(x.safety.max_speed_m_s, y.safety.max_speed_m_s);
-  EXPECT_EQ(x.safety.max_angular_speed_rad_s, y.safety.max_angular_speed_rad_s);
-  EXPECT_EQ(x.ik.position_tolerance_m, y.ik.position_tolerance_m);
-  EXPECT_EQ(x.ik.orientation_tolerance_rad, y.ik.orientation_tolerance_rad);
-  EXPECT_EQ(x.ik.max_iterations, y.ik.max_iterations);
-  EXPECT_EQ(x.ik.damping, y.ik.damping);
-  EXPECT_EQ(x.ik.max_step_rad, y.ik.max_step_rad);
-  EXPECT_EQ(x.ik.nullspace_gain, y.ik.nullspace_gain);
-  EXPECT_EQ(x.ik.limit_margin_fraction, y.ik.limit_margin_fraction);
-  EXPECT_EQ(x.ik.limit_gain, y.ik.limit_gain);
-  EXPECT_TRUE(x.pushes.empty());
+// The defaults are written once, in WamSimOptions{} / EntryOptions{}: the option table takes
+// them from there, so the schema cannot drift from the code.
+TEST_F(WamSimPlugin, AnEmptyEntryReadsAsTheBuiltInDefaults) {
+  const EntryOptions a = ReadEntry(nlohmann::json::object()), b;
+  EXPECT_EQ(a.sim.geometry.d_m, b.sim.geometry.d_m);
+  EXPECT_EQ(a.sim.rest_rad, b.sim.rest_rad);
+  EXPECT_EQ(a.sim.servo.natural_frequency_rad_s, b.sim.servo.natural_frequency_rad_s);
+  EXPECT_EQ(a.sim.servo.max_acceleration_rad_s2, b.sim.servo.max_acceleration_rad_s2);
+  EXPECT_EQ(a.sim.safety.box_max_m, b.sim.safety.box_max_m);
+  EXPECT_EQ(a.sim.ik.damping, b.sim.ik.damping);
   EXPECT_EQ(a.tcp_offset_m, b.tcp_offset_m);
-  EXPECT_EQ(a.width_m, b.width_m);
+  EXPECT_TRUE(a.sim.pushes.empty());
 }
 
 TEST_F(WamSimPlugin, BadConfigsGiveOneLineNamingTheKeyTheValueAndWhatIsAllowed) {
@@ -145,7 +102,7 @@ TEST_F(WamSimPlugin, BadConfigsGiveOneLineNamingTheKeyTheValueAndWhatIsAllowed) 
   };
   const Case cases[] = {
       {{{"natural_frequency", 5}},
-       "robot/wam_sim: /natural_frequency = 5; unknown key; allowed keys: base_position_m, "},
+       "robot/wam_sim: /natural_frequency is not a known key (did you mean \"natural_frequency_rad_s\"?); known: base_position_m, "},
       {{{"ik", {{"damping", -1}}}},
        "robot/wam_sim: /ik/damping = -1; expected a number in [0, 10]"},
       {{{"natural_frequency_rad_s", {1, 2, 3}}},
@@ -164,15 +121,14 @@ TEST_F(WamSimPlugin, BadConfigsGiveOneLineNamingTheKeyTheValueAndWhatIsAllowed) 
       {{{"pushes", {{{"kind", "tcp"}, {"t_start_s", 1}, {"duration_s", 1},
                      {"displacement_m", {0, 0, -0.01}}},
                     {{"kind", "elbow"}, {"t_start_s", 1}, {"duration_s", 1}}}}},
-       "robot/wam_sim: /pushes/1/kind = \"elbow\"; expected \"joint\" or \"tcp\""},
+       "robot/wam_sim: /pushes/1/kind = \"elbow\"; expected one of \"joint\", \"tcp\""},
       {{{"pushes", {{{"kind", "tcp"}, {"t_start_s", 1}, {"duration_s", 1},
                      {"joint_acceleration_rad_s2", {0, 0, 0, 1, 0, 0, 0}}}}}},
-       "robot/wam_sim: /pushes/0/displacement_m = null; required for kind \"tcp\"; expected an "
-       "array of 3 numbers [m]"},
+       "robot/wam_sim: /pushes/0/displacement_m = null; expected an array of 3 numbers [m] (required for kind \"tcp\")"},
       {{{"pushes", {{{"kind", "joint"}, {"t_start_s", 1}, {"duration_s", 1},
                      {"joint_acceleration_rad_s2", {0, 0, 0, 1, 0, 0}}}}}},
        "robot/wam_sim: /pushes/0/joint_acceleration_rad_s2 = [0,0,0,1,0,0]; expected an array "
-       "of 7 finite numbers [rad/s^2]"},
+       "of 7 numbers [rad/s^2]"},
   };
   for (const Case& c : cases) {
     clothmpc_instance* self = Create(c.config);

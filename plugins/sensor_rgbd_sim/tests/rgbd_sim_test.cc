@@ -519,7 +519,7 @@ TEST(RgbdSimPlugin, ThroughTheCVtable) {
             "sensor/rgbd_sim: /publish_rate_hz = 40; expected a number in (0, frame_rate_hz = "
             "30]: the node cannot publish more frames than the camera takes");
   EXPECT_THAT(CreateError(p, R"({"depth_sigma": 0.01})"),
-              HasSubstr("/depth_sigma is not a known key; known: "));
+              HasSubstr("/depth_sigma is not a known key (did you mean \"depth_sigma_a_m\"?); known: "));
   EXPECT_EQ(CreateError(p, R"({"camera_rotation_rows": [[1, 0, 0], [0, 1, 0], [0, 1, 0]]})"),
             "sensor/rgbd_sim: /camera_rotation_rows = [[1,0,0],[0,1,0],[0,1,0]]; expected 3 rows "
             "of 3 numbers forming a rotation (orthonormal to 1e-6, determinant +1)");

@@ -19,7 +19,7 @@
 #include "clothmpc/ros_msgs/node.h"
 #include "clothmpc/ros_msgs/topics.h"
 #include "clothmpc/sdk/abi.h"
-#include "loopback_master.h"
+#include "ros_environment.h"
 #include "mpc_vision/SOMstate.h"
 
 namespace clothmpc::ros_mesh {
@@ -27,26 +27,8 @@ namespace {
 
 using Steady = std::chrono::steady_clock;
 
-class RosEnvironment : public ::testing::Environment {
- public:
-  void SetUp() override {
-    const std::string why = master_.Start();
-    ASSERT_EQ(why, "") << why;
-    int argc = 0;
-    ros::init(argc, nullptr, "ros_mesh_test", ros::init_options::NoSigintHandler);
-    nh = new ros::NodeHandle();
-  }
-  void TearDown() override {
-    delete nh;
-    ros::shutdown();
-  }
-  static ros::NodeHandle* nh;
-
- private:
-  testing::LoopbackMaster master_{"ros_mesh_test"};
-};
-ros::NodeHandle* RosEnvironment::nh = nullptr;
-[[maybe_unused]] const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new RosEnvironment);
+[[maybe_unused]] const auto* const kEnv =
+    ::testing::AddGlobalTestEnvironment(new testing::RosEnvironment("ros_mesh_test"));
 
 class RosMesh : public ::testing::Test {
  protected:
@@ -124,11 +106,12 @@ cloth_segmentation_msgs::ClothMesh Mesh(const ros::Time& stamp, int n, float off
 TEST_F(RosMesh, DeliversTheSegmentationMeshInRunTime) {
   ASSERT_TRUE(Create({{"topic", topic_}, {"n_rows", 4}})) << message_;
   clothmpc_sensor_info info{};
+  info.struct_size = sizeof(info);
   ASSERT_EQ(vt_->get_info(self_, &info, &error_), CLOTHMPC_OK);
   EXPECT_EQ(info.n_rows, 4);
   EXPECT_EQ(info.n_cols, 4);
   EXPECT_EQ(info.frame, CLOTHMPC_FRAME_CAMERA_RAW);
-  ros::Publisher pub = RosEnvironment::nh->advertise<cloth_segmentation_msgs::ClothMesh>(topic_, 10);
+  ros::Publisher pub = testing::RosEnvironment::Handle().advertise<cloth_segmentation_msgs::ClothMesh>(topic_, 10);
   WaitConnected(pub);
   // The run's t = 0, as robot/wam_ros publishes it.
   const ros::Time epoch(ros::Time::now().sec, 500);
@@ -157,9 +140,10 @@ TEST_F(RosMesh, DeliversTheSegmentationMeshInRunTime) {
 TEST_F(RosMesh, SomStateIsAWorldStateWithVelocities) {
   ASSERT_TRUE(Create({{"topic", topic_}, {"n_rows", 2}, {"message", "som_state"}})) << message_;
   clothmpc_sensor_info info{};
+  info.struct_size = sizeof(info);
   ASSERT_EQ(vt_->get_info(self_, &info, &error_), CLOTHMPC_OK);
   EXPECT_EQ(info.frame, CLOTHMPC_FRAME_WORLD);
-  ros::Publisher pub = RosEnvironment::nh->advertise<mpc_vision::SOMstate>(topic_, 10);
+  ros::Publisher pub = testing::RosEnvironment::Handle().advertise<mpc_vision::SOMstate>(topic_, 10);
   WaitConnected(pub);
   // No epoch parameter: ROS time minus the host time of the first sense.
   Sense(1.0);

@@ -10,6 +10,7 @@
 #include <IpRegOptions.hpp>
 #include <IpoptConfig.h>
 
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/problem_view.h"
 
 namespace clothmpc::solver_ipopt {
@@ -73,34 +74,11 @@ constexpr Reserved kReserved[] = {
     {"max_cpu_time", "it follows the host's time_limit_s for every solve"},
 };
 
-size_t EditDistance(const std::string& a, const std::string& b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diagonal = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t above = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
-}
-
 std::string Suggestion(Ipopt::IpoptApplication& app, const std::string& name) {
-  std::string best;
-  size_t best_distance = std::numeric_limits<size_t>::max();
-  for (const auto& entry : app.RegOptions()->RegisteredOptionsList()) {
-    const size_t d = EditDistance(name, entry.first);
-    if (d < best_distance) {
-      best_distance = d;
-      best = entry.first;
-    }
-  }
-  // Only offer a name that is plausibly a typo of the one given.
-  if (best.empty() || best_distance > std::max<size_t>(2, name.size() / 4)) return "";
-  return " (did you mean " + best + "?)";
+  std::vector<std::string> known;
+  for (const auto& entry : app.RegOptions()->RegisteredOptionsList()) known.push_back(entry.first);
+  const std::string best = sdk::ClosestName(name, known);
+  return best.empty() ? "" : " (did you mean " + best + "?)";
 }
 
 std::string DescribeRange(const Ipopt::RegisteredOption& option) {
@@ -286,9 +264,7 @@ bool ProbeRejects(Ipopt::IpoptApplication& app, int print_level,
 // Problem checks (misuse by the host: always on, values in the message).
 // ---------------------------------------------------------------------------------------------
 
-void CheckProblem(const sdk::ProblemView& view, const clothmpc_solution& solution,
-                  bool exact_hessian) {
-  view.CheckUsable(solution, Prefix(), exact_hessian);
+void CheckProblem(const sdk::ProblemView& view) {
   const clothmpc_problem& p = view.raw();
   const long long n = p.num_vars, m = p.num_constraints;
   // Ipopt indexes the dense structures with int.
@@ -373,10 +349,10 @@ IpoptSolver::IpoptSolver(const json& config, const sdk::Context& /*context*/)
                    " on a 2-variable probe problem).");
 }
 
-void IpoptSolver::Solve(const clothmpc_problem& problem, clothmpc_solution& solution) {
+void IpoptSolver::DoSolve(const clothmpc_problem& problem, clothmpc_solution& solution) {
   const Clock::time_point start = Clock::now();
   const sdk::ProblemView view(problem);
-  CheckProblem(view, solution, settings_.hessian_approximation == "exact");
+  CheckProblem(view);
   const size_t n = static_cast<size_t>(problem.num_vars);
   const size_t m = static_cast<size_t>(problem.num_constraints);
 

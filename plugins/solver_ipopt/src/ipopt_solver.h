@@ -28,9 +28,13 @@ class IpoptSolver final : public sdk::Solver {
   /// @throws sdk::Error naming the offending key or Ipopt option.
   IpoptSolver(const nlohmann::json& config, const sdk::Context& context);
 
+  /// The exact Hessian is evaluated unless hessian_approximation is "limited-memory".
+  bool NeedsHessian() const override { return settings_.hessian_approximation == "exact"; }
+
+ protected:
   /// Fills every field of `solution`. A solve that does not converge is a status; throws
   /// sdk::Error only for a malformed problem/solution or a failing host callback.
-  void Solve(const clothmpc_problem& problem, clothmpc_solution& solution) override;
+  void DoSolve(const clothmpc_problem& problem, clothmpc_solution& solution) override;
 
  private:
   IpoptSettings settings_;

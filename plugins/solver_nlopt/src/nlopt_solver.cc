@@ -175,10 +175,6 @@ void ConstraintThunk(unsigned /*m*/, double* result, unsigned n, const double* x
 
 using OptPtr = std::unique_ptr<nlopt_opt_s, decltype(&nlopt_destroy)>;
 
-void CheckProblem(const sdk::ProblemView& view, const clothmpc_solution& solution) {
-  view.CheckUsable(solution, Prefix(), /*needs_hessian=*/false);  // NLopt needs no Hessian
-}
-
 // Largest violation of the box and of con_lb <= g(w) <= con_ub at w (absolute); leaves g(w)
 // in `g`.
 double MaxViolation(const sdk::ProblemView& view, const double* w, std::vector<double>& g) {
@@ -412,10 +408,9 @@ void WriteNloptSolution(const sdk::ProblemView& view, const clothmpc_problem& pr
 
 }  // namespace
 
-void NloptSolver::Solve(const clothmpc_problem& problem, clothmpc_solution& solution) {
+void NloptSolver::DoSolve(const clothmpc_problem& problem, clothmpc_solution& solution) {
   const Clock::time_point start = Clock::now();
   const sdk::ProblemView view(problem);
-  CheckProblem(view, solution);
   const unsigned n = static_cast<unsigned>(problem.num_vars);
   ConstraintSet equalities{nullptr, {}}, inequalities{nullptr, {}};
   SplitConstraints(problem, equalities, inequalities);

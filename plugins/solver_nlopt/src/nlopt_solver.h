@@ -36,7 +36,9 @@ class NloptSolver final : public sdk::Solver {
   /// stationarity condition at the returned point (NLopt does not report them).
   /// @throws sdk::Error when the algorithm cannot handle the problem (equality constraints
   /// for mma/ccsaq, infinite bounds for isres, ...) or a host callback fails.
-  void Solve(const clothmpc_problem& problem, clothmpc_solution& solution) override;
+  void DoSolve(const clothmpc_problem& problem, clothmpc_solution& solution) override;
+  /// NLopt's algorithms use gradients only.
+  bool NeedsHessian() const override { return false; }
 
  private:
   NloptSettings settings_;

@@ -31,8 +31,7 @@ double Violation(double lo, double hi, double value) {
 }
 
 // Misuse by the host: always checked, values in the message.
-void CheckProblem(const sdk::ProblemView& view, const clothmpc_solution& solution) {
-  view.CheckUsable(solution, Prefix(), true);
+void CheckProblem(const sdk::ProblemView& view) {
   const clothmpc_problem& p = view.raw();
   const long long n = p.num_vars, m = p.num_constraints;
   if (n > 100000 || m > 10000000 || n * n > 200000000LL || n * m > 200000000LL) {
@@ -624,10 +623,10 @@ double KktResidual::max() const { return std::max({stationarity, feasibility, co
 SqpSolver::SqpSolver(const nlohmann::json& config, const sdk::Context& /*context*/)
     : settings_(SqpSettings::FromJson(config)) {}
 
-void SqpSolver::Solve(const clothmpc_problem& problem, clothmpc_solution& solution) {
+void SqpSolver::DoSolve(const clothmpc_problem& problem, clothmpc_solution& solution) {
   const Clock::time_point start = Clock::now();
   const sdk::ProblemView view(problem);
-  CheckProblem(view, solution);
+  CheckProblem(view);
   stats_ = SolveStats{};
   const int n = problem.num_vars, m = problem.num_constraints;
   Workspace ws{jac_, hess_, hess_obj_, partition_, chol_, qp_, cached_hessian_, cached_groups_, verified_groups_};

@@ -62,7 +62,7 @@ class SqpSolver final : public sdk::Solver {
   /// Fills every field of `solution`. Non-convergence, time limits and cancellation are
   /// statuses; throws sdk::Error only for a malformed problem/solution or a failing host
   /// callback.
-  void Solve(const clothmpc_problem& problem, clothmpc_solution& solution) override;
+  void DoSolve(const clothmpc_problem& problem, clothmpc_solution& solution) override;
 
   const SolveStats& last_stats() const { return stats_; }
   const SqpSettings& settings() const { return settings_; }

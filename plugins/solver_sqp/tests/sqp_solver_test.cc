@@ -829,7 +829,7 @@ std::string CreateError(const json& entry) {
 
 TEST(SqpSettings, RejectsBadEntriesNamingTheKey) {
   EXPECT_EQ(CreateError({{"tolerance", 1e-6}}),
-            "solver/sqp: unknown key /tolerance; known keys: active_set_warm_start, hessian, "
+            "solver/sqp: unknown key /tolerance (did you mean \"tol\"?); known keys: active_set_warm_start, hessian, "
             "max_iter, tol.");
   EXPECT_EQ(CreateError({{"tol", 0}}), "solver/sqp: /tol = 0; expected a number in (0, 1).");
   EXPECT_EQ(CreateError({{"max_iter", -1}}),

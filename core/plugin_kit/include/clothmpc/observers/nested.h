@@ -1,6 +1,6 @@
 // Owning handles over components that an observer creates through the host
 // (clothmpc_host_api::create_component): the backup model of the B-SOM and its optional
-// filter. Like sdk::HostModel, plus what the B-SOM needs: the model's linear matrices, and an
+// filter: a model with its linear matrices, and an
 // observer handle. Each instance is destroyed through the host that made it. Calls throw
 // sdk::Error with the nested component's own message. Not thread-safe.
 #ifndef CLOTHMPC_OBSERVERS_NESTED_H_

@@ -8,8 +8,13 @@
  * Rules (see the docs/plugin-guide.md):
  *  - A plug-in exports exactly one symbol, `clothmpc_plugin_entry`, returning a pointer to a
  *    constant descriptor that lives as long as the library.
- *  - Within ABI major 1, structs only grow at their end; every struct starts with
- *    `struct_size` so that either side can tell what the other knows.
+ *  - Within ABI major 1, structs and vtables only grow at their end; every struct starts with
+ *    `struct_size` so that either side can tell what the other knows. The rule for what each
+ *    side may assume (required and optional vtable entries, the room of out structs) is in
+ *    compat.h.
+ *  - Lifetimes: the descriptor and its strings live as long as the library is loaded; the string
+ *    param_name returns lives until the next param_name call on the same instance or its
+ *    destruction; error messages are written into the host's buffer.
  *  - Every function that can fail returns a clothmpc_status and, on failure, writes a one-line
  *    message into the host-owned clothmpc_error buffer. Functions never throw.
  *  - Each object is destroyed by the library that created it (vtable->destroy).

@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "clothmpc/sdk/names.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::sdk {
@@ -57,7 +58,7 @@ class OptionTable;
 struct Option {
   std::string name;
   OptionType type = OptionType::kNumber;
-  std::string unit;         ///< e.g. "N s/m^3"; "" for dimensionless or non-numeric
+  std::string unit;         ///< e.g. "N s/m^3"; "" for non-numeric, and for dimensionless (the schema says "1")
   std::string description;
   nlohmann::json fallback = kNoDefault;  ///< the default, as written into the schema
   double lo = -std::numeric_limits<double>::infinity();
@@ -311,16 +312,9 @@ class OptionTable {
   /// The declared key closest to `key` by edit distance, or "" when none is close (for "did
   /// you mean" hints in a plug-in's own messages).
   std::string Suggest(const std::string& key) const {
-    std::string best;
-    size_t best_distance = std::max<size_t>(2, key.size() / 3) + 1;
-    for (const Option& o : options_) {
-      const size_t d = EditDistance(key, o.name);
-      if (d < best_distance) {
-        best_distance = d;
-        best = o.name;
-      }
-    }
-    return best;
+    std::vector<std::string> names;
+    for (const Option& o : options_) names.push_back(o.name);
+    return ClosestName(key, names);
   }
 
   /// "<plugin>: /<pointer> = <value>; expected <allowed>", as an sdk::Error.
@@ -385,19 +379,6 @@ class OptionTable {
     if (!o.lo_json.is_null()) s[o.lo_open ? "exclusiveMinimum" : "minimum"] = o.lo_json;
     if (!o.hi_json.is_null()) s[o.hi_open ? "exclusiveMaximum" : "maximum"] = o.hi_json;
   }
-  static size_t EditDistance(const std::string& a, const std::string& b) {
-    std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
-    for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-    for (size_t i = 1; i <= a.size(); ++i) {
-      cur[0] = i;
-      for (size_t j = 1; j <= b.size(); ++j) {
-        cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
-      }
-      std::swap(prev, cur);
-    }
-    return prev[b.size()];
-  }
-
   static nlohmann::json OptionSchema(const Option& o) {
     nlohmann::json s;
     switch (o.type) {
@@ -429,7 +410,10 @@ class OptionTable {
     }
     if (o.min_items >= 0) s["minItems"] = o.min_items;
     if (o.max_items >= 0) s["maxItems"] = o.max_items;
-    if (!o.unit.empty()) s["unit"] = o.unit;
+    // Every numeric option states its unit; counts and ratios are "1" (SI's dimensionless).
+    const bool numeric = o.type == OptionType::kInteger || o.type == OptionType::kNumber ||
+                         o.type == OptionType::kNumbers;
+    if (!o.unit.empty() || numeric) s["unit"] = o.unit.empty() ? "1" : o.unit;
     if (o.has_default()) s["default"] = o.fallback;
     if (!o.description.empty()) s["description"] = o.description;
     for (auto it = o.schema_extra.begin(); it != o.schema_extra.end(); ++it) {
@@ -483,12 +467,14 @@ class Entry {
       std::sort(names.begin(), names.end());
       std::string list;
       for (const std::string& k : names) list += (list.empty() ? "" : ", ") + k;
+      const std::string closest = ClosestName(it.key(), names);
+      const std::string hint = closest.empty() ? "" : " (did you mean \"" + closest + "\"?)";
       if (st.unknown_key_first) {
-        throw Error(name + ": unknown key /" + pointer_ + it.key() +
+        throw Error(name + ": unknown key /" + pointer_ + it.key() + hint +
                     "; known keys: " + list + st.end);
       }
-      throw Error(name + ": /" + pointer_ + it.key() +
-                  " is not a known key; known: " + (list.empty() ? "none" : list) + st.end);
+      throw Error(name + ": /" + pointer_ + it.key() + " is not a known key" + hint +
+                  "; known: " + (list.empty() ? "none" : list) + st.end);
     }
   }
 

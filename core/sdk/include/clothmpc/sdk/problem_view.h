@@ -8,16 +8,19 @@
 #include <string>
 
 #include "clothmpc/sdk/abi.h"
-#include "clothmpc/sdk/plugin.h"
+#include "clothmpc/sdk/compat.h"
+#include "clothmpc/sdk/error.h"
 
 namespace clothmpc::sdk {
 
 class ProblemView {
  public:
   explicit ProblemView(const clothmpc_problem& problem) : p_(problem) {
-    if (p_.struct_size < sizeof(clothmpc_problem)) {
+    // What a problem has held since 1.0; fields a later minor appends are read through
+    // compat::Covers, so a host of an older minor still drives a newer solver.
+    if (p_.struct_size < compat::MinimumSize<clothmpc_problem>()) {
       throw Error("problem struct of " + std::to_string(p_.struct_size) + " bytes, expected " +
-                  std::to_string(sizeof(clothmpc_problem)));
+                  std::to_string(compat::MinimumSize<clothmpc_problem>()));
     }
     if (p_.num_vars <= 0) throw Error("problem with no variables");
   }
@@ -54,9 +57,9 @@ class ProblemView {
   /// @throws Error naming the first problem found.
   void CheckUsable(const clothmpc_solution& solution, const std::string& who,
                    bool needs_hessian) const {
-    if (solution.struct_size < sizeof(clothmpc_solution)) {
+    if (solution.struct_size < compat::MinimumSize<clothmpc_solution>()) {
       throw Error(who + "solution struct of " + std::to_string(solution.struct_size) +
-                  " bytes, expected " + std::to_string(sizeof(clothmpc_solution)) + ".");
+                  " bytes, expected " + std::to_string(compat::MinimumSize<clothmpc_solution>()) + ".");
     }
     const long long n = p_.num_vars, m = p_.num_constraints;
     if (m < 0) throw Error(who + "num_constraints = " + std::to_string(m) + " < 0.");
