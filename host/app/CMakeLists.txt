@@ -11,20 +11,21 @@ target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::runner clothmpc::co
 clothmpc_set_warnings(clothmpc_app_commands)
 # clothmpc report: the error decomposition of the paper's Sec. V-F (plot: tools/plot/run_report.py).
 target_sources(clothmpc_app_commands PRIVATE src/report_command.cc)
-# clothmpc learn: model identification with REPS or NLopt learners (core/learn).
-target_sources(clothmpc_app_commands PRIVATE src/learn_command.cc src/learn_util.cc src/learn_controller.cc
-  src/child_process.cc)
-target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::learn)
-# clothmpc sweep: matrices of runs as separate processes (a local pool or a Slurm job array),
+target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::report)
+# clothmpc learn: model identification and controller learning (host/learning).
+target_sources(clothmpc_app_commands PRIVATE src/learn_command.cc src/learn_util.cc src/learn_controller.cc)
+target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::learning)
+# clothmpc sweep: matrices of runs as separate processes (host/sweep: a local pool or a Slurm job array),
 # resumable, results.csv.
-target_sources(clothmpc_app_commands PRIVATE src/sweep_command.cc src/sweep/matrix.cc src/sweep/plan.cc
-  src/sweep/results.cc src/sweep/local_pool.cc src/sweep/slurm_backend.cc src/sweep/options.cc src/sweep/io.cc)
+target_sources(clothmpc_app_commands PRIVATE src/sweep_command.cc)
+target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::sweep)
 # clothmpc plot: the ablation figures of a sweep folder (tools/plot/sweep_plot.py).
 target_sources(clothmpc_app_commands PRIVATE src/plot_command.cc)
 # clothmpc replay-closed-loop: the controller and B-SOM on the authors' real closed-loop runs.
-target_sources(clothmpc_app_commands PRIVATE src/replay_closed_loop_command.cc src/closed_loop_index.cc)
+target_sources(clothmpc_app_commands PRIVATE src/replay_closed_loop_command.cc src/closed_loop_run.cc)
 # clothmpc sim-vs-real: the simulated scheme run as each real closed-loop run, both errors the same way.
 target_sources(clothmpc_app_commands PRIVATE src/sim_vs_real_command.cc)
+target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::sim_vs_real)
 # ROS 1 bags: clothmpc import --rosbag, and /output/rosbag (core/rosbag_io).
 target_sources(clothmpc_app_commands PRIVATE src/rosbag_command.cc)
 target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::rosbag_io clothmpc::ros_msgs)

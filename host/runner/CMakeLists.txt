@@ -6,6 +6,8 @@ clothmpc_add_package(runner SOURCES src/experiment_schema.cc src/experiment.cc
   PUBLIC clothmpc::loader clothmpc::config clothmpc::mpc clothmpc::reference clothmpc::mesh
   clothmpc::recording
   PRIVATE clothmpc::common clothmpc::vision Threads::Threads)
+# Runs of this executable as child processes (a sweep's runs, learning rollouts, sim-vs-real).
+target_sources(clothmpc_runner PRIVATE src/child_process.cc)
 if(CLOTHMPC_BUILD_TESTS)
   # The loop's units without a subprocess: the guard, the hold and fallback counting, the
   # time alignment, and the plant shared with clothmpc_wam_sim_node.

@@ -410,7 +410,7 @@ std::vector<Case> Cases() {
                  MakeZero(dir / "campose.csv");
                  return "import " + Q(dir / "4_traj1_1_mesh.csv") + " --campose " + Q(dir / "campose.csv") + " --no-trim --out " + Q(dir / "out");
                }, {"campose.csv", "is a character device"}});
-  // Sweep matrices (host/app/src/sweep/matrix.cc).
+  // Sweep matrices (host/sweep/src/matrix.cc).
   const std::string m_ok = Matrix(R"([{"pointer": "/controller/horizon_steps", "values": [5, 6]}])");
   v.push_back(SweepCase("empty", "", {"m.json", "empty file"}));
   v.push_back(SweepCase("garbage", g, {"m.json", "invalid JSON"}));

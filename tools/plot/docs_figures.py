@@ -87,8 +87,10 @@ def packages(path):
     pos = {
         "plugins/*": (8.3, 5.25, PLUGIN),
         "host/app": (2.3, 5.25, HOST), "host/diagnose": (0.3, 4.1, HOST),
-        "host/ros_sim": (4.3, 4.1, HOST), "host/runner": (2.3, 2.9, HOST),
-        "host/loader": (7.3, 2.9, HOST),
+        "host/sweep": (2.3, 4.1, HOST), "host/learning": (4.3, 4.1, HOST),
+        "host/sim_vs_real": (6.3, 4.1, HOST), "host/ros_sim": (10.1, 4.1, HOST),
+        "host/runner": (2.3, 2.9, HOST), "host/loader": (5.0, 2.9, HOST),
+        "host/report": (7.3, 2.9, HOST),
         "core/learn": (0.3, 1.6, CORE), "core/mpc": (2.3, 1.6, CORE),
         "core/vision": (4.3, 1.6, CORE), "core/recording": (6.3, 1.6, CORE),
         "core/config": (8.3, 1.6, CORE), "core/reference": (10.1, 1.6, CORE),
@@ -105,15 +107,25 @@ def packages(path):
     edges = [("plugins/*", "core/sdk"), ("plugins/*", "core/mesh"), ("plugins/*", "core/plugin_kit"),
              ("plugins/*", "core/ros_msgs"), ("core/plugin_kit", "core/sdk"), ("host/ros_sim", "core/ros_msgs"), ("host/app", "host/runner"),
              ("host/app", "host/diagnose"), ("host/diagnose", "host/runner"),
+             ("host/app", "host/sweep"), ("host/app", "host/learning"), ("host/app", "host/sim_vs_real"),
+             ("host/app", "host/report"), ("host/sweep", "host/runner"), ("host/learning", "host/runner"),
+             ("host/learning", "core/learn"), ("host/sim_vs_real", "host/runner"), ("host/sim_vs_real", "host/report"),
+             ("host/report", "core/mesh"),
              ("host/ros_sim", "host/runner"), ("host/runner", "host/loader"),
              ("host/runner", "core/mpc"), ("host/runner", "core/vision"),
              ("host/runner", "core/recording"), ("host/runner", "core/config"),
              ("host/runner", "core/reference"), ("host/diagnose", "core/learn"),
-             ("host/app", "core/learn"), ("host/loader", "core/sdk"), ("core/mpc", "core/sdk"),
+             ("host/loader", "core/sdk"), ("core/mpc", "core/sdk"),
              ("core/mpc", "core/mesh"), ("core/vision", "core/mesh"),
              ("core/recording", "core/mesh")]
+    def ends(a, b):
+        # Two packages of one row: side to side; else from the bottom of the user to the top.
+        (xa, ya, _), (xb, yb, _) = pos[a], pos[b]
+        if ya == yb:
+            return ((xa + w, ya + h / 2), (xb, yb + h / 2)) if xa < xb else ((xa, ya + h / 2), (xb + w, yb + h / 2))
+        return centre(a, "bottom"), centre(b, "top")
     for a, b in edges:
-        ax.add_patch(FancyArrowPatch(centre(a, "bottom"), centre(b, "top"), arrowstyle="-|>",
+        ax.add_patch(FancyArrowPatch(*ends(a, b), arrowstyle="-|>",
                                      mutation_scale=11, lw=0.9, color="#555555"))
     ax.text(0.3, 6.35, "Packages: an arrow points at what a package uses; none points up "
             "(core never uses host; a plug-in only the SDK, the kit, the mesh helpers and the ROS messages;\n"

@@ -19,6 +19,7 @@
 #include "clothmpc/recording/recording.h"
 #include "clothmpc/runner/experiment.h"
 #include "learn_util.h"
+#include "python_script.h"
 
 namespace clothmpc::app {
 namespace {
@@ -46,6 +47,48 @@ bool NonEmptyDir(const fs::path& p) {
 std::string Plot(const fs::path& dir) {
   const fs::path script = ProjectDir() / "tools" / "plot" / "diagnose_plot.py";
   return RunPythonScript(script, {dir.string()});
+}
+
+// The recordings of --recording, each named by its folder.
+std::vector<recording::Recording> ReadRecordings(const std::vector<std::string>& recordings, std::vector<std::string>& names) {
+  std::vector<recording::Recording> recs;
+  for (const std::string& r : recordings) {
+    try {
+      recs.push_back(recording::Read(r));
+    } catch (const InputError& e) {
+      if (std::string(e.what()).rfind(r, 0) == 0) throw;
+      throw InputError(r + ": ", e);
+    }
+    names.push_back(fs::path(r).filename().string());
+    if (names.back().empty()) names.back() = fs::path(r).parent_path().filename().string();
+  }
+  return recs;
+}
+
+// The model parameters fitted with the base and every candidate: --refit's, else the library's
+// default for the model plug-in (those the model has), none with --no-refit.
+void ChooseRefit(diagnose::Library& lib, const loader::ModelComponent& probe, const json& entry, const std::vector<std::string>& refit,
+                 bool no_refit, const fs::path& lib_file) {
+  if (refit.empty() && !no_refit) {
+    // The library's default for this model plug-in, those the model has.
+    const auto it = lib.refit_by_model.find(entry.value("plugin", ""));
+    const std::vector<std::string> params = probe.ParamNames();
+    if (it != lib.refit_by_model.end()) {
+      for (const std::string& r : it->second) {
+        if (std::find(params.begin(), params.end(), r) != params.end()) lib.refit_model.push_back(r);
+      }
+    }
+  }
+  for (const std::string& r : refit) {
+    bool known = false;
+    for (const diagnose::FreeParameter& p : lib.model_parameters) known = known || p.name == r;
+    const std::vector<std::string> params = probe.ParamNames();
+    if (!known || std::find(params.begin(), params.end(), r) == params.end()) {
+      throw InputError("--refit " + r + ": expected a parameter of " + probe.name() + " with bounds in " + lib_file.string() +
+                       " /model_parameters");
+    }
+    lib.refit_model.push_back(r);
+  }
 }
 
 }  // namespace
@@ -217,18 +260,8 @@ int DiagnoseCommand(const ParsedArgs& args) {
   align.drive = runner::ParseDrive(drive);
   align.holdout = holdout == "windows" ? diagnose::Holdout::kWindows : diagnose::Holdout::kRecordings;
   // Everything is read and checked before anything is written.
-  std::vector<recording::Recording> recs;
   std::vector<std::string> names;
-  for (const std::string& r : recordings) {
-    try {
-      recs.push_back(recording::Read(r));
-    } catch (const InputError& e) {
-      if (std::string(e.what()).rfind(r, 0) == 0) throw;
-      throw InputError(r + ": ", e);
-    }
-    names.push_back(fs::path(r).filename().string());
-    if (names.back().empty()) names.back() = fs::path(r).parent_path().filename().string();
-  }
+  const std::vector<recording::Recording> recs = ReadRecordings(recordings, names);
   if (no_refit && !refit.empty()) throw InputError("--no-refit and --refit " + refit[0] + ": give one of them");
   runner::ValidatedConfig cfg = runner::LoadAndValidate(positional[0], sets, false);
   const json& v = cfg.doc.value;
@@ -240,26 +273,7 @@ int DiagnoseCommand(const ParsedArgs& args) {
   const fs::path lib_file = candidates.empty() ? ProjectDir() / "configs" / "diagnose" / "candidates.json" : fs::path(candidates);
   diagnose::Library lib = diagnose::LoadLibrary(lib_file, cfg.registry);
   if (max_evaluations > 0) lib.settings.max_evaluations = max_evaluations;
-  if (refit.empty() && !no_refit) {
-    // The library's default for this model plug-in, those the model has.
-    const auto it = lib.refit_by_model.find(v[json::json_pointer(pointer)].value("plugin", ""));
-    const std::vector<std::string> params = probe->ParamNames();
-    if (it != lib.refit_by_model.end()) {
-      for (const std::string& r : it->second) {
-        if (std::find(params.begin(), params.end(), r) != params.end()) lib.refit_model.push_back(r);
-      }
-    }
-  }
-  for (const std::string& r : refit) {
-    bool known = false;
-    for (const diagnose::FreeParameter& p : lib.model_parameters) known = known || p.name == r;
-    const std::vector<std::string> params = probe->ParamNames();
-    if (!known || std::find(params.begin(), params.end(), r) == params.end()) {
-      throw InputError("--refit " + r + ": expected a parameter of " + probe->name() + " with bounds in " + lib_file.string() +
-                       " /model_parameters");
-    }
-    lib.refit_model.push_back(r);
-  }
+  ChooseRefit(lib, *probe, v[json::json_pointer(pointer)], refit, no_refit, lib_file);
   const diagnose::Dataset data = diagnose::Align(names, recs, {probe->n_rows(), probe->n_cols()}, ts, align);
   const int held = data.num_heldout_blocks();
   if (std::pow(0.5, held) >= lib.settings.alpha) {

@@ -65,6 +65,40 @@ Args ReadArgs(const ParsedArgs& p) {
   return a;
 }
 
+// Provenance: the recording as it was (grid, timing, the import's processing), what the
+// replay did to it, and the parameters the model ran with and where its entry came from.
+void AddProvenance(json& about, const recording::Recording& rec, const runner::ReplayResult& r, const loader::ModelComponent& m,
+                   const runner::ValidatedConfig& cfg, const std::string& model_pointer) {
+  const bool nested = (rec.grid.n_rows - 1) % std::max(1, r.grid.n_rows - 1) == 0 &&
+                      (rec.grid.n_cols - 1) % std::max(1, r.grid.n_cols - 1) == 0;
+  json recording_info = {{"n_rows", rec.grid.n_rows}, {"n_cols", rec.grid.n_cols}, {"frames", rec.num_frames()},
+                         {"uniform_step_s", rec.UniformStep() > 0 ? json(rec.UniformStep()) : json(nullptr)},
+                         {"processing", rec.meta.value("processing", json::array())}};
+  if (rec.grid.n_rows != r.grid.n_rows || rec.grid.n_cols != r.grid.n_cols) {
+    recording_info["brought_to_model_grid"] = nested ? "nested sub-mesh (every node is a recorded node)"
+                                                     : "bilinear resampling over (row, col)";
+  }
+  about["recording_as_read"] = recording_info;
+  json parameters = json::object();
+  const std::vector<std::string> names = m.ParamNames();
+  const Eigen::VectorXd values = m.Params();
+  for (size_t i = 0; i < names.size(); ++i) parameters[names[i]] = values[static_cast<Eigen::Index>(i)];
+  about["parameters"] = parameters;
+  about["model_entry"] = cfg.doc.value.value(json::json_pointer(model_pointer), json());
+  about["model_entry_from"] = cfg.doc.OriginOf(model_pointer);
+  // The keys the config (or --set) gave; every other one is the plug-in's default, and a
+  // parameter given by neither comes from the plug-in's own source (the linear COM's LUT row
+  // for its n and Ts, the data pack's model/ThetaMdl_LUT.csv unless lut_file says otherwise).
+  json given = json::array();
+  for (const auto& [pointer, file] : cfg.doc.origin) {
+    const std::string prefix = model_pointer + "/";
+    if (pointer.rfind(prefix, 0) == 0 && pointer.find('/', prefix.size()) == std::string::npos) {
+      given.push_back(pointer.substr(prefix.size()));
+    }
+  }
+  about["model_entry_keys_given"] = given;
+}
+
 int Replay(const Args& a) {
   if (a.positional.size() != 1) throw InputError("clothmpc replay takes exactly one CONFIG; see --help");
   const fs::path config = a.positional[0];
@@ -112,38 +146,7 @@ int Replay(const Args& a) {
                 {"ts_s", dt}, {"n_rows", r.grid.n_rows}, {"n_cols", r.grid.n_cols},
                 {"drive", runner::DriveName(r.drive)}, {"model_steps", r.model_steps},
                 {"frames_uniform_at_model_step", r.per_frame}};
-  // Provenance: the recording as it was (grid, timing, the import's processing), what the
-  // replay did to it, and the parameters the model ran with and where its entry came from.
-  {
-    const bool nested = (rec.grid.n_rows - 1) % std::max(1, r.grid.n_rows - 1) == 0 &&
-                        (rec.grid.n_cols - 1) % std::max(1, r.grid.n_cols - 1) == 0;
-    json recording_info = {{"n_rows", rec.grid.n_rows}, {"n_cols", rec.grid.n_cols}, {"frames", rec.num_frames()},
-                           {"uniform_step_s", rec.UniformStep() > 0 ? json(rec.UniformStep()) : json(nullptr)},
-                           {"processing", rec.meta.value("processing", json::array())}};
-    if (rec.grid.n_rows != r.grid.n_rows || rec.grid.n_cols != r.grid.n_cols) {
-      recording_info["brought_to_model_grid"] = nested ? "nested sub-mesh (every node is a recorded node)"
-                                                       : "bilinear resampling over (row, col)";
-    }
-    about["recording_as_read"] = recording_info;
-    json parameters = json::object();
-    const std::vector<std::string> names = model->ParamNames();
-    const Eigen::VectorXd values = model->Params();
-    for (size_t i = 0; i < names.size(); ++i) parameters[names[i]] = values[static_cast<Eigen::Index>(i)];
-    about["parameters"] = parameters;
-    about["model_entry"] = cfg.doc.value.value(json::json_pointer(a.model), json());
-    about["model_entry_from"] = cfg.doc.OriginOf(a.model);
-    // The keys the config (or --set) gave; every other one is the plug-in's default, and a
-    // parameter given by neither comes from the plug-in's own source (the linear COM's LUT row
-    // for its n and Ts, the data pack's model/ThetaMdl_LUT.csv unless lut_file says otherwise).
-    json given = json::array();
-    for (const auto& [pointer, file] : cfg.doc.origin) {
-      const std::string prefix = a.model + "/";
-      if (pointer.rfind(prefix, 0) == 0 && pointer.find('/', prefix.size()) == std::string::npos) {
-        given.push_back(pointer.substr(prefix.size()));
-      }
-    }
-    about["model_entry_keys_given"] = given;
-  }
+  AddProvenance(about, rec, r, *model, cfg, a.model);
   if (hr) {
     about["horizon"] = runner::HorizonJson(*hr);
     runner::WriteHorizonCsv(out, *hr);  // the folder exists after this; replay.json comes last

@@ -3,30 +3,107 @@
 // folder per run named by a hash of what determines its result, resumable after any kill, and
 // collects every run's KPIs into results.csv (rebuilt from the run folders, never appended).
 // The runs go to a local process pool or, with --backend slurm, to a Slurm job array; the
-// pieces live in sweep/ (matrix, plan, results, local_pool, slurm_backend). This is the entry
-// point: it reads and resolves the matrix (every run config is validated before the first run
+// pieces are the package host/sweep (matrix, plan, results, local_pool, slurm_backend); this
+// command reads the flags, then the matrix (every run config is validated before the first run
 // starts), then collects, prints the plan, or hands the runs to a backend; an array task of
 // the Slurm backend enters here too.
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "clothmpc/common/error.h"
+#include "clothmpc/sweep/local_pool.h"
+#include "clothmpc/sweep/matrix.h"
+#include "clothmpc/sweep/plan.h"
+#include "clothmpc/sweep/results.h"
+#include "clothmpc/sweep/slurm_backend.h"
 #include "commands.h"
-#include "sweep/local_pool.h"
-#include "sweep/matrix.h"
-#include "sweep/options.h"
-#include "sweep/plan.h"
-#include "sweep/results.h"
-#include "sweep/slurm_backend.h"
 
 namespace clothmpc::app {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+int ParseInt(const std::string& option, const std::string& v, long lo, long hi) {
+  char* end = nullptr;
+  const long n = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || n < lo || n > hi) {
+    throw InputError(option + " " + v + ": expected an integer in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "]");
+  }
+  return static_cast<int>(n);
+}
+
+// Combinations that would be silently ignored are errors, as unknown config keys are.
+void CheckCombinations(const sweep::Options& o) {
+  if (o.task) {
+    if (!o.matrix.empty() || o.collect || o.dry_run || o.resume || o.wait || !o.sbatch_args.empty() ||
+        !o.out.empty() || o.jobs_given || o.backend != sweep::Backend::kLocal) {
+      throw InputError("clothmpc sweep --task DIR INDEX takes only --time-limit-s (it is one task of job.sh)");
+    }
+    return;
+  }
+  if (o.matrix.empty()) throw InputError("clothmpc sweep needs a MATRIX file; see --help");
+  if (o.collect && (o.dry_run || o.resume || o.wait || !o.sbatch_args.empty() || o.jobs_given ||
+                    o.time_limit_s > 0 || o.backend != sweep::Backend::kLocal)) {
+    throw InputError("clothmpc sweep MATRIX --collect takes only --out DIR; see --help");
+  }
+  if (o.backend != sweep::Backend::kSlurm && (o.wait || !o.sbatch_args.empty())) {
+    throw InputError(std::string(o.wait ? "--wait" : "--sbatch-arg") + " needs --backend slurm; see --help");
+  }
+}
+
+// Reads the parsed command line of `clothmpc sweep` (SweepSpec) and checks its values and
+// combinations; throws InputError naming the option, its value and what is allowed.
+sweep::Options ReadOptions(const ParsedArgs& p) {
+  sweep::Options o;
+  if (p.Has("-j")) {
+    o.jobs = ParseInt("-j", p.Get("-j"), 1, 1024);
+    o.jobs_given = true;
+  }
+  o.resume = p.Has("--resume");
+  o.dry_run = p.Has("--dry-run");
+  o.out = p.Get("--out");
+  if (p.Has("--time-limit-s")) {
+    const std::string v = p.Get("--time-limit-s");
+    char* end = nullptr;
+    o.time_limit_s = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || !(o.time_limit_s > 0)) {
+      throw InputError("--time-limit-s " + v + ": expected a number of seconds > 0");
+    }
+  }
+  if (p.Has("--backend")) {
+    const std::string v = p.Get("--backend");
+    if (v != "local" && v != "slurm") throw InputError("--backend " + v + ": expected local or slurm");
+    o.backend = v == "slurm" ? sweep::Backend::kSlurm : sweep::Backend::kLocal;
+  }
+  for (const std::string& v : p.All("--sbatch-arg")) {
+    if (v.empty()) throw InputError("--sbatch-arg \"\": expected an sbatch option such as --partition=cpu");
+    o.sbatch_args.push_back(v);
+  }
+  o.wait = p.Has("--wait");
+  o.collect = p.Has("--collect");
+  o.plot = p.Has("--plot");
+  if (p.Has("--task")) {
+    const std::vector<std::string> task = p.All("--task");
+    o.task = true;
+    o.task_dir = task[0];
+    o.task_index = ParseInt("--task " + o.task_dir.string(), task[1], 0, 1 << 30);
+  }
+  if (p.positional().size() > 1) throw InputError("clothmpc sweep takes exactly one MATRIX file; see --help");
+  if (!p.positional().empty()) o.matrix = p.positional()[0];
+  CheckCombinations(o);
+  if (o.jobs == 0) o.jobs = std::max(1u, std::thread::hardware_concurrency());
+  return o;
+}
 
 // --dry-run: the plan as JSON on stdout; nothing is written.
 void PrintPlan(const sweep::Matrix& m, const std::vector<sweep::Run>& runs, const fs::path& out) {
@@ -95,7 +172,7 @@ const CommandSpec& SweepSpec() {
 }
 
 int SweepCommand(const ParsedArgs& args) {
-  const sweep::Options o = sweep::ReadOptions(args);
+  const sweep::Options o = ReadOptions(args);
   if (o.task) return sweep::RunSlurmTask(o.task_dir, o.task_index, o.time_limit_s);
   const bool slurm = o.backend == sweep::Backend::kSlurm;
   if (slurm && !o.dry_run) sweep::CheckSlurmCommands(o.wait);  // before anything is read or written

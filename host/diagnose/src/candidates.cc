@@ -105,6 +105,67 @@ const std::vector<std::string>& KnownFeatures() {
   return f;
 }
 
+namespace {
+
+// /settings: the decision's thresholds, each in its range.
+void ReadSettings(const Checker& c, const json& s, DecisionSettings& d) {
+  c.OnlyKeys(s, "/settings", {"alpha", "min_relative_improvement", "min_gap_fraction", "complexity_penalty",
+                              "tie_tolerance", "lag_tie_tolerance", "max_evaluations"});
+  d.alpha = c.Number(s, "/settings", "alpha", d.alpha, 1e-6, 0.5);
+  d.min_relative_improvement = c.Number(s, "/settings", "min_relative_improvement", d.min_relative_improvement, 0, 1);
+  d.min_gap_fraction = c.Number(s, "/settings", "min_gap_fraction", d.min_gap_fraction, 0, 1);
+  d.complexity_penalty = c.Number(s, "/settings", "complexity_penalty", d.complexity_penalty, 0, 10);
+  d.tie_tolerance = c.Number(s, "/settings", "tie_tolerance", d.tie_tolerance, 0, 10);
+  d.lag_tie_tolerance = c.Number(s, "/settings", "lag_tie_tolerance", d.lag_tie_tolerance, 0, 10);
+  d.max_evaluations = static_cast<long>(c.Number(s, "/settings", "max_evaluations", static_cast<double>(d.max_evaluations), 5, 1e6));
+}
+
+// One candidate effect of /candidates (at: its pointer): a registered effect plug-in named once,
+// its fitted parameters (keys of the plug-in's schema with bounds and start), fixed keys and the
+// features it predicts.
+Candidate ReadCandidate(const Checker& c, const loader::Registry& registry, const json& e, const std::string& at,
+                        std::set<std::string>& seen) {
+  c.OnlyKeys(e, at, {"plugin", "label", "parameters", "fixed", "predicts", "physics"});
+  Candidate cand;
+  if (!e.contains("plugin") || !e["plugin"].is_string()) c.Fail(at + "/plugin", e.value("plugin", json()), "expected \"effect/<name>\"");
+  cand.plugin = e["plugin"].get<std::string>();
+  const loader::Plugin* plugin = registry.Find(CLOTHMPC_KIND_EFFECT, cand.plugin);
+  if (plugin == nullptr) c.Fail(at + "/plugin", e["plugin"], registry.KnownText(CLOTHMPC_KIND_EFFECT));
+  if (!seen.insert(cand.plugin).second) c.Fail(at + "/plugin", e["plugin"], "expected each effect once");
+  cand.label = e.value("label", cand.plugin);
+  const json props = plugin->schema.value("properties", json::object());
+  if (!e.contains("parameters") || !e["parameters"].is_object() || e["parameters"].empty()) {
+    c.Fail(at + "/parameters", e.value("parameters", json()), "expected an object {name: {lower, upper, start}}");
+  }
+  for (auto it = e["parameters"].begin(); it != e["parameters"].end(); ++it) {
+    if (!props.contains(it.key())) c.Fail(at + "/parameters/" + it.key(), it.value(), cand.plugin + " has no such key");
+    cand.params.push_back(c.Param(it.key(), it.value(), at + "/parameters/" + it.key(), true));
+  }
+  if (e.contains("fixed")) {
+    if (!e["fixed"].is_object()) c.Fail(at + "/fixed", e["fixed"], "expected an object of entry keys");
+    for (auto it = e["fixed"].begin(); it != e["fixed"].end(); ++it) {
+      if (!props.contains(it.key())) c.Fail(at + "/fixed/" + it.key(), it.value(), cand.plugin + " has no such key");
+    }
+    cand.fixed = e["fixed"];
+  }
+  if (e.contains("predicts")) {
+    if (!e["predicts"].is_array()) c.Fail(at + "/predicts", e["predicts"], "expected an array of feature names");
+    for (size_t k = 0; k < e["predicts"].size(); ++k) {
+      const json& f = e["predicts"][k];
+      const auto& known = KnownFeatures();
+      if (!f.is_string() || std::find(known.begin(), known.end(), f.get<std::string>()) == known.end()) {
+        std::string list;
+        for (const std::string& s : known) list += (list.empty() ? "" : ", ") + s;
+        c.Fail(at + "/predicts/" + std::to_string(k), f, "expected one of " + list);
+      }
+      cand.predicts.push_back(f.get<std::string>());
+    }
+  }
+  return cand;
+}
+
+}  // namespace
+
 Library LoadLibrary(const std::filesystem::path& file, const loader::Registry& registry) {
   Library lib;
   lib.file = file;
@@ -127,16 +188,7 @@ Library LoadLibrary(const std::filesystem::path& file, const loader::Registry& r
   }
   if (j.contains("settings")) {
     const json& s = j["settings"];
-    c.OnlyKeys(s, "/settings", {"alpha", "min_relative_improvement", "min_gap_fraction", "complexity_penalty",
-                                "tie_tolerance", "lag_tie_tolerance", "max_evaluations"});
-    DecisionSettings& d = lib.settings;
-    d.alpha = c.Number(s, "/settings", "alpha", d.alpha, 1e-6, 0.5);
-    d.min_relative_improvement = c.Number(s, "/settings", "min_relative_improvement", d.min_relative_improvement, 0, 1);
-    d.min_gap_fraction = c.Number(s, "/settings", "min_gap_fraction", d.min_gap_fraction, 0, 1);
-    d.complexity_penalty = c.Number(s, "/settings", "complexity_penalty", d.complexity_penalty, 0, 10);
-    d.tie_tolerance = c.Number(s, "/settings", "tie_tolerance", d.tie_tolerance, 0, 10);
-    d.lag_tie_tolerance = c.Number(s, "/settings", "lag_tie_tolerance", d.lag_tie_tolerance, 0, 10);
-    d.max_evaluations = static_cast<long>(c.Number(s, "/settings", "max_evaluations", static_cast<double>(d.max_evaluations), 5, 1e6));
+    ReadSettings(c, s, lib.settings);
   }
   if (j.contains("model_parameters")) {
     const json& m = j["model_parameters"];
@@ -173,44 +225,7 @@ Library LoadLibrary(const std::filesystem::path& file, const loader::Registry& r
   std::set<std::string> seen;
   for (size_t i = 0; i < j["candidates"].size(); ++i) {
     const std::string at = "/candidates/" + std::to_string(i);
-    const json& e = j["candidates"][i];
-    c.OnlyKeys(e, at, {"plugin", "label", "parameters", "fixed", "predicts", "physics"});
-    Candidate cand;
-    if (!e.contains("plugin") || !e["plugin"].is_string()) c.Fail(at + "/plugin", e.value("plugin", json()), "expected \"effect/<name>\"");
-    cand.plugin = e["plugin"].get<std::string>();
-    const loader::Plugin* plugin = registry.Find(CLOTHMPC_KIND_EFFECT, cand.plugin);
-    if (plugin == nullptr) c.Fail(at + "/plugin", e["plugin"], registry.KnownText(CLOTHMPC_KIND_EFFECT));
-    if (!seen.insert(cand.plugin).second) c.Fail(at + "/plugin", e["plugin"], "expected each effect once");
-    cand.label = e.value("label", cand.plugin);
-    const json props = plugin->schema.value("properties", json::object());
-    if (!e.contains("parameters") || !e["parameters"].is_object() || e["parameters"].empty()) {
-      c.Fail(at + "/parameters", e.value("parameters", json()), "expected an object {name: {lower, upper, start}}");
-    }
-    for (auto it = e["parameters"].begin(); it != e["parameters"].end(); ++it) {
-      if (!props.contains(it.key())) c.Fail(at + "/parameters/" + it.key(), it.value(), cand.plugin + " has no such key");
-      cand.params.push_back(c.Param(it.key(), it.value(), at + "/parameters/" + it.key(), true));
-    }
-    if (e.contains("fixed")) {
-      if (!e["fixed"].is_object()) c.Fail(at + "/fixed", e["fixed"], "expected an object of entry keys");
-      for (auto it = e["fixed"].begin(); it != e["fixed"].end(); ++it) {
-        if (!props.contains(it.key())) c.Fail(at + "/fixed/" + it.key(), it.value(), cand.plugin + " has no such key");
-      }
-      cand.fixed = e["fixed"];
-    }
-    if (e.contains("predicts")) {
-      if (!e["predicts"].is_array()) c.Fail(at + "/predicts", e["predicts"], "expected an array of feature names");
-      for (size_t k = 0; k < e["predicts"].size(); ++k) {
-        const json& f = e["predicts"][k];
-        const auto& known = KnownFeatures();
-        if (!f.is_string() || std::find(known.begin(), known.end(), f.get<std::string>()) == known.end()) {
-          std::string list;
-          for (const std::string& s : known) list += (list.empty() ? "" : ", ") + s;
-          c.Fail(at + "/predicts/" + std::to_string(k), f, "expected one of " + list);
-        }
-        cand.predicts.push_back(f.get<std::string>());
-      }
-    }
-    lib.candidates.push_back(std::move(cand));
+    lib.candidates.push_back(ReadCandidate(c, registry, j["candidates"][i], at, seen));
   }
   return lib;
 }

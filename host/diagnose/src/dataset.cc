@@ -86,6 +86,84 @@ double NoiseSigmaAt(const Eigen::MatrixXd& p, const std::vector<double>& t_s) {
   return weight > 0 ? std::sqrt(sum / weight) : 0.0;
 }
 
+namespace {
+
+// --align-command: the mean offset of both corners at frame 0 (mesh upper corners - command),
+// added to every command of the recording.
+Eigen::Vector3d AlignCommand(recording::Recording& r, runner::Drive drive, const AlignOptions& options) {
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+  if (options.align_command_offset && drive == runner::Drive::kCommand) {
+    // The mean offset of both corners at frame 0: mesh upper corners - command.
+    const Eigen::MatrixXd u = runner::DrivingCorners(r, drive, options.tcp_offset_m);
+    const Eigen::MatrixXd m = runner::DrivingCorners(r, runner::Drive::kMesh);
+    offset = 0.5 * ((m.col(0).head<3>() - u.col(0).head<3>()) + (m.col(0).tail<3>() - u.col(0).tail<3>()));
+    for (Eigen::Index k = 0; k < r.grasp->values.rows(); ++k) {
+      r.grasp->values.row(k).head<3>() += offset.transpose();
+      r.grasp->values.row(k).tail<3>() += offset.transpose();
+    }
+  }
+  return offset;
+}
+
+// The fitting and held-out blocks of recording i, appended to d.blocks.
+void CutBlocks(Dataset& d, const recording::Recording& r, int i, const AlignOptions& options) {
+  const int T = r.num_frames();
+  const double ts_s = d.ts_s;
+  // Blocks of block_s from frame 1 (frame 0 is the replay's start, error 0 by construction).
+  // On uniform frames a block is a whole number of steps; otherwise the blocks are cut by
+  // time, from frame 1's time.
+  const int per = std::max(2, static_cast<int>(std::lround(options.block_s / ts_s)));
+  const double span = d.uniform_frames ? per * ts_s : options.block_s;
+  const double t1 = r.t_s[1];
+  int k = 0;
+  for (int first = 1; first < T; ++k) {
+    int last = first;
+    if (d.uniform_frames) {
+      last = std::min(T, first + per);
+    } else {
+      const double end = t1 + (k + 1) * span;
+      while (last < T && r.t_s[static_cast<size_t>(last)] < end - 1e-9) ++last;
+      if (last == first) {  // a gap longer than a block: the empty block is skipped
+        continue;
+      }
+    }
+    Block b;
+    b.recording = static_cast<int>(i);
+    b.first = first;
+    b.last = last;
+    first = last;
+    const bool short_tail = d.uniform_frames
+                                ? b.last - b.first < per / 2
+                                : b.last == T && r.t_s[static_cast<size_t>(T - 1)] - r.t_s[static_cast<size_t>(b.first)] < span / 2;
+    if (short_tail && !d.blocks.empty() && d.blocks.back().recording == b.recording) {
+      d.blocks.back().last = b.last;  // a short tail joins the block before it
+      continue;
+    }
+    b.heldout = options.holdout == Holdout::kWindows ? (k % 2 == 1) : (i % 2 == 1);
+    d.blocks.push_back(b);
+  }
+}
+
+// The white vision noise of one recording.
+double RecordingNoise(const Dataset& d, const recording::Recording& r, runner::Drive drive, const AlignOptions& options) {
+  // Uniform frames: 4th differences of the whole mesh (they cancel the motion up to cubic at
+  // the model's step). Camera frames (about 10 Hz, irregular): over five frames (0.4 s) the
+  // cloth's swing is not cubic and leaks into the estimate, so the grasped corners are used
+  // with the commanded (or measured) path taken out, which leaves the noise.
+  double s = 0;
+  if (d.uniform_frames) {
+    s = NoiseSigma(r.positions);
+  } else if (drive == runner::Drive::kMesh) {
+    s = NoiseSigmaAt(r.positions, r.t_s);
+  } else {
+    const Eigen::MatrixXd relative = runner::DrivingCorners(r, runner::Drive::kMesh) - runner::DrivingCorners(r, drive, options.tcp_offset_m);
+    s = NoiseSigmaAt(relative, r.t_s);
+  }
+  return s;
+}
+
+}  // namespace
+
 Dataset Align(const std::vector<std::string>& names, const std::vector<recording::Recording>& recordings,
               const mesh::Grid& grid, double ts_s, const AlignOptions& options) {
   Dataset d;
@@ -125,67 +203,13 @@ Dataset Align(const std::vector<std::string>& names, const std::vector<recording
     } catch (const InputError& e) {
       throw InputError(names[i] + ": ", e);
     }
-    Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-    if (options.align_command_offset && drive == runner::Drive::kCommand) {
-      // The mean offset of both corners at frame 0: mesh upper corners - command.
-      const Eigen::MatrixXd u = runner::DrivingCorners(r, drive, options.tcp_offset_m);
-      const Eigen::MatrixXd m = runner::DrivingCorners(r, runner::Drive::kMesh);
-      offset = 0.5 * ((m.col(0).head<3>() - u.col(0).head<3>()) + (m.col(0).tail<3>() - u.col(0).tail<3>()));
-      for (Eigen::Index k = 0; k < r.grasp->values.rows(); ++k) {
-        r.grasp->values.row(k).head<3>() += offset.transpose();
-        r.grasp->values.row(k).tail<3>() += offset.transpose();
-      }
-    }
+    const Eigen::Vector3d offset = AlignCommand(r, drive, options);
     d.all_have_tcp = d.all_have_tcp && r.tcp.has_value();
     const int T = r.num_frames();
     if (T < 3) throw InputError(names[i] + ": " + std::to_string(T) + " frames; expected at least 3");
     CheckTrackCovers(names[i], r, drive);
-    // Blocks of block_s from frame 1 (frame 0 is the replay's start, error 0 by construction).
-    // On uniform frames a block is a whole number of steps; otherwise the blocks are cut by
-    // time, from frame 1's time.
-    const int per = std::max(2, static_cast<int>(std::lround(options.block_s / ts_s)));
-    const double span = d.uniform_frames ? per * ts_s : options.block_s;
-    const double t1 = r.t_s[1];
-    int k = 0;
-    for (int first = 1; first < T; ++k) {
-      int last = first;
-      if (d.uniform_frames) {
-        last = std::min(T, first + per);
-      } else {
-        const double end = t1 + (k + 1) * span;
-        while (last < T && r.t_s[static_cast<size_t>(last)] < end - 1e-9) ++last;
-        if (last == first) {  // a gap longer than a block: the empty block is skipped
-          continue;
-        }
-      }
-      Block b;
-      b.recording = static_cast<int>(i);
-      b.first = first;
-      b.last = last;
-      first = last;
-      const bool short_tail = d.uniform_frames
-                                  ? b.last - b.first < per / 2
-                                  : b.last == T && r.t_s[static_cast<size_t>(T - 1)] - r.t_s[static_cast<size_t>(b.first)] < span / 2;
-      if (short_tail && !d.blocks.empty() && d.blocks.back().recording == b.recording) {
-        d.blocks.back().last = b.last;  // a short tail joins the block before it
-        continue;
-      }
-      b.heldout = options.holdout == Holdout::kWindows ? (k % 2 == 1) : (i % 2 == 1);
-      d.blocks.push_back(b);
-    }
-    // Uniform frames: 4th differences of the whole mesh (they cancel the motion up to cubic at
-    // the model's step). Camera frames (about 10 Hz, irregular): over five frames (0.4 s) the
-    // cloth's swing is not cubic and leaks into the estimate, so the grasped corners are used
-    // with the commanded (or measured) path taken out, which leaves the noise.
-    double s = 0;
-    if (d.uniform_frames) {
-      s = NoiseSigma(r.positions);
-    } else if (drive == runner::Drive::kMesh) {
-      s = NoiseSigmaAt(r.positions, r.t_s);
-    } else {
-      const Eigen::MatrixXd relative = runner::DrivingCorners(r, runner::Drive::kMesh) - runner::DrivingCorners(r, drive, options.tcp_offset_m);
-      s = NoiseSigmaAt(relative, r.t_s);
-    }
+    CutBlocks(d, r, static_cast<int>(i), options);
+    const double s = RecordingNoise(d, r, drive, options);
     noise2 += s * s * static_cast<double>(T);
     noise_n += T;
     d.recordings.push_back(std::move(r));

@@ -21,6 +21,97 @@ Vec6 LowerCornersOf(const Eigen::VectorXd& x, const mesh::Grid& g) {
   return mesh::Interleave({mesh::NodePosition(x, n, g.lower_left()), mesh::NodePosition(x, n, g.lower_right())});
 }
 
+// The grids of the replay: the COM's, the estimate's (the observer's, else the recording's) and
+// the vision's.
+struct ReplayGrids {
+  mesh::Grid com, est, vis;
+};
+
+// The measurement buffers, kept across samples.
+struct VisionBuffers {
+  Eigen::VectorXd pos, vel, fpos, fvel;
+};
+
+// The running sums of the result's RMS values.
+struct ReplaySums {
+  double err2 = 0, rot2 = 0, est2 = 0, solve_sum = 0;
+  int solves = 0;
+};
+
+// One recorded vision sample to the observer at t (docs/method.md §2.4: the B-SOM brings it
+// forward over its delay, gates it and blends it with W_V); counts its outcome.
+void CorrectWith(Experiment& ex, const RecordedVision& v, double t, const ReplayGrids& g, VisionBuffers& b, ReplaySums& sums,
+                 Vec6& last_vision, ClosedLoopReplayResult& out, ReplayStep& row) {
+  const mesh::Grid& vis_grid = g.vis;
+  const mesh::Grid& est_grid = g.est;
+  Eigen::VectorXd &pos = b.pos, &vel = b.vel, &fpos = b.fpos, &fvel = b.fvel;
+  double& est2 = sums.est2;
+  pos = v.positions, vel = v.velocities;
+  fpos.resize(pos.size()), fvel.resize(vel.size());
+  clothmpc_measurement m{};
+  m.struct_size = sizeof(m);
+  m.capture_time_s = v.capture_s;
+  m.delivery_time_s = v.delivery_s;
+  m.n_rows = vis_grid.n_rows;
+  m.n_cols = vis_grid.n_cols;
+  m.frame = CLOTHMPC_FRAME_WORLD;
+  m.has_velocity = 1;
+  m.positions = pos.data();
+  m.velocities = vel.data();
+  m.capacity_nodes = static_cast<uint32_t>(vis_grid.num_nodes());
+  clothmpc_measurement f{};
+  f.struct_size = sizeof(f);
+  f.positions = fpos.data();
+  f.velocities = fvel.data();
+  f.capacity_nodes = m.capacity_nodes;
+  Eigen::VectorXd xv(6 * vis_grid.num_nodes());
+  xv << v.positions, v.velocities;
+  const Vec6 seen = LowerCornersOf(xv, vis_grid);
+  const Vec6 predicted = LowerCornersOf(ex.observer->Estimate(est_grid.state_size()), est_grid);
+  est2 += (predicted - seen).squaredNorm() / 2.0;
+  ++out.vision_samples;
+  last_vision = seen;
+  row.feedback_outcome = ex.observer->Correct(m, t, &f);
+  switch (row.feedback_outcome) {
+    case CLOTHMPC_FEEDBACK_ACCEPTED: ++out.accepted; break;
+    case CLOTHMPC_FEEDBACK_LATE: ++out.late; break;
+    case CLOTHMPC_FEEDBACK_FAR: ++out.far; break;
+    default: ++out.invalid; break;
+  }
+}
+
+// The command lag that best explains the recorded commands (the node's latency): the lowest
+// position RMSE of ours against the recorded ones shifted by up to 2 s.
+void BestLag(ClosedLoopReplayResult& out, int steps, double ts) {
+  out.tcp_position_rmse_at_best_lag_m = out.tcp_position_rmse_m;
+  const int max_lag = std::min(steps / 2, static_cast<int>(std::lround(2.0 / ts)));
+  for (int lag = 1; lag <= max_lag; ++lag) {
+    double e2 = 0;
+    for (int k = 0; k + lag < steps; ++k) {
+      e2 += (out.steps[static_cast<size_t>(k)].ours_p - out.steps[static_cast<size_t>(k + lag)].recorded_p).squaredNorm();
+    }
+    const double rmse = std::sqrt(e2 / (steps - lag));
+    if (rmse < out.tcp_position_rmse_at_best_lag_m) {
+      out.tcp_position_rmse_at_best_lag_m = rmse;
+      out.best_lag_steps = lag;
+    }
+  }
+}
+
+// The COM as the MPC's linear model, at the host's step.
+mpc::LinearModel ComModel(Experiment& ex, const mesh::Grid& com_grid, double ts) {
+  const loader::ModelComponent::Linear lin = ex.com->GetLinear();
+  mpc::LinearModel model;
+  model.A = lin.A;
+  model.B = lin.B;
+  model.C = lin.C;
+  model.f = lin.f;
+  model.ts_s = CheckedStep(ts, lin.ts_s, "/com: " + ex.com->name());
+  model.n_rows = com_grid.n_rows;
+  model.n_cols = com_grid.n_cols;
+  return model;
+}
+
 }  // namespace
 
 ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecording& rec) {
@@ -29,6 +120,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
   const clothmpc_observer_info& oi = ex.observer->info();
   const mesh::Grid est_grid = oi.n_rows > 0 ? mesh::Grid{oi.n_rows, oi.n_cols} : mesh::Grid{rec.n_rows, rec.n_cols};
   const mesh::Grid vis_grid{rec.n_rows, rec.n_cols};
+  const ReplayGrids grids{com_grid, est_grid, vis_grid};
   const double ts = ex.ts_s;
   const double tcp_offset = ex.cfg.doc.value["controller"]["tcp_offset_m"].get<double>();
 
@@ -39,15 +131,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
   const Eigen::VectorXd x0 = mesh::InitialStateFromLowerCorners(est_grid, command.left_W - down, command.right_W - down);
   ex.com->Reset(mesh::ToGrid(x0, est_grid, com_grid));
   ex.observer->Reset(x0, est_grid.n_rows, est_grid.n_cols, 0.0);
-  const loader::ModelComponent::Linear lin = ex.com->GetLinear();
-  mpc::LinearModel model;
-  model.A = lin.A;
-  model.B = lin.B;
-  model.C = lin.C;
-  model.f = lin.f;
-  model.ts_s = CheckedStep(ts, lin.ts_s, "/com: " + ex.com->name());
-  model.n_rows = com_grid.n_rows;
-  model.n_cols = com_grid.n_cols;
+  const mpc::LinearModel model = ComModel(ex, com_grid, ts);
   mpc::Controller controller(model, ex.problem_options, ex.warm_start, ex.parametrisation);
   Eigen::VectorXd w(controller.problem().num_vars());
   Eigen::VectorXd lambda(std::max(1, controller.problem().num_constraints()));
@@ -55,9 +139,8 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
   ClosedLoopReplayResult out;
   Vec6 u_prev_local = Vec6::Zero();
   Vec6 last_vision = LowerCornersOf(x0, est_grid);
-  Eigen::VectorXd pos, vel, fpos, fvel;
-  double err2 = 0, rot2 = 0, est2 = 0, solve_sum = 0;
-  int solves = 0;
+  VisionBuffers buffers;
+  ReplaySums sums;
   // Samples delivered before the first command: only the newest one is used (the node's
   // callback keeps the latest state).
   size_t next = 0;
@@ -70,39 +153,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     // 1. Vision delivered by now, oldest first (docs/method.md §2.4: the B-SOM brings each
     //    sample forward over its delay, gates it and blends it with W_V).
     for (; next < rec.vision.size() && rec.vision[next].delivery_s <= t; ++next) {
-      const RecordedVision& v = rec.vision[next];
-      pos = v.positions, vel = v.velocities;
-      fpos.resize(pos.size()), fvel.resize(vel.size());
-      clothmpc_measurement m{};
-      m.struct_size = sizeof(m);
-      m.capture_time_s = v.capture_s;
-      m.delivery_time_s = v.delivery_s;
-      m.n_rows = vis_grid.n_rows;
-      m.n_cols = vis_grid.n_cols;
-      m.frame = CLOTHMPC_FRAME_WORLD;
-      m.has_velocity = 1;
-      m.positions = pos.data();
-      m.velocities = vel.data();
-      m.capacity_nodes = static_cast<uint32_t>(vis_grid.num_nodes());
-      clothmpc_measurement f{};
-      f.struct_size = sizeof(f);
-      f.positions = fpos.data();
-      f.velocities = fvel.data();
-      f.capacity_nodes = m.capacity_nodes;
-      Eigen::VectorXd xv(6 * vis_grid.num_nodes());
-      xv << v.positions, v.velocities;
-      const Vec6 seen = LowerCornersOf(xv, vis_grid);
-      const Vec6 predicted = LowerCornersOf(ex.observer->Estimate(est_grid.state_size()), est_grid);
-      est2 += (predicted - seen).squaredNorm() / 2.0;
-      ++out.vision_samples;
-      last_vision = seen;
-      row.feedback_outcome = ex.observer->Correct(m, t, &f);
-      switch (row.feedback_outcome) {
-        case CLOTHMPC_FEEDBACK_ACCEPTED: ++out.accepted; break;
-        case CLOTHMPC_FEEDBACK_LATE: ++out.late; break;
-        case CLOTHMPC_FEEDBACK_FAR: ++out.far; break;
-        default: ++out.invalid; break;
-      }
+      CorrectWith(ex, rec.vision[next], t, grids, buffers, sums, last_vision, out, row);
     }
     // 2. Plan from the estimate (the C++ node's alignment: window rows k..k+Hp).
     mpc::PlanRequest req;
@@ -119,8 +170,8 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     sol.multipliers = problem.num_constraints > 0 ? lambda.data() : nullptr;
     ex.solver->Solve(problem, sol);
     row.compute_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    solve_sum += row.compute_s;
-    ++solves;
+    sums.solve_sum += row.compute_s;
+    ++sums.solves;
     bool finite = true;
     for (int i = 0; i < problem.num_vars; ++i) finite = finite && std::isfinite(w[i]);
     row.solved = finite && (sol.status == CLOTHMPC_SOLVE_OPTIMAL || sol.status == CLOTHMPC_SOLVE_ACCEPTABLE);
@@ -140,8 +191,8 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     row.ours_p = X.translation();
     row.recorded_p = R.translation();
     row.orientation_error_rad = Eigen::AngleAxisd(X.linear().transpose() * R.linear()).angle();
-    err2 += (row.ours_p - row.recorded_p).squaredNorm();
-    rot2 += row.orientation_error_rad * row.orientation_error_rad;
+    sums.err2 += (row.ours_p - row.recorded_p).squaredNorm();
+    sums.rot2 += row.orientation_error_rad * row.orientation_error_rad;
     out.tcp_position_max_m = std::max(out.tcp_position_max_m, (row.ours_p - row.recorded_p).norm());
     // 4. The B-SOM advances with the command it was given (u_bef -> u_abs, §2.3 step 5).
     ex.observer->Predict(ToSdkGrasp(cmd), t + ts);
@@ -152,23 +203,11 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     command = cmd;
     u_prev_local = u_local;
   }
-  out.tcp_position_rmse_m = std::sqrt(err2 / steps);
-  out.tcp_position_rmse_at_best_lag_m = out.tcp_position_rmse_m;
-  const int max_lag = std::min(steps / 2, static_cast<int>(std::lround(2.0 / ts)));
-  for (int lag = 1; lag <= max_lag; ++lag) {
-    double e2 = 0;
-    for (int k = 0; k + lag < steps; ++k) {
-      e2 += (out.steps[static_cast<size_t>(k)].ours_p - out.steps[static_cast<size_t>(k + lag)].recorded_p).squaredNorm();
-    }
-    const double rmse = std::sqrt(e2 / (steps - lag));
-    if (rmse < out.tcp_position_rmse_at_best_lag_m) {
-      out.tcp_position_rmse_at_best_lag_m = rmse;
-      out.best_lag_steps = lag;
-    }
-  }
-  out.tcp_orientation_rmse_deg = std::sqrt(rot2 / steps) * 180.0 / M_PI;
-  out.estimate_vs_vision_rmse_m = out.vision_samples > 0 ? std::sqrt(est2 / out.vision_samples) : NAN;
-  out.kpi2_s = solves > 0 ? solve_sum / solves : 0;
+  out.tcp_position_rmse_m = std::sqrt(sums.err2 / steps);
+  BestLag(out, steps, ts);
+  out.tcp_orientation_rmse_deg = std::sqrt(sums.rot2 / steps) * 180.0 / M_PI;
+  out.estimate_vs_vision_rmse_m = out.vision_samples > 0 ? std::sqrt(sums.est2 / out.vision_samples) : NAN;
+  out.kpi2_s = sums.solves > 0 ? sums.solve_sum / sums.solves : 0;
   return out;
 }
 

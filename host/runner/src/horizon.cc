@@ -90,6 +90,144 @@ void StepTo(loader::ModelComponent& model, const Eigen::VectorXd& corners, doubl
   model.Step(g, h);
 }
 
+// The state measured at frame i: its positions, velocities by the chosen differences.
+Eigen::VectorXd MeasuredState(const recording::Recording& rec, int n, int i, VelocityEstimate velocity) {
+  const int T = rec.num_frames();
+  Eigen::VectorXd x(6 * n);
+  x.head(3 * n) = rec.positions.col(i);
+  const bool at_first = i == 0, at_last = i + 1 >= T;
+  switch (velocity) {
+    case VelocityEstimate::kBackward:
+      if (at_first) {
+        x.tail(3 * n).setZero();
+      } else {
+        x.tail(3 * n) = (rec.positions.col(i) - rec.positions.col(i - 1)) / (rec.t_s[i] - rec.t_s[i - 1]);
+      }
+      break;
+    case VelocityEstimate::kCentral: {
+      const int a = at_first ? 0 : i - 1, b = at_last ? i : i + 1;
+      x.tail(3 * n) = (rec.positions.col(b) - rec.positions.col(a)) / (rec.t_s[b] - rec.t_s[a]);
+      break;
+    }
+    case VelocityEstimate::kZero: x.tail(3 * n).setZero(); break;
+  }
+  return x;
+}
+
+// What every window of one horizon replay shares.
+struct HorizonContext {
+  const recording::Recording& rec;  // on the model's grid
+  const HorizonOptions& options;
+  mesh::Grid grid;
+  Drive drive;
+  Eigen::MatrixXd U;  // the driving corners at the frames
+  int n = 0, T = 0;
+  double h = 0, H = 0;
+};
+
+// kObserver: the estimate at every frame. The model steps on its own grid t_0 + k Ts, driven
+// as in the replay; a frame is blended in at the first step at or after its time.
+std::vector<Eigen::VectorXd> ObserverEstimates(loader::ModelComponent& model, const HorizonContext& c, HorizonResult& out) {
+  const HorizonOptions& options = c.options;
+  const recording::Recording& rec = c.rec;
+  if (!model.SetsState()) throw InputError(model.name() + " has no set_state; --horizon-start observer needs it");
+  if (!(options.vision_weight > 0 && options.vision_weight <= 1)) {
+    throw InputError("vision weight " + std::to_string(options.vision_weight) + ": expected W_V in (0, 1]");
+  }
+  out.vision_weight = options.vision_weight;
+  std::vector<Eigen::VectorXd> estimate;
+  const double W = options.vision_weight, t0 = rec.t_s.front();
+  Eigen::VectorXd x = (1 - W) * model.State() + W * MeasuredState(rec, c.n, 0, options.velocity);
+  model.SetState(x);
+  estimate.push_back(x);
+  long k = 0;
+  for (int i = 1; i < c.T; ++i) {
+    std::vector<double> times;
+    while (t0 + static_cast<double>(k) * c.h + 1e-9 < rec.t_s[i]) times.push_back(t0 + static_cast<double>(++k) * c.h);
+    if (!times.empty()) {
+      const Eigen::MatrixXd d = DrivingCornersAt(rec, c.drive, times, options.replay.tcp_offset_m);
+      for (Eigen::Index col = 0; col < d.cols(); ++col) {
+        StepTo(model, d.col(col), c.h);
+        ++out.model_steps;
+      }
+    }
+    x = (1 - W) * model.State() + W * MeasuredState(rec, c.n, i, options.velocity);
+    model.SetState(x);
+    estimate.push_back(x);
+  }
+  return estimate;
+}
+
+// Start frames: every frame whose window ends inside the recording, at least every_s apart;
+// a backward difference needs the frame before, a central one the frame after.
+std::vector<int> StartFrames(const HorizonContext& c) {
+  const recording::Recording& rec = c.rec;
+  std::vector<int> starts;
+  double next = -std::numeric_limits<double>::infinity();
+  const int first = c.options.velocity == VelocityEstimate::kBackward ? 1 : 0;
+  for (int i = first; i + 1 < c.T; ++i) {
+    if (rec.t_s[i] + c.H > rec.t_s.back() + 1e-9) break;
+    if (rec.t_s[i] < next - 1e-12) continue;
+    starts.push_back(i);
+    next = rec.t_s[i] + c.options.every_s;
+  }
+  if (starts.empty()) throw InputError("no start frame leaves a whole horizon inside the recording");
+  return starts;
+}
+
+// The model's lower corners over one window (S: its positions at the window's steps, or, for
+// kOffset, its open-loop trajectory moved by the offset at the start) and the two baselines',
+// each scored at every frame of the window and at its last. Returns the last frame scored, -1
+// when the window holds none (a gap longer than H).
+int ScoreWindow(const HorizonContext& c, int i, const Eigen::MatrixXd& S, const Eigen::MatrixXd& open_loop, HorizonStartMode start,
+                Sums& m, Sums& r, Sums& cv_sums) {
+  const recording::Recording& rec = c.rec;
+  const int n = c.n;
+  const int ll = c.grid.lower_left(), lr = c.grid.lower_right();
+  const long K = S.cols() - 1;
+  const double ti = rec.t_s[i];
+  const Eigen::VectorXd x = MeasuredState(rec, n, i, c.options.velocity);
+  int last = -1;
+  std::vector<std::array<double, 3>> last_errors;  // model, rigid, cv at the window's last frame
+  for (int j = i + 1; j < c.T && rec.t_s[j] <= ti + c.H + 1e-9; ++j) {
+    const double s = (rec.t_s[j] - ti) / c.h;
+    const long k = std::clamp(static_cast<long>(std::ceil(s - 1e-9)), 1L, K);
+    const double w = std::clamp(s - static_cast<double>(k - 1), 0.0, 1.0);
+    const Eigen::VectorXd pm = start == HorizonStartMode::kOffset ? Eigen::VectorXd(open_loop.col(j))
+                                                                   : Eigen::VectorXd((1 - w) * S.col(k - 1) + w * S.col(k));
+    last_errors.clear();
+    for (const auto& [lower, side] : {std::pair<int, int>{ll, 0}, {lr, 3}}) {
+      const Eigen::Vector3d real = Node(rec.positions, n, lower, j);
+      const Eigen::Vector3d Li = Node(rec.positions, n, lower, i);
+      // kOffset: the model's displacement since the start, from the measured start.
+      const Eigen::Vector3d offset =
+          start == HorizonStartMode::kOffset ? Eigen::Vector3d(Li - Node(open_loop, n, lower, i)) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d rigid = c.U.col(j).segment<3>(side) + (Li - c.U.col(i).segment<3>(side));
+      const Eigen::Vector3d cv = Li + NodeOf(x.tail(3 * n), n, lower) * (rec.t_s[j] - ti);
+      const double em = (NodeOf(pm, n, lower) + offset - real).squaredNorm();
+      const double er = (rigid - real).squaredNorm(), ec = (cv - real).squaredNorm();
+      m.over += em;
+      r.over += er;
+      cv_sums.over += ec;
+      m.n_over += 1;
+      r.n_over += 1;
+      cv_sums.n_over += 1;
+      last_errors.push_back({em, er, ec});
+    }
+    last = j;
+  }
+  if (last < 0) return last;
+  for (const auto& e : last_errors) {
+    m.at += e[0];
+    r.at += e[1];
+    cv_sums.at += e[2];
+    m.n_at += 1;
+    r.n_at += 1;
+    cv_sums.n_at += 1;
+  }
+  return last;
+}
+
 }  // namespace
 
 HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Recording& rec_in,
@@ -105,13 +243,16 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
   out.velocity = options.velocity;
   const mesh::Grid grid{model.n_rows(), model.n_cols()};
   const recording::Recording rec = recording::ToGrid(rec_in, grid);
-  const int n = grid.num_nodes(), T = rec.num_frames();
   const Drive drive = ResolveDrive(rec, options.replay.drive);
-  const Eigen::MatrixXd U = DrivingCornersAt(rec, drive, rec.t_s, options.replay.tcp_offset_m);
+  HorizonContext c{rec, options, grid, drive, DrivingCornersAt(rec, drive, rec.t_s, options.replay.tcp_offset_m)};
+  c.n = grid.num_nodes(), c.T = rec.num_frames();
+  const int n = c.n, T = c.T;
+  const Eigen::MatrixXd& U = c.U;
   const double h = model.info().ts_s > 0 ? model.info().ts_s : rec.UniformStep();
   if (!(h > 0)) throw InputError("the model has no step of its own and the recording is not uniform in time");
   out.model_ts_s = h;
   const double H = options.horizon_s;
+  c.h = h, c.H = H;
   if (T < 2 || rec.t_s.back() - rec.t_s.front() < H) {
     char buf[160];
     std::snprintf(buf, sizeof(buf), "the recording spans %.3f s; a horizon of %.3f s needs a longer one",
@@ -137,81 +278,18 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
     out.model_steps += replay.model_steps;
   }
   model.Reset(x0);
+  const std::vector<Eigen::VectorXd> estimate =
+      out.start == HorizonStartMode::kObserver ? ObserverEstimates(model, c, out) : std::vector<Eigen::VectorXd>();
+  const std::vector<int> starts = StartFrames(c);
 
-  // The state measured at frame i: its positions, velocities by the chosen differences.
-  auto measured = [&](int i) {
-    Eigen::VectorXd x(6 * n);
-    x.head(3 * n) = rec.positions.col(i);
-    const bool at_first = i == 0, at_last = i + 1 >= T;
-    switch (options.velocity) {
-      case VelocityEstimate::kBackward:
-        if (at_first) {
-          x.tail(3 * n).setZero();
-        } else {
-          x.tail(3 * n) = (rec.positions.col(i) - rec.positions.col(i - 1)) / (rec.t_s[i] - rec.t_s[i - 1]);
-        }
-        break;
-      case VelocityEstimate::kCentral: {
-        const int a = at_first ? 0 : i - 1, b = at_last ? i : i + 1;
-        x.tail(3 * n) = (rec.positions.col(b) - rec.positions.col(a)) / (rec.t_s[b] - rec.t_s[a]);
-        break;
-      }
-      case VelocityEstimate::kZero: x.tail(3 * n).setZero(); break;
-    }
-    return x;
-  };
-
-  // kObserver: the estimate at every frame. The model steps on its own grid t_0 + k Ts, driven
-  // as in the replay; a frame is blended in at the first step at or after its time.
-  std::vector<Eigen::VectorXd> estimate;
-  if (out.start == HorizonStartMode::kObserver) {
-    if (!model.SetsState()) throw InputError(model.name() + " has no set_state; --horizon-start observer needs it");
-    if (!(options.vision_weight > 0 && options.vision_weight <= 1)) {
-      throw InputError("vision weight " + std::to_string(options.vision_weight) + ": expected W_V in (0, 1]");
-    }
-    out.vision_weight = options.vision_weight;
-    const double W = options.vision_weight, t0 = rec.t_s.front();
-    Eigen::VectorXd x = (1 - W) * model.State() + W * measured(0);
-    model.SetState(x);
-    estimate.push_back(x);
-    long k = 0;
-    for (int i = 1; i < T; ++i) {
-      std::vector<double> times;
-      while (t0 + static_cast<double>(k) * h + 1e-9 < rec.t_s[i]) times.push_back(t0 + static_cast<double>(++k) * h);
-      if (!times.empty()) {
-        const Eigen::MatrixXd d = DrivingCornersAt(rec, drive, times, options.replay.tcp_offset_m);
-        for (Eigen::Index c = 0; c < d.cols(); ++c) {
-          StepTo(model, d.col(c), h);
-          ++out.model_steps;
-        }
-      }
-      x = (1 - W) * model.State() + W * measured(i);
-      model.SetState(x);
-      estimate.push_back(x);
-    }
-  }
-
-  // Start frames: every frame whose window ends inside the recording, at least every_s apart;
-  // a backward difference needs the frame before, a central one the frame after.
-  std::vector<int> starts;
-  double next = -std::numeric_limits<double>::infinity();
-  const int first = options.velocity == VelocityEstimate::kBackward ? 1 : 0;
-  for (int i = first; i + 1 < T; ++i) {
-    if (rec.t_s[i] + H > rec.t_s.back() + 1e-9) break;
-    if (rec.t_s[i] < next - 1e-12) continue;
-    starts.push_back(i);
-    next = rec.t_s[i] + options.every_s;
-  }
-  if (starts.empty()) throw InputError("no start frame leaves a whole horizon inside the recording");
-
-  const int ll = grid.lower_left(), lr = grid.lower_right();
+  // Each window: the model from the start frame's state, K steps driven as in the replay.
   const long K = static_cast<long>(std::ceil(H / h - 1e-9));
   Sums pooled_model, pooled_rigid, pooled_cv;
   Eigen::MatrixXd S(3 * n, K + 1);
   std::vector<double> step_times(static_cast<size_t>(K));
   for (int i : starts) {
     const double ti = rec.t_s[i];
-    const Eigen::VectorXd x = measured(i);
+    const Eigen::VectorXd x = MeasuredState(rec, n, i, options.velocity);
     if (out.start == HorizonStartMode::kState) {
       model.SetState(x);
     } else if (out.start == HorizonStartMode::kReset) {
@@ -229,49 +307,13 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
       ++out.model_steps;
       S.col(k + 1) = model.State().head(3 * n);
     }
-    Sums m, r, c;
-    int last = -1;
-    std::vector<std::array<double, 3>> last_errors;  // model, rigid, cv at the window's last frame
-    for (int j = i + 1; j < T && rec.t_s[j] <= ti + H + 1e-9; ++j) {
-      const double s = (rec.t_s[j] - ti) / h;
-      const long k = std::clamp(static_cast<long>(std::ceil(s - 1e-9)), 1L, K);
-      const double w = std::clamp(s - static_cast<double>(k - 1), 0.0, 1.0);
-      const Eigen::VectorXd pm = out.start == HorizonStartMode::kOffset ? Eigen::VectorXd(open_loop.col(j))
-                                                                         : Eigen::VectorXd((1 - w) * S.col(k - 1) + w * S.col(k));
-      last_errors.clear();
-      for (const auto& [lower, side] : {std::pair<int, int>{ll, 0}, {lr, 3}}) {
-        const Eigen::Vector3d real = Node(rec.positions, n, lower, j);
-        const Eigen::Vector3d Li = Node(rec.positions, n, lower, i);
-        // kOffset: the model's displacement since the start, from the measured start.
-        const Eigen::Vector3d offset =
-            out.start == HorizonStartMode::kOffset ? Eigen::Vector3d(Li - Node(open_loop, n, lower, i)) : Eigen::Vector3d::Zero();
-        const Eigen::Vector3d rigid = U.col(j).segment<3>(side) + (Li - U.col(i).segment<3>(side));
-        const Eigen::Vector3d cv = Li + NodeOf(x.tail(3 * n), n, lower) * (rec.t_s[j] - ti);
-        const double em = (NodeOf(pm, n, lower) + offset - real).squaredNorm();
-        const double er = (rigid - real).squaredNorm(), ec = (cv - real).squaredNorm();
-        m.over += em;
-        r.over += er;
-        c.over += ec;
-        m.n_over += 1;
-        r.n_over += 1;
-        c.n_over += 1;
-        last_errors.push_back({em, er, ec});
-      }
-      last = j;
-    }
+    Sums m, r, cv;
+    const int last = ScoreWindow(c, i, S, open_loop, out.start, m, r, cv);
     if (last < 0) continue;  // no frame inside this window (a gap longer than H)
-    for (const auto& e : last_errors) {
-      m.at += e[0];
-      r.at += e[1];
-      c.at += e[2];
-      m.n_at += 1;
-      r.n_at += 1;
-      c.n_at += 1;
-    }
-    out.starts.push_back({ti, rec.t_s[last] - ti, m.Score(), r.Score(), c.Score()});
+    out.starts.push_back({ti, rec.t_s[last] - ti, m.Score(), r.Score(), cv.Score()});
     pooled_model.Add(m);
     pooled_rigid.Add(r);
-    pooled_cv.Add(c);
+    pooled_cv.Add(cv);
   }
   out.model = pooled_model.Score();
   out.rigid = pooled_rigid.Score();

@@ -1,0 +1,289 @@
+// The real run's and the simulated run's signals in one form (samples.h).
+#include "samples.h"
+
+#include <sys/types.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "clothmpc/common/atomic_file.h"
+#include "clothmpc/common/csv.h"
+#include "clothmpc/common/error.h"
+#include "clothmpc/common/input_file.h"
+#include "clothmpc/common/paths.h"
+#include "clothmpc/config/config.h"
+#include "clothmpc/reference/trajectory.h"
+#include "clothmpc/runner/experiment.h"
+#include "clothmpc/report/error_decomposition.h"
+#include "clothmpc/runner/child_process.h"
+#include "clothmpc/sim_vs_real/closed_loop_index.h"
+#include "clothmpc/report/error_decomposition.h"
+
+namespace clothmpc::sim_vs_real {
+namespace {
+
+// A numeric CSV with a header, by column name.
+class Table {
+ public:
+  Table(const fs::path& file, const std::string& what) : file_(file), what_(what) {
+    CsvOptions o;
+    o.has_header = true;
+    o.allow_nan = true;
+    t_ = ReadNumericCsv(file, o);
+    if (t_.rows.empty()) throw InputError(file.string() + ":2: no rows; expected " + what);
+  }
+  size_t Col(const std::string& name) const {
+    const auto it = std::find(t_.header.begin(), t_.header.end(), name);
+    if (it == t_.header.end()) throw InputError(file_.string() + ":1: no column \"" + name + "\"; expected " + what_);
+    return static_cast<size_t>(it - t_.header.begin());
+  }
+  size_t rows() const { return t_.rows.size(); }
+  double At(size_t r, size_t c) const { return t_.rows[r][c]; }
+  const fs::path& file() const { return file_; }
+
+ private:
+  fs::path file_;
+  std::string what_;
+  NumericTable t_;
+};
+
+// A timed pose signal (commands or measured TCP), times relative to the run's t = 0.
+struct PoseSignal {
+  std::vector<double> t;
+  std::vector<Vec7> pose;
+
+  /// The latest pose at or before t (a command holds until the next); NaN before the first.
+  Vec7 Latest(double at) const {
+    const auto it = std::upper_bound(t.begin(), t.end(), at + 1e-9);
+    if (it == t.begin()) return Vec7::Constant(kNaN);
+    return pose[static_cast<size_t>(it - t.begin()) - 1];
+  }
+  /// Linear in time between the samples around t (slerp for the orientation); NaN outside.
+  Vec7 Interpolated(double at) const {
+    if (t.empty() || at < t.front() - 1e-9 || at > t.back() + 1e-9) return Vec7::Constant(kNaN);
+    size_t i = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), at) - t.begin());
+    if (i == 0) return pose.front();
+    if (i == t.size()) return pose.back();
+    const double span = t[i] - t[i - 1];
+    const double w = span > 0 ? (at - t[i - 1]) / span : 0.0;
+    const Vec7& a = pose[i - 1];
+    const Vec7& b = pose[i];
+    Vec7 out;
+    out.head<3>() = (1 - w) * a.head<3>() + w * b.head<3>();
+    const Eigen::Quaterniond qa(a[6], a[3], a[4], a[5]), qb(b[6], b[3], b[4], b[5]);
+    if (!qa.coeffs().allFinite() || !qb.coeffs().allFinite()) {
+      out.tail<4>().setConstant(kNaN);
+      return out;
+    }
+    const Eigen::Quaterniond q = qa.normalized().slerp(w, qb.normalized());
+    out.tail<4>() << q.x(), q.y(), q.z(), q.w();
+    return out;
+  }
+};
+
+PoseSignal ReadPoses(const Table& table, const char* time_col, double t0_ns, const char* const cols[7]) {
+  const size_t ct = table.Col(time_col);
+  size_t c[7];
+  for (int i = 0; i < 7; ++i) c[i] = table.Col(cols[i]);
+  PoseSignal s;
+  for (size_t r = 0; r < table.rows(); ++r) {
+    const double t = (table.At(r, ct) - t0_ns) * 1e-9;
+    if (!s.t.empty() && t < s.t.back()) {
+      throw InputError(table.file().string() + ":" + std::to_string(r + 2) + ": " + time_col + " goes back in time; expected increasing stamps");
+    }
+    Vec7 p;
+    for (int i = 0; i < 7; ++i) p[i] = table.At(r, c[i]);
+    s.t.push_back(t);
+    s.pose.push_back(p);
+  }
+  return s;
+}
+
+
+// Vision states count from t = 0 (the first command) to the end of the reference: the state at
+// t compared with reference row round(t / Ts) (mpc_rt_node: step k targets row k at t0 + k Ts).
+// This is the window of the pack's naive_KPI1_m; with it the 8 runs' values come back to the
+// index's printed digits (a test checks), with every state before t0 or after the reference
+// clamped to the first or last row they do not.
+bool InWindow(double t, double ts_s, int reference_rows, long* row) {
+  *row = std::lround(t / ts_s);
+  return t >= 0 && *row <= reference_rows - 1;
+}
+
+const char* const kPoseCols[7] = {"px", "py", "pz", "qx", "qy", "qz", "qw"};
+
+
+const char* kCorner[6] = {"xL", "xR", "yL", "yR", "zL", "zR"};
+
+}  // namespace
+
+std::string Fmt(double v, const char* fmt) {
+  if (!std::isfinite(v)) return "–";
+  char b[48];
+  std::snprintf(b, sizeof(b), fmt, v);
+  return b;
+}
+
+// Shortest text that reads back to the same double; "nan" for NaN (ReadNumericCsv's spelling).
+std::string Exact(double v) {
+  if (std::isnan(v)) return "nan";
+  char buf[32];
+  for (int p = 15; p <= 17; ++p) {
+    std::snprintf(buf, sizeof(buf), "%.*g", p, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+// A real run of the pack: every state_SOM in the window, with the reference row, the latest
+// u_TCP (the commanded TCP) and the measured TCP interpolated at its stamp.
+std::vector<Sample> RealSamples(const fs::path& run, const reference::Trajectory& reference, double ts_s) {
+  const Table u(run / "u_tcp.csv", "the MPC's commands (rec_ns, stamp_ns, seq, px..qw)");
+  const Table tcp(run / "tcp.csv", "the measured TCP (rec_ns, stamp_ns, seq, px..qw)");
+  const Table st(run / "som_state_4x4.csv", "the vision states (rec_ns, stamp_ns, seq, n_full, x0..x15, y.., z.., v..)");
+  // t = 0 at the first command's stamp, as the pack's README times a run (and replay-closed-loop).
+  const double t0 = u.At(0, u.Col("stamp_ns"));
+  const PoseSignal commands = ReadPoses(u, "stamp_ns", t0, kPoseCols);
+  const PoseSignal measured = ReadPoses(tcp, "stamp_ns", t0, kPoseCols);
+  // The lower corners of the 4 x 4 state: nodes 0 (left) and 3 (right), interleaved.
+  const size_t cs = st.Col("stamp_ns");
+  size_t c[6];
+  const char* names[6] = {"x0", "x3", "y0", "y3", "z0", "z3"};
+  for (int i = 0; i < 6; ++i) c[i] = st.Col(names[i]);
+  std::vector<Sample> out;
+  for (size_t r = 0; r < st.rows(); ++r) {
+    Sample s;
+    s.t_s = (st.At(r, cs) - t0) * 1e-9;
+    long row = 0;
+    if (!InWindow(s.t_s, ts_s, reference.size(), &row)) continue;
+    s.ref = reference.rows[static_cast<size_t>(row)];
+    for (int i = 0; i < 6; ++i) s.vis[i] = st.At(r, c[i]);
+    s.des = commands.Latest(s.t_s);
+    s.act = measured.Interpolated(s.t_s);
+    out.push_back(s);
+  }
+  if (out.empty()) throw InputError((run / "som_state_4x4.csv").string() + ": no vision state between the first command and the end of the reference");
+  std::stable_sort(out.begin(), out.end(), [](const Sample& a, const Sample& b) { return a.t_s < b.t_s; });
+  return out;
+}
+
+// The simulated run's log sampled as update_som would have published its vision: every 50 ms
+// from the first row, the latest logged vision sample (what the controller had), the reference
+// row of that time, the command in force (step k's, sent at k Ts) and the actual TCP and true
+// corners interpolated between the rows; up to t_end_s (the real run's last state).
+std::vector<Sample> SimSamples(const fs::path& log_file, const reference::Trajectory& reference, double ts_s, double t_end_s) {
+  const Table log(log_file, "a clothmpc run's log.csv");
+  const size_t n = log.rows();
+  const size_t ct = log.Col("t_s"), cstep = log.Col("step");
+  size_t cy[6], cv[6];
+  for (int i = 0; i < 6; ++i) {
+    cy[i] = log.Col(std::string("y_") + kCorner[i] + "_m");
+    cv[i] = log.Col(std::string("vis_") + kCorner[i] + "_m");
+  }
+  const char* pose[7] = {"x_m", "y_m", "z_m", "qx", "qy", "qz", "qw"};
+  size_t cd[7], ca[7];
+  for (int i = 0; i < 7; ++i) {
+    cd[i] = log.Col(std::string("tcp_des_") + pose[i]);
+    ca[i] = log.Col(std::string("tcp_act_") + pose[i]);
+  }
+  PoseSignal act, corners_lo, corners_hi;
+  std::vector<double> t(n), step_t(n);
+  std::vector<Vec6> y(n), vis(n);
+  std::vector<Vec7> des(n);
+  for (size_t r = 0; r < n; ++r) {
+    t[r] = log.At(r, ct);
+    step_t[r] = log.At(r, cstep) * ts_s;
+    Vec7 a, d;
+    for (int i = 0; i < 7; ++i) {
+      d[i] = log.At(r, cd[i]);
+      a[i] = log.At(r, ca[i]);
+    }
+    des[r] = d;
+    act.t.push_back(t[r]);
+    act.pose.push_back(a);
+    for (int i = 0; i < 6; ++i) {
+      y[r][i] = log.At(r, cy[i]);
+      vis[r][i] = log.At(r, cv[i]);
+    }
+  }
+  // The true corners, as two "poses" of three coordinates each, to share the interpolation.
+  for (size_t r = 0; r < n; ++r) {
+    Vec7 lo = Vec7::Zero(), hi = Vec7::Zero();
+    lo.head<3>() = y[r].head<3>();
+    hi.head<3>() = y[r].tail<3>();
+    lo[6] = hi[6] = 1;
+    corners_lo.t.push_back(t[r]);
+    corners_lo.pose.push_back(lo);
+    corners_hi.t.push_back(t[r]);
+    corners_hi.pose.push_back(hi);
+  }
+  std::vector<Sample> out;
+  const double t_last = std::min(t.back(), t_end_s);
+  for (int m = 0;; ++m) {
+    Sample s;
+    s.t_s = t.front() + m * kStatePeriodS;
+    if (s.t_s > t_last + 1e-9) break;
+    long row = 0;
+    if (!InWindow(s.t_s, ts_s, reference.size(), &row)) continue;
+    s.ref = reference.rows[static_cast<size_t>(row)];
+    const size_t r_vis = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), s.t_s + 1e-9) - t.begin());
+    if (r_vis > 0) s.vis = vis[r_vis - 1];
+    const size_t r_cmd = static_cast<size_t>(std::upper_bound(step_t.begin(), step_t.end(), s.t_s + 1e-9) - step_t.begin());
+    if (r_cmd > 0) s.des = des[r_cmd - 1];
+    s.act = act.Interpolated(s.t_s);
+    s.y.head<3>() = corners_lo.Interpolated(s.t_s).head<3>();
+    s.y.tail<3>() = corners_hi.Interpolated(s.t_s).head<3>();
+    out.push_back(s);
+  }
+  return out;
+}
+
+// A run folder `clothmpc report` reads: config.resolved.json, log.csv, kpis.json (last).
+void WriteReportFolder(const fs::path& dir, const std::vector<Sample>& samples, bool with_y, const json& config, const json& kpis) {
+  std::ostringstream csv;
+  csv << "t_s";
+  for (const char* c : kCorner) csv << ",ref_" << c << "_m";
+  if (with_y) {
+    for (const char* c : kCorner) csv << ",y_" << c << "_m";
+  }
+  for (const char* prefix : {"tcp_des_", "tcp_act_"}) {
+    for (const char* c : {"x_m", "y_m", "z_m", "qx", "qy", "qz", "qw"}) csv << "," << prefix << c;
+  }
+  for (const char* c : kCorner) csv << ",vis_" << c << "_m";
+  csv << "\n";
+  for (const Sample& s : samples) {
+    csv << Exact(s.t_s);
+    for (int i = 0; i < 6; ++i) csv << "," << Exact(s.ref[i]);
+    if (with_y) {
+      for (int i = 0; i < 6; ++i) csv << "," << Exact(s.y[i]);
+    }
+    for (int i = 0; i < 7; ++i) csv << "," << Exact(s.des[i]);
+    for (int i = 0; i < 7; ++i) csv << "," << Exact(s.act[i]);
+    for (int i = 0; i < 6; ++i) csv << "," << Exact(s.vis[i]);
+    csv << "\n";
+  }
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw RuntimeError(dir.string() + ": cannot create folder: " + ec.message());
+  WriteFileAtomically(dir / "config.resolved.json", config.dump(2) + "\n");
+  WriteFileAtomically(dir / "log.csv", csv.str());
+  WriteFileAtomically(dir / "kpis.json", kpis.dump(2) + "\n");
+}
+
+}  // namespace clothmpc::sim_vs_real

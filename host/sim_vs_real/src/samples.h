@@ -1,0 +1,58 @@
+// The signals of a real closed-loop run and of its simulated twin in one form (host/sim_vs_real):
+// at each vision state as update_som published it, the reference row, the commanded and the
+// measured TCP (docs/recordings.md "Simulated against real").
+#ifndef CLOTHMPC_SIM_VS_REAL_SAMPLES_H_
+#define CLOTHMPC_SIM_VS_REAL_SAMPLES_H_
+
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "clothmpc/reference/trajectory.h"
+
+namespace clothmpc::sim_vs_real {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Vec6 = Eigen::Matrix<double, 6, 1>;  ///< interleaved [xL xR yL yR zL zR]
+using Vec7 = Eigen::Matrix<double, 7, 1>;  ///< x, y, z, qx, qy, qz, qw
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// update_som publishes the vision state at 20 Hz, the latest mesh's (the pack's
+// som_state_4x4.csv: 20 Hz, its content changing at the mesh rate); the naive KPI1 of the pack
+// samples the vision there, so the simulated run's vision is sampled at the same rate.
+inline constexpr double kStatePeriodS = 0.05;
+// The question asked of the simulation: the same tracking error to within 1 cm.
+inline constexpr double kBandM = 0.01;
+
+/// printf-formatted `v`; "–" when it is not finite.
+std::string Fmt(double v, const char* fmt);
+
+/// Shortest text that reads back to the same double; "nan" for NaN (ReadNumericCsv's spelling).
+std::string Exact(double v);
+
+// One row of the comparison's log: the signals of both runs at one vision state.
+struct Sample {
+  double t_s = 0;
+  Vec6 ref = Vec6::Constant(kNaN), y = Vec6::Constant(kNaN), vis = Vec6::Constant(kNaN);
+  Vec7 des = Vec7::Constant(kNaN), act = Vec7::Constant(kNaN);
+};
+
+/// A real run of the pack: every state_SOM in the window, with the reference row, the latest
+/// u_TCP (the commanded TCP) and the measured TCP interpolated at its stamp.
+std::vector<Sample> RealSamples(const fs::path& run, const reference::Trajectory& reference, double ts_s);
+
+/// The simulated run's log sampled as update_som would have published its vision (every
+/// kStatePeriodS from the first row) up to t_end_s.
+std::vector<Sample> SimSamples(const fs::path& log_file, const reference::Trajectory& reference, double ts_s, double t_end_s);
+
+/// A run folder `clothmpc report` reads: config.resolved.json, log.csv, kpis.json (last).
+void WriteReportFolder(const fs::path& dir, const std::vector<Sample>& samples, bool with_y, const json& config, const json& kpis);
+
+}  // namespace clothmpc::sim_vs_real
+
+#endif  // CLOTHMPC_SIM_VS_REAL_SAMPLES_H_

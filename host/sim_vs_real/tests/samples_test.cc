@@ -1,0 +1,98 @@
+// The pieces of sim-vs-real that need no simulation: the pack's closed-loop index read by its
+// header, the exact number text of the comparison's logs, and a run folder in the report's form
+// that clothmpc report's decomposition reads back.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "clothmpc/common/error.h"
+#include "clothmpc/report/error_decomposition.h"
+#include "clothmpc/sim_vs_real/closed_loop_index.h"
+#include "samples.h"
+
+namespace clothmpc::sim_vs_real {
+namespace {
+
+using ::testing::HasSubstr;
+
+fs::path Folder(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("clothmpc_sim_vs_real_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(ReadClosedLoopIndex, ReadsTheColumnsByTheirNames) {
+  const fs::path file = Folder("index") / "index.csv";
+  std::ofstream(file) << "session,experiment,note,traj,Ts_s,Hp,W_V,naive_KPI1_m\n"
+                         "s1,e1,\"a, b\",10,0.02,25,0.2,0.0823\n"
+                         "s1,e2,,12,0.025,20,1,\n";
+  const std::vector<ClosedLoopIndexRow> rows = ReadClosedLoopIndex(file);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].session, "s1");
+  EXPECT_EQ(rows[0].experiment, "e1");
+  EXPECT_EQ(rows[0].traj, 10);
+  EXPECT_DOUBLE_EQ(rows[0].ts_s, 0.02);
+  EXPECT_EQ(rows[0].hp, 25);
+  EXPECT_DOUBLE_EQ(rows[0].w_v, 0.2);
+  EXPECT_DOUBLE_EQ(rows[0].naive_kpi1_m, 0.0823);
+  EXPECT_EQ(rows[0].line, 2);
+  EXPECT_TRUE(std::isnan(rows[1].naive_kpi1_m));
+  EXPECT_EQ(rows[1].line, 3);
+}
+
+TEST(ReadClosedLoopIndex, RefusesAMissingColumnAndABadRowWithTheirLine) {
+  const fs::path dir = Folder("bad_index");
+  std::ofstream(dir / "a.csv") << "session,experiment,traj,Ts_s,Hp\n";
+  EXPECT_THROW(ReadClosedLoopIndex(dir / "a.csv"), InputError);
+  std::ofstream(dir / "b.csv") << "session,experiment,traj,Ts_s,Hp,W_V,naive_KPI1_m\ns,e,10,0.02,25,0.2,x\n";
+  try {
+    ReadClosedLoopIndex(dir / "b.csv");
+    FAIL() << "a naive_KPI1_m of x was accepted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("b.csv:2: naive_KPI1_m = \"x\""));
+  }
+}
+
+TEST(Exact, ReadsBackToTheSameDouble) {
+  for (double v : {0.1, 1.0 / 3.0, -2.5e-7, 12345.678901234567}) EXPECT_EQ(std::strtod(Exact(v).c_str(), nullptr), v) << v;
+  EXPECT_EQ(Exact(0.1), "0.1");
+  EXPECT_EQ(Exact(std::numeric_limits<double>::quiet_NaN()), "nan");
+  EXPECT_EQ(Fmt(std::numeric_limits<double>::infinity(), "%.1f"), "–");
+  EXPECT_EQ(Fmt(0.25, "%.1f"), "0.2");
+}
+
+// Three samples of a still cloth with the reference 2 mm above the seen corners: clothmpc
+// report's decomposition of the folder gives (d) = (0, 0, 2 mm) and, without y, no (e).
+TEST(WriteReportFolder, IsARunFolderThatClothmpcReportReads) {
+  std::vector<Sample> samples(3);
+  for (int k = 0; k < 3; ++k) {
+    Sample& s = samples[k];
+    s.t_s = kStatePeriodS * k;
+    s.vis << -0.1, 0.1, 0, 0, -0.2, -0.2;
+    s.ref = s.vis;
+    s.ref[4] += 0.002, s.ref[5] += 0.002;
+    s.des << 0, 0, 0, 0, 0, 0, 1;
+    s.act = s.des;
+  }
+  const fs::path dir = Folder("report_folder") / "real";
+  WriteReportFolder(dir, samples, false, {{"controller", {{"tcp_offset_m", 0.09}}}}, {{"kpi1_m", 0.002}});
+  const report::ErrorDecomposition d = report::DecomposeRun(dir);
+  EXPECT_EQ(d.rows, 3u);
+  EXPECT_FALSE(d.has_true_corners);
+  const report::Difference* total = d.Find("d_total");
+  ASSERT_NE(total, nullptr);
+  EXPECT_EQ(total->corner[0][report::kAllRows].rows_used, 3);
+  EXPECT_NEAR(total->corner[0][report::kAllRows].mean_m.z(), 0.002, 1e-12);
+  EXPECT_NEAR(total->corner[1][report::kAllRows].rmse_m.x(), 0, 1e-12);
+  EXPECT_FALSE(d.Find("e_tracking")->unavailable.empty());
+}
+
+}  // namespace
+}  // namespace clothmpc::sim_vs_real
