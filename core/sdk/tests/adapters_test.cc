@@ -122,7 +122,10 @@ TEST(Adapters, AModelsReportsAreChecked) {
   EXPECT_STREQ(e.text, "get_params: the plug-in returned values[0] = inf; expected a finite number");
   const clothmpc_grasp nan_grasp{sizeof(clothmpc_grasp), {kNaN, 0, 0}, {0, 0, 0}};
   EXPECT_EQ(v.step(self, &nan_grasp, 0.01, e.get()), CLOTHMPC_ERROR);
-  EXPECT_STREQ(e.text, "step: the grasp is NULL or not finite");
+  EXPECT_STREQ(e.text, "step: the grasp is not finite");
+  const clothmpc_grasp unsized{0, {0, 0, 0}, {0.3, 0, 0}};
+  EXPECT_EQ(v.step(self, &unsized, 0.01, e.get()), CLOTHMPC_ERROR);
+  EXPECT_EQ(std::string(e.text), "step: grasp struct_size = 0, expected >= " + std::to_string(sizeof(clothmpc_grasp)));
   const clothmpc_grasp grasp{sizeof(clothmpc_grasp), {0, 0, 0}, {0.3, 0, 0}};
   EXPECT_EQ(v.step(self, &grasp, 0.0, e.get()), CLOTHMPC_ERROR);
   EXPECT_STREQ(e.text, "step: dt_s = 0 s; expected a finite number > 0");

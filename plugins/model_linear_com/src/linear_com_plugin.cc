@@ -157,11 +157,6 @@ class LinearComModel final : public sdk::Model {
   }
 
   void Step(const clothmpc_grasp& grasp, double dt_s) override {
-    if (grasp.struct_size < sizeof(clothmpc_grasp)) {
-      throw sdk::Error(std::string(kName) + ": step: grasp struct_size = " +
-                       std::to_string(grasp.struct_size) + ", expected >= " +
-                       std::to_string(sizeof(clothmpc_grasp)));
-    }
     mesh::CornerPair corners;
     corners.left_W = Eigen::Map<const Eigen::Vector3d>(grasp.left_W);
     corners.right_W = Eigen::Map<const Eigen::Vector3d>(grasp.right_W);

@@ -190,16 +190,7 @@ class BsomObserver final : public sdk::Observer {
 
   void Predict(const clothmpc_grasp& applied, double /*t_s*/) override {
     RequireReset("predict");
-    if (applied.struct_size < sizeof(clothmpc_grasp)) {
-      throw sdk::Error(std::string(kName) + ": predict: grasp struct_size = " +
-                       std::to_string(applied.struct_size) + ", expected >= " +
-                       std::to_string(sizeof(clothmpc_grasp)));
-    }
-    for (int a = 0; a < 3; ++a) {
-      if (!std::isfinite(applied.left_W[a]) || !std::isfinite(applied.right_W[a])) {
-        throw sdk::Error(std::string(kName) + ": predict: the applied grasp is not finite");
-      }
-    }
+    // The adapter has checked the grasp (struct size, finite).
     // mpc_rt_node step 4-5: push the applied command, step the B-SOM with it.
     inputs_.push_back(applied);
     if (static_cast<int>(inputs_.size()) > history_steps_) inputs_.pop_front();

@@ -155,6 +155,16 @@ void Hand(Struct mine, Struct* theirs, const char* call, const char* what) {
   compat::CopyOut(mine, theirs);
 }
 
+/// Pre-condition on a grasp the host hands over: the struct as it has been since 1.0, finite.
+inline void ExpectGrasp(const clothmpc_grasp* g, const char* call) {
+  if (g == nullptr) throw Error(std::string(call) + ": the grasp is NULL");
+  if (g->struct_size < compat::MinimumSize<clothmpc_grasp>()) {
+    throw Error(std::string(call) + ": grasp struct_size = " + std::to_string(g->struct_size) + ", expected >= " +
+                std::to_string(compat::MinimumSize<clothmpc_grasp>()));
+  }
+  if (!FiniteGrasp(*g)) throw Error(std::string(call) + ": the grasp is not finite");
+}
+
 inline void ExpectGrid(int n_rows, int n_cols, const char* call) {
   if (n_rows < 2 || n_cols < 2) {
     throw Error(std::string(call) + ": the plug-in reported a mesh of " + std::to_string(n_rows) +
@@ -206,7 +216,7 @@ clothmpc_model_vtable MakeModelVtable() {
   };
   v.step = [](clothmpc_instance* s, const clothmpc_grasp* g, double dt, clothmpc_error* e) noexcept {
     return Call<Model>(s, e, [&](Model& m) {
-      if (g == nullptr || !FiniteGrasp(*g)) throw Error("step: the grasp is NULL or not finite");
+      ExpectGrasp(g, "step");
       if (!(dt > 0.0) || !std::isfinite(dt)) throw Error("step: dt_s = " + Number(dt) + " s; expected a finite number > 0");
       m.Step(*g, dt);
     });
@@ -306,7 +316,10 @@ clothmpc_observer_vtable MakeObserverVtable() {
     });
   };
   v.predict = [](clothmpc_instance* s, const clothmpc_grasp* g, double t, clothmpc_error* e) noexcept {
-    return Call<Observer>(s, e, [&](Observer& o) { o.Predict(*g, t); });
+    return Call<Observer>(s, e, [&](Observer& o) {
+      ExpectGrasp(g, "predict");
+      o.Predict(*g, t);
+    });
   };
   v.correct = [](clothmpc_instance* s, const clothmpc_measurement* m, double t,
                  clothmpc_measurement* filtered, int32_t* outcome, clothmpc_error* e) noexcept {
