@@ -57,6 +57,7 @@ add_subdirectory(core/rosbag_io)
 add_subdirectory(host/loader)
 add_subdirectory(host/runner)
 add_subdirectory(host/diagnose)
+add_subdirectory(host/view)
 add_subdirectory(host/app)
 add_subdirectory(host/ros_sim)
 

@@ -5,10 +5,10 @@
 # and the embedded definitions are exactly what a catkin build of the same .msg files gives.
 # Header-only: an INTERFACE target with the generated headers, roscpp and the helpers in
 # include/clothmpc/ros_msgs/ (topic names, conversions, a loopback master for tests).
-pkg_check_modules(ROSCPP IMPORTED_TARGET roscpp std_msgs geometry_msgs sensor_msgs rosgraph_msgs)
+pkg_check_modules(ROSCPP IMPORTED_TARGET roscpp std_msgs geometry_msgs sensor_msgs rosgraph_msgs visualization_msgs)
 if(NOT ROSCPP_FOUND)
   message(FATAL_ERROR "clothmpc needs roscpp and the ROS 1 messages (Debian ros-core-dev, "
-    "libgeometry-msgs-dev, libsensor-msgs-dev): run tools/setup")
+    "libgeometry-msgs-dev, libsensor-msgs-dev, libvisualization-msgs-dev): run tools/setup")
 endif()
 
 # gencpp runs under Debian's python3 (python3-gencpp, python3-genmsg), not whatever python3

@@ -32,6 +32,10 @@ target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::rosbag_io clothmpc:
 target_sources(clothmpc_app_commands PRIVATE src/diagnose_command.cc)
 target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::diagnose)
 
+# clothmpc view: the 3D replay page and the RViz replay (host/view).
+target_sources(clothmpc_app_commands PRIVATE src/view_command.cc)
+target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::view)
+
 add_executable(clothmpc src/main.cc)
 target_link_libraries(clothmpc PRIVATE clothmpc_app_commands)
 clothmpc_set_warnings(clothmpc)

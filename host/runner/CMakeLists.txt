@@ -1,7 +1,7 @@
 # runner: the experiment (schema, validation, components) and the closed loop with the
 # real-time scheduler, KPIs and run output.
 clothmpc_add_package(runner SOURCES src/experiment_schema.cc src/experiment.cc
-  src/closed_loop.cc src/closed_loop_replay.cc src/output.cc src/replay.cc src/horizon.cc src/effect_model.cc
+  src/closed_loop.cc src/closed_loop_replay.cc src/output.cc src/mesh_log.cc src/replay.cc src/horizon.cc src/effect_model.cc
   src/effect_linear.cc src/command_guard.cc src/sequence_player.cc src/kpi_accumulator.cc src/plant.cc src/feedback.cc src/scheduler.cc
   PUBLIC clothmpc::loader clothmpc::config clothmpc::mpc clothmpc::reference clothmpc::mesh
   clothmpc::recording
@@ -10,6 +10,8 @@ if(CLOTHMPC_BUILD_TESTS)
   # The loop's units without a subprocess: the guard, the hold and fallback counting, the
   # time alignment, and the plant shared with clothmpc_wam_sim_node.
   clothmpc_add_test(runner_loop_units_test SOURCES tests/loop_units_test.cc
+    LINK clothmpc::runner clothmpc::mesh clothmpc::common LABELS runner)
+  clothmpc_add_test(runner_mesh_log_test SOURCES tests/mesh_log_test.cc
     LINK clothmpc::runner clothmpc::mesh clothmpc::common LABELS runner)
   clothmpc_add_test(runner_plant_test SOURCES tests/plant_test.cc
     LINK clothmpc::runner clothmpc::mesh clothmpc::common LABELS runner)

@@ -87,7 +87,7 @@ def packages(path):
     pos = {
         "plugins/*": (8.3, 5.25, PLUGIN),
         "host/app": (2.3, 5.25, HOST), "host/diagnose": (0.3, 4.1, HOST),
-        "host/ros_sim": (4.3, 4.1, HOST), "host/runner": (2.3, 2.9, HOST),
+        "host/ros_sim": (4.3, 4.1, HOST), "host/view": (6.3, 4.1, HOST), "host/runner": (2.3, 2.9, HOST),
         "host/loader": (7.3, 2.9, HOST),
         "core/learn": (0.3, 1.6, CORE), "core/mpc": (2.3, 1.6, CORE),
         "core/vision": (4.3, 1.6, CORE), "core/recording": (6.3, 1.6, CORE),
@@ -105,6 +105,8 @@ def packages(path):
     edges = [("plugins/*", "core/sdk"), ("plugins/*", "core/mesh"), ("plugins/*", "core/plugin_kit"),
              ("plugins/*", "core/ros_msgs"), ("core/plugin_kit", "core/sdk"), ("host/ros_sim", "core/ros_msgs"), ("host/app", "host/runner"),
              ("host/app", "host/diagnose"), ("host/diagnose", "host/runner"),
+             ("host/app", "host/view"), ("host/view", "host/runner"), ("host/view", "core/ros_msgs"),
+             ("host/view", "core/recording"),
              ("host/ros_sim", "host/runner"), ("host/runner", "host/loader"),
              ("host/runner", "core/mpc"), ("host/runner", "core/vision"),
              ("host/runner", "core/recording"), ("host/runner", "core/config"),

@@ -2,9 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cstring>
 #include <fstream>
 
 #include "clothmpc/common/atomic_file.h"
+#include "clothmpc/common/base64.h"
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
 
@@ -13,6 +15,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
 
 fs::path TempDir() {
   fs::path d = fs::temp_directory_path() / ("clothmpc_common_test_" + std::to_string(::getpid()));
@@ -21,6 +24,25 @@ fs::path TempDir() {
 }
 
 void Write(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+
+TEST(Base64, RfcVectorsAndFloat32RoundTrip) {
+  // RFC 4648 §10 test vectors: every padding case.
+  const char* plain[] = {"", "f", "fo", "foo", "foob", "fooba", "foobar"};
+  const char* coded[] = {"", "Zg==", "Zm8=", "Zm9v", "Zm9vYg==", "Zm9vYmE=", "Zm9vYmFy"};
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_EQ(Base64Encode(plain[i], std::strlen(plain[i])), coded[i]);
+    const std::vector<unsigned char> back = Base64Decode(coded[i], "t");
+    EXPECT_EQ(std::string(back.begin(), back.end()), plain[i]);
+  }
+  // 1.0f is 0x3f800000, little-endian 00 00 80 3f.
+  EXPECT_EQ(Base64Float32({1.0f}), "AACAPw==");
+  const std::vector<float> v = {0.f, -1.5f, 3.25e-7f, 1e30f};
+  EXPECT_EQ(Base64ToFloat32(Base64Float32(v), "t"), v);
+  EXPECT_THAT([] { Base64Decode("abc", "mesh_log.json: /som/positions_f32"); },
+              ThrowsMessage<InputError>(HasSubstr("mesh_log.json: /som/positions_f32: base64 text of 3 characters")));
+  EXPECT_THAT([] { Base64Decode("ab!d", "x"); }, ThrowsMessage<InputError>(HasSubstr("character 2 is not base64")));
+  EXPECT_THROW(Base64ToFloat32("AAAA", "x"), InputError);  // 3 bytes: not whole floats
+}
 
 TEST(AtomicFile, WritesAndReplacesWholeFile) {
   const fs::path p = TempDir() / "out.txt";

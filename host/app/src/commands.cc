@@ -22,6 +22,7 @@ const std::vector<Command>& Commands() {
       {"learn controller", &LearnControllerSpec, &LearnControllerCommand},
       {"sweep", &SweepSpec, &SweepCommand},
       {"plot", &PlotSpec, &PlotCommand},
+      {"view", &ViewSpec, &ViewCommand},
       {"schema", &SchemaSpec, &SchemaCommand},
   };
   return commands;

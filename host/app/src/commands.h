@@ -68,6 +68,8 @@ const CommandSpec& SweepSpec();
 int SweepCommand(const ParsedArgs& args);
 const CommandSpec& PlotSpec();
 int PlotCommand(const ParsedArgs& args);
+const CommandSpec& ViewSpec();
+int ViewCommand(const ParsedArgs& args);
 
 }  // namespace clothmpc::app
 

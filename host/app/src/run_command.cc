@@ -20,6 +20,8 @@
 #include "clothmpc/loader/registry.h"
 #include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/runner/experiment.h"
+#include "clothmpc/runner/mesh_log.h"
+#include "clothmpc/view/run_markers.h"
 #include "rosbag_command.h"
 
 namespace clothmpc::app {
@@ -53,6 +55,16 @@ int Run(const ParsedArgs& a) {
     bag->Settings(v);
     options.tap = bag->tap();
   }
+  std::unique_ptr<view::RunMarkers> markers;  // robot/wam_ros: the estimate etc. for RViz (docs/viewer.md)
+  if (ex->robot->name() == "robot/wam_ros") {
+    markers = std::make_unique<view::RunMarkers>(ex->trajectory, options.tap);
+    options.tap = markers.get();
+  }
+  std::unique_ptr<runner::MeshRecorder> meshes;  // /output/mesh_every_steps: mesh_log.json
+  if (const int every = v["output"]["mesh_every_steps"].get<int>(); every > 0) {
+    meshes = std::make_unique<runner::MeshRecorder>(every, ex->ts_s, options.tap);
+    options.tap = meshes.get();
+  }
   // SIGINT / SIGTERM stop the loop at its next step and keep the record (docs/reliability.md,
   // "Stop safely"): installed only now, so that a signal while loading ends the command at once,
   // and before the header, which tells a supervisor that the run has begun.
@@ -67,14 +79,15 @@ int Run(const ParsedArgs& a) {
               << ", clock " << v["clock"].get<std::string>() << std::endl;
   }
   const runner::RunResult result = runner::RunClosedLoop(*ex, options);
+  if (meshes) runner::WriteMeshLog(out, meshes->log());  // before kpis.json, which marks a finished run
   runner::WriteRun(out, *ex, result);
   if (bag) bag->Finish();
   const runner::Kpis& k = result.kpis;
   if (k.interrupted_by != 0) {
     std::fprintf(stderr, "clothmpc run: stopped by %s after %d of %d steps; the robot was commanded to hold; "
-                 "wrote %s/{config.resolved.json, log.csv, kpis.json%s} (kpis.json: \"interrupted\": true)\n",
+                 "wrote %s/{config.resolved.json, log.csv, kpis.json%s%s} (kpis.json: \"interrupted\": true)\n",
                  InterruptSignalName(k.interrupted_by), k.steps, k.steps_planned, out.string().c_str(),
-                 bag ? ", run.bag" : "");
+                 meshes ? ", mesh_log.json" : "", bag ? ", run.bag" : "");
   }
   const int status = k.interrupted_by != 0 ? 128 + k.interrupted_by : 0;
   // Faults are reported whatever --quiet says: the run finished, but not as planned.
@@ -109,8 +122,8 @@ int Run(const ParsedArgs& a) {
                   k.feedback_accepted, k.feedback_late, k.feedback_far, k.feedback_invalid,
                   k.feedback_passed, k.vision_unusable, k.robot_clipped);
     }
-    std::printf("  wrote %s/{config.resolved.json, log.csv, kpis.json%s}\n", out.string().c_str(),
-                bag ? ", run.bag" : "");
+    std::printf("  wrote %s/{config.resolved.json, log.csv, kpis.json%s%s}\n", out.string().c_str(),
+                meshes ? ", mesh_log.json" : "", bag ? ", run.bag" : "");
   }
   return status;
 }

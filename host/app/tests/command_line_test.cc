@@ -147,7 +147,7 @@ TEST(Commands, KeysSelectTheSubcommandsAndTheBagImport) {
   for (const Command& c : Commands()) EXPECT_TRUE(keys.insert(c.key).second) << c.key;
   EXPECT_EQ(CommandList(),
             "commands: run, validate, plugins, import, replay, synth, diagnose, report, replay-closed-loop, sim-vs-real, "
-            "learn, sweep, plot, schema");
+            "learn, sweep, plot, view, schema");
   EXPECT_THAT(TopUsage(), HasSubstr(CommandList()));
 }
 

@@ -8,7 +8,9 @@
 //               /joint_states (sensor_msgs/JointState), /cloth_segmentation/cloth_mesh
 //               (cloth_segmentation_msgs/ClothMesh, camera frame, raw order, stamp = capture),
 //               /clothmpc_sim/camera_pose_true (PoseStamped, latched: the true camera pose),
-//               lockstep only: /clothmpc_sim/step (clothmpc_msgs/SimStep, latched: the barrier)
+//               lockstep only: /clothmpc_sim/step (clothmpc_msgs/SimStep, latched: the barrier),
+//               /clothmpc/markers (visualization_msgs/MarkerArray for RViz: the cloth, the
+//               reference's lower corners, the TCP frame; docs/viewer.md "RViz")
 // --mode realtime: steps every Ts on the wall clock with the newest command (a real robot).
 // --mode lockstep: ROS sim time; sets /use_sim_time, publishes /clock, and steps exactly once
 // per command received; with robot/wam_ros and sensor/ros_mesh "sync": "lockstep" a
@@ -21,6 +23,7 @@
 // reference's first row, the arm at the TCP pose of its upper corners.
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -43,6 +46,7 @@
 #include "clothmpc/common/error.h"
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/mesh/mesh.h"
+#include "clothmpc/ros_msgs/markers.h"
 #include "clothmpc/ros_msgs/node.h"
 #include "clothmpc/ros_msgs/topics.h"
 #include "clothmpc/runner/closed_loop.h"
@@ -60,7 +64,7 @@ const char* kUsage =
     "usage: clothmpc_wam_sim_node CONFIG [--set /json/pointer=value]... [--mode lockstep|realtime]\n"
     "         [--node-name NAME] [--command-type pose|cartesian] [--command-topic T] [--tcp-topic T]\n"
     "         [--joint-topic T] [--mesh-topic T] [--true-camera-pose-topic T] [--step-topic T]\n"
-    "         [--connect-timeout-s S] [--quiet]\n"
+    "         [--markers-topic T] [--connect-timeout-s S] [--quiet]\n"
     "\n"
     "Simulates the real setup's ROS side from the /som, /robot and /sensor entries of a clothmpc\n"
     "config (e.g. configs/default.json: robot/wam_sim, sensor/rgbd_sim, model/fem_som), on the\n"
@@ -68,7 +72,8 @@ const char* kUsage =
     "geometry_msgs/PoseStamped; --command-type cartesian: the authors' Cartesian-controller goal\n"
     "/iri_wam_controller/CartesianControllerNewGoal), publishes the actual TCP pose\n"
     "(/iri_wam_controller/libbarrett_link_tcp), the joints (/joint_states), the raw camera mesh\n"
-    "(/cloth_segmentation/cloth_mesh) and the true camera pose (/clothmpc_sim/camera_pose_true).\n"
+    "(/cloth_segmentation/cloth_mesh), the true camera pose (/clothmpc_sim/camera_pose_true) and,\n"
+    "for RViz, the cloth, the reference and the TCP frame (/clothmpc/markers, MarkerArray).\n"
     "  --mode realtime   step every Ts on the wall clock with the newest command (default)\n"
     "  --mode lockstep   ROS sim time: set /use_sim_time, publish /clock, step once per command\n"
     "                    (pair with robot/wam_ros and sensor/ros_mesh \"sync\": \"lockstep\"); the first\n"
@@ -87,7 +92,7 @@ struct Options {
   bool cartesian = false;
   std::string command_topic, tcp_topic = ros_msgs::kActualTcpTopic, joint_topic = ros_msgs::kJointStatesTopic,
               mesh_topic = ros_msgs::kClothMeshTopic, true_pose_topic = ros_msgs::kTrueCameraPoseTopic,
-              step_topic = ros_msgs::kSimStepTopic;
+              step_topic = ros_msgs::kSimStepTopic, markers_topic = ros_msgs::kMarkersTopic;
   double connect_timeout_s = 10.0;
   bool quiet = false;
 };
@@ -127,6 +132,8 @@ Options Parse(int argc, char** argv) {
       o.true_pose_topic = value();
     } else if (s == "--step-topic") {
       o.step_topic = value();
+    } else if (s == "--markers-topic") {
+      o.markers_topic = value();
     } else if (s == "--connect-timeout-s") {
       const std::string v = value();
       char* end = nullptr;
@@ -210,6 +217,7 @@ class SimNode {
     tcp_pub_ = nh.advertise<geometry_msgs::PoseStamped>(o_.tcp_topic, 100, true);
     joint_pub_ = nh.advertise<sensor_msgs::JointState>(o_.joint_topic, 100, true);
     mesh_pub_ = nh.advertise<cloth_segmentation_msgs::ClothMesh>(o_.mesh_topic, 100);
+    markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>(o_.markers_topic, 10);
     if (have_true_camera_) {
       true_pub_ = nh.advertise<geometry_msgs::PoseStamped>(o_.true_pose_topic, 1, true);
       geometry_msgs::PoseStamped m;
@@ -369,6 +377,22 @@ class SimNode {
       j.position.push_back(state_.joints_rad[i]);
     }
     joint_pub_.publish(j);
+    PublishMarkers(stamp);
+  }
+
+  // For RViz: the cloth (the SOM: the real cloth's stand-in), the reference's lower corners at
+  // this step and the TCP frame (docs/viewer.md "RViz").
+  void PublishMarkers(const ros::Time& stamp) {
+    if (markers_pub_.getNumSubscribers() == 0) return;
+    visualization_msgs::MarkerArray a;
+    const Eigen::VectorXd& x = plant_.cloth();
+    a.markers.push_back(ros_msgs::ClothMarker(x.data(), som_grid_.n_rows, som_grid_.n_cols, stamp));
+    const reference::Row& r = ex_.trajectory.rows[std::min(k_, ex_.trajectory.size() - 1)];
+    a.markers.push_back(ros_msgs::PointsMarker(ros_msgs::kReferenceNs, {r[0], r[2], r[4], r[1], r[3], r[5]}, 0.015, stamp, 0, 0, 0));
+    for (const visualization_msgs::Marker& m : ros_msgs::TcpFrameMarkers(state_.X_WT.p_W, state_.X_WT.q_xyzw, 0.08, stamp)) {
+      a.markers.push_back(m);
+    }
+    markers_pub_.publish(a);
   }
 
   const Options& o_;
@@ -382,7 +406,7 @@ class SimNode {
   bool have_true_camera_ = false;
   clothmpc_robot_state state_{};
   ros::CallbackQueue queue_;
-  ros::Publisher clock_pub_, tcp_pub_, joint_pub_, mesh_pub_, true_pub_, step_pub_;
+  ros::Publisher clock_pub_, tcp_pub_, joint_pub_, mesh_pub_, true_pub_, step_pub_, markers_pub_;
   std::deque<clothmpc_pose> commands_;
   ros::Time epoch_;
   int k_ = 0;

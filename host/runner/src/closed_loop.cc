@@ -212,7 +212,9 @@ class Loop final : public ControlSteps {
 
     row.vision = feedback_->last_vision();
     row.vision_capture_s = feedback_->last_vision_capture_s();
-    row.estimate = LowerCorners(feedback_->Estimate(), feedback_->grid());
+    const Eigen::VectorXd estimate = feedback_->Estimate();
+    row.estimate = LowerCorners(estimate, feedback_->grid());
+    if (options_.tap != nullptr) options_.tap->Cloth(k, t_next, plant_.cloth(), plant_.grid(), estimate, feedback_->grid());
     row.robot_clipped_total = rs.clipped_total;
     kpis_.kpis().robot_clipped = rs.clipped_total;
     row.robot_stale = rs.stale != 0;

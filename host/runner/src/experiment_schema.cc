@@ -123,7 +123,9 @@ const nlohmann::json& ExperimentSchema() {
       "progress": {"enum": ["auto", "on", "off"], "default": "auto",
         "description": "progress line on stderr (auto: when stderr is a terminal)"},
       "rosbag": {"type": "boolean", "default": false,
-        "description": "also write run.bag: a ROS 1 bag with the authors' topics (u_TCP, the Cartesian goal, the measured TCP, joint states, the raw camera mesh, state_SOM, the camera pose; docs/ros.md)"}
+        "description": "also write run.bag: a ROS 1 bag with the authors' topics (u_TCP, the Cartesian goal, the measured TCP, joint states, the raw camera mesh, state_SOM, the camera pose; docs/ros.md)"},
+      "mesh_every_steps": {"type": "integer", "minimum": 0, "default": 0, "unit": "steps",
+        "description": "also write mesh_log.json (for clothmpc view): the SOM's nodes and the observer's estimate every this many control steps, and every vision mesh as the observer received it with its capture time; 0 = none (log.csv and kpis.json are the same either way; docs/viewer.md)"}
     }}
   },
   "required": ["reference", "com", "som", "solver"]

@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 
 #include "clothmpc/mesh/frames.h"
+#include "clothmpc/mesh/mesh.h"
 #include "clothmpc/runner/experiment.h"
 
 namespace clothmpc::runner {
@@ -107,6 +108,40 @@ class RunTap {
   virtual void Measurement(double /*t_now_s*/, const clothmpc_measurement& /*m*/) {}
   /// A world-frame sample as the observer gets it (after the vision chain for a camera).
   virtual void WorldSample(double /*t_now_s*/, const clothmpc_measurement& /*m*/) {}
+  /// The cloth after step k (t_s = (k + 1) Ts): the SOM's state on `som_grid` and the
+  /// observer's estimate on `estimate_grid`, each 6N [positions; velocities], world frame.
+  virtual void Cloth(int /*k*/, double /*t_s*/, const Eigen::VectorXd& /*som*/, const mesh::Grid& /*som_grid*/,
+                     const Eigen::VectorXd& /*estimate*/, const mesh::Grid& /*estimate_grid*/) {}
+};
+
+/// A tap that hands every hook on to `next` (may be null): the base of taps that are chained,
+/// e.g. the mesh log in front of the bag recorder. A subclass overrides what it looks at and
+/// calls the base there too.
+class ForwardingTap : public RunTap {
+ public:
+  explicit ForwardingTap(RunTap* next) : next_(next) {}
+  void CameraPose(const Eigen::Isometry3d& X_WC) override {
+    if (next_ != nullptr) next_->CameraPose(X_WC);
+  }
+  void Command(const clothmpc_robot_command& command) override {
+    if (next_ != nullptr) next_->Command(command);
+  }
+  void RobotState(double t_s, const clothmpc_robot_state& state) override {
+    if (next_ != nullptr) next_->RobotState(t_s, state);
+  }
+  void Measurement(double t_now_s, const clothmpc_measurement& m) override {
+    if (next_ != nullptr) next_->Measurement(t_now_s, m);
+  }
+  void WorldSample(double t_now_s, const clothmpc_measurement& m) override {
+    if (next_ != nullptr) next_->WorldSample(t_now_s, m);
+  }
+  void Cloth(int k, double t_s, const Eigen::VectorXd& som, const mesh::Grid& som_grid, const Eigen::VectorXd& estimate,
+             const mesh::Grid& estimate_grid) override {
+    if (next_ != nullptr) next_->Cloth(k, t_s, som, som_grid, estimate, estimate_grid);
+  }
+
+ private:
+  RunTap* next_;
 };
 
 struct RunOptions {
