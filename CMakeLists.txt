@@ -61,6 +61,7 @@ add_subdirectory(host/report)
 add_subdirectory(host/sweep)
 add_subdirectory(host/learning)
 add_subdirectory(host/sim_vs_real)
+add_subdirectory(host/view)
 add_subdirectory(host/app)
 add_subdirectory(host/ros_sim)
 
