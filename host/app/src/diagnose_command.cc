@@ -152,7 +152,7 @@ int SynthCommand(const ParsedArgs& args) {
   if (fs::exists(out, ec) && !fs::is_directory(out, ec)) throw InputError(out + ": exists and is not a folder");
   if (seed_given) sets.push_back("/seed=" + std::to_string(o.seed));
   runner::ValidatedConfig cfg = runner::LoadAndValidate(positional[0], sets);
-  if (!seed_given) o.seed = cfg.doc.value.value("seed", uint64_t{0});
+  if (!seed_given) o.seed = runner::ParseExperimentSpec(cfg.doc).seed;
   const diagnose::SynthSummary s = diagnose::Synthesize(std::move(cfg), o, out);
   std::printf("clothmpc synth %s: %s %dx%d seen by %s -> %d frames %dx%d at Ts %.0f ms%s\n", positional[0].c_str(), s.som.c_str(),
               s.grid.n_rows, s.grid.n_cols, s.sensor.c_str(), s.frames, s.grid.n_rows, s.grid.n_cols, s.ts_s * 1e3,
@@ -168,7 +168,7 @@ double ModelStep(const std::vector<recording::Recording>& recs, const runner::Va
   bool same = first > 0;
   for (const recording::Recording& r : recs) same = same && std::abs(r.UniformStep() - first) <= 1e-9;
   if (same) return first;
-  return cfg.doc.value["controller"]["ts_s"].get<double>();
+  return runner::ParseExperimentSpec(cfg.doc).controller.ts_s;
 }
 
 const CommandSpec& DiagnoseSpec() {
@@ -264,16 +264,17 @@ int DiagnoseCommand(const ParsedArgs& args) {
   const std::vector<recording::Recording> recs = ReadRecordings(recordings, names);
   if (no_refit && !refit.empty()) throw InputError("--no-refit and --refit " + refit[0] + ": give one of them");
   runner::ValidatedConfig cfg = runner::LoadAndValidate(positional[0], sets, false);
-  const json& v = cfg.doc.value;
+  const runner::ExperimentSpec spec = runner::ParseExperimentSpec(cfg.doc);
   const double ts = model_ts > 0 ? model_ts : ModelStep(recs, cfg);
-  if (!v.contains(json::json_pointer(pointer)) || !v[json::json_pointer(pointer)].is_object()) {
+  const json& model_entry = spec.components.At(pointer);
+  if (!model_entry.is_object()) {
     throw InputError(positional[0] + ": " + pointer + " is not a model entry; --model names /som, /com or /bsom of the config");
   }
-  const std::unique_ptr<loader::ModelComponent> probe = runner::CreateModel(cfg, pointer, ts);
+  const std::unique_ptr<loader::ModelComponent> probe = runner::CreateModel(cfg, pointer, ts, spec.seed);
   const fs::path lib_file = candidates.empty() ? ProjectDir() / "configs" / "diagnose" / "candidates.json" : fs::path(candidates);
   diagnose::Library lib = diagnose::LoadLibrary(lib_file, cfg.registry);
   if (max_evaluations > 0) lib.settings.max_evaluations = max_evaluations;
-  ChooseRefit(lib, *probe, v[json::json_pointer(pointer)], refit, no_refit, lib_file);
+  ChooseRefit(lib, *probe, model_entry, refit, no_refit, lib_file);
   const diagnose::Dataset data = diagnose::Align(names, recs, {probe->n_rows(), probe->n_cols()}, ts, align);
   const int held = data.num_heldout_blocks();
   if (std::pow(0.5, held) >= lib.settings.alpha) {
@@ -283,7 +284,7 @@ int DiagnoseCommand(const ParsedArgs& args) {
                      "; give longer or more recordings, or a smaller --block-s");
   }
   opt.pointer = pointer;
-  opt.cloth_mass_kg = diagnose::ClothMassKg(v[json::json_pointer(pointer)], data);
+  opt.cloth_mass_kg = diagnose::ClothMassKg(model_entry, data);
   // Boxes relative to the cloth: its mass, its width (frame 0's top edge), the model's mesh.
   diagnose::ClothScales scales;
   scales.mass_kg = opt.cloth_mass_kg;

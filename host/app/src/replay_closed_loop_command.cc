@@ -54,11 +54,11 @@ json ReplayOne(const RunSource& run, const fs::path& config, const std::vector<s
   runner::ValidatedConfig cfg = runner::LoadAndValidateOverrides(config, Overrides(run, user_sets));
   std::unique_ptr<runner::Experiment> ex = runner::Build(std::move(cfg));
   const runner::ClosedLoopRecording rec = ToRecording(ReadRawRun(*run.messages, run.label));
-  const json& v = ex->cfg.doc.value;
   const double ts_s = ex->ts_s;
-  const json trajectory = v["reference"]["trajectory"];
+  const json trajectory = ex->spec.reference.trajectory_as_given;
   const int hp = ex->problem_options.horizon_steps;
-  const json w_v = v["observer"].value("vision_weight", json());
+  const json& observer = ex->spec.components.observer;
+  const json w_v = observer.contains("vision_weight") ? observer["vision_weight"] : json();
   const runner::ClosedLoopReplayResult r = runner::ReplayClosedLoop(*ex, rec);
   std::ostringstream csv;
   csv << "t_s,ours_px,ours_py,ours_pz,recorded_px,recorded_py,recorded_pz,position_error_m,orientation_error_deg,"
@@ -185,14 +185,14 @@ int ReplayClosedLoopCommand(const ParsedArgs& args) {
     // The settings are checked as the replay would check them, before the bag is written; the
     // model goes in with its parameters, so that the bag replays without the data pack's LUT.
     std::unique_ptr<runner::Experiment> ex = runner::Build(runner::LoadAndValidateOverrides(config, settings));
+    const runner::ComponentsSpec& components = ex->spec.components;
     for (const char* slot : {"/com", "/bsom", "/som"}) {
-      const json& v = ex->cfg.doc.value;
-      const json::json_pointer ptr(slot);
-      if (!v.contains(ptr)) continue;
+      const json& entry = components.At(slot);
+      if (entry.is_null()) continue;
       // The B-SOM's model is inside the observer and the SOM is not used by the replay (but is
       // built): their parameters are the COM's when they are the same entry.
-      if (std::string(slot) != "/com" && v[ptr] != v["com"]) continue;
-      settings.push_back({std::string(slot) + "=" + WithParameters(v[ptr], *ex->com).dump(), "--write-bag"});
+      if (std::string(slot) != "/com" && entry != components.com) continue;
+      settings.push_back({std::string(slot) + "=" + WithParameters(entry, *ex->com).dump(), "--write-bag"});
     }
     WriteRunBag(ReadRawRun(*run.messages, run.label), settings, write_bag);
     if (!quiet) std::fprintf(stderr, "%s: wrote %s (commands, vision states, settings)\n", run.label.c_str(), write_bag.c_str());

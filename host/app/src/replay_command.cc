@@ -84,6 +84,8 @@ void AddProvenance(json& about, const recording::Recording& rec, const runner::R
   const Eigen::VectorXd values = m.Params();
   for (size_t i = 0; i < names.size(); ++i) parameters[names[i]] = values[static_cast<Eigen::Index>(i)];
   about["parameters"] = parameters;
+  // The record of where the model came from (written into replay.json, not read): the resolved
+  // entry and the provenance of its keys, as the document holds them.
   about["model_entry"] = cfg.doc.value.value(json::json_pointer(model_pointer), json());
   about["model_entry_from"] = cfg.doc.OriginOf(model_pointer);
   // The keys the config (or --set) gave; every other one is the plug-in's default, and a
@@ -115,9 +117,10 @@ int Replay(const Args& a) {
   // A config that states /controller/ts_s (a fitted model is discrete at its own step): the
   // model steps at it and is compared at each frame's time. Otherwise uniform frames give the
   // step (one model step per frame, the authors'), and camera frame times the default Ts.
-  const double config_ts = cfg.doc.value["controller"]["ts_s"].get<double>();
-  const double dt = cfg.doc.origin.count("/controller/ts_s") > 0 || !(rec.UniformStep() > 0) ? config_ts : rec.UniformStep();
-  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, a.model, dt);
+  const runner::ExperimentSpec spec = runner::ParseExperimentSpec(cfg.doc);
+  const double config_ts = spec.controller.ts_s;
+  const double dt = spec.controller.ts_s_stated || !(rec.UniformStep() > 0) ? config_ts : rec.UniformStep();
+  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, a.model, dt, spec.seed);
   // The horizon first: it is how the MPC uses the model (every Ts, Hp Ts ahead of the estimate).
   const bool horizon = !a.no_horizon;
   runner::HorizonOptions hopt;
@@ -125,13 +128,10 @@ int Replay(const Args& a) {
   hopt.velocity = runner::ParseVelocityEstimate(a.velocity);
   hopt.every_s = a.horizon_every_s;
   hopt.start = runner::ParseHorizonStart(a.horizon_start);
-  {
-    const json& v = cfg.doc.value;
-    hopt.vision_weight = v.contains("observer") && v["observer"].is_object() ? v["observer"].value("vision_weight", 0.2) : 0.2;
-  }
-  hopt.horizon_s = a.horizon_s > 0 ? a.horizon_s
-                                   : cfg.doc.value["controller"]["horizon_steps"].get<double>() *
-                                         cfg.doc.value["controller"]["ts_s"].get<double>();
+  // W_V of the config's observer (a B-SOM's vision_weight), else HorizonOptions' own.
+  const json& observer = spec.components.observer;
+  if (observer.is_object() && observer.contains("vision_weight")) hopt.vision_weight = observer["vision_weight"].get<double>();
+  hopt.horizon_s = a.horizon_s > 0 ? a.horizon_s : spec.controller.horizon_steps * spec.controller.ts_s;
   std::optional<runner::HorizonResult> hr;
   if (horizon) {
     try {

@@ -40,17 +40,17 @@ int Run(const ParsedArgs& a) {
   const bool quiet = a.Has("--quiet");
   runner::ValidatedConfig cfg = runner::LoadAndValidate(config, a.All("--set"));
   std::unique_ptr<runner::Experiment> ex = runner::Build(std::move(cfg));
-  const json& v = ex->cfg.doc.value;
+  const runner::OutputSpec& output = ex->spec.output;
   fs::path out = a.Get("--out");
-  if (out.empty()) out = v["output"]["dir"].get<std::string>();
+  if (out.empty()) out = output.dir;
   if (out.empty()) out = fs::path("runs") / config.stem();
-  const std::string progress = v["output"]["progress"];
+  using Progress = runner::OutputSpec::Progress;
   runner::RunOptions options;
-  options.progress = !quiet && (progress == "on" || (progress == "auto" && ::isatty(2)));
+  options.progress = !quiet && (output.progress == Progress::kOn || (output.progress == Progress::kAuto && ::isatty(2)));
   std::unique_ptr<RunBagRecorder> bag;  // /output/rosbag: run.bag beside log.csv
-  if (v["output"]["rosbag"].get<bool>()) {
+  if (output.rosbag) {
     bag = std::make_unique<RunBagRecorder>(out);
-    bag->Settings(v);
+    bag->Settings(ex->cfg.doc.value);  // the resolved document, written into the bag (not read)
     options.tap = bag->tap();
   }
   // SIGINT / SIGTERM stop the loop at its next step and keep the record (docs/reliability.md,
@@ -64,7 +64,7 @@ int Run(const ParsedArgs& a) {
               << ex->com->n_rows() << "x" << ex->com->n_cols() << ", SOM " << ex->som->name() << " "
               << ex->som->n_rows() << "x" << ex->som->n_cols() << ", solver " << ex->solver->name()
               << ", Ts " << ex->ts_s * 1e3 << " ms, Hp " << ex->problem_options.horizon_steps
-              << ", clock " << v["clock"].get<std::string>() << std::endl;
+              << ", clock " << (ex->spec.wall_clock ? "wall" : "deterministic") << std::endl;
   }
   const runner::RunResult result = runner::RunClosedLoop(*ex, options);
   runner::WriteRun(out, *ex, result);

@@ -34,7 +34,7 @@ Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::s
            std::vector<Slot> slots, long max_evaluations) {
   Fit f;
   const Clock::time_point t0 = Clock::now();
-  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, pointer, data.ts_s, entry);
+  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, pointer, data.ts_s, entry, runner::ParseExperimentSpec(cfg.doc).seed);
   const std::vector<std::string> names = model->ParamNames();
   Eigen::VectorXd full = model->Params();
   const Eigen::Index d = static_cast<Eigen::Index>(slots.size());
@@ -313,7 +313,7 @@ Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, cons
   Diagnosis out;
   out.scales = opt.scales;
   out.refit_model = lib.refit_model;
-  out.base_entry = cfg.doc.value[json::json_pointer(opt.pointer)];
+  out.base_entry = runner::ParseExperimentSpec(cfg.doc).components.At(opt.pointer);
   Fit current = FitBase(cfg, data, lib, opt, out.base_entry);
   out.before = current;
   learn::ThreadPool pool(std::max(1, opt.threads));

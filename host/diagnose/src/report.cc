@@ -54,6 +54,9 @@ std::string Mm(double m) {
 }  // namespace
 
 json AugmentedConfig(const runner::ValidatedConfig& cfg, const std::string& pointer, const json& entry) {
+  // Building a config, not reading one: the diagnosed config is the resolved document with the
+  // named effects on `pointer` and its paths made absolute (the one place of clothmpc diagnose
+  // that edits the JSON of an experiment).
   json v = cfg.doc.value;
   json e = entry;
   if (e.contains("effects") && e["effects"].empty()) e.erase("effects");

@@ -146,9 +146,10 @@ void WriteRecordingAtomically(const fs::path& out, const recording::Recording& r
 }  // namespace
 
 SynthSummary Synthesize(runner::ValidatedConfig cfg, const SynthOptions& o, const fs::path& out) {
-  json& v = cfg.doc.value;
-  const double ts = v["controller"]["ts_s"].get<double>();
-  json& sensor = v["sensor"];
+  const double ts = runner::ParseExperimentSpec(cfg.doc).controller.ts_s;
+  // Building a config, not reading one: a camera is set to one frame per step, published at
+  // once, before the experiment is built (and parsed) from the document.
+  json& sensor = cfg.doc.value["sensor"];
   const bool camera = sensor.value("plugin", "") == "sensor/rgbd_sim";
   if (camera) {
     // One camera frame per step, published at once: the recording's frames are the steps.
@@ -160,8 +161,8 @@ SynthSummary Synthesize(runner::ValidatedConfig cfg, const SynthOptions& o, cons
     sensor["latency_s"] = 0.0;
   }
   const Eigen::Matrix4d T_WC = TrueCameraPose(sensor);
-  const json som_entry = v["som"];
   std::unique_ptr<runner::Experiment> ex = runner::Build(std::move(cfg));
+  const json& som_entry = ex->spec.components.som;
   SynthSummary s;
   s.ts_s = ts;
   s.som = ex->som->name();

@@ -122,11 +122,10 @@ CtrlProblem LoadCtrlProblem(const fs::path& config_path, const std::vector<std::
   } catch (const InputError& e) {
     throw InputError(config_path.string() + ": /experiment (" + p.experiment.string() + ") with /set: ", e);
   }
-  const json& c = cfg.doc.value;
-  p.ts_s = c["controller"]["ts_s"].get<double>();
-  p.horizon = c["controller"]["horizon_steps"].get<int>();
-  p.trajectory = c["reference"].contains("trajectory") && c["reference"]["trajectory"].is_number_integer()
-                     ? c["reference"]["trajectory"].get<int>() : 0;
+  const runner::ExperimentSpec experiment = runner::ParseExperimentSpec(cfg.doc);
+  p.ts_s = experiment.controller.ts_s;
+  p.horizon = experiment.controller.horizon_steps;
+  p.trajectory = experiment.reference.kind == runner::ReferenceSpec::Trajectory::kNumbered ? experiment.reference.number : 0;
   p.out = !out_flag.empty() ? fs::path(out_flag)
           : !v["output_dir"].get<std::string>().empty() ? fs::path(v["output_dir"].get<std::string>())
                                                          : fs::path("runs") / ("learn_ctrl_" + config_path.stem().string());

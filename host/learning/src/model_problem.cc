@@ -180,7 +180,7 @@ void ReadParameters(Problem& p) {
   json& v = doc.value;
   std::vector<config::Issue> issues;
   // The model (also checks that it can be created at this step) and its parameter list.
-  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(p.cfg, "/model", p.ts_s);
+  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(p.cfg, "/model", p.ts_s, v["seed"].get<uint64_t>());
   p.param_names = model->ParamNames();
   const size_t d = p.param_names.size();
   if (d == 0) throw InputError(Issue(doc, "/model/plugin", "a model plug-in with learnable parameters (this one has none)"));

@@ -71,7 +71,7 @@ inline double SpectralRadius(const loader::ModelComponent& model) {
 class Rollouts {
  public:
   Rollouts(const Problem& p, int workers) : p_(p) {
-    for (int w = 0; w < workers; ++w) models_.push_back(runner::CreateModel(p.cfg, "/model", p.ts_s));
+    for (int w = 0; w < workers; ++w) models_.push_back(runner::CreateModel(p.cfg, "/model", p.ts_s, p.cfg.doc.value["seed"].get<uint64_t>()));
   }
   /// Every parameter, physical, from the free ones (normalised).
   Eigen::VectorXd Physical(const Eigen::VectorXd& free_norm) const {

@@ -164,9 +164,8 @@ geometry_msgs::Pose PoseMsg(const clothmpc_pose& p) {
 class SimNode {
  public:
   SimNode(const Options& o, runner::Experiment& ex) : o_(o), ex_(ex), plant_(ex, runner::PlantEffectsOf(ex)) {
-    const json& v = ex.cfg.doc.value;
     ts_s_ = ex.ts_s;
-    tcp_offset_m_ = v["controller"]["tcp_offset_m"].get<double>();
+    tcp_offset_m_ = ex.spec.controller.tcp_offset_m;
     som_grid_ = plant_.grid();
     // The runner's plant, as `clothmpc run` starts it: the cloth flat and vertical with its
     // lower corners on r_0, the arm at the TCP pose of its upper corners; the disturbances of
@@ -180,7 +179,7 @@ class SimNode {
     meas_pos_.resize(3 * mn);
     meas_vel_.resize(3 * mn);
     // The true camera pose when the sensor entry names one (sensor/rgbd_sim).
-    const json& s = v["sensor"];
+    const json& s = ex.spec.components.sensor;  // the plug-in's entry, as the plug-in takes it
     if (s.contains("camera_position_m") && s.contains("camera_rotation_rows")) {
       Eigen::Matrix3d R;
       for (int i = 0; i < 3; ++i) {

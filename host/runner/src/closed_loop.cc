@@ -53,9 +53,9 @@ class Loop final : public ControlSteps {
  public:
   Loop(Experiment& ex, const RunOptions& options)
       : ex_(ex), options_(options), plant_(ex, PlantEffectsOf(ex)), player_(0) {
-    const nlohmann::json& controller = ex.cfg.doc.value["controller"];
-    tcp_offset_m_ = controller["tcp_offset_m"].get<double>();
-    time_align_ = controller["time_align_sequences"].get<bool>();
+    const ControllerSpec& controller = ex.spec.controller;
+    tcp_offset_m_ = controller.tcp_offset_m;
+    time_align_ = controller.time_align_sequences;
     const mesh::Grid& som_grid = plant_.grid();
     com_grid_ = {ex.com->n_rows(), ex.com->n_cols()};
     const reference::Row& r0 = ex.trajectory.rows[0];
@@ -78,9 +78,9 @@ class Loop final : public ControlSteps {
     player_ = SequencePlayer(controller_->horizon());
     command_ = UpperCorners(x_som0, som_grid);
     initial_error_ = LowerCorners(x_som0, som_grid) - r0;
-    const double timeout = controller["timeout_s"].get<double>();
+    const double timeout = controller.timeout_s;
     hard_limit_s_ = timeout > 0 ? timeout : ex.ts_s * ex.problem_options.horizon_steps / 4.0;
-    box_ = ReadWorkspace(ex.cfg.doc, command_);
+    box_ = ReadWorkspace(controller.workspace, ex.cfg.doc, command_);
 
     feedback_ = std::make_unique<Feedback>(ex, x_som0, som_grid, init, tcp_offset_m_, options.tap);
     kpis_.kpis().vision = feedback_->vision_info();
@@ -92,7 +92,7 @@ class Loop final : public ControlSteps {
     const Clock::time_point t_start = Clock::now();
     started_ = t_start;
     // The optimiser thread of the wall clock refers to this loop, not to the scheduler.
-    Scheduler(ex_.num_steps, ex_.ts_s, ex_.cfg.doc.value["clock"] == "wall", time_align_, hard_limit_s_)
+    Scheduler(ex_.num_steps, ex_.ts_s, ex_.spec.wall_clock, time_align_, hard_limit_s_)
         .Run(*this, kpis_.kpis());
     Kpis& kpis = kpis_.kpis();
     kpis.wall_time_s = Seconds(Clock::now() - t_start);

@@ -122,7 +122,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
   const mesh::Grid vis_grid{rec.n_rows, rec.n_cols};
   const ReplayGrids grids{com_grid, est_grid, vis_grid};
   const double ts = ex.ts_s;
-  const double tcp_offset = ex.cfg.doc.value["controller"]["tcp_offset_m"].get<double>();
+  const double tcp_offset = ex.spec.controller.tcp_offset_m;
 
   // The start: the robot's first recorded command (the authors' node starts from the pose
   // the arm holds), the cloth hanging flat and vertical from it (docs/method.md §1.1).

@@ -34,22 +34,15 @@ GuardedCommand GuardCommand(const mesh::CornerPair& from, const mesh::CornerPair
   return out;
 }
 
-Workspace ReadWorkspace(const config::Document& doc, const mesh::CornerPair& start) {
+Workspace ReadWorkspace(const WorkspaceSpec& spec, const config::Document& doc, const mesh::CornerPair& start) {
   Workspace box;
-  const nlohmann::json& ws = doc.value["controller"]["workspace"];
-  if (ws.is_null()) return box;
-  for (int a = 0; a < 3; ++a) {
-    box.min_m[a] = ws["min_m"][a].get<double>();
-    box.max_m[a] = ws["max_m"][a].get<double>();
-    if (!(box.min_m[a] < box.max_m[a])) {
-      throw InputError(config::FormatIssue(doc, "/controller/workspace", config::ValueText(ws),
-                                           "expected min_m below max_m on every axis"));
-    }
-  }
+  if (!spec.enabled) return box;
+  box.min_m = spec.min_m;
+  box.max_m = spec.max_m;
   for (const Eigen::Vector3d& c : {start.left_W, start.right_W}) {
     if ((c.array() < box.min_m.array()).any() || (c.array() > box.max_m.array()).any()) {
       throw InputError(config::FormatIssue(
-          doc, "/controller/workspace", config::ValueText(ws),
+          doc, "/controller/workspace", spec.text,
           "the start of the reference puts an upper corner at [" + std::to_string(c[0]) + ", " +
               std::to_string(c[1]) + ", " + std::to_string(c[2]) + "] m, outside the box"));
     }

@@ -23,16 +23,6 @@ std::vector<std::string> IssueLines(const std::vector<config::Issue>& issues) {
   return lines;
 }
 
-mpc::Vec6 PerAxis(const json& v) {
-  mpc::Vec6 out;
-  if (v.is_number()) {
-    out.setConstant(v.get<double>());
-  } else {
-    for (int a = 0; a < 3; ++a) out[2 * a] = out[2 * a + 1] = v[a].get<double>();
-  }
-  return out;
-}
-
 // Appends /disturbances/<what> (a list) to /<slot>/<key> when the component's schema has
 // that key; otherwise one line saying which component would model it.
 void InjectDisturbance(ValidatedConfig& out, const std::string& what, const std::string& slot,
@@ -202,20 +192,27 @@ void HostServices::DestroyComponent(void*, const void* vtable, clothmpc_instance
 
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s) {
+  return CreateModel(cfg, pointer, ts_s, ParseExperimentSpec(cfg.doc).seed);
+}
+
+// The entry at `pointer` of any validated document (an experiment's or a learn config's): the
+// generic lookup a model entry named by a flag (--model) needs.
+std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
+                                                    const std::string& pointer, double ts_s, uint64_t seed) {
   const config::Document& doc = cfg.doc;
   const json::json_pointer ptr(pointer);
   if (!doc.value.contains(ptr) || !doc.value[ptr].is_object() || !doc.value[ptr].contains("plugin")) {
     throw InputError(config::FormatIssue(doc, pointer, "", "required: a model entry {\"plugin\": \"model/<name>\", ...}"));
   }
-  return CreateModel(cfg, pointer, ts_s, doc.value[ptr]);
+  return CreateModel(cfg, pointer, ts_s, doc.value[ptr], seed);
 }
 
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s,
-                                                    const json& entry) {
+                                                    const json& entry, uint64_t seed) {
   const config::Document& doc = cfg.doc;
   const json context = {{"ts_s", ts_s},
-                        {"seed", doc.value.value("seed", 0)},
+                        {"seed", seed},
                         {"data_dir", DataDir().string()},
                         {"config_dir", doc.path.parent_path().string()},
                         {"project_dir", ProjectDir().string()},
@@ -228,113 +225,102 @@ std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
   }
 }
 
-std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {
-  auto ex = std::make_unique<Experiment>();
-  ex->cfg = std::move(cfg);
-  const config::Document& doc = ex->cfg.doc;
-  const json& v = doc.value;
-  const json& ctl = v["controller"];
-  ex->ts_s = ctl["ts_s"].get<double>();
+namespace {
 
-  // Reference.
-  const json& ref = v["reference"];
+// /reference: the trajectory, numbered or a file (docs/configuration.md).
+reference::Trajectory LoadReference(const config::Document& doc, const ReferenceSpec& ref) {
+  reference::Trajectory trajectory;
   try {
-    if (ref["trajectory"].is_number_integer()) {
-      ex->trajectory = reference::ResolveNumbered(ref["trajectory"].get<int>(),
-                                                  ref["source"].get<std::string>(), ProjectDir(),
-                                                  DataDir());
+    if (ref.kind == ReferenceSpec::Trajectory::kNumbered) {
+      trajectory = reference::ResolveNumbered(ref.number, ref.source, ProjectDir(), DataDir());
     } else {
-      fs::path p = ref["trajectory"].get<std::string>();
-      if (!p.is_absolute()) p = (doc.DirOf("/reference/trajectory") / p).lexically_normal();
       std::error_code ec;
-      if (!fs::exists(p, ec)) throw InputError("no such file (resolved to " + p.string() + ")");
-      ex->trajectory = reference::LoadTrajectoryFile(p);
+      if (!fs::exists(ref.file, ec)) throw InputError("no such file (resolved to " + ref.file.string() + ")");
+      trajectory = reference::LoadTrajectoryFile(ref.file);
     }
   } catch (const InputError& e) {
-    throw InputError(config::FormatIssue(doc, "/reference/trajectory",
-                                         config::ValueText(ref["trajectory"]), e.what()));
+    throw InputError(config::FormatIssue(doc, "/reference/trajectory", config::ValueText(ref.trajectory_as_given), e.what()));
   }
-  if (ex->trajectory.size() < 2) {
-    throw InputError(config::FormatIssue(doc, "/reference/trajectory",
-                                         config::ValueText(ref["trajectory"]),
+  if (trajectory.size() < 2) {
+    throw InputError(config::FormatIssue(doc, "/reference/trajectory", config::ValueText(ref.trajectory_as_given),
                                          "the trajectory needs at least 2 rows"));
   }
-  const reference::Row& r0 = ex->trajectory.rows[0];
-  ex->cloth_width_m = Eigen::Vector3d(r0[1] - r0[0], r0[3] - r0[2], r0[5] - r0[4]).norm();
-  ex->lead = ref["alignment"] == "matlab" ? 1 : 0;
-  const double hold_steps = ref["extra_hold_s"].get<double>() / ex->ts_s;
-  ex->num_steps = ex->trajectory.size() - 1 + static_cast<int>(std::lround(hold_steps));
+  return trajectory;
+}
 
-  // Controller options.
-  mpc::ProblemOptions& o = ex->problem_options;
-  o.horizon_steps = ctl["horizon_steps"].get<int>();
-  o.penalty = ctl["penalty"] == "u" ? mpc::Penalty::kU : mpc::Penalty::kDeltaU;
-  o.adaptive_q = ctl["adaptive_q"] == "joint"        ? mpc::AdaptiveQ::kJoint
-                 : ctl["adaptive_q"] == "per_corner" ? mpc::AdaptiveQ::kPerCorner
-                                                     : mpc::AdaptiveQ::kOff;
-  o.q = PerAxis(ctl["q"]);
-  o.r = ctl["kappa"].is_number() ? mpc::Vec6(o.q * std::pow(10.0, ctl["kappa"].get<double>()))
-                                 : PerAxis(ctl["r"]);
-  o.max_step_m = ctl["max_step_m"].get<double>();
-  o.link = ctl["rigid_link"].get<bool>() ? mpc::Link::kEquality : mpc::Link::kOff;
-  o.link_tolerance_m2 = ctl["link_tolerance_m2"].get<double>();
-  o.link_length_m = ex->cloth_width_m;
-  const json& sb = ctl["state_bounds"];
-  o.state_bounds.enabled = sb["enabled"].get<bool>();
+// The MPC problem of the paper (Sec. III) from /controller; the link length is the cloth's width.
+mpc::ProblemOptions ProblemOptionsOf(const ControllerSpec& c, double cloth_width_m) {
+  mpc::ProblemOptions o;
+  o.horizon_steps = c.horizon_steps;
+  o.penalty = c.penalty;
+  o.adaptive_q = c.adaptive_q;
+  o.q = c.q;
+  o.r = c.r;
+  o.max_step_m = c.max_step_m;
+  o.link = c.rigid_link ? mpc::Link::kEquality : mpc::Link::kOff;
+  o.link_tolerance_m2 = c.link_tolerance_m2;
+  o.link_length_m = cloth_width_m;
+  o.state_bounds.enabled = c.state_bounds.enabled;
   for (int a = 0; a < 3; ++a) {
-    o.state_bounds.position_min_W[a] = sb["position_min_m"][a].get<double>();
-    o.state_bounds.position_max_W[a] = sb["position_max_m"][a].get<double>();
+    o.state_bounds.position_min_W[a] = c.state_bounds.position_min_m[a];
+    o.state_bounds.position_max_W[a] = c.state_bounds.position_max_m[a];
   }
-  o.state_bounds.speed_max_m_per_s = sb["speed_max_m_per_s"].get<double>();
-  ex->warm_start = ctl["warm_start"] == "reference" ? mpc::WarmStart::kReference
-                                                    : mpc::WarmStart::kShifted;
-  if (ctl["parametrisation"] == "tcp_pose") {
-    ex->parametrisation = mpc::Parametrisation::kTcpPose;
-    if (!ctl["rigid_link"].get<bool>()) {
-      throw InputError(config::FormatIssue(doc, "/controller/parametrisation", "\"tcp_pose\"",
-                                           "the TCP-pose variables are the single arm; set "
-                                           "/controller/rigid_link to true or use \"corners\""));
+  o.state_bounds.speed_max_m_per_s = c.state_bounds.speed_max_m_per_s;
+  return o;
+}
+
+// The controller predicts with the COM's matrices: force effects are linearised into them,
+// actuation and sensing effects cannot be (effect_linear.cc). Checked at the loop's start
+// state, so that a COM they cannot describe is an input error naming the effect.
+void CheckComEffects(const Experiment& ex, const std::vector<EffectSummary>& com_effects) {
+  if (com_effects.empty()) return;
+  const mesh::Grid g{ex.com->n_rows(), ex.com->n_cols()};
+  const mesh::CornerPair lower0 = mesh::Deinterleave(ex.trajectory.rows[0]);
+  try {
+    ex.com->Reset(mesh::InitialStateFromLowerCorners(g, lower0.left_W, lower0.right_W));
+    ex.com->GetLinear();
+  } catch (const RuntimeError& e) {
+    std::string at = "/com/effects";
+    const json* fx = &ex.spec.components.com["effects"];
+    for (const EffectSummary& s : com_effects) {
+      if ((s.hooks & (CLOTHMPC_EFFECT_GRASP | CLOTHMPC_EFFECT_OUTPUT)) == 0) continue;
+      if (std::string(e.what()).find(": " + s.name + " ") == std::string::npos) continue;
+      at += "/" + std::to_string(s.index) + "/plugin";
+      fx = &ex.spec.components.com["effects"][s.index]["plugin"];
+      break;
     }
-    if (o.state_bounds.enabled) {
-      throw InputError(config::FormatIssue(doc, "/controller/state_bounds/enabled", "true",
-                                           "state bounds need /controller/parametrisation = "
-                                           "\"corners\""));
-    }
+    throw InputError(config::FormatIssue(ex.cfg.doc, at, config::ValueText(*fx),
+                                         std::string(e.what()) + " (the controller predicts with "
+                                         "the COM's linear matrices; put it on /som or /bsom)"));
   }
+}
 
-  // The context every plug-in gets (sdk::Context).
-  const fs::path data = DataDir();
-  ex->context = {{"ts_s", ex->ts_s},
-                 {"seed", v["seed"]},
-                 {"data_dir", data.string()},
-                 {"config_dir", doc.path.parent_path().string()},
-                 {"project_dir", ProjectDir().string()},
-                 {"cloth_width_m", ex->cloth_width_m}};
-
-  ex->host = std::make_unique<HostServices>(&ex->cfg.registry, ex->context);
+// The components, each with its derived seed (context_for), in the order of their salts.
+void CreateComponents(Experiment& ex) {
+  const config::Document& doc = ex.cfg.doc;
+  ex.host = std::make_unique<HostServices>(&ex.cfg.registry, ex.context);
   auto context_for = [&](const std::string& role, int salt) {
-    json c = ex->context;
+    json c = ex.context;
     c["role"] = role;
-    c["seed"] = v["seed"].get<uint64_t>() * 1000003ull + static_cast<uint64_t>(salt);
+    c["seed"] = ex.spec.seed * 1000003ull + static_cast<uint64_t>(salt);
     return c;
   };
   auto create = [&](auto& slot, auto tag, int kind, const std::string& pointer, const std::string& role,
                     int salt) {
     using T = typename decltype(tag)::type;
-    const json& entry = v[json::json_pointer(pointer)];
+    const json& entry = ex.spec.components.At(pointer);
     try {
-      slot = loader::Create<T>(ex->cfg.registry, kind, entry, context_for(role, salt), ex->host->api());
+      slot = loader::Create<T>(ex.cfg.registry, kind, entry, context_for(role, salt), ex.host->api());
     } catch (const InputError& e) {
-      throw InputError(config::FormatIssue(doc, pointer + "/plugin",
-                                           config::ValueText(entry["plugin"]), e.what()));
+      throw InputError(config::FormatIssue(doc, pointer + "/plugin", config::ValueText(entry["plugin"]), e.what()));
     }
   };
   // Models may carry "effects" (effect_model.h): the host wraps them.
   auto create_model = [&](const std::string& pointer, const std::string& role, int salt,
                           std::vector<EffectSummary>* effects) {
     try {
-      return CreateModelComponent(ex->cfg.registry, v[json::json_pointer(pointer)],
-                                  context_for(role, salt), ex->host->api(), effects);
+      return CreateModelComponent(ex.cfg.registry, ex.spec.components.At(pointer), context_for(role, salt),
+                                  ex.host->api(), effects);
     } catch (const ModelEntryError& e) {
       throw InputError(config::FormatIssue(doc, pointer + e.pointer(), e.value(), e.what()));
     }
@@ -343,39 +329,46 @@ std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {
   struct ObserverTag { using type = loader::ObserverComponent; };
   struct RobotTag { using type = loader::RobotComponent; };
   struct SensorTag { using type = loader::SensorComponent; };
-  ex->som = create_model("/som", "som", 1, nullptr);
+  ex.som = create_model("/som", "som", 1, nullptr);
   std::vector<EffectSummary> com_effects;
-  ex->com = create_model("/com", "com", 2, &com_effects);
-  if (!ex->com->is_linear()) {
-    throw InputError(config::FormatIssue(doc, "/com/plugin", config::ValueText(v["com"]["plugin"]),
+  ex.com = create_model("/com", "com", 2, &com_effects);
+  if (!ex.com->is_linear()) {
+    throw InputError(config::FormatIssue(doc, "/com/plugin", config::ValueText(ex.spec.components.com["plugin"]),
                                          "the COM must be a linear model (get_linear)"));
   }
-  if (!com_effects.empty()) {
-    // The controller predicts with the COM's matrices: force effects are linearised into them,
-    // actuation and sensing effects cannot be (effect_linear.cc). Checked here, at the loop's
-    // start state, so that a COM they cannot describe is an input error.
-    const mesh::Grid g{ex->com->n_rows(), ex->com->n_cols()};
-    const mesh::CornerPair lower0 = mesh::Deinterleave(ex->trajectory.rows[0]);
-    try {
-      ex->com->Reset(mesh::InitialStateFromLowerCorners(g, lower0.left_W, lower0.right_W));
-      ex->com->GetLinear();
-    } catch (const RuntimeError& e) {
-      std::string at = "/com/effects";
-      for (const EffectSummary& s : com_effects) {
-        if ((s.hooks & (CLOTHMPC_EFFECT_GRASP | CLOTHMPC_EFFECT_OUTPUT)) == 0) continue;
-        if (std::string(e.what()).find(": " + s.name + " ") == std::string::npos) continue;
-        at += "/" + std::to_string(s.index) + "/plugin";
-        break;
-      }
-      throw InputError(config::FormatIssue(doc, at, config::ValueText(v[json::json_pointer(at)]),
-                                           std::string(e.what()) + " (the controller predicts with "
-                                           "the COM's linear matrices; put it on /som or /bsom)"));
-    }
-  }
-  create(ex->solver, SolverTag{}, CLOTHMPC_KIND_SOLVER, "/solver", "solver", 3);
-  create(ex->observer, ObserverTag{}, CLOTHMPC_KIND_OBSERVER, "/observer", "observer", 4);
-  create(ex->robot, RobotTag{}, CLOTHMPC_KIND_ROBOT, "/robot", "robot", 5);
-  create(ex->sensor, SensorTag{}, CLOTHMPC_KIND_SENSOR, "/sensor", "sensor", 6);
+  CheckComEffects(ex, com_effects);
+  create(ex.solver, SolverTag{}, CLOTHMPC_KIND_SOLVER, "/solver", "solver", 3);
+  create(ex.observer, ObserverTag{}, CLOTHMPC_KIND_OBSERVER, "/observer", "observer", 4);
+  create(ex.robot, RobotTag{}, CLOTHMPC_KIND_ROBOT, "/robot", "robot", 5);
+  create(ex.sensor, SensorTag{}, CLOTHMPC_KIND_SENSOR, "/sensor", "sensor", 6);
+}
+
+}  // namespace
+
+// The steps: the spec (the one read of the document), the reference, the controller's options,
+// the context every plug-in gets (sdk::Context), the components.
+std::unique_ptr<Experiment> Build(ValidatedConfig cfg) {
+  auto ex = std::make_unique<Experiment>();
+  ex->cfg = std::move(cfg);
+  ex->spec = ParseExperimentSpec(ex->cfg.doc);
+  const ExperimentSpec& spec = ex->spec;
+  ex->ts_s = spec.controller.ts_s;
+  ex->trajectory = LoadReference(ex->cfg.doc, spec.reference);
+  const reference::Row& r0 = ex->trajectory.rows[0];
+  ex->cloth_width_m = Eigen::Vector3d(r0[1] - r0[0], r0[3] - r0[2], r0[5] - r0[4]).norm();
+  ex->lead = spec.reference.lead_steps;
+  const double hold_steps = spec.reference.extra_hold_s / ex->ts_s;
+  ex->num_steps = ex->trajectory.size() - 1 + static_cast<int>(std::lround(hold_steps));
+  ex->problem_options = ProblemOptionsOf(spec.controller, ex->cloth_width_m);
+  ex->warm_start = spec.controller.warm_start;
+  ex->parametrisation = spec.controller.parametrisation;
+  ex->context = {{"ts_s", ex->ts_s},
+                 {"seed", spec.seed},
+                 {"data_dir", DataDir().string()},
+                 {"config_dir", spec.config_path.parent_path().string()},
+                 {"project_dir", ProjectDir().string()},
+                 {"cloth_width_m", ex->cloth_width_m}};
+  CreateComponents(*ex);
   return ex;
 }
 

@@ -49,11 +49,10 @@ Feedback::Feedback(Experiment& ex, const Eigen::VectorXd& x_som0, const mesh::Gr
           : si.n_rows > 0 ? mesh::Grid{si.n_rows, si.n_cols}
                           : som_grid;
   estimator_ = oi.role == CLOTHMPC_OBSERVER_ESTIMATOR;
-  const nlohmann::json& dist = ex.cfg.doc.value["disturbances"];
   Eigen::VectorXd est0 = mesh::ToGrid(x_som0, som_grid, grid_);
   const int ne = grid_.num_nodes();
   for (int a = 0; a < 3; ++a) {
-    est0.segment(a * ne, ne).array() += dist["observer_offset_m"][a].get<double>();
+    est0.segment(a * ne, ne).array() += ex.spec.disturbances.observer_offset_m[a];
   }
   ex.observer->Reset(est0, grid_.n_rows, grid_.n_cols, 0.0);
   const int meas_nodes = si.n_rows > 0 ? si.n_rows * si.n_cols : som_grid.num_nodes();
@@ -75,41 +74,28 @@ Eigen::VectorXd Feedback::Estimate() const { return ex_.observer->Estimate(grid_
 // the robot holds it, for /vision/calibration/duration_s.
 void Feedback::SetUpVision(const Eigen::VectorXd& x_som0, const mesh::Grid& som_grid,
                            const clothmpc_robot_command& init, double tcp_offset_m) {
-  const config::Document& doc = ex_.cfg.doc;
-  const nlohmann::json& vj = doc.value["vision"];
-  const nlohmann::json& cj = vj["calibration"];
+  const VisionSpec& vs = ex_.spec.vision;
   vision::VisionChainOptions o;
-  o.calibration.gate = cj["gate"].get<double>();
-  o.calibration.orthonormalise = cj["orthonormalise"].get<bool>();
+  o.calibration.gate = vs.calibration_gate;
+  o.calibration.orthonormalise = vs.calibration_orthonormalise;
   o.tcp.tcp_offset_m = tcp_offset_m;
-  o.tcp.offset_axis =
-      cj["offset_axis"] == "cloth_z" ? vision::OffsetAxis::kClothZ : vision::OffsetAxis::kCameraY;
-  const nlohmann::json& pose = vj["camera_pose"];
-  nlohmann::json info = {{"camera_pose", pose}};
-  if (pose.is_object()) {
-    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-    for (int i = 0; i < 3; ++i) {
-      T(i, 3) = pose["position_m"][i].get<double>();
-      for (int j = 0; j < 3; ++j) T(i, j) = pose["rotation_rows"][i][j].get<double>();
-    }
-    o.T_WC = T;
-  } else if (pose == "default") {
+  o.tcp.offset_axis = vs.offset_along_cloth_z ? vision::OffsetAxis::kClothZ : vision::OffsetAxis::kCameraY;
+  nlohmann::json info = {{"camera_pose", vs.camera_pose_as_given}};
+  if (vs.camera_pose == VisionSpec::CameraPose::kGiven) {
+    o.T_WC = vs.T_WC_given;
+  } else if (vs.camera_pose == VisionSpec::CameraPose::kDefault) {
     o.T_WC = vision::DefaultT_WC();
-  } else if (pose != "calibrate") {
-    throw InputError(config::FormatIssue(doc, "/vision/camera_pose", config::ValueText(pose),
-                                         "\"calibrate\", \"default\" or {\"position_m\": [x, y, z], "
-                                         "\"rotation_rows\": [[..], [..], [..]]}"));
   }
   vision_ = std::make_unique<vision::VisionChain>(o);
-  if (pose == "calibrate") {
-    nlohmann::json entry = doc.value["sensor"];
+  if (vs.camera_pose == VisionSpec::CameraPose::kCalibrate) {
+    nlohmann::json entry = ex_.spec.components.sensor;
     entry.erase("occluders");
     nlohmann::json context = ex_.context;
     context["role"] = "calibration";
-    context["seed"] = doc.value["seed"].get<uint64_t>() * 1000003ull + 7ull;
+    context["seed"] = ex_.spec.seed * 1000003ull + 7ull;
     auto camera = loader::Create<loader::SensorComponent>(ex_.cfg.registry, CLOTHMPC_KIND_SENSOR,
                                                           entry, context, ex_.host->api());
-    const double duration = cj["duration_s"].get<double>();
+    const double duration = vs.calibration_duration_s;
     const int steps = static_cast<int>(std::ceil(duration / ex_.ts_s - 1e-9));
     ex_.robot->Reset(init);
     int accepted = 0, rejected = 0, unusable = 0;

@@ -54,18 +54,15 @@ class Wind final : public PlantEffect {
 
 }  // namespace
 
-std::unique_ptr<PlantEffect> MakeWind(const nlohmann::json& w, double cloth_area_m2) {
-  const Eigen::Vector3d velocity(w["velocity_m_per_s"][0].get<double>(), w["velocity_m_per_s"][1].get<double>(),
-                                 w["velocity_m_per_s"][2].get<double>());
-  if (!(velocity.norm() > 0)) return nullptr;
-  const double pressure_factor = 0.5 * w["air_density_kg_per_m3"].get<double>() * w["drag_coefficient"].get<double>();
-  return std::make_unique<Wind>(velocity, w["t_start_s"].get<double>(), w["t_end_s"].get<double>(), pressure_factor,
-                                cloth_area_m2);
+std::unique_ptr<PlantEffect> MakeWind(const WindSpec& w, double cloth_area_m2) {
+  if (!(w.velocity_m_per_s.norm() > 0)) return nullptr;
+  const double pressure_factor = 0.5 * w.air_density_kg_per_m3 * w.drag_coefficient;
+  return std::make_unique<Wind>(w.velocity_m_per_s, w.t_start_s, w.t_end_s, pressure_factor, cloth_area_m2);
 }
 
 std::vector<std::unique_ptr<PlantEffect>> PlantEffectsOf(const Experiment& ex) {
   std::vector<std::unique_ptr<PlantEffect>> effects;
-  if (auto wind = MakeWind(ex.cfg.doc.value["disturbances"]["wind"], ex.cloth_width_m * ex.cloth_width_m)) {
+  if (auto wind = MakeWind(ex.spec.disturbances.wind, ex.cloth_width_m * ex.cloth_width_m)) {
     effects.push_back(std::move(wind));
   }
   return effects;

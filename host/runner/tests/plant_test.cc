@@ -73,10 +73,12 @@ TEST(Plant, TheLoopAndTheSimulatorNodesPathGiveTheSameTrajectory) {
 }
 
 TEST(Plant, WindIsAnEffectOnlyWhenItBlows) {
-  nlohmann::json calm = {{"velocity_m_per_s", {0.0, 0.0, 0.0}}, {"t_start_s", 0.0}, {"t_end_s", 1e9},
-                         {"drag_coefficient", 1.2}, {"air_density_kg_per_m3", 1.2}};
+  WindSpec calm;
+  calm.t_end_s = 1e9;
+  calm.drag_coefficient = 1.2;
+  calm.air_density_kg_per_m3 = 1.2;
   EXPECT_EQ(MakeWind(calm, 0.09), nullptr);
-  calm["velocity_m_per_s"] = {1.0, 0.0, 0.0};
+  calm.velocity_m_per_s = Eigen::Vector3d(1.0, 0.0, 0.0);
   EXPECT_NE(MakeWind(calm, 0.09), nullptr);
 }
 

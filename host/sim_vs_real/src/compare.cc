@@ -298,7 +298,9 @@ const ClosedLoopIndexRow& FindRun(const std::string& named, const std::vector<Cl
 // Everything is read and checked first: bad input stops the command before anything is
 // written. Returns the jobs; `cloth_entry` receives the simulated cloth's model entry.
 std::vector<Job> PrepareJobs(const Request& r, json& cloth_entry) {
-  // The cloth: /som of the --cloth config (its /extends followed).
+  // The cloth: /som of the --cloth config (its /extends followed). Building a config, not
+  // reading one: the entry goes into each twin's config as a --set (the one place of this
+  // command that takes JSON out of an experiment file).
   const config::Document cloth_doc = config::Load(r.cloth);
   const json::json_pointer som_ptr("/som");
   if (!cloth_doc.value.contains(som_ptr) || !cloth_doc.value[som_ptr].is_object() || !cloth_doc.value[som_ptr].contains("plugin")) {
@@ -344,7 +346,7 @@ std::vector<Job> PrepareJobs(const Request& r, json& cloth_entry) {
     for (const config::Override& x : o) j.sets.push_back(x.assignment);
     j.resolved = ex->cfg.doc.value;
     j.reference = ex->trajectory;
-    j.tcp_offset_m = j.resolved["controller"]["tcp_offset_m"].get<double>();
+    j.tcp_offset_m = ex->spec.controller.tcp_offset_m;
     j.real = RealSamples(j.pack_dir, j.reference, row.ts_s);
     jobs.push_back(std::move(j));
   }

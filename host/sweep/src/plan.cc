@@ -234,7 +234,10 @@ std::vector<Run> Plan(const Matrix& m) {
 void Resolve(const Matrix& m, std::vector<Run>& runs, const fs::path& out) {
   // The base alone first: its errors are the base file's, and its /seed is seed0's default.
   runner::ValidatedConfig base = runner::LoadAndValidate(m.base, {});
-  const int64_t seed0 = m.has_seed0 ? m.seed0 : base.doc.value.value("seed", int64_t{0});
+  const int64_t seed0 = m.has_seed0 ? m.seed0 : static_cast<int64_t>(runner::ParseExperimentSpec(base.doc).seed);
+  // Building the runs' configs, not reading one: the axes must name keys of the base document,
+  // and each run's document is written out as its config (the one place of this command that
+  // handles the JSON of an experiment).
   CheckAxesInBase(m, base.doc.value);
   std::vector<std::string> common;
   for (auto it = m.set.begin(); it != m.set.end(); ++it) {
@@ -255,10 +258,10 @@ void Resolve(const Matrix& m, std::vector<Run>& runs, const fs::path& out) {
     if (m.repetitions > 1 || m.has_seed0) sets.push_back(SetText("/seed", json(r.seed)));
     try {
       runner::ValidatedConfig cfg = runner::LoadAndValidate(m.base, sets);
+      r.seed = static_cast<int64_t>(runner::ParseExperimentSpec(cfg.doc).seed);
       json v = cfg.doc.value;
       StripInjectedDisturbances(v);
       AbsolutizeDocument(v, "", cfg.doc);
-      r.seed = v.value("seed", r.seed);
       r.hash = RunHash(v, cfg.registry);
       r.config = std::move(v);
     } catch (const InputError& e) {

@@ -9,6 +9,7 @@
 
 #include "clothmpc/config/config.h"
 #include "clothmpc/mesh/frames.h"
+#include "clothmpc/runner/experiment_spec.h"
 
 namespace clothmpc::runner {
 
@@ -34,10 +35,10 @@ struct GuardedCommand {
 GuardedCommand GuardCommand(const mesh::CornerPair& from, const mesh::CornerPair& proposed, double max_step_m,
                             const Workspace& box);
 
-/// Reads /controller/workspace of `doc` (null: no box) and checks that `start` is inside it.
-/// @throws InputError naming /controller/workspace when min_m is not below max_m on an axis or
-///         a start corner is outside the box.
-Workspace ReadWorkspace(const config::Document& doc, const mesh::CornerPair& start);
+/// The box of /controller/workspace (`spec`; not enabled: no box), checked to hold `start`.
+/// `doc` only names where the box was written. @throws InputError naming /controller/workspace
+/// when a start corner is outside the box.
+Workspace ReadWorkspace(const WorkspaceSpec& spec, const config::Document& doc, const mesh::CornerPair& start);
 
 }  // namespace clothmpc::runner
 

@@ -15,6 +15,7 @@
 #include "clothmpc/loader/registry.h"
 #include "clothmpc/mpc/controller.h"
 #include "clothmpc/reference/trajectory.h"
+#include "clothmpc/runner/experiment_spec.h"
 
 namespace clothmpc::runner {
 
@@ -46,8 +47,13 @@ ValidatedConfig LoadAndValidateOverrides(const std::filesystem::path& config_pat
                                          const std::vector<config::Override>& overrides,
                                          bool require_closed_loop_keys = true);
 
-/// Creates the model of the entry at `pointer` (e.g. "/som") with Ts = ts_s (for replays).
+/// Creates the model of the entry at `pointer` (e.g. "/som" of an experiment, "/model" of a
+/// learn config) with Ts = ts_s and the document's seed `seed` (for replays).
 /// @throws InputError naming the entry.
+std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
+                                                    const std::string& pointer, double ts_s, uint64_t seed);
+
+/// The same for an experiment config, with its /seed (ParseExperimentSpec).
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s);
 
@@ -55,7 +61,7 @@ std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
 /// effects added by `clothmpc diagnose`); errors still name `pointer`.
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s,
-                                                    const nlohmann::json& entry);
+                                                    const nlohmann::json& entry, uint64_t seed);
 
 /// What the host offers plug-ins during create (clothmpc_host_api): nested components, e.g.
 /// the backup model of a B-SOM observer, created from the same registry and context.
@@ -76,10 +82,11 @@ class HostServices {
 
 /// Everything a closed-loop run needs, created from a validated config.
 struct Experiment {
-  ValidatedConfig cfg;
+  ValidatedConfig cfg;  ///< the document is only written out (config.resolved.json) and names places in messages
+  ExperimentSpec spec;  ///< what the host reads of it (ParseExperimentSpec)
   std::unique_ptr<HostServices> host;  ///< outlives every component
   reference::Trajectory trajectory;
-  double ts_s = 0;
+  double ts_s = 0;  ///< spec.controller.ts_s
   double cloth_width_m = 0;
   nlohmann::json context;  ///< the base context handed to every plug-in
   mpc::ProblemOptions problem_options;

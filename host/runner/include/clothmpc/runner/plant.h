@@ -26,11 +26,11 @@ class PlantEffect {
   virtual void BeforeSomStep(double t_s, loader::ModelComponent& som, const mesh::Grid& grid) = 0;
 };
 
-/// The wind of /disturbances/wind (`wind`: its resolved entry): pressure drag on each node's
+/// The wind of /disturbances/wind: pressure drag on each node's
 /// share a_i = area / N of the cloth, along the local normal n from central differences of the
 /// current mesh, F_i = ½ ρ C_d a_i (w·n)|w·n| n, in [t_start_s, t_end_s) (the cloth's own
 /// velocity is neglected: a steady wind much faster than the cloth). Null for a zero velocity.
-std::unique_ptr<PlantEffect> MakeWind(const nlohmann::json& wind, double cloth_area_m2);
+std::unique_ptr<PlantEffect> MakeWind(const WindSpec& wind, double cloth_area_m2);
 
 /// The plant effects of the experiment's /disturbances (the wind).
 std::vector<std::unique_ptr<PlantEffect>> PlantEffectsOf(const Experiment& ex);
