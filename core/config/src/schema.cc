@@ -71,7 +71,8 @@ std::string Escape(const std::string& key) { return EscapeToken(key); }
 
 std::string DescribeAllowed(const json& schema) {
   std::string unit = schema.value("unit", std::string());
-  const std::string unit_text = unit.empty() ? "" : " [" + unit + "]";
+  // "1" (a count or a ratio) is the schema's way of saying dimensionless: nothing to print.
+  const std::string unit_text = unit.empty() || unit == "1" ? "" : " [" + unit + "]";
   if (schema.contains("enum")) {
     std::string s = "expected one of ";
     bool first = true;

@@ -310,6 +310,32 @@ TEST(Adapters, ASensorsMeshFitsTheHostsBuffers) {
   v.destroy(self);
 }
 
+// A camera that saw no cloth (blocked) delivers a 0 x 0 frame: that is a measurement, not misuse.
+class BlindSensor final : public Sensor {
+ public:
+  BlindSensor(const nlohmann::json&, const Context&) {}
+  clothmpc_sensor_info Info() const override { return {sizeof(clothmpc_sensor_info), 0, 0, 0}; }
+  void Sense(const clothmpc_cloth_view&, const clothmpc_pose*) override {}
+  bool Poll(double, clothmpc_measurement& out) override {
+    out.n_rows = 0;
+    out.n_cols = 0;
+    return true;
+  }
+};
+
+TEST(Adapters, AnEmptyFrameIsDelivered) {
+  const clothmpc_sensor_vtable v = detail::MakeSensorVtable<BlindSensor>();
+  Errors e;
+  clothmpc_instance* self = Make(v);
+  clothmpc_measurement m{};
+  m.struct_size = sizeof(m);
+  m.capacity_nodes = 16;
+  int32_t available = 0;
+  EXPECT_EQ(v.poll(self, 0.0, &m, &available, e.get()), CLOTHMPC_OK) << e.text;
+  EXPECT_EQ(available, 1);
+  v.destroy(self);
+}
+
 class NanForce final : public Effect {
  public:
   NanForce(const nlohmann::json&, const Context&) {}

@@ -9,6 +9,7 @@
 #include "clothmpc/common/error.h"
 #include "clothmpc/recording/recording.h"
 #include "clothmpc/runner/experiment.h"
+#include "clothmpc/runner/experiment_spec.h"
 #include "clothmpc/runner/replay.h"
 #include "clothmpc/view/view.h"
 #include "view_internal.h"
@@ -81,9 +82,9 @@ json RecordingData(const fs::path& dir, const fs::path& config, const std::vecto
     runner::ValidatedConfig cfg = runner::LoadAndValidate(config, sets, false);
     // As `clothmpc replay` steps it: the config's Ts when it states one or the frames are not
     // uniform, else the recording's step (docs/recordings.md).
-    const double config_ts = cfg.doc.value["controller"]["ts_s"].get<double>();
-    const double dt = cfg.doc.origin.count("/controller/ts_s") > 0 || !(rec.UniformStep() > 0) ? config_ts : rec.UniformStep();
-    std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, "/som", dt);
+    const runner::ExperimentSpec spec = runner::ParseExperimentSpec(cfg.doc);
+    const double dt = spec.controller.ts_s_stated || !(rec.UniformStep() > 0) ? spec.controller.ts_s : rec.UniformStep();
+    std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, "/som", dt, spec.seed);
     const runner::ReplayResult r = runner::Replay(*model, rec);
     t = r.t_s;
     grid = r.grid;

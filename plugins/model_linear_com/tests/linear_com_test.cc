@@ -855,7 +855,7 @@ TEST_F(LinearComPlugin, ConfigErrorsArePinned) {
 
   EXPECT_EQ(Create({{"n_row", 4}}, Context(0.02, 0.3)), nullptr);
   EXPECT_STREQ(error_text_,
-               "model/linear_com: /n_row is not a known key; known: damping_n_s_per_m, "
+               "model/linear_com: /n_row is not a known key (did you mean \"n_rows\"?); known: damping_n_s_per_m, "
                "delta_l0z_m, gravity_m_per_s2, local_frame, lut_file, mass_kg, n_cols, n_rows, "
                "stiffness_n_per_m, ts_tolerance_s");
   EXPECT_EQ(Create({{"n_rows", 1}}, Context(0.02, 0.3)), nullptr);

@@ -391,7 +391,8 @@ clothmpc_sensor_vtable MakeSensorVtable() {
       const bool got = sensor.Poll(t, *out);
       if (got) {
         const long long nodes = static_cast<long long>(out->n_rows) * out->n_cols;
-        if (out->n_rows < 1 || out->n_cols < 1 || nodes > out->capacity_nodes) {
+        // 0 x 0 is a frame in which the camera saw no cloth (blocked): the host counts it.
+        if (out->n_rows < 0 || out->n_cols < 0 || nodes > out->capacity_nodes) {
           throw Error("poll: the plug-in delivered a mesh of " + std::to_string(out->n_rows) + " x " +
                       std::to_string(out->n_cols) + " nodes into buffers of " +
                       std::to_string(out->capacity_nodes) + " nodes");
