@@ -284,56 +284,50 @@ TEST(Adapters, ARobotReportsAFiniteState) {
   v.destroy(self);
 }
 
-class OversizeSensor final : public Sensor {
+// Delivers a mesh of n x n nodes (config "n"), whatever the host's buffers hold.
+class ScriptedSensor final : public Sensor {
  public:
-  OversizeSensor(const nlohmann::json&, const Context&) {}
+  ScriptedSensor(const nlohmann::json& config, const Context&) : n_(config.value("n", 5)) {}
   clothmpc_sensor_info Info() const override { return {sizeof(clothmpc_sensor_info), 0, 0, 0}; }
   void Sense(const clothmpc_cloth_view&, const clothmpc_pose*) override {}
   bool Poll(double, clothmpc_measurement& out) override {
-    out.n_rows = 5;
-    out.n_cols = 5;
+    out.n_rows = n_;
+    out.n_cols = n_;
     return true;
   }
+
+ private:
+  int n_;
 };
 
-TEST(Adapters, ASensorsMeshFitsTheHostsBuffers) {
-  const clothmpc_sensor_vtable v = detail::MakeSensorVtable<OversizeSensor>();
+struct Polled {
+  clothmpc_status rc;
+  int32_t available;
+  std::string message;
+};
+
+Polled PollOnce(const char* config) {
+  const clothmpc_sensor_vtable v = detail::MakeSensorVtable<ScriptedSensor>();
   Errors e;
-  clothmpc_instance* self = Make(v);
+  clothmpc_instance* self = Make(v, config);
   clothmpc_measurement m{};
   m.struct_size = sizeof(m);
   m.capacity_nodes = 16;
   int32_t available = 0;
-  EXPECT_EQ(v.poll(self, 0.0, &m, &available, e.get()), CLOTHMPC_ERROR);
-  EXPECT_STREQ(e.text, "poll: the plug-in delivered a mesh of 5 x 5 nodes into buffers of 16 nodes");
-  EXPECT_EQ(available, 0);
+  const clothmpc_status rc = v.poll(self, 0.0, &m, &available, e.get());
   v.destroy(self);
+  return {rc, available, e.text};
 }
 
-// A camera that saw no cloth (blocked) delivers a 0 x 0 frame: that is a measurement, not misuse.
-class BlindSensor final : public Sensor {
- public:
-  BlindSensor(const nlohmann::json&, const Context&) {}
-  clothmpc_sensor_info Info() const override { return {sizeof(clothmpc_sensor_info), 0, 0, 0}; }
-  void Sense(const clothmpc_cloth_view&, const clothmpc_pose*) override {}
-  bool Poll(double, clothmpc_measurement& out) override {
-    out.n_rows = 0;
-    out.n_cols = 0;
-    return true;
-  }
-};
-
-TEST(Adapters, AnEmptyFrameIsDelivered) {
-  const clothmpc_sensor_vtable v = detail::MakeSensorVtable<BlindSensor>();
-  Errors e;
-  clothmpc_instance* self = Make(v);
-  clothmpc_measurement m{};
-  m.struct_size = sizeof(m);
-  m.capacity_nodes = 16;
-  int32_t available = 0;
-  EXPECT_EQ(v.poll(self, 0.0, &m, &available, e.get()), CLOTHMPC_OK) << e.text;
-  EXPECT_EQ(available, 1);
-  v.destroy(self);
+TEST(Adapters, ASensorsMeshFitsTheHostsBuffers) {
+  const Polled too_big = PollOnce(R"({"n": 5})");
+  EXPECT_EQ(too_big.rc, CLOTHMPC_ERROR);
+  EXPECT_EQ(too_big.message, "poll: the plug-in delivered a mesh of 5 x 5 nodes into buffers of 16 nodes");
+  EXPECT_EQ(too_big.available, 0);
+  // A camera that saw no cloth (blocked) delivers a 0 x 0 frame: a measurement, not misuse.
+  const Polled blind = PollOnce(R"({"n": 0})");
+  EXPECT_EQ(blind.rc, CLOTHMPC_OK) << blind.message;
+  EXPECT_EQ(blind.available, 1);
 }
 
 class NanForce final : public Effect {
