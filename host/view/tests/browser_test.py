@@ -127,6 +127,11 @@ def main():
           "the slider steps one row at a time: %s vs %s" % (sc["slider"], want))
     check(abs(sc["t"] - want[-1]) < 1e-9 and sc["layers"]["som"]["frame"] == i0 + 3, "the SOM shows the stepped frame")
 
+    # The frame-cost probe works (its speed is a measurement, docs/viewer.md "Speed", not a test).
+    bench = self_check(browse(page, "bench_frames=20", (1000, 700))).get("bench")
+    check(bench is not None and bench["frames"] == 20 and bench["ms_per_frame"] > 0,
+          "?bench_frames=20 times 20 played frames: %s" % bench)
+
     # Screenshots at two times: the markers where log.csv's lower corners project.
     w, h = 800, 600
     times = (150, 900)
