@@ -164,6 +164,38 @@ def main():
     img = matplotlib.image.imread(full)[:, :, :3]
     check(np.mean(np.any(img < 0.9, axis=2)) > 0.05, "the full view draws something")
 
+    # A recording with the model's replay beside it, and a diagnosis of it (its heat maps written
+    # here: the page's input, not diagnose's numbers, is what is tested).
+    rec = os.path.join(work, "rec")
+    r = subprocess.run([a.clothmpc, "synth", "configs/diagnose/fem5.json", "--out", rec, "--duration-s", "2"],
+                       cwd=a.source, capture_output=True, text=True)
+    check(r.returncode == 0, "synth made a recording: " + r.stderr.strip()[-300:])
+    rec_page = os.path.join(work, "rec.html")
+    r = subprocess.run([a.clothmpc, "view", rec, "--config", "configs/diagnose/fem5.json", "--out", rec_page],
+                       cwd=a.source, capture_output=True, text=True)
+    check(r.returncode == 0 and os.path.exists(rec_page), "view of a recording: " + r.stderr.strip()[-300:])
+    sc = self_check(browse(rec_page, "", (800, 600)))
+    check(sc["errors"] == [] and sc["kind"] == "recording", "recording page: kind %s, errors %s" % (sc["kind"], sc["errors"]))
+    check(sc["mesh_frames"].get("measured", 0) == sc["frames"] and sc["mesh_frames"].get("model", 0) == sc["frames"],
+          "the measured mesh and the model's replay at every frame (%s, %d frames)" % (sc["mesh_frames"], sc["frames"]))
+    diag = os.path.join(work, "diag")
+    os.makedirs(diag)
+    with open(os.path.join(diag, "diagnosis.json"), "w") as f:
+        json.dump({"format": "clothmpc-diagnosis/1", "verdict": "effect/drag", "recordings": [{"recording": "rec"}]}, f)
+    for k, scale in ((1, 0.01), (2, 0.002)):
+        with open(os.path.join(diag, "round%d_heatmap.csv" % k), "w") as f:
+            f.write("t_s," + ",".join("node%d_m" % i for i in range(25)) + "\n")
+            for j in range(5):
+                f.write("%g," % (0.2 * j) + ",".join("%g" % (scale * (i + 1)) for i in range(25)) + "\n")
+    diag_page = os.path.join(work, "diag.html")
+    r = subprocess.run([a.clothmpc, "view", diag, "--out", diag_page], capture_output=True, text=True)
+    check(r.returncode == 0 and os.path.exists(diag_page), "view of a diagnosis: " + r.stderr.strip()[-300:])
+    sc = self_check(browse(diag_page, "", (800, 600)))
+    check(sc["errors"] == [] and sc["kind"] == "diagnosis", "diagnosis page: kind %s, errors %s" % (sc["kind"], sc["errors"]))
+    check(sc["mesh_frames"].get("residual_mesh", 0) == 5, "the residual drawn on the recording's mesh at the heat map's 5 times (%s)"
+          % sc["mesh_frames"])
+    check({"residual_before", "residual_after"} <= set(sc["layers"]), "before and after residual layers: %s" % sorted(sc["layers"]))
+
     # Bad input: one line, exit 2, nothing written.
     empty = os.path.join(work, "empty")
     os.makedirs(empty)
