@@ -97,6 +97,36 @@ TEST(LearnModel, NloptLearnerRunsOnTheSameReward) {
   EXPECT_GE(res["reward_cm2"].get<double>(), e1[2]);
 }
 
+// -j 2 replays the recordings of each evaluation in parallel (BOBYQA asks for one θ at a time):
+// every evaluation, and so the result, is the same as one recording after the other.
+TEST(LearnModel, ASequentialLearnerReplaysItsRecordingsInParallelWithTheSameResult) {
+  REQUIRE_DATA_PACK();
+  const std::string two = kTiny + " --set /learner=bobyqa --set /nlopt/max_evaluations=12 --set '/recordings=["
+                                  "\"data:cloth_id/train_2021_06_23/n4_traj8_1_mesh.csv\", \"data:cloth_id/train_2021_06_23/n4_traj9_1_mesh.csv\"]'";
+  const fs::path seq = FreshDir("learn_bobyqa_j1"), par = FreshDir("learn_bobyqa_j2");
+  const CliResult r1 = RunCli("learn model " + two + " --out '" + seq.string() + "'");
+  ASSERT_EQ(r1.exit_code, 0) << r1.err;
+  const CliResult r2 = RunCli("learn model " + two + " -j 2 --out '" + par.string() + "'");
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  const nlohmann::json a = ReadJson(seq / "result.json"), b = ReadJson(par / "result.json");
+  EXPECT_EQ(a["parallel"], "recordings");
+  EXPECT_EQ(b["threads"], 2);
+  ASSERT_EQ(b["recordings"].size(), 2u);
+  EXPECT_EQ(b["theta"], a["theta"]);
+  EXPECT_EQ(b["reward_cm2"], a["reward_cm2"]);
+  EXPECT_EQ(b["recordings"], a["recordings"]);
+  auto without_time = [](const std::string& csv) {  // evaluation,elapsed_s,reward,...: drop elapsed_s
+    std::string out;
+    std::istringstream in(csv);
+    for (std::string line; std::getline(in, line);) {
+      const size_t c1 = line.find(','), c2 = line.find(',', c1 + 1);
+      out += line.substr(0, c1) + line.substr(c2) + "\n";
+    }
+    return out;
+  };
+  EXPECT_EQ(without_time(ReadFile(par / "evaluations.csv")), without_time(ReadFile(seq / "evaluations.csv")));
+}
+
 TEST(LearnModel, APackMeshRecordingIsKnownByItsHeaderNotItsName) {
   REQUIRE_DATA_PACK();
   const fs::path d = FreshDir("learn_by_content");

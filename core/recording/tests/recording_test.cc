@@ -308,5 +308,24 @@ TEST(Metrics, RewardWeighsRowsLikeTheAuthors) {
   EXPECT_NEAR(RowWeightedReward(real, model, g), -(0.5 + 0.5), 1e-12);
 }
 
+// The metrics read the matrices in place; every figure must be the one of the row-wise
+// expressions they replaced, to the last bit (learning and diagnosis results depend on it).
+TEST(Metrics, InPlaceSumsEqualTheRowWiseExpressionsBitForBit) {
+  const mesh::Grid g{5, 4};
+  const int n = g.num_nodes();
+  std::srand(7);
+  const Eigen::MatrixXd real = Eigen::MatrixXd::Random(3 * n, 613), model = real + 0.01 * Eigen::MatrixXd::Random(3 * n, 613);
+  const Eigen::MatrixXd d = real - model;
+  const Eigen::VectorXd node = NodeRmse(real, model, n);
+  for (int k = 0; k < n; ++k) {
+    const double sq = d.row(k).squaredNorm() + d.row(n + k).squaredNorm() + d.row(2 * n + k).squaredNorm();
+    EXPECT_EQ(node[k], std::sqrt(sq / static_cast<double>(real.cols()))) << "node " << k;
+  }
+  const double l = node[g.lower_left()], r = node[g.lower_right()];
+  EXPECT_EQ(LowerCornerRmse(real, model, g), std::sqrt(0.5 * (l * l + r * r)));
+  const Eigen::VectorXd rows = RowSquaredErrorSums(real, model);
+  for (Eigen::Index i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i], d.row(i).squaredNorm()) << "row " << i;
+}
+
 }  // namespace
 }  // namespace clothmpc::recording

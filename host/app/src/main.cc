@@ -1,5 +1,7 @@
 // clothmpc: the command-line host. Exit status: 0 ok, 1 runtime failure, 2 bad input.
 // Every command is declared in the registry (commands.cc); this file only dispatches.
+#include <malloc.h>
+
 #include <csignal>
 #include <iostream>
 #include <string>
@@ -64,6 +66,12 @@ int main(int argc, char** argv) {
   // A file-size limit (ulimit -f) then fails the write with EFBIG, which the atomic writer
   // reports like a full disk, instead of killing the process mid-file.
   std::signal(SIGXFSZ, SIG_IGN);
+  // Replays, rollouts and fits allocate and free 3N x T matrices of a few MB thousands of times.
+  // glibc's defaults serve each from fresh mmap'd or trimmed-and-regrown pages, so every replay
+  // paid the kernel's page faults and zeroing again (about 40 % of a linear COM learning run).
+  // Keeping freed memory for reuse removes that cost and changes no result.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   try {
     return clothmpc::Main(argc, argv);
   } catch (const clothmpc::InputError& e) {

@@ -241,8 +241,11 @@ json Validate(const Problem& p, Rollouts& rollouts, const Eigen::VectorXd& theta
 Outcome Learn(const Problem& p, int threads, bool quiet) {
   const json& v = p.cfg.doc.value;
   const std::string learner = v["learner"];
-  const int workers = learner == "reps" ? threads : 1;
-  Rollouts rollouts(p, workers);
+  // REPS scores a whole epoch's samples at once (-j N samples in parallel); the NLopt learners
+  // ask for one θ at a time, so -j N replays its recordings in parallel instead.
+  const bool reps = learner == "reps";
+  const int workers = reps ? threads : 1;
+  Rollouts rollouts(p, workers, reps ? 1 : threads);
   CheckOrWriteResolvedConfig(p.cfg.doc.value, p.out);
   const learn::RewardFunction reward = [&](const Eigen::VectorXd& x, int w) { return rollouts.Reward(x, w); };
   const bool in_place = ::isatty(2) != 0;
@@ -281,9 +284,9 @@ Outcome Learn(const Problem& p, int threads, bool quiet) {
                  }()}, {"theta_norm", std::vector<double>(theta_norm.data(), theta_norm.data() + theta_norm.size())},
                  {"reward_cm2", o.reward}, {"recordings", per}, {"validation", validation}, {"rollouts", o.rollouts},
                  {"rollout_meaning", "one θ replayed on every recording"}, {"wall_s", o.wall_s},
-                 {"threads", workers}, {"details", details}};
+                 {"threads", threads}, {"parallel", reps ? "samples" : "recordings"}, {"details", details}};
   WriteFileAtomically(p.out / "result.json", result.dump(2) + "\n");
-  WriteFileAtomically(p.out / "fitted.json", FittedConfig(p, o.theta, learner, workers).dump(2) + "\n");
+  WriteFileAtomically(p.out / "fitted.json", FittedConfig(p, o.theta, learner, threads).dump(2) + "\n");
   if (!quiet) {
     std::printf("%s: reward %.5g cm^2 (mean over %zu recordings), %ld rollouts, %.1f s\n  theta", label, o.reward,
                 replays.size(), o.rollouts, o.wall_s);

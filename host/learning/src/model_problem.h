@@ -3,6 +3,7 @@
 #ifndef CLOTHMPC_LEARNING_MODEL_PROBLEM_H_
 #define CLOTHMPC_LEARNING_MODEL_PROBLEM_H_
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -15,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/learn/thread_pool.h"
 #include "clothmpc/loader/components.h"
 #include "clothmpc/recording/recording.h"
 #include "clothmpc/runner/experiment.h"
@@ -70,8 +72,14 @@ inline double SpectralRadius(const loader::ModelComponent& model) {
 
 class Rollouts {
  public:
-  Rollouts(const Problem& p, int workers) : p_(p) {
-    for (int w = 0; w < workers; ++w) models_.push_back(runner::CreateModel(p.cfg, "/model", p.ts_s, p.cfg.doc.value["seed"].get<uint64_t>()));
+  /// One model per worker (REPS scores `workers` samples at once). A sequential learner (BOBYQA
+  /// and the other NLopt learners: one θ at a time) passes `recording_threads` > 1 instead:
+  /// worker 0's rollout then replays its recordings in parallel, one model per thread; each
+  /// recording's replay is independent, so every figure is the same as one after the other.
+  Rollouts(const Problem& p, int workers, int recording_threads = 1) : p_(p) {
+    const int models = std::max(workers, recording_threads);
+    for (int w = 0; w < models; ++w) models_.push_back(runner::CreateModel(p.cfg, "/model", p.ts_s, p.cfg.doc.value["seed"].get<uint64_t>()));
+    if (recording_threads > 1) pool_ = std::make_unique<learn::ThreadPool>(recording_threads);
   }
   /// Every parameter, physical, from the free ones (normalised).
   Eigen::VectorXd Physical(const Eigen::VectorXd& free_norm) const {
@@ -83,23 +91,17 @@ class Rollouts {
   /// Per-recording rewards (NaN when the model refuses θ or diverges).
   std::vector<runner::ReplayResult> Replays(const Eigen::VectorXd& free_norm, int worker,
                                             const std::vector<recording::Recording>* recordings = nullptr) {
-    loader::ModelComponent& model = *models_[static_cast<size_t>(worker)];
-    model.SetParams(Physical(free_norm));
-    std::vector<runner::ReplayResult> out;
-    for (const recording::Recording& r : recordings ? *recordings : p_.recordings) out.push_back(runner::Replay(model, r));
-    return out;
+    return OnEach<runner::ReplayResult>(free_norm, worker, recordings, [](loader::ModelComponent& m, const recording::Recording& r) {
+      return runner::Replay(m, r);
+    });
   }
 
   /// The horizon prediction of every recording (default the training ones).
   std::vector<runner::HorizonResult> Horizons(const Eigen::VectorXd& free_norm, int worker,
                                               const std::vector<recording::Recording>* recordings = nullptr) {
-    loader::ModelComponent& model = *models_[static_cast<size_t>(worker)];
-    model.SetParams(Physical(free_norm));
-    std::vector<runner::HorizonResult> out;
-    for (const recording::Recording& r : recordings ? *recordings : p_.recordings) {
-      out.push_back(runner::HorizonReplay(model, r, p_.horizon));
-    }
-    return out;
+    return OnEach<runner::HorizonResult>(free_norm, worker, recordings, [this](loader::ModelComponent& m, const recording::Recording& r) {
+      return runner::HorizonReplay(m, r, p_.horizon);
+    });
   }
 
   double Reward(const Eigen::VectorXd& theta_norm, int worker) {
@@ -133,8 +135,31 @@ class Rollouts {
   }
 
  private:
+  // `job` on every recording with θ set, on worker's model, or on the pool's models.
+  template <typename Result, typename Job>
+  std::vector<Result> OnEach(const Eigen::VectorXd& free_norm, int worker, const std::vector<recording::Recording>* recordings,
+                             const Job& job) {
+    const std::vector<recording::Recording>& recs = recordings ? *recordings : p_.recordings;
+    const Eigen::VectorXd theta = Physical(free_norm);
+    if (!pool_ || worker != 0 || recs.size() < 2) {
+      loader::ModelComponent& model = *models_[static_cast<size_t>(worker)];
+      model.SetParams(theta);
+      std::vector<Result> out;
+      for (const recording::Recording& r : recs) out.push_back(job(model, r));
+      return out;
+    }
+    // Every model gets θ first: the caller may read models_[0] afterwards (its spectral radius).
+    for (int w = 0; w < pool_->num_workers(); ++w) models_[static_cast<size_t>(w)]->SetParams(theta);
+    std::vector<Result> out(recs.size());
+    pool_->ForEach(static_cast<int>(recs.size()), [&](int i, int w) {
+      out[static_cast<size_t>(i)] = job(*models_[static_cast<size_t>(w)], recs[static_cast<size_t>(i)]);
+    });
+    return out;
+  }
+
   const Problem& p_;
   std::vector<std::unique_ptr<loader::ModelComponent>> models_;
+  std::unique_ptr<learn::ThreadPool> pool_;  // only for a sequential learner with -j > 1
 };
 
 struct Outcome {

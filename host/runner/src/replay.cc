@@ -145,10 +145,40 @@ Eigen::MatrixXd RigidBaseline(const Eigen::MatrixXd& real, const Eigen::MatrixXd
   return rigid;
 }
 
+namespace {
+
+// The rigid baseline's lower-corner RMSE without forming its 3N x T matrix: the same figure
+// as recording::LowerCornerRmse(real, RigidBaseline(real, input, grid), grid), term by term.
+double RigidLowerCornerRmse(const Eigen::MatrixXd& real, const Eigen::MatrixXd& input, const mesh::Grid& grid) {
+  const int n = grid.num_nodes();
+  const double frames = static_cast<double>(real.cols());
+  double rmse[2];
+  int side = 0;
+  for (int lower : {grid.lower_left(), grid.lower_right()}) {
+    double axis[3] = {0, 0, 0};
+    for (int a = 0; a < 3; ++a) {
+      const Eigen::Index row = a * n + lower;
+      const double offset = real(row, 0) - input(3 * side + a, 0);
+      for (Eigen::Index t = 0; t < real.cols(); ++t) {
+        const double d = real(row, t) - (input(3 * side + a, t) + offset);
+        axis[a] += d * d;
+      }
+    }
+    rmse[side++] = std::sqrt((axis[0] + axis[1] + axis[2]) / frames);
+  }
+  return std::sqrt(0.5 * (rmse[0] * rmse[0] + rmse[1] * rmse[1]));
+}
+
+}  // namespace
+
 ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& rec_in, const ReplayOptions& options) {
   ReplayResult out;
   out.grid = {model.n_rows(), model.n_cols()};
-  const recording::Recording rec = recording::ToGrid(rec_in, out.grid);
+  // A recording on the model's grid is read in place (a learning run replays it thousands of
+  // times); another grid is brought to the model's once per replay.
+  recording::Recording converted;
+  if (!(rec_in.grid == out.grid)) converted = recording::ToGrid(rec_in, out.grid);
+  const recording::Recording& rec = rec_in.grid == out.grid ? rec_in : converted;
   const int n = out.grid.num_nodes(), T = rec.num_frames();
   out.drive = ResolveDrive(rec, options.drive);
   out.input = DrivingCorners(rec, out.drive, options.tcp_offset_m);
@@ -214,7 +244,7 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
   {
     // The baseline is given what the model is given: the recorded upper corner, the command
     // or the TCP's.
-    out.rigid_lower_corner_rmse_m = recording::LowerCornerRmse(out.real, RigidBaseline(out.real, out.input, out.grid), out.grid);
+    out.rigid_lower_corner_rmse_m = RigidLowerCornerRmse(out.real, out.input, out.grid);
     out.skill_vs_rigid = out.rigid_lower_corner_rmse_m > 0 ? 1 - out.lower_corner_rmse_m / out.rigid_lower_corner_rmse_m : 0;
   }
   for (int t = 0; t < T; ++t) {

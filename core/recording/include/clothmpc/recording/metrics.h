@@ -14,6 +14,9 @@ namespace clothmpc::recording {
 double RowWeightedReward(const Eigen::MatrixXd& real, const Eigen::MatrixXd& model,
                          const mesh::Grid& grid);
 
+/// Σ_t (real - model)² of every row (3N), summed in frame order.
+Eigen::VectorXd RowSquaredErrorSums(const Eigen::MatrixXd& real, const Eigen::MatrixXd& model);
+
 /// Per-node RMSE [m] over time of the 3D distance, N entries.
 Eigen::VectorXd NodeRmse(const Eigen::MatrixXd& real, const Eigen::MatrixXd& model, int num_nodes);
 
