@@ -75,13 +75,18 @@ struct Bench {
 
 std::string Quoted(const json& j) { return "'" + j.dump() + "'"; }
 
-void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint64_t seed) {
+struct Speed {
+  int threads = 1;   ///< diagnose -j
+  bool refit = false;  ///< the base's own parameters fitted first (the CLI's default)
+};
+
+void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint64_t seed, const Speed& speed = {}) {
   std::mt19937_64 gen(seed);
   const json hidden = c.draw(gen);
   const std::string cfg = "configs/diagnose/fem5.json";
   std::string sets = " --set /reference/trajectory=" + Quoted(json(b.trajectory)) + " --set /som/n_rows=" +
                      std::to_string(b.n_rows) + " --set /sensor/n_rows=" + std::to_string(b.n_rows);
-  double named = 0, rel = 0, closed = 0, before = 0, after = 0, oracle = 0, frames = 0;
+  double named = 0, rel = 0, closed = 0, before = 0, after = 0, oracle = 0, frames = 0, diagnose_s = 0;
   for (auto _ : state) {
     const fs::path dir = FreshDir("bench_diagnose");
     const CliResult s = RunCli("synth " + cfg + sets + " --set /som/effects=" + Quoted(hidden) + " --seed " +
@@ -91,8 +96,11 @@ void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint
       state.SkipWithError(("synth failed: " + s.err).c_str());
       break;
     }
+    const auto d0 = std::chrono::steady_clock::now();
     const CliResult d = RunCli("diagnose " + cfg + sets + " --recording '" + (dir / "rec").string() + "' --out '" +
-                               (dir / "diag").string() + "' --max-effects 1 --no-plot --quiet -j 1 --no-refit");
+                               (dir / "diag").string() + "' --max-effects 1 --no-plot --quiet -j " +
+                               std::to_string(speed.threads) + (speed.refit ? "" : " --no-refit"));
+    diagnose_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - d0).count();
     const CliResult o = RunCli("diagnose " + cfg + sets + " --set /som/effects=" + Quoted(hidden) + " --recording '" +
                                (dir / "rec").string() + "' --out '" + (dir / "oracle").string() +
                                "' --max-effects 0 --no-plot --quiet --no-refit");
@@ -124,6 +132,7 @@ void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint
   state.counters["oracle_mm"] = oracle * 1e3;
   state.counters["frames"] = frames;
   state.counters["hidden"] = c.judged(hidden[0]);
+  state.counters["diagnose_s"] = diagnose_s;  // the diagnose command alone (wall), without synth and the oracle
 }
 
 // The cross-model set (cross_model_cases.h): one iteration = synth on the truth SOM, diagnose
@@ -199,6 +208,17 @@ const int kRegistered = [] {
         })->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
       }
     }
+  }
+  // The user's wait (docs/discrepancy.md, "Speed"): one round of the full library with the
+  // CLI's defaults (the base re-fitted first) at -j 2, on the probe and on the paper's 25 s
+  // trajectory, at the paper's n 10; the counter diagnose_s is the figure.
+  for (const auto& [bench_name, bench] : std::vector<std::pair<std::string, Bench>>{
+           {"probe_n10", {"configs/diagnose/probe_traj.json", 10}}, {"traj10_n10", {"configs/trajectories/traj10.json", 10}}}) {
+    const EffectCase c = Cases()[0];
+    const std::string name = "speed/" + c.name + "/" + bench_name + "/j:2";
+    benchmark::RegisterBenchmark(name.c_str(), [c, bench = bench](benchmark::State& st) {
+      Diagnose(st, c, bench, 1, {2, true});
+    })->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
   }
   return 0;
 }();

@@ -2,6 +2,7 @@
 // (docs/method.md §3), as an SDK model plug-in. The grasped corners are fixed nodes moved by
 // the grasp; the reset state is the undeformed reference (mass, operators, constraint
 // targets are computed on it).
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -11,6 +12,7 @@
 #include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 #include "fem_cloth.h"
+#include "rigid_grasp.h"
 
 namespace clothmpc::fem_som {
 namespace {
@@ -35,7 +37,10 @@ const sdk::OptionTable& Table() {
           .Above(0)
           .Integer("max_projection_iterations", 50, "Newton iterations of the projection onto the constraints per step, at most").Min(1)
           .Integer("substeps", 1, "internal implicit steps per control step (the paper: 1)")
-          .Range(1, 1000);
+          .Range(1, 1000)
+          .Boolean("rigid_grasp", true,
+                   "hold the grasped corners at their distance at reset, as the rigid piece does: a "
+                   "grasp of another width (a measured mesh's corners) is moved onto it about its midpoint");
   return table;
 }
 
@@ -59,6 +64,7 @@ class FemSom final : public sdk::Model {
     p_.tolerance_percent = read.Number("tolerance_percent");
     p_.max_projection_iterations = read.Integer("max_projection_iterations");
     p_.substeps = read.Integer("substeps");
+    rigid_grasp_ = read.Boolean("rigid_grasp");
     force_ = Eigen::VectorXd::Zero(3 * num_nodes());
     if (context.cloth_width_m > 0) {
       const mesh::Grid g{n_rows_, n_cols_};
@@ -77,6 +83,8 @@ class FemSom final : public sdk::Model {
                                         std::vector<int>{n - n_cols_, n - 1}, p_);
     cloth_->SetState(x.head(3 * n), x.tail(3 * n));
     if (extra_mass_.size() == n) cloth_->SetExtraNodeMass(extra_mass_);
+    const int ul = n - n_cols_, ur = n - 1;
+    grasp_width_m_ = Eigen::Vector3d(x[ur] - x[ul], x[n + ur] - x[n + ul], x[2 * n + ur] - x[2 * n + ul]).norm();
   }
 
   // A state estimate keeps the cloth built at the last reset (its rest lengths, the
@@ -110,8 +118,11 @@ class FemSom final : public sdk::Model {
   void Step(const clothmpc_grasp& g, double dt_s) override {
     Require();
     if (!(dt_s > 0)) throw sdk::Error("model/fem_som: step of " + std::to_string(dt_s) + " s; expected > 0");
+    Eigen::Vector3d left(g.left_W[0], g.left_W[1], g.left_W[2]), right(g.right_W[0], g.right_W[1], g.right_W[2]);
+    // A measured grasp's width follows the vision noise; the rigid piece's does not (rigid_grasp.h).
+    if (rigid_grasp_) HoldGraspWidth(left, right, grasp_width_m_);
     Eigen::VectorXd targets(6);
-    targets << g.left_W[0], g.left_W[1], g.left_W[2], g.right_W[0], g.right_W[1], g.right_W[2];
+    targets << left, right;
     cloth_->Step(targets, dt_s, force_);
     force_.setZero();
     if (!cloth_->positions().allFinite()) throw sdk::Error("model/fem_som: the simulation diverged (non-finite positions)");
@@ -145,6 +156,8 @@ class FemSom final : public sdk::Model {
   }
   int n_rows_, n_cols_;
   double ts_;
+  bool rigid_grasp_ = true;
+  double grasp_width_m_ = 0;  // the grasped corners' distance at the last reset
   FemParameters p_;
   std::unique_ptr<FemCloth> cloth_;
   Eigen::VectorXd force_;
