@@ -22,9 +22,8 @@ const sdk::OptionTable& Table() {
           .Min(0).Max(60).Param()
           .Number("max_delay_s", 1.0, "s",
                   "the longest delay a fit may set (the command history kept), not a parameter")
-          // The schema states the physical bound (> 0); the plug-in keeps the tighter check
-          // it always had (>= 1e-9 s, a history of at least one sample).
-          .Min(1e-9).Max(60).Schema({{"minimum", nullptr}, {"exclusiveMinimum", 0}});
+          // At least 1 ns: a history of at least one sample (the schema states the same bound).
+          .Min(1e-9).Max(60);
   return table;
 }
 

@@ -67,8 +67,7 @@ const sdk::OptionTable& Table() {
                   "(Euclidean) than this from the B-SOM's is discarded (FAR). The mean gate "
                   "lets a partly occluded mesh through when only a corner is wrong; 0 = off "
                   "(the authors')")
-          // The schema leaves it unbounded above; the plug-in keeps its check of 1e9 m.
-          .Min(0).Max(1e9).Schema({{"maximum", nullptr}})
+          .Min(0).Max(1e9)
           .Enum("delay_rounding", "floor", {"floor", "ceil"},
                 "steps to bring a sample forward: floor(Δt/T_s) as the authors' code, or "
                 "ceil(Δt/T_s) as the paper writes (docs/method.md §7 item 8)")
