@@ -17,6 +17,7 @@
 #include "clothmpc/runner/experiment.h"
 #include "clothmpc/runner/horizon.h"
 #include "clothmpc/runner/replay.h"
+#include "clothmpc/sdk/abi.h"
 #include "commands.h"
 
 namespace clothmpc::app {
@@ -128,9 +129,15 @@ int Replay(const Args& a) {
   hopt.velocity = runner::ParseVelocityEstimate(a.velocity);
   hopt.every_s = a.horizon_every_s;
   hopt.start = runner::ParseHorizonStart(a.horizon_start);
-  // W_V of the config's observer (a B-SOM's vision_weight), else HorizonOptions' own.
+  // W_V of the config's observer (a B-SOM's vision_weight), else the B-SOM plug-in's default:
+  // the one place the paper's value is written.
   const json& observer = spec.components.observer;
-  if (observer.is_object() && observer.contains("vision_weight")) hopt.vision_weight = observer["vision_weight"].get<double>();
+  if (observer.is_object() && observer.contains("vision_weight")) {
+    hopt.vision_weight = observer["vision_weight"].get<double>();
+  } else if (const loader::Plugin* bsom = cfg.registry.Find(CLOTHMPC_KIND_OBSERVER, "observer/bsom");
+             bsom != nullptr && bsom->schema.contains("properties") && bsom->schema["properties"].contains("vision_weight")) {
+    hopt.vision_weight = bsom->schema["properties"]["vision_weight"].value("default", hopt.vision_weight);
+  }
   hopt.horizon_s = a.horizon_s > 0 ? a.horizon_s : spec.controller.horizon_steps * spec.controller.ts_s;
   std::optional<runner::HorizonResult> hr;
   if (horizon) {

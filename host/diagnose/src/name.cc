@@ -30,13 +30,20 @@ bool ModelHasKey(const runner::ValidatedConfig& cfg, const json& entry, const st
 }
 
 // Fits the slots of `entry` on the fitting windows (BOBYQA on the box normalised to [0, 1]).
+// With `scan_pool` (outside the candidates' own parallel loop) the first scan's points are
+// replayed in parallel, one model per worker; every point's score, and so the fit, is the same
+// as one after the other.
 Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::string& pointer, const json& entry,
-           std::vector<Slot> slots, long max_evaluations) {
+           std::vector<Slot> slots, long max_evaluations, learn::ThreadPool* scan_pool = nullptr) {
   Fit f;
   const Clock::time_point t0 = Clock::now();
-  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, pointer, data.ts_s, entry, runner::ParseExperimentSpec(cfg.doc).seed);
+  const uint64_t seed = runner::ParseExperimentSpec(cfg.doc).seed;
+  std::vector<std::unique_ptr<loader::ModelComponent>> models;
+  const int workers = scan_pool != nullptr ? scan_pool->num_workers() : 1;
+  for (int w = 0; w < workers; ++w) models.push_back(runner::CreateModel(cfg, pointer, data.ts_s, entry, seed));
+  loader::ModelComponent* model = models[0].get();
   const std::vector<std::string> names = model->ParamNames();
-  Eigen::VectorXd full = model->Params();
+  const Eigen::VectorXd full0 = model->Params();
   const Eigen::Index d = static_cast<Eigen::Index>(slots.size());
   std::vector<Eigen::Index> idx;
   Eigen::VectorXd lo(d), hi(d), x0(d);
@@ -45,45 +52,56 @@ Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::s
     const auto it = std::find(names.begin(), names.end(), s.wrapped_name);
     if (it == names.end()) throw InputError(model->name() + " has no parameter " + s.wrapped_name + " to fit");
     idx.push_back(static_cast<Eigen::Index>(it - names.begin()));
-    if (std::isnan(s.start)) s.start = std::clamp(full[idx.back()], s.lower, s.upper);
+    if (std::isnan(s.start)) s.start = std::clamp(full0[idx.back()], s.lower, s.upper);
     lo[j] = s.lower, hi[j] = s.upper;
     x0[j] = (s.start - s.lower) / (s.upper - s.lower);
   }
   auto physical = [&](const Eigen::VectorXd& x) { return Eigen::VectorXd(lo + x.cwiseProduct(hi - lo)); };
-  auto apply = [&](const Eigen::VectorXd& x) {
+  auto apply = [&](loader::ModelComponent& m, const Eigen::VectorXd& x) {
     const Eigen::VectorXd th = physical(x);
+    Eigen::VectorXd full = full0;
     for (Eigen::Index j = 0; j < d; ++j) full[idx[static_cast<size_t>(j)]] = th[j];
-    model->SetParams(full);
+    m.SetParams(full);
+  };
+  auto score = [&](loader::ModelComponent& m, const Eigen::VectorXd& x) -> double {
+    try {
+      apply(m, x);
+      const Scores s = Score(data, ReplayAll(m, data));
+      return s.finite ? -s.fit_mse * 1e4 : -std::numeric_limits<double>::infinity();  // cm²
+    } catch (const RuntimeError&) {
+      return -std::numeric_limits<double>::infinity();  // the model refused θ or diverged
+    }
   };
   Eigen::VectorXd best = x0;
   if (d > 0) {
-    const learn::RewardFunction reward = [&](const Eigen::VectorXd& x, int) -> double {
-      try {
-        apply(x);
-        const Scores s = Score(data, ReplayAll(*model, data));
-        return s.finite ? -s.fit_mse * 1e4 : -std::numeric_limits<double>::infinity();  // cm²
-      } catch (const RuntimeError&) {
-        return -std::numeric_limits<double>::infinity();  // the model refused θ or diverged
-      }
-    };
+    const learn::RewardFunction reward = [&](const Eigen::VectorXd& x, int) { return score(*model, x); };
     // A coarse scan first (the start and 3 + 3d points of a Halton sequence over the box): an
     // open-loop replay error is not smooth in the parameters at the millimetre level (the
     // inextensible cloth amplifies small differences), which can stop BOBYQA's trust region
     // at its first steps; the scan puts it in the right basin.
-    double best_reward = reward(x0, 0);
-    long scanned = 1;
+    std::vector<Eigen::VectorXd> points = {x0};
     const int primes[] = {2, 3, 5, 7, 11, 13, 17, 19};
     for (int i = 1; i <= 3 + 3 * d; ++i) {
       Eigen::VectorXd x(d);
       for (Eigen::Index j = 0; j < d; ++j) {
         const int b = primes[j % 8];
-        double f = 1, r = 0;
-        for (int k = i; k > 0; k /= b) f /= b, r += f * (k % b);
+        double h = 1, r = 0;
+        for (int k = i; k > 0; k /= b) h /= b, r += h * (k % b);
         x[j] = r;
       }
-      const double rw = reward(x, 0);
-      ++scanned;
-      if (rw > best_reward) best_reward = rw, x0 = x;
+      points.push_back(x);
+    }
+    std::vector<double> scanned(points.size());
+    if (scan_pool != nullptr) {
+      scan_pool->ForEach(static_cast<int>(points.size()), [&](int i, int w) {
+        scanned[static_cast<size_t>(i)] = score(*models[static_cast<size_t>(w)], points[static_cast<size_t>(i)]);
+      });
+    } else {
+      for (size_t i = 0; i < points.size(); ++i) scanned[i] = score(*model, points[i]);
+    }
+    double best_reward = scanned[0];
+    for (size_t i = 1; i < points.size(); ++i) {
+      if (scanned[i] > best_reward) best_reward = scanned[i], x0 = points[i];
     }
     learn::NloptLearnerOptions o;
     o.algorithm = "bobyqa";
@@ -95,9 +113,9 @@ Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::s
     o.min_reward = -1e9;
     const learn::NloptLearnerResult r = learn::RunNloptLearner(x0, reward, o);
     best = r.best_reward >= best_reward ? r.best_theta : x0;
-    f.evaluations = r.evaluations + scanned;
+    f.evaluations = r.evaluations + static_cast<long>(points.size());
   }
-  apply(best);
+  apply(*model, best);
   f.replays = ReplayAll(*model, data);
   f.scores = Score(data, f.replays);
   f.theta = physical(best);
@@ -175,7 +193,7 @@ namespace {
 // by the same rules as in the rounds. The least significant one that fails is dropped, and
 // the check repeats on what is left.
 void ConfirmTogether(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
-                     const Located& located, Fit& current, std::vector<Dropped>& dropped) {
+                     const Located& located, Fit& current, std::vector<Dropped>& dropped, learn::ThreadPool& pool) {
   for (;;) {
     const size_t count = current.entry["effects"].size();
     if (count < 2) return;
@@ -198,7 +216,7 @@ void ConfirmTogether(const runner::ValidatedConfig& cfg, const Dataset& data, co
         slots.push_back(sl);
       }
       if (opt.progress) *opt.progress << "diagnose: is " << plugin << " significant given the others? fitting the model without it\n";
-      Fit reduced = RunFit(cfg, data, opt.pointer, entry, slots, lib.settings.max_evaluations);
+      Fit reduced = RunFit(cfg, data, opt.pointer, entry, slots, lib.settings.max_evaluations, &pool);
       Fit full = current;
       int own = 0;
       for (const Slot& sl : current.slots) own += sl.effect == static_cast<int>(e) ? 1 : 0;
@@ -264,7 +282,7 @@ Fit FitCandidate(const runner::ValidatedConfig& cfg, const Dataset& data, const 
 // Polish: every effect found so far and the round's winner fitted together (the earlier ones
 // were fitted without it), so the next round starts from the joint optimum; kept when better.
 void Polish(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
-            int r, const Fit& current, Fit& next) {
+            int r, const Fit& current, Fit& next, learn::ThreadPool& pool) {
   bool prior = false;
   for (const Slot& sl : current.slots) prior = prior || sl.effect >= 0;
   if (!prior) return;
@@ -279,7 +297,7 @@ void Polish(const runner::ValidatedConfig& cfg, const Dataset& data, const Libra
     all.back().start = next.theta[static_cast<Eigen::Index>(j)];
   }
   if (opt.progress) *opt.progress << "diagnose: round " << r << ": polishing the " << all.size() << " parameters of the named effects together\n";
-  Fit polished = RunFit(cfg, data, opt.pointer, next.entry, all, lib.settings.max_evaluations);
+  Fit polished = RunFit(cfg, data, opt.pointer, next.entry, all, lib.settings.max_evaluations, &pool);
   if (polished.scores.fit_mse <= next.scores.fit_mse) {
     polished.plugin = next.plugin, polished.label = next.label, polished.effect_params = next.effect_params;
     polished.predicted = next.predicted, polished.agrees = next.agrees, polished.verdict = next.verdict;
@@ -292,7 +310,7 @@ void Polish(const runner::ValidatedConfig& cfg, const Dataset& data, const Libra
 // The base, with the listed model parameters re-fitted (so that a candidate is compared with a
 // base that had the same chance).
 Fit FitBase(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
-            const json& base_entry) {
+            const json& base_entry, learn::ThreadPool& pool) {
   json base = base_entry;
   if (!base.contains("effects")) base["effects"] = json::array();
   std::vector<Slot> model_slots;
@@ -302,7 +320,7 @@ Fit FitBase(const runner::ValidatedConfig& cfg, const Dataset& data, const Libra
     }
   }
   if (opt.progress) *opt.progress << "diagnose: fitting the base model (" << model_slots.size() << " re-fitted parameters)\n";
-  Fit current = RunFit(cfg, data, opt.pointer, base, model_slots, lib.settings.max_evaluations);
+  Fit current = RunFit(cfg, data, opt.pointer, base, model_slots, lib.settings.max_evaluations, &pool);
   current.label = "base model";
   return current;
 }
@@ -314,9 +332,11 @@ Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, cons
   out.scales = opt.scales;
   out.refit_model = lib.refit_model;
   out.base_entry = runner::ParseExperimentSpec(cfg.doc).components.At(opt.pointer);
-  Fit current = FitBase(cfg, data, lib, opt, out.base_entry);
-  out.before = current;
+  // -j N: the candidates of a round are fitted in parallel; the fits outside the rounds (the
+  // base, the polish, the check of the named effects together) scan their first points in parallel.
   learn::ThreadPool pool(std::max(1, opt.threads));
+  Fit current = FitBase(cfg, data, lib, opt, out.base_entry, pool);
+  out.before = current;
   std::mutex progress_mutex;
   for (int r = 1; r <= opt.max_effects; ++r) {
     Round round;
@@ -347,13 +367,13 @@ Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, cons
     const bool found = round.winner >= 0;
     if (found) {
       Fit next = round.fits[static_cast<size_t>(round.winner)];
-      Polish(cfg, data, lib, opt, r, current, next);
+      Polish(cfg, data, lib, opt, r, current, next, pool);
       current = std::move(next);
     }
     out.rounds.push_back(std::move(round));
     if (!found) break;
   }
-  if (!out.rounds.empty()) ConfirmTogether(cfg, data, lib, opt, out.rounds.back().located, current, out.dropped);
+  if (!out.rounds.empty()) ConfirmTogether(cfg, data, lib, opt, out.rounds.back().located, current, out.dropped, pool);
   out.after = current;
   return out;
 }

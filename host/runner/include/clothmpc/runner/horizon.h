@@ -14,6 +14,7 @@
 #ifndef CLOTHMPC_RUNNER_HORIZON_H_
 #define CLOTHMPC_RUNNER_HORIZON_H_
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -56,7 +57,9 @@ struct HorizonOptions {
   double every_s = 0;      ///< spacing of the start frames; 0 = every frame
   VelocityEstimate velocity = VelocityEstimate::kBackward;
   HorizonStartMode start = HorizonStartMode::kState;
-  double vision_weight = 0.2;  ///< W_V of kObserver, in (0, 1]
+  /// W_V of kObserver, in (0, 1]; no default here: the caller gives the B-SOM's (the config's
+  /// observer entry, else the observer/bsom plug-in's declared default).
+  double vision_weight = std::numeric_limits<double>::quiet_NaN();
   ReplayOptions replay;    ///< the drive, the first reset's start shape, the rigid piece
 };
 
