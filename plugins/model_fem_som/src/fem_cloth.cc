@@ -258,6 +258,7 @@ void FemCloth::Factorise(double h) {
                                                  : Sparse((p_.rho_kg_per_m2 * mass_ + extra_mass_).asDiagonal());
   const Sparse A = inertia + h * D_ + h * h * K_;
   implicit_.compute(A);  // factorised once per mesh and step size
+  implicit_rhs_ = inertia + h * D_;  // and the right-hand side's ρM + hD with it
   if (implicit_.info() != Eigen::Success) throw std::runtime_error("FEM implicit matrix is not positive definite");
   factorised_h_ = h;
 }
@@ -280,10 +281,8 @@ void FemCloth::SubStep(const Eigen::VectorXd& targets, double h, const Eigen::Ve
   if (std::abs(h - factorised_h_) > 1e-15) Factorise(h);
   const int n = num_nodes();
   const Eigen::VectorXd phi_prev = phi_;
-  const Sparse M = Sparse(mass_.asDiagonal());
   const bool extra = extra_mass_.size() == n;
-  const Sparse B = extra ? Sparse(Sparse((p_.rho_kg_per_m2 * mass_ + extra_mass_).asDiagonal()) + h * D_)
-                         : Sparse(p_.rho_kg_per_m2 * M + h * D_);
+  const Sparse& B = implicit_rhs_;
   // 1. Unconstrained implicit Euler per coordinate (the paper's FEM cloth, Sec. III-B):
   //    (ρM + hD + h²K) φ* = h² F_g + h ρ M φ̇ + (ρM + hD) φ, with the extra point masses
   //    added to ρM and to the weight.
@@ -312,6 +311,7 @@ void FemCloth::BuildProjectionPattern() {
   slot_row_.clear();
   slot_node_.clear();
   fill_terms_.clear();
+  fill_begin_.clear();
   for (int i = 0; i < m; ++i) {
     std::map<int, int> slot_of;
     auto slot = [&](int node) {
@@ -334,10 +334,16 @@ void FemCloth::BuildProjectionPattern() {
       terms[{slot(b), a}] += c.coef[q];
     }
     for (const auto& [key, coef] : terms) {
-      if (coef != 0.0) fill_terms_.push_back({key.first, key.second, coef});
+      if (coef == 0.0) continue;
+      // The map is ordered by slot and the slots of row i follow those of row i - 1.
+      while (static_cast<int>(fill_begin_.size()) <= key.first) fill_begin_.push_back(static_cast<int>(fill_terms_.size()));
+      fill_terms_.push_back({key.second, coef});
     }
   }
-  for (auto& v : jac_) v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(slot_row_.size()));
+  const int slots = static_cast<int>(slot_row_.size());
+  while (static_cast<int>(fill_begin_.size()) <= slots) fill_begin_.push_back(static_cast<int>(fill_terms_.size()));
+  jac_.assign(3 * static_cast<size_t>(slots), 0.0);
+  weighted_jac_.assign(3 * static_cast<size_t>(slots), 0.0);
   UpdateNodeWeights();
 
   // S = Σ_d J_d W J_dᵀ: entry (i, j) collects, over the free nodes k both rows touch,
@@ -351,43 +357,85 @@ void FemCloth::BuildProjectionPattern() {
     }
   }
   schur_.Resize(m, bandwidth);
-  schur_terms_.clear();
+  std::vector<int> first(m);
+  for (int i = 0; i < m; ++i) first[i] = i;
+  free_nodes_.clear();
+  column_begin_.assign(1, 0);
+  column_slots_.clear();
+  schur_entry_.clear();
+  size_t longest = 0;
   for (int k = 0; k < n; ++k) {
     if (is_fixed_[k]) continue;
-    for (int sa : column_slots[k]) {
-      for (int sb : column_slots[k]) {
-        if (slot_row_[sa] >= slot_row_[sb]) {
-          schur_terms_.push_back({sa, sb, k, schur_.Index(slot_row_[sa], slot_row_[sb])});
-        }
+    const std::vector<int>& col = column_slots[k];  // slots of one node: ascending rows
+    free_nodes_.push_back(k);
+    column_slots_.insert(column_slots_.end(), col.begin(), col.end());
+    column_begin_.push_back(static_cast<int>(column_slots_.size()));
+    longest = std::max(longest, col.size());
+    for (size_t a = 0; a < col.size(); ++a) {
+      for (size_t b = 0; b <= a; ++b) {
+        schur_entry_.push_back(schur_.Index(slot_row_[col[a]], slot_row_[col[b]]));
+        first[slot_row_[col[a]]] = std::min(first[slot_row_[col[a]]], slot_row_[col[b]]);
       }
     }
   }
+  column_scratch_.assign(3 * longest, 0.0);
+  schur_first_ = std::move(first);
   schur_diagonal_.resize(m);
   for (int i = 0; i < m; ++i) schur_diagonal_[i] = schur_.Index(i, i);
 }
 
 void FemCloth::FillJacobian() {
   const int n = num_nodes();
-  double *Jx = jac_[0].data(), *Jy = jac_[1].data(), *Jz = jac_[2].data();
-  std::fill(Jx, Jx + jac_[0].size(), 0.0);
-  std::fill(Jy, Jy + jac_[1].size(), 0.0);
-  std::fill(Jz, Jz + jac_[2].size(), 0.0);
+  const int slots = static_cast<int>(slot_row_.size());
   const double *x = phi_.data(), *y = x + n, *z = y + n;
-  for (const FillTerm& t : fill_terms_) {
-    Jx[t.slot] += t.coef * x[t.other_node];
-    Jy[t.slot] += t.coef * y[t.other_node];
-    Jz[t.slot] += t.coef * z[t.other_node];
+  const FillTerm* terms = fill_terms_.data();
+  double* J = jac_.data();
+  for (int s = 0; s < slots; ++s) {
+    double jx = 0, jy = 0, jz = 0;
+    for (int t = fill_begin_[s]; t < fill_begin_[s + 1]; ++t) {
+      jx += terms[t].coef * x[terms[t].other_node];
+      jy += terms[t].coef * y[terms[t].other_node];
+      jz += terms[t].coef * z[terms[t].other_node];
+    }
+    J[3 * s] = jx;
+    J[3 * s + 1] = jy;
+    J[3 * s + 2] = jz;
   }
 }
 
 void FemCloth::AssembleSchur() {
   const int m = num_constraints();
+  const int slots = static_cast<int>(slot_row_.size());
+  const double* J = jac_.data();
+  double* WJ = weighted_jac_.data();
+  for (int s = 0; s < slots; ++s) {
+    const double w = node_weight_[slot_node_[s]];
+    for (int d = 0; d < 3; ++d) WJ[3 * s + d] = w * J[3 * s + d];
+  }
   double* S = schur_.values();
-  std::fill(S, S + schur_.num_values(), 0.0);
-  const double *Jx = jac_[0].data(), *Jy = jac_[1].data(), *Jz = jac_[2].data();
-  for (const SchurTerm& t : schur_terms_) {
-    S[t.entry] += node_weight_[t.node] *
-                  (Jx[t.slot_a] * Jx[t.slot_b] + Jy[t.slot_a] * Jy[t.slot_b] + Jz[t.slot_a] * Jz[t.slot_b]);
+  // Entries left of a row's first structural non-zero stay 0: the factorisation writes
+  // exact zeros there (L has no fill left of it), so only the rest is cleared.
+  for (int i = 0; i < m; ++i) std::fill(S + schur_.Index(i, schur_first_[i]), S + schur_.Index(i, i) + 1, 0.0);
+  // Node by node, the outer product w_k J(:, k) J(:, k)ᵀ of the node's column: its few J
+  // values gathered by axis so that the products over b vectorise. Each entry still sums
+  // w_k (J_x J_x + J_y J_y + J_z J_z) over the nodes in ascending order, as the per-entry
+  // assembly did, so S is bit for bit the same.
+  const int* entry = schur_entry_.data();
+  double *X = column_scratch_.data(), *Y = X + column_scratch_.size() / 3, *Z = Y + column_scratch_.size() / 3;
+  for (size_t f = 0; f < free_nodes_.size(); ++f) {
+    const int begin = column_begin_[f], count = column_begin_[f + 1] - begin;
+    for (int a = 0; a < count; ++a) {
+      const double* j = J + 3 * column_slots_[begin + a];
+      X[a] = j[0];
+      Y[a] = j[1];
+      Z[a] = j[2];
+    }
+    const double w = node_weight_[free_nodes_[f]];
+    for (int a = 0; a < count; ++a) {
+      const double xa = X[a], ya = Y[a], za = Z[a];
+      for (int b = 0; b <= a; ++b) S[entry[b]] += w * (xa * X[b] + ya * Y[b] + za * Z[b]);
+      entry += a + 1;
+    }
   }
   // The flat start makes S singular (out-of-plane motion has no first-order effect on the
   // constraints; and some are redundant): a tiny Levenberg shift handles it, so no repeated
@@ -407,10 +455,10 @@ double FemCloth::Residual(Eigen::VectorXd& r) {
   // The constraints are homogeneous quadratics, so c(φ) = ½ J(φ) φ (Euler): the residual
   // comes from the Jacobian already filled.
   r.setZero();
+  const double* J = jac_.data();
   for (int d = 0; d < 3; ++d) {
     const double* x = phi_.data() + d * n;
-    const double* J = jac_[d].data();
-    for (int s = 0; s < slots; ++s) r[slot_row_[s]] += 0.5 * J[s] * x[slot_node_[s]];
+    for (int s = 0; s < slots; ++s) r[slot_row_[s]] += 0.5 * J[3 * s + d] * x[slot_node_[s]];
   }
   double worst = 0;
   for (int i = 0; i < m; ++i) {
@@ -425,14 +473,15 @@ void FemCloth::NewtonStep(const Eigen::VectorXd& r) {
   const int slots = static_cast<int>(slot_row_.size());
   Eigen::VectorXd y = r;
   schur_.Solve(y);
-  // φ ← φ − M⁻¹ Jᵀ y, per axis.
-  for (int d = 0; d < 3; ++d) {
-    double* x = phi_.data() + d * n;
-    const double* J = jac_[d].data();
-    for (int s = 0; s < slots; ++s) {
-      const int k = slot_node_[s];
-      x[k] -= node_weight_[k] * J[s] * y[slot_row_[s]];
-    }
+  // φ ← φ − M⁻¹ Jᵀ y (M⁻¹ J from the assembly of S at the same φ).
+  double *px = phi_.data(), *py = px + n, *pz = py + n;
+  const double* WJ = weighted_jac_.data();
+  for (int s = 0; s < slots; ++s) {
+    const int k = slot_node_[s];
+    const double ys = y[slot_row_[s]];
+    px[k] -= WJ[3 * s] * ys;
+    py[k] -= WJ[3 * s + 1] * ys;
+    pz[k] -= WJ[3 * s + 2] * ys;
   }
 }
 

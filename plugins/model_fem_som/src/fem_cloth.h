@@ -87,19 +87,25 @@ class FemCloth {
 
   // The projection's fixed sparsity (built once per mesh, filled in place every iteration).
   // A "slot" is one structural non-zero (constraint row, node) of the per-axis Jacobian J_d
-  // (J = [J_x J_y J_z], the same pattern for the three axes).
+  // (J = [J_x J_y J_z], the same pattern for the three axes). Every array is laid out in the
+  // order it is read, so that an iteration streams through memory (docs/models.md, speed).
   struct FillTerm {
-    int slot, other_node;
+    int other_node;
     double coef;
   };
-  struct SchurTerm {
-    int slot_a, slot_b, node, entry;  // S[entry] += w_node Σ_d J_d[slot_a] J_d[slot_b]
-  };
   std::vector<int> slot_row_, slot_node_;
-  std::vector<FillTerm> fill_terms_;
-  std::vector<SchurTerm> schur_terms_;
+  std::vector<FillTerm> fill_terms_;  // sorted by slot
+  std::vector<int> fill_begin_;       // slot s's terms: [fill_begin_[s], fill_begin_[s + 1])
+  // S = Σ_k w_k J(:, k) J(:, k)ᵀ over the free nodes k = free_nodes_[f]: the slots of node k
+  // (ascending rows) are column_slots_[column_begin_[f] .. column_begin_[f + 1]), and
+  // schur_entry_ lists, node after node, the band storage index of every pair (a, b <= a)
+  // of them, in the order the assembly visits them.
+  std::vector<int> free_nodes_, column_begin_, column_slots_, schur_entry_;
   std::vector<int> schur_diagonal_;  // storage index of S(i, i)
-  std::array<Eigen::VectorXd, 3> jac_;  // J_d values per slot
+  std::vector<int> schur_first_;     // column of row i's first structural non-zero
+  std::vector<double> jac_;           // J_d[s] at jac_[3 s + d]
+  std::vector<double> weighted_jac_;  // M⁻¹ J: w_node(s) J_d[s], same layout
+  std::vector<double> column_scratch_;  // one node's J values, by axis
   Eigen::VectorXd node_weight_;        // M⁻¹ per node, 0 for grasped nodes
 
   int n_rows_, n_cols_;
@@ -113,6 +119,7 @@ class FemCloth {
   Eigen::SparseMatrix<double> L_, Kben_;
   std::vector<QuadraticConstraint> constraints_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> implicit_;  // ρM + h D + h² K
+  Eigen::SparseMatrix<double> implicit_rhs_;                     // ρM + h D (+ the extra mass)
   double factorised_h_ = -1;
   Eigen::SparseMatrix<double> D_, K_;
   Eigen::VectorXd phi_, phi_dot_;

@@ -2,8 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <Eigen/Dense>
 
 #include "clothmpc/mesh/mesh.h"
+#include "band_ldlt.h"
 #include "fem_cloth.h"
 
 namespace clothmpc::fem_som {
@@ -45,14 +50,25 @@ TEST(FemSom, ConstraintsHoldOverASwing) {
   for (int n : {10, 13}) {
     Cloth c(n);
     double worst = 0;
+    int iterations = 0, most_iterations = 0;
     // 10 s for n 10; 2 s for n 13 (the suite's time budget; the benchmark runs longer).
-    for (int k = 1; k <= (n == 10 ? 500 : 100); ++k) {
+    const int steps = n == 10 ? 500 : 100;
+    for (int k = 1; k <= steps; ++k) {
       const double t = 0.02 * k;
       c.fem.Step(c.Grasp(0.08 * std::sin(2 * kPi * 0.5 * t), 0.03 * std::sin(2 * kPi * 0.3 * t)), 0.02, {});
+      // Every step, not only the last: the projection meets its tolerance each time.
       worst = std::max(worst, c.fem.MaxConstraintErrorPercent());
+      iterations += c.fem.last_projection_iterations();
+      most_iterations = std::max(most_iterations, c.fem.last_projection_iterations());
     }
     // The projection stops at 0.1 % (relative to each constraint's reference value).
     EXPECT_LE(worst, 0.1 + 1e-6) << "n " << n;
+    // ... within its usual number of Newton iterations (this swing: 5.6 per step at n 10,
+    // 10.5 at n 13 in its first 2 s, at most 13 and 25), far from the cap of 50: a
+    // factorisation that lost accuracy would show here first, as a slower fall of the error.
+    std::printf("n %d: %.2f iterations per step, at most %d\n", n, double(iterations) / steps, most_iterations);
+    EXPECT_LE(iterations, (n == 10 ? 6.5 : 12) * steps) << "n " << n;
+    EXPECT_LE(most_iterations, 30) << "n " << n;
     // Boundary edges therefore keep their length to 0.05 % (the constraint is the square).
     const int N = n * n;
     for (int cidx = 0; cidx + 1 < n; ++cidx) {
@@ -175,6 +191,61 @@ TEST(FemSom, ExtraNodeMassIsInertiaAndWeight) {
   EXPECT_GE((hem.fem.positions() - plain.fem.positions()).cwiseAbs().maxCoeff(), 1e-3);
   EXPECT_THROW(hem.fem.SetExtraNodeMass(Eigen::VectorXd::Constant(36, -1)), std::invalid_argument);
   EXPECT_THROW(hem.fem.SetExtraNodeMass(Eigen::VectorXd::Zero(3)), std::invalid_argument);
+}
+
+// The row-at-a-time band LDLᵀ that src/band_ldlt.h blocks (each L(i, j) one Eigen dot
+// product of row i's w = L D with row j of L): the blocked factor must equal it bit for bit.
+std::vector<double> RowAtATimeLdlt(std::vector<double> band, int m, int b) {
+  std::vector<double> d(m), w(b + 1);
+  const auto dot = [](const double* x, const double* y, int n) {
+    return Eigen::Map<const Eigen::VectorXd>(x, n).dot(Eigen::Map<const Eigen::VectorXd>(y, n));
+  };
+  for (int i = 0; i < m; ++i) {
+    double* Li = &band[static_cast<size_t>(i) * (b + 1)];
+    const int lo = std::max(0, i - b);
+    for (int j = lo; j < i; ++j) {
+      const double* Lj = &band[static_cast<size_t>(j) * (b + 1)];
+      double s = Li[j - i + b];
+      if (j > lo) s -= dot(&w[0], &Lj[lo - j + b], j - lo);
+      Li[j - i + b] = s / d[j];
+      w[j - lo] = Li[j - i + b] * d[j];
+    }
+    d[i] = Li[b] - (i > lo ? dot(&w[0], &Li[lo - i + b], i - lo) : 0.0);
+  }
+  return band;
+}
+
+// The blocked band LDLᵀ against that and against Eigen's dense LDLT, for sizes that are and
+// are not multiples of its block of rows, bandwidths below and above it, and matrices that
+// are indefinite (LDLᵀ without pivoting allows negative pivots).
+TEST(BandLdlt, BlockedFactorIsTheRowAtATimeOneBitForBit) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uniform(-1, 1);
+  for (const auto& [m, b] : std::vector<std::pair<int, int>>{{1, 0}, {5, 1}, {9, 3}, {17, 8}, {40, 7}, {232, 63}, {101, 30}}) {
+    for (const bool indefinite : {false, true}) {
+      BandLdlt band;
+      band.Resize(m, b);
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, m);
+      for (int i = 0; i < m; ++i) {
+        for (int j = std::max(0, i - b); j <= i; ++j) {
+          const double v = i == j ? (indefinite && i % 4 == 1 ? -1.0 : 1.0) * (b + 2) : uniform(rng);
+          A(i, j) = A(j, i) = v;
+          band.values()[band.Index(i, j)] = v;
+        }
+      }
+      const std::vector<double> reference =
+          RowAtATimeLdlt(std::vector<double>(band.values(), band.values() + band.num_values()), m, b);
+      ASSERT_TRUE(band.Factorise()) << m << " " << b;
+      EXPECT_EQ(std::vector<double>(band.values(), band.values() + band.num_values()), reference)
+          << m << " " << b << " " << indefinite;
+      const Eigen::VectorXd rhs = Eigen::VectorXd::NullaryExpr(m, [&] { return uniform(rng); });
+      Eigen::VectorXd x = rhs;
+      band.Solve(x);
+      const Eigen::VectorXd dense = A.ldlt().solve(rhs);
+      EXPECT_LE((A * x - rhs).norm(), 1e-12 * rhs.norm() * (b + 2)) << m << " " << b << " " << indefinite;
+      EXPECT_LE((x - dense).norm(), 1e-10 * dense.norm()) << m << " " << b << " " << indefinite;
+    }
+  }
 }
 
 TEST(FemSom, ZeroExtraNodeMassIsBitIdentical) {

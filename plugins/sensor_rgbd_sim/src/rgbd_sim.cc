@@ -256,6 +256,12 @@ Options ParseOptions(const nlohmann::json& entry) {
 RgbdSim::RgbdSim(const Options& options, uint64_t seed)
     : options_(options), X_WC_(options.X_WC()), X_CW_(X_WC_.inverse()), rng_(seed) {}
 
+RgbdSim::~RgbdSim() { Wait(); }
+
+void RgbdSim::Wait() const {
+  if (last_render_.valid()) last_render_.wait();
+}
+
 double RgbdSim::FrameTime(long m) const {
   return options_.frame_phase_s + static_cast<double>(m) / options_.frame_rate_hz;
 }
@@ -269,6 +275,11 @@ bool RgbdSim::IsPublished(long m) const {
 }
 
 RecoveredMesh RgbdSim::Capture(const mesh::Grid& grid, const Eigen::Matrix3Xd& p_W, double t_s) {
+  Wait();  // the renderer, the image and the generator are the pending renders' too
+  return Render(grid, p_W, t_s);
+}
+
+RecoveredMesh RgbdSim::Render(const mesh::Grid& grid, const Eigen::Matrix3Xd& p_W, double t_s) {
   if (!renderer_ || !(renderer_grid_ == grid)) {
     renderer_ = std::make_unique<EmbreeRenderer>(grid, static_cast<int>(options_.occluders.size()),
                                                  options_.ray_packet);
@@ -336,10 +347,17 @@ void RgbdSim::Sense(const mesh::Grid& grid, const double* state, double t_s) {
       const double f = (t_m - previous_t_s_) / (t_s - previous_t_s_);
       p_m = previous_p_W_ + f * (p_W - previous_p_W_);
     }
-    Frame frame;
+    PendingFrame frame;
     frame.capture_time_s = t_m;
     frame.delivery_time_s = t_m + options_.latency_s;
-    frame.mesh = Capture(grid, p_m, t_m);
+    // After the render before it: one at a time, in capture order.
+    frame.mesh = std::async(std::launch::async,
+                            [this, grid, p_m = std::move(p_m), t_m, before = last_render_]() {
+                              if (before.valid()) before.wait();
+                              return Render(grid, p_m, t_m);
+                            })
+                     .share();
+    last_render_ = frame.mesh;
     queue_.push_back(std::move(frame));
   }
   have_previous_ = true;
@@ -350,7 +368,10 @@ void RgbdSim::Sense(const mesh::Grid& grid, const double* state, double t_s) {
 
 bool RgbdSim::Poll(double t_now_s, Frame& frame) {
   if (queue_.empty() || queue_.front().delivery_time_s > t_now_s + kEps) return false;
-  frame = std::move(queue_.front());
+  PendingFrame& front = queue_.front();
+  frame.capture_time_s = front.capture_time_s;
+  frame.delivery_time_s = front.delivery_time_s;
+  frame.mesh = front.mesh.get();  // waits for its render; rethrows what the render threw
   queue_.pop_front();
   return true;
 }

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <future>
 #include <memory>
 #include <random>
 #include <string>
@@ -91,9 +92,18 @@ struct Frame {
 /// T_s 20 ms), so capture times lie exactly on the camera clock. Poll hands a frame over at
 /// the first poll with t_now >= delivery_time_s (the host polls at control steps, so it
 /// receives it up to one T_s after delivery_time_s; the stamps stay exact).
+///
+/// Sense hands each frame's ray casting and segmentation to a worker thread and returns
+/// (frames are rendered one after another, in capture order, from the one seeded generator,
+/// so every frame is the same as when rendered in place); Poll waits for the frame it hands
+/// over. A frame is delivered latency_s after its capture, so the loop's next steps run
+/// while it renders, as with the real camera.
 class RgbdSim {
  public:
   RgbdSim(const Options& options, uint64_t seed);
+  ~RgbdSim();
+  RgbdSim(const RgbdSim&) = delete;  // pending renders refer to this object
+  RgbdSim& operator=(const RgbdSim&) = delete;
 
   const Options& options() const { return options_; }
   const Eigen::Isometry3d& X_WC() const { return X_WC_; }
@@ -106,8 +116,11 @@ class RgbdSim {
   /// Renders one frame now: cloth node positions p_W (3 x N world, canonical order of `grid`)
   /// at time t_s (for the occluders). Used by Sense and by the benchmark.
   RecoveredMesh Capture(const mesh::Grid& grid, const Eigen::Matrix3Xd& p_W, double t_s);
-  /// The last rendered image (for tests).
-  const DepthImage& image() const { return image_; }
+  /// The last rendered image (for tests; waits for pending renders).
+  const DepthImage& image() const {
+    Wait();
+    return image_;
+  }
   /// Frame m's acquisition time.
   double FrameTime(long m) const;
   /// True when frame m is the newest one at some publication time.
@@ -115,6 +128,14 @@ class RgbdSim {
   size_t pending() const { return queue_.size(); }
 
  private:
+  struct PendingFrame {
+    double capture_time_s = 0.0;
+    double delivery_time_s = 0.0;
+    std::shared_future<RecoveredMesh> mesh;
+  };
+  RecoveredMesh Render(const mesh::Grid& grid, const Eigen::Matrix3Xd& p_W, double t_s);
+  void Wait() const;
+
   Options options_;
   Eigen::Isometry3d X_WC_, X_CW_;
   std::mt19937_64 rng_;
@@ -126,7 +147,8 @@ class RgbdSim {
   mesh::Grid previous_grid_;
   Eigen::Matrix3Xd previous_p_W_;
   long next_frame_ = 0;
-  std::deque<Frame> queue_;
+  std::deque<PendingFrame> queue_;
+  std::shared_future<RecoveredMesh> last_render_;  // the newest render handed to a worker
 };
 
 }  // namespace clothmpc::rgbd_sim

@@ -404,6 +404,41 @@ TEST(RgbdSimClock, AFrameBetweenControlStepsShowsTheClothAtItsCaptureTime) {
   }
 }
 
+TEST(RgbdSimClock, FramesRenderedWhileTheLoopRunsOnAreTheFramesRenderedInPlace) {
+  // Sense renders in a worker thread; the frames (noise and dropouts from the one seeded
+  // generator, in capture order) must be those of Capture called in place at each capture
+  // time, bit for bit, whether Poll comes late (latency 0.1 s) or at once (latency 0).
+  Options o;  // noise and dropouts on
+  o.dropout_probability = 0.01;
+  const Eigen::VectorXd x0 = CurvedCloth(0.4);
+  const int n = kGrid.num_nodes();
+  const auto at = [&](double t) {
+    Eigen::VectorXd x = x0;
+    x.segment(0, n).array() += 0.2 * t;
+    return x;
+  };
+  for (const double latency : {0.1, 0.0}) {
+    o.latency_s = latency;
+    RgbdSim background(o, 11), in_place(o, 11);
+    int frames = 0;
+    for (int k = 1; k <= 40; ++k) {
+      const Eigen::VectorXd x = at(0.02 * k);
+      background.Sense(kGrid, x.data(), 0.02 * k);
+      Frame f;
+      while (background.Poll(0.02 * k, f)) {
+        const RecoveredMesh m = in_place.Capture(kGrid, Positions(at(f.capture_time_s), n), f.capture_time_s);
+        ASSERT_EQ(f.mesh.p_C.cols(), m.p_C.cols());
+        for (Eigen::Index i = 0; i < m.p_C.size(); ++i) {
+          const double a = f.mesh.p_C.data()[i], b = m.p_C.data()[i];
+          EXPECT_TRUE(a == b || (std::isnan(a) && std::isnan(b))) << latency << " " << f.capture_time_s << " " << i;
+        }
+        ++frames;
+      }
+    }
+    EXPECT_GE(frames, latency > 0 ? 6 : 7) << latency;
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Calibration in simulation
 // ---------------------------------------------------------------------------------------------
