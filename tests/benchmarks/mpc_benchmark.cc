@@ -4,7 +4,8 @@
 //
 // The requests are recorded once per n from the default closed loop (configs/sim_lin.json:
 // traj 6, n 4, Ts 20 ms, Hp 25, rigid link; n 7 is configs/paper/sim_lin_traj6.json with
-// /com/n_rows = /som/n_rows = 7 and the authors' LUT from the data pack) with
+// /com/n_rows = /som/n_rows = 7 and the authors' LUT from the data pack; n 10 the same with
+// n_rows 10 and the LUT's n 7 row, Ts 20 ms, written out: the LUT has no n 10 row) with
 // RunOptions::record_requests. Each configuration replays 400 consecutive requests (steps
 // kFirst..kFirst+399, cycling) with the reference window rebuilt for its Hp
 // (reference::Window), one request per benchmark iteration:
@@ -72,11 +73,21 @@ const Recording& Record(int n) {
   auto found = cache.find(n);
   if (found != cache.end()) return *found->second;
   const fs::path configs = fs::path(CLOTHMPC_SOURCE_DIR) / "configs";
+  std::vector<std::string> overrides;
+  for (const char* model : {"/com", "/som"}) {
+    overrides.push_back(std::string(model) + "/n_rows=" + std::to_string(n));
+    if (n != 10) continue;
+    // The LUT has rows for n 4 and 7 only (docs/method.md §1.8): n 10 takes the n 7 row of
+    // Ts 20 ms, written out.
+    overrides.push_back(std::string(model) +
+                        "/stiffness_n_per_m=[-33.7226490079406,-61.250953266567,-112.666988350644]");
+    overrides.push_back(std::string(model) +
+                        "/damping_n_s_per_m=[-1.30517830699542,-1.57344986235728,-2.37441170020562]");
+    overrides.push_back(std::string(model) + "/delta_l0z_m=0.241072613515986");
+  }
   runner::ValidatedConfig cfg =
       n == 4 ? runner::LoadAndValidate(configs / "sim_lin.json", {})
-             : runner::LoadAndValidate(
-                   configs / "paper" / "sim_lin_traj6.json",
-                   {"/com/n_rows=" + std::to_string(n), "/som/n_rows=" + std::to_string(n)});
+             : runner::LoadAndValidate(configs / "paper" / "sim_lin_traj6.json", overrides);
   auto rec = std::make_unique<Recording>();
   rec->ex = runner::Build(std::move(cfg));
   runner::RunOptions options;
@@ -244,7 +255,7 @@ std::vector<Case> Cases() {
   };
   std::vector<Case> cases;
   for (const auto& [label, entry] : solvers) {
-    for (int n : {4, 7}) {
+    for (int n : {4, 7, 10}) {
       for (int hp : {10, 15, 25, 50}) {
         for (bool link : {true, false}) {
           for (bool warm : {true, false}) {

@@ -195,21 +195,39 @@ double CornerProblem::Objective(const Eigen::VectorXd& w) const {
 
 Eigen::VectorXd CornerProblem::Gradient(const Eigen::VectorXd& w) const { return H_ * w + g_; }
 
+void CornerProblem::GradientInto(const double* w, double* grad) const {
+  Eigen::Map<Eigen::VectorXd>(grad, n_) = H_ * Eigen::Map<const Eigen::VectorXd>(w, n_) + g_;
+}
+
 Eigen::VectorXd CornerProblem::Constraints(const Eigen::VectorXd& w) const {
   Eigen::VectorXd g(num_constraints());
+  ConstraintsInto(w.data(), g.data());
+  return g;
+}
+
+void CornerProblem::ConstraintsInto(const double* w, double* out) const {
   Eigen::Vector3d a = d0_;
   const double l2 = options_.link_length_m * options_.link_length_m;
   for (int i = 0; i < num_link_; ++i) {
     // a_i = d0 + Σ_{j<=i-1} (u_R,j - u_L,j): the corner distance after step i (1-based i+1).
     for (int ax = 0; ax < 3; ++ax) a[ax] += w[Var(i, 2 * ax + 1)] - w[Var(i, 2 * ax)];
-    g[i] = a.squaredNorm() - l2;
+    out[i] = a.squaredNorm() - l2;
   }
-  if (num_state_rows_ > 0) g.tail(num_state_rows_) = state_G_ * w;
-  return g;
+  if (num_state_rows_ > 0) {
+    Eigen::Map<Eigen::VectorXd>(out + num_link_, num_state_rows_).noalias() =
+        state_G_ * Eigen::Map<const Eigen::VectorXd>(w, n_);
+  }
 }
 
 Eigen::MatrixXd CornerProblem::Jacobian(const Eigen::VectorXd& w) const {
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(num_constraints(), n_);
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J(num_constraints(), n_);
+  JacobianInto(w.data(), J.data());
+  return J;
+}
+
+void CornerProblem::JacobianInto(const double* w, double* jac) const {
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jac, num_constraints(), n_);
+  J.setZero();
   Eigen::Vector3d a = d0_;
   for (int i = 0; i < num_link_; ++i) {
     for (int ax = 0; ax < 3; ++ax) a[ax] += w[Var(i, 2 * ax + 1)] - w[Var(i, 2 * ax)];
@@ -221,33 +239,40 @@ Eigen::MatrixXd CornerProblem::Jacobian(const Eigen::VectorXd& w) const {
     }
   }
   if (num_state_rows_ > 0) J.bottomRows(num_state_rows_) = state_G_;
-  return J;
 }
 
 Eigen::MatrixXd CornerProblem::LagrangianHessian(const Eigen::VectorXd& w, double obj_factor,
                                                  const Eigen::VectorXd& lambda) const {
-  (void)w;
-  Eigen::MatrixXd Hl = obj_factor * H_;
-  if (num_link_ > 0) {
-    // ∇² of λ_i ||a_i||²: 2 λ_i S_i'S_i; the pair (step j, step j', same axis) appears in every
-    // constraint i > max(j, j') (0-based constraint i covers steps 0..i): weight
-    // 2 Λ(max(j, j')) s s' with Λ(m) = Σ_{i >= m} λ_i and s = +1 (R), -1 (L).
-    const int hp = options_.horizon_steps;
-    std::vector<double> tail(hp + 1, 0.0);
-    for (int i = hp - 1; i >= 0; --i) tail[i] = tail[i + 1] + (i < num_link_ ? lambda[i] : 0.0);
-    for (int j = 0; j < hp; ++j) {
-      for (int jp = 0; jp < hp; ++jp) {
+  Eigen::MatrixXd Hl(n_, n_);
+  LagrangianHessianInto(w.data(), obj_factor, lambda.data(), Hl.data());
+  return Hl;
+}
+
+void CornerProblem::LagrangianHessianInto(const double* /*w*/, double obj_factor, const double* lambda,
+                                          double* hess) const {
+  Eigen::Map<Eigen::MatrixXd> Hl(hess, n_, n_);
+  Hl = obj_factor * H_;
+  if (num_link_ == 0) return;
+  // ∇² of λ_i ||a_i||²: 2 λ_i S_i'S_i; the pair (step j, step j', same axis) appears in every
+  // constraint i > max(j, j') (0-based constraint i covers steps 0..i): weight
+  // 2 Λ(max(j, j')) s s' with Λ(m) = Σ_{i >= m} λ_i and s = +1 (R), -1 (L). Every entry gets
+  // one update, so the loops run column by column (the matrix is column-major).
+  const int hp = options_.horizon_steps;
+  std::vector<double> tail(static_cast<size_t>(hp + 1), 0.0);
+  for (int i = hp - 1; i >= 0; --i) tail[i] = tail[i + 1] + (i < num_link_ ? lambda[i] : 0.0);
+  for (int jp = 0; jp < hp; ++jp) {
+    for (int ax = 0; ax < 3; ++ax) {
+      double* col_l = hess + static_cast<size_t>(Var(jp, 2 * ax)) * n_;
+      double* col_r = hess + static_cast<size_t>(Var(jp, 2 * ax + 1)) * n_;
+      for (int j = 0; j < hp; ++j) {
         const double weight = 2.0 * tail[std::max(j, jp)];
-        for (int ax = 0; ax < 3; ++ax) {
-          Hl(Var(j, 2 * ax + 1), Var(jp, 2 * ax + 1)) += weight;
-          Hl(Var(j, 2 * ax), Var(jp, 2 * ax)) += weight;
-          Hl(Var(j, 2 * ax + 1), Var(jp, 2 * ax)) -= weight;
-          Hl(Var(j, 2 * ax), Var(jp, 2 * ax + 1)) -= weight;
-        }
+        col_r[Var(j, 2 * ax + 1)] += weight;
+        col_l[Var(j, 2 * ax)] += weight;
+        col_l[Var(j, 2 * ax + 1)] -= weight;
+        col_r[Var(j, 2 * ax)] -= weight;
       }
     }
   }
-  return Hl;
 }
 
 Eigen::VectorXd CornerProblem::PredictOutputs(const Eigen::VectorXd& w) const {
@@ -281,29 +306,20 @@ int32_t EvalF(void* user, const double* w, double* f) {
   return std::isfinite(*f) ? 0 : 1;
 }
 int32_t EvalGrad(void* user, const double* w, double* grad) {
-  const int n = P(user).num_vars();
-  Eigen::Map<Eigen::VectorXd>(grad, n) = P(user).Gradient(Eigen::Map<const Eigen::VectorXd>(w, n));
+  P(user).GradientInto(w, grad);
   return 0;
 }
 int32_t EvalG(void* user, const double* w, double* g) {
-  const int n = P(user).num_vars();
-  Eigen::Map<Eigen::VectorXd>(g, P(user).num_constraints()) =
-      P(user).Constraints(Eigen::Map<const Eigen::VectorXd>(w, n));
+  P(user).ConstraintsInto(w, g);
   return 0;
 }
 int32_t EvalJac(void* user, const double* w, double* jac) {
-  const int n = P(user).num_vars(), m = P(user).num_constraints();
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  Eigen::Map<RowMajor>(jac, m, n) = P(user).Jacobian(Eigen::Map<const Eigen::VectorXd>(w, n));
+  P(user).JacobianInto(w, jac);
   return 0;
 }
 int32_t EvalHess(void* user, const double* w, double obj_factor, const double* lambda,
                  double* hess) {
-  const int n = P(user).num_vars(), m = P(user).num_constraints();
-  const Eigen::VectorXd lam = m > 0 ? Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(lambda, m))
-                                    : Eigen::VectorXd();
-  Eigen::Map<Eigen::MatrixXd>(hess, n, n) =
-      P(user).LagrangianHessian(Eigen::Map<const Eigen::VectorXd>(w, n), obj_factor, lam);
+  P(user).LagrangianHessianInto(w, obj_factor, lambda, hess);
   return 0;
 }
 

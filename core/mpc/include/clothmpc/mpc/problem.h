@@ -106,6 +106,12 @@ class CornerProblem final : public MpcProblem {
   Eigen::MatrixXd Jacobian(const Eigen::VectorXd& w) const;  ///< m x n
   Eigen::MatrixXd LagrangianHessian(const Eigen::VectorXd& w, double obj_factor,
                                     const Eigen::VectorXd& lambda) const;
+  // The same into the caller's buffers (the C callbacks: no allocation per evaluation).
+  void GradientInto(const double* w, double* grad) const;
+  void ConstraintsInto(const double* w, double* g) const;
+  void JacobianInto(const double* w, double* jac_row_major) const;  ///< m x n, row-major
+  void LagrangianHessianInto(const double* w, double obj_factor, const double* lambda,
+                             double* hess) const;  ///< n x n, column-major
   /// Predicted outputs Y = [y_1; ...; y_Hp] (local frame) for inputs w.
   Eigen::VectorXd PredictOutputs(const Eigen::VectorXd& w) const;
   /// max over i of | ||p_UR(i) - p_UL(i)|| - L | for inputs w.
