@@ -38,9 +38,9 @@ Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::s
   Fit f;
   const Clock::time_point t0 = Clock::now();
   const uint64_t seed = runner::ParseExperimentSpec(cfg.doc).seed;
+  // One model for the fit; the scan's other workers get theirs below, only when there is a scan.
   std::vector<std::unique_ptr<loader::ModelComponent>> models;
-  const int workers = scan_pool != nullptr ? scan_pool->num_workers() : 1;
-  for (int w = 0; w < workers; ++w) models.push_back(runner::CreateModel(cfg, pointer, data.ts_s, entry, seed));
+  models.push_back(runner::CreateModel(cfg, pointer, data.ts_s, entry, seed));
   loader::ModelComponent* model = models[0].get();
   const std::vector<std::string> names = model->ParamNames();
   const Eigen::VectorXd full0 = model->Params();
@@ -92,7 +92,10 @@ Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::s
       points.push_back(x);
     }
     std::vector<double> scanned(points.size());
-    if (scan_pool != nullptr) {
+    if (scan_pool != nullptr && scan_pool->num_workers() > 1) {
+      while (static_cast<int>(models.size()) < scan_pool->num_workers()) {
+        models.push_back(runner::CreateModel(cfg, pointer, data.ts_s, entry, seed));
+      }
       scan_pool->ForEach(static_cast<int>(points.size()), [&](int i, int w) {
         scanned[static_cast<size_t>(i)] = score(*models[static_cast<size_t>(w)], points[static_cast<size_t>(i)]);
       });

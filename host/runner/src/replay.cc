@@ -133,14 +133,24 @@ bool StepsPerFrame(const recording::Recording& rec, double ts_s) {
   return step > 0 && std::abs(step - ts_s) <= 1e-9;
 }
 
+namespace {
+
+// One coordinate of a lower corner under the rigid baseline: the driving corner's coordinate
+// `input_row` plus the frame-0 offset between the two, over every frame (the one place of the
+// baseline's formula).
+Eigen::RowVectorXd RigidRow(const Eigen::MatrixXd& real, const Eigen::MatrixXd& input, Eigen::Index row,
+                            Eigen::Index input_row) {
+  const double offset = real(row, 0) - input(input_row, 0);
+  return input.row(input_row).array() + offset;
+}
+
+}  // namespace
+
 Eigen::MatrixXd RigidBaseline(const Eigen::MatrixXd& real, const Eigen::MatrixXd& input, const mesh::Grid& grid) {
   const int n = grid.num_nodes();
   Eigen::MatrixXd rigid = real;
   for (const auto& [lower, side] : {std::pair<int, int>{grid.lower_left(), 0}, {grid.lower_right(), 3}}) {
-    for (int a = 0; a < 3; ++a) {
-      const double offset = real(a * n + lower, 0) - input(side + a, 0);
-      rigid.row(a * n + lower) = input.row(side + a).array() + offset;
-    }
+    for (int a = 0; a < 3; ++a) rigid.row(a * n + lower) = RigidRow(real, input, a * n + lower, side + a);
   }
   return rigid;
 }
@@ -158,9 +168,9 @@ double RigidLowerCornerRmse(const Eigen::MatrixXd& real, const Eigen::MatrixXd& 
     double axis[3] = {0, 0, 0};
     for (int a = 0; a < 3; ++a) {
       const Eigen::Index row = a * n + lower;
-      const double offset = real(row, 0) - input(3 * side + a, 0);
+      const Eigen::RowVectorXd rigid = RigidRow(real, input, row, 3 * side + a);
       for (Eigen::Index t = 0; t < real.cols(); ++t) {
-        const double d = real(row, t) - (input(3 * side + a, t) + offset);
+        const double d = real(row, t) - rigid[t];
         axis[a] += d * d;
       }
     }
