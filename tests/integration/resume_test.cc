@@ -295,8 +295,10 @@ void LearnKillLoop(const std::string& what, const std::vector<std::string>& tiny
 TEST(KillAndResume, LearnModelKilledTwentyTimesEndsWithTheCleanResult) {
   ASSERT_TRUE(fs::exists(DataPack() / "cloth_id" / "train_2021_06_23" / "n4_traj8_1_mesh.csv"))
       << "the authors' data pack is missing (looked at " << DataPack() << "); this test did not run";
-  LearnKillLoop("model", {"configs/learn/linear_com_n4_ts15.json", "--quiet", "--set", "/epochs=10", "--set", "/samples=10", "--set",
-                          "/recordings=[\"data:cloth_id/train_2021_06_23/n4_traj8_1_mesh.csv\"]"},
+  // Every training recording and 20 x 20 rollouts (about 0.5 s on the 2-core machine): a
+  // run of 0.1 s was mostly the process's start-up, so under CI's load too many kills fell
+  // before the first epoch or after the last.
+  LearnKillLoop("model", {"configs/learn/linear_com_n4_ts15.json", "--quiet", "--set", "/epochs=20", "--set", "/samples=20"},
                 "learn_model");
 }
 
