@@ -138,7 +138,9 @@ void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint
 // The cross-model set (cross_model_cases.h): one iteration = synth on the truth SOM, diagnose
 // with the other SOM. Counters: exact (1 when exactly the hidden effects are named, none on a
 // clean case), observable (the hidden effect fitted on the base passes the rules), within_tol
-// (the fitted magnitude within the same-model tolerance), rel_error, gap_closed, the held-out
+// (the fitted magnitude within the same-model tolerance), rel_error, in_range (the truth inside
+// the magnitude range the diagnosis states; range_low / range_high / truth_factor as factors of
+// the fitted value), gap_closed, the held-out
 // mesh RMSE before / after / oracle in mm, named (the count of named effects).
 void Cross(benchmark::State& state, const clothmpc::testing::cross::Case& c) {
   namespace cross = clothmpc::testing::cross;
@@ -156,6 +158,10 @@ void Cross(benchmark::State& state, const clothmpc::testing::cross::Case& c) {
   state.counters["observable"] = o.observable ? 1 : 0;
   state.counters["within_tol"] = cross::WithinTolerance(c, o) ? 1 : 0;
   state.counters["rel_error"] = o.rel_error;
+  state.counters["in_range"] = o.truth_in_range ? 1 : 0;
+  state.counters["range_low"] = o.range_low;
+  state.counters["range_high"] = o.range_high;
+  state.counters["truth_factor"] = o.truth_factor;
   state.counters["gap_closed"] = o.gap_closed;
   state.counters["before_mm"] = o.before * 1e3;
   state.counters["after_mm"] = o.after * 1e3;

@@ -136,6 +136,11 @@ struct Outcome {
   bool exact = false;       ///< exactly the hidden effects (a lag without tcp.csv: either lag plug-in)
   bool observable = true;   ///< the hidden effect, fitted on the base, passes the rules (round 1)
   double rel_error = std::numeric_limits<double>::quiet_NaN();  ///< of the judged quantity (single effects)
+  /// The range of the judged quantity the diagnosis says the data support, as a factor of the
+  /// fitted value (diagnosis.json effects[0].magnitude), and whether the truth is inside it.
+  double range_low = std::numeric_limits<double>::quiet_NaN(), range_high = std::numeric_limits<double>::quiet_NaN();
+  double truth_factor = std::numeric_limits<double>::quiet_NaN();  ///< truth / fitted
+  bool truth_in_range = false;
   double before = 0, after = 0, oracle = 0;                      ///< held-out mesh RMSE [m]
   double gap_closed = std::numeric_limits<double>::quiet_NaN();  ///< (before - after) / (before - oracle)
   double seconds = 0;
@@ -221,6 +226,12 @@ inline Outcome Run(const Case& c, int max_effects = 3) {
       const double truth_value = e.judged(o.hidden[0], c.direction.truth_cells);
       const double fitted = e.judged(r["effects"][0]["entry"], c.direction.base_cells);
       o.rel_error = std::abs(fitted - truth_value) / std::abs(truth_value);
+      // Every judged quantity is linear in the effect's fitted parameters, so the range's
+      // factors apply to it directly.
+      const json& m = r["effects"][0]["magnitude"];
+      o.range_low = m["factor_low"].get<double>(), o.range_high = m["factor_high"].get<double>();
+      o.truth_factor = fitted != 0 ? truth_value / fitted : std::numeric_limits<double>::infinity();
+      o.truth_in_range = o.truth_factor >= o.range_low && o.truth_factor <= o.range_high;
     }
   }
   // The oracle: the base with the hidden effects inserted at their true values (its own

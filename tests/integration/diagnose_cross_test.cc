@@ -4,7 +4,8 @@
 // the recordings camera-like (jittered frame times, lost frames, 3 mm noise). Asserted: a clean
 // recording names nothing with either base; a hidden effect is named exactly (a lag without
 // tcp.csv as a command-to-mesh lag), its magnitude within the same-model tolerance, and the
-// held-out gap above the oracle (the base with the true effect inserted) at least halved.
+// held-out gap above the oracle (the base with the true effect inserted) at least halved, and
+// the magnitude range the diagnosis states around its fit holds the truth.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -45,14 +46,19 @@ TEST_P(Cross, NamedExactlyOrNothingOnAClean) {
   ASSERT_TRUE(o.error.empty()) << o.error;
   std::string named;
   for (const std::string& p : o.named) named += " " + p;
-  std::printf("[cross] %s: hidden %s; named%s; verdict %s; rel. error %.3f; held-out mesh RMSE %.2f -> %.2f mm (oracle %.2f)\n",
+  std::printf("[cross] %s: hidden %s; named%s; verdict %s; rel. error %.3f (truth x%.2f of the fit, range x%.2f to x%.2f); "
+              "held-out mesh RMSE %.2f -> %.2f mm (oracle %.2f)\n",
               ::testing::PrintToString(GetParam()).c_str(), o.hidden.dump().c_str(), named.c_str(), o.verdict.c_str(), o.rel_error,
-              o.before * 1e3, o.after * 1e3, o.oracle * 1e3);
+              o.truth_factor, o.range_low, o.range_high, o.before * 1e3, o.after * 1e3, o.oracle * 1e3);
   EXPECT_TRUE(o.exact) << "named:" << named << "; verdict: " << o.verdict;
   if (c.hidden.empty()) return;
   EXPECT_LT(o.after, o.before);
   if (c.hidden.size() == 1) {
     EXPECT_TRUE(cross::WithinTolerance(c, o)) << "relative error " << o.rel_error;
+    // The stated range brackets the fit and holds the truth.
+    EXPECT_LE(o.range_low, 1.0);
+    EXPECT_GE(o.range_high, 1.0);
+    EXPECT_TRUE(o.truth_in_range) << "truth at x" << o.truth_factor << " of the fit, the range x" << o.range_low << " to x" << o.range_high;
   }
   EXPECT_GE(o.gap_closed, 0.5) << "before " << o.before * 1e3 << " after " << o.after * 1e3 << " oracle " << o.oracle * 1e3 << " mm";
 }

@@ -119,11 +119,32 @@ TEST_P(Hidden, NamedFittedAndTheGapShrinks) {
   if (c.judge_gap) {
     EXPECT_GT(ha["skill_vs_rigid"].get<double>(), 0) << c.name;
   }
+  // How sure each magnitude is: a range around the fit, and on data of the base model itself
+  // (one effect hidden, one named, one fitted key) the hidden value inside it.
+  std::string ranges;
+  for (const json& e : d["effects"]) {
+    ASSERT_TRUE(e.contains("magnitude")) << e.dump();
+    const json& m = e["magnitude"];
+    EXPECT_LE(m["factor_low"].get<double>(), 1.0);
+    EXPECT_GE(m["factor_high"].get<double>(), 1.0);
+    for (auto it = m["parameters"].begin(); it != m["parameters"].end(); ++it) {
+      const double lo = it.value()["low"], hi = it.value()["high"];
+      char buf[160];
+      std::snprintf(buf, sizeof(buf), "%s%s in [%.4g, %.4g]", ranges.empty() ? "" : ", ", it.key().c_str(), lo, hi);
+      ranges += buf;
+      if (hidden.size() == 1 && d["effects"].size() == 1 && hidden[0]["plugin"] == e["plugin"] && m["parameters"].size() == 1) {
+        const double truth = hidden[0][it.key()];
+        EXPECT_TRUE(truth >= lo && truth <= hi) << c.name << ": hidden " << it.key() << " = " << truth << " outside the stated range ["
+                                                << lo << ", " << hi << "]";
+      }
+    }
+  }
   json fitted = json::array();
   for (const json& e : d["effects"]) fitted.push_back(e["entry"]);
   // One line per case for the table of docs/discrepancy.md (ctest -V).
-  std::printf("[diagnose] %s: hidden %s; named %s; fitted %s; held-out mesh RMSE %.2f -> %.2f mm\n", c.name.c_str(),
-              hidden.dump().c_str(), d["verdict"].dump().c_str(), fitted.dump().c_str(), before * 1e3, after * 1e3);
+  std::printf("[diagnose] %s: hidden %s; named %s; fitted %s (the data support %s); held-out mesh RMSE %.2f -> %.2f mm\n",
+              c.name.c_str(), hidden.dump().c_str(), d["verdict"].dump().c_str(), fitted.dump().c_str(), ranges.c_str(), before * 1e3,
+              after * 1e3);
   if (hidden.empty() || !c.judge_gap) return;  // nothing to shrink (see those cases)
   // The oracle: the same replay with the true effects on the model.
   const CliResult o = RunCli("diagnose " + cfg + " --set /som/effects=" + Quoted(hidden) + " --recording '" + (dir / "rec").string() +

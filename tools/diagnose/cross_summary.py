@@ -8,7 +8,8 @@ or its console text, e.g. of a run stopped before the end) and prints, per
 direction and over both, the goal's measures: no effect named on a clean case; among the
 single-effect cases, how many are observable (the hidden effect, fitted on the base, passes the
 rules) and how many of those are named exactly; the median held-out gap closed above the oracle;
-the fitted magnitudes within the same-model tolerance; and the pairs. Then one Markdown row per
+the fitted magnitudes within the same-model tolerance and the truth inside the magnitude range
+the diagnosis states; and the pairs. Then one Markdown row per
 run. Exit 2 with one line for a file that is not such output.
 """
 import json
@@ -17,6 +18,8 @@ import sys
 
 
 COUNTERS = ("exact", "observable", "within_tol", "rel_error", "gap_closed", "before_mm", "after_mm", "oracle_mm", "named")
+# Counters of later builds; a run without them reads as unknown.
+OPTIONAL = ("in_range", "range_low", "range_high", "truth_factor")
 
 
 def number(text):
@@ -39,7 +42,8 @@ def load_console(p, text):
         named = "none" if " none | " in rest else counters.split()[-1]
         runs.append({"direction": parts[1], "case": parts[2], "seed": parts[3].split(":")[1],
                      "label": named + " | " + label, "wall_s": float(rest.split()[0]),
-                     **{k: number(fields[k]) for k in COUNTERS}})
+                     **{k: number(fields[k]) for k in COUNTERS},
+                     **{k: number(fields[k]) if k in fields else None for k in OPTIONAL}})
     return runs
 
 
@@ -67,7 +71,7 @@ def load(paths):
             parts = name.split("/")
             runs.append({"direction": parts[1], "case": parts[2], "seed": parts[3].split(":")[1],
                          "label": b.get("label", ""), "wall_s": b.get("real_time", 0.0),
-                         **{k: b.get(k) for k in COUNTERS}})
+                         **{k: b.get(k) for k in COUNTERS + OPTIONAL}})
     return runs
 
 
@@ -91,6 +95,12 @@ def summary(runs, title):
         print(f"  gap closed above the oracle (observable): median {100 * statistics.median(gaps):.0f} %, "
               f"min {100 * min(gaps):.0f} %, max {100 * max(gaps):.0f} %")
     print(f"  fitted within the same-model tolerance (named exactly): {pct(len(tol), len(exact_obs))}")
+    ranged = [r for r in exact_obs if r.get("in_range") is not None]
+    if ranged:
+        inside = [r for r in ranged if r["in_range"]]
+        widths = [r["range_high"] / r["range_low"] for r in ranged if r["range_low"]]
+        print(f"  the truth inside the stated magnitude range (named exactly): {pct(len(inside), len(ranged))}"
+              + (f"; range high/low median {statistics.median(widths):.2f}" if widths else ""))
     print(f"  pairs: named exactly {pct(sum(1 for r in pairs if r['exact']), len(pairs))}; "
           f"observable (each effect significant in some round) {pct(sum(1 for r in pairs if r['observable']), len(pairs))}; "
           f"named exactly among those {pct(sum(1 for r in pairs if r['observable'] and r['exact']), sum(1 for r in pairs if r['observable']))}")
@@ -108,14 +118,16 @@ def main():
         summary([r for r in runs if r["direction"] == d], d)
     summary(runs, "both directions")
     print()
-    print("| direction | case | seed | named | observable | exact | rel. error | before → after (oracle) [mm] | gap closed |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| direction | case | seed | named | observable | exact | rel. error | range (truth) × fitted | before → after (oracle) [mm] | gap closed |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in runs:
         named = r["label"].split(" | ")[0]
         rel = "–" if r["rel_error"] is None or r["rel_error"] != r["rel_error"] else f"{100 * r['rel_error']:.0f} %"
+        rng = ("–" if r.get("range_low") is None or r["range_low"] != r["range_low"]
+               else f"{r['range_low']:.2f}–{r['range_high']:.2f} ({r['truth_factor']:.2f}{'' if r['in_range'] else ', outside'})")
         gap = "–" if r["gap_closed"] is None or r["gap_closed"] != r["gap_closed"] else f"{100 * r['gap_closed']:.0f} %"
         print(f"| {r['direction']} | {r['case']} | {r['seed']} | {named} | {'yes' if r['observable'] else 'no'} | "
-              f"{'yes' if r['exact'] else 'no'} | {rel} | {r['before_mm']:.2f} → {r['after_mm']:.2f} ({r['oracle_mm']:.2f}) | {gap} |")
+              f"{'yes' if r['exact'] else 'no'} | {rel} | {rng} | {r['before_mm']:.2f} → {r['after_mm']:.2f} ({r['oracle_mm']:.2f}) | {gap} |")
 
 
 if __name__ == "__main__":

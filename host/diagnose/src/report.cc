@@ -1,5 +1,6 @@
 #include "clothmpc/diagnose/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -43,6 +44,45 @@ json EffectOf(const Fit& f) {
     if (e.value("plugin", "") == f.plugin) return e;
   }
   return json::object();
+}
+
+// The effect `plugin` among the named ones of the final model (after the base's own).
+json EstimatedEffect(const Diagnosis& d, const std::string& plugin) {
+  const size_t from = d.base_entry.contains("effects") ? d.base_entry["effects"].size() : 0;
+  const json effects = d.after.entry.contains("effects") ? d.after.entry["effects"] : json::array();
+  for (size_t e = from; e < effects.size(); ++e) {
+    if (effects[e].value("plugin", "") == plugin) return effects[e];
+  }
+  return json::object();
+}
+
+const MagnitudeRange* RangeOf(const Diagnosis& d, const std::string& plugin) {
+  for (const MagnitudeRange& r : d.ranges) {
+    if (r.plugin == plugin) return &r;
+  }
+  return nullptr;
+}
+
+// The range of each fitted key of the effect: the final model's value times the range's factors.
+json MagnitudeJson(const MagnitudeRange& r, const json& fitted_effect, const json& fitted_keys) {
+  json keys = json::object();
+  for (auto it = fitted_effect.begin(); it != fitted_effect.end(); ++it) {
+    if (!fitted_keys.contains(it.key()) || !it.value().is_number()) continue;
+    const double v = it.value().get<double>();
+    keys[it.key()] = {{"fitted", v}, {"low", std::min(v * r.low, v * r.high)}, {"high", std::max(v * r.low, v * r.high)}};
+  }
+  json profile = json::array();
+  for (size_t i = 0; i < r.factors.size(); ++i) {
+    profile.push_back({{"factor", r.factors[i]},
+                       {"mse_ratio", std::isfinite(r.mse_ratio[i]) ? json(r.mse_ratio[i]) : json(nullptr)},
+                       {"p_value", r.p_value[i]}});
+  }
+  return {{"factor_low", r.low}, {"factor_high", r.high}, {"low_open", r.low_open}, {"high_open", r.high_open},
+          {"parameters", keys},
+          {"rule", "the effect's fitted parameters scaled together by a factor, everything else held, scored on the held-out blocks: "
+                   "a factor is excluded when the fit would be named against it (one-sided Wilcoxon p < alpha and a held-out MSE lower "
+                   "by at least min_relative_improvement); the range is the run of factors not excluded around 1"},
+          {"profile", profile}};
 }
 
 std::string Mm(double m) {
@@ -126,14 +166,21 @@ json DiagnosisJson(const Diagnosis& d, const Dataset& data, const ReportInputs& 
     } else if (r.winner >= 0) {
       const Fit& w = r.fits[static_cast<size_t>(r.winner)];
       jr["winner"] = w.plugin;
-      json entry = EffectOf(w);
-      effects.push_back({{"plugin", w.plugin}, {"name", r.name}, {"round", r.index}, {"entry", entry},
-                         {"fitted_parameters", Parameters(w)},
-                         {"evidence", {{"text", r.evidence}, {"agrees", w.agrees}, {"p_value", w.p_value},
+      json effect = {{"plugin", w.plugin}, {"name", r.name}, {"round", r.index}, {"entry", EffectOf(w)},
+                     {"fitted_parameters", Parameters(w)}};
+      // Its own fitted keys (not the fixed ones such as cloth_mass_kg).
+      json fitted_keys = json::object();
+      for (const Slot& sl : w.slots) {
+        if (sl.effect >= 0 && w.entry["effects"][static_cast<size_t>(sl.effect)].value("plugin", "") == w.plugin) fitted_keys[sl.key] = true;
+      }
+      const MagnitudeRange* range = RangeOf(d, w.plugin);
+      if (range != nullptr) effect["magnitude"] = MagnitudeJson(*range, EstimatedEffect(d, w.plugin), fitted_keys);
+      effect["evidence"] = {{"text", r.evidence}, {"agrees", w.agrees}, {"p_value", w.p_value},
                                        {"heldout_rmse_before_m", std::sqrt(r.current.scores.heldout_mse)},
                                        {"heldout_rmse_after_m", std::sqrt(w.scores.heldout_mse)},
                                        {"relative_improvement", w.relative_improvement}, {"gap_fraction", w.gap_fraction},
-                                       {"features", r.located.summary["features"]}}}});
+                                       {"features", r.located.summary["features"]}};
+      effects.push_back(effect);
     } else {
       jr["winner"] = nullptr;
     }
@@ -237,6 +284,19 @@ std::string DiagnosisText(const Diagnosis& d, const Dataset& data, const ReportI
                   Mm(std::sqrt(b.heldout_rigid_corner_mse)).c_str(), skill_b, skill_a,
                   skill_a > 0 ? "" : " (the model does NOT beat it)");
     o << buf;
+  }
+  if (!d.ranges.empty()) {
+    o << "how sure each magnitude is (the values the workflow's rules cannot tell from the fit on the held-out blocks, everything else held):\n";
+    for (const MagnitudeRange& r : d.ranges) {
+      const json e = EstimatedEffect(d, r.plugin);
+      for (const Slot& sl : d.after.slots) {
+        if (sl.effect < 0 || d.after.entry["effects"][static_cast<size_t>(sl.effect)].value("plugin", "") != r.plugin) continue;
+        const double v = e.value(sl.key, 0.0), a = std::min(v * r.low, v * r.high), b = std::max(v * r.low, v * r.high);
+        std::snprintf(buf, sizeof(buf), "  %s.%s = %.4g, the data support %s%.4g to %.4g%s (x%.2f to x%.2f)\n", r.plugin.c_str(),
+                      sl.key.c_str(), v, r.low_open ? "<= " : "", a, b, r.high_open ? " or more" : "", r.low, r.high);
+        o << buf;
+      }
+    }
   }
   o << "augmented config: " << (out / "augmented_config.json").string() << "\n";
   return o.str();

@@ -83,12 +83,27 @@ struct Dropped {
   std::string verdict;  ///< the model without it against the model with it
 };
 
+/// How sure a named effect's magnitude is (docs/discrepancy.md "How sure is a magnitude"): the
+/// effect's own parameters of the final model scaled together by a factor, everything else
+/// held, scored on the held-out blocks. A factor is excluded when the workflow's own rules
+/// would tell the fit from it as they tell an effect from its absence: the fit better on the
+/// held-out blocks (one-sided Wilcoxon at alpha) and its held-out MSE lower by at least
+/// min_relative_improvement. The range is the run of factors not excluded around 1, its ends
+/// interpolated where the MSE ratio crosses 1 / (1 - min_relative_improvement).
+struct MagnitudeRange {
+  std::string plugin;
+  double low = 1, high = 1;             ///< factors of the fitted value
+  bool low_open = false, high_open = false;  ///< no factor on that side of the grid was excluded
+  std::vector<double> factors, mse_ratio, p_value;  ///< the profile (held-out MSE / the fit's)
+};
+
 struct Diagnosis {
   std::vector<Round> rounds;
   std::vector<Dropped> dropped;
   ClothScales scales;                    ///< the cloth the relative boxes were scaled for
   std::vector<std::string> refit_model;  ///< the model parameters fitted with the base
   Fit before, after;  ///< the base (re-fitted when refit_model is set) and the final model
+  std::vector<MagnitudeRange> ranges;  ///< one per named effect of `after`, in its order
   nlohmann::json base_entry;
 };
 
