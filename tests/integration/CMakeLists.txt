@@ -27,7 +27,9 @@ target_compile_definitions(integration_scheme_test PRIVATE CLOTHMPC_BIN="$<TARGE
 # CLOTHMPC_REPORT_PIPELINE.
 clothmpc_add_test(integration_report_test SOURCES report_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json Eigen3::Eigen LABELS "integration;report")
-add_dependencies(integration_report_test clothmpc)
+# The synthetic run's config is the default scheme's, resolved by `clothmpc validate`.
+add_dependencies(integration_report_test clothmpc clothmpc_model_linear_com clothmpc_model_fem_som clothmpc_solver_sqp
+  clothmpc_observer_bsom clothmpc_observer_ema clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim)
 target_compile_definitions(integration_report_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
 clothmpc_add_test(integration_report_pipeline_test SOURCES report_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json Eigen3::Eigen LABELS "integration;report;data_pack")

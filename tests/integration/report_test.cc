@@ -34,7 +34,7 @@ const char* kCol[6] = {"xL", "xR", "yL", "yR", "zL", "zR"};
 const char* kCorner[2] = {"left", "right"};
 const char* kAxis[3] = {"x", "y", "z"};
 
-[[maybe_unused]] std::string Num(double v) {  // the pipeline variant's writer
+[[maybe_unused]] std::string Num(double v) {  // not every variant of this file writes numbers
   char buf[40];
   std::snprintf(buf, sizeof(buf), "%.17g", v);
   return buf;
@@ -158,15 +158,15 @@ fs::path MakeRun(const std::string& name) {
   WriteFile(dir / "log.csv", log.str());
   const json block = {{"t_start_s", kBlockStart}, {"t_end_s", kBlockEnd}, {"size_m", {0.4, 0.1, 1.0}},
                       {"center_start_m", {1, 0, 0}}, {"center_end_m", {1, 1, 0}}};
-  const json cfg = {
-      {"controller", {{"ts_s", kTs}, {"tcp_offset_m", kDh}}},
-      {"sensor", {{"plugin", "sensor/rgbd_sim"}, {"occluders", {block}}}},  // the host copies it here
-      {"robot", {{"plugin", "robot/wam_sim"}, {"pushes", json::array()}}},
-      {"disturbances",
-       {{"camera_block", {block}},
-        {"push", {{{"kind", "tcp"}, {"t_start_s", kPushStart}, {"duration_s", kPushDuration}}}},
-        {"wind", {{"velocity_m_per_s", {0.0, 0.0, 0.0}}, {"t_start_s", 0.0}, {"t_end_s", 1e9}}}}}};
-  WriteFile(dir / "config.resolved.json", cfg.dump(2));
+  const json push = {{"kind", "tcp"}, {"t_start_s", kPushStart}, {"duration_s", kPushDuration}, {"displacement_m", {0.0, 0.0, -0.01}}};
+  // config.resolved.json as `clothmpc run` writes it: the default scheme with the fixture's T_s,
+  // Δh and disturbances, resolved by `clothmpc validate` (the host copies the camera block into
+  // /sensor/occluders and the push into /robot/pushes).
+  const CliResult resolved = RunCli("validate configs/default.json --set /controller/ts_s=" + Num(kTs) +
+                                    " --set /controller/tcp_offset_m=" + Num(kDh) + " --set '/disturbances/camera_block=[" +
+                                    block.dump() + "]' --set '/disturbances/push=[" + push.dump() + "]'");
+  if (resolved.exit_code != 0) throw std::runtime_error("clothmpc validate: " + resolved.err);
+  WriteFile(dir / "config.resolved.json", resolved.out);
   WriteFile(dir / "kpis.json", json({{"kpi1_m", 0.00123}, {"rmse", {{"xL_m", 0.001}}}, {"feedback_far", 10}}).dump(2));
   return dir;
 }

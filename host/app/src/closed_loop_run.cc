@@ -29,6 +29,7 @@
 #include "clothmpc/rosbag_io/message_decoder.h"
 #include "clothmpc/runner/closed_loop_replay.h"
 #include "clothmpc/runner/experiment.h"
+#include "clothmpc/runner/run_record.h"
 #include "clothmpc/sim_vs_real/closed_loop_index.h"
 #include "learn_util.h"
 
@@ -45,10 +46,6 @@ const std::pair<const char*, const char*> kRequired[] = {{"/reference/trajectory
                                                          {"/controller/ts_s", "T_s"},
                                                          {"/controller/horizon_steps", "H_p"},
                                                          {"/observer/vision_weight", "W_V"}};
-// What a clothmpc run's config carries over into its replay: the required settings and the model.
-const char* const kCarried[] = {"/reference/trajectory", "/controller/ts_s", "/controller/horizon_steps",
-                                "/observer/vision_weight", "/com"};
-
 using IndexRow = sim_vs_real::ClosedLoopIndexRow;
 
 
@@ -109,6 +106,18 @@ Eigen::Isometry3d Pose(const RawCommand& c) {
 
 }  // namespace
 
+std::vector<std::pair<std::string, json>> ReplaySettings(const runner::ExperimentSpec& spec) {
+  std::vector<std::pair<std::string, json>> settings;
+  if (!spec.reference.trajectory_as_given.is_null()) settings.emplace_back("/reference/trajectory", spec.reference.trajectory_as_given);
+  settings.emplace_back("/controller/ts_s", spec.controller.ts_s);
+  settings.emplace_back("/controller/horizon_steps", spec.controller.horizon_steps);
+  // W_V is the B-SOM's own key: carried when the run's observer has it.
+  const json& observer = spec.components.observer;
+  if (observer.is_object() && observer.contains("vision_weight")) settings.emplace_back("/observer/vision_weight", observer["vision_weight"]);
+  if (!spec.components.com.is_null()) settings.emplace_back("/com", spec.components.com);
+  return settings;
+}
+
 RunSource OpenRun(const std::string& named) {
   RunSource r;
   r.label = named;
@@ -130,14 +139,12 @@ RunSource OpenRun(const std::string& named) {
   r.name = (dir.filename().empty() ? dir.parent_path() : dir).filename().string();
   if (fs::exists(dir / "run.bag", ec) && fs::exists(dir / "config.resolved.json", ec)) {
     // A clothmpc run (/output/rosbag): the settings of the config it ran with.
-    const fs::path cfg_file = dir / "config.resolved.json";
-    const json cfg = config::ReadJsonObjectFile(cfg_file);
+    const runner::RunRecord run = runner::ReadRunRecord(dir);
     r.bag = (fs::path(named) / "run.bag").string();
-    r.messages = std::make_unique<rosbag_io::BagReader>(dir / "run.bag");
+    r.messages = std::make_unique<rosbag_io::BagReader>(run.bag_file);
     r.recorded = BagSettings(*r.messages, r.bag);
-    for (const char* p : kCarried) {
-      const json::json_pointer ptr(p);
-      if (cfg.contains(ptr)) r.recorded.push_back({std::string(p) + "=" + cfg[ptr].dump(), cfg_file.string()});
+    for (const auto& [pointer, value] : ReplaySettings(run.spec)) {
+      r.recorded.push_back({pointer + "=" + value.dump(), run.config_file.string()});
     }
     return r;
   }

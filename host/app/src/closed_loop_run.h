@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "clothmpc/loader/components.h"
 #include "clothmpc/rosbag_io/bag.h"
 #include "clothmpc/runner/closed_loop_replay.h"
+#include "clothmpc/runner/experiment_spec.h"
 
 namespace clothmpc::app {
 
@@ -44,6 +46,11 @@ struct RawRun {
   std::vector<RawCommand> commands;
   std::vector<RawState> states;
 };
+
+/// The settings a run records for its replay, by the pointer a --set names: the trajectory, T_s,
+/// H_p, W_V (when its observer has one, a B-SOM) and the COM entry. run.bag's /clothmpc/settings
+/// and a clothmpc run folder's replay both take them from the run's spec.
+std::vector<std::pair<std::string, nlohmann::json>> ReplaySettings(const runner::ExperimentSpec& spec);
 
 /// RUN as named, never replaced by the data pack's copy: a run folder of the pack's layout (inside
 /// the pack with its closed_loop/index.csv settings), a clothmpc run folder (config.resolved.json,

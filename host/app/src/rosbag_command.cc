@@ -1,5 +1,6 @@
 #include "rosbag_command.h"
 
+#include "closed_loop_run.h"
 #include "commands.h"
 
 #include <chrono>
@@ -202,13 +203,9 @@ RunBagRecorder::~RunBagRecorder() {
 
 runner::RunTap* RunBagRecorder::tap() { return impl_->tap.get(); }
 
-void RunBagRecorder::Settings(const nlohmann::json& resolved_config) {
+void RunBagRecorder::Settings(const runner::ExperimentSpec& spec) {
   nlohmann::json settings = nlohmann::json::object();
-  for (const char* p : {"/reference/trajectory", "/controller/ts_s", "/controller/horizon_steps", "/observer/vision_weight",
-                        "/com"}) {
-    const nlohmann::json::json_pointer ptr(p);
-    if (resolved_config.contains(ptr)) settings[p] = resolved_config[ptr];
-  }
+  for (const auto& [pointer, value] : ReplaySettings(spec)) settings[pointer] = value;
   impl_->writer->Settings(0.0, settings);
 }
 

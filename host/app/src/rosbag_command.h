@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/experiment_spec.h"
 
 namespace clothmpc::app {
 
@@ -19,9 +20,9 @@ class RunBagRecorder {
   explicit RunBagRecorder(const std::filesystem::path& run_dir);
   ~RunBagRecorder();
   runner::RunTap* tap();
-  /// Writes /clothmpc/settings: what `clothmpc replay-closed-loop` needs of `resolved_config`
-  /// (trajectory, Ts, Hp, W_V, the COM entry), so that the bag alone replays the run.
-  void Settings(const nlohmann::json& resolved_config);
+  /// Writes /clothmpc/settings: what `clothmpc replay-closed-loop` needs of the run
+  /// (ReplaySettings: trajectory, Ts, Hp, W_V, the COM entry), so that the bag alone replays it.
+  void Settings(const runner::ExperimentSpec& spec);
   /// @return the bag's path.
   std::filesystem::path Finish();
 

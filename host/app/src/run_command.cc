@@ -52,7 +52,7 @@ int Run(const ParsedArgs& a) {
   std::unique_ptr<RunBagRecorder> bag;  // /output/rosbag: run.bag beside log.csv
   if (output.rosbag) {
     bag = std::make_unique<RunBagRecorder>(out);
-    bag->Settings(ex->cfg.doc.value);  // the resolved document, written into the bag (not read)
+    bag->Settings(ex->spec);
     options.tap = bag->tap();
   }
   std::unique_ptr<view::RunMarkers> markers;  // robot/wam_ros: the estimate etc. for RViz (docs/viewer.md)

@@ -1,5 +1,5 @@
-// Reading a run folder (run_folder.h): the JSON files, log.csv by column name, the poses, the
-// disturbance windows of the config.
+// Reading a run folder (run_folder.h): its settings and kpis.json as runner::ReadRunRecord reads
+// them, log.csv by column name, the poses, the disturbance windows of the run.
 #include "run_folder.h"
 
 #include <algorithm>
@@ -14,7 +14,7 @@
 
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
-#include "clothmpc/common/input_file.h"
+#include "clothmpc/runner/run_record.h"
 
 namespace clothmpc::report {
 namespace {
@@ -23,24 +23,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 const char* kCol[6] = {"xL", "xR", "yL", "yR", "zL", "zR"};
-
-json ReadJsonFile(const fs::path& p, const char* what) {
-  std::string s;
-  try {
-    s = ReadInputFile(p, kMaxJsonFileBytes, "a JSON file");
-  } catch (const InputError& e) {
-    throw InputError(e.issues().front() + "; " + what);
-  }
-  try {
-    return json::parse(s);
-  } catch (const json::parse_error& e) {
-    // nlohmann reports a byte offset; turn it into a line for the one-line error.
-    const std::string& text = s;
-    const size_t at = std::min<size_t>(e.byte, text.size());
-    const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(at), '\n');
-    throw InputError(p.string() + ":" + std::to_string(line) + ": not valid JSON");
-  }
-}
 
 // log.csv by column name.
 class Log {
@@ -123,21 +105,24 @@ double WindowNumber(const json& w, const std::string& key, const std::string& pt
   return w[key].get<double>();
 }
 
-// The disturbance windows (Sec. V-E). Camera blocking: /disturbances/camera_block and
-// /sensor/occluders [{t_start_s, t_end_s}] (the host appends the first to the second; the
-// union is taken, duplicates once). Pushes: /disturbances/push and /robot/pushes
-// [{t_start_s, duration_s}]. Wind: /disturbances/wind {velocity_m_per_s, t_start_s, t_end_s},
-// a window only when it blows (non-zero velocity).
-std::vector<Window> ParseWindows(const json& cfg, const fs::path& file) {
+// The list `key` of a component entry (the sensor's occluders, the robot's pushes), empty when
+// the entry has none.
+json EntryList(const json& entry, const std::string& key, const std::string& ptr, const fs::path& file) {
+  if (!entry.is_object() || !entry.contains(key) || entry[key].is_null()) return json::array();
+  const json& v = entry[key];
+  if (v.is_array()) return v;
+  throw InputError(file.string() + ": " + ptr + " is " + std::string(v.type_name()) + "; expected an array of windows");
+}
+
+// The disturbance windows (Sec. V-E). Camera blocking: /disturbances/camera_block and the
+// sensor's occluders [{t_start_s, t_end_s}] (the host appends the first to the second; the
+// union is taken, duplicates once). Pushes: /disturbances/push and the robot's pushes
+// [{t_start_s, duration_s}]. Wind: /disturbances/wind, a window only when it blows (non-zero
+// velocity).
+std::vector<Window> RunWindows(const runner::RunRecord& run) {
+  const runner::ExperimentSpec& spec = run.spec;
+  const fs::path& file = run.config_file;
   std::vector<Window> windows;
-  if (!cfg.is_object()) return windows;
-  auto list = [&](const std::string& ptr) {
-    const json::json_pointer p(ptr);
-    if (!cfg.contains(p) || cfg[p].is_null()) return json::array();
-    const json& v = cfg[p];
-    if (v.is_array()) return v;
-    throw InputError(file.string() + ": " + ptr + " is " + std::string(v.type_name()) + "; expected an array of windows");
-  };
   auto add = [&](const Window& w) {
     if (!(w.t_end_s >= w.t_start_s)) {
       throw InputError(file.string() + ": a " + w.kind + " window ends before it starts (" + std::to_string(w.t_start_s) +
@@ -148,35 +133,29 @@ std::vector<Window> ParseWindows(const json& cfg, const fs::path& file) {
     }
     windows.push_back(w);
   };
-  for (const char* ptr : {"/disturbances/camera_block", "/sensor/occluders"}) {
-    const json blocks = list(ptr);
-    for (size_t i = 0; i < blocks.size(); ++i) {
-      const std::string at = std::string(ptr) + "/" + std::to_string(i);
-      add({"camera_block", WindowNumber(blocks[i], "t_start_s", at, file), WindowNumber(blocks[i], "t_end_s", at, file)});
+  // Each list with the key of its windows' end: t_end_s, or duration_s after t_start_s.
+  struct Source {
+    const char* kind;
+    std::string pointer;
+    json list;
+    const char* end_key;
+  };
+  const Source sources[] = {
+      {"camera_block", "/disturbances/camera_block", spec.disturbances.camera_block, "t_end_s"},
+      {"camera_block", "/sensor/occluders", EntryList(spec.components.sensor, "occluders", "/sensor/occluders", file), "t_end_s"},
+      {"push", "/disturbances/push", spec.disturbances.push, "duration_s"},
+      {"push", "/robot/pushes", EntryList(spec.components.robot, "pushes", "/robot/pushes", file), "duration_s"}};
+  for (const Source& source : sources) {
+    const bool relative_end = std::string(source.end_key) == "duration_s";
+    for (size_t i = 0; i < source.list.size(); ++i) {
+      const std::string at = source.pointer + "/" + std::to_string(i);
+      const double t0 = WindowNumber(source.list[i], "t_start_s", at, file);
+      const double end = WindowNumber(source.list[i], source.end_key, at, file);
+      add({source.kind, t0, relative_end ? t0 + end : end});
     }
   }
-  for (const char* ptr : {"/disturbances/push", "/robot/pushes"}) {
-    const json pushes = list(ptr);
-    for (size_t i = 0; i < pushes.size(); ++i) {
-      const std::string at = std::string(ptr) + "/" + std::to_string(i);
-      const double t0 = WindowNumber(pushes[i], "t_start_s", at, file);
-      add({"push", t0, t0 + WindowNumber(pushes[i], "duration_s", at, file)});
-    }
-  }
-  const json::json_pointer wind_ptr("/disturbances/wind");
-  if (cfg.contains(wind_ptr) && cfg[wind_ptr].is_object()) {
-    const json& w = cfg[wind_ptr];
-    bool blows = false;
-    if (w.contains("velocity_m_per_s") && w["velocity_m_per_s"].is_array()) {
-      for (const json& c : w["velocity_m_per_s"]) blows = blows || (c.is_number() && c.get<double>() != 0.0);
-    }
-    if (blows) {
-      const double t0 = w.contains("t_start_s") ? WindowNumber(w, "t_start_s", "/disturbances/wind", file) : 0.0;
-      const double t1 = w.contains("t_end_s") ? WindowNumber(w, "t_end_s", "/disturbances/wind", file)
-                                              : std::numeric_limits<double>::infinity();
-      add({"wind", t0, t1});
-    }
-  }
+  const runner::WindSpec& wind = spec.disturbances.wind;
+  if ((wind.velocity_m_per_s.array() != 0.0).any()) add({"wind", wind.t_start_s, wind.t_end_s});
   return windows;
 }
 
@@ -203,23 +182,12 @@ std::vector<Vec6> VisionAtCaptureTimes(const RunSignals& s, const std::vector<Ve
 
 // Reads everything first: a bad input stops the report before anything is written.
 RunSignals ReadRun(const fs::path& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError(dir.string() + ": not a run folder (no such directory)");
+  const runner::RunRecord run = runner::ReadRunRecord(dir);
   RunSignals s;
-  const json cfg = ReadJsonFile(dir / "config.resolved.json", "a run folder holds config.resolved.json, log.csv, kpis.json");
-  s.kpis = ReadJsonFile(dir / "kpis.json", "the run did not finish (kpis.json is written last)");
-  const Log log(dir / "log.csv");
-  const fs::path cfg_file = dir / "config.resolved.json";
-  if (!cfg.is_object()) throw InputError(cfg_file.string() + ": is " + std::string(cfg.type_name()) + "; expected a JSON object");
-  if (!s.kpis.is_object()) {
-    throw InputError((dir / "kpis.json").string() + ": is " + std::string(s.kpis.type_name()) + "; expected a JSON object");
-  }
-  const json::json_pointer tcp_ptr("/controller/tcp_offset_m");
-  if (!cfg.contains(tcp_ptr) || !cfg[tcp_ptr].is_number()) {
-    throw InputError(cfg_file.string() + ": /controller/tcp_offset_m missing or not a number; expected Δh in m");
-  }
-  s.dh = cfg[tcp_ptr].get<double>();
-  s.all_windows = ParseWindows(cfg, cfg_file);
+  s.kpis = run.kpis;
+  const Log log(run.log_file);
+  s.dh = run.spec.controller.tcp_offset_m;
+  s.all_windows = RunWindows(run);
 
   s.log_file = log.file();
   s.n = log.rows();

@@ -9,9 +9,11 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/report/error_decomposition.h"
+#include "clothmpc/runner/experiment.h"
 
 namespace clothmpc::report {
 namespace {
@@ -37,13 +39,24 @@ std::string Read(const fs::path& file) {
 // block covers t = 0.02 s (row 1). So per corner, row r: (e) = (a) = (0, 0, 0.003 r),
 // (b) = 0, (c) = (-0.001, 0, 0), (d) = (-0.001, 0, 0.003 r), (f) = (0.001, 0, 0), with
 // (c), (d), (f) NaN in row 3.
-fs::path MakeRunFolder(const std::string& name, bool with_y, bool with_tcp_offset = true) {
+// The run's config.resolved.json as `clothmpc run` writes it: the shipped default scheme
+// validated with the fixture's Δh and camera block (the validator fills every other value).
+void WriteResolvedConfig(const fs::path& dir, const std::vector<std::string>& sets) {
+  const runner::ValidatedConfig cfg =
+      runner::LoadAndValidate(fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "default.json", sets);
+  Write(dir / "config.resolved.json", cfg.doc.value.dump(2) + "\n");
+}
+
+const std::vector<std::string> kFixtureSets = {
+    "/controller/tcp_offset_m=0.1",
+    R"(/disturbances/camera_block=[{"t_start_s": 0.02, "t_end_s": 0.02, "size_m": [0.1, 0.1, 0.1],)"
+    R"("center_start_m": [1, 0, 0], "center_end_m": [1, 1, 0]}])"};
+
+fs::path MakeRunFolder(const std::string& name, bool with_y) {
   const fs::path dir = fs::temp_directory_path() / ("clothmpc_report_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
-  Write(dir / "config.resolved.json",
-        std::string("{") + (with_tcp_offset ? "\"controller\": {\"tcp_offset_m\": 0.1}, " : "") +
-            "\"disturbances\": {\"camera_block\": [{\"t_start_s\": 0.02, \"t_end_s\": 0.02}]}}\n");
+  WriteResolvedConfig(dir, kFixtureSets);
   Write(dir / "kpis.json", "{\"kpi1_m\": 0.001}\n");
   std::ostringstream log;
   log << "t_s";
@@ -146,13 +159,21 @@ TEST(DecomposeRun, WithoutTrueCornersTakesTheOffsetFromVisionAndLeavesOutTrackin
   EXPECT_TRUE(ToJson(d)["kpi1_from_log_m"].is_null());
 }
 
-TEST(DecomposeRun, RefusesARunWithoutTheTcpOffset) {
-  const fs::path dir = MakeRunFolder("no_dh", true, false);
+// The run's settings are read as a run reads its config (runner::ReadRunRecord): a Δh that is
+// not a number is refused with the file and the pointer.
+TEST(DecomposeRun, RefusesARunWhoseTcpOffsetIsNotANumber) {
+  const fs::path dir = MakeRunFolder("bad_dh", true);
+  std::string text = Read(dir / "config.resolved.json");
+  const std::string dh = "\"tcp_offset_m\": 0.1";
+  ASSERT_NE(text.find(dh), std::string::npos) << text;
+  text.replace(text.find(dh), dh.size(), "\"tcp_offset_m\": \"9 cm\"");
+  Write(dir / "config.resolved.json", text);
   try {
     DecomposeRun(dir);
-    FAIL() << "no /controller/tcp_offset_m was accepted";
+    FAIL() << "a string /controller/tcp_offset_m was accepted";
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("/controller/tcp_offset_m missing or not a number"));
+    EXPECT_THAT(e.what(), HasSubstr((dir / "config.resolved.json").string()));
+    EXPECT_THAT(e.what(), HasSubstr("/controller/tcp_offset_m = \"9 cm\""));
   }
   EXPECT_THROW(ParseCorners("top"), InputError);
 }

@@ -125,21 +125,23 @@ ValidatedConfig LoadAndValidateOverrides(const fs::path& config_path, const std:
     }
     return &p->schema;
   });
-  json schema = ExperimentSchema();
-  if (!require_closed_loop_keys) {
-    // A replay needs only the model entry: drop every "required" of the host's schema.
-    std::function<void(json&)> relax = [&](json& s) {
-      if (!s.is_object()) return;
-      s.erase("required");
-      if (s.contains("properties")) {
-        for (auto& [k, sub] : s["properties"].items()) relax(sub);
-      }
-    };
-    relax(schema);
-  }
+  const json schema = require_closed_loop_keys ? ExperimentSchema() : ExperimentSchemaWithoutRequired();
   const std::vector<config::Issue> issues = validator.Validate(out.doc, schema);
   if (!issues.empty()) throw InputError(IssueLines(issues));
   return out;
+}
+
+json ExperimentSchemaWithoutRequired() {
+  json schema = ExperimentSchema();
+  std::function<void(json&)> relax = [&](json& s) {
+    if (!s.is_object()) return;
+    s.erase("required");
+    if (s.contains("properties")) {
+      for (auto& [k, sub] : s["properties"].items()) relax(sub);
+    }
+  };
+  relax(schema);
+  return schema;
 }
 
 HostServices::HostServices(const loader::Registry* registry, json context)

@@ -1,19 +1,27 @@
-// The host's own schema: the fixed paths of the config contract (docs/configuration.md).
+// The host's own schema: the fixed paths of the config contract (docs/configuration.md), one
+// function per section of the config.
 #include "clothmpc/runner/experiment.h"
 
 namespace clothmpc::runner {
+namespace {
+using nlohmann::json;
 
-const nlohmann::json& ExperimentSchema() {
-  static const nlohmann::json schema = nlohmann::json::parse(R"json({
-  "type": "object",
-  "properties": {
+// The run as a whole: its description, the plug-in folders, the seed and the clock.
+json RunSection() {
+  return json::parse(R"json({
     "description": {"type": "string", "default": "", "description": "free text"},
     "plugin_path": {"type": "array", "items": {"type": "string"}, "default": [],
       "description": "extra plug-in folders, searched after the binary's folder and $CLOTHMPC_PLUGIN_PATH"},
     "seed": {"type": "integer", "minimum": 0, "default": 0,
       "description": "seed of every random generator (noise, sensors); components get derived seeds"},
     "clock": {"enum": ["deterministic", "wall"], "default": "deterministic",
-      "description": "deterministic: every solve is waited for, runs are reproducible; wall: the optimiser runs on its own thread against the real clock, as on the robot"},
+      "description": "deterministic: every solve is waited for, runs are reproducible; wall: the optimiser runs on its own thread against the real clock, as on the robot"}
+  })json");
+}
+
+// /reference: the trajectory and how it is aligned and held (docs/method.md §2.2).
+json ReferenceSection() {
+  return json::parse(R"json({
     "reference": {"type": "object", "default": {}, "required": ["trajectory"], "properties": {
       "trajectory": {"type": ["integer", "string"],
         "description": "a number N (configs/trajectories/trajN.json or the data pack's ref_N{L,R}.csv) or the path of a clothmpc-trajectory/1 file"},
@@ -23,11 +31,26 @@ const nlohmann::json& ExperimentSchema() {
         "description": "cpp: y_1 is compared with r_{k+1} (mpc_rt_node); matlab: a one-sample lead, y_1 with r_{k+2} (docs/method.md §2.2)"},
       "extra_hold_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s",
         "description": "time to keep running on the last reference row"}
-    }},
+    }}
+  })json");
+}
+
+// The plug-in entries (each checked against its plug-in's own schema).
+json ComponentSection() {
+  return json::parse(R"json({
     "com": {"x-component": "model", "description": "the control-oriented model (linear); may carry \"effects\": [effect entries] (force effects enter its matrices; docs/models.md \"Effects\")"},
     "som": {"x-component": "model", "description": "the plant: the simulation-oriented model (or the linear SOM); may carry \"effects\": [effect entries] (docs/models.md \"Effects\")"},
     "bsom": {"x-component": "model", "description": "the backup model of the observer/bsom; may carry \"effects\": [effect entries] (docs/models.md \"Effects\")"},
     "solver": {"x-component": "solver"},
+    "observer": {"x-component": "observer", "default": {"plugin": "observer/none"}},
+    "robot": {"x-component": "robot", "default": {"plugin": "robot/ideal"}},
+    "sensor": {"x-component": "sensor", "default": {"plugin": "sensor/ideal"}}
+  })json");
+}
+
+// /controller: the MPC of the paper (Sec. III) and the host's timing around it.
+json ControllerSection() {
+  return json::parse(R"json({
     "controller": {"type": "object", "default": {}, "properties": {
       "ts_s": {"type": "number", "minimum": 0.001, "maximum": 1, "default": 0.02, "unit": "s",
         "description": "sampling time T_s (at least 1 ms: no model of the project steps finer, the paper uses 10 to 25 ms)"},
@@ -76,10 +99,13 @@ const nlohmann::json& ExperimentSchema() {
         "description": "play a late sequence from the element of the current step instead of from its first (the authors play it from the first)"},
       "tcp_offset_m": {"type": "number", "default": 0.09, "unit": "m",
         "description": "Δh of eq. (2_localoffset): the rigid piece between the TCP and the corner line"}
-    }},
-    "observer": {"x-component": "observer", "default": {"plugin": "observer/none"}},
-    "robot": {"x-component": "robot", "default": {"plugin": "robot/ideal"}},
-    "sensor": {"x-component": "sensor", "default": {"plugin": "sensor/ideal"}},
+    }}
+  })json");
+}
+
+// /vision: the host's vision chain (docs/method.md §2.5).
+json VisionSection() {
+  return json::parse(R"json({
     "vision": {"type": "object", "default": {}, "description": "the host's vision chain (core/vision, docs/method.md §2.5), used when the sensor delivers camera-frame meshes", "properties": {
       "camera_pose": {"type": ["string", "object"], "default": "calibrate",
         "description": "calibrate: estimate T_WC before the run as the authors' calibration node; default: the authors' fallback T_RC; or {position_m, rotation_rows}",
@@ -97,7 +123,13 @@ const nlohmann::json& ExperimentSchema() {
         "offset_axis": {"enum": ["camera_y", "cloth_z"], "default": "camera_y",
           "description": "the 9 cm TCP shift along camera y (the authors'; exact for a level camera) or along the cloth's up axis"}
       }}
-    }},
+    }}
+  })json");
+}
+
+// /disturbances: the paper's Sec. V-E and more (docs/simulation.md "Disturbances").
+json DisturbancesSection() {
+  return json::parse(R"json({
     "disturbances": {"type": "object", "default": {},
       "description": "the paper's disturbances (Sec. V-E) and more; each is handed to the component that models it (docs/simulation.md \"Disturbances\")",
       "properties": {
@@ -117,7 +149,13 @@ const nlohmann::json& ExperimentSchema() {
           }},
         "observer_offset_m": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "default": [0.0, 0.0, 0.0], "unit": "m",
           "description": "initial offset of the observer's estimate (every node), e.g. a B-SOM that does not start where the cloth is"}
-      }},
+      }}
+  })json");
+}
+
+// /output: where and what a run writes.
+json OutputSection() {
+  return json::parse(R"json({
     "output": {"type": "object", "default": {}, "properties": {
       "dir": {"type": "string", "default": "", "description": "run folder; --out overrides; default runs/<config name>"},
       "progress": {"enum": ["auto", "on", "off"], "default": "auto",
@@ -127,9 +165,20 @@ const nlohmann::json& ExperimentSchema() {
       "mesh_every_steps": {"type": "integer", "minimum": 0, "default": 0, "unit": "steps",
         "description": "also write mesh_log.json (for clothmpc view): the SOM's nodes and the observer's estimate every this many control steps, and every vision mesh as the observer received it with its capture time; 0 = none (log.csv and kpis.json are the same either way; docs/viewer.md)"}
     }}
-  },
-  "required": ["reference", "com", "som", "solver"]
-})json");
+  })json");
+}
+
+}  // namespace
+
+const json& ExperimentSchema() {
+  static const json schema = [] {
+    json s = {{"type", "object"}, {"properties", json::object()}, {"required", {"reference", "com", "som", "solver"}}};
+    for (const json& section : {RunSection(), ReferenceSection(), ComponentSection(), ControllerSection(), VisionSection(),
+                                DisturbancesSection(), OutputSection()}) {
+      s["properties"].update(section);
+    }
+    return s;
+  }();
   return schema;
 }
 

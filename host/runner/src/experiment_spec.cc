@@ -164,8 +164,8 @@ VisionSpec ParseVision(const config::Document& doc) {
 
 DisturbancesSpec ParseDisturbances(const json& v) {
   DisturbancesSpec d;
-  d.camera_blocks = Filled(v, "/disturbances/camera_block").size();
-  d.pushes = Filled(v, "/disturbances/push").size();
+  d.camera_block = Filled(v, "/disturbances/camera_block");
+  d.push = Filled(v, "/disturbances/push");
   d.wind.velocity_m_per_s = Vec3(v, "/disturbances/wind/velocity_m_per_s");
   d.wind.t_start_s = Get<double>(v, "/disturbances/wind/t_start_s");
   d.wind.t_end_s = Get<double>(v, "/disturbances/wind/t_end_s");

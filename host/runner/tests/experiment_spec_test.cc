@@ -86,7 +86,7 @@ TEST_F(ExperimentSpecTest, ADefaultConfigGivesTheSchemasDefaults) {
   EXPECT_EQ(s.vision.camera_pose, VisionSpec::CameraPose::kCalibrate);
   EXPECT_EQ(s.vision.calibration_duration_s, 2.0);
   EXPECT_FALSE(s.vision.offset_along_cloth_z);
-  EXPECT_EQ(s.disturbances.camera_blocks, 0u);
+  EXPECT_EQ(s.disturbances.camera_block, json::array());
   EXPECT_EQ(s.disturbances.wind.velocity_m_per_s, Eigen::Vector3d::Zero());
   EXPECT_EQ(s.output.progress, OutputSpec::Progress::kAuto);
   EXPECT_EQ(s.output.dir, "");

@@ -33,6 +33,7 @@
 #include "clothmpc/runner/experiment.h"
 #include "clothmpc/report/error_decomposition.h"
 #include "clothmpc/runner/child_process.h"
+#include "clothmpc/runner/run_record.h"
 #include "clothmpc/sim_vs_real/closed_loop_index.h"
 #include "clothmpc/report/error_decomposition.h"
 #include "samples.h"
@@ -203,23 +204,35 @@ void Simulate(std::vector<Job>& jobs, const fs::path& config, int threads, bool 
   }
 }
 
+// The real run in the form of a run folder's config: what is known of it (the index row's
+// settings, the twin's Δh, the authors' B-SOM, robot and camera node), the rest the schema's, as
+// a run record is validated. Building a config (docs/architecture.md "The typed experiment"):
+// the one place of this command that writes one for a real run.
+json RealRunConfig(const Job& j) {
+  config::Document doc;
+  doc.path = j.dir / "real" / "config.resolved.json";
+  doc.value = {
+      {"description", "The authors' real closed-loop run " + Name(j.row) + " (" + j.pack_dir.string() + ") in the form of "
+                      "clothmpc sim-vs-real: at each vision state (som_state_4x4.csv, nodes 0 and 3) from the first command to "
+                      "the end of the reference, the reference row round(t / Ts), the latest u_TCP and the measured TCP (tcp.csv) "
+                      "interpolated."},
+      {"reference", {{"trajectory", j.row.traj}, {"source", "data_pack"}}},
+      {"controller", {{"ts_s", j.row.ts_s}, {"horizon_steps", j.row.hp}, {"tcp_offset_m", j.tcp_offset_m}}},
+      {"observer", {{"plugin", "observer/bsom"}, {"vision_weight", j.row.w_v}}},
+      {"robot", {{"plugin", "robot/wam_ros"}}},
+      {"sensor", {{"plugin", "sensor/ros_mesh"}}}};
+  return runner::ValidateRecordedConfig(std::move(doc)).doc.value;
+}
+
 // The comparison of one run (its simulation done): both in the report's form, both reports.
 json Compare(const Job& j) {
   const fs::path run = j.dir / "run";
   const std::vector<Sample> sim = SimSamples(run / "log.csv", j.reference, j.row.ts_s, j.real.back().t_s);
-  const json real_config = {
-      {"description", "The authors' real closed-loop run " + Name(j.row) + " in the form of clothmpc sim-vs-real: at each "
-                      "vision state (som_state_4x4.csv, nodes 0 and 3) from the first command to the end of the reference, "
-                      "the reference row round(t / Ts), the latest u_TCP and the measured TCP (tcp.csv) interpolated."},
-      {"source", j.pack_dir.string()},
-      {"reference", {{"trajectory", j.row.traj}}},
-      {"controller", {{"ts_s", j.row.ts_s}, {"horizon_steps", j.row.hp}, {"tcp_offset_m", j.tcp_offset_m}}},
-      {"observer", {{"vision_weight", j.row.w_v}}}};
   const json real_kpis = {{"naive_kpi1_m_in_index", std::isfinite(j.row.naive_kpi1_m) ? json(j.row.naive_kpi1_m) : json(nullptr)}};
-  const json sim_config = json::parse(ReadSmallFile(run / "config.resolved.json"));
-  const json sim_kpis = json::parse(ReadSmallFile(run / "kpis.json"));
-  WriteReportFolder(j.dir / "real", j.real, false, real_config, real_kpis);
-  WriteReportFolder(j.dir / "sim", sim, true, sim_config, sim_kpis);
+  const runner::RunRecord sim_run = runner::ReadRunRecord(run);
+  const json& sim_kpis = sim_run.kpis;
+  WriteReportFolder(j.dir / "real", j.real, false, RealRunConfig(j), real_kpis);
+  WriteReportFolder(j.dir / "sim", sim, true, sim_run.cfg.doc.value, sim_kpis);
   const Parts r = FromReport(report::WriteRunReport(j.dir / "real"));
   const Parts s = FromReport(report::WriteRunReport(j.dir / "sim"));
   const double diff = s.error - r.error;
@@ -231,7 +244,7 @@ json Compare(const Job& j) {
                     {"sim_kpi1_m", sim_kpis.value("kpi1_m", json(nullptr))},
                     {"difference_m", std::isfinite(diff) ? json(diff) : json(nullptr)},
                     {"within_1cm", std::isfinite(diff) && std::abs(diff) <= kBandM},
-                    {"cloth", sim_config.value("som", json(nullptr))}};
+                    {"cloth", sim_run.spec.components.som}};
   WriteFileAtomically(j.dir / "comparison.json", out.dump(2) + "\n");
   return out;
 }

@@ -1,5 +1,6 @@
-// The data of a run folder for the page (docs/viewer.md): log.csv's tracks by column name,
-// kpis.json, the camera of config.resolved.json and mesh_log.json's meshes.
+// The data of a run folder for the page (docs/viewer.md): log.csv's tracks by column name, the
+// run's settings and kpis.json as runner::ReadRunRecord reads them, the camera of its sensor
+// entry and mesh_log.json's meshes.
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -8,6 +9,7 @@
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
 #include "clothmpc/runner/mesh_log.h"
+#include "clothmpc/runner/run_record.h"
 #include "clothmpc/view/view.h"
 #include "view_internal.h"
 
@@ -73,20 +75,19 @@ json CameraOf(const json& sensor_entry) {
 }
 
 json RunData(const fs::path& dir) {
-  const fs::path log_file = dir / "log.csv";
+  const runner::RunRecord run = runner::ReadRunRecord(dir);
+  const fs::path& log_file = run.log_file;
   CsvOptions options;
   options.has_header = true;
   options.allow_nan = true;
   const NumericTable log = ReadNumericCsv(log_file, options);
   if (log.rows.empty()) throw InputError(log_file.string() + ": no rows; the run has no step to show");
-  const json kpis = ReadJsonFile(dir / "kpis.json");
-  const json config = ReadJsonFile(dir / "config.resolved.json");
   json d;
   d["kind"] = "run";
-  d["title"] = "run " + dir.filename().string() + " (" + kpis.value("trajectory", std::string("?")) + ")";
+  d["title"] = "run " + dir.filename().string() + " (" + run.kpis.value("trajectory", std::string("?")) + ")";
   d["source"] = dir.string();
-  d["ts_s"] = config.at("controller").value("ts_s", 0.02);
-  d["tcp_offset_m"] = config.at("controller").value("tcp_offset_m", 0.09);
+  d["ts_s"] = run.spec.controller.ts_s;
+  d["tcp_offset_m"] = run.spec.controller.tcp_offset_m;
   std::vector<double> t;
   for (const std::vector<double>& row : log.rows) t.push_back(row[0]);
   d["t_s"] = t;
@@ -97,11 +98,12 @@ json RunData(const fs::path& dir) {
                  {"command", Columns(log, log_file, CornerColumns("cmd_"))},
                  {"tcp_actual", Columns(log, log_file, PoseColumns("tcp_act_"))},
                  {"tcp_desired", Columns(log, log_file, PoseColumns("tcp_des_"))}};
-  d["kpis"] = kpis;
-  d["camera"] = config.contains("sensor") ? CameraOf(config["sensor"]) : json(nullptr);
+  d["kpis"] = run.kpis;
+  const json& sensor = run.spec.components.sensor;
+  d["camera"] = sensor.is_object() ? CameraOf(sensor) : json(nullptr);
   json meshes = json::object();
-  if (fs::exists(dir / runner::kMeshLogFile)) {
-    const runner::MeshLog m = runner::ReadMeshLog(dir / runner::kMeshLogFile);
+  if (!run.mesh_log_file.empty()) {
+    const runner::MeshLog m = runner::ReadMeshLog(run.mesh_log_file);
     meshes["som"] = runner::LayerToJson(m.som, false);
     meshes["estimate"] = runner::LayerToJson(m.estimate, false);
     if (m.vision.num_frames() > 0) meshes["vision"] = runner::LayerToJson(m.vision, true);

@@ -7,8 +7,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/runner/experiment.h"
 #include "clothmpc/view/view.h"
 
 namespace clothmpc::view {
@@ -42,6 +45,48 @@ TEST(ViewInput, TellsRunsRecordingsAndDiagnosesApartAndNamesWhatEachNeeds) {
   EXPECT_THAT([&] { DetectInput(rec); },
               ThrowsMessage<InputError>(HasSubstr("rec: is neither a run folder (log.csv, kpis.json, config.resolved.json), a recording")));
   EXPECT_THROW(DetectInput(rec / "missing"), InputError);
+  fs::remove_all(run.parent_path());
+}
+
+// A run folder of one logged step: config.resolved.json is the shipped default scheme resolved by
+// the validator with another T_s and Δh, so that the page can only show them if it takes the
+// run's settings (not a default of its own).
+fs::path OneStepRun(const std::string& name) {
+  const fs::path run = Fresh(name);
+  const runner::ValidatedConfig cfg = runner::LoadAndValidate(fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "default.json",
+                                                              {"/controller/ts_s=0.025", "/controller/tcp_offset_m=0.07"});
+  std::ofstream(run / "config.resolved.json") << cfg.doc.value.dump(2) << "\n";
+  std::ofstream(run / "kpis.json") << R"({"trajectory": "traj10", "kpi1_m": 0.001})";
+  std::string header = "t_s", row = "0.025";
+  for (const char* prefix : {"ref_", "y_", "vis_", "est_", "cmd_"}) {
+    for (const char* side : {"L", "R"}) {
+      for (const char* axis : {"x", "y", "z"}) header += std::string(",") + prefix + axis + side + "_m", row += ",0";
+    }
+  }
+  for (const char* prefix : {"tcp_act_", "tcp_des_"}) {
+    for (const char* k : {"x_m", "y_m", "z_m", "qx", "qy", "qz", "qw"}) header += std::string(",") + prefix + k, row += ",0";
+  }
+  std::ofstream(run / "log.csv") << header << "\n" << row << "\n";
+  return run;
+}
+
+TEST(ViewData, ARunShowsItsOwnSettingsAndCamera) {
+  const fs::path run = OneStepRun("settings");
+  const nlohmann::json d = RunData(run);
+  EXPECT_EQ(d["ts_s"], 0.025);
+  EXPECT_EQ(d["tcp_offset_m"], 0.07);
+  EXPECT_EQ(d["title"], "run settings (traj10)");
+  // configs/default.json's sensor/rgbd_sim camera, its other keys the plug-in's defaults.
+  EXPECT_EQ(d["camera"]["position_m"], nlohmann::json({0.1, -1.4, 0.0}));
+  EXPECT_TRUE(d["camera"].contains("fx_px"));
+  // A value the schema refuses is named by file and pointer.
+  std::ifstream in(run / "config.resolved.json");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string ts = "\"ts_s\": 0.025";
+  ASSERT_NE(text.find(ts), std::string::npos);
+  text.replace(text.find(ts), ts.size(), "\"ts_s\": -1");
+  std::ofstream(run / "config.resolved.json") << text;
+  EXPECT_THAT([&] { RunData(run); }, ThrowsMessage<InputError>(HasSubstr((run / "config.resolved.json").string() + ": /controller/ts_s = -1")));
   fs::remove_all(run.parent_path());
 }
 

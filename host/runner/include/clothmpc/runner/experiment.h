@@ -22,6 +22,11 @@ namespace clothmpc::runner {
 /// The host's schema of the config contract.
 const nlohmann::json& ExperimentSchema();
 
+/// ExperimentSchema with every "required" dropped, defaults and ranges kept: a replay's config
+/// needs only its model entry (LoadAndValidate, require_closed_loop_keys = false), a run
+/// record only what it states (run_record.h).
+nlohmann::json ExperimentSchemaWithoutRequired();
+
 /// A loaded, validated config with every default filled and the registry it was checked with.
 struct ValidatedConfig {
   config::Document doc;

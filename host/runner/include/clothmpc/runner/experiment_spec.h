@@ -90,9 +90,10 @@ struct WindSpec {
 };
 
 /// /disturbances (paper Sec. V-E). Camera blocks and pushes are handed to the sensor and the
-/// robot entries before validation (LoadAndValidate): here only their counts.
+/// robot entries before validation (LoadAndValidate), whose schemas check them: here the lists
+/// as given (arrays), for the commands that read a run's windows (`clothmpc report`).
 struct DisturbancesSpec {
-  size_t camera_blocks = 0, pushes = 0;
+  nlohmann::json camera_block = nlohmann::json::array(), push = nlohmann::json::array();
   WindSpec wind;
   Eigen::Vector3d observer_offset_m = Eigen::Vector3d::Zero();
 };
