@@ -31,6 +31,15 @@ endfunction()
 # "Data pack"); LABELS data_pack marks every test of the executable.
 function(clothmpc_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LINK;LABELS;DATA_PACK" ${ARGN})
+  # A plug-in's own tests do not link the host's runner either (dependencies run one way,
+  # docs/architecture.md): what they need of the host is the loader; a test of the closed loop
+  # belongs in tests/integration.
+  if(CMAKE_CURRENT_SOURCE_DIR MATCHES "^${PROJECT_SOURCE_DIR}/plugins/" AND
+     ("clothmpc::runner" IN_LIST ARG_LINK OR "clothmpc_runner" IN_LIST ARG_LINK))
+    message(FATAL_ERROR "${name}: a plug-in's test links the host's runner; link "
+      "clothmpc::loader (nested components: loader::HostServices) or move the test to "
+      "tests/integration")
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LINK} GTest::gtest_main GTest::gmock)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
@@ -61,5 +70,42 @@ function(clothmpc_add_test name)
       "  endif()\n"
       "endforeach()\n")
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+  endif()
+endfunction()
+
+# clothmpc_add_plugin_test(<name> PLUGIN <target> PATH_MACRO <macro> SOURCES ... [LINK ...]
+#                          [LABELS ...] [DATA_PACK regex...])
+# A plug-in's test that loads the built plug-in by its path, as the host does (its C-vtable
+# tests dlopen it): clothmpc_add_test with the library's path as the macro <macro> and the
+# plug-in built before the test.
+function(clothmpc_add_plugin_test name)
+  cmake_parse_arguments(ARG "" "PLUGIN;PATH_MACRO" "SOURCES;LINK;LABELS;DATA_PACK" ${ARGN})
+  clothmpc_add_test(${name} SOURCES ${ARG_SOURCES} LINK ${ARG_LINK} ${CMAKE_DL_LIBS}
+    LABELS ${ARG_LABELS} DATA_PACK ${ARG_DATA_PACK})
+  target_compile_definitions(${name} PRIVATE ${ARG_PATH_MACRO}="$<TARGET_FILE:${ARG_PLUGIN}>")
+  add_dependencies(${name} ${ARG_PLUGIN})
+endfunction()
+
+# clothmpc_add_plugin_benchmark(<name> SOURCES ... LINK ...)
+# A plug-in's Google Benchmark executable, on the plug-in's core library (in LINK).
+function(clothmpc_add_plugin_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LINK} benchmark::benchmark)
+  clothmpc_set_warnings(${name})
+endfunction()
+
+# clothmpc_add_effect_plugin(<name> SOURCES ... TESTS ...)
+# A shipped effect plug-in effect/<name> on the plug-in kit (core/plugin_kit) and its unit test
+# effect_<name>_test (label effects), which loads the built plug-in through the host's loader
+# (the effect harness of tests/support) so that every call crosses the C ABI as in a run.
+function(clothmpc_add_effect_plugin name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;TESTS" ${ARGN})
+  clothmpc_add_plugin(effect ${name} SOURCES ${ARG_SOURCES} LINK clothmpc::plugin_kit)
+  if(CLOTHMPC_BUILD_TESTS)
+    clothmpc_add_plugin_test(effect_${name}_test
+      PLUGIN clothmpc_effect_${name} PATH_MACRO CLOTHMPC_EFFECT_PLUGIN SOURCES ${ARG_TESTS}
+      LINK clothmpc::plugin_kit clothmpc::effect_test_harness clothmpc::test_support
+      LABELS effects)
   endif()
 endfunction()

@@ -1,7 +1,8 @@
 # plugin_kit: what several plug-ins share, on top of the SDK only (header-only, compiled into
 # each plug-in): the effects' base class with their parameters, cloth geometry and timed
 # histories (clothmpc/effects/), the filters' moving-average engine, the measurement checks and
-# the nested host model of the B-SOM (clothmpc/observers/). Installed with the SDK, so that
+# the nested host model of the B-SOM (clothmpc/observers/), the solvers' option table
+# (clothmpc/solvers/). Installed with the SDK, so that
 # out-of-tree plug-ins can use it too.
 add_library(clothmpc_plugin_kit INTERFACE)
 add_library(clothmpc::plugin_kit ALIAS clothmpc_plugin_kit)

@@ -31,17 +31,12 @@ clothmpc_add_plugin(model bullet_som SOURCES src/bullet_som_plugin.cc
   CORE_PRIVATE_LINK clothmpc_bullet_float64)
 
 if(CLOTHMPC_BUILD_TESTS)
-  clothmpc_add_test(model_bullet_som_test SOURCES tests/bullet_som_test.cc
-    LINK clothmpc_model_bullet_som_core ${CMAKE_DL_LIBS})
-  # The C-vtable tests dlopen the built plug-in by its path.
-  target_compile_definitions(model_bullet_som_test PRIVATE
-    CLOTHMPC_BULLET_SOM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_model_bullet_som>")
-  add_dependencies(model_bullet_som_test clothmpc_model_bullet_som)
+  clothmpc_add_plugin_test(model_bullet_som_test
+    PLUGIN clothmpc_model_bullet_som PATH_MACRO CLOTHMPC_BULLET_SOM_PLUGIN_PATH
+    SOURCES tests/bullet_som_test.cc LINK clothmpc_model_bullet_som_core clothmpc::test_support)
 endif()
 
 if(CLOTHMPC_BUILD_BENCHMARKS)
-  add_executable(model_bullet_som_benchmark benchmarks/bullet_som_benchmark.cc)
-  target_link_libraries(model_bullet_som_benchmark PRIVATE clothmpc_model_bullet_som_core
-    benchmark::benchmark)
-  clothmpc_set_warnings(model_bullet_som_benchmark)
+  clothmpc_add_plugin_benchmark(model_bullet_som_benchmark
+    SOURCES benchmarks/bullet_som_benchmark.cc LINK clothmpc_model_bullet_som_core)
 endif()

@@ -5,10 +5,10 @@ clothmpc_add_plugin(observer bsom SOURCES src/bsom_observer.cc
   LINK clothmpc::plugin_kit clothmpc::mesh)
 
 if(CLOTHMPC_BUILD_TESTS)
-  # Algorithm 1 case by case, through the host's loader and nested-component services, with
-  # the real model/linear_com as the backup model.
+  # Algorithm 1 case by case, through the host's loader and its nested-component services
+  # (not the runner), with the real model/linear_com as the backup model.
   clothmpc_add_test(observer_bsom_test SOURCES tests/observer_bsom_test.cc
-    LINK clothmpc::runner clothmpc::loader clothmpc::mesh clothmpc::common)
+    LINK clothmpc::loader clothmpc::mesh clothmpc::common)
   target_compile_definitions(observer_bsom_test PRIVATE
     CLOTHMPC_BSOM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_observer_bsom>"
     CLOTHMPC_EMA_PLUGIN_PATH="$<TARGET_FILE:clothmpc_observer_ema>"

@@ -5,10 +5,9 @@ clothmpc_add_plugin(robot wam_ros SOURCES src/wam_ros_plugin.cc
 if(CLOTHMPC_BUILD_TESTS)
   # The watchdog and the topics against a fake WAM driver in the test process (its own master
   # on loopback; tests/ros_support).
-  clothmpc_add_test(robot_wam_ros_test SOURCES tests/wam_ros_test.cc
-    LINK clothmpc::ros_msgs clothmpc::sdk Eigen3::Eigen ${CMAKE_DL_LIBS} LABELS ros)
+  clothmpc_add_plugin_test(robot_wam_ros_test
+    PLUGIN clothmpc_robot_wam_ros PATH_MACRO CLOTHMPC_WAM_ROS_PLUGIN_PATH
+    SOURCES tests/wam_ros_test.cc
+    LINK clothmpc::ros_msgs clothmpc::sdk clothmpc::test_support Eigen3::Eigen LABELS ros)
   target_include_directories(robot_wam_ros_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/ros_support)
-  target_compile_definitions(robot_wam_ros_test PRIVATE
-    CLOTHMPC_WAM_ROS_PLUGIN_PATH="$<TARGET_FILE:clothmpc_robot_wam_ros>")
-  add_dependencies(robot_wam_ros_test clothmpc_robot_wam_ros)
 endif()

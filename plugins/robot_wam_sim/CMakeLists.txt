@@ -10,7 +10,8 @@ clothmpc_add_plugin(robot wam_sim SOURCES src/wam_sim_plugin.cc
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(robot_wam_sim_test
     SOURCES tests/wam_kinematics_test.cc tests/wam_sim_test.cc tests/wam_sim_plugin_test.cc
-    LINK clothmpc_robot_wam_sim_core clothmpc::mesh clothmpc::reference clothmpc::sdk ${CMAKE_DL_LIBS}
+    LINK clothmpc_robot_wam_sim_core clothmpc::mesh clothmpc::reference clothmpc::sdk
+      clothmpc::test_support ${CMAKE_DL_LIBS}
     LABELS wam)
   # The C-vtable tests dlopen the built plug-in by its path.
   target_compile_definitions(robot_wam_sim_test PRIVATE
@@ -20,7 +21,6 @@ if(CLOTHMPC_BUILD_TESTS)
 endif()
 
 if(CLOTHMPC_BUILD_BENCHMARKS)
-  add_executable(robot_wam_sim_benchmark benchmarks/wam_sim_benchmark.cc)
-  target_link_libraries(robot_wam_sim_benchmark PRIVATE clothmpc_robot_wam_sim_core benchmark::benchmark)
-  clothmpc_set_warnings(robot_wam_sim_benchmark)
+  clothmpc_add_plugin_benchmark(robot_wam_sim_benchmark
+    SOURCES benchmarks/wam_sim_benchmark.cc LINK clothmpc_robot_wam_sim_core)
 endif()

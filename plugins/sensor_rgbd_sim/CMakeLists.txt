@@ -11,16 +11,14 @@ clothmpc_add_plugin(sensor rgbd_sim SOURCES src/sensor_rgbd_sim_plugin.cc
 
 if(CLOTHMPC_BUILD_TESTS)
   # The tests run the simulated camera into the host's vision chain (core/vision).
-  clothmpc_add_test(sensor_rgbd_sim_test SOURCES tests/rgbd_sim_test.cc
-    LINK clothmpc_sensor_rgbd_sim_core clothmpc::vision clothmpc::common ${CMAKE_DL_LIBS} LABELS rgbd)
-  target_compile_definitions(sensor_rgbd_sim_test PRIVATE
-    CLOTHMPC_RGBD_SIM_PLUGIN_PATH="$<TARGET_FILE:clothmpc_sensor_rgbd_sim>")
-  add_dependencies(sensor_rgbd_sim_test clothmpc_sensor_rgbd_sim)
+  clothmpc_add_plugin_test(sensor_rgbd_sim_test
+    PLUGIN clothmpc_sensor_rgbd_sim PATH_MACRO CLOTHMPC_RGBD_SIM_PLUGIN_PATH
+    SOURCES tests/rgbd_sim_test.cc
+    LINK clothmpc_sensor_rgbd_sim_core clothmpc::vision clothmpc::common clothmpc::test_support
+    LABELS rgbd)
 endif()
 
 if(CLOTHMPC_BUILD_BENCHMARKS)
-  add_executable(sensor_rgbd_sim_benchmark benchmarks/rgbd_sim_benchmark.cc)
-  target_link_libraries(sensor_rgbd_sim_benchmark PRIVATE clothmpc_sensor_rgbd_sim_core
-    benchmark::benchmark)
-  clothmpc_set_warnings(sensor_rgbd_sim_benchmark)
+  clothmpc_add_plugin_benchmark(sensor_rgbd_sim_benchmark
+    SOURCES benchmarks/rgbd_sim_benchmark.cc LINK clothmpc_sensor_rgbd_sim_core)
 endif()

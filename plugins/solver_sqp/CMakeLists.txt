@@ -4,16 +4,11 @@
 # Schur complement. The solver is a static PIC library that the plug-in and its tests link.
 clothmpc_add_plugin(solver sqp SOURCES src/plugin.cc
   CORE_SOURCES src/settings.cc src/block_qp.cc src/sqp_solver.cc
-  CORE_LINK Eigen3::Eigen)
+  CORE_LINK Eigen3::Eigen clothmpc::plugin_kit)
 
 if(CLOTHMPC_BUILD_TESTS)
-  clothmpc_add_test(solver_sqp_test SOURCES tests/sqp_solver_test.cc
-    LINK clothmpc_solver_sqp_core clothmpc::mpc clothmpc::runner ${CMAKE_DL_LIBS})
-  # The ABI tests load the built plug-ins by their paths (Ipopt is a reference); the recorded
-  # closed loop of configs/default.json loads its plug-ins from <bin>/../lib/clothmpc/plugins.
-  target_compile_definitions(solver_sqp_test PRIVATE
-    CLOTHMPC_SOLVER_SQP_PATH="$<TARGET_FILE:clothmpc_solver_sqp>"
-    CLOTHMPC_SOLVER_IPOPT_PATH="$<TARGET_FILE:clothmpc_solver_ipopt>")
-  add_dependencies(solver_sqp_test clothmpc_solver_sqp clothmpc_solver_ipopt
-    clothmpc_model_linear_com clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
+  # Its settings and its QP alone (on the core library). The solver on the problems of the
+  # paper's closed loop, which the host runs, is tests/integration/sqp_solver_test.cc.
+  clothmpc_add_test(solver_sqp_units_test SOURCES tests/sqp_units_test.cc
+    LINK clothmpc_solver_sqp_core)
 endif()

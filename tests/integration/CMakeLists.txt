@@ -210,3 +210,16 @@ clothmpc_add_test(integration_validation_table_test SOURCES validation_table_tes
 add_dependencies(integration_validation_table_test clothmpc clothmpc_model_linear_com clothmpc_solver_ipopt
   clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
 target_compile_definitions(integration_validation_table_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+
+# solver/sqp on the MPC problems of the closed loop of configs/sim_lin.json, which the host runs
+# once per test process (the recorded requests), against Ipopt and a dense reference; also its
+# QP, stops, settings and C ABI. It links the plug-in's core library (block_qp.h, sqp_solver.h).
+# The ABI tests load the built plug-ins by their paths (Ipopt is a reference); the closed loop
+# loads its plug-ins from <bin>/../lib/clothmpc/plugins.
+clothmpc_add_test(solver_sqp_test SOURCES sqp_solver_test.cc
+  LINK clothmpc_solver_sqp_core clothmpc::mpc clothmpc::runner ${CMAKE_DL_LIBS} LABELS integration)
+target_compile_definitions(solver_sqp_test PRIVATE
+  CLOTHMPC_SOLVER_SQP_PATH="$<TARGET_FILE:clothmpc_solver_sqp>"
+  CLOTHMPC_SOLVER_IPOPT_PATH="$<TARGET_FILE:clothmpc_solver_ipopt>")
+add_dependencies(solver_sqp_test clothmpc_solver_sqp clothmpc_solver_ipopt
+  clothmpc_model_linear_com clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)

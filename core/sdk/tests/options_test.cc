@@ -201,6 +201,29 @@ TEST(OptionTable, ExpectedTextCanBeReplaced) {
             "an array of 1 to 5 numbers, each >= 0");
 }
 
+TEST(OptionTable, ZeroOrARangeIsOneKind) {
+  // "0 = n_rows, else at least 3": the table reads it, words its message and writes its schema.
+  const OptionTable t = OptionTable("model/x").Integer("n_cols", 0, "nodes per row; 0 = n_rows")
+                            .Range(3, 1000).OrZero("= n_rows");
+  EXPECT_EQ(Entry(t, json::object()).Integer("n_cols"), 0);
+  EXPECT_EQ(Entry(t, {{"n_cols", 0}}).Integer("n_cols"), 0);
+  EXPECT_EQ(Entry(t, {{"n_cols", 3}}).Integer("n_cols"), 3);
+  EXPECT_EQ(Entry(t, {{"n_cols", 1000}}).Integer("n_cols"), 1000);
+  for (const json& bad : {json(1), json(2), json(-1), json(1001), json(0.5)}) {
+    EXPECT_EQ(ErrorOf([&] { Entry(t, {{"n_cols", bad}}).Integer("n_cols"); }),
+              "model/x: /n_cols = " + bad.dump() +
+                  "; expected 0 (= n_rows) or an integer in [3, 1000]");
+  }
+  const json s = t.SchemaJson()["properties"]["n_cols"];
+  EXPECT_EQ(s["minimum"], 0);
+  EXPECT_EQ(s["maximum"], 1000);
+  // With a lower bound only.
+  const OptionTable open = OptionTable("m").Integer("n", 0, "").Min(2).OrZero("= n_rows");
+  EXPECT_EQ(ErrorOf([&] { Entry(open, {{"n", 1}}).Integer("n"); }),
+            "m: /n = 1; expected 0 (= n_rows) or an integer >= 2");
+  EXPECT_EQ(open.SchemaJson()["properties"]["n"]["minimum"], 0);
+}
+
 TEST(ClosestName, SuggestsOnlyPlausibleTypos) {
   const std::vector<std::string> known = {"n_rows", "n_cols", "mass_kg", "max_iter"};
   EXPECT_EQ(ClosestName("n_row", known), "n_rows");

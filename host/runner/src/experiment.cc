@@ -142,52 +142,14 @@ ValidatedConfig LoadAndValidateOverrides(const fs::path& config_path, const std:
   return out;
 }
 
-HostServices::HostServices(const loader::Registry* registry, json context)
-    : registry_(registry), context_(std::move(context)) {
-  api_.struct_size = sizeof(api_);
-  api_.host = this;
-  api_.create_component = &CreateComponent;
-  api_.destroy_component = &DestroyComponent;
-}
-
-clothmpc_status HostServices::CreateComponent(void* host, int32_t kind, const char* entry_json,
-                                              const void** vtable, clothmpc_instance** instance,
-                                              clothmpc_error* error) {
-  auto* self = static_cast<HostServices*>(host);
-  auto fail = [&](const std::string& why) {
-    if (error != nullptr && error->message != nullptr && error->capacity > 0) {
-      const size_t n = std::min<size_t>(why.size(), error->capacity - 1);
-      std::memcpy(error->message, why.data(), n);
-      error->message[n] = '\0';
-    }
-    return CLOTHMPC_ERROR;
-  };
-  try {
-    const json entry = json::parse(entry_json ? entry_json : "{}");
-    json context = self->context_;
-    context["role"] = "nested";
-    if (kind == CLOTHMPC_KIND_MODEL && entry.is_object() && entry.contains("effects")) {
-      // e.g. the B-SOM's backup model with effects: the host's wrapper (effect_model.h).
-      CreateModelInstance(*self->registry_, entry, context, self->api(), vtable, instance);
-      return CLOTHMPC_OK;
-    }
-    const loader::Plugin& p = self->registry_->Get(kind, entry.at("plugin").get<std::string>());
-    const std::string context_text = context.dump();
-    const auto* header = static_cast<const clothmpc_vtable_header*>(p.vtable);
-    clothmpc_instance* made = header->create(entry_json, context_text.c_str(), self->api(), error);
-    if (made == nullptr) return CLOTHMPC_ERROR;  // the plug-in wrote its message
-    *instance = made;
-    *vtable = p.vtable;
-    return CLOTHMPC_OK;
-  } catch (const std::exception& e) {
-    return fail(e.what());
-  }
-}
-
-void HostServices::DestroyComponent(void*, const void* vtable, clothmpc_instance* instance) {
-  if (vtable != nullptr && instance != nullptr) {
-    static_cast<const clothmpc_vtable_header*>(vtable)->destroy(instance);
-  }
+std::unique_ptr<loader::HostServices> MakeHostServices(const loader::Registry* registry,
+                                                       json context) {
+  return std::make_unique<loader::HostServices>(
+      registry, std::move(context),
+      [registry](const json& entry, const json& nested_context, const clothmpc_host_api* api,
+                 const void** vtable, clothmpc_instance** instance) {
+        CreateModelInstance(*registry, entry, nested_context, api, vtable, instance);
+      });
 }
 
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
@@ -298,7 +260,7 @@ void CheckComEffects(const Experiment& ex, const std::vector<EffectSummary>& com
 // The components, each with its derived seed (context_for), in the order of their salts.
 void CreateComponents(Experiment& ex) {
   const config::Document& doc = ex.cfg.doc;
-  ex.host = std::make_unique<HostServices>(&ex.cfg.registry, ex.context);
+  ex.host = MakeHostServices(&ex.cfg.registry, ex.context);
   auto context_for = [&](const std::string& role, int salt) {
     json c = ex.context;
     c["role"] = role;

@@ -10,32 +10,27 @@
 namespace clothmpc::effects {
 namespace {
 
-constexpr const char* kName = "effect/actuation_delay";
-
 // The entry's options; the Param() ones are the learnable parameters, in this order.
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      EffectOptions(kName,
-                    "The grasped corners follow the command delayed by delay_s (linear "
-                    "interpolation of the command history; whole steps exact). Default: no delay.")
-          .Number("delay_s", 0.0, "s", "d, the actuation delay; at most max_delay_s")
-          .Min(0).Max(60).Param()
-          .Number("max_delay_s", 1.0, "s",
-                  "the longest delay a fit may set (the command history kept), not a parameter")
-          // At least 1 ns: a history of at least one sample (the schema states the same bound).
-          .Min(1e-9).Max(60);
-  return table;
+sdk::OptionTable Options() {
+  return EffectOptions("effect/actuation_delay",
+                       "The grasped corners follow the command delayed by delay_s (linear "
+                       "interpolation of the command history; whole steps exact). Default: no "
+                       "delay.")
+      .Number("delay_s", 0.0, "s", "d, the actuation delay; at most max_delay_s")
+      .Min(0).Max(60).Param()
+      .Number("max_delay_s", 1.0, "s",
+              "the longest delay a fit may set (the command history kept), not a parameter")
+      // At least 1 ns: a history of at least one sample (the schema states the same bound).
+      .Min(1e-9).Max(60);
 }
 
 class ActuationDelay final : public EffectBase {
  public:
   ActuationDelay(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(Table(), entry),
+      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_GRASP),
         max_delay_s_(Setting("max_delay_s")) {
     CheckParams("");
   }
-
-  uint32_t hooks() const override { return CLOTHMPC_EFFECT_GRASP; }
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const int n = initial.n_rows * initial.n_cols, ul = n - initial.n_cols, ur = n - 1;
@@ -51,7 +46,7 @@ class ActuationDelay final : public EffectBase {
 
   void TransformGrasp(const clothmpc_grasp& commanded, double t_s,
                       clothmpc_grasp& applied) override {
-    if (!is_reset_) throw sdk::Error(std::string(kName) + ": transform_grasp before reset");
+    if (!is_reset_) throw sdk::Error(name() + ": transform_grasp before reset");
     Eigen::VectorXd u(6);
     for (int a = 0; a < 3; ++a) {
       u[a] = commanded.left_W[a];
@@ -69,11 +64,7 @@ class ActuationDelay final : public EffectBase {
 
  protected:
   void CheckParams(const std::string& where) const override {
-    if (param(0) > max_delay_s_) {
-      throw sdk::Error(std::string(kName) + ": " + where + "delay_s = " + NumberText(param(0)) +
-                       "; expected a number in [0, max_delay_s = " + NumberText(max_delay_s_) +
-                       "] [s] (raise max_delay_s to allow more)");
-    }
+    CheckAtMost(where, 0, "max_delay_s", max_delay_s_);
   }
 
  private:
@@ -85,6 +76,5 @@ class ActuationDelay final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::ActuationDelay, "effect/actuation_delay", "0.1.0",
-                       "the grasped corners follow the command delayed by delay_s",
-                       clothmpc::effects::Table().schema_text())
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::ActuationDelay, clothmpc::effects::Options, "0.1.0",
+    "the grasped corners follow the command delayed by delay_s")

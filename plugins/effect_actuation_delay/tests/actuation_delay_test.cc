@@ -6,6 +6,7 @@
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/effects/effect_test_harness.h"
+#include "clothmpc/testing/thrown.h"
 
 namespace clothmpc::effects::testing {
 namespace {
@@ -91,13 +92,10 @@ TEST(ActuationDelay, ResetStartsOverIdentically) {
 }
 
 TEST(ActuationDelay, RefusesADelayLongerThanItsHistory) {
-  try {
-    MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"delay_s", 2.0}}, kRows, kCols);
-    FAIL();
-  } catch (const InputError& err) {
-    EXPECT_THAT(err.what(), ::testing::HasSubstr("effect/actuation_delay: delay_s = 2; expected a "
-                                                 "number in [0, max_delay_s = 1] [s]"));
-  }
+  EXPECT_THAT(::clothmpc::testing::ThrownMessage<InputError>(
+                  [] { MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"delay_s", 2.0}}, kRows, kCols); }),
+              ::testing::HasSubstr("effect/actuation_delay: delay_s = 2; expected a "
+                                   "number in [0, max_delay_s = 1] [s]"));
   auto e = MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"max_delay_s", 0.1}}, kRows, kCols);
   EXPECT_THROW(e->SetParams(Eigen::VectorXd::Constant(1, 0.2)), RuntimeError);
   EXPECT_THROW(e->SetParams(Eigen::VectorXd::Constant(1, -0.01)), RuntimeError);

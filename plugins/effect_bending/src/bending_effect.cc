@@ -12,27 +12,21 @@
 namespace clothmpc::effects {
 namespace {
 
-constexpr const char* kName = "effect/bending";
-
 // The entry's options; the Param() ones are the learnable parameters, in this order.
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      EffectOptions(kName,
-                    "Discrete bending for small deflections: F = -k_b D^T D (x - x_rest), D the "
-                    "second differences along rows and columns, the rest shape from reset. "
-                    "Default: no stiffness.")
-          .Number("bending_stiffness_n_per_m", 0.0, "N/m",
-                  "k_b, force per metre of second difference")
-          .Min(0).Max(1000000.0).Param();
-  return table;
+sdk::OptionTable Options() {
+  return EffectOptions("effect/bending",
+                       "Discrete bending for small deflections: F = -k_b D^T D (x - x_rest), D "
+                       "the second differences along rows and columns, the rest shape from reset. "
+                       "Default: no stiffness.")
+      .Number("bending_stiffness_n_per_m", 0.0, "N/m",
+              "k_b, force per metre of second difference")
+      .Min(0).Max(1000000.0).Param();
 }
 
 class Bending final : public EffectBase {
  public:
   Bending(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(Table(), entry) {}
-
-  uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
+      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE) {}
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const int n = initial.n_rows * initial.n_cols;
@@ -42,8 +36,7 @@ class Bending final : public EffectBase {
   void Force(const clothmpc_cloth_view& cloth, double* force_N) override {
     const int rows = cloth.n_rows, cols = cloth.n_cols, n = rows * cols;
     if (rest_.size() != static_cast<size_t>(3 * n)) {
-      throw sdk::Error(std::string(kName) + ": force before reset (the rest shape is the initial "
-                                            "state)");
+      throw sdk::Error(name() + ": force before reset (the rest shape is the initial state)");
     }
     const double k = param(0);
     if (k == 0.0) return;
@@ -80,6 +73,5 @@ class Bending final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::Bending, "effect/bending", "0.1.0",
-                       "discrete bending springs on the second differences along rows and columns",
-                       clothmpc::effects::Table().schema_text())
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::Bending, clothmpc::effects::Options, "0.1.0",
+    "discrete bending springs on the second differences along rows and columns")

@@ -16,53 +16,41 @@
 namespace clothmpc::effects {
 namespace {
 
-constexpr const char* kName = "effect/drag";
-
 // The entry's options; the Param() ones are the learnable parameters, in this order.
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      EffectOptions(kName,
-                    "Air drag along the cloth normal: F_i = -A_i (c1 v_n + c2 |v_n| v_n) n_i, v_n "
-                    "= v_i . n_i (still air). The force of the step's start state is held over "
-                    "the step (explicit): keep (c1 + c2 |v_n|) Ts below the cloth's mass per area "
-                    "(FEM: rho) or it overshoots. Default: no effect.")
-          .Number("linear_n_s_per_m3", 0.0, "N s/m^3",
-                  "c1, the linear term (force per area per normal speed)")
-          .Min(0).Max(1000000.0).Param()
-          .Number("quadratic_n_s2_per_m4", 0.0, "N s^2/m^4",
-                  "c2 = 1/2 rho C_d, the quadratic pressure drag (0.72 for a flat plate, C_d 1.2, "
-                  "in air)")
-          .Min(0).Max(1000000.0).Param();
-  return table;
+sdk::OptionTable Options() {
+  return EffectOptions("effect/drag",
+                       "Air drag along the cloth normal: F_i = -A_i (c1 v_n + c2 |v_n| v_n) n_i, "
+                       "v_n = v_i . n_i (still air). The force of the step's start state is held "
+                       "over the step (explicit): keep (c1 + c2 |v_n|) Ts below the cloth's mass "
+                       "per area (FEM: rho) or it overshoots. Default: no effect.")
+      .Number("linear_n_s_per_m3", 0.0, "N s/m^3",
+              "c1, the linear term (force per area per normal speed)")
+      .Min(0).Max(1000000.0).Param()
+      .Number("quadratic_n_s2_per_m4", 0.0, "N s^2/m^4",
+              "c2 = 1/2 rho C_d, the quadratic pressure drag (0.72 for a flat plate, C_d 1.2, "
+              "in air)")
+      .Min(0).Max(1000000.0).Param();
 }
 
 class DragEffect final : public EffectBase {
  public:
   DragEffect(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(Table(), entry) {}
+      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE) {}
 
-  uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
-
-  void Reset(const clothmpc_cloth_view& initial) override {
-    areas_ = NodeAreas(initial.state, MeshOf(initial));
-  }
+  void Reset(const clothmpc_cloth_view& initial) override { areas_.Reset(initial); }
 
   void Force(const clothmpc_cloth_view& cloth, double* force_N) override {
-    if (areas_.size() != static_cast<size_t>(cloth.n_rows * cloth.n_cols)) {
-      throw sdk::Error(std::string(kName) + ": force before reset (the node areas come from the "
-                                            "initial state)");
-    }
     if (param(0) == 0.0 && param(1) == 0.0) return;
-    AddNormalPressure(cloth, areas_, Eigen::Vector3d::Zero(), param(0), param(1), force_N);
+    AddNormalPressure(cloth, areas_.For(cloth, name()), Eigen::Vector3d::Zero(), param(0),
+                      param(1), force_N);
   }
 
  private:
-  std::vector<double> areas_;
+  RestAreas areas_;
 };
 
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::DragEffect, "effect/drag", "0.1.0",
-                       "air drag along the cloth normal, linear and quadratic in the normal speed",
-                       clothmpc::effects::Table().schema_text())
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::DragEffect, clothmpc::effects::Options, "0.1.0",
+    "air drag along the cloth normal, linear and quadratic in the normal speed")

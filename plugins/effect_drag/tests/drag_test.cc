@@ -6,11 +6,13 @@
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/effects/effect_test_harness.h"
+#include "clothmpc/testing/thrown.h"
 
 namespace clothmpc::effects::testing {
 namespace {
 
 using ::testing::HasSubstr;
+using ::clothmpc::testing::ThrownMessage;
 
 constexpr int kRows = 5, kCols = 4;
 constexpr double kW = 0.3, kH = 0.2;  // area 0.06 m²
@@ -88,28 +90,19 @@ TEST(Drag, FollowsTheTurnedCloth) {
 }
 
 TEST(Drag, RefusesBadParameters) {
-  try {
-    MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"linear_n_s_per_m3", -1}}, kRows, kCols);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_STREQ(e.what(), "effect/drag failed to create: effect/drag: /linear_n_s_per_m3 = -1; "
-                           "expected a number in [0, 1000000] [N s/m^3]");
-  }
-  try {
-    MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"linear", 1}}, kRows, kCols);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("/linear is not a known key (did you mean \"linear_n_s_per_m3\"?); known: linear_n_s_per_m3, "
-                                    "quadratic_n_s2_per_m4"));
-  }
+  const auto create = [](const nlohmann::json& entry) {
+    return [entry] { MakeEffect(CLOTHMPC_EFFECT_PLUGIN, entry, kRows, kCols); };
+  };
+  EXPECT_EQ(ThrownMessage<InputError>(create({{"linear_n_s_per_m3", -1}})),
+            "effect/drag failed to create: effect/drag: /linear_n_s_per_m3 = -1; "
+            "expected a number in [0, 1000000] [N s/m^3]");
+  EXPECT_THAT(ThrownMessage<InputError>(create({{"linear", 1}})),
+              HasSubstr("/linear is not a known key (did you mean \"linear_n_s_per_m3\"?); known: "
+                        "linear_n_s_per_m3, quadratic_n_s2_per_m4"));
   auto e = Drag(1, 1);
-  try {
-    e->SetParams(Eigen::Vector2d(0.5, -0.1));
-    FAIL();
-  } catch (const RuntimeError& err) {
-    EXPECT_THAT(err.what(), HasSubstr("set_params: quadratic_n_s2_per_m4 = -0.1; expected a "
-                                      "number in [0, 1000000] [N s^2/m^4]"));
-  }
+  EXPECT_THAT(ThrownMessage<RuntimeError>([&] { e->SetParams(Eigen::Vector2d(0.5, -0.1)); }),
+              HasSubstr("set_params: quadratic_n_s2_per_m4 = -0.1; expected a "
+                        "number in [0, 1000000] [N s^2/m^4]"));
   EXPECT_EQ(e->Params(), Eigen::Vector2d(1, 1));  // unchanged
   EXPECT_THROW(e->SetParams(Eigen::Vector3d(1, 1, 1)), RuntimeError);  // wrong length
   e->SetParams(Eigen::Vector2d(0.25, 0.5));

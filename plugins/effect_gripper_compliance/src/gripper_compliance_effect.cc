@@ -14,36 +14,30 @@
 namespace clothmpc::effects {
 namespace {
 
-constexpr const char* kName = "effect/gripper_compliance";
-
 // The entry's options; the Param() ones are the learnable parameters, in this order.
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      EffectOptions(kName,
-                    "The upper corners sag under the load they carry: z_out = z_in - c (m/2)(g + "
-                    "a_z), a_z the commanded vertical acceleration (finite differences of the "
-                    "command); x, y unchanged. Default: rigid (c = 0).")
-          .Number("compliance_m_per_n", 0.0, "m/N",
-                  "c, the vertical compliance of each corner's grasp")
-          .Min(0).Max(1).Param()
-          .Number("cloth_mass_kg", 0.0, "kg",
-                  "m, the cloth's mass; 0 = the host's, needed when c > 0; not a parameter")
-          .Min(0).Max(1000)
-          .Number("gravity_m_per_s2", 9.8, "m/s^2", "g; not a parameter")
-          .Min(0).Max(100);
-  return table;
+sdk::OptionTable Options() {
+  return EffectOptions("effect/gripper_compliance",
+                       "The upper corners sag under the load they carry: z_out = z_in - c (m/2)(g "
+                       "+ a_z), a_z the commanded vertical acceleration (finite differences of "
+                       "the command); x, y unchanged. Default: rigid (c = 0).")
+      .Number("compliance_m_per_n", 0.0, "m/N",
+              "c, the vertical compliance of each corner's grasp")
+      .Min(0).Max(1).Param()
+      .Number("cloth_mass_kg", 0.0, "kg",
+              "m, the cloth's mass; 0 = the host's, needed when c > 0; not a parameter")
+      .Min(0).Max(1000)
+      .Number("gravity_m_per_s2", 9.8, "m/s^2", "g; not a parameter")
+      .Min(0).Max(100);
 }
 
 class GripperCompliance final : public EffectBase {
  public:
   GripperCompliance(const nlohmann::json& entry, const sdk::Context& context)
-      : EffectBase(Table(), entry),
+      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_GRASP),
         mass_kg_(ClothMass(context)),
         g_(Setting("gravity_m_per_s2")) {
     CheckParams("");
   }
-
-  uint32_t hooks() const override { return CLOTHMPC_EFFECT_GRASP; }
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const int n = initial.n_rows * initial.n_cols;
@@ -59,11 +53,11 @@ class GripperCompliance final : public EffectBase {
 
   void TransformGrasp(const clothmpc_grasp& commanded, double t_s,
                       clothmpc_grasp& applied) override {
-    if (!is_reset_) throw sdk::Error(std::string(kName) + ": transform_grasp before reset");
+    if (!is_reset_) throw sdk::Error(name() + ": transform_grasp before reset");
     applied = commanded;
     const std::array<double, 2> z = {commanded.left_W[2], commanded.right_W[2]};
     const double h2 = t_s - t_[1];
-    if (!(h2 > 0)) throw sdk::Error(std::string(kName) + ": transform_grasp: time did not advance");
+    if (!(h2 > 0)) throw sdk::Error(name() + ": transform_grasp: time did not advance");
     const double h1 = first_ ? h2 : t_[1] - t_[0];
     first_ = false;
     const double c = param(0);
@@ -79,12 +73,7 @@ class GripperCompliance final : public EffectBase {
 
  protected:
   void CheckParams(const std::string& where) const override {
-    if (param(0) != 0.0 && !(mass_kg_ > 0)) {
-      throw sdk::Error(std::string(kName) + ": " + where + "compliance_m_per_n = " +
-                       NumberText(param(0)) +
-                       " needs the cloth's mass, which the host does not know; give "
-                       "cloth_mass_kg > 0 [kg]");
-    }
+    CheckMassKnown(where, 0, mass_kg_);
   }
 
  private:
@@ -97,6 +86,6 @@ class GripperCompliance final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::GripperCompliance, "effect/gripper_compliance", "0.1.0",
-                       "the upper corners sag under the cloth's weight and inertia",
-                       clothmpc::effects::Table().schema_text())
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::GripperCompliance, clothmpc::effects::Options,
+    "0.1.0",
+    "the upper corners sag under the cloth's weight and inertia")

@@ -8,27 +8,21 @@
 namespace clothmpc::effects {
 namespace {
 
-constexpr const char* kName = "effect/hem_mass";
-
 // The entry's options; the Param() ones are the learnable parameters, in this order.
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      EffectOptions(kName,
-                    "Extra mass on the bottom row (a hem): m_h / n_cols more point mass on each "
-                    "bottom-row node, with its weight and its inertia (the model's gravity acts "
-                    "on it). Needs a model that takes node masses (model/fem_som, "
-                    "model/bullet_som). Default: no extra mass.")
-          .Number("extra_mass_kg", 0.0, "kg", "m_h, the extra mass of the whole bottom row")
-          .Min(0).Max(100).Param();
-  return table;
+sdk::OptionTable Options() {
+  return EffectOptions("effect/hem_mass",
+                       "Extra mass on the bottom row (a hem): m_h / n_cols more point mass on "
+                       "each bottom-row node, with its weight and its inertia (the model's "
+                       "gravity acts on it). Needs a model that takes node masses (model/fem_som, "
+                       "model/bullet_som). Default: no extra mass.")
+      .Number("extra_mass_kg", 0.0, "kg", "m_h, the extra mass of the whole bottom row")
+      .Min(0).Max(100).Param();
 }
 
 class HemMass final : public EffectBase {
  public:
   HemMass(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(Table(), entry) {}
-
-  uint32_t hooks() const override { return CLOTHMPC_EFFECT_MASS; }
+      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_MASS) {}
 
   void NodeMass(int /*n_rows*/, int n_cols, double* extra_kg) override {
     for (int c = 0; c < n_cols; ++c) extra_kg[c] += param(0) / n_cols;  // row 0
@@ -38,6 +32,5 @@ class HemMass final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::HemMass, "effect/hem_mass", "0.2.0",
-                       "extra mass on the bottom row, with its weight and inertia",
-                       clothmpc::effects::Table().schema_text())
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::HemMass, clothmpc::effects::Options, "0.2.0",
+    "extra mass on the bottom row, with its weight and inertia")

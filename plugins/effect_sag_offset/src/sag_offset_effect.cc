@@ -7,33 +7,27 @@
 namespace clothmpc::effects {
 namespace {
 
-constexpr const char* kName = "effect/sag_offset";
-
 // The entry's options; the Param() ones are the learnable parameters, in this order.
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      EffectOptions(kName,
-                    "An extra vertical acceleration on every node's mass: F_i = -(M / N) delta_g "
-                    "z. Default: no offset.")
-          .Number("delta_g_m_per_s2", 0.0, "m/s^2",
-                  "delta_g, the extra downward acceleration (negative: lighter)")
-          .Min(-50).Max(50).Param()
-          .Number("cloth_mass_kg", 0.0, "kg",
-                  "M, the cloth's mass (the models' own mass: FEM rho x area; linear_com N x "
-                  "mass_kg); 0 = the host's, needed when delta_g is not 0; not a parameter")
-          .Min(0).Max(1000);
-  return table;
+sdk::OptionTable Options() {
+  return EffectOptions("effect/sag_offset",
+                       "An extra vertical acceleration on every node's mass: F_i = -(M / N) "
+                       "delta_g z. Default: no offset.")
+      .Number("delta_g_m_per_s2", 0.0, "m/s^2",
+              "delta_g, the extra downward acceleration (negative: lighter)")
+      .Min(-50).Max(50).Param()
+      .Number("cloth_mass_kg", 0.0, "kg",
+              "M, the cloth's mass (the models' own mass: FEM rho x area; linear_com N x "
+              "mass_kg); 0 = the host's, needed when delta_g is not 0; not a parameter")
+      .Min(0).Max(1000);
 }
 
 class SagOffset final : public EffectBase {
  public:
   SagOffset(const nlohmann::json& entry, const sdk::Context& context)
-      : EffectBase(Table(), entry),
+      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE),
         mass_kg_(ClothMass(context)) {
     CheckParams("");
   }
-
-  uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
 
   void Force(const clothmpc_cloth_view& cloth, double* force_N) override {
     if (param(0) == 0.0) return;
@@ -44,12 +38,7 @@ class SagOffset final : public EffectBase {
 
  protected:
   void CheckParams(const std::string& where) const override {
-    if (param(0) != 0.0 && !(mass_kg_ > 0)) {
-      throw sdk::Error(std::string(kName) + ": " + where + "delta_g_m_per_s2 = " +
-                       NumberText(param(0)) +
-                       " needs the cloth's mass, which the host does not know; give "
-                       "cloth_mass_kg > 0 [kg]");
-    }
+    CheckMassKnown(where, 0, mass_kg_);
   }
 
  private:
@@ -59,6 +48,5 @@ class SagOffset final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::SagOffset, "effect/sag_offset", "0.1.0",
-                       "an extra vertical acceleration of every node (a gravity offset)",
-                       clothmpc::effects::Table().schema_text())
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::SagOffset, clothmpc::effects::Options, "0.1.0",
+    "an extra vertical acceleration of every node (a gravity offset)")

@@ -4,6 +4,7 @@
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/effects/effect_test_harness.h"
+#include "clothmpc/testing/thrown.h"
 
 namespace clothmpc::effects::testing {
 namespace {
@@ -34,14 +35,12 @@ TEST(SagOffset, TheMassMayComeFromTheHost) {
 }
 
 TEST(SagOffset, AnOffsetWithoutAMassIsRefused) {
-  try {
-    MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"delta_g_m_per_s2", 0.3}}, kRows, kCols);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("effect/sag_offset: delta_g_m_per_s2 = 0.3 needs the "
-                                               "cloth's mass, which the host does not know; give "
-                                               "cloth_mass_kg > 0 [kg]"));
-  }
+  EXPECT_THAT(::clothmpc::testing::ThrownMessage<InputError>([] {
+                MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"delta_g_m_per_s2", 0.3}}, kRows, kCols);
+              }),
+              ::testing::HasSubstr("effect/sag_offset: delta_g_m_per_s2 = 0.3 needs the "
+                                   "cloth's mass, which the host does not know; give "
+                                   "cloth_mass_kg > 0 [kg]"));
   // Zero offset needs no mass: the default is no effect.
   auto e = MakeEffect(CLOTHMPC_EFFECT_PLUGIN, nlohmann::json::object(), kRows, kCols);
   const Eigen::VectorXd x = Flat(kRows, kCols, 0.3, 0.3);

@@ -9,34 +9,28 @@
 namespace clothmpc::effects {
 namespace {
 
-constexpr const char* kName = "effect/sensor_latency";
-
 // The entry's options; the Param() ones are the learnable parameters, in this order.
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      EffectOptions(kName,
-                    "The model reports the state of latency_s ago (linear interpolation between "
-                    "steps; whole steps exact; the initial state until then). Default: no "
-                    "latency.")
-          .Number("latency_s", 0.0, "s", "L, the sensing latency; at most max_latency_s")
-          .Min(0).Max(60).Param()
-          .Number("max_latency_s", 1.0, "s",
-                  "the longest latency a fit may set (the state history kept), not a parameter")
-          // The schema states the physical bound (> 0); the plug-in keeps the tighter check
-          // it always had (>= 1e-9 s, a history of at least one sample).
-          .Min(1e-9).Max(60).Schema({{"minimum", nullptr}, {"exclusiveMinimum", 0}});
-  return table;
+sdk::OptionTable Options() {
+  return EffectOptions("effect/sensor_latency",
+                       "The model reports the state of latency_s ago (linear interpolation "
+                       "between steps; whole steps exact; the initial state until then). Default: "
+                       "no latency.")
+      .Number("latency_s", 0.0, "s", "L, the sensing latency; at most max_latency_s")
+      .Min(0).Max(60).Param()
+      .Number("max_latency_s", 1.0, "s",
+              "the longest latency a fit may set (the state history kept), not a parameter")
+      // The schema states the physical bound (> 0); the plug-in keeps the tighter check
+      // it always had (>= 1e-9 s, a history of at least one sample).
+      .Min(1e-9).Max(60).Schema({{"minimum", nullptr}, {"exclusiveMinimum", 0}});
 }
 
 class SensorLatency final : public EffectBase {
  public:
   SensorLatency(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(Table(), entry),
+      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_OUTPUT),
         max_latency_s_(Setting("max_latency_s")) {
     CheckParams("");
   }
-
-  uint32_t hooks() const override { return CLOTHMPC_EFFECT_OUTPUT; }
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const size_t n6 = 6 * static_cast<size_t>(initial.n_rows) * initial.n_cols;
@@ -47,7 +41,7 @@ class SensorLatency final : public EffectBase {
 
   void TransformOutput(const clothmpc_cloth_view& cloth, double* observed) override {
     const size_t n6 = 6 * static_cast<size_t>(cloth.n_rows) * cloth.n_cols;
-    if (size_ != n6) throw sdk::Error(std::string(kName) + ": transform_output before reset");
+    if (size_ != n6) throw sdk::Error(name() + ": transform_output before reset");
     const Eigen::Map<const Eigen::VectorXd> x(cloth.state, static_cast<Eigen::Index>(n6));
     // The output after reset (t = 0) is the initial state itself, already in the history.
     if (cloth.t_s > 0) history_.Push(cloth.t_s, x);
@@ -58,11 +52,7 @@ class SensorLatency final : public EffectBase {
 
  protected:
   void CheckParams(const std::string& where) const override {
-    if (param(0) > max_latency_s_) {
-      throw sdk::Error(std::string(kName) + ": " + where + "latency_s = " + NumberText(param(0)) +
-                       "; expected a number in [0, max_latency_s = " + NumberText(max_latency_s_) +
-                       "] [s] (raise max_latency_s to allow more)");
-    }
+    CheckAtMost(where, 0, "max_latency_s", max_latency_s_);
   }
 
  private:
@@ -74,6 +64,5 @@ class SensorLatency final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::SensorLatency, "effect/sensor_latency", "0.1.0",
-                       "the model reports the state of latency_s ago",
-                       clothmpc::effects::Table().schema_text())
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::SensorLatency, clothmpc::effects::Options, "0.1.0",
+    "the model reports the state of latency_s ago")

@@ -27,27 +27,21 @@
 namespace clothmpc::effects {
 namespace {
 
-constexpr const char* kName = "effect/shear";
-
 // The entry's options; the Param() ones are the learnable parameters, in this order.
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      EffectOptions(kName,
-                    "Shear springs on both diagonals of every quad, F = -k_s (|d| - L0) d/|d|, "
-                    "rest lengths from reset, d at the step's predicted midpoint x + v Ts/2 "
-                    "(stable for a force held over the step). Default: no stiffness.")
-          .Number("shear_stiffness_n_per_m", 0.0, "N/m", "k_s, stiffness of each diagonal spring")
-          .Min(0).Max(1000000.0).Param();
-  return table;
+sdk::OptionTable Options() {
+  return EffectOptions("effect/shear",
+                       "Shear springs on both diagonals of every quad, F = -k_s (|d| - L0) d/|d|, "
+                       "rest lengths from reset, d at the step's predicted midpoint x + v Ts/2 "
+                       "(stable for a force held over the step). Default: no stiffness.")
+      .Number("shear_stiffness_n_per_m", 0.0, "N/m", "k_s, stiffness of each diagonal spring")
+      .Min(0).Max(1000000.0).Param();
 }
 
 class Shear final : public EffectBase {
  public:
   Shear(const nlohmann::json& entry, const sdk::Context& context)
-      : EffectBase(Table(), entry),
+      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE),
         half_step_s_(0.5 * context.ts_s) {}
-
-  uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const Mesh m = MeshOf(initial);
@@ -68,8 +62,8 @@ class Shear final : public EffectBase {
   void Force(const clothmpc_cloth_view& cloth, double* force_N) override {
     const int n = cloth.n_rows * cloth.n_cols;
     if (n != nodes_) {
-      throw sdk::Error(std::string(kName) + ": force before reset (the rest lengths come from "
-                                            "the initial state)");
+      throw sdk::Error(name() + ": force before reset (the rest lengths come from the initial "
+                                "state)");
     }
     const double k = param(0);
     if (k == 0.0) return;
@@ -98,6 +92,5 @@ class Shear final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::Shear, "effect/shear", "0.1.0",
-                       "shear springs on the diagonals of every quad",
-                       clothmpc::effects::Table().schema_text())
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::Shear, clothmpc::effects::Options, "0.1.0",
+    "shear springs on the diagonals of every quad")

@@ -12,60 +12,47 @@
 namespace clothmpc::effects {
 namespace {
 
-constexpr const char* kName = "effect/wind";
-
 // The entry's options; the Param() ones are the learnable parameters, in this order.
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      EffectOptions(kName,
-                    "A constant wind: F_i = -A_i 1/2 rho C_d |v_n| v_n n_i with v_n = (v_i - w) . "
-                    "n_i. Default: no wind (w = 0) in still air with the flat plate's C_d 1.2, "
-                    "i.e. the quadratic drag of the cloth's own motion; drag_coefficient 0 "
-                    "switches it off.")
-          .Number("velocity_x_m_per_s", 0.0, "m/s", "w_x, the wind (world)")
-          .Min(-100).Max(100).Param()
-          .Number("velocity_y_m_per_s", 0.0, "m/s", "w_y")
-          .Min(-100).Max(100).Param()
-          .Number("velocity_z_m_per_s", 0.0, "m/s", "w_z")
-          .Min(-100).Max(100).Param()
-          .Number("drag_coefficient", 1.2, "", "C_d of the cloth as a flat plate")
-          .Min(0).Max(100).Param()
-          .Number("air_density_kg_per_m3", 1.2, "kg/m^3", "rho (fixed, not a parameter)")
-          .Min(0).Max(100);
-  return table;
+sdk::OptionTable Options() {
+  return EffectOptions("effect/wind",
+                       "A constant wind: F_i = -A_i 1/2 rho C_d |v_n| v_n n_i with v_n = (v_i - "
+                       "w) . n_i. Default: no wind (w = 0) in still air with the flat plate's C_d "
+                       "1.2, i.e. the quadratic drag of the cloth's own motion; drag_coefficient "
+                       "0 switches it off.")
+      .Number("velocity_x_m_per_s", 0.0, "m/s", "w_x, the wind (world)")
+      .Min(-100).Max(100).Param()
+      .Number("velocity_y_m_per_s", 0.0, "m/s", "w_y")
+      .Min(-100).Max(100).Param()
+      .Number("velocity_z_m_per_s", 0.0, "m/s", "w_z")
+      .Min(-100).Max(100).Param()
+      .Number("drag_coefficient", 1.2, "", "C_d of the cloth as a flat plate")
+      .Min(0).Max(100).Param()
+      .Number("air_density_kg_per_m3", 1.2, "kg/m^3", "rho (fixed, not a parameter)")
+      .Min(0).Max(100);
 }
 
 class WindEffect final : public EffectBase {
  public:
   WindEffect(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(Table(), entry),
+      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE),
         rho_(Setting("air_density_kg_per_m3")) {}
 
-  uint32_t hooks() const override { return CLOTHMPC_EFFECT_FORCE; }
-
-  void Reset(const clothmpc_cloth_view& initial) override {
-    areas_ = NodeAreas(initial.state, MeshOf(initial));
-  }
+  void Reset(const clothmpc_cloth_view& initial) override { areas_.Reset(initial); }
 
   void Force(const clothmpc_cloth_view& cloth, double* force_N) override {
-    if (areas_.size() != static_cast<size_t>(cloth.n_rows * cloth.n_cols)) {
-      throw sdk::Error(std::string(kName) + ": force before reset (the node areas come from the "
-                                            "initial state)");
-    }
     const double c2 = 0.5 * rho_ * param(3);
     if (c2 == 0.0) return;
-    AddNormalPressure(cloth, areas_, Eigen::Vector3d(param(0), param(1), param(2)), 0.0, c2,
-                      force_N);
+    AddNormalPressure(cloth, areas_.For(cloth, name()),
+                      Eigen::Vector3d(param(0), param(1), param(2)), 0.0, c2, force_N);
   }
 
  private:
   double rho_;
-  std::vector<double> areas_;
+  RestAreas areas_;
 };
 
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_EFFECT(clothmpc::effects::WindEffect, "effect/wind", "0.1.0",
-                       "a constant wind: normal-pressure drag with the velocity relative to the air",
-                       clothmpc::effects::Table().schema_text())
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::WindEffect, clothmpc::effects::Options, "0.1.0",
+    "a constant wind: normal-pressure drag with the velocity relative to the air")

@@ -6,6 +6,7 @@
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/effects/effect_test_harness.h"
+#include "clothmpc/testing/thrown.h"
 
 namespace clothmpc::effects::testing {
 namespace {
@@ -58,13 +59,10 @@ TEST(Wind, RefusesBadParameters) {
   EXPECT_THROW(MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"air_density_kg_per_m3", "x"}}, kRows, kCols),
                InputError);
   auto e = Wind({0, 1, 0}, 1.0);
-  try {
-    e->SetParams(Eigen::Vector4d(0, 200, 0, 1));
-    FAIL();
-  } catch (const RuntimeError& err) {
-    EXPECT_THAT(err.what(), ::testing::HasSubstr("velocity_y_m_per_s = 200; expected a number in "
-                                                 "[-100, 100] [m/s]"));
-  }
+  EXPECT_THAT(::clothmpc::testing::ThrownMessage<RuntimeError>(
+                  [&] { e->SetParams(Eigen::Vector4d(0, 200, 0, 1)); }),
+              ::testing::HasSubstr("velocity_y_m_per_s = 200; expected a number in "
+                                   "[-100, 100] [m/s]"));
 }
 
 }  // namespace

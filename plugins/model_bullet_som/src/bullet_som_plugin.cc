@@ -73,7 +73,7 @@ const sdk::OptionTable& Table() {
           .Integer("n_rows", d.grid.n_rows, "nodes per column of the mesh (n for a square mesh)")
           .Range(3, 1000)
           .Integer("n_cols", 0, "nodes per row; 0 = n_rows (square mesh); else >= 3")
-          .Range(0, 1000)
+          .Range(3, 1000).OrZero("= n_rows")
           .Number("mass_kg", dp.mass_kg, "kg",
                   "total mass of the cloth, spread equally over all nodes (M/N each); default "
                   "0.3 m x 0.3 m at 0.2 kg/m^2. Learnable.")
@@ -143,7 +143,6 @@ Built ReadEntry(const nlohmann::json& entry) {
   Built b;
   b.options.grid.n_rows = read.Integer("n_rows");
   const int n_cols = read.Integer("n_cols");
-  if (n_cols != 0 && n_cols < 3) read.Fail("n_cols", "0 (= n_rows) or an integer in [3, 1000]");
   b.options.grid.n_cols = n_cols == 0 ? b.options.grid.n_rows : n_cols;
   b.options.substeps = read.Integer("substeps");
   b.options.shear_links = read.Boolean("shear_links");
@@ -188,10 +187,7 @@ class BulletSomModel final : public sdk::Model {
   }
 
   void Step(const clothmpc_grasp& grasp, double dt_s) override {
-    mesh::CornerPair corners;
-    corners.left_W = Eigen::Map<const Eigen::Vector3d>(grasp.left_W);
-    corners.right_W = Eigen::Map<const Eigen::Vector3d>(grasp.right_W);
-    cloth_.Step(corners, dt_s);
+    cloth_.Step({Eigen::Vector3d(grasp.left_W), Eigen::Vector3d(grasp.right_W)}, dt_s);
   }
 
   void SetNodeMass(const double* extra_kg) override {

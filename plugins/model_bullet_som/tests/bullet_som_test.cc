@@ -1,8 +1,6 @@
 // Tests of model/bullet_som: the node order, the kinematic grasp, stability over the paper's
 // Ts range, the hanging rest shape, energy decay, external forces, the learnable parameters,
 // the aerodynamic models and the plug-in through its C vtable.
-#include <dlfcn.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -18,28 +16,20 @@
 #include "bullet_cloth.h"
 #include "clothmpc/sdk/abi.h"
 #include "clothmpc/sdk/plugin.h"
+#include "clothmpc/testing/plugin_library.h"
+#include "clothmpc/testing/thrown.h"
 
 namespace clothmpc::bullet_som {
 namespace {
 
 using ::testing::HasSubstr;
+using clothmpc::testing::ThrownMessage;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers
 // ---------------------------------------------------------------------------------------------
 
 constexpr double kWidth = 0.3;  // the paper's cloth side [m]
-
-template <class Body>
-std::string ThrownMessage(Body&& body) {
-  try {
-    body();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected an exception";
-  return "";
-}
 
 Options Square(int n) {
   Options o;
@@ -775,16 +765,10 @@ TEST(BulletSomChecks, NonSquareMeshHangsWithItsOwnCorners) {
 class BulletSomPlugin : public ::testing::Test {
  protected:
   void SetUp() override {
-    handle_ = dlopen(CLOTHMPC_BULLET_SOM_PLUGIN_PATH, RTLD_NOW | RTLD_LOCAL);
-    ASSERT_NE(handle_, nullptr) << dlerror();
-    const auto entry =
-        reinterpret_cast<clothmpc_plugin_entry_fn>(dlsym(handle_, CLOTHMPC_ENTRY_SYMBOL));
-    ASSERT_NE(entry, nullptr) << dlerror();
-    descriptor_ = entry();
+    descriptor_ = clothmpc::testing::OpenPlugin(CLOTHMPC_BULLET_SOM_PLUGIN_PATH);
     ASSERT_NE(descriptor_, nullptr);
     vtable_ = static_cast<const clothmpc_model_vtable*>(descriptor_->vtable);
   }
-  // The library stays loaded: the host never relies on dlclose (style.md, "The boundary").
 
   static nlohmann::json Context(double ts_s, double width_m) {
     return {{"ts_s", ts_s}, {"seed", 1}, {"role", "som"}, {"cloth_width_m", width_m}};
@@ -807,7 +791,6 @@ class BulletSomPlugin : public ::testing::Test {
     return error_text_;
   }
 
-  void* handle_ = nullptr;
   const clothmpc_plugin_descriptor* descriptor_ = nullptr;
   const clothmpc_model_vtable* vtable_ = nullptr;
   char error_text_[1024] = {};

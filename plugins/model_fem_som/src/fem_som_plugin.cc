@@ -23,7 +23,7 @@ const sdk::OptionTable& Table() {
       sdk::OptionTable("model/fem_som",
                        "Inextensible FEM cloth (Coltraro; the paper's SOM, docs/method.md §3)")
           .Integer("n_rows", 10, "nodes per column").Range(3, 60)
-          .Integer("n_cols", 0, "nodes per row; 0 = n_rows").Range(0, 60)
+          .Integer("n_cols", 0, "nodes per row; 0 = n_rows").Range(3, 60).OrZero("= n_rows")
           .Number("rho_kg_per_m2", 0.2, "kg/m^2", "ρ, surface density (inertia)").Above(0)
           .Number("delta_kg_per_m2", 0.2, "kg/m^2",
                   "δ, gravitational mass density; δ < ρ models the air slowing the fall")
@@ -50,11 +50,7 @@ class FemSom final : public sdk::Model {
       : FemSom(sdk::Entry(Table(), c), context) {}
   FemSom(const sdk::Entry& read, const sdk::Context& context)
       : n_rows_(read.Integer("n_rows")), n_cols_(read.Integer("n_cols")), ts_(context.ts_s) {
-    if (n_cols_ == 0) {
-      n_cols_ = n_rows_;
-    } else if (n_cols_ < 3) {
-      read.Fail("n_cols", "0 (= n_rows) or an integer in [3, 60]");
-    }
+    if (n_cols_ == 0) n_cols_ = n_rows_;
     p_.rho_kg_per_m2 = read.Number("rho_kg_per_m2");
     p_.delta_kg_per_m2 = read.Number("delta_kg_per_m2");
     p_.bending = read.Number("bending");

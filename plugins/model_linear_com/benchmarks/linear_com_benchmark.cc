@@ -4,23 +4,16 @@
 #include <benchmark/benchmark.h>
 
 #include "linear_cloth_model.h"
+#include "lut_n4_ts002.h"
 
 namespace clothmpc::linear_com {
 namespace {
 
-// LUT row n 4, Ts 0.02 (docs/method.md §1.8); the values only set the sparsity, not the cost.
-Params LutLikeParams() {
-  Params p;
-  p.stiffness_n_per_m = {-41.7998405537012, -39.1879707090799, -91.4967890838762};
-  p.damping_n_s_per_m = {-1.72864429464933, -1.33085664353071, -2.2554123678956};
-  p.delta_l0z_m = 0.0709542759848484;
-  return p;
-}
-
 LinearClothModel MakeModel(int n) {
   Physics physics;
   physics.ts_s = 0.02;
-  LinearClothModel model({n, n}, physics, LutLikeParams(), {});
+  // The LUT row only sets the sparsity, not the cost.
+  LinearClothModel model({n, n}, physics, LutN4Ts002(), {});
   model.ResetFlat(0.3);
   return model;
 }

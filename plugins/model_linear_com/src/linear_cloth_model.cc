@@ -28,6 +28,24 @@ std::string Num(double v) {
 
 [[noreturn]] void Fail(const std::string& message) { throw sdk::Error(kPrefix + message); }
 
+// Refuses what `call` was given, `per_node` values a node of the n-node mesh, when its length
+// differs or a value is not finite: "reset: state of 95 values, expected 96 (6 x 16 nodes)",
+// "set_external_force: force[3] = nan N; expected a finite number" (`of` and `unit` word it).
+void CheckNodeValues(const Eigen::VectorXd& v, int per_node, int n, const std::string& call,
+                     const std::string& of, const std::string& name, const std::string& unit) {
+  if (v.size() != per_node * n) {
+    Fail(call + ": " + of + std::to_string(v.size()) + " values, expected " +
+         std::to_string(per_node * n) + " (" + std::to_string(per_node) + " x " +
+         std::to_string(n) + " nodes)");
+  }
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v[i])) {
+      Fail(call + ": " + name + "[" + std::to_string(i) + "] = " + Num(v[i]) + unit +
+           "; expected a finite number");
+    }
+  }
+}
+
 // The up-to-4 structural neighbours of node k (docs/method.md §1.3: "2-4 structural neighbours").
 template <class Visit>
 void ForEachNeighbour(const mesh::Grid& grid, int k, Visit&& visit) {
@@ -282,16 +300,7 @@ void LinearClothModel::ResetFlat(double width_m) {
 
 void LinearClothModel::Reset(const Eigen::VectorXd& state_W) {
   const int n = num_nodes();
-  if (state_W.size() != 6 * n) {
-    Fail("reset: state of " + std::to_string(state_W.size()) + " values, expected " +
-         std::to_string(6 * n) + " (6 x " + std::to_string(n) + " nodes)");
-  }
-  for (Eigen::Index i = 0; i < state_W.size(); ++i) {
-    if (!std::isfinite(state_W[i])) {
-      Fail("reset: state[" + std::to_string(i) + "] = " + Num(state_W[i]) +
-           "; expected a finite number");
-    }
-  }
+  CheckNodeValues(state_W, 6, n, "reset", "state of ", "state", "");
   // docs/method.md §1.3: the rest shape is the reset mesh expressed in the local frame (cloth in
   // the XZ plane); with local_frame false the world positions are used directly (§1.3, open-
   // loop learning). Absolute positions are rotated: the model is translation invariant.
@@ -317,16 +326,7 @@ void LinearClothModel::Reset(const Eigen::VectorXd& state_W) {
 
 void LinearClothModel::SetState(const Eigen::VectorXd& state_W) {
   RequireReset("set_state");
-  const int n = num_nodes();
-  if (state_W.size() != 6 * n) {
-    Fail("set_state: state of " + std::to_string(state_W.size()) + " values, expected " +
-         std::to_string(6 * n) + " (6 x " + std::to_string(n) + " nodes)");
-  }
-  for (Eigen::Index i = 0; i < state_W.size(); ++i) {
-    if (!std::isfinite(state_W[i])) {
-      Fail("set_state: state[" + std::to_string(i) + "] = " + Num(state_W[i]) + "; expected a finite number");
-    }
-  }
+  CheckNodeValues(state_W, 6, num_nodes(), "set_state", "state of ", "state", "");
   state_W_ = state_W;
   pending_force_W_.reset();
 }
@@ -343,17 +343,7 @@ void LinearClothModel::SetParams(const Params& params) {
 }
 
 void LinearClothModel::SetExternalForce(const Eigen::VectorXd& force_W) {
-  const int n = num_nodes();
-  if (force_W.size() != 3 * n) {
-    Fail("set_external_force: " + std::to_string(force_W.size()) + " values, expected " +
-         std::to_string(3 * n) + " (3 x " + std::to_string(n) + " nodes)");
-  }
-  for (Eigen::Index i = 0; i < force_W.size(); ++i) {
-    if (!std::isfinite(force_W[i])) {
-      Fail("set_external_force: force[" + std::to_string(i) + "] = " + Num(force_W[i]) +
-           " N; expected a finite number");
-    }
-  }
+  CheckNodeValues(force_W, 3, num_nodes(), "set_external_force", "", "force", " N");
   pending_force_W_ = force_W;
 }
 

@@ -34,7 +34,8 @@ const sdk::OptionTable& Table() {
           .Closed()
           .Integer("n_rows", 4, "nodes per column of the mesh (n in the paper for a square mesh)")
           .Min(2)
-          .Integer("n_cols", 0, "nodes per row; 0 = n_rows (square mesh); else >= 2").Min(0)
+          .Integer("n_cols", 0, "nodes per row; 0 = n_rows (square mesh); else >= 2")
+          .Min(2).OrZero("= n_rows")
           .Numbers("stiffness_n_per_m", sdk::kNoDefault, "N/m",
                    "[kx, ky, kz] in the local cloth frame, <= 0 (they multiply the graph "
                    "Laplacian); overrides the LUT")
@@ -79,11 +80,7 @@ LinearClothModel BuildModel(const nlohmann::json& entry, const sdk::Context& con
   mesh::Grid grid;
   grid.n_rows = MeshSize(read, "n_rows");
   grid.n_cols = MeshSize(read, "n_cols");
-  if (grid.n_cols == 0) {
-    grid.n_cols = grid.n_rows;  // 0 = square mesh
-  } else if (grid.n_cols < 2) {
-    read.Fail("n_cols", "0 (= n_rows) or an integer >= 2");
-  }
+  if (grid.n_cols == 0) grid.n_cols = grid.n_rows;  // 0 = square mesh
   if (!(context.ts_s > 0.0) || !std::isfinite(context.ts_s)) {
     throw sdk::Error(std::string(kName) + ": context ts_s = " + sdk::NumberText(context.ts_s) +
                      " s (the host's /controller/ts_s); expected a number > 0: the model is "
@@ -157,10 +154,7 @@ class LinearComModel final : public sdk::Model {
   }
 
   void Step(const clothmpc_grasp& grasp, double dt_s) override {
-    mesh::CornerPair corners;
-    corners.left_W = Eigen::Map<const Eigen::Vector3d>(grasp.left_W);
-    corners.right_W = Eigen::Map<const Eigen::Vector3d>(grasp.right_W);
-    model_.Step(corners, dt_s);
+    model_.Step({Eigen::Vector3d(grasp.left_W), Eigen::Vector3d(grasp.right_W)}, dt_s);
   }
 
   void SetExternalForce(const double* force_N) override {

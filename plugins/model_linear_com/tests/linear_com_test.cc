@@ -1,6 +1,5 @@
 // Tests of model/linear_com: the matrices against hand-computed ones, stability, the rest shape
 // (super-elastic problem, paper Sec. III-A), the local frame, the LUT, and the C vtable.
-#include <dlfcn.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -19,13 +18,17 @@
 
 #include "clothmpc/sdk/abi.h"
 #include "clothmpc/sdk/plugin.h"
+#include "clothmpc/testing/plugin_library.h"
+#include "clothmpc/testing/thrown.h"
 #include "linear_cloth_model.h"
+#include "lut_n4_ts002.h"
 
 namespace clothmpc::linear_com {
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using clothmpc::testing::ThrownMessage;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers
@@ -51,26 +54,6 @@ class WithDataPack : public ::testing::Test {
         << " does not exist (set CLOTHMPC_DATA to the data folder)";
   }
 };
-
-// The LUT row n 4, Ts 0.02 s, copied from the CSV (docs/method.md §1.8) in full precision.
-Params LutN4Ts002() {
-  Params p;
-  p.stiffness_n_per_m = {-41.7998405537012, -39.1879707090799, -91.4967890838762};
-  p.damping_n_s_per_m = {-1.72864429464933, -1.33085664353071, -2.2554123678956};
-  p.delta_l0z_m = 0.0709542759848484;
-  return p;
-}
-
-template <class Body>
-std::string ThrownMessage(Body&& body) {
-  try {
-    body();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected an exception";
-  return "";
-}
 
 mesh::CornerPair UpperCorners(const LinearClothModel& model) {
   const int n = model.num_nodes();
@@ -705,17 +688,10 @@ class LinearComPlugin : public WithDataPack {
   void SetUp() override {
     WithDataPack::SetUp();
     if (HasFatalFailure()) return;
-    handle_ = dlopen(CLOTHMPC_LINEAR_COM_PLUGIN_PATH, RTLD_NOW | RTLD_LOCAL);
-    ASSERT_NE(handle_, nullptr) << dlerror();
-    const auto entry =
-        reinterpret_cast<clothmpc_plugin_entry_fn>(dlsym(handle_, CLOTHMPC_ENTRY_SYMBOL));
-    ASSERT_NE(entry, nullptr) << dlerror();
-    descriptor_ = entry();
+    descriptor_ = clothmpc::testing::OpenPlugin(CLOTHMPC_LINEAR_COM_PLUGIN_PATH);
     ASSERT_NE(descriptor_, nullptr);
     vtable_ = static_cast<const clothmpc_model_vtable*>(descriptor_->vtable);
   }
-  // The library stays loaded: an instance keeps its library alive, and the host never relies
-  // on dlclose (style.md, "The boundary").
 
   nlohmann::json Context(double ts_s, double width_m) const {
     return {{"ts_s", ts_s},          {"seed", 1},
@@ -729,7 +705,6 @@ class LinearComPlugin : public WithDataPack {
     return vtable_->create(config.dump().c_str(), context.dump().c_str(), nullptr, &error_);
   }
 
-  void* handle_ = nullptr;
   const clothmpc_plugin_descriptor* descriptor_ = nullptr;
   const clothmpc_model_vtable* vtable_ = nullptr;
   char error_text_[1024] = {};

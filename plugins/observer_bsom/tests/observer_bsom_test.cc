@@ -1,5 +1,5 @@
 // observer/bsom, Algorithm 1 case by case (paper Sec. IV-C; docs/method.md §2.4), through the
-// host's loader and its nested-component services (runner::HostServices), with the real
+// host's loader and its nested-component services (loader::HostServices), with the real
 // model/linear_com as the backup model (the parameters of configs/sim_lin.json).
 //
 // Tolerances: states are O(1) (positions ~0.5 m, velocities ~0.1 m/s). Where the B-SOM's result
@@ -20,10 +20,10 @@
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/loader/components.h"
+#include "clothmpc/loader/host_services.h"
 #include "clothmpc/loader/registry.h"
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/mesh/mesh.h"
-#include "clothmpc/runner/experiment.h"
 
 namespace clothmpc {
 namespace {
@@ -175,7 +175,7 @@ class BsomTest : public ::testing::Test {
     return m->State();
   }
 
-  runner::HostServices host_;
+  loader::HostServices host_;
 };
 
 TEST_F(BsomTest, IsAnEstimatorAtTheModelSizeAndEveryKeyIsDocumented) {

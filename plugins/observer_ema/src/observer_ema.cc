@@ -11,36 +11,25 @@
 namespace clothmpc::observers {
 namespace {
 
-constexpr const char* kName = "observer/ema";
-
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      sdk::OptionTable(kName,
-                       "Exponential moving average of the node positions (paper eq. 4_filtereq); "
-                       "velocities are the backward difference of the filtered positions over "
-                       "the capture times.")
-          .Number("alpha", 0.66, "",
-                  "α of eq. (4_filtereq), the weight of the newest measurement; 1 = no "
-                  "filtering")
-          .Above(0).Max(1);
-  return table;
+sdk::OptionTable Options() {
+  return sdk::OptionTable("observer/ema",
+                          "Exponential moving average of the node positions (paper eq. "
+                          "4_filtereq); velocities are the backward difference of the filtered "
+                          "positions over the capture times.")
+      .Number("alpha", 0.66, "",
+              "α of eq. (4_filtereq), the weight of the newest measurement; 1 = no "
+              "filtering")
+      .Above(0).Max(1);
 }
 
 MovingAverage FromEntry(const nlohmann::json& config) {
-  return MovingAverage::Exponential(sdk::Entry(Table(), config).Number("alpha"));
+  return MovingAverage::Exponential(sdk::Entry(sdk::TableOf<Options>(), config).Number("alpha"));
 }
-
-class EmaObserver final : public MovingAverageObserver {
- public:
-  /// Reads `alpha`. @throws sdk::Error naming the key and the value.
-  EmaObserver(const nlohmann::json& config, const sdk::Context& /*context*/)
-      : MovingAverageObserver(FromEntry(config)) {}
-};
 
 }  // namespace
 }  // namespace clothmpc::observers
 
-CLOTHMPC_EXPORT_OBSERVER(clothmpc::observers::EmaObserver, "observer/ema", "0.1.0",
-                         "exponential moving average of the measured node positions (paper "
-                         "eq. 4_filtereq, α = 0.66)",
-                         clothmpc::observers::Table().schema_text())
+CLOTHMPC_EXPORT_MOVING_AVERAGE(clothmpc::observers::Options, clothmpc::observers::FromEntry,
+    "0.1.0",
+    "exponential moving average of the measured node positions (paper "
+    "eq. 4_filtereq, α = 0.66)")

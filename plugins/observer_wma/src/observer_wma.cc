@@ -13,26 +13,22 @@
 namespace clothmpc::observers {
 namespace {
 
-constexpr const char* kName = "observer/wma";
-
-const sdk::OptionTable& Table() {
-  static const sdk::OptionTable table =
-      sdk::OptionTable(kName,
-                       "Weighted moving average of the node positions over the last "
-                       "len(weights) measurements (fewer at the start, normalised by the "
-                       "weights present); velocities are the backward difference of the "
-                       "filtered positions over the capture times.")
-          .Numbers("weights", nlohmann::json::array({3, 2, 1}), "",
-                   "weight of the newest, second newest, ... measurement; normalised to sum 1; "
-                   "the first must be > 0")
-          .Items(1, 1000).Min(0)
-          .Expect("an array of 1 to 1000 numbers >= 0, newest first, the first > 0",
-                  "a number >= 0");
-  return table;
+sdk::OptionTable Options() {
+  return sdk::OptionTable("observer/wma",
+                          "Weighted moving average of the node positions over the last "
+                          "len(weights) measurements (fewer at the start, normalised by the "
+                          "weights present); velocities are the backward difference of the "
+                          "filtered positions over the capture times.")
+      .Numbers("weights", nlohmann::json::array({3, 2, 1}), "",
+               "weight of the newest, second newest, ... measurement; normalised to sum 1; "
+               "the first must be > 0")
+      .Items(1, 1000).Min(0)
+      .Expect("an array of 1 to 1000 numbers >= 0, newest first, the first > 0",
+              "a number >= 0");
 }
 
 MovingAverage FromEntry(const nlohmann::json& config) {
-  const sdk::Entry read(Table(), config);
+  const sdk::Entry read(sdk::TableOf<Options>(), config);
   // The newest measurement must count: a rule on the first item that the table's per-item
   // range cannot state, checked first as the items are read in order.
   if (read.Has("weights")) {
@@ -51,17 +47,10 @@ MovingAverage FromEntry(const nlohmann::json& config) {
   return MovingAverage::Window(std::move(weights));
 }
 
-class WmaObserver final : public MovingAverageObserver {
- public:
-  /// Reads `weights`. @throws sdk::Error naming the key and the value.
-  WmaObserver(const nlohmann::json& config, const sdk::Context& /*context*/)
-      : MovingAverageObserver(FromEntry(config)) {}
-};
-
 }  // namespace
 }  // namespace clothmpc::observers
 
-CLOTHMPC_EXPORT_OBSERVER(clothmpc::observers::WmaObserver, "observer/wma", "0.1.0",
-                         "weighted moving average of the measured node positions (weights "
-                         "newest first, normalised)",
-                         clothmpc::observers::Table().schema_text())
+CLOTHMPC_EXPORT_MOVING_AVERAGE(clothmpc::observers::Options, clothmpc::observers::FromEntry,
+    "0.1.0",
+    "weighted moving average of the measured node positions (weights "
+    "newest first, normalised)")

@@ -142,13 +142,7 @@ class WamRosRobot final : public sdk::Robot {
     for (const std::string* t : {&desired_topic_, &tcp_topic_, &joints_topic_}) {
       if (t->empty()) throw sdk::Error(std::string(kName) + ": topic names must not be empty");
     }
-    try {
-      ros_msgs::InitOnce(c.String("node_name"), c.Boolean("anonymous"), kName);
-    } catch (const std::exception& e) {
-      throw sdk::Error(e.what());
-    }
-    nh_ = std::make_unique<ros::NodeHandle>();
-    nh_->setCallbackQueue(&queue_);
+    nh_ = ros_msgs::NodeHandleOn(&queue_, c.String("node_name"), c.Boolean("anonymous"), kName);
     pub_desired_ = nh_->advertise<geometry_msgs::PoseStamped>(desired_topic_, 100);
     if (!goal_topic_.empty()) pub_goal_ = nh_->advertise<cartesian_msgs::CartesianCommand>(goal_topic_, 100);
     // No Nagle: in lockstep every step is a round trip through the simulator.

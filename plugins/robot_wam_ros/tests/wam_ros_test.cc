@@ -2,8 +2,6 @@
 // the test process, on the test's own master (tests/ros_support/loopback_master.h): the
 // topics, the state it reports, and the watchdog (stale inputs: hold the last safe pose,
 // report, refuse, stop the run after abort_after_s).
-#include <dlfcn.h>
-
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -25,6 +23,7 @@
 #include "clothmpc/ros_msgs/node.h"
 #include "clothmpc/ros_msgs/topics.h"
 #include "clothmpc/sdk/abi.h"
+#include "clothmpc/testing/plugin_library.h"
 #include "ros_environment.h"
 
 namespace clothmpc::wam_ros {
@@ -163,11 +162,9 @@ clothmpc_robot_command Command(const geometry_msgs::Pose& p, double t) {
 class WamRos : public ::testing::Test {
  protected:
   void SetUp() override {
-    void* handle = dlopen(CLOTHMPC_WAM_ROS_PLUGIN_PATH, RTLD_NOW | RTLD_LOCAL);
-    ASSERT_NE(handle, nullptr) << dlerror();
-    auto entry = reinterpret_cast<clothmpc_plugin_entry_fn>(dlsym(handle, CLOTHMPC_ENTRY_SYMBOL));
-    ASSERT_NE(entry, nullptr);
-    const clothmpc_plugin_descriptor* d = entry();
+    const clothmpc_plugin_descriptor* d =
+        ::clothmpc::testing::OpenPlugin(CLOTHMPC_WAM_ROS_PLUGIN_PATH);
+    ASSERT_NE(d, nullptr);
     EXPECT_STREQ(d->name, "robot/wam_ros");
     vt_ = static_cast<const clothmpc_robot_vtable*>(d->vtable);
     error_.message = message_;

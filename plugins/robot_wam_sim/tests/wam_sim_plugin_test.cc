@@ -1,6 +1,4 @@
 // robot/wam_sim through its C vtable: dlopen the built plug-in, as the host loads it.
-#include <dlfcn.h>
-
 #include <cmath>
 #include <string>
 
@@ -9,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/sdk/abi.h"
+#include "clothmpc/testing/plugin_library.h"
 #include "wam_sim_config.h"
 #include "wam_test_util.h"
 
@@ -21,17 +20,12 @@ using ::testing::StartsWith;
 class WamSimPlugin : public ::testing::Test {
  protected:
   void SetUp() override {
-    handle_ = dlopen(CLOTHMPC_WAM_SIM_PLUGIN_PATH, RTLD_NOW | RTLD_LOCAL);
-    ASSERT_NE(handle_, nullptr) << dlerror();
-    auto entry =
-        reinterpret_cast<clothmpc_plugin_entry_fn>(dlsym(handle_, CLOTHMPC_ENTRY_SYMBOL));
-    ASSERT_NE(entry, nullptr);
-    descriptor_ = entry();
+    descriptor_ = ::clothmpc::testing::OpenPlugin(CLOTHMPC_WAM_SIM_PLUGIN_PATH);
+    ASSERT_NE(descriptor_, nullptr);
     vt_ = static_cast<const clothmpc_robot_vtable*>(descriptor_->vtable);
     error_.message = message_;
     error_.capacity = sizeof(message_);
   }
-  // Never dlclose (style.md: an instance keeps its library alive).
 
   clothmpc_instance* Create(const nlohmann::json& config, double width = 0.3) {
     message_[0] = '\0';
@@ -72,7 +66,6 @@ class WamSimPlugin : public ::testing::Test {
     return testing::InitialUpperCorners(testing::Numbered(10).rows[0]);
   }
 
-  void* handle_ = nullptr;
   const clothmpc_plugin_descriptor* descriptor_ = nullptr;
   const clothmpc_robot_vtable* vt_ = nullptr;
   char message_[1024] = {0};

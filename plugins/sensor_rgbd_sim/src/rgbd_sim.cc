@@ -104,11 +104,11 @@ const sdk::OptionTable& Table() {
           .Integer("n_cols", d.n_cols,
                    "nodes along the image horizontal; 0 = n_rows (the cloth's n_cols when both "
                    "are 0); else >= 2")
-          .Min(0).Max(200)
+          .Range(2, 200).OrZero("the cloth's size")
           .Integer("n_rows", d.n_rows,
                    "nodes of the published mesh along the image vertical; 0 = the cloth's n_rows; "
                    "else >= 2")
-          .Min(0).Max(200)
+          .Range(2, 200).OrZero("the cloth's size")
           .Boolean("noise", d.noise, "false: the noiseless camera (no depth noise, no dropouts)")
           .List("occluders", OccluderTable(), nlohmann::json::array(),
                 "boxes that block the camera (paper Sec. V-E): each an axis-aligned box in world "
@@ -216,11 +216,8 @@ Options ParseOptions(const nlohmann::json& entry) {
   o.depth_sigma_a_m = read.Number("depth_sigma_a_m");
   o.depth_sigma_b_per_m = read.Number("depth_sigma_b_per_m");
   o.dropout_probability = read.Number("dropout_probability");
-  for (const char* key : {"n_rows", "n_cols"}) {
-    const int n = read.Integer(key);
-    if (n == 1) read.Fail(key, "0 (the cloth's size) or an integer in [2, 200]");
-    (std::string(key) == "n_rows" ? o.n_rows : o.n_cols) = n;
-  }
+  o.n_rows = read.Integer("n_rows");
+  o.n_cols = read.Integer("n_cols");
   o.depth_window_half_px = read.Integer("depth_window_half_px");
   o.roi_margin_px = read.Integer("roi_margin_px");
   o.ray_packet = read.Integer("ray_packet");

@@ -2,8 +2,6 @@
 // on a flat and on a swung, curved cloth; depth noise against its model; dropouts and the NaN
 // fill; an occluder; the clocks; the calibration in simulation; the plug-in through its C
 // vtable. Tolerances are stated where they are asserted, with the measured values beside.
-#include <dlfcn.h>
-
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -16,6 +14,7 @@
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/mesh/mesh.h"
 #include "clothmpc/sdk/abi.h"
+#include "clothmpc/testing/plugin_library.h"
 #include "clothmpc/vision/vision.h"
 #include "rgbd_sim.h"
 
@@ -516,15 +515,10 @@ TEST(RgbdSimOptions, EveryRayPacketGivesTheSameImage) {
 }
 
 struct Plugin {
-  void* handle = nullptr;
   const clothmpc_plugin_descriptor* d = nullptr;
   const clothmpc_sensor_vtable* vt = nullptr;
-  Plugin() {
-    handle = dlopen(CLOTHMPC_RGBD_SIM_PLUGIN_PATH, RTLD_NOW | RTLD_LOCAL);
-    if (handle == nullptr) return;
-    auto entry = reinterpret_cast<clothmpc_plugin_entry_fn>(dlsym(handle, CLOTHMPC_ENTRY_SYMBOL));
-    d = entry();
-    vt = static_cast<const clothmpc_sensor_vtable*>(d->vtable);
+  Plugin() : d(::clothmpc::testing::OpenPlugin(CLOTHMPC_RGBD_SIM_PLUGIN_PATH)) {
+    if (d != nullptr) vt = static_cast<const clothmpc_sensor_vtable*>(d->vtable);
   }
 };
 
@@ -541,7 +535,7 @@ std::string CreateError(const Plugin& p, const std::string& config) {
 
 TEST(RgbdSimPlugin, ThroughTheCVtable) {
   const Plugin p;
-  ASSERT_NE(p.handle, nullptr) << dlerror();
+  ASSERT_NE(p.d, nullptr);
   EXPECT_STREQ(p.d->name, "sensor/rgbd_sim");
   EXPECT_EQ(p.d->kind, CLOTHMPC_KIND_SENSOR);
   EXPECT_EQ(p.d->abi_major, CLOTHMPC_ABI_MAJOR);

@@ -104,13 +104,7 @@ class RosMeshSensor final : public sdk::Sensor {
         timeout_s_(c.Number("timeout_s")) {
     std::string topic = c.String("topic");
     if (topic.empty()) topic = som_state_ ? ros_msgs::kSomStateTopic : ros_msgs::kClothMeshTopic;
-    try {
-      ros_msgs::InitOnce(c.String("node_name"), c.Boolean("anonymous"), kName);
-    } catch (const std::exception& e) {
-      throw sdk::Error(e.what());
-    }
-    nh_ = std::make_unique<ros::NodeHandle>();
-    nh_->setCallbackQueue(&queue_);
+    nh_ = ros_msgs::NodeHandleOn(&queue_, c.String("node_name"), c.Boolean("anonymous"), kName);
     const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
     sub_ = som_state_ ? nh_->subscribe(topic, queue_size_, &RosMeshSensor::OnState, this, hints)
                       : nh_->subscribe(topic, queue_size_, &RosMeshSensor::OnMesh, this, hints);

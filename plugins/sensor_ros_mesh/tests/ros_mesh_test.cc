@@ -1,8 +1,6 @@
 // sensor/ros_mesh through its C vtable against a fake segmentation node in the test process, on
 // the test's own master: stamps into run time with the epoch parameter, the values as published
 // (float32, NaN kept), sizes checked, meshes from before the run dropped, the SOMstate variant.
-#include <dlfcn.h>
-
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -19,6 +17,7 @@
 #include "clothmpc/ros_msgs/node.h"
 #include "clothmpc/ros_msgs/topics.h"
 #include "clothmpc/sdk/abi.h"
+#include "clothmpc/testing/plugin_library.h"
 #include "ros_environment.h"
 #include "mpc_vision/SOMstate.h"
 
@@ -33,11 +32,10 @@ using Steady = std::chrono::steady_clock;
 class RosMesh : public ::testing::Test {
  protected:
   void SetUp() override {
-    void* handle = dlopen(CLOTHMPC_ROS_MESH_PLUGIN_PATH, RTLD_NOW | RTLD_LOCAL);
-    ASSERT_NE(handle, nullptr) << dlerror();
-    auto entry = reinterpret_cast<clothmpc_plugin_entry_fn>(dlsym(handle, CLOTHMPC_ENTRY_SYMBOL));
-    ASSERT_NE(entry, nullptr);
-    vt_ = static_cast<const clothmpc_sensor_vtable*>(entry()->vtable);
+    const clothmpc_plugin_descriptor* d =
+        ::clothmpc::testing::OpenPlugin(CLOTHMPC_ROS_MESH_PLUGIN_PATH);
+    ASSERT_NE(d, nullptr);
+    vt_ = static_cast<const clothmpc_sensor_vtable*>(d->vtable);
     error_.message = message_;
     error_.capacity = sizeof(message_);
     topic_ = "/m" + std::to_string(counter_++);

@@ -24,12 +24,8 @@ constexpr double kIpoptDefaultMaxCpuTime = 1e6;
 
 std::string Prefix() { return std::string(kPluginName) + ": "; }
 
-std::string FormatNumber(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
+// 17 significant digits, as the SDK words the problem's numbers (ProblemView::Number).
+std::string FormatNumber(double v) { return sdk::ProblemView::Number(v); }
 
 const char* StatusName(Ipopt::ApplicationReturnStatus status) {
   switch (status) {

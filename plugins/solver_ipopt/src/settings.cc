@@ -1,16 +1,16 @@
 #include "settings.h"
 
+#include "clothmpc/solvers/solver_options.h"
+
 namespace clothmpc::solver_ipopt {
 
 const sdk::OptionTable& SettingsTable() {
   static const sdk::OptionTable table =
-      sdk::OptionTable(kPluginName,
-                       "Ipopt 3.11 (interior point, MUMPS) with the host's exact Lagrangian "
-                       "Hessian. Defaults are the authors' (docs/method.md §2.1): Ipopt's defaults, "
-                       "silent. The host's time_limit_s sets max_cpu_time and a wall-clock stop; "
-                       "should_stop() is polled every iteration.")
-          .Style({".", false, true})  // solver messages end with a full stop
-          .Closed()
+      solvers::SolverOptions(kPluginName,
+                             "Ipopt 3.11 (interior point, MUMPS) with the host's exact Lagrangian "
+                             "Hessian. Defaults are the authors' (docs/method.md §2.1): Ipopt's "
+                             "defaults, silent. The host's time_limit_s sets max_cpu_time and a "
+                             "wall-clock stop; should_stop() is polled every iteration.")
           .Number("tol", 1e-08, "",
                   "Ipopt's tol: convergence tolerance of the scaled NLP error. It is absolute on "
                   "the MPC cost (Ipopt never scales a small objective up): with costs of "

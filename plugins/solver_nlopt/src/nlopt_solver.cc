@@ -20,12 +20,8 @@ using Clock = std::chrono::steady_clock;
 
 std::string Prefix() { return std::string(kPluginName) + ": "; }
 
-std::string FormatNumber(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
+// 17 significant digits, as the SDK words the problem's numbers (ProblemView::Number).
+std::string FormatNumber(double v) { return sdk::ProblemView::Number(v); }
 
 // A returned point counts as feasible when no constraint is violated by more than this (or
 // by constraint_tol, if that is looser). SLSQP ends a few ulps to ~1e-12 off an equality

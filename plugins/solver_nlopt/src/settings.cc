@@ -1,21 +1,22 @@
 #include "settings.h"
 
+#include "clothmpc/solvers/solver_options.h"
+
 namespace clothmpc::solver_nlopt {
 
 const sdk::OptionTable& SettingsTable() {
   static const sdk::OptionTable table =
-      sdk::OptionTable(kPluginName,
-                       "NLopt 2.7 on the condensed MPC problem. The rigid link makes it "
-                       "equality-constrained: slsqp, auglag, auglag_eq, cobyla and isres accept "
-                       "equalities; mma and ccsaq accept only inequalities and are rejected at "
-                       "solve time when the problem has equalities. con_lb == con_ub is an "
-                       "equality, otherwise each finite side is an inequality. The host's "
-                       "time_limit_s sets maxtime; should_stop() is polled at every objective "
-                       "evaluation. iterations = objective evaluations; multipliers are "
-                       "least-squares estimates at the returned point. The authors used Ipopt: "
-                       "for fidelity prefer solver/ipopt (docs/method.md §8).")
-          .Style({".", false, true})  // solver messages end with a full stop
-          .Closed()
+      solvers::SolverOptions(kPluginName,
+                             "NLopt 2.7 on the condensed MPC problem. The rigid link makes it "
+                             "equality-constrained: slsqp, auglag, auglag_eq, cobyla and isres "
+                             "accept equalities; mma and ccsaq accept only inequalities and are "
+                             "rejected at solve time when the problem has equalities. con_lb == "
+                             "con_ub is an equality, otherwise each finite side is an inequality. "
+                             "The host's time_limit_s sets maxtime; should_stop() is polled at "
+                             "every objective evaluation. iterations = objective evaluations; "
+                             "multipliers are least-squares estimates at the returned point. The "
+                             "authors used Ipopt: for fidelity prefer solver/ipopt "
+                             "(docs/method.md §8).")
           .Enum("algorithm", "slsqp", {"slsqp", "auglag", "auglag_eq", "cobyla", "isres", "mma", "ccsaq"},
                 "slsqp: SQP with BFGS (LD_SLSQP; equalities and inequalities). auglag: augmented "
                 "Lagrangian for every constraint, sub-problems (bounds only) by local_algorithm. "

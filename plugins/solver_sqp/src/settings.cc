@@ -1,19 +1,20 @@
 #include "settings.h"
 
+#include "clothmpc/solvers/solver_options.h"
+
 namespace clothmpc::solver_sqp {
 
 const sdk::OptionTable& SettingsTable() {
   static const sdk::OptionTable table =
-      sdk::OptionTable(kPluginName,
-                       "SQP for the condensed MPC problem: exact Lagrangian Hessian factored per "
-                       "variable group (GROUP_SEPARABLE: one 2Hp x 2Hp Cholesky per axis), QP "
-                       "sub-problems by a dual active-set method on the Schur complement of the "
-                       "active rows (size Hp for the rigid link), warm-started from the last "
-                       "active set and multipliers, l1 merit line search with a second-order "
-                       "correction. time_limit_s and should_stop() are checked between iterations "
-                       "and at every active-set change.")
-          .Style({".", false, true})  // solver messages end with a full stop
-          .Closed()
+      solvers::SolverOptions(kPluginName,
+                             "SQP for the condensed MPC problem: exact Lagrangian Hessian "
+                             "factored per variable group (GROUP_SEPARABLE: one 2Hp x 2Hp "
+                             "Cholesky per axis), QP sub-problems by a dual active-set method on "
+                             "the Schur complement of the active rows (size Hp for the rigid "
+                             "link), warm-started from the last active set and multipliers, l1 "
+                             "merit line search with a second-order correction. time_limit_s and "
+                             "should_stop() are checked between iterations and at every "
+                             "active-set change.")
           .Number("tol", 1e-10, "",
                   "Tolerance on the scaled KKT residual: stationarity relative to the gradient "
                   "scale max(|grad f|, |J' lambda|), constraint violation in the rows' own units "

@@ -459,12 +459,18 @@ class SqpRun {
     for (int j = 0; j < n_; ++j) w_max = std::max(w_max, std::abs(w_[j]));
     if (!(d.lpNorm<Eigen::Infinity>() <= 10.0 * kEps * w_max && theta == 1.0)) return false;
     lambda_ = lambda_qp_;
+    StopWithKktStatus();
+    return true;
+  }
+
+  // Where the iteration cannot go further: the KKT residual at w decides the status (OPTIMAL
+  // within tol, ACCEPTABLE within the acceptable level, else NUMERICAL).
+  void StopWithKktStatus() {
     stats_.kkt = KktAt();
     const double kkt_now = stats_.kkt.max();
     status_ = kkt_now <= settings_.tol ? CLOTHMPC_SOLVE_OPTIMAL
               : kkt_now <= acceptable_ ? CLOTHMPC_SOLVE_ACCEPTABLE
                                        : CLOTHMPC_SOLVE_NUMERICAL;
-    return true;
   }
 
   void Project(double alpha, const VectorXd& step, std::vector<double>& out) const {
@@ -581,11 +587,7 @@ class SqpRun {
     }
     if (!moved) {
       // The step is below the resolution of w: nothing further can change.
-      stats_.kkt = KktAt();
-      const double kkt_now = stats_.kkt.max();
-      status_ = kkt_now <= settings_.tol ? CLOTHMPC_SOLVE_OPTIMAL
-                : kkt_now <= acceptable_ ? CLOTHMPC_SOLVE_ACCEPTABLE
-                                         : CLOTHMPC_SOLVE_NUMERICAL;
+      StopWithKktStatus();
     }
     return true;
   }

@@ -7,12 +7,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include "clothmpc/sdk/abi.h"
+#include "clothmpc/sdk/error.h"
 
 namespace clothmpc::effects {
 
@@ -87,6 +89,29 @@ inline void AddNormalPressure(const clothmpc_cloth_view& v, const std::vector<do
     }
   }
 }
+
+/// The node areas of the reset (rest) mesh, which the normal-pressure effects (drag, wind) hold
+/// between reset and every force: the areas stay those of the rest shape, the normals are the
+/// current ones.
+class RestAreas {
+ public:
+  void Reset(const clothmpc_cloth_view& initial) {
+    areas_ = NodeAreas(initial.state, MeshOf(initial));
+  }
+  /// The areas for a force on `cloth`. @throws sdk::Error "<effect>: force before reset ..."
+  /// when no reset gave the areas of this mesh.
+  const std::vector<double>& For(const clothmpc_cloth_view& cloth,
+                                 const std::string& effect) const {
+    if (areas_.size() != static_cast<size_t>(cloth.n_rows * cloth.n_cols)) {
+      throw sdk::Error(effect + ": force before reset (the node areas come from the initial "
+                                "state)");
+    }
+    return areas_;
+  }
+
+ private:
+  std::vector<double> areas_;
+};
 
 }  // namespace clothmpc::effects
 

@@ -4,9 +4,14 @@
 // component entry under THEIR OWN NAME (so a fitted value can be written back into the config
 // as is) and settable through set_params, both checked with one-line errors
 // "effect/drag: /linear_n_s_per_m3 = -1; expected a number in [0, 1000000] [N s/m^3]".
+//
+// An effect plug-in states three things once: a function declaring its options (EffectOptions
+// and its options; sdk::TableOf builds the table once), a class on EffectBase naming its hooks,
+// and CLOTHMPC_EXPORT_KIT_EFFECT, which takes the plug-in's name and schema from the table.
 #ifndef CLOTHMPC_EFFECTS_EFFECT_BASE_H_
 #define CLOTHMPC_EFFECTS_EFFECT_BASE_H_
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -28,16 +33,19 @@ inline sdk::OptionTable EffectOptions(std::string name, std::string description)
 /// settings), holds the parameter values, implements the SDK's parameter calls.
 class EffectBase : public sdk::Effect {
  public:
-  /// `table` must outlive the effect (declare it as a function-local static).
-  /// @throws sdk::Error for an entry that is not an object, an unknown key or a bad value.
-  EffectBase(const sdk::OptionTable& table, const nlohmann::json& entry)
-      : table_(table), entry_(table, entry) {
+  /// `table` must outlive the effect (sdk::TableOf); `hooks` are the CLOTHMPC_EFFECT_* the class
+  /// implements. @throws sdk::Error for an entry that is not an object, an unknown key or a
+  /// bad value.
+  EffectBase(const sdk::OptionTable& table, const nlohmann::json& entry, uint32_t hooks)
+      : table_(table), entry_(table, entry), hooks_(hooks) {
     for (const sdk::Option& o : table_.options()) {
       if (!o.param) continue;
       params_.push_back(&o);
       values_.push_back(entry_.Number(o.name));
     }
   }
+
+  uint32_t hooks() const final { return hooks_; }
 
   std::vector<std::string> ParamNames() const override {
     std::vector<std::string> names;
@@ -81,13 +89,42 @@ class EffectBase : public sdk::Effect {
     return given > 0 ? given : context.cloth_mass_kg;
   }
 
+  /// For CheckParams: refuses parameter `i` above the fixed setting `limit_key` = `limit` (a
+  /// delay longer than the history kept), in the words of the parameter's own range.
+  void CheckAtMost(const std::string& where, size_t i, const std::string& limit_key,
+                   double limit) const {
+    if (param(i) > limit) {
+      const sdk::Option& p = *params_[i];
+      throw sdk::Error(name() + ": " + where + p.name + " = " + NumberText(param(i)) +
+                       "; expected a number in [" + NumberText(p.lo) + ", " + limit_key + " = " +
+                       NumberText(limit) + "] [" + p.unit + "] (raise " + limit_key +
+                       " to allow more)");
+    }
+  }
+  /// For CheckParams: refuses a non-zero parameter `i` that acts through the cloth's mass
+  /// when the mass is unknown (ClothMass() 0).
+  void CheckMassKnown(const std::string& where, size_t i, double mass_kg) const {
+    if (param(i) != 0.0 && !(mass_kg > 0)) {
+      throw sdk::Error(name() + ": " + where + params_[i]->name + " = " + NumberText(param(i)) +
+                       " needs the cloth's mass, which the host does not know; give "
+                       "cloth_mass_kg > 0 [kg]");
+    }
+  }
+
  private:
   const sdk::OptionTable& table_;
   sdk::Entry entry_;
+  uint32_t hooks_;
   std::vector<const sdk::Option*> params_;
   std::vector<double> values_;
 };
 
 }  // namespace clothmpc::effects
+
+/// Exports the effect CLASS (on EffectBase) whose options `DECLARE` declares: the plug-in's
+/// name and schema come from sdk::TableOf<DECLARE>().
+#define CLOTHMPC_EXPORT_KIT_EFFECT(CLASS, DECLARE, VERSION, SUMMARY)                        \
+  CLOTHMPC_EXPORT_EFFECT(CLASS, ::clothmpc::sdk::TableOf<DECLARE>().plugin_name().c_str(),  \
+                         VERSION, SUMMARY, ::clothmpc::sdk::TableOf<DECLARE>().schema_text())
 
 #endif  // CLOTHMPC_EFFECTS_EFFECT_BASE_H_

@@ -145,6 +145,22 @@ class MovingAverageObserver : public sdk::Observer {
   Eigen::VectorXd estimate_;
 };
 
+/// The observer of a filter plug-in: `Read` turns the plug-in's entry into its filter (each
+/// plug-in only reads its keys) and throws sdk::Error naming the key and the value.
+template <MovingAverage (*Read)(const nlohmann::json&)>
+class MovingAverageFilter final : public MovingAverageObserver {
+ public:
+  MovingAverageFilter(const nlohmann::json& config, const sdk::Context& /*context*/)
+      : MovingAverageObserver(Read(config)) {}
+};
+
 }  // namespace clothmpc::observers
+
+/// Exports the filter plug-in whose options `DECLARE` declares and whose entry `READ` turns into
+/// its filter: the plug-in's name and schema come from sdk::TableOf<DECLARE>().
+#define CLOTHMPC_EXPORT_MOVING_AVERAGE(DECLARE, READ, VERSION, SUMMARY)                          \
+  CLOTHMPC_EXPORT_OBSERVER(::clothmpc::observers::MovingAverageFilter<READ>,                     \
+                           ::clothmpc::sdk::TableOf<DECLARE>().plugin_name().c_str(), VERSION,   \
+                           SUMMARY, ::clothmpc::sdk::TableOf<DECLARE>().schema_text())
 
 #endif  // CLOTHMPC_OBSERVERS_MOVING_AVERAGE_H_

@@ -7,10 +7,12 @@
 #include <cinttypes>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
 #include <nlohmann/json.hpp>
+#include <ros/callback_queue.h>
 #include <ros/master.h>
 #include <ros/param.h>
 #include <ros/ros.h>
@@ -37,6 +39,18 @@ inline void InitOnce(const std::string& node_name, bool anonymous, const std::st
                              " (ROS_MASTER_URI); start roscore or rosmaster --core first (ROS 1 comes "
                              "with tools/setup)");
   }
+}
+
+/// InitOnce, then a node handle of the plug-in `who` whose callbacks go to `queue`: each ROS
+/// plug-in spins its own queue in its own calls, so no callback runs behind the host's back.
+/// @throws std::runtime_error as InitOnce (the SDK's adapter reports it as the create's error).
+inline std::unique_ptr<ros::NodeHandle> NodeHandleOn(ros::CallbackQueue* queue,
+                                                     const std::string& node_name, bool anonymous,
+                                                     const std::string& who) {
+  InitOnce(node_name, anonymous, who);
+  auto nh = std::make_unique<ros::NodeHandle>();
+  nh->setCallbackQueue(queue);
+  return nh;
 }
 
 /// `config` with the top-level defaults of `schema_text` (a plug-in's JSON schema) filled in:

@@ -172,6 +172,35 @@ inline void ExpectGrid(int n_rows, int n_cols, const char* call) {
   }
 }
 
+/// A kind's vtable with its size and the entries every kind has (create, destroy).
+template <class Vtable, class Base, class T>
+Vtable NewVtable() {
+  Vtable v{};
+  v.struct_size = sizeof(v);
+  v.create = &Create<Base, T>;
+  v.destroy = &Destroy<Base>;
+  return v;
+}
+
+// The parameter entries, the same for every kind that has parameters (models, effects).
+template <class Base>
+clothmpc_status GetParams(clothmpc_instance* s, double* p, uint32_t n, clothmpc_error* e) noexcept {
+  return Call<Base>(s, e, [&](Base& object) {
+    const std::vector<double> values = object.GetParams();
+    CheckLength(n, values.size(), "get_params");
+    ExpectFinite(values.data(), values.size(), "get_params", "values");
+    std::copy(values.begin(), values.end(), p);
+  });
+}
+template <class Base>
+clothmpc_status SetParams(clothmpc_instance* s, const double* p, uint32_t n,
+                          clothmpc_error* e) noexcept {
+  return Call<Base>(s, e, [&](Base& object) {
+    CheckLength(n, object.ParamNames().size(), "set_params");
+    object.SetParams(std::vector<double>(p, p + n));
+  });
+}
+
 // An override of a base-class hook is what turns an optional entry on: when T does not declare
 // its own, &T::Hook still names the base's member function, of the base's type.
 template <class T>
@@ -183,10 +212,7 @@ constexpr bool kSetsState = !std::is_same_v<decltype(&T::SetState), void (Model:
 
 template <class T>
 clothmpc_model_vtable MakeModelVtable() {
-  clothmpc_model_vtable v{};
-  v.struct_size = sizeof(v);
-  v.create = &Create<Model, T>;
-  v.destroy = &Destroy<Model>;
+  auto v = NewVtable<clothmpc_model_vtable, Model, T>();
   v.get_info = [](clothmpc_instance* s, clothmpc_model_info* info, clothmpc_error* e) noexcept {
     return Call<Model>(s, e, [&](Model& m) {
       clothmpc_model_info mine{};
@@ -227,20 +253,8 @@ clothmpc_model_vtable MakeModelVtable() {
       m.SetExternalForce(f);
     });
   };
-  v.get_params = [](clothmpc_instance* s, double* p, uint32_t n, clothmpc_error* e) noexcept {
-    return Call<Model>(s, e, [&](Model& m) {
-      const std::vector<double> values = m.GetParams();
-      CheckLength(n, values.size(), "get_params");
-      ExpectFinite(values.data(), values.size(), "get_params", "values");
-      std::copy(values.begin(), values.end(), p);
-    });
-  };
-  v.set_params = [](clothmpc_instance* s, const double* p, uint32_t n, clothmpc_error* e) noexcept {
-    return Call<Model>(s, e, [&](Model& m) {
-      CheckLength(n, m.ParamNames().size(), "set_params");
-      m.SetParams(std::vector<double>(p, p + n));
-    });
-  };
+  v.get_params = &GetParams<Model>;
+  v.set_params = &SetParams<Model>;
   v.param_name = &ParamName<Model>;
   v.get_linear = [](clothmpc_instance* s, clothmpc_linear_model* out, clothmpc_error* e) noexcept {
     return Call<Model>(s, e, [&](Model& m) {
@@ -276,10 +290,7 @@ clothmpc_model_vtable MakeModelVtable() {
 
 template <class T>
 clothmpc_solver_vtable MakeSolverVtable() {
-  clothmpc_solver_vtable v{};
-  v.struct_size = sizeof(v);
-  v.create = &Create<Solver, T>;
-  v.destroy = &Destroy<Solver>;
+  auto v = NewVtable<clothmpc_solver_vtable, Solver, T>();
   v.solve = [](clothmpc_instance* s, const clothmpc_problem* p, clothmpc_solution* out,
                clothmpc_error* e) noexcept {
     return Call<Solver>(s, e, [&](Solver& solver) {
@@ -294,10 +305,7 @@ clothmpc_solver_vtable MakeSolverVtable() {
 
 template <class T>
 clothmpc_observer_vtable MakeObserverVtable() {
-  clothmpc_observer_vtable v{};
-  v.struct_size = sizeof(v);
-  v.create = &Create<Observer, T>;
-  v.destroy = &Destroy<Observer>;
+  auto v = NewVtable<clothmpc_observer_vtable, Observer, T>();
   v.get_info = [](clothmpc_instance* s, clothmpc_observer_info* info, clothmpc_error* e) noexcept {
     return Call<Observer>(s, e, [&](Observer& o) {
       const clothmpc_observer_info mine = o.Info();
@@ -343,10 +351,7 @@ clothmpc_observer_vtable MakeObserverVtable() {
 
 template <class T>
 clothmpc_robot_vtable MakeRobotVtable() {
-  clothmpc_robot_vtable v{};
-  v.struct_size = sizeof(v);
-  v.create = &Create<Robot, T>;
-  v.destroy = &Destroy<Robot>;
+  auto v = NewVtable<clothmpc_robot_vtable, Robot, T>();
   v.reset = [](clothmpc_instance* s, const clothmpc_robot_command* c, clothmpc_error* e) noexcept {
     return Call<Robot>(s, e, [&](Robot& r) { r.Reset(*c); });
   };
@@ -372,10 +377,7 @@ clothmpc_robot_vtable MakeRobotVtable() {
 
 template <class T>
 clothmpc_sensor_vtable MakeSensorVtable() {
-  clothmpc_sensor_vtable v{};
-  v.struct_size = sizeof(v);
-  v.create = &Create<Sensor, T>;
-  v.destroy = &Destroy<Sensor>;
+  auto v = NewVtable<clothmpc_sensor_vtable, Sensor, T>();
   v.get_info = [](clothmpc_instance* s, clothmpc_sensor_info* info, clothmpc_error* e) noexcept {
     return Call<Sensor>(s, e, [&](Sensor& sensor) { Hand(sensor.Info(), info, "get_info", "the info struct"); });
   };
@@ -414,10 +416,7 @@ clothmpc_sensor_vtable MakeSensorVtable() {
 
 template <class T>
 clothmpc_effect_vtable MakeEffectVtable() {
-  clothmpc_effect_vtable v{};
-  v.struct_size = sizeof(v);
-  v.create = &Create<Effect, T>;
-  v.destroy = &Destroy<Effect>;
+  auto v = NewVtable<clothmpc_effect_vtable, Effect, T>();
   v.get_info = [](clothmpc_instance* s, clothmpc_effect_info* info, clothmpc_error* e) noexcept {
     return Call<Effect>(s, e, [&](Effect& fx) {
       clothmpc_effect_info mine{};
@@ -454,20 +453,8 @@ clothmpc_effect_vtable MakeEffectVtable() {
       if (FiniteView(*c)) ExpectFinite(obs, n, "transform_output", "observed");
     });
   };
-  v.get_params = [](clothmpc_instance* s, double* p, uint32_t n, clothmpc_error* e) noexcept {
-    return Call<Effect>(s, e, [&](Effect& fx) {
-      const std::vector<double> values = fx.GetParams();
-      CheckLength(n, values.size(), "get_params");
-      ExpectFinite(values.data(), values.size(), "get_params", "values");
-      std::copy(values.begin(), values.end(), p);
-    });
-  };
-  v.set_params = [](clothmpc_instance* s, const double* p, uint32_t n, clothmpc_error* e) noexcept {
-    return Call<Effect>(s, e, [&](Effect& fx) {
-      CheckLength(n, fx.ParamNames().size(), "set_params");
-      fx.SetParams(std::vector<double>(p, p + n));
-    });
-  };
+  v.get_params = &GetParams<Effect>;
+  v.set_params = &SetParams<Effect>;
   v.param_name = &ParamName<Effect>;
   v.reset = [](clothmpc_instance* s, const clothmpc_cloth_view* c, clothmpc_error* e) noexcept {
     return Call<Effect>(s, e, [&](Effect& fx) {

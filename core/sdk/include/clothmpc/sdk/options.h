@@ -72,6 +72,8 @@ struct Option {
   std::string kind;           ///< kComponent: "model", "observer", ...
   std::shared_ptr<const OptionTable> nested;  ///< kObject (checked), kList (item table)
   bool param = false;         ///< a learnable parameter (effects: get/set_params)
+  /// kInteger: when not empty, 0 is allowed besides the range and means this ("= n_rows").
+  std::string zero_means;
   nlohmann::json schema_extra = nlohmann::json::object();  ///< merged into the option's schema
 
   bool has_default() const { return !fallback.is_discarded(); }
@@ -81,6 +83,7 @@ struct Option {
   }
   /// True when the finite number `x` is within the declared range.
   bool InRange(double x) const {
+    if (!zero_means.empty() && x == 0) return true;
     return std::isfinite(x) && (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
   }
 };
@@ -187,6 +190,14 @@ class OptionTable {
   /// Inclusive range [lo, hi].
   template <class L, class H>
   OptionTable& Range(L lo, H hi) { return Min(lo).Max(hi); }
+  /// Allows 0 besides the range of the last option (an integer), meaning `meaning`: e.g.
+  /// `.Integer("n_cols", 0, ...).Range(3, 1000).OrZero("= n_rows")` reads 0 or 3..1000 and
+  /// words its message "expected 0 (= n_rows) or an integer in [3, 1000]". The schema's
+  /// minimum is 0, so the host's validation lets 0 through and the table refuses 1 and 2.
+  OptionTable& OrZero(std::string meaning) {
+    Last().zero_means = std::move(meaning);
+    return *this;
+  }
   /// Array length bounds (kNumbers, kList); -1 = none.
   OptionTable& Items(int min_items, int max_items) {
     Last().min_items = min_items;
@@ -263,7 +274,7 @@ class OptionTable {
     return s;
   }
   /// The schema as text, for the descriptor. The pointer lives as long as the table (declare
-  /// the table as a function-local static).
+  /// the table as a function-local static, or use TableOf).
   const char* schema_text() const {
     if (!schema_text_) schema_text_ = std::make_shared<std::string>(SchemaJson().dump());
     return schema_text_->c_str();
@@ -274,7 +285,10 @@ class OptionTable {
     if (!o.expected.empty()) return o.expected;
     std::string s;
     switch (o.type) {
-      case OptionType::kInteger: s = "an integer" + RangeText(o, true); break;
+      case OptionType::kInteger:
+        s = "an integer" + RangeText(o, true);
+        if (!o.zero_means.empty()) s = "0 (" + o.zero_means + ") or " + s;
+        break;
       case OptionType::kNumber: s = "a number" + RangeText(o, false); break;
       case OptionType::kBoolean: return "true or false";
       case OptionType::kString: return "a string";
@@ -376,7 +390,11 @@ class OptionTable {
     return "";
   }
   static void WriteBounds(const Option& o, nlohmann::json& s) {
-    if (!o.lo_json.is_null()) s[o.lo_open ? "exclusiveMinimum" : "minimum"] = o.lo_json;
+    if (!o.zero_means.empty() && o.lo > 0) {
+      s["minimum"] = 0;  // OrZero: 0 or the range
+    } else if (!o.lo_json.is_null()) {
+      s[o.lo_open ? "exclusiveMinimum" : "minimum"] = o.lo_json;
+    }
     if (!o.hi_json.is_null()) s[o.hi_open ? "exclusiveMaximum" : "maximum"] = o.hi_json;
   }
   static nlohmann::json OptionSchema(const Option& o) {
@@ -434,6 +452,16 @@ class OptionTable {
   std::vector<Option> options_;
   mutable std::shared_ptr<std::string> schema_text_;
 };
+
+/// The table `Declare` returns, built on first use and kept while the plug-in is loaded: the
+/// plug-in's objects and the descriptor's schema text point into it. A plug-in declares its
+/// options in a function `OptionTable Options()` and uses TableOf<Options>() wherever it
+/// needs the table.
+template <OptionTable (*Declare)()>
+const OptionTable& TableOf() {
+  static const OptionTable table = Declare();
+  return table;
+}
 
 /// One component entry (or nested object) read against its table: construction checks that it
 /// is an object without unknown keys; each accessor checks one value when it is read and
@@ -602,7 +630,7 @@ class Entry {
   }
 
   /// "<plugin>: /<pointer><key> = <value>; expected <allowed>" (for cross-checks that the
-  /// table cannot state, e.g. "0 (= n_rows) or an integer >= 2").
+  /// table cannot state, e.g. "a number in (0, frame_rate_hz = 30]").
   [[noreturn]] void Fail(const std::string& key, const nlohmann::json& value,
                          const std::string& allowed) const {
     root_->Fail(pointer_ + key, value, allowed);

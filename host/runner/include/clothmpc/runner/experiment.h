@@ -12,6 +12,7 @@
 
 #include "clothmpc/config/config.h"
 #include "clothmpc/loader/components.h"
+#include "clothmpc/loader/host_services.h"
 #include "clothmpc/loader/registry.h"
 #include "clothmpc/mpc/controller.h"
 #include "clothmpc/reference/trajectory.h"
@@ -63,28 +64,16 @@ std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s,
                                                     const nlohmann::json& entry, uint64_t seed);
 
-/// What the host offers plug-ins during create (clothmpc_host_api): nested components, e.g.
-/// the backup model of a B-SOM observer, created from the same registry and context.
-class HostServices {
- public:
-  HostServices(const loader::Registry* registry, nlohmann::json context);
-  const clothmpc_host_api* api() const { return &api_; }
-
- private:
-  static clothmpc_status CreateComponent(void* host, int32_t kind, const char* entry_json,
-                                         const void** vtable, clothmpc_instance** instance,
-                                         clothmpc_error* error);
-  static void DestroyComponent(void* host, const void* vtable, clothmpc_instance* instance);
-  const loader::Registry* registry_;
-  nlohmann::json context_;
-  clothmpc_host_api api_{};
-};
+/// The host's services for plug-ins during create (nested components) over `registry`, with
+/// the effect wrapper for a nested model entry with "effects" (effect_model.h).
+std::unique_ptr<loader::HostServices> MakeHostServices(const loader::Registry* registry,
+                                                       nlohmann::json context);
 
 /// Everything a closed-loop run needs, created from a validated config.
 struct Experiment {
   ValidatedConfig cfg;  ///< the document is only written out (config.resolved.json) and names places in messages
   ExperimentSpec spec;  ///< what the host reads of it (ParseExperimentSpec)
-  std::unique_ptr<HostServices> host;  ///< outlives every component
+  std::unique_ptr<loader::HostServices> host;  ///< outlives every component
   reference::Trajectory trajectory;
   double ts_s = 0;  ///< spec.controller.ts_s
   double cloth_width_m = 0;
