@@ -220,7 +220,9 @@ json RealRunConfig(const Job& j) {
       {"controller", {{"ts_s", j.row.ts_s}, {"horizon_steps", j.row.hp}, {"tcp_offset_m", j.tcp_offset_m}}},
       {"observer", {{"plugin", "observer/bsom"}, {"vision_weight", j.row.w_v}}},
       {"robot", {{"plugin", "robot/wam_ros"}}},
-      {"sensor", {{"plugin", "sensor/ros_mesh"}}}};
+      // The authors' vision node sent the 4 x 4 world-frame state (mpc_vision/SOMstate: the
+      // pack's som_state_4x4.csv).
+      {"sensor", {{"plugin", "sensor/ros_mesh"}, {"message", "som_state"}, {"n_rows", 4}}}};
   return runner::ValidateRecordedConfig(std::move(doc)).doc.value;
 }
 
