@@ -47,7 +47,7 @@ json EffectOf(const Fit& f) {
 }
 
 // The effect `plugin` among the named ones of the final model (after the base's own).
-json EstimatedEffect(const Diagnosis& d, const std::string& plugin) {
+json FinalEffect(const Diagnosis& d, const std::string& plugin) {
   const size_t from = d.base_entry.contains("effects") ? d.base_entry["effects"].size() : 0;
   const json effects = d.after.entry.contains("effects") ? d.after.entry["effects"] : json::array();
   for (size_t e = from; e < effects.size(); ++e) {
@@ -56,7 +56,7 @@ json EstimatedEffect(const Diagnosis& d, const std::string& plugin) {
   return json::object();
 }
 
-const MagnitudeRange* RangeOf(const Diagnosis& d, const std::string& plugin) {
+const MagnitudeRange* RangeNamed(const Diagnosis& d, const std::string& plugin) {
   for (const MagnitudeRange& r : d.ranges) {
     if (r.plugin == plugin) return &r;
   }
@@ -173,8 +173,8 @@ json DiagnosisJson(const Diagnosis& d, const Dataset& data, const ReportInputs& 
       for (const Slot& sl : w.slots) {
         if (sl.effect >= 0 && w.entry["effects"][static_cast<size_t>(sl.effect)].value("plugin", "") == w.plugin) fitted_keys[sl.key] = true;
       }
-      const MagnitudeRange* range = RangeOf(d, w.plugin);
-      if (range != nullptr) effect["magnitude"] = MagnitudeJson(*range, EstimatedEffect(d, w.plugin), fitted_keys);
+      const MagnitudeRange* range = RangeNamed(d, w.plugin);
+      if (range != nullptr) effect["magnitude"] = MagnitudeJson(*range, FinalEffect(d, w.plugin), fitted_keys);
       effect["evidence"] = {{"text", r.evidence}, {"agrees", w.agrees}, {"p_value", w.p_value},
                                        {"heldout_rmse_before_m", std::sqrt(r.current.scores.heldout_mse)},
                                        {"heldout_rmse_after_m", std::sqrt(w.scores.heldout_mse)},
@@ -288,12 +288,14 @@ std::string DiagnosisText(const Diagnosis& d, const Dataset& data, const ReportI
   if (!d.ranges.empty()) {
     o << "how sure each magnitude is (the values the workflow's rules cannot tell from the fit on the held-out blocks, everything else held):\n";
     for (const MagnitudeRange& r : d.ranges) {
-      const json e = EstimatedEffect(d, r.plugin);
+      const json e = FinalEffect(d, r.plugin);
       for (const Slot& sl : d.after.slots) {
         if (sl.effect < 0 || d.after.entry["effects"][static_cast<size_t>(sl.effect)].value("plugin", "") != r.plugin) continue;
+        // A negative value (a sag upwards, a wind towards -y) turns the factors' ends around.
         const double v = e.value(sl.key, 0.0), a = std::min(v * r.low, v * r.high), b = std::max(v * r.low, v * r.high);
+        const bool a_open = v < 0 ? r.high_open : r.low_open, b_open = v < 0 ? r.low_open : r.high_open;
         std::snprintf(buf, sizeof(buf), "  %s.%s = %.4g, the data support %s%.4g to %.4g%s (x%.2f to x%.2f)\n", r.plugin.c_str(),
-                      sl.key.c_str(), v, r.low_open ? "<= " : "", a, b, r.high_open ? " or more" : "", r.low, r.high);
+                      sl.key.c_str(), v, a_open ? "<= " : "", a, b, b_open ? " or more" : "", r.low, r.high);
         o << buf;
       }
     }
