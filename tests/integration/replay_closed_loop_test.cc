@@ -53,13 +53,13 @@ TEST(ReplayClosedLoop, ANamedPathIsReadOrRefusedNeverReplacedByThePacksCopy) {
   const CliResult r = RunCli("replay-closed-loop " + named + " --quiet --out " + FreshDir("replay_named").string() + "/out");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err, named + ": no such run folder or bag; expected a closed-loop run folder (u_tcp.csv, som_state_4x4.csv), "
-                           "a clothmpc run folder (config.resolved.json, run.bag) or a ROS 1 bag\n");
+                           "a clothmpc run folder (config.resolved.json, kpis.json, run.bag) or a ROS 1 bag\n");
   // A folder without a run, and a file that is not a bag, are refused by their names too.
   const fs::path dir = FreshDir("replay_not_a_run");
   const CliResult folder = RunCli("replay-closed-loop " + dir.string());
   EXPECT_EQ(folder.exit_code, 2);
   EXPECT_EQ(folder.err, dir.string() + ": not a run folder; expected a closed-loop run folder (u_tcp.csv, som_state_4x4.csv), "
-                                       "a clothmpc run folder (config.resolved.json, run.bag) or a ROS 1 bag\n");
+                                       "a clothmpc run folder (config.resolved.json, kpis.json, run.bag) or a ROS 1 bag\n");
   WriteFile(dir / "x.bag", "not a bag at all");
   const CliResult garbage = RunCli("replay-closed-loop " + (dir / "x.bag").string());
   EXPECT_EQ(garbage.exit_code, 2);

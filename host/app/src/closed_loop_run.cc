@@ -126,7 +126,7 @@ RunSource OpenRun(const std::string& named) {
   const fs::file_status st = fs::status(path, ec);
   const std::string expected =
       "expected a closed-loop run folder (u_tcp.csv, som_state_4x4.csv), a clothmpc run folder "
-      "(config.resolved.json, run.bag) or a ROS 1 bag";
+      "(config.resolved.json, kpis.json, run.bag) or a ROS 1 bag";
   if (st.type() == fs::file_type::not_found) throw InputError(named + ": no such run folder or bag; " + expected);
   if (st.type() != fs::file_type::directory) {
     r.messages = std::make_unique<rosbag_io::BagReader>(path);  // refuses what is not a bag

@@ -115,7 +115,7 @@ const CommandSpec& ReplayClosedLoopSpec() {
       "RUN is read as named, never replaced by the data pack's copy:\n"
       "  a run folder of the data pack's layout (u_tcp.csv, som_state_4x4.csv): inside the pack, its\n"
       "    settings (trajectory, Ts, Hp, W_V) are its closed_loop/index.csv row; elsewhere, --set;\n"
-      "  a clothmpc run folder (config.resolved.json and run.bag): the settings of its config;\n"
+      "  a clothmpc run folder (config.resolved.json, kpis.json and run.bag): the settings of its config;\n"
       "  a recording of clothmpc import --rosbag (its replay/ folder): the bag's settings, else --set;\n"
       "  a ROS 1 bag: the settings it carries (/clothmpc/settings, written by --write-bag and by\n"
       "    /output/rosbag), else --set (a foreign bag: /reference/trajectory, /controller/ts_s,\n"
