@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
@@ -56,6 +58,15 @@ json FinalEffect(const Diagnosis& d, const std::string& plugin) {
   return json::object();
 }
 
+// The keys of effect `plugin` that fit `f` fitted (not its fixed ones, such as cloth_mass_kg).
+std::vector<std::string> FittedKeys(const Fit& f, const std::string& plugin) {
+  std::vector<std::string> keys;
+  for (const Slot& sl : f.slots) {
+    if (sl.effect >= 0 && f.entry["effects"][static_cast<size_t>(sl.effect)].value("plugin", "") == plugin) keys.push_back(sl.key);
+  }
+  return keys;
+}
+
 const MagnitudeRange* RangeNamed(const Diagnosis& d, const std::string& plugin) {
   for (const MagnitudeRange& r : d.ranges) {
     if (r.plugin == plugin) return &r;
@@ -64,12 +75,11 @@ const MagnitudeRange* RangeNamed(const Diagnosis& d, const std::string& plugin) 
 }
 
 // The range of each fitted key of the effect: the final model's value times the range's factors.
-json MagnitudeJson(const MagnitudeRange& r, const json& fitted_effect, const json& fitted_keys) {
+json MagnitudeJson(const MagnitudeRange& r, const json& fitted_effect, const std::vector<std::string>& fitted_keys) {
   json keys = json::object();
-  for (auto it = fitted_effect.begin(); it != fitted_effect.end(); ++it) {
-    if (!fitted_keys.contains(it.key()) || !it.value().is_number()) continue;
-    const double v = it.value().get<double>();
-    keys[it.key()] = {{"fitted", v}, {"low", std::min(v * r.low, v * r.high)}, {"high", std::max(v * r.low, v * r.high)}};
+  for (const std::string& k : fitted_keys) {
+    const double v = fitted_effect.value(k, 0.0);
+    keys[k] = {{"fitted", v}, {"low", std::min(v * r.low, v * r.high)}, {"high", std::max(v * r.low, v * r.high)}};
   }
   json profile = json::array();
   for (size_t i = 0; i < r.factors.size(); ++i) {
@@ -168,13 +178,8 @@ json DiagnosisJson(const Diagnosis& d, const Dataset& data, const ReportInputs& 
       jr["winner"] = w.plugin;
       json effect = {{"plugin", w.plugin}, {"name", r.name}, {"round", r.index}, {"entry", EffectOf(w)},
                      {"fitted_parameters", Parameters(w)}};
-      // Its own fitted keys (not the fixed ones such as cloth_mass_kg).
-      json fitted_keys = json::object();
-      for (const Slot& sl : w.slots) {
-        if (sl.effect >= 0 && w.entry["effects"][static_cast<size_t>(sl.effect)].value("plugin", "") == w.plugin) fitted_keys[sl.key] = true;
-      }
       const MagnitudeRange* range = RangeNamed(d, w.plugin);
-      if (range != nullptr) effect["magnitude"] = MagnitudeJson(*range, FinalEffect(d, w.plugin), fitted_keys);
+      if (range != nullptr) effect["magnitude"] = MagnitudeJson(*range, FinalEffect(d, w.plugin), FittedKeys(w, w.plugin));
       effect["evidence"] = {{"text", r.evidence}, {"agrees", w.agrees}, {"p_value", w.p_value},
                                        {"heldout_rmse_before_m", std::sqrt(r.current.scores.heldout_mse)},
                                        {"heldout_rmse_after_m", std::sqrt(w.scores.heldout_mse)},
@@ -289,13 +294,12 @@ std::string DiagnosisText(const Diagnosis& d, const Dataset& data, const ReportI
     o << "how sure each magnitude is (the values the workflow's rules cannot tell from the fit on the held-out blocks, everything else held):\n";
     for (const MagnitudeRange& r : d.ranges) {
       const json e = FinalEffect(d, r.plugin);
-      for (const Slot& sl : d.after.slots) {
-        if (sl.effect < 0 || d.after.entry["effects"][static_cast<size_t>(sl.effect)].value("plugin", "") != r.plugin) continue;
+      for (const std::string& key : FittedKeys(d.after, r.plugin)) {
         // A negative value (a sag upwards, a wind towards -y) turns the factors' ends around.
-        const double v = e.value(sl.key, 0.0), a = std::min(v * r.low, v * r.high), b = std::max(v * r.low, v * r.high);
+        const double v = e.value(key, 0.0), a = std::min(v * r.low, v * r.high), b = std::max(v * r.low, v * r.high);
         const bool a_open = v < 0 ? r.high_open : r.low_open, b_open = v < 0 ? r.low_open : r.high_open;
         std::snprintf(buf, sizeof(buf), "  %s.%s = %.4g, the data support %s%.4g to %.4g%s (x%.2f to x%.2f)\n", r.plugin.c_str(),
-                      sl.key.c_str(), v, a_open ? "<= " : "", a, b, b_open ? " or more" : "", r.low, r.high);
+                      key.c_str(), v, a_open ? "<= " : "", a, b, b_open ? " or more" : "", r.low, r.high);
         o << buf;
       }
     }
