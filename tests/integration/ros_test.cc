@@ -135,9 +135,13 @@ TEST_F(RosLoop, LockstepAcrossProcessesMatchesTheInProcessRunWithWind) {
   ASSERT_EQ(ros.exit_code, 0) << ros.err << "\nnode:\n" << node_.Log();
   const json a = ReadJson(dir_ / "inproc" / "kpis.json"), b = ReadJson(dir_ / "ros" / "kpis.json"),
              c = ReadJson(dir_ / "calm" / "kpis.json");
-  // The wind moves KPI1 by millimetres; across processes it stays within the linear plant's bound.
+  // The wind moves KPI1 by a tenth of a millimetre or more; across processes the two runs agree
+  // to micrometres. Not to rounding as without the wind: the meshes cross the process as
+  // float32 (1e-7 m), and with the wind's velocity-dependent drag the camera's pixel grid turned
+  // that into another depth pixel at one frame (1.2 mm at t = 17.9 s; the counts of
+  // ExpectSameFeedback still agree). A node without the wind is 100 times farther off.
   EXPECT_GT(std::abs(a["kpi1_m"].get<double>() - c["kpi1_m"].get<double>()), 1e-4);
-  EXPECT_NEAR(b["kpi1_m"].get<double>(), a["kpi1_m"].get<double>(), 1e-9)
+  EXPECT_NEAR(b["kpi1_m"].get<double>(), a["kpi1_m"].get<double>(), 1e-6 + 0.01 * std::abs(a["kpi1_m"].get<double>() - c["kpi1_m"].get<double>()))
       << "in-process " << a["kpi1_m"] << " m, over ROS " << b["kpi1_m"] << " m";
   ExpectSameFeedback(a, b);
 }

@@ -270,7 +270,7 @@ int DiagnoseCommand(const ParsedArgs& args) {
   if (!model_entry.is_object()) {
     throw InputError(positional[0] + ": " + pointer + " is not a model entry; --model names /som, /com or /bsom of the config");
   }
-  const std::unique_ptr<loader::ModelComponent> probe = runner::CreateModel(cfg, pointer, ts, spec.seed);
+  const std::unique_ptr<loader::ModelComponent> probe = runner::CreateModel(cfg, spec, pointer, ts);
   const fs::path lib_file = candidates.empty() ? ProjectDir() / "configs" / "diagnose" / "candidates.json" : fs::path(candidates);
   diagnose::Library lib = diagnose::LoadLibrary(lib_file, cfg.registry);
   if (max_evaluations > 0) lib.settings.max_evaluations = max_evaluations;

@@ -69,7 +69,7 @@ Args ReadArgs(const ParsedArgs& p) {
 // Provenance: the recording as it was (grid, timing, the import's processing), what the
 // replay did to it, and the parameters the model ran with and where its entry came from.
 void AddProvenance(json& about, const recording::Recording& rec, const runner::ReplayResult& r, const loader::ModelComponent& m,
-                   const runner::ValidatedConfig& cfg, const std::string& model_pointer) {
+                   const runner::ValidatedConfig& cfg, const runner::ExperimentSpec& spec, const std::string& model_pointer) {
   const bool nested = (rec.grid.n_rows - 1) % std::max(1, r.grid.n_rows - 1) == 0 &&
                       (rec.grid.n_cols - 1) % std::max(1, r.grid.n_cols - 1) == 0;
   json recording_info = {{"n_rows", rec.grid.n_rows}, {"n_cols", rec.grid.n_cols}, {"frames", rec.num_frames()},
@@ -87,7 +87,7 @@ void AddProvenance(json& about, const recording::Recording& rec, const runner::R
   about["parameters"] = parameters;
   // The record of where the model came from (written into replay.json, not read): the resolved
   // entry and the provenance of its keys, as the document holds them.
-  about["model_entry"] = cfg.doc.value.value(json::json_pointer(model_pointer), json());
+  about["model_entry"] = spec.components.At(model_pointer);
   about["model_entry_from"] = cfg.doc.OriginOf(model_pointer);
   // The keys the config (or --set) gave; every other one is the plug-in's default, and a
   // parameter given by neither comes from the plug-in's own source (the linear COM's LUT row
@@ -121,7 +121,10 @@ int Replay(const Args& a) {
   const runner::ExperimentSpec spec = runner::ParseExperimentSpec(cfg.doc);
   const double config_ts = spec.controller.ts_s;
   const double dt = spec.controller.ts_s_stated || !(rec.UniformStep() > 0) ? config_ts : rec.UniformStep();
-  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, a.model, dt, spec.seed);
+  if (a.model != "/som" && a.model != "/com" && a.model != "/bsom") {
+    throw InputError("--model " + a.model + ": expected /som, /com or /bsom (the config's model entries)");
+  }
+  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, spec, a.model, dt);
   // The horizon first: it is how the MPC uses the model (every Ts, Hp Ts ahead of the estimate).
   const bool horizon = !a.no_horizon;
   runner::HorizonOptions hopt;
@@ -153,7 +156,7 @@ int Replay(const Args& a) {
                 {"ts_s", dt}, {"n_rows", r.grid.n_rows}, {"n_cols", r.grid.n_cols},
                 {"drive", runner::DriveName(r.drive)}, {"model_steps", r.model_steps},
                 {"frames_uniform_at_model_step", r.per_frame}};
-  AddProvenance(about, rec, r, *model, cfg, a.model);
+  AddProvenance(about, rec, r, *model, cfg, spec, a.model);
   if (hr) {
     about["horizon"] = runner::HorizonJson(*hr);
     runner::WriteHorizonCsv(out, *hr);  // the folder exists after this; replay.json comes last

@@ -83,7 +83,7 @@ struct ValidationSummary {
 // every parameter written out (the linear COM's θ as its stiffness/damping vectors), the step,
 // and in the description the command and the data that made it.
 json FittedConfig(const Problem& p, const Eigen::VectorXd& theta, const std::string& learner, int threads) {
-  json entry = p.cfg.doc.value["model"];
+  json entry = p.model_entry;
   static const std::map<std::string, std::pair<std::string, int>> kVectorParams = {
       {"kx_n_per_m", {"stiffness_n_per_m", 0}}, {"ky_n_per_m", {"stiffness_n_per_m", 1}},
       {"kz_n_per_m", {"stiffness_n_per_m", 2}}, {"bx_n_s_per_m", {"damping_n_s_per_m", 0}},
@@ -276,7 +276,7 @@ Outcome Learn(const Problem& p, int threads, bool quiet) {
   WriteFileAtomically(p.out / "lut_row.csv", row + "\n");
   json theta = json::object();
   for (size_t i = 0; i < p.param_names.size(); ++i) theta[p.param_names[i]] = o.theta[static_cast<Eigen::Index>(i)];
-  json result = {{"learner", learner}, {"model", v["model"]["plugin"]}, {"n", p.n}, {"ts_s", p.ts_s},
+  json result = {{"learner", learner}, {"model", p.model_entry["plugin"]}, {"n", p.n}, {"ts_s", p.ts_s},
                  {"theta", theta}, {"free", [&] {
                    std::vector<std::string> f;
                    for (Eigen::Index k : p.free) f.push_back(p.param_names[static_cast<size_t>(k)]);
@@ -355,7 +355,7 @@ Outcome LearnPerRecording(const Problem& p, int threads, bool quiet) {
   json theta = json::object();
   for (size_t i = 0; i < p.param_names.size(); ++i) theta[p.param_names[i]] = o.theta[static_cast<Eigen::Index>(i)];
   const json result = {{"learner", p.cfg.doc.value["learner"]}, {"combination", "reps_weighted_mean (ε 0.5, rewards clipped at -1200)"},
-                       {"model", p.cfg.doc.value["model"]["plugin"]}, {"n", p.n}, {"ts_s", p.ts_s}, {"theta", theta},
+                       {"model", p.model_entry["plugin"]}, {"n", p.n}, {"ts_s", p.ts_s}, {"theta", theta},
                        {"reward_cm2", o.reward}, {"recordings", per}, {"validation", validation}, {"per_recording_runs", runs},
                        {"rollouts", o.rollouts}, {"wall_s", o.wall_s}};
   WriteFileAtomically(p.out / "result.json", result.dump(2) + "\n");

@@ -180,7 +180,7 @@ void ReadParameters(Problem& p) {
   json& v = doc.value;
   std::vector<config::Issue> issues;
   // The model (also checks that it can be created at this step) and its parameter list.
-  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(p.cfg, "/model", p.ts_s, v["seed"].get<uint64_t>());
+  std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(p.cfg, "/model", p.ts_s, p.model_entry, p.seed);
   p.param_names = model->ParamNames();
   const size_t d = p.param_names.size();
   if (d == 0) throw InputError(Issue(doc, "/model/plugin", "a model plug-in with learnable parameters (this one has none)"));
@@ -287,6 +287,8 @@ Problem LoadProblem(const fs::path& config_path, const std::vector<std::string>&
   json& v = p.cfg.doc.value;
   p.n = v["n"].get<int>();
   p.ts_s = v["ts_s"].get<double>();
+  p.seed = v["seed"].get<uint64_t>();
+  p.model_entry = v["model"];
   p.horizon_objective = v["objective"] == "horizon";
   p.horizon.horizon_s = v["horizon"]["horizon_s"].get<double>();
   p.horizon.every_s = v["horizon"]["every_s"].get<double>();

@@ -34,6 +34,8 @@ struct Problem {
   fs::path config_path;
   int n = 0;
   double ts_s = 0;
+  uint64_t seed = 0;
+  json model_entry;  ///< /model, with the learning run's n as its size
   std::vector<std::string> recording_names;
   std::vector<recording::Recording> recordings;  ///< on the n x n grid, step ts_s
   std::vector<std::string> param_names;
@@ -78,7 +80,7 @@ class Rollouts {
   /// recording's replay is independent, so every figure is the same as one after the other.
   Rollouts(const Problem& p, int workers, int recording_threads = 1) : p_(p) {
     const int models = std::max(workers, recording_threads);
-    for (int w = 0; w < models; ++w) models_.push_back(runner::CreateModel(p.cfg, "/model", p.ts_s, p.cfg.doc.value["seed"].get<uint64_t>()));
+    for (int w = 0; w < models; ++w) models_.push_back(runner::CreateModel(p.cfg, "/model", p.ts_s, p.model_entry, p.seed));
     if (recording_threads > 1) pool_ = std::make_unique<learn::ThreadPool>(recording_threads);
   }
   /// Every parameter, physical, from the free ones (normalised).

@@ -170,7 +170,7 @@ geometry_msgs::Pose PoseMsg(const clothmpc_pose& p) {
 
 class SimNode {
  public:
-  SimNode(const Options& o, runner::Experiment& ex) : o_(o), ex_(ex), plant_(ex, runner::PlantEffectsOf(ex)) {
+  SimNode(const Options& o, runner::Experiment& ex) : o_(o), ex_(ex), plant_(ex) {
     ts_s_ = ex.ts_s;
     tcp_offset_m_ = ex.spec.controller.tcp_offset_m;
     som_grid_ = plant_.grid();

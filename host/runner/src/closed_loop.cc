@@ -52,7 +52,7 @@ int32_t ShouldStop(void* user) {
 class Loop final : public ControlSteps {
  public:
   Loop(Experiment& ex, const RunOptions& options)
-      : ex_(ex), options_(options), plant_(ex, PlantEffectsOf(ex)), player_(0) {
+      : ex_(ex), options_(options), plant_(ex), player_(0) {
     const ControllerSpec& controller = ex.spec.controller;
     tcp_offset_m_ = controller.tcp_offset_m;
     time_align_ = controller.time_align_sequences;

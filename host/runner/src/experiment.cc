@@ -57,6 +57,42 @@ void InjectDisturbance(ValidatedConfig& out, const std::string& what, const std:
   }
 }
 
+// /disturbances/wind is the effect/wind plug-in on the SOM (one wind law for the plant, the
+// simulator node and the discrepancy workflow): appended to /som/effects with its window, before
+// validation so that the effect's schema checks it. A wind object of the wrong shape is left to
+// the experiment's schema, which names it.
+void InjectWind(ValidatedConfig& out) {
+  json& v = out.doc.value;
+  if (!v.contains("disturbances") || !v["disturbances"].is_object()) return;
+  const json& wind = v["disturbances"].value("wind", json::object());
+  if (!wind.is_object() || !wind.contains("velocity_m_per_s")) return;
+  const json& w = wind["velocity_m_per_s"];
+  if (!w.is_array() || w.size() != 3) return;
+  bool blows = false;
+  for (const json& c : w) {
+    if (!c.is_number()) return;
+    blows = blows || c.get<double>() != 0.0;
+  }
+  if (!blows || !v.contains("som") || !v["som"].is_object()) return;
+  json& effects = v["som"]["effects"];
+  if (effects.is_null()) effects = json::array();
+  if (!effects.is_array()) return;  // the schema reports it
+  const std::string from = "/disturbances/wind", at = "/som/effects/" + std::to_string(effects.size());
+  json entry = {{"plugin", "effect/wind"}};
+  const char* axes[] = {"velocity_x_m_per_s", "velocity_y_m_per_s", "velocity_z_m_per_s"};
+  for (int a = 0; a < 3; ++a) {
+    entry[axes[a]] = w[a];
+    out.doc.origin[at + "/" + axes[a]] = out.doc.OriginOf(from + "/velocity_m_per_s");
+  }
+  for (const char* key : {"drag_coefficient", "air_density_kg_per_m3", "t_start_s", "t_end_s"}) {
+    if (!wind.contains(key)) continue;
+    entry[key] = wind[key];
+    out.doc.origin[at + "/" + key] = out.doc.OriginOf(from + "/" + key);
+  }
+  out.doc.origin[at] = out.doc.OriginOf(from);
+  effects.push_back(std::move(entry));
+}
+
 }  // namespace
 
 std::vector<fs::path> PluginFolders(const config::Document& doc) {
@@ -111,11 +147,13 @@ ValidatedConfig LoadAndValidateOverrides(const fs::path& config_path, const std:
     }
   }
   // /disturbances that a component models are handed to it before validation, so that its
-  // own schema checks them: camera blocking -> /sensor/occluders, pushes -> /robot/pushes.
+  // own schema checks them: camera blocking -> /sensor/occluders, pushes -> /robot/pushes, the
+  // wind -> an effect/wind entry of /som/effects.
   InjectDisturbance(out, "camera_block", "sensor", CLOTHMPC_KIND_SENSOR, "occluders",
                     "a sensor that models occluders (e.g. sensor/rgbd_sim)");
   InjectDisturbance(out, "push", "robot", CLOTHMPC_KIND_ROBOT, "pushes",
                     "a robot that models pushes (e.g. robot/wam_sim)");
+  InjectWind(out);
   config::Validator validator([&](const std::string& kind, const std::string& name,
                                   std::string* allowed) -> const json* {
     const loader::Plugin* p = out.registry.Find(loader::KindFromName(kind), name);
@@ -154,27 +192,23 @@ std::unique_ptr<loader::HostServices> MakeHostServices(const loader::Registry* r
       });
 }
 
-std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
+std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg, const ExperimentSpec& spec,
                                                     const std::string& pointer, double ts_s) {
-  return CreateModel(cfg, pointer, ts_s, ParseExperimentSpec(cfg.doc).seed);
+  return CreateModel(cfg, pointer, ts_s, spec.components.At(pointer), spec.seed);
 }
 
-// The entry at `pointer` of any validated document (an experiment's or a learn config's): the
-// generic lookup a model entry named by a flag (--model) needs.
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
-                                                    const std::string& pointer, double ts_s, uint64_t seed) {
-  const config::Document& doc = cfg.doc;
-  const json::json_pointer ptr(pointer);
-  if (!doc.value.contains(ptr) || !doc.value[ptr].is_object() || !doc.value[ptr].contains("plugin")) {
-    throw InputError(config::FormatIssue(doc, pointer, "", "required: a model entry {\"plugin\": \"model/<name>\", ...}"));
-  }
-  return CreateModel(cfg, pointer, ts_s, doc.value[ptr], seed);
+                                                    const std::string& pointer, double ts_s) {
+  return CreateModel(cfg, ParseExperimentSpec(cfg.doc), pointer, ts_s);
 }
 
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s,
                                                     const json& entry, uint64_t seed) {
   const config::Document& doc = cfg.doc;
+  if (!entry.is_object() || !entry.contains("plugin")) {
+    throw InputError(config::FormatIssue(doc, pointer, "", "required: a model entry {\"plugin\": \"model/<name>\", ...}"));
+  }
   const json context = {{"ts_s", ts_s},
                         {"seed", seed},
                         {"data_dir", DataDir().string()},

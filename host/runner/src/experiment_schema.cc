@@ -139,7 +139,7 @@ json DisturbancesSection() {
         "push": {"type": "array", "default": [],
           "description": "pushes on the arm (kind joint) or on the rigid piece (kind tcp), appended to /robot/pushes (needs robot/wam_sim)",
           "items": {"type": "object", "additionalProperties": true}},
-        "wind": {"type": "object", "default": {}, "description": "a uniform wind on the cloth: pressure drag along the cloth normal, F_i = ½ ρ C_d a_i (w·n)|w·n| n, applied through the SOM's external force",
+        "wind": {"type": "object", "default": {}, "description": "a uniform wind on the cloth in [t_start_s, t_end_s): pressure drag along the cloth normal with the velocity relative to the air, F_i = -½ ρ C_d a_i |v_n| v_n n_i, v_n = (v_i - w)·n_i; handed to the SOM as an effect/wind entry appended to /som/effects",
           "properties": {
             "velocity_m_per_s": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "default": [0.0, 0.0, 0.0], "unit": "m/s", "description": "wind velocity (world)"},
             "t_start_s": {"type": "number", "minimum": 0, "default": 0.0, "unit": "s"},

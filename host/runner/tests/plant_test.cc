@@ -1,12 +1,13 @@
 // One experiment through the loop (`clothmpc run`) and through the plant path of
 // clothmpc_wam_sim_node (the commanded TCP poses in, Plant::Step) gives the same cloth
-// trajectory, wind included.
+// trajectory, wind included; the wind of /disturbances is the SOM's effect/wind.
 #include <gtest/gtest.h>
 
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "clothmpc/common/error.h"
 #include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/runner/experiment.h"
 #include "clothmpc/runner/plant.h"
@@ -16,11 +17,12 @@ namespace {
 
 const std::string kConfig = std::string(CLOTHMPC_SOURCE_DIR) + "/configs/default.json";
 // A side wind for 2 s: the default run's cloth swings by centimetres under it.
+const std::vector<std::string> kCalm = {"/reference/extra_hold_s=0"};
 const std::vector<std::string> kWind = {
     R"(/disturbances/wind={"velocity_m_per_s": [0.0, 3.0, 0.0], "t_start_s": 1.0, "t_end_s": 3.0})",
     "/reference/extra_hold_s=0"};
 
-std::unique_ptr<Experiment> Make() { return Build(LoadAndValidate(kConfig, kWind)); }
+std::unique_ptr<Experiment> Make(const std::vector<std::string>& sets) { return Build(LoadAndValidate(kConfig, sets)); }
 
 clothmpc_pose Pose(const Vec7& v) {
   clothmpc_pose p{};
@@ -31,10 +33,10 @@ clothmpc_pose Pose(const Vec7& v) {
 }
 
 // The node's step: the TCP pose a client published, the grasp from the rigid piece at it.
-double MaxDeviationOfTheNodePath(const RunResult& loop, bool with_effects) {
-  std::unique_ptr<Experiment> ex = Make();
-  Plant plant(*ex, with_effects ? PlantEffectsOf(*ex) : std::vector<std::unique_ptr<PlantEffect>>());
-  const double tcp_offset_m = ex->cfg.doc.value["controller"]["tcp_offset_m"].get<double>();
+double MaxDeviationOfTheNodePath(const RunResult& loop, const std::vector<std::string>& sets) {
+  std::unique_ptr<Experiment> ex = Make(sets);
+  Plant plant(*ex);
+  const double tcp_offset_m = ex->spec.controller.tcp_offset_m;
   plant.Reset(tcp_offset_m);
   std::vector<double> buffer(3 * 1000);
   double worst = 0;
@@ -61,25 +63,42 @@ double MaxDeviationOfTheNodePath(const RunResult& loop, bool with_effects) {
 }
 
 TEST(Plant, TheLoopAndTheSimulatorNodesPathGiveTheSameTrajectory) {
-  std::unique_ptr<Experiment> ex = Make();
+  std::unique_ptr<Experiment> ex = Make(kWind);
   const RunResult loop = RunClosedLoop(*ex, RunOptions{});
   ASSERT_GT(loop.log.size(), 100u);
   // The node takes the command as a TCP pose: the grasp it derives from the pose differs from
   // the loop's corners by rounding (1e-16 m), which the cloth's dynamics may grow, but far below
   // a micrometre over the run.
-  EXPECT_LT(MaxDeviationOfTheNodePath(loop, true), 1e-9);
-  // Without the wind (the node before it shared the plant) the cloth is centimetres off.
-  EXPECT_GT(MaxDeviationOfTheNodePath(loop, false), 1e-3);
+  EXPECT_LT(MaxDeviationOfTheNodePath(loop, kWind), 1e-9);
+  // The same commands without the wind leave the cloth centimetres off: the wind acts on the
+  // node's path.
+  EXPECT_GT(MaxDeviationOfTheNodePath(loop, kCalm), 1e-3);
 }
 
-TEST(Plant, WindIsAnEffectOnlyWhenItBlows) {
-  WindSpec calm;
-  calm.t_end_s = 1e9;
-  calm.drag_coefficient = 1.2;
-  calm.air_density_kg_per_m3 = 1.2;
-  EXPECT_EQ(MakeWind(calm, 0.09), nullptr);
-  calm.velocity_m_per_s = Eigen::Vector3d(1.0, 0.0, 0.0);
-  EXPECT_NE(MakeWind(calm, 0.09), nullptr);
+TEST(Plant, TheWindIsTheSomsWindEffectOnlyWhenItBlows) {
+  const ValidatedConfig windy = LoadAndValidate(kConfig, kWind);
+  const nlohmann::json& effects = windy.doc.value["som"]["effects"];
+  ASSERT_TRUE(effects.is_array());
+  ASSERT_EQ(effects.size(), 1u);
+  const nlohmann::json& w = effects[0];
+  EXPECT_EQ(w["plugin"], "effect/wind");
+  EXPECT_EQ(w["velocity_x_m_per_s"], 0.0);
+  EXPECT_EQ(w["velocity_y_m_per_s"], 3.0);
+  EXPECT_EQ(w["t_start_s"], 1.0);
+  EXPECT_EQ(w["t_end_s"], 3.0);
+  EXPECT_EQ(w["drag_coefficient"], 1.2);  // the effect's default, the same as /disturbances/wind's
+  EXPECT_EQ(windy.doc.OriginOf("/som/effects/0/t_start_s"), windy.doc.OriginOf("/disturbances/wind/t_start_s"));
+  // Still air adds nothing to the SOM.
+  const ValidatedConfig calm = LoadAndValidate(kConfig, kCalm);
+  EXPECT_FALSE(calm.doc.value["som"].contains("effects") && !calm.doc.value["som"]["effects"].empty());
+  // A wind the effect refuses is named where it was given.
+  try {
+    LoadAndValidate(kConfig, {R"(/disturbances/wind={"velocity_m_per_s": [0.0, 300.0, 0.0]})"});
+    ADD_FAILURE() << "a 300 m/s wind was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("velocity_y_m_per_s = 300"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--set"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -84,7 +84,7 @@ json RecordingData(const fs::path& dir, const fs::path& config, const std::vecto
     // uniform, else the recording's step (docs/recordings.md).
     const runner::ExperimentSpec spec = runner::ParseExperimentSpec(cfg.doc);
     const double dt = spec.controller.ts_s_stated || !(rec.UniformStep() > 0) ? spec.controller.ts_s : rec.UniformStep();
-    std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, "/som", dt, spec.seed);
+    std::unique_ptr<loader::ModelComponent> model = runner::CreateModel(cfg, spec, "/som", dt);
     const runner::ReplayResult r = runner::Replay(*model, rec);
     t = r.t_s;
     grid = r.grid;

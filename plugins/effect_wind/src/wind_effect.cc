@@ -3,7 +3,9 @@
 //   F_i = −A_i ½ ρ C_d |v_n| v_n n_i,   v_n = (v_i − w)·n_i,
 // so a still cloth is pushed along its normal with ½ ρ C_d A (w·n)|w·n| (the host's
 // /disturbances/wind law) and a moving one also feels its own drag. w and C_d are parameters
-// (so a fit can find the wind), ρ is fixed. Areas from the reset mesh, normals current.
+// (so a fit can find the wind), ρ is fixed. Areas from the reset mesh, normals current. The wind
+// blows in [t_start_s, t_end_s) of the model's time (0 at reset): the window of the experiment's
+// /disturbances/wind, which the host hands to the SOM as this effect (docs/simulation.md).
 #include <vector>
 
 #include "clothmpc/effects/cloth_geometry.h"
@@ -28,26 +30,30 @@ sdk::OptionTable Options() {
       .Number("drag_coefficient", 1.2, "", "C_d of the cloth as a flat plate")
       .Min(0).Max(100).Param()
       .Number("air_density_kg_per_m3", 1.2, "kg/m^3", "rho (fixed, not a parameter)")
-      .Min(0).Max(100);
+      .Min(0).Max(100)
+      .Number("t_start_s", 0.0, "s", "the wind blows from this time of the model (0 at reset; fixed)")
+      .Min(0).Max(1e9)
+      .Number("t_end_s", 1e9, "s", "until this time (fixed; the default never ends)")
+      .Min(0).Max(1e9);
 }
 
 class WindEffect final : public EffectBase {
  public:
   WindEffect(const nlohmann::json& entry, const sdk::Context& /*context*/)
       : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE),
-        rho_(Setting("air_density_kg_per_m3")) {}
+        rho_(Setting("air_density_kg_per_m3")), t_start_s_(Setting("t_start_s")), t_end_s_(Setting("t_end_s")) {}
 
   void Reset(const clothmpc_cloth_view& initial) override { areas_.Reset(initial); }
 
   void Force(const clothmpc_cloth_view& cloth, double* force_N) override {
     const double c2 = 0.5 * rho_ * param(3);
-    if (c2 == 0.0) return;
+    if (c2 == 0.0 || cloth.t_s < t_start_s_ || cloth.t_s >= t_end_s_) return;
     AddNormalPressure(cloth, areas_.For(cloth, name()),
                       Eigen::Vector3d(param(0), param(1), param(2)), 0.0, c2, force_N);
   }
 
  private:
-  double rho_;
+  double rho_, t_start_s_, t_end_s_;
   RestAreas areas_;
 };
 

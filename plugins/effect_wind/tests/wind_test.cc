@@ -54,6 +54,19 @@ TEST(Wind, DefaultIsStillAirDragAndZeroCoefficientIsNoEffect) {
   EXPECT_TRUE((Force(*off, Flat(kRows, kCols, kW, kH), kRows, kCols).array() == 0).all());
 }
 
+TEST(Wind, BlowsOnlyInItsTimeWindow) {
+  auto e = MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"velocity_y_m_per_s", 3.0}, {"t_start_s", 1.0}, {"t_end_s", 2.5}},
+                      kRows, kCols);
+  const Eigen::VectorXd x = Flat(kRows, kCols, kW, kH);
+  e->Reset(View(x, kRows, kCols));
+  EXPECT_TRUE((Force(*e, x, kRows, kCols, 0.99).array() == 0).all());
+  const Eigen::VectorXd on = Force(*e, x, kRows, kCols, 1.0);
+  EXPECT_NEAR(Total(on).y(), 0.5 * 1.2 * 1.2 * kW * kH * 9.0, 1e-13);
+  EXPECT_EQ(Force(*e, x, kRows, kCols, 2.49), on);
+  EXPECT_TRUE((Force(*e, x, kRows, kCols, 2.5).array() == 0).all());
+  EXPECT_THROW(MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"t_end_s", -1}}, kRows, kCols), InputError);
+}
+
 TEST(Wind, RefusesBadParameters) {
   EXPECT_THROW(MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"drag_coefficient", -1}}, kRows, kCols), InputError);
   EXPECT_THROW(MakeEffect(CLOTHMPC_EFFECT_PLUGIN, {{"air_density_kg_per_m3", "x"}}, kRows, kCols),

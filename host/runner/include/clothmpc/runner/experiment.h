@@ -53,18 +53,19 @@ ValidatedConfig LoadAndValidateOverrides(const std::filesystem::path& config_pat
                                          const std::vector<config::Override>& overrides,
                                          bool require_closed_loop_keys = true);
 
-/// Creates the model of the entry at `pointer` (e.g. "/som" of an experiment, "/model" of a
-/// learn config) with Ts = ts_s and the document's seed `seed` (for replays).
+/// Creates the model of the experiment's component entry at `pointer` ("/som", "/com" or
+/// "/bsom": spec.components) with Ts = ts_s and the experiment's /seed (for replays).
 /// @throws InputError naming the entry.
-std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
-                                                    const std::string& pointer, double ts_s, uint64_t seed);
+std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg, const ExperimentSpec& spec,
+                                                    const std::string& pointer, double ts_s);
 
-/// The same for an experiment config, with its /seed (ParseExperimentSpec).
+/// The same, parsing the experiment's spec first.
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s);
 
-/// The same with `entry` in place of the config's value at `pointer` (e.g. the entry with
-/// effects added by `clothmpc diagnose`); errors still name `pointer`.
+/// The model of `entry`, a model entry {"plugin": "model/<name>", ...} of any validated document
+/// (an experiment's component, a learn config's /model, an entry with the effects `clothmpc
+/// diagnose` added), with the document's seed `seed`; errors name `pointer` in `cfg`'s file.
 std::unique_ptr<loader::ModelComponent> CreateModel(const ValidatedConfig& cfg,
                                                     const std::string& pointer, double ts_s,
                                                     const nlohmann::json& entry, uint64_t seed);

@@ -81,7 +81,9 @@ struct VisionSpec {
   bool offset_along_cloth_z = false;  ///< the 9 cm TCP shift along the cloth's up axis, not camera y
 };
 
-/// /disturbances/wind: a uniform wind on the cloth (plant.h).
+/// /disturbances/wind: a uniform wind on the cloth. It acts as the SOM's effect/wind entry,
+/// appended to /som/effects before validation (LoadAndValidate); here as given, for the
+/// commands that read a run's windows (`clothmpc report`).
 struct WindSpec {
   Eigen::Vector3d velocity_m_per_s = Eigen::Vector3d::Zero();
   double t_start_s = 0, t_end_s = 0;
@@ -89,8 +91,8 @@ struct WindSpec {
   double air_density_kg_per_m3 = 0;
 };
 
-/// /disturbances (paper Sec. V-E). Camera blocks and pushes are handed to the sensor and the
-/// robot entries before validation (LoadAndValidate), whose schemas check them: here the lists
+/// /disturbances (paper Sec. V-E). Camera blocks, pushes and the wind are handed to the sensor,
+/// the robot and the SOM entries before validation (LoadAndValidate), whose schemas check them: here the lists
 /// as given (arrays), for the commands that read a run's windows (`clothmpc report`).
 struct DisturbancesSpec {
   nlohmann::json camera_block = nlohmann::json::array(), push = nlohmann::json::array();
