@@ -9,6 +9,7 @@
 
 #include "clothmpc/common/atomic_file.h"
 #include "clothmpc/common/error.h"
+#include "clothmpc/runner/experiment.h"
 
 namespace clothmpc::diagnose {
 namespace {
@@ -108,9 +109,12 @@ json AugmentedConfig(const runner::ValidatedConfig& cfg, const std::string& poin
   // named effects on `pointer` and its paths made absolute (the one place of clothmpc diagnose
   // that edits the JSON of an experiment).
   json v = cfg.doc.value;
+  runner::StripInjectedDisturbances(v);  // loading DIR/config.json injects them again
   json e = entry;
   if (e.contains("effects") && e["effects"].empty()) e.erase("effects");
   v[json::json_pointer(pointer)] = e;
+  // The SOM's entry already holds the wind of /disturbances (as the diagnosis ran it).
+  if (pointer == "/som" && v.contains("disturbances") && v["disturbances"].is_object()) v["disturbances"].erase("wind");
   v.erase("extends");
   // Paths relative to the config's folder must survive the move into DIR.
   if (v.contains("reference") && v["reference"].contains("trajectory") && v["reference"]["trajectory"].is_string()) {

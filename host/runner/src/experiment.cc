@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <tuple>
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/common/paths.h"
@@ -94,6 +95,29 @@ void InjectWind(ValidatedConfig& out) {
 }
 
 }  // namespace
+
+void StripInjectedDisturbances(json& v) {
+  if (!v.contains("disturbances") || !v["disturbances"].is_object()) return;
+  const json& d = v["disturbances"];
+  for (const auto& [what, slot, key] : {std::tuple<const char*, const char*, const char*>{"camera_block", "sensor", "occluders"},
+                                        {"push", "robot", "pushes"}}) {
+    const json list = d.value(what, json::array());
+    if (!list.is_array() || list.empty() || !v.contains(slot) || !v[slot].contains(key)) continue;
+    json& target = v[slot][key];
+    if (!target.is_array() || target.size() < list.size()) continue;
+    target.erase(target.end() - static_cast<std::ptrdiff_t>(list.size()), target.end());
+  }
+  // The wind: the last effect of /som/effects when it blows (InjectWind appends it).
+  const json wind = d.value("wind", json::object());
+  if (!wind.is_object() || !wind.contains("velocity_m_per_s") || !v.contains("som") || !v["som"].contains("effects")) return;
+  const json& w = wind["velocity_m_per_s"];
+  bool blows = false;
+  for (const json& c : w) blows = blows || (c.is_number() && c.get<double>() != 0.0);
+  json& effects = v["som"]["effects"];
+  if (!blows || !effects.is_array() || effects.empty() || effects.back().value("plugin", "") != "effect/wind") return;
+  effects.erase(effects.end() - 1);
+  if (effects.empty()) v["som"].erase("effects");
+}
 
 std::vector<fs::path> PluginFolders(const config::Document& doc) {
   std::vector<fs::path> folders;

@@ -88,6 +88,11 @@ TEST(Plant, TheWindIsTheSomsWindEffectOnlyWhenItBlows) {
   EXPECT_EQ(w["t_end_s"], 3.0);
   EXPECT_EQ(w["drag_coefficient"], 1.2);  // the effect's default, the same as /disturbances/wind's
   EXPECT_EQ(windy.doc.OriginOf("/som/effects/0/t_start_s"), windy.doc.OriginOf("/disturbances/wind/t_start_s"));
+  // A config written from the validated document and loaded again gets the wind once.
+  nlohmann::json as_given = windy.doc.value;
+  StripInjectedDisturbances(as_given);
+  EXPECT_FALSE(as_given["som"].contains("effects"));
+  EXPECT_EQ(as_given["disturbances"]["wind"], windy.doc.value["disturbances"]["wind"]);
   // Still air adds nothing to the SOM.
   const ValidatedConfig calm = LoadAndValidate(kConfig, kCalm);
   EXPECT_FALSE(calm.doc.value["som"].contains("effects") && !calm.doc.value["som"]["effects"].empty());

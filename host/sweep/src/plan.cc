@@ -35,21 +35,6 @@ bool EndsWithFile(const std::string& s) { return s.size() > 5 && s.compare(s.siz
 
 // Values at these pointers are file or folder paths: made absolute so that the resolved
 // config runs from its run folder, and (files) hashed by content.
-// Validation copies /disturbances/camera_block and /disturbances/push into /sensor/occluders
-// and /robot/pushes (runner::LoadAndValidate). `clothmpc run` does the same when it loads
-// run.config.json, so the written config must not hold the copies: each push would act twice.
-void StripInjectedDisturbances(json& v) {
-  if (!v.contains("disturbances") || !v["disturbances"].is_object()) return;
-  for (const auto& [what, slot, key] : {std::tuple<const char*, const char*, const char*>{"camera_block", "sensor", "occluders"},
-                                        {"push", "robot", "pushes"}}) {
-    const json list = v["disturbances"].value(what, json::array());
-    if (!list.is_array() || list.empty() || !v.contains(slot) || !v[slot].contains(key)) continue;
-    json& target = v[slot][key];
-    if (!target.is_array() || target.size() < list.size()) continue;
-    target.erase(target.end() - static_cast<std::ptrdiff_t>(list.size()), target.end());
-  }
-}
-
 bool IsPathPointer(const std::string& p) {
   if (p == "/reference/trajectory" || p.rfind("/plugin_path/", 0) == 0) return true;
   return EndsWithFile(p.substr(p.rfind('/') + 1));
@@ -260,7 +245,8 @@ void Resolve(const Matrix& m, std::vector<Run>& runs, const fs::path& out) {
       runner::ValidatedConfig cfg = runner::LoadAndValidate(m.base, sets);
       r.seed = static_cast<int64_t>(runner::ParseExperimentSpec(cfg.doc).seed);
       json v = cfg.doc.value;
-      StripInjectedDisturbances(v);
+      // `clothmpc run` injects /disturbances again when it loads run.config.json.
+      runner::StripInjectedDisturbances(v);
       AbsolutizeDocument(v, "", cfg.doc);
       r.hash = RunHash(v, cfg.registry);
       r.config = std::move(v);

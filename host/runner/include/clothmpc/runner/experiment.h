@@ -53,6 +53,12 @@ ValidatedConfig LoadAndValidateOverrides(const std::filesystem::path& config_pat
                                          const std::vector<config::Override>& overrides,
                                          bool require_closed_loop_keys = true);
 
+/// Removes from a validated experiment document what LoadAndValidate appended from
+/// /disturbances (the camera blocks of /sensor/occluders, the pushes of /robot/pushes, the wind's
+/// effect/wind of /som/effects), so that a config written from it and loaded again does not get
+/// them twice (each push would act twice).
+void StripInjectedDisturbances(nlohmann::json& resolved);
+
 /// Creates the model of the experiment's component entry at `pointer` ("/som", "/com" or
 /// "/bsom": spec.components) with Ts = ts_s and the experiment's /seed (for replays).
 /// @throws InputError naming the entry.
