@@ -6,7 +6,7 @@
 #include "clothmpc/diagnose/candidates.h"
 #include "clothmpc/diagnose/dataset.h"
 #include "clothmpc/diagnose/locate.h"
-#include "clothmpc/diagnose/name.h"
+#include "clothmpc/diagnose/diagnosis.h"
 
 namespace clothmpc::diagnose {
 

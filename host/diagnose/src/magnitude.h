@@ -6,7 +6,7 @@
 
 #include "clothmpc/diagnose/candidates.h"
 #include "clothmpc/diagnose/dataset.h"
-#include "clothmpc/diagnose/name.h"
+#include "clothmpc/diagnose/diagnosis.h"
 #include "clothmpc/learn/thread_pool.h"
 #include "clothmpc/runner/experiment.h"
 

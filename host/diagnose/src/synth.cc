@@ -9,6 +9,7 @@
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/recording/recording.h"
 #include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/plant.h"
 #include "clothmpc/vision/vision.h"
 
 namespace clothmpc::diagnose {

@@ -291,39 +291,6 @@ class Loop final : public ControlSteps {
 
 }  // namespace
 
-clothmpc_grasp ToSdkGrasp(const mesh::CornerPair& c) {
-  clothmpc_grasp g{};
-  g.struct_size = sizeof(g);
-  for (int a = 0; a < 3; ++a) {
-    g.left_W[a] = c.left_W[a];
-    g.right_W[a] = c.right_W[a];
-  }
-  return g;
-}
-
-clothmpc_pose ToSdkPose(const Eigen::Isometry3d& X) {
-  clothmpc_pose p{};
-  p.struct_size = sizeof(p);
-  const Eigen::Quaterniond q(X.linear());
-  for (int a = 0; a < 3; ++a) p.p_W[a] = X.translation()[a];
-  p.q_xyzw[0] = q.x();
-  p.q_xyzw[1] = q.y();
-  p.q_xyzw[2] = q.z();
-  p.q_xyzw[3] = q.w();
-  return p;
-}
-
-void ComputeTrackingKpis(const Vec6& initial_error, const std::vector<StepLog>& log, Kpis& kpis) {
-  Vec6 sq = initial_error.cwiseAbs2();
-  for (const StepLog& r : log) sq += (r.output - r.reference).cwiseAbs2();
-  const Vec6 e = (sq / static_cast<double>(log.size() + 1)).cwiseSqrt();
-  for (int i = 0; i < 6; ++i) kpis.rmse_m[i] = e[i];
-  // eq. (KPI1): e = RMSE(y - r), split per corner (interleaved: L = 0, 2, 4; R = 1, 3, 5).
-  const double eL = Eigen::Vector3d(e[0], e[2], e[4]).norm();
-  const double eR = Eigen::Vector3d(e[1], e[3], e[5]).norm();
-  kpis.kpi1_m = 0.5 * (eL + eR);
-}
-
 RunResult RunClosedLoop(Experiment& ex, const RunOptions& options) {
   auto loop = std::make_unique<Loop>(ex, options);
   RunResult result = loop->Run();

@@ -8,6 +8,7 @@
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/mesh/mesh.h"
 #include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/plant.h"
 #include "clothmpc/mpc/controller.h"
 
 namespace clothmpc::runner {

@@ -41,4 +41,15 @@ void KpiAccumulator::AddFeedback(int outcome) {
   }
 }
 
+void ComputeTrackingKpis(const Vec6& initial_error, const std::vector<StepLog>& log, Kpis& kpis) {
+  Vec6 sq = initial_error.cwiseAbs2();
+  for (const StepLog& r : log) sq += (r.output - r.reference).cwiseAbs2();
+  const Vec6 e = (sq / static_cast<double>(log.size() + 1)).cwiseSqrt();
+  for (int i = 0; i < 6; ++i) kpis.rmse_m[i] = e[i];
+  // eq. (KPI1): e = RMSE(y - r), split per corner (interleaved: L = 0, 2, 4; R = 1, 3, 5).
+  const double eL = Eigen::Vector3d(e[0], e[2], e[4]).norm();
+  const double eR = Eigen::Vector3d(e[1], e[3], e[5]).norm();
+  kpis.kpi1_m = 0.5 * (eL + eR);
+}
+
 }  // namespace clothmpc::runner

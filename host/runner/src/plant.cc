@@ -4,9 +4,30 @@
 #include <cmath>
 #include <utility>
 
-#include "clothmpc/runner/closed_loop.h"
 
 namespace clothmpc::runner {
+clothmpc_grasp ToSdkGrasp(const mesh::CornerPair& c) {
+  clothmpc_grasp g{};
+  g.struct_size = sizeof(g);
+  for (int a = 0; a < 3; ++a) {
+    g.left_W[a] = c.left_W[a];
+    g.right_W[a] = c.right_W[a];
+  }
+  return g;
+}
+
+clothmpc_pose ToSdkPose(const Eigen::Isometry3d& X) {
+  clothmpc_pose p{};
+  p.struct_size = sizeof(p);
+  const Eigen::Quaterniond q(X.linear());
+  for (int a = 0; a < 3; ++a) p.p_W[a] = X.translation()[a];
+  p.q_xyzw[0] = q.x();
+  p.q_xyzw[1] = q.y();
+  p.q_xyzw[2] = q.z();
+  p.q_xyzw[3] = q.w();
+  return p;
+}
+
 clothmpc_robot_command CommandFromCorners(const mesh::CornerPair& corners, double t_s, double tcp_offset_m) {
   clothmpc_robot_command c{};
   c.struct_size = sizeof(c);

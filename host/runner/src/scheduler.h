@@ -9,7 +9,7 @@
 #include <string>
 
 #include "clothmpc/mpc/controller.h"
-#include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/run_result.h"
 
 namespace clothmpc::runner {
 

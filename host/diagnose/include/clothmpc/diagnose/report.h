@@ -10,7 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/diagnose/dataset.h"
-#include "clothmpc/diagnose/name.h"
+#include "clothmpc/diagnose/diagnosis.h"
+#include "clothmpc/runner/experiment.h"
 
 namespace clothmpc::diagnose {
 

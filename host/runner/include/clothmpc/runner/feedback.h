@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/mesh/mesh.h"
-#include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/run_result.h"
 #include "clothmpc/runner/kpi_accumulator.h"
 #include "clothmpc/runner/plant.h"
 

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "clothmpc/mesh/frames.h"
-#include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/run_result.h"
 
 namespace clothmpc::runner {
 

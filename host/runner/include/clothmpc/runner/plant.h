@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/mesh/frames.h"
@@ -15,6 +16,13 @@
 #include "clothmpc/runner/experiment.h"
 
 namespace clothmpc::runner {
+
+/// The SDK's pose (position [m], unit quaternion x, y, z, w) of `X`: what the loop commands a
+/// robot with and what the ROS simulator node publishes.
+clothmpc_pose ToSdkPose(const Eigen::Isometry3d& X);
+
+/// The SDK's grasp (the two upper corners, world frame [m]) of a corner pair.
+clothmpc_grasp ToSdkGrasp(const mesh::CornerPair& corners);
 
 /// The robot command of the corners `corners` at time t_s: the TCP of the rigid piece
 /// (`tcp_offset_m` above the corners' midpoint) and the grasp.
