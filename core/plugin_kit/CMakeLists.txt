@@ -1,8 +1,9 @@
 # plugin_kit: what several plug-ins share, on top of the SDK only (header-only, compiled into
-# each plug-in): the effects' base class with their parameters, cloth geometry and timed
-# histories (clothmpc/effects/), the filters' moving-average engine, the measurement checks and
-# the nested host model of the B-SOM (clothmpc/observers/), the solvers' option table
-# (clothmpc/solvers/). Installed with the SDK, so that
+# each plug-in): the effects' base class with their parameters and export, the delay effects'
+# base, cloth geometry and timed histories (clothmpc/effects/), the filters' moving-average
+# engine with their options and export, the measurement checks and the nested host model of the
+# B-SOM (clothmpc/observers/), the solvers' option table and export (clothmpc/solvers/), a base
+# for grid models (clothmpc/kit/). Installed with the SDK, so that
 # out-of-tree plug-ins can use it too.
 add_library(clothmpc_plugin_kit INTERFACE)
 add_library(clothmpc::plugin_kit ALIAS clothmpc_plugin_kit)

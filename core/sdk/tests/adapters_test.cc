@@ -35,6 +35,19 @@ clothmpc_instance* Make(const Vtable& v, const char* config = "{}") {
   return self;
 }
 
+// The message of the get_info the adapter refuses on an instance of `config`: the info is
+// offered with the room of `Info`.
+template <class Info, class Vtable>
+std::string RefusedInfo(const Vtable& v, const char* config) {
+  clothmpc_instance* self = Make(v, config);
+  Errors e;
+  Info info{};
+  info.struct_size = sizeof(info);
+  EXPECT_EQ(v.get_info(self, &info, e.get()), CLOTHMPC_ERROR);
+  v.destroy(self);
+  return e.text;
+}
+
 // --- models ----------------------------------------------------------------------------------
 
 class TinyModel : public Model {
@@ -108,14 +121,10 @@ TEST(Adapters, OutStructsAreFilledAsFarAsTheCallerHasRoom) {
 
 TEST(Adapters, AModelsReportsAreChecked) {
   const clothmpc_model_vtable v = detail::MakeModelVtable<TinyModel>();
-  Errors e;
-  clothmpc_instance* one_row = Make(v, R"({"n_rows": 1})");
-  clothmpc_model_info info{};
-  info.struct_size = sizeof(info);
-  EXPECT_EQ(v.get_info(one_row, &info, e.get()), CLOTHMPC_ERROR);
-  EXPECT_STREQ(e.text, "get_info: the plug-in reported a mesh of 1 x 2 nodes; expected at least 2 x 2");
-  v.destroy(one_row);
+  EXPECT_EQ(RefusedInfo<clothmpc_model_info>(v, R"({"n_rows": 1})"),
+            "get_info: the plug-in reported a mesh of 1 x 2 nodes; expected at least 2 x 2");
 
+  Errors e;
   clothmpc_instance* self = Make(v, R"({"infinite_param": true})");
   double p = 0;
   EXPECT_EQ(v.get_params(self, &p, 1, e.get()), CLOTHMPC_ERROR);
@@ -245,12 +254,10 @@ class BadObserver final : public Observer {
 
 TEST(Adapters, AnObserversOutcomeAndRoleAreInRange) {
   const clothmpc_observer_vtable v = detail::MakeObserverVtable<BadObserver>();
+  EXPECT_EQ(RefusedInfo<clothmpc_observer_info>(v, R"({"role": 3})"),
+            "get_info: the plug-in reported role 3; expected 1 (filter) or 2 (estimator)");
   Errors e;
-  clothmpc_instance* self = Make(v, R"({"role": 3})");
-  clothmpc_observer_info info{};
-  info.struct_size = sizeof(info);
-  EXPECT_EQ(v.get_info(self, &info, e.get()), CLOTHMPC_ERROR);
-  EXPECT_STREQ(e.text, "get_info: the plug-in reported role 3; expected 1 (filter) or 2 (estimator)");
+  clothmpc_instance* self = Make(v);  // role 1: the outcome is checked on its own
   clothmpc_measurement m{};
   int32_t outcome = -1;
   EXPECT_EQ(v.correct(self, &m, 0.0, nullptr, &outcome, e.get()), CLOTHMPC_ERROR);

@@ -4,7 +4,6 @@
 // commanded samples (times of the ends of the steps), so a whole number of steps k T_s is
 // exact and a fraction of a step interpolates; before t = d the corners stay where the initial
 // state has them (the robot had not moved).
-#include "clothmpc/effects/effect_base.h"
 #include "clothmpc/effects/time_history.h"
 
 namespace clothmpc::effects {
@@ -24,13 +23,10 @@ sdk::OptionTable Options() {
       .Min(1e-9).Max(60);
 }
 
-class ActuationDelay final : public EffectBase {
+class ActuationDelay final : public DelayEffect<Options, CLOTHMPC_EFFECT_GRASP> {
  public:
   ActuationDelay(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_GRASP),
-        max_delay_s_(Setting("max_delay_s")) {
-    CheckParams("");
-  }
+      : DelayEffect(entry, "max_delay_s") {}
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const int n = initial.n_rows * initial.n_cols, ul = n - initial.n_cols, ur = n - 1;
@@ -39,8 +35,7 @@ class ActuationDelay final : public EffectBase {
       u[a] = initial.state[a * n + ul];
       u[3 + a] = initial.state[a * n + ur];
     }
-    history_.Clear();
-    history_.Push(0.0, u);
+    Restart(u);
     is_reset_ = true;
   }
 
@@ -52,29 +47,21 @@ class ActuationDelay final : public EffectBase {
       u[a] = commanded.left_W[a];
       u[3 + a] = commanded.right_W[a];
     }
-    history_.Push(t_s, u);
-    const Eigen::VectorXd late = history_.At(t_s - param(0));
+    Record(t_s, u);
+    const Eigen::VectorXd late = Late(t_s);
     applied = commanded;
     for (int a = 0; a < 3; ++a) {
       applied.left_W[a] = late[a];
       applied.right_W[a] = late[3 + a];
     }
-    history_.DropBefore(t_s - max_delay_s_);
-  }
-
- protected:
-  void CheckParams(const std::string& where) const override {
-    CheckAtMost(where, 0, "max_delay_s", max_delay_s_);
   }
 
  private:
-  double max_delay_s_;
-  TimeHistory history_;
   bool is_reset_ = false;
 };
 
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::ActuationDelay, clothmpc::effects::Options, "0.1.0",
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::ActuationDelay, "0.1.0",
     "the grasped corners follow the command delayed by delay_s")

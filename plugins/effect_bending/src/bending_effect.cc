@@ -23,10 +23,9 @@ sdk::OptionTable Options() {
       .Min(0).Max(1000000.0).Param();
 }
 
-class Bending final : public EffectBase {
+class Bending final : public KitEffect<Options, CLOTHMPC_EFFECT_FORCE> {
  public:
-  Bending(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE) {}
+  using KitEffect::KitEffect;
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const int n = initial.n_rows * initial.n_cols;
@@ -73,5 +72,5 @@ class Bending final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::Bending, clothmpc::effects::Options, "0.1.0",
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::Bending, "0.1.0",
     "discrete bending springs on the second differences along rows and columns")

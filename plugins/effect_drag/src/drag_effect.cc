@@ -32,10 +32,9 @@ sdk::OptionTable Options() {
       .Min(0).Max(1000000.0).Param();
 }
 
-class DragEffect final : public EffectBase {
+class DragEffect final : public KitEffect<Options, CLOTHMPC_EFFECT_FORCE> {
  public:
-  DragEffect(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE) {}
+  using KitEffect::KitEffect;
 
   void Reset(const clothmpc_cloth_view& initial) override { areas_.Reset(initial); }
 
@@ -52,5 +51,5 @@ class DragEffect final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::DragEffect, clothmpc::effects::Options, "0.1.0",
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::DragEffect, "0.1.0",
     "air drag along the cloth normal, linear and quadratic in the normal speed")

@@ -30,10 +30,10 @@ sdk::OptionTable Options() {
       .Min(0).Max(100);
 }
 
-class GripperCompliance final : public EffectBase {
+class GripperCompliance final : public KitEffect<Options, CLOTHMPC_EFFECT_GRASP> {
  public:
   GripperCompliance(const nlohmann::json& entry, const sdk::Context& context)
-      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_GRASP),
+      : KitEffect(entry),
         mass_kg_(ClothMass(context)),
         g_(Setting("gravity_m_per_s2")) {
     CheckParams("");
@@ -86,6 +86,5 @@ class GripperCompliance final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::GripperCompliance, clothmpc::effects::Options,
-    "0.1.0",
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::GripperCompliance, "0.1.0",
     "the upper corners sag under the cloth's weight and inertia")

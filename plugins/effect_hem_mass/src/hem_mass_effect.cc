@@ -19,10 +19,9 @@ sdk::OptionTable Options() {
       .Min(0).Max(100).Param();
 }
 
-class HemMass final : public EffectBase {
+class HemMass final : public KitEffect<Options, CLOTHMPC_EFFECT_MASS> {
  public:
-  HemMass(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_MASS) {}
+  using KitEffect::KitEffect;
 
   void NodeMass(int /*n_rows*/, int n_cols, double* extra_kg) override {
     for (int c = 0; c < n_cols; ++c) extra_kg[c] += param(0) / n_cols;  // row 0
@@ -32,5 +31,5 @@ class HemMass final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::HemMass, clothmpc::effects::Options, "0.2.0",
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::HemMass, "0.2.0",
     "extra mass on the bottom row, with its weight and inertia")

@@ -21,10 +21,10 @@ sdk::OptionTable Options() {
       .Min(0).Max(1000);
 }
 
-class SagOffset final : public EffectBase {
+class SagOffset final : public KitEffect<Options, CLOTHMPC_EFFECT_FORCE> {
  public:
   SagOffset(const nlohmann::json& entry, const sdk::Context& context)
-      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE),
+      : KitEffect(entry),
         mass_kg_(ClothMass(context)) {
     CheckParams("");
   }
@@ -48,5 +48,5 @@ class SagOffset final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::SagOffset, clothmpc::effects::Options, "0.1.0",
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::SagOffset, "0.1.0",
     "an extra vertical acceleration of every node (a gravity offset)")

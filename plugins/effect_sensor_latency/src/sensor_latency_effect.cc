@@ -3,7 +3,6 @@
 // (the paper's vision: ~0.1 s). The states are read back by linear interpolation between the
 // model's steps (whole steps exact); before t = L the initial state is reported. The force
 // effects and the model itself always see the true state.
-#include "clothmpc/effects/effect_base.h"
 #include "clothmpc/effects/time_history.h"
 
 namespace clothmpc::effects {
@@ -24,18 +23,14 @@ sdk::OptionTable Options() {
       .Min(1e-9).Max(60).Schema({{"minimum", nullptr}, {"exclusiveMinimum", 0}});
 }
 
-class SensorLatency final : public EffectBase {
+class SensorLatency final : public DelayEffect<Options, CLOTHMPC_EFFECT_OUTPUT> {
  public:
   SensorLatency(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_OUTPUT),
-        max_latency_s_(Setting("max_latency_s")) {
-    CheckParams("");
-  }
+      : DelayEffect(entry, "max_latency_s") {}
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const size_t n6 = 6 * static_cast<size_t>(initial.n_rows) * initial.n_cols;
-    history_.Clear();
-    history_.Push(0.0, Eigen::Map<const Eigen::VectorXd>(initial.state, static_cast<Eigen::Index>(n6)));
+    Restart(Eigen::Map<const Eigen::VectorXd>(initial.state, static_cast<Eigen::Index>(n6)));
     size_ = n6;
   }
 
@@ -44,25 +39,16 @@ class SensorLatency final : public EffectBase {
     if (size_ != n6) throw sdk::Error(name() + ": transform_output before reset");
     const Eigen::Map<const Eigen::VectorXd> x(cloth.state, static_cast<Eigen::Index>(n6));
     // The output after reset (t = 0) is the initial state itself, already in the history.
-    if (cloth.t_s > 0) history_.Push(cloth.t_s, x);
-    Eigen::Map<Eigen::VectorXd>(observed, static_cast<Eigen::Index>(n6)) =
-        history_.At(cloth.t_s - param(0));
-    history_.DropBefore(cloth.t_s - max_latency_s_);
-  }
-
- protected:
-  void CheckParams(const std::string& where) const override {
-    CheckAtMost(where, 0, "max_latency_s", max_latency_s_);
+    if (cloth.t_s > 0) Record(cloth.t_s, x);
+    Eigen::Map<Eigen::VectorXd>(observed, static_cast<Eigen::Index>(n6)) = Late(cloth.t_s);
   }
 
  private:
-  double max_latency_s_;
-  TimeHistory history_;
   size_t size_ = 0;
 };
 
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::SensorLatency, clothmpc::effects::Options, "0.1.0",
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::SensorLatency, "0.1.0",
     "the model reports the state of latency_s ago")

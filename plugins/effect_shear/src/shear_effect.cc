@@ -37,10 +37,10 @@ sdk::OptionTable Options() {
       .Min(0).Max(1000000.0).Param();
 }
 
-class Shear final : public EffectBase {
+class Shear final : public KitEffect<Options, CLOTHMPC_EFFECT_FORCE> {
  public:
   Shear(const nlohmann::json& entry, const sdk::Context& context)
-      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE),
+      : KitEffect(entry),
         half_step_s_(0.5 * context.ts_s) {}
 
   void Reset(const clothmpc_cloth_view& initial) override {
@@ -92,5 +92,5 @@ class Shear final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::Shear, clothmpc::effects::Options, "0.1.0",
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::Shear, "0.1.0",
     "shear springs on the diagonals of every quad")

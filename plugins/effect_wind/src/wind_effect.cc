@@ -31,10 +31,10 @@ sdk::OptionTable Options() {
       .Min(0).Max(100);
 }
 
-class WindEffect final : public EffectBase {
+class WindEffect final : public KitEffect<Options, CLOTHMPC_EFFECT_FORCE> {
  public:
   WindEffect(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : EffectBase(sdk::TableOf<Options>(), entry, CLOTHMPC_EFFECT_FORCE),
+      : KitEffect(entry),
         rho_(Setting("air_density_kg_per_m3")) {}
 
   void Reset(const clothmpc_cloth_view& initial) override { areas_.Reset(initial); }
@@ -54,5 +54,5 @@ class WindEffect final : public EffectBase {
 }  // namespace
 }  // namespace clothmpc::effects
 
-CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::WindEffect, clothmpc::effects::Options, "0.1.0",
+CLOTHMPC_EXPORT_KIT_EFFECT(clothmpc::effects::WindEffect, "0.1.0",
     "a constant wind: normal-pressure drag with the velocity relative to the air")

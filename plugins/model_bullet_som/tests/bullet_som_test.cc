@@ -762,22 +762,12 @@ TEST(BulletSomChecks, NonSquareMeshHangsWithItsOwnCorners) {
 // The plug-in through its C vtable (dlopen, as the host loads it)
 // ---------------------------------------------------------------------------------------------
 
-class BulletSomPlugin : public ::testing::Test {
+class BulletSomPlugin : public clothmpc::testing::PluginVtableTest<clothmpc_model_vtable> {
  protected:
-  void SetUp() override {
-    descriptor_ = clothmpc::testing::OpenPlugin(CLOTHMPC_BULLET_SOM_PLUGIN_PATH);
-    ASSERT_NE(descriptor_, nullptr);
-    vtable_ = static_cast<const clothmpc_model_vtable*>(descriptor_->vtable);
-  }
+  void SetUp() override { OpenVtable(CLOTHMPC_BULLET_SOM_PLUGIN_PATH); }
 
   static nlohmann::json Context(double ts_s, double width_m) {
     return {{"ts_s", ts_s}, {"seed", 1}, {"role", "som"}, {"cloth_width_m", width_m}};
-  }
-
-  // Creates an instance from JSON text; on failure returns null with the message in error_text_.
-  clothmpc_instance* Create(const nlohmann::json& config, const nlohmann::json& context) {
-    error_text_[0] = '\0';
-    return vtable_->create(config.dump().c_str(), context.dump().c_str(), nullptr, &error_);
   }
 
   // The message of a create that must fail.
@@ -790,11 +780,6 @@ class BulletSomPlugin : public ::testing::Test {
     }
     return error_text_;
   }
-
-  const clothmpc_plugin_descriptor* descriptor_ = nullptr;
-  const clothmpc_model_vtable* vtable_ = nullptr;
-  char error_text_[1024] = {};
-  clothmpc_error error_{error_text_, sizeof(error_text_)};
 };
 
 TEST_F(BulletSomPlugin, CreateResetStepGetStateDestroy) {
@@ -802,9 +787,7 @@ TEST_F(BulletSomPlugin, CreateResetStepGetStateDestroy) {
       Create({{"plugin", "model/bullet_som"}, {"n_rows", 10}}, Context(0.02, kWidth));
   ASSERT_NE(self, nullptr) << error_text_;
 
-  clothmpc_model_info info{};
-  info.struct_size = sizeof(info);
-  ASSERT_EQ(vtable_->get_info(self, &info, &error_), CLOTHMPC_OK) << error_text_;
+  const clothmpc_model_info info = GetInfo<clothmpc_model_info>(self);
   EXPECT_EQ(info.n_rows, 10);
   EXPECT_EQ(info.n_cols, 10);
   EXPECT_EQ(info.is_linear, 0);
@@ -882,40 +865,38 @@ TEST_F(BulletSomPlugin, WithoutAWidthTheModelWaitsForAReset) {
 }
 
 TEST_F(BulletSomPlugin, ConfigErrorsArePinned) {
-  EXPECT_EQ(CreateError({{"n_row", 10}}),
-            "model/bullet_som: /n_row is not a known key (did you mean \"n_rows\"?); known: aero_model, "
-            "air_density_kg_per_m3, bending_links, bending_stiffness, damping_per_s, "
-            "drag_coefficient, drift_iterations, gravity_m_per_s2, lift_coefficient, mass_kg, "
-            "n_cols, n_rows, position_iterations, shear_links, shear_stiffness, "
-            "structural_stiffness, substeps, velocity_iterations");
-  EXPECT_EQ(CreateError({{"n_rows", 2}}),
-            "model/bullet_som: /n_rows = 2; expected an integer in [3, 1000]");
-  EXPECT_EQ(CreateError({{"n_rows", 10.5}}),
-            "model/bullet_som: /n_rows = 10.5; expected an integer in [3, 1000]");
-  EXPECT_EQ(CreateError({{"n_cols", 2}}),
-            "model/bullet_som: /n_cols = 2; expected 0 (= n_rows) or an integer in [3, 1000]");
-  EXPECT_EQ(CreateError({{"substeps", 0}}),
-            "model/bullet_som: /substeps = 0; expected an integer in [1, 100000]");
-  EXPECT_EQ(CreateError({{"aero_model", "V_Pont"}}),
-            "model/bullet_som: /aero_model = \"V_Pont\"; expected one of \"V_Point\", "
-            "\"V_TwoSided\", \"V_TwoSidedLiftDrag\", \"V_OneSided\", \"F_TwoSided\", "
-            "\"F_TwoSidedLiftDrag\", \"F_OneSided\"");
-  EXPECT_EQ(CreateError({{"structural_stiffness", 1.5}}),
-            "model/bullet_som: /structural_stiffness = 1.5; expected a number in (0, 1]");
-  EXPECT_EQ(CreateError({{"shear_stiffness", 0}}),
-            "model/bullet_som: /shear_stiffness = 0; expected a number in (0, 1]");
-  EXPECT_EQ(CreateError({{"damping_per_s", -0.1}}),
-            "model/bullet_som: /damping_per_s = -0.1; expected a number >= 0");
-  EXPECT_EQ(CreateError({{"mass_kg", 0}}),
-            "model/bullet_som: /mass_kg = 0; expected a number > 0");
-  EXPECT_EQ(CreateError({{"shear_links", 1}}),
-            "model/bullet_som: /shear_links = 1; expected true or false");
-  EXPECT_EQ(CreateError({{"position_iterations", 0}}),
-            "model/bullet_som: /position_iterations = 0; expected an integer in [1, 10000]");
-  EXPECT_EQ(CreateError({{"air_density_kg_per_m3", "air"}}),
-            "model/bullet_som: /air_density_kg_per_m3 = \"air\"; expected a number >= 0");
-  EXPECT_EQ(CreateError(nlohmann::json::array({1, 2})),
-            "model/bullet_som: the component entry is [1,2]; expected a JSON object");
+  // Each entry and its message after the plug-in's name.
+  const struct {
+    nlohmann::json entry;
+    std::string message;
+  } cases[] = {
+      {{{"n_row", 10}},
+       "/n_row is not a known key (did you mean \"n_rows\"?); known: aero_model, "
+       "air_density_kg_per_m3, bending_links, bending_stiffness, damping_per_s, "
+       "drag_coefficient, drift_iterations, gravity_m_per_s2, lift_coefficient, mass_kg, "
+       "n_cols, n_rows, position_iterations, shear_links, shear_stiffness, "
+       "structural_stiffness, substeps, velocity_iterations"},
+      {{{"n_rows", 2}}, "/n_rows = 2; expected an integer in [3, 1000]"},
+      {{{"n_rows", 10.5}}, "/n_rows = 10.5; expected an integer in [3, 1000]"},
+      {{{"n_cols", 2}}, "/n_cols = 2; expected 0 (= n_rows) or an integer in [3, 1000]"},
+      {{{"substeps", 0}}, "/substeps = 0; expected an integer in [1, 100000]"},
+      {{{"aero_model", "V_Pont"}},
+       "/aero_model = \"V_Pont\"; expected one of \"V_Point\", "
+       "\"V_TwoSided\", \"V_TwoSidedLiftDrag\", \"V_OneSided\", \"F_TwoSided\", "
+       "\"F_TwoSidedLiftDrag\", \"F_OneSided\""},
+      {{{"structural_stiffness", 1.5}}, "/structural_stiffness = 1.5; expected a number in (0, 1]"},
+      {{{"shear_stiffness", 0}}, "/shear_stiffness = 0; expected a number in (0, 1]"},
+      {{{"damping_per_s", -0.1}}, "/damping_per_s = -0.1; expected a number >= 0"},
+      {{{"mass_kg", 0}}, "/mass_kg = 0; expected a number > 0"},
+      {{{"shear_links", 1}}, "/shear_links = 1; expected true or false"},
+      {{{"position_iterations", 0}}, "/position_iterations = 0; expected an integer in [1, 10000]"},
+      {{{"air_density_kg_per_m3", "air"}},
+       "/air_density_kg_per_m3 = \"air\"; expected a number >= 0"},
+      {nlohmann::json::array({1, 2}), "the component entry is [1,2]; expected a JSON object"},
+  };
+  for (const auto& c : cases) {
+    EXPECT_EQ(CreateError(c.entry), "model/bullet_som: " + c.message) << c.entry.dump();
+  }
 }
 
 // Extra node masses carry weight and inertia: the same extra mass on every free node is the

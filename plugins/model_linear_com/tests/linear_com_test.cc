@@ -683,14 +683,30 @@ TEST(LinearComLutFile, HeaderOfTheMatlabCopyIsAccepted) {
 // The plug-in through its C vtable (dlopen, as the host loads it)
 // ---------------------------------------------------------------------------------------------
 
-class LinearComPlugin : public WithDataPack {
+class LinearComPlugin
+    : public clothmpc::testing::PluginVtableTest<clothmpc_model_vtable, WithDataPack> {
  protected:
   void SetUp() override {
     WithDataPack::SetUp();
     if (HasFatalFailure()) return;
-    descriptor_ = clothmpc::testing::OpenPlugin(CLOTHMPC_LINEAR_COM_PLUGIN_PATH);
-    ASSERT_NE(descriptor_, nullptr);
-    vtable_ = static_cast<const clothmpc_model_vtable*>(descriptor_->vtable);
+    OpenVtable(CLOTHMPC_LINEAR_COM_PLUGIN_PATH);
+  }
+
+  // One step of 20 ms with the grasp `g`, through the plug-in and on the core model `core`.
+  void StepBoth(clothmpc_instance* self, LinearClothModel& core, const mesh::CornerPair& g) {
+    const clothmpc_grasp grasp{sizeof(clothmpc_grasp),
+                               {g.left_W.x(), g.left_W.y(), g.left_W.z()},
+                               {g.right_W.x(), g.right_W.y(), g.right_W.z()}};
+    ASSERT_EQ(vtable_->step(self, &grasp, 0.02, &error_), CLOTHMPC_OK) << error_text_;
+    core.Step(g, 0.02);
+  }
+
+  // The plug-in's state is the core model's, to the bit.
+  void ExpectStateOf(clothmpc_instance* self, const LinearClothModel& core) {
+    const int n6 = static_cast<int>(core.state().size());
+    std::vector<double> state(static_cast<size_t>(n6));
+    ASSERT_EQ(vtable_->get_state(self, state.data(), n6, &error_), CLOTHMPC_OK) << error_text_;
+    EXPECT_EQ(Eigen::Map<Eigen::VectorXd>(state.data(), n6), core.state());
   }
 
   nlohmann::json Context(double ts_s, double width_m) const {
@@ -698,17 +714,6 @@ class LinearComPlugin : public WithDataPack {
             {"role", "com"},         {"data_dir", DataPack().string()},
             {"config_dir", "/tmp"},  {"cloth_width_m", width_m}};
   }
-
-  // Creates an instance; on failure returns null and leaves the message in error_text_.
-  clothmpc_instance* Create(const nlohmann::json& config, const nlohmann::json& context) {
-    error_text_[0] = '\0';
-    return vtable_->create(config.dump().c_str(), context.dump().c_str(), nullptr, &error_);
-  }
-
-  const clothmpc_plugin_descriptor* descriptor_ = nullptr;
-  const clothmpc_model_vtable* vtable_ = nullptr;
-  char error_text_[1024] = {};
-  clothmpc_error error_{error_text_, sizeof(error_text_)};
 };
 
 // The descriptor and the schema's shape are the conformance suite's (tests/conformance).
@@ -718,9 +723,7 @@ TEST_F(LinearComPlugin, CreateResetStepGetLinearDestroy) {
       Create({{"plugin", "model/linear_com"}, {"n_rows", 4}}, Context(0.02, 0.3));
   ASSERT_NE(self, nullptr) << error_text_;
 
-  clothmpc_model_info info{};
-  info.struct_size = sizeof(info);
-  ASSERT_EQ(vtable_->get_info(self, &info, &error_), CLOTHMPC_OK) << error_text_;
+  const clothmpc_model_info info = GetInfo<clothmpc_model_info>(self);
   EXPECT_EQ(info.n_rows, 4);
   EXPECT_EQ(info.n_cols, 4);
   EXPECT_EQ(info.is_linear, 1);
@@ -764,15 +767,9 @@ TEST_F(LinearComPlugin, CreateResetStepGetLinearDestroy) {
     mesh::CornerPair g = UpperCorners(core);
     g.left_W += Eigen::Vector3d(0.005, 0.002, -0.001);
     g.right_W += Eigen::Vector3d(0.004, -0.003, 0.002);
-    clothmpc_grasp grasp{sizeof(clothmpc_grasp),
-                         {g.left_W.x(), g.left_W.y(), g.left_W.z()},
-                         {g.right_W.x(), g.right_W.y(), g.right_W.z()}};
-    ASSERT_EQ(vtable_->step(self, &grasp, 0.02, &error_), CLOTHMPC_OK) << error_text_;
-    core.Step(g, 0.02);
+    StepBoth(self, core, g);
   }
-  std::vector<double> state(96);
-  ASSERT_EQ(vtable_->get_state(self, state.data(), 96, &error_), CLOTHMPC_OK) << error_text_;
-  EXPECT_EQ(Eigen::Map<Eigen::VectorXd>(state.data(), 96), core.state());
+  ExpectStateOf(self, core);
 
   // set_params / set_external_force through the table.
   std::vector<double> stiffer = params;
@@ -856,9 +853,7 @@ TEST_F(LinearComPlugin, WorldFrameOptionAndNonSquareMesh) {
                                     {"delta_l0z_m", 0.05}},
                                    Context(0.02, 0.3));
   ASSERT_NE(self, nullptr) << error_text_;
-  clothmpc_model_info info{};
-  info.struct_size = sizeof(info);
-  ASSERT_EQ(vtable_->get_info(self, &info, &error_), CLOTHMPC_OK);
+  const clothmpc_model_info info = GetInfo<clothmpc_model_info>(self);
   EXPECT_EQ(info.n_rows, 3);
   EXPECT_EQ(info.n_cols, 5);
   const Eigen::VectorXd x0 =
@@ -874,15 +869,8 @@ TEST_F(LinearComPlugin, WorldFrameOptionAndNonSquareMesh) {
   world.local_frame = false;
   LinearClothModel core({3, 5}, physics, p, world);
   core.Reset(x0);
-  const mesh::CornerPair g = UpperCorners(core);
-  clothmpc_grasp grasp{sizeof(clothmpc_grasp),
-                       {g.left_W.x(), g.left_W.y(), g.left_W.z()},
-                       {g.right_W.x(), g.right_W.y(), g.right_W.z()}};
-  ASSERT_EQ(vtable_->step(self, &grasp, 0.02, &error_), CLOTHMPC_OK) << error_text_;
-  core.Step(g, 0.02);
-  std::vector<double> state(90);
-  ASSERT_EQ(vtable_->get_state(self, state.data(), 90, &error_), CLOTHMPC_OK);
-  EXPECT_EQ(Eigen::Map<Eigen::VectorXd>(state.data(), 90), core.state());
+  StepBoth(self, core, UpperCorners(core));
+  ExpectStateOf(self, core);
   vtable_->destroy(self);
 }
 

@@ -2,27 +2,22 @@
 // setup (paper Sec. IV-C): the plain mean of the node positions of the last w measurements.
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "clothmpc/observers/moving_average.h"
-#include "clothmpc/sdk/options.h"
-#include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::observers {
 namespace {
 
 sdk::OptionTable Options() {
-  return sdk::OptionTable("observer/sma",
-                          "Simple moving average of the node positions over the last "
-                          "window_samples measurements (fewer at the start); velocities are the "
-                          "backward difference of the filtered positions over the capture times.")
+  return MovingAverageOptions("observer/sma",
+                              "Simple moving average of the node positions over the last "
+                              "window_samples measurements (fewer at the start)")
       .Integer("window_samples", 3,
                "w: how many of the latest measurements are averaged; 1 = no filtering")
       .Range(1, 1000);
 }
 
-MovingAverage FromEntry(const nlohmann::json& config) {
-  const int w = sdk::Entry(sdk::TableOf<Options>(), config).Integer("window_samples");
+MovingAverage FromEntry(const sdk::Entry& read) {
+  const int w = read.Integer("window_samples");
   return MovingAverage::Window(std::vector<double>(static_cast<size_t>(w), 1.0));
 }
 

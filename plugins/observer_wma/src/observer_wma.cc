@@ -7,18 +7,15 @@
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/observers/moving_average.h"
-#include "clothmpc/sdk/options.h"
-#include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::observers {
 namespace {
 
 sdk::OptionTable Options() {
-  return sdk::OptionTable("observer/wma",
-                          "Weighted moving average of the node positions over the last "
-                          "len(weights) measurements (fewer at the start, normalised by the "
-                          "weights present); velocities are the backward difference of the "
-                          "filtered positions over the capture times.")
+  return MovingAverageOptions("observer/wma",
+                              "Weighted moving average of the node positions over the last "
+                              "len(weights) measurements (fewer at the start, normalised by the "
+                              "weights present)")
       .Numbers("weights", nlohmann::json::array({3, 2, 1}), "",
                "weight of the newest, second newest, ... measurement; normalised to sum 1; "
                "the first must be > 0")
@@ -27,8 +24,7 @@ sdk::OptionTable Options() {
               "a number >= 0");
 }
 
-MovingAverage FromEntry(const nlohmann::json& config) {
-  const sdk::Entry read(sdk::TableOf<Options>(), config);
+MovingAverage FromEntry(const sdk::Entry& read) {
   // The newest measurement must count: a rule on the first item that the table's per-item
   // range cannot state, checked first as the items are read in order.
   if (read.Has("weights")) {

@@ -159,20 +159,16 @@ clothmpc_robot_command Command(const geometry_msgs::Pose& p, double t) {
   return c;
 }
 
-class WamRos : public ::testing::Test {
+class WamRos : public ::clothmpc::testing::PluginVtableTest<clothmpc_robot_vtable> {
  protected:
   void SetUp() override {
-    const clothmpc_plugin_descriptor* d =
-        ::clothmpc::testing::OpenPlugin(CLOTHMPC_WAM_ROS_PLUGIN_PATH);
-    ASSERT_NE(d, nullptr);
-    EXPECT_STREQ(d->name, "robot/wam_ros");
-    vt_ = static_cast<const clothmpc_robot_vtable*>(d->vtable);
-    error_.message = message_;
-    error_.capacity = sizeof(message_);
+    OpenVtable(CLOTHMPC_WAM_ROS_PLUGIN_PATH);
+    if (HasFatalFailure()) return;
+    EXPECT_STREQ(descriptor_->name, "robot/wam_ros");
     prefix_ = "/t" + std::to_string(counter_++);
   }
   void TearDown() override {
-    if (self_ != nullptr) vt_->destroy(self_);
+    if (self_ != nullptr) vtable_->destroy(self_);
   }
 
   nlohmann::json Config(nlohmann::json extra = {}) const {
@@ -183,25 +179,20 @@ class WamRos : public ::testing::Test {
     return c;
   }
   bool Create(const nlohmann::json& config) {
-    const std::string c = config.dump();
-    const std::string ctx = nlohmann::json{{"ts_s", 0.02}, {"cloth_width_m", 0.3}, {"role", "robot"}}.dump();
-    self_ = vt_->create(c.c_str(), ctx.c_str(), nullptr, &error_);
+    self_ = PluginVtableTest::Create(config, {{"ts_s", 0.02}, {"cloth_width_m", 0.3}, {"role", "robot"}});
     return self_ != nullptr;
   }
   clothmpc_robot_state State() {
     clothmpc_robot_state s{};
     s.struct_size = sizeof(s);
-    EXPECT_EQ(vt_->get_state(self_, &s, &error_), CLOTHMPC_OK) << message_;
+    EXPECT_EQ(vtable_->get_state(self_, &s, &error_), CLOTHMPC_OK) << error_text_;
     return s;
   }
-  clothmpc_status Advance(double dt = 0.02) { return vt_->advance(self_, dt, &error_); }
+  clothmpc_status Advance(double dt = 0.02) { return vtable_->advance(self_, dt, &error_); }
 
   static int counter_;
   std::string prefix_;
-  const clothmpc_robot_vtable* vt_ = nullptr;
   clothmpc_instance* self_ = nullptr;
-  char message_[2048] = {0};
-  clothmpc_error error_{};
 };
 int WamRos::counter_ = 0;
 
@@ -209,14 +200,14 @@ TEST_F(WamRos, PublishesTheCommandAndReportsTheMeasuredState) {
   FakeDriver driver(prefix_);
   driver.SetPose(StartPose());
   ASSERT_TRUE(Create(Config({{"cartesian_goal_topic", prefix_ + "/goal"}, {"joint_names", {"j7", "j1"}}})))
-      << message_;
+      << error_text_;
   ASSERT_TRUE(driver.WaitConnected(5.0));
   const clothmpc_robot_command start = Command(StartPose(), 0.0);
-  ASSERT_EQ(vt_->reset(self_, &start, &error_), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->reset(self_, &start, &error_), CLOTHMPC_OK) << error_text_;
   geometry_msgs::Pose a = StartPose(0.01);
   const clothmpc_robot_command ca = Command(a, 0.02);
-  ASSERT_EQ(vt_->command(self_, &ca, &error_), CLOTHMPC_OK) << message_;
-  ASSERT_EQ(Advance(), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->command(self_, &ca, &error_), CLOTHMPC_OK) << error_text_;
+  ASSERT_EQ(Advance(), CLOTHMPC_OK) << error_text_;
   // Free mode: Advance returns once ROS time has reached the step's end, epoch + 20 ms (on ROS
   // time, not a wall-clock duration of the call, which a loaded machine stretches or, from
   // a late reset, shortens).
@@ -258,21 +249,21 @@ TEST_F(WamRos, PublishesTheCommandAndReportsTheMeasuredState) {
 TEST_F(WamRos, WatchdogHoldsTheLastSafePoseWhileInputsAreStale) {
   FakeDriver driver(prefix_);
   driver.SetPose(StartPose());
-  ASSERT_TRUE(Create(Config({{"abort_after_s", 0.0}}))) << message_;
+  ASSERT_TRUE(Create(Config({{"abort_after_s", 0.0}}))) << error_text_;
   ASSERT_TRUE(driver.WaitConnected(5.0));
   const clothmpc_robot_command start = Command(StartPose(), 0.0);
-  ASSERT_EQ(vt_->reset(self_, &start, &error_), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->reset(self_, &start, &error_), CLOTHMPC_OK) << error_text_;
   const clothmpc_robot_command ca = Command(StartPose(0.01), 0.02);
-  ASSERT_EQ(vt_->command(self_, &ca, &error_), CLOTHMPC_OK) << message_;
-  ASSERT_EQ(Advance(), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->command(self_, &ca, &error_), CLOTHMPC_OK) << error_text_;
+  ASSERT_EQ(Advance(), CLOTHMPC_OK) << error_text_;
   EXPECT_EQ(State().stale, 0);
   // The driver goes quiet: after timeout_s (0.1 s) the inputs are stale.
   driver.SetAlive(false);
-  for (int i = 0; i < 8; ++i) ASSERT_EQ(Advance(), CLOTHMPC_OK) << message_;
+  for (int i = 0; i < 8; ++i) ASSERT_EQ(Advance(), CLOTHMPC_OK) << error_text_;
   EXPECT_EQ(State().stale, 1);
   const size_t before = driver.Desired().size();
   const clothmpc_robot_command cb = Command(StartPose(0.05), 0.2);
-  ASSERT_EQ(vt_->command(self_, &cb, &error_), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->command(self_, &cb, &error_), CLOTHMPC_OK) << error_text_;
   auto got = driver.WaitDesired(before + 1);
   ASSERT_GT(got.size(), before);
   EXPECT_EQ(got[before].pose.position.x, 0.01) << "a stale robot must keep the last safe pose, not take 0.05";
@@ -281,10 +272,10 @@ TEST_F(WamRos, WatchdogHoldsTheLastSafePoseWhileInputsAreStale) {
   for (size_t i = 2; i < got.size(); ++i) EXPECT_EQ(got[i].pose.position.x, 0.01) << i;
   // The driver is back: fresh again, commands go through.
   driver.SetAlive(true);
-  for (int i = 0; i < 3; ++i) ASSERT_EQ(Advance(), CLOTHMPC_OK) << message_;
+  for (int i = 0; i < 3; ++i) ASSERT_EQ(Advance(), CLOTHMPC_OK) << error_text_;
   EXPECT_EQ(State().stale, 0);
   const clothmpc_robot_command cc = Command(StartPose(0.02), 0.3);
-  ASSERT_EQ(vt_->command(self_, &cc, &error_), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->command(self_, &cc, &error_), CLOTHMPC_OK) << error_text_;
   const Steady::time_point t0 = Steady::now();
   while (driver.Desired().back().pose.position.x != 0.02 &&
          std::chrono::duration<double>(Steady::now() - t0).count() < 2.0) {
@@ -297,10 +288,10 @@ TEST_F(WamRos, WatchdogHoldsTheLastSafePoseWhileInputsAreStale) {
 TEST_F(WamRos, StopsTheRunWhenTheDriverStaysGone) {
   FakeDriver driver(prefix_);
   driver.SetPose(StartPose());
-  ASSERT_TRUE(Create(Config())) << message_;
+  ASSERT_TRUE(Create(Config())) << error_text_;
   ASSERT_TRUE(driver.WaitConnected(5.0));
   const clothmpc_robot_command start = Command(StartPose(), 0.0);
-  ASSERT_EQ(vt_->reset(self_, &start, &error_), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->reset(self_, &start, &error_), CLOTHMPC_OK) << error_text_;
   driver.SetAlive(false);
   const Steady::time_point t0 = Steady::now();
   clothmpc_status st = CLOTHMPC_OK;
@@ -309,30 +300,30 @@ TEST_F(WamRos, StopsTheRunWhenTheDriverStaysGone) {
   const double waited = std::chrono::duration<double>(Steady::now() - t0).count();
   EXPECT_GT(waited, 0.6);  // timeout_s + abort_after_s
   EXPECT_LT(waited, 1.5);
-  EXPECT_THAT(message_, HasSubstr("no fresh TCP pose on " + prefix_ + "/tcp for"));
-  EXPECT_THAT(message_, HasSubstr("the robot driver is gone; stopping the run"));
+  EXPECT_THAT(error_text_, HasSubstr("no fresh TCP pose on " + prefix_ + "/tcp for"));
+  EXPECT_THAT(error_text_, HasSubstr("the robot driver is gone; stopping the run"));
 }
 
 TEST_F(WamRos, ResetFailsWithoutDriverOrFarFromTheStart) {
-  ASSERT_TRUE(Create(Config({{"connect_timeout_s", 0.3}}))) << message_;
+  ASSERT_TRUE(Create(Config({{"connect_timeout_s", 0.3}}))) << error_text_;
   const clothmpc_robot_command start = Command(StartPose(), 0.0);
-  ASSERT_EQ(vt_->reset(self_, &start, &error_), CLOTHMPC_ERROR);
-  EXPECT_THAT(message_, HasSubstr("no TCP pose (geometry_msgs/PoseStamped) on " + prefix_ +
+  ASSERT_EQ(vtable_->reset(self_, &start, &error_), CLOTHMPC_ERROR);
+  EXPECT_THAT(error_text_, HasSubstr("no TCP pose (geometry_msgs/PoseStamped) on " + prefix_ +
                                   "/tcp within connect_timeout_s = 0.3 s"));
   FakeDriver driver(prefix_);
   driver.SetPose(StartPose(0.2));
   ASSERT_TRUE(driver.WaitConnected(5.0));
-  ASSERT_EQ(vt_->reset(self_, &start, &error_), CLOTHMPC_ERROR);
-  EXPECT_THAT(message_, HasSubstr("is 0.2000 m from the initial command"));
-  EXPECT_THAT(message_, HasSubstr("move the arm to the start pose first"));
+  ASSERT_EQ(vtable_->reset(self_, &start, &error_), CLOTHMPC_ERROR);
+  EXPECT_THAT(error_text_, HasSubstr("is 0.2000 m from the initial command"));
+  EXPECT_THAT(error_text_, HasSubstr("move the arm to the start pose first"));
 }
 
 TEST_F(WamRos, LockstepNeedsSimTime) {
   FakeDriver driver(prefix_);
-  ASSERT_TRUE(Create(Config({{"sync", "lockstep"}}))) << message_;
+  ASSERT_TRUE(Create(Config({{"sync", "lockstep"}}))) << error_text_;
   const clothmpc_robot_command start = Command(StartPose(), 0.0);
-  ASSERT_EQ(vt_->reset(self_, &start, &error_), CLOTHMPC_ERROR);
-  EXPECT_THAT(message_, HasSubstr("sync = \"lockstep\" needs ROS sim time"));
+  ASSERT_EQ(vtable_->reset(self_, &start, &error_), CLOTHMPC_ERROR);
+  EXPECT_THAT(error_text_, HasSubstr("sync = \"lockstep\" needs ROS sim time"));
 }
 
 }  // namespace

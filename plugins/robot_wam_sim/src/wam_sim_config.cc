@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "clothmpc/sdk/options.h"
@@ -17,8 +18,13 @@ std::string Num(double v) {
   return buffer;
 }
 
-// Messages give the unit: "/substep_s = 0; expected a number in (0, 0.1] [s]".
-const sdk::MessageStyle kStyle{"", true, false};
+// The entry's table and its nested ones (push, workspace, ik): closed to unknown keys, and
+// their messages give the unit: "/substep_s = 0; expected a number in (0, 0.1] [s]".
+sdk::OptionTable WamOptions(std::string description = "") {
+  return sdk::OptionTable(kPluginName, std::move(description))
+      .Style({"", true, false})
+      .Closed();
+}
 
 template <class Vector>
 nlohmann::json Array(const Vector& v) {
@@ -38,9 +44,7 @@ nlohmann::json PerJointSchema(double hi, const char* unit) {
 
 const sdk::OptionTable& PushTable() {
   static const sdk::OptionTable table =
-      sdk::OptionTable(kPluginName)
-          .Style(kStyle)
-          .Closed()
+      WamOptions()
           .Keywords({{"required", {"kind", "t_start_s", "duration_s"}}})
           .Enum("kind", sdk::kNoDefault, {"joint", "tcp"},
                 "joint: an external joint acceleration the servos must reject (a human moving the elbow); "
@@ -57,9 +61,7 @@ const sdk::OptionTable& PushTable() {
 const sdk::OptionTable& WorkspaceTable() {
   static const SafetyOptions d;
   static const sdk::OptionTable table =
-      sdk::OptionTable(kPluginName)
-          .Style(kStyle)
-          .Closed()
+      WamOptions()
           .Numbers("min_m", Array(d.box_min_m), "m", "lower corner of the box (x, y, z)").Items(3, 3)
           .Numbers("max_m", Array(d.box_max_m), "m", "upper corner of the box; each above min_m").Items(3, 3)
           .Number("max_reach_m", d.max_reach_m, "m",
@@ -71,9 +73,7 @@ const sdk::OptionTable& WorkspaceTable() {
 const sdk::OptionTable& IkTable() {
   static const IkOptions d;
   static const sdk::OptionTable table =
-      sdk::OptionTable(kPluginName)
-          .Style(kStyle)
-          .Closed()
+      WamOptions()
           .Number("position_tolerance_m", d.position_tolerance_m, "m", "converged when the TCP position error is at most this")
           .Above(0).Max(0.1)
           .Number("orientation_tolerance_rad", d.orientation_tolerance_rad, "rad", "... and the rotation error angle at most this")
@@ -101,12 +101,9 @@ const sdk::OptionTable& Table() {
   static const WamSimOptions d;
   static const EntryOptions e;
   static const sdk::OptionTable table =
-      sdk::OptionTable(kPluginName,
-                       "Simulated 7-DoF Barrett WAM: each command (a desired TCP pose) is clipped to the workspace and TCP "
-                       "speed limits, solved by damped-least-squares IK into joint targets, and tracked by second-order "
-                       "joint servos with velocity and acceleration limits; the grasp is the rigid piece of the actual TCP.")
-          .Style(kStyle)
-          .Closed()
+      WamOptions("Simulated 7-DoF Barrett WAM: each command (a desired TCP pose) is clipped to the workspace and TCP "
+                 "speed limits, solved by damped-least-squares IK into joint targets, and tracked by second-order "
+                 "joint servos with velocity and acceleration limits; the grasp is the rigid piece of the actual TCP.")
           .Number("d7_m", d.geometry.d_m[6], "m",
                   "DH d of joint 7: flange distance from the wrist centre (docs/method.md §9; some sources give 0.0609)")
           .Range(0, 0.5)

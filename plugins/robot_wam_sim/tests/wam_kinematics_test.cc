@@ -24,24 +24,29 @@ Eigen::Isometry3d IndependentFk(const Vector7d& q) {
 
 Eigen::Matrix3d Ry(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
 
+// The straight posture q = 0 with joint `joint` (0-based) turned to `angle_rad`.
+Vector7d OneJointTurned(int joint, double angle_rad) {
+  Vector7d q = Vector7d::Zero();
+  q[joint] = angle_rad;
+  return q;
+}
+
+// X is the pose (p, R), to rounding.
+void ExpectPose(const Eigen::Isometry3d& X, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+  EXPECT_LT((X.translation() - p).norm(), 1e-15);
+  EXPECT_LT((X.linear() - R).norm(), 1e-15);
+}
+
 TEST(WamKinematics, ZeroPostureIsTheArmStraightUp) {
   // q = 0: the six ±π/2 twists cancel (R = I), a3 = +0.045 and a4 = −0.045 cancel along x,
   // and the links stack along z: d3 + d5 + d7 = 0.55 + 0.30 + 0.06 = 0.91 m.
-  const WamKinematics kin;
-  const Eigen::Isometry3d X = kin.Fk(Vector7d::Zero());
-  EXPECT_LT((X.translation() - Eigen::Vector3d(0, 0, 0.91)).norm(), 1e-15);
-  EXPECT_LT((X.linear() - Eigen::Matrix3d::Identity()).norm(), 1e-15);
+  ExpectPose(WamKinematics().Fk(Vector7d::Zero()), {0, 0, 0.91}, Eigen::Matrix3d::Identity());
 }
 
 TEST(WamKinematics, ShoulderPitchedNinetyDegreesLaysTheArmAlongX) {
   // Joint 2 turns about z1 = +y (Rx(−π/2) maps z to +y); q2 = π/2 rotates the straight arm
   // rigidly by Ry(π/2): the tip goes to (0.91, 0, 0) and R = Ry(π/2).
-  const WamKinematics kin;
-  Vector7d q = Vector7d::Zero();
-  q[1] = M_PI / 2;
-  const Eigen::Isometry3d X = kin.Fk(q);
-  EXPECT_LT((X.translation() - Eigen::Vector3d(0.91, 0, 0)).norm(), 1e-15);
-  EXPECT_LT((X.linear() - Ry(M_PI / 2)).norm(), 1e-15);
+  ExpectPose(WamKinematics().Fk(OneJointTurned(1, M_PI / 2)), {0.91, 0, 0}, Ry(M_PI / 2));
 }
 
 TEST(WamKinematics, ElbowBentNinetyDegrees) {
@@ -49,11 +54,8 @@ TEST(WamKinematics, ElbowBentNinetyDegrees) {
   // (−0.045, 0, 0.36) from the elbow at q = 0, turns by Ry(π/2) into (0.36, 0, 0.045):
   // tip (0.405, 0, 0.595), R = Ry(π/2).
   const WamKinematics kin;
-  Vector7d q = Vector7d::Zero();
-  q[3] = M_PI / 2;
-  const Eigen::Isometry3d X = kin.Fk(q);
-  EXPECT_LT((X.translation() - Eigen::Vector3d(0.405, 0, 0.595)).norm(), 1e-15);
-  EXPECT_LT((X.linear() - Ry(M_PI / 2)).norm(), 1e-15);
+  const Vector7d q = OneJointTurned(3, M_PI / 2);
+  ExpectPose(kin.Fk(q), {0.405, 0, 0.595}, Ry(M_PI / 2));
   // Frame 3 (the elbow) sits where the hand computation put it.
   EXPECT_LT((kin.FrameInWorld(q, 3).translation() - Eigen::Vector3d(0.045, 0, 0.55)).norm(),
             1e-15);

@@ -17,22 +17,13 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-class WamSimPlugin : public ::testing::Test {
+class WamSimPlugin : public ::clothmpc::testing::PluginVtableTest<clothmpc_robot_vtable> {
  protected:
-  void SetUp() override {
-    descriptor_ = ::clothmpc::testing::OpenPlugin(CLOTHMPC_WAM_SIM_PLUGIN_PATH);
-    ASSERT_NE(descriptor_, nullptr);
-    vt_ = static_cast<const clothmpc_robot_vtable*>(descriptor_->vtable);
-    error_.message = message_;
-    error_.capacity = sizeof(message_);
-  }
+  void SetUp() override { OpenVtable(CLOTHMPC_WAM_SIM_PLUGIN_PATH); }
 
   clothmpc_instance* Create(const nlohmann::json& config, double width = 0.3) {
-    message_[0] = '\0';
-    const std::string c = config.dump();
-    const std::string ctx =
-        nlohmann::json{{"ts_s", testing::kTs}, {"cloth_width_m", width}, {"role", "robot"}}.dump();
-    return vt_->create(c.c_str(), ctx.c_str(), nullptr, &error_);
+    return PluginVtableTest::Create(
+        config, {{"ts_s", testing::kTs}, {"cloth_width_m", width}, {"role", "robot"}});
   }
 
   static clothmpc_robot_command Cmd(const mesh::CornerPair& corners, double t) {
@@ -58,7 +49,7 @@ class WamSimPlugin : public ::testing::Test {
   clothmpc_robot_state State(clothmpc_instance* self) {
     clothmpc_robot_state s{};
     s.struct_size = sizeof(s);
-    EXPECT_EQ(vt_->get_state(self, &s, &error_), CLOTHMPC_OK) << message_;
+    EXPECT_EQ(vtable_->get_state(self, &s, &error_), CLOTHMPC_OK) << error_text_;
     return s;
   }
 
@@ -66,10 +57,6 @@ class WamSimPlugin : public ::testing::Test {
     return testing::InitialUpperCorners(testing::Numbered(10).rows[0]);
   }
 
-  const clothmpc_plugin_descriptor* descriptor_ = nullptr;
-  const clothmpc_robot_vtable* vt_ = nullptr;
-  char message_[1024] = {0};
-  clothmpc_error error_{};
 };
 
 // The descriptor and the schema's shape are the conformance suite's (tests/conformance).
@@ -126,17 +113,17 @@ TEST_F(WamSimPlugin, BadConfigsGiveOneLineNamingTheKeyTheValueAndWhatIsAllowed) 
   for (const Case& c : cases) {
     clothmpc_instance* self = Create(c.config);
     EXPECT_EQ(self, nullptr) << c.config.dump();
-    EXPECT_THAT(std::string(message_), StartsWith(c.expected)) << c.config.dump();
-    EXPECT_EQ(std::string(message_).find('\n'), std::string::npos);
+    EXPECT_THAT(std::string(error_text_), StartsWith(c.expected)) << c.config.dump();
+    EXPECT_EQ(std::string(error_text_).find('\n'), std::string::npos);
   }
 }
 
 TEST_F(WamSimPlugin, ResetCommandAdvanceStateThroughTheVtable) {
   clothmpc_instance* self = Create(nlohmann::json::object());
-  ASSERT_NE(self, nullptr) << message_;
+  ASSERT_NE(self, nullptr) << error_text_;
   const mesh::CornerPair start = Start();
   clothmpc_robot_command c0 = Cmd(start, 0.0);
-  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->reset(self, &c0, &error_), CLOTHMPC_OK) << error_text_;
   clothmpc_robot_state s = State(self);
   EXPECT_EQ(s.num_joints, 7);
   EXPECT_EQ(s.stale, 0);
@@ -154,8 +141,8 @@ TEST_F(WamSimPlugin, ResetCommandAdvanceStateThroughTheVtable) {
       c.right_W.y() -= 0.001;
     }
     const clothmpc_robot_command cmd = Cmd(c, k * testing::kTs);
-    ASSERT_EQ(vt_->command(self, &cmd, &error_), CLOTHMPC_OK) << message_;
-    ASSERT_EQ(vt_->advance(self, testing::kTs, &error_), CLOTHMPC_OK) << message_;
+    ASSERT_EQ(vtable_->command(self, &cmd, &error_), CLOTHMPC_OK) << error_text_;
+    ASSERT_EQ(vtable_->advance(self, testing::kTs, &error_), CLOTHMPC_OK) << error_text_;
   }
   s = State(self);
   EXPECT_NEAR(s.t_s, 120 * testing::kTs, 1e-9);
@@ -165,18 +152,18 @@ TEST_F(WamSimPlugin, ResetCommandAdvanceStateThroughTheVtable) {
   }
   const Eigen::Vector3d l(s.grasp.left_W), r(s.grasp.right_W);
   EXPECT_NEAR((r - l).norm(), 0.3, 1e-12);  // the context's cloth_width_m
-  vt_->destroy(self);
+  vtable_->destroy(self);
 }
 
 TEST_F(WamSimPlugin, WidthFromTheConfigOverridesTheContext) {
   clothmpc_instance* self = Create({{"width_m", 0.25}}, 0.3);
-  ASSERT_NE(self, nullptr) << message_;
+  ASSERT_NE(self, nullptr) << error_text_;
   clothmpc_robot_command c0 = Cmd(Start(), 0.0);
-  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->reset(self, &c0, &error_), CLOTHMPC_OK) << error_text_;
   const clothmpc_robot_state s = State(self);
   const Eigen::Vector3d l(s.grasp.left_W), r(s.grasp.right_W);
   EXPECT_NEAR((r - l).norm(), 0.25, 1e-12);
-  vt_->destroy(self);
+  vtable_->destroy(self);
 }
 
 TEST_F(WamSimPlugin, ATcpPushDisplacesTheGraspByItsAmountAtThePeak) {
@@ -184,14 +171,14 @@ TEST_F(WamSimPlugin, ATcpPushDisplacesTheGraspByItsAmountAtThePeak) {
       {"pushes", {{{"kind", "tcp"}, {"t_start_s", 0.5}, {"duration_s", 0.2},
                    {"displacement_m", {0.0, 0.01, -0.02}}}}}};
   clothmpc_instance* self = Create(config);
-  ASSERT_NE(self, nullptr) << message_;
+  ASSERT_NE(self, nullptr) << error_text_;
   clothmpc_robot_command c0 = Cmd(Start(), 0.0);
-  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->reset(self, &c0, &error_), CLOTHMPC_OK) << error_text_;
   const clothmpc_robot_state before = State(self);
   for (int k = 0; k < 30; ++k) {  // to t = 0.6 s, the peak
     const clothmpc_robot_command cmd = Cmd(Start(), k * testing::kTs);
-    ASSERT_EQ(vt_->command(self, &cmd, &error_), CLOTHMPC_OK);
-    ASSERT_EQ(vt_->advance(self, testing::kTs, &error_), CLOTHMPC_OK);
+    ASSERT_EQ(vtable_->command(self, &cmd, &error_), CLOTHMPC_OK);
+    ASSERT_EQ(vtable_->advance(self, testing::kTs, &error_), CLOTHMPC_OK);
   }
   const clothmpc_robot_state peak = State(self);
   const Eigen::Vector3d d(0.0, 0.01, -0.02);
@@ -200,39 +187,39 @@ TEST_F(WamSimPlugin, ATcpPushDisplacesTheGraspByItsAmountAtThePeak) {
     EXPECT_NEAR(peak.grasp.right_W[i] - before.grasp.right_W[i], d[i], 1e-9);
     EXPECT_NEAR(peak.X_WT.p_W[i] - before.X_WT.p_W[i], d[i], 1e-9);
   }
-  vt_->destroy(self);
+  vtable_->destroy(self);
 }
 
 TEST_F(WamSimPlugin, UnreachableResetIsAnErrorLine) {
   clothmpc_instance* self = Create(
       {{"workspace", {{"min_m", {-3, -3, -3}}, {"max_m", {3, 3, 3}}, {"max_reach_m", 2.0}}}});
-  ASSERT_NE(self, nullptr) << message_;
+  ASSERT_NE(self, nullptr) << error_text_;
   mesh::CornerPair far = Start();
   far.left_W.y() = far.right_W.y() = -1.3;
   clothmpc_robot_command c0 = Cmd(far, 0.0);
-  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_ERROR);
-  EXPECT_THAT(std::string(message_),
+  ASSERT_EQ(vtable_->reset(self, &c0, &error_), CLOTHMPC_ERROR);
+  EXPECT_THAT(std::string(error_text_),
               StartsWith("robot/wam_sim: reset: the initial TCP pose p_W = (0.0000, -1.3000, "
                          "0.3400) m, q_xyzw = ("));
-  EXPECT_THAT(std::string(message_), HasSubstr("is unreachable: IK residual"));
-  vt_->destroy(self);
+  EXPECT_THAT(std::string(error_text_), HasSubstr("is unreachable: IK residual"));
+  vtable_->destroy(self);
 }
 
 TEST_F(WamSimPlugin, OutOfWorkspaceCommandsAreCountedInTheState) {
   clothmpc_instance* self = Create(nlohmann::json::object());
-  ASSERT_NE(self, nullptr) << message_;
+  ASSERT_NE(self, nullptr) << error_text_;
   clothmpc_robot_command c0 = Cmd(Start(), 0.0);
-  ASSERT_EQ(vt_->reset(self, &c0, &error_), CLOTHMPC_OK) << message_;
+  ASSERT_EQ(vtable_->reset(self, &c0, &error_), CLOTHMPC_OK) << error_text_;
   mesh::CornerPair up = Start();
   up.left_W.z() += 1.0;  // 1 m up: too fast and above the box
   up.right_W.z() += 1.0;
   for (int k = 0; k < 3; ++k) {
     const clothmpc_robot_command cmd = Cmd(up, k * testing::kTs);
-    ASSERT_EQ(vt_->command(self, &cmd, &error_), CLOTHMPC_OK) << message_;
-    ASSERT_EQ(vt_->advance(self, testing::kTs, &error_), CLOTHMPC_OK);
+    ASSERT_EQ(vtable_->command(self, &cmd, &error_), CLOTHMPC_OK) << error_text_;
+    ASSERT_EQ(vtable_->advance(self, testing::kTs, &error_), CLOTHMPC_OK);
   }
   EXPECT_EQ(State(self).clipped_total, 3);
-  vt_->destroy(self);
+  vtable_->destroy(self);
 }
 
 }  // namespace

@@ -112,12 +112,18 @@ TEST(WamSimTracking, ErrorAnalysisTrajectoryLagsAsThePaperReports) {
   EXPECT_LE(worst, 0.04);
 }
 
+// A simulator with the options `o`, reset at rest on the trajectory's start TCP at t = 0.
+WamSim StartedOnTheTrajectory(const WamSimOptions& o) {
+  WamSim sim(o);
+  sim.Reset(TrajectoryStartTcp(), 0.0);
+  return sim;
+}
+
 TEST(WamSimStep, SettlesOnTheTargetWithoutSteadyStateErrorOrOvershoot) {
   WamSimOptions o = Defaults();
   o.safety.max_speed_m_s = 100;  // let the 5 cm step through unclipped
-  WamSim sim(o);
+  WamSim sim = StartedOnTheTrajectory(o);
   const Eigen::Isometry3d start = TrajectoryStartTcp();
-  sim.Reset(start, 0.0);
   Eigen::Isometry3d target = start;
   const Eigen::Vector3d step(0.05, 0.0, 0.0);
   target.translation() += step;
@@ -143,9 +149,8 @@ TEST(WamSimStep, SettlesOnTheTargetWithoutSteadyStateErrorOrOvershoot) {
 
 TEST(WamSimClipping, ACommandOneMetreAwayIsScaledToTheSpeedLimitAndCounted) {
   const WamSimOptions o = Defaults();
-  WamSim sim(o);
+  WamSim sim = StartedOnTheTrajectory(o);
   const Eigen::Isometry3d start = TrajectoryStartTcp();
-  sim.Reset(start, 0.0);
   Eigen::Isometry3d far = start;
   far.translation() += Eigen::Vector3d(0.0, -1.0, 0.0);  // 1 m away, also outside the box
   Eigen::Vector3d previous = sim.ActualTcp().translation();
@@ -180,9 +185,8 @@ TEST(WamSimClipping, ACommandOneMetreAwayIsScaledToTheSpeedLimitAndCounted) {
 TEST(WamSimClipping, ACommandBelowTheBoxIsProjectedOntoItsFace) {
   WamSimOptions o = Defaults();
   o.safety.box_min_m.z() = 0.25;
-  WamSim sim(o);
+  WamSim sim = StartedOnTheTrajectory(o);
   const Eigen::Isometry3d start = TrajectoryStartTcp();  // z = 0.34
-  sim.Reset(start, 0.0);
   Eigen::Isometry3d X = start;
   int clipped = 0;
   for (int k = 0; k < 100; ++k) {
@@ -206,9 +210,8 @@ TEST(WamSimClipping, ACommandBelowTheBoxIsProjectedOntoItsFace) {
 
 TEST(WamSimClipping, AFastTurnIsSlerpedToTheAngularLimit) {
   const WamSimOptions o = Defaults();
-  WamSim sim(o);
+  WamSim sim = StartedOnTheTrajectory(o);
   const Eigen::Isometry3d start = TrajectoryStartTcp();
-  sim.Reset(start, 0.0);
   Eigen::Isometry3d turned = start;
   turned.linear() = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) * start.linear();
   const CommandOutcome out = sim.Command(turned, 0.0);
@@ -300,17 +303,27 @@ TEST(WamSimReset, StartsAtRestExactlyOnThePose) {
   EXPECT_DOUBLE_EQ(sim.t_s(), 2.5);
 }
 
-TEST(WamSimPush, AJointPushDisplacesTheTcpAndTheServoRecovers) {
-  WamSimOptions o = Defaults();
+// A push of `kind` from t_start_s for duration_s (its size still zero).
+Push PushOf(Push::Kind kind, double t_start_s, double duration_s) {
   Push p;
-  p.kind = Push::Kind::kJoint;
-  p.t_start_s = 0.5;
-  p.duration_s = 1.0;
-  p.joint_acceleration_rad_s2 << 0, 0, 0, 3.0, 0, 0, 0;  // the elbow
+  p.kind = kind;
+  p.t_start_s = t_start_s;
+  p.duration_s = duration_s;
+  return p;
+}
+
+// The default options with the one push `p`.
+WamSimOptions PushedBy(const Push& p) {
+  WamSimOptions o = Defaults();
   o.pushes = {p};
-  WamSim sim(o);
+  return o;
+}
+
+TEST(WamSimPush, AJointPushDisplacesTheTcpAndTheServoRecovers) {
+  Push p = PushOf(Push::Kind::kJoint, 0.5, 1.0);
+  p.joint_acceleration_rad_s2 << 0, 0, 0, 3.0, 0, 0, 0;  // the elbow
+  WamSim sim = StartedOnTheTrajectory(PushedBy(p));
   const Eigen::Isometry3d X = TrajectoryStartTcp();
-  sim.Reset(X, 0.0);
   double peak = 0;
   for (int k = 0; k < 250; ++k) {  // 5 s, holding the same command
     sim.Command(X, k * kTs);
@@ -324,16 +337,9 @@ TEST(WamSimPush, AJointPushDisplacesTheTcpAndTheServoRecovers) {
 }
 
 TEST(WamSimPush, ATcpPushOffsetsTheActualTcpByItsDisplacementAtThePeak) {
-  WamSimOptions o = Defaults();
-  Push p;
-  p.kind = Push::Kind::kTcp;
-  p.t_start_s = 1.0;
-  p.duration_s = 0.4;
+  Push p = PushOf(Push::Kind::kTcp, 1.0, 0.4);
   p.displacement_m = Eigen::Vector3d(0.0, 0.0, -0.02);
-  o.pushes = {p};
-  WamSim sim(o);
-  const Eigen::Isometry3d X = TrajectoryStartTcp();
-  sim.Reset(X, 0.0);
+  WamSim sim = StartedOnTheTrajectory(PushedBy(p));
   const Eigen::Vector3d p0 = sim.ActualTcp().translation();
   sim.Advance(1.1);  // a quarter of the pulse: (1 − cos(π/2))/2 = 0.5
   EXPECT_LT((sim.ActualTcp().translation() - p0 - 0.5 * p.displacement_m).norm(), 1e-12);
@@ -345,9 +351,7 @@ TEST(WamSimPush, ATcpPushOffsetsTheActualTcpByItsDisplacementAtThePeak) {
 }
 
 TEST(WamSimPush, RaisedCosineProfile) {
-  Push p;
-  p.t_start_s = 2.0;
-  p.duration_s = 1.0;
+  const Push p = PushOf(Push::Kind::kJoint, 2.0, 1.0);
   EXPECT_EQ(p.Profile(1.9), 0.0);
   EXPECT_EQ(p.Profile(2.0), 0.0);
   EXPECT_NEAR(p.Profile(2.5), 1.0, 1e-15);

@@ -45,35 +45,34 @@ RecoveredMesh RecoverGrid(const DepthImage& img, const Intrinsics& cam,
   // 3a. The four boundary curves at the nodes' parameters: the chord point moved to the
   // mask's outermost pixel on its image row (left, right edges) or column (top, bottom),
   // half a pixel outwards; the chord point itself when that row/column has no mask pixel.
+  // `to_mask` moves p along image axis `axis` (0: u, 1: v), searching from the low end of the
+  // image (step +1) or from the high end (step -1).
+  const int lo[2] = {img.u0, img.v0}, hi[2] = {img.u1, img.v1};
+  const auto to_mask = [&](Eigen::Vector2d& p, int axis, int step) {
+    const int line = static_cast<int>(std::lround(p[1 - axis]));
+    for (int x = step > 0 ? lo[axis] : hi[axis] - 1; lo[axis] <= x && x < hi[axis]; x += step) {
+      if (axis == 0 ? is_cloth(x, line) : is_cloth(line, x)) {
+        p[axis] = x - 0.5 * step;
+        return;
+      }
+    }
+  };
+  // The two opposite curves that run across image axis `axis`, at their n nodes; their end
+  // nodes are the corners and stay.
+  const auto boundary = [&](int axis, int n, std::vector<Eigen::Vector2d>& first,
+                            std::vector<Eigen::Vector2d>& last) {
+    for (int k = 0; k < n; ++k) {
+      const double r = static_cast<double>(k) / (n - 1);
+      first[k] = axis == 0 ? bilinear(0, r) : bilinear(r, 0);
+      last[k] = axis == 0 ? bilinear(1, r) : bilinear(r, 1);
+      if (k == 0 || k == n - 1) continue;
+      to_mask(first[k], axis, +1);
+      to_mask(last[k], axis, -1);
+    }
+  };
   std::vector<Eigen::Vector2d> left(o.n_rows), right(o.n_rows), top(o.n_cols), bottom(o.n_cols);
-  for (int a = 0; a < o.n_rows; ++a) {
-    const double t = static_cast<double>(a) / (o.n_rows - 1);
-    left[a] = bilinear(0, t);
-    right[a] = bilinear(1, t);
-    if (a == 0 || a == o.n_rows - 1) continue;
-    const int v = static_cast<int>(std::lround(left[a].y()));
-    for (int u = img.u0; u < img.u1; ++u) {
-      if (is_cloth(u, v)) { left[a].x() = u - 0.5; break; }
-    }
-    const int v2 = static_cast<int>(std::lround(right[a].y()));
-    for (int u = img.u1 - 1; u >= img.u0; --u) {
-      if (is_cloth(u, v2)) { right[a].x() = u + 0.5; break; }
-    }
-  }
-  for (int b = 0; b < o.n_cols; ++b) {
-    const double s = static_cast<double>(b) / (o.n_cols - 1);
-    top[b] = bilinear(s, 0);
-    bottom[b] = bilinear(s, 1);
-    if (b == 0 || b == o.n_cols - 1) continue;
-    const int u = static_cast<int>(std::lround(top[b].x()));
-    for (int v = img.v0; v < img.v1; ++v) {
-      if (is_cloth(u, v)) { top[b].y() = v - 0.5; break; }
-    }
-    const int u2 = static_cast<int>(std::lround(bottom[b].x()));
-    for (int v = img.v1 - 1; v >= img.v0; --v) {
-      if (is_cloth(u2, v)) { bottom[b].y() = v + 0.5; break; }
-    }
-  }
+  boundary(0, o.n_rows, left, right);
+  boundary(1, o.n_cols, top, bottom);
   // The sampling pixel is the node's pixel pulled half a pixel towards the mesh's centre, so
   // that a boundary node (half a pixel outside its extreme mask pixel) samples that pixel.
   const Eigen::Vector2d centre = 0.25 * (TL + TR + BL + BR);

@@ -29,31 +29,27 @@ using Steady = std::chrono::steady_clock;
 [[maybe_unused]] const auto* const kEnv =
     ::testing::AddGlobalTestEnvironment(new testing::RosEnvironment("ros_mesh_test"));
 
-class RosMesh : public ::testing::Test {
+class RosMesh : public ::clothmpc::testing::PluginVtableTest<clothmpc_sensor_vtable> {
  protected:
   void SetUp() override {
-    const clothmpc_plugin_descriptor* d =
-        ::clothmpc::testing::OpenPlugin(CLOTHMPC_ROS_MESH_PLUGIN_PATH);
-    ASSERT_NE(d, nullptr);
-    vt_ = static_cast<const clothmpc_sensor_vtable*>(d->vtable);
-    error_.message = message_;
-    error_.capacity = sizeof(message_);
+    OpenVtable(CLOTHMPC_ROS_MESH_PLUGIN_PATH);
+    if (HasFatalFailure()) return;
     topic_ = "/m" + std::to_string(counter_++);
     pos_.resize(3 * 16);
     vel_.resize(3 * 16);
   }
   void TearDown() override {
-    if (self_ != nullptr) vt_->destroy(self_);
+    if (self_ != nullptr) vtable_->destroy(self_);
   }
   bool Create(const nlohmann::json& c) {
-    self_ = vt_->create(c.dump().c_str(), "{}", nullptr, &error_);
+    self_ = PluginVtableTest::Create(c, nlohmann::json::object());
     return self_ != nullptr;
   }
   void Sense(double t) {
     clothmpc_cloth_view v{};
     v.struct_size = sizeof(v);
     v.t_s = t;
-    ASSERT_EQ(vt_->sense(self_, &v, nullptr, &error_), CLOTHMPC_OK) << message_;
+    ASSERT_EQ(vtable_->sense(self_, &v, nullptr, &error_), CLOTHMPC_OK) << error_text_;
   }
   // Polls until a measurement comes or `wait_s` pass.
   bool Poll(double t_now, clothmpc_measurement* m, double wait_s = 2.0) {
@@ -65,7 +61,7 @@ class RosMesh : public ::testing::Test {
       m->velocities = vel_.data();
       m->capacity_nodes = 16;
       int32_t available = 0;
-      EXPECT_EQ(vt_->poll(self_, t_now, m, &available, &error_), CLOTHMPC_OK) << message_;
+      EXPECT_EQ(vtable_->poll(self_, t_now, m, &available, &error_), CLOTHMPC_OK) << error_text_;
       if (available) return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
@@ -81,10 +77,7 @@ class RosMesh : public ::testing::Test {
 
   static int counter_;
   std::string topic_;
-  const clothmpc_sensor_vtable* vt_ = nullptr;
   clothmpc_instance* self_ = nullptr;
-  char message_[2048] = {0};
-  clothmpc_error error_{};
   std::vector<double> pos_, vel_;
 };
 int RosMesh::counter_ = 0;
@@ -102,10 +95,8 @@ cloth_segmentation_msgs::ClothMesh Mesh(const ros::Time& stamp, int n, float off
 }
 
 TEST_F(RosMesh, DeliversTheSegmentationMeshInRunTime) {
-  ASSERT_TRUE(Create({{"topic", topic_}, {"n_rows", 4}})) << message_;
-  clothmpc_sensor_info info{};
-  info.struct_size = sizeof(info);
-  ASSERT_EQ(vt_->get_info(self_, &info, &error_), CLOTHMPC_OK);
+  ASSERT_TRUE(Create({{"topic", topic_}, {"n_rows", 4}})) << error_text_;
+  const clothmpc_sensor_info info = GetInfo<clothmpc_sensor_info>(self_);
   EXPECT_EQ(info.n_rows, 4);
   EXPECT_EQ(info.n_cols, 4);
   EXPECT_EQ(info.frame, CLOTHMPC_FRAME_CAMERA_RAW);
@@ -136,10 +127,8 @@ TEST_F(RosMesh, DeliversTheSegmentationMeshInRunTime) {
 }
 
 TEST_F(RosMesh, SomStateIsAWorldStateWithVelocities) {
-  ASSERT_TRUE(Create({{"topic", topic_}, {"n_rows", 2}, {"message", "som_state"}})) << message_;
-  clothmpc_sensor_info info{};
-  info.struct_size = sizeof(info);
-  ASSERT_EQ(vt_->get_info(self_, &info, &error_), CLOTHMPC_OK);
+  ASSERT_TRUE(Create({{"topic", topic_}, {"n_rows", 2}, {"message", "som_state"}})) << error_text_;
+  const clothmpc_sensor_info info = GetInfo<clothmpc_sensor_info>(self_);
   EXPECT_EQ(info.frame, CLOTHMPC_FRAME_WORLD);
   ros::Publisher pub = testing::RosEnvironment::Handle().advertise<mpc_vision::SOMstate>(topic_, 10);
   WaitConnected(pub);

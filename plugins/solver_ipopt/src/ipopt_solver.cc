@@ -22,7 +22,7 @@ using nlohmann::json;
 // Ipopt's own default of max_cpu_time, restored when the host gives no limit.
 constexpr double kIpoptDefaultMaxCpuTime = 1e6;
 
-std::string Prefix() { return std::string(kPluginName) + ": "; }
+std::string Prefix() { return sdk::TableOf<Options>().plugin_name() + ": "; }
 
 // 17 significant digits, as the SDK words the problem's numbers (ProblemView::Number).
 std::string FormatNumber(double v) { return sdk::ProblemView::Number(v); }

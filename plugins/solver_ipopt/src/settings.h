@@ -1,4 +1,4 @@
-// The component entry of solver/ipopt, read and checked (SettingsTable() also gives the schema).
+// The component entry of solver/ipopt, read and checked (Options() also gives the schema).
 #ifndef CLOTHMPC_PLUGINS_SOLVER_IPOPT_SETTINGS_H_
 #define CLOTHMPC_PLUGINS_SOLVER_IPOPT_SETTINGS_H_
 
@@ -10,11 +10,9 @@
 
 namespace clothmpc::solver_ipopt {
 
-/// The plug-in's name, used as the prefix of every message.
-inline constexpr const char* kPluginName = "solver/ipopt";
-
-/// The options of the component entry: the descriptor\'s schema and FromJson\'s checks.
-const sdk::OptionTable& SettingsTable();
+/// The options of the component entry (sdk::TableOf<Options>() builds the table once): the
+/// descriptor's name and schema, FromJson's checks, and the name every message starts with.
+sdk::OptionTable Options();
 
 /// Settings of one solver/ipopt instance. Defaults are the authors' (docs/method.md §2.1):
 /// Ipopt's own defaults, silent.

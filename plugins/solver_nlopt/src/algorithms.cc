@@ -3,25 +3,32 @@
 namespace clothmpc::solver_nlopt {
 namespace {
 
-//                                 name        NLopt id           eq     ineq   grad   local  box
+// Fields: name, NLopt id, equality, inequality, uses_gradient, needs_local, needs_finite_bounds.
+// The algorithms both lists offer, written once: they have the same properties as top-level
+// algorithms and as sub-problem optimisers of the AUGLAG family.
+constexpr Algorithm kSlsqp = {"slsqp", NLOPT_LD_SLSQP, true, true, true, false, false};
+constexpr Algorithm kCobyla = {"cobyla", NLOPT_LN_COBYLA, true, true, false, false, false};
+constexpr Algorithm kMma = {"mma", NLOPT_LD_MMA, false, true, true, false, false};
+constexpr Algorithm kCcsaq = {"ccsaq", NLOPT_LD_CCSAQ, false, true, true, false, false};
+
 constexpr Algorithm kAlgorithms[] = {
-    {"slsqp", NLOPT_LD_SLSQP, true, true, true, false, false},
+    kSlsqp,
     {"auglag", NLOPT_AUGLAG, true, true, true, true, false},
     {"auglag_eq", NLOPT_AUGLAG_EQ, true, true, true, true, false},
-    {"cobyla", NLOPT_LN_COBYLA, true, true, false, false, false},
+    kCobyla,
     {"isres", NLOPT_GN_ISRES, true, true, false, false, true},
-    {"mma", NLOPT_LD_MMA, false, true, true, false, false},
-    {"ccsaq", NLOPT_LD_CCSAQ, false, true, true, false, false},
+    kMma,
+    kCcsaq,
 };
 
 // Sub-problem optimisers for the AUGLAG family: all of them honour bounds.
 constexpr Algorithm kLocalAlgorithms[] = {
-    {"slsqp", NLOPT_LD_SLSQP, true, true, true, false, false},
+    kSlsqp,
     {"lbfgs", NLOPT_LD_LBFGS, false, false, true, false, false},
-    {"mma", NLOPT_LD_MMA, false, true, true, false, false},
-    {"ccsaq", NLOPT_LD_CCSAQ, false, true, true, false, false},
+    kMma,
+    kCcsaq,
     {"tnewton", NLOPT_LD_TNEWTON_PRECOND_RESTART, false, false, true, false, false},
-    {"cobyla", NLOPT_LN_COBYLA, true, true, false, false, false},
+    kCobyla,
     {"bobyqa", NLOPT_LN_BOBYQA, false, false, false, false, false},
 };
 

@@ -18,7 +18,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string Prefix() { return std::string(kPluginName) + ": "; }
+std::string Prefix() { return sdk::TableOf<Options>().plugin_name() + ": "; }
 
 // 17 significant digits, as the SDK words the problem's numbers (ProblemView::Number).
 std::string FormatNumber(double v) { return sdk::ProblemView::Number(v); }

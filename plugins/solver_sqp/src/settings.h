@@ -1,4 +1,4 @@
-// The component entry of solver/sqp, read and checked (SettingsTable() also gives the schema).
+// The component entry of solver/sqp, read and checked (Options() also gives the schema).
 #ifndef CLOTHMPC_PLUGINS_SOLVER_SQP_SETTINGS_H_
 #define CLOTHMPC_PLUGINS_SOLVER_SQP_SETTINGS_H_
 
@@ -8,11 +8,9 @@
 
 namespace clothmpc::solver_sqp {
 
-/// The plug-in's name, used as the prefix of every message.
-inline constexpr const char* kPluginName = "solver/sqp";
-
-/// The options of the component entry: the descriptor\'s schema and FromJson\'s checks.
-const sdk::OptionTable& SettingsTable();
+/// The options of the component entry (sdk::TableOf<Options>() builds the table once): the
+/// descriptor's name and schema, FromJson's checks, and the name every message starts with.
+sdk::OptionTable Options();
 
 /// Which Hessian the QP sub-problems use.
 enum class HessianMode {

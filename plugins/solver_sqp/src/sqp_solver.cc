@@ -23,7 +23,7 @@ constexpr double kArmijo = 1e-4;
 // the current values, Powell's device): tried in this order.
 constexpr double kRelaxations[] = {1.0, 0.5, 0.1, 0.01};
 
-std::string Prefix() { return std::string(kPluginName) + ": "; }
+std::string Prefix() { return sdk::TableOf<Options>().plugin_name() + ": "; }
 
 
 double Violation(double lo, double hi, double value) {

@@ -6,8 +6,9 @@
 // "effect/drag: /linear_n_s_per_m3 = -1; expected a number in [0, 1000000] [N s/m^3]".
 //
 // An effect plug-in states three things once: a function declaring its options (EffectOptions
-// and its options; sdk::TableOf builds the table once), a class on EffectBase naming its hooks,
-// and CLOTHMPC_EXPORT_KIT_EFFECT, which takes the plug-in's name and schema from the table.
+// and its options; sdk::TableOf builds the table once), a class on KitEffect<Options, hooks>
+// naming them and its hooks, and CLOTHMPC_EXPORT_KIT_EFFECT, which takes the plug-in's name and
+// schema from the class's table.
 #ifndef CLOTHMPC_EFFECTS_EFFECT_BASE_H_
 #define CLOTHMPC_EFFECTS_EFFECT_BASE_H_
 
@@ -119,12 +120,28 @@ class EffectBase : public sdk::Effect {
   std::vector<double> values_;
 };
 
+/// EffectBase on the options `Declare` declares, with the hooks `Hooks` (CLOTHMPC_EFFECT_*):
+/// an effect names both once, as its base class. Its constructor is KitEffect's own (`using
+/// KitEffect::KitEffect;`) unless it reads settings of its own.
+template <sdk::OptionTable (*Declare)(), uint32_t Hooks>
+class KitEffect : public EffectBase {
+ public:
+  /// The plug-in's table: its name and schema for the descriptor.
+  static const sdk::OptionTable& Table() { return sdk::TableOf<Declare>(); }
+
+  KitEffect(const nlohmann::json& entry, const sdk::Context& /*context*/) : KitEffect(entry) {}
+
+ protected:
+  /// For a derived constructor: the entry read against Table().
+  explicit KitEffect(const nlohmann::json& entry) : EffectBase(Table(), entry, Hooks) {}
+};
+
 }  // namespace clothmpc::effects
 
-/// Exports the effect CLASS (on EffectBase) whose options `DECLARE` declares: the plug-in's
-/// name and schema come from sdk::TableOf<DECLARE>().
-#define CLOTHMPC_EXPORT_KIT_EFFECT(CLASS, DECLARE, VERSION, SUMMARY)                        \
-  CLOTHMPC_EXPORT_EFFECT(CLASS, ::clothmpc::sdk::TableOf<DECLARE>().plugin_name().c_str(),  \
-                         VERSION, SUMMARY, ::clothmpc::sdk::TableOf<DECLARE>().schema_text())
+/// Exports the effect CLASS (on KitEffect): the plug-in's name and schema come from
+/// CLASS::Table().
+#define CLOTHMPC_EXPORT_KIT_EFFECT(CLASS, VERSION, SUMMARY)                              \
+  CLOTHMPC_EXPORT_EFFECT(CLASS, CLASS::Table().plugin_name().c_str(), VERSION, SUMMARY, \
+                         CLASS::Table().schema_text())
 
 #endif  // CLOTHMPC_EFFECTS_EFFECT_BASE_H_

@@ -1,16 +1,21 @@
-// A history of timed samples (commands, states) read back at an earlier time, for the delay
-// effects (actuation delay, sensor latency): linear interpolation between samples, the first
-// sample before it, and exact samples when the time falls on one within kSnap (a delay of
-// k T_s computed in floating point, 0.3 − 0.2 = 0.0999..., must return sample j − k bit for
-// bit).
+// A history of timed samples (commands, states) read back at an earlier time, and the base of
+// the delay effects that keep one (actuation delay, sensor latency): linear interpolation
+// between samples, the first sample before it, and exact samples when the time falls on one
+// within kSnap (a delay of k T_s computed in floating point, 0.3 − 0.2 = 0.0999..., must return
+// sample j − k bit for bit).
 #ifndef CLOTHMPC_EFFECTS_TIME_HISTORY_H_
 #define CLOTHMPC_EFFECTS_TIME_HISTORY_H_
 
 #include <algorithm>
+#include <cstdint>
 #include <deque>
+#include <string>
+#include <utility>
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
+#include "clothmpc/effects/effect_base.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::effects {
@@ -58,6 +63,44 @@ class TimeHistory {
     Eigen::VectorXd value;
   };
   std::deque<Sample> samples_;
+};
+
+/// The base of the delay effects: parameter 0 is the delay d, at most the fixed setting
+/// `max_key` (the history kept, so a fit cannot ask for more), and the effect's signal is read
+/// back d late from a TimeHistory of that length.
+template <sdk::OptionTable (*Declare)(), uint32_t Hooks>
+class DelayEffect : public KitEffect<Declare, Hooks> {
+ protected:
+  /// @throws sdk::Error for a bad entry or a delay above the setting `max_key`.
+  DelayEffect(const nlohmann::json& entry, std::string max_key)
+      : KitEffect<Declare, Hooks>(entry),
+        max_key_(std::move(max_key)),
+        max_delay_s_(this->Setting(max_key_)) {
+    CheckParams("");
+  }
+
+  void CheckParams(const std::string& where) const override {
+    this->CheckAtMost(where, 0, max_key_, max_delay_s_);
+  }
+
+  /// Starts the history over: `x0` at t = 0, what is read back until d has passed.
+  void Restart(const Eigen::VectorXd& x0) {
+    history_.Clear();
+    history_.Push(0.0, x0);
+  }
+  /// Records the signal's value at t_s. @throws sdk::Error when time went back.
+  void Record(double t_s, const Eigen::VectorXd& x) { history_.Push(t_s, x); }
+  /// The value recorded d before t_s; forgets what no delay up to the setting reaches any more.
+  Eigen::VectorXd Late(double t_s) {
+    Eigen::VectorXd late = history_.At(t_s - this->param(0));
+    history_.DropBefore(t_s - max_delay_s_);
+    return late;
+  }
+
+ private:
+  std::string max_key_;
+  double max_delay_s_;
+  TimeHistory history_;
 };
 
 }  // namespace clothmpc::effects

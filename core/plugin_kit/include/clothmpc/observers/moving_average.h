@@ -10,11 +10,13 @@
 #include <algorithm>
 #include <deque>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "clothmpc/observers/measurement.h"
+#include "clothmpc/sdk/options.h"
 #include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::observers {
@@ -145,21 +147,34 @@ class MovingAverageObserver : public sdk::Observer {
   Eigen::VectorXd estimate_;
 };
 
-/// The observer of a filter plug-in: `Read` turns the plug-in's entry into its filter (each
-/// plug-in only reads its keys) and throws sdk::Error naming the key and the value.
-template <MovingAverage (*Read)(const nlohmann::json&)>
+/// The option table of the filter plug-in `name`, `filter` saying what it averages: the
+/// schema's description adds how the velocities follow, the same for every filter.
+inline sdk::OptionTable MovingAverageOptions(std::string name, const std::string& filter) {
+  return sdk::OptionTable(std::move(name),
+                          filter + "; velocities are the backward difference of the filtered "
+                                   "positions over the capture times.");
+}
+
+/// The observer of a filter plug-in: its entry is read against the table `Declare` declares
+/// (an unknown key refused), and `Read` turns it into the filter (each plug-in only reads its
+/// keys; the entry's accessors throw sdk::Error naming the key and the value).
+template <sdk::OptionTable (*Declare)(), MovingAverage (*Read)(const sdk::Entry&)>
 class MovingAverageFilter final : public MovingAverageObserver {
  public:
   MovingAverageFilter(const nlohmann::json& config, const sdk::Context& /*context*/)
-      : MovingAverageObserver(Read(config)) {}
+      : MovingAverageObserver(Read(sdk::Entry(sdk::TableOf<Declare>(), config))) {}
 };
 
 }  // namespace clothmpc::observers
 
-/// Exports the filter plug-in whose options `DECLARE` declares and whose entry `READ` turns into
-/// its filter: the plug-in's name and schema come from sdk::TableOf<DECLARE>().
+/// Exports the filter plug-in whose options `DECLARE` declares (MovingAverageOptions) and whose
+/// entry, read against them, `READ` turns into its filter: the plug-in's name and schema come
+/// from sdk::TableOf<DECLARE>().
 #define CLOTHMPC_EXPORT_MOVING_AVERAGE(DECLARE, READ, VERSION, SUMMARY)                          \
-  CLOTHMPC_EXPORT_OBSERVER(::clothmpc::observers::MovingAverageFilter<READ>,                     \
+  namespace clothmpc::observers {                                                                \
+  using ExportedMovingAverage = MovingAverageFilter<DECLARE, READ>;                              \
+  }                                                                                              \
+  CLOTHMPC_EXPORT_OBSERVER(::clothmpc::observers::ExportedMovingAverage,                         \
                            ::clothmpc::sdk::TableOf<DECLARE>().plugin_name().c_str(), VERSION,   \
                            SUMMARY, ::clothmpc::sdk::TableOf<DECLARE>().schema_text())
 

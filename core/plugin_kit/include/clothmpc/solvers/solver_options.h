@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "clothmpc/sdk/options.h"
+#include "clothmpc/sdk/plugin.h"
 
 namespace clothmpc::solvers {
 
@@ -19,5 +20,11 @@ inline sdk::OptionTable SolverOptions(std::string name, std::string description)
 }
 
 }  // namespace clothmpc::solvers
+
+/// Exports the solver CLASS whose options `DECLARE` declares (on SolverOptions): the plug-in's
+/// name and schema come from sdk::TableOf<DECLARE>(), so the name is written once.
+#define CLOTHMPC_EXPORT_KIT_SOLVER(CLASS, DECLARE, VERSION, SUMMARY)                        \
+  CLOTHMPC_EXPORT_SOLVER(CLASS, ::clothmpc::sdk::TableOf<DECLARE>().plugin_name().c_str(),  \
+                         VERSION, SUMMARY, ::clothmpc::sdk::TableOf<DECLARE>().schema_text())
 
 #endif  // CLOTHMPC_SOLVERS_SOLVER_OPTIONS_H_
