@@ -62,19 +62,28 @@ void InjectDisturbance(ValidatedConfig& out, const std::string& what, const std:
 // simulator node and the discrepancy workflow): appended to /som/effects with its window, before
 // validation so that the effect's schema checks it. A wind object of the wrong shape is left to
 // the experiment's schema, which names it.
-void InjectWind(ValidatedConfig& out) {
-  json& v = out.doc.value;
-  if (!v.contains("disturbances") || !v["disturbances"].is_object()) return;
-  const json& wind = v["disturbances"].value("wind", json::object());
-  if (!wind.is_object() || !wind.contains("velocity_m_per_s")) return;
-  const json& w = wind["velocity_m_per_s"];
-  if (!w.is_array() || w.size() != 3) return;
+// The /disturbances/wind object of `v` when it blows: a velocity of three numbers, not all zero
+// (null otherwise, also for a malformed one, which the schema reports).
+const json* BlowingWind(const json& v) {
+  if (!v.contains("disturbances") || !v["disturbances"].is_object()) return nullptr;
+  const json& d = v["disturbances"];
+  if (!d.contains("wind") || !d["wind"].is_object() || !d["wind"].contains("velocity_m_per_s")) return nullptr;
+  const json& w = d["wind"]["velocity_m_per_s"];
+  if (!w.is_array() || w.size() != 3) return nullptr;
   bool blows = false;
   for (const json& c : w) {
-    if (!c.is_number()) return;
+    if (!c.is_number()) return nullptr;
     blows = blows || c.get<double>() != 0.0;
   }
-  if (!blows || !v.contains("som") || !v["som"].is_object()) return;
+  return blows ? &d["wind"] : nullptr;
+}
+
+void InjectWind(ValidatedConfig& out) {
+  json& v = out.doc.value;
+  const json* blowing = BlowingWind(v);
+  if (blowing == nullptr || !v.contains("som") || !v["som"].is_object()) return;
+  const json& wind = *blowing;
+  const json& w = wind["velocity_m_per_s"];
   json& effects = v["som"]["effects"];
   if (effects.is_null()) effects = json::array();
   if (!effects.is_array()) return;  // the schema reports it
@@ -108,13 +117,9 @@ void StripInjectedDisturbances(json& v) {
     target.erase(target.end() - static_cast<std::ptrdiff_t>(list.size()), target.end());
   }
   // The wind: the last effect of /som/effects when it blows (InjectWind appends it).
-  const json wind = d.value("wind", json::object());
-  if (!wind.is_object() || !wind.contains("velocity_m_per_s") || !v.contains("som") || !v["som"].contains("effects")) return;
-  const json& w = wind["velocity_m_per_s"];
-  bool blows = false;
-  for (const json& c : w) blows = blows || (c.is_number() && c.get<double>() != 0.0);
+  if (BlowingWind(v) == nullptr || !v.contains("som") || !v["som"].contains("effects")) return;
   json& effects = v["som"]["effects"];
-  if (!blows || !effects.is_array() || effects.empty() || effects.back().value("plugin", "") != "effect/wind") return;
+  if (!effects.is_array() || effects.empty() || effects.back().value("plugin", "") != "effect/wind") return;
   effects.erase(effects.end() - 1);
   if (effects.empty()) v["som"].erase("effects");
 }
