@@ -24,10 +24,14 @@ std::vector<std::string> IssueLines(const std::vector<config::Issue>& issues) {
   return lines;
 }
 
+// Where each entry handed on from /disturbances landed and where it came from, so that a
+// value its component refuses is also named as the user wrote it.
+using HandedOn = std::vector<std::pair<std::string, std::string>>;  // {target pointer, source pointer}
+
 // Appends /disturbances/<what> (a list) to /<slot>/<key> when the component's schema has
 // that key; otherwise one line saying which component would model it.
 void InjectDisturbance(ValidatedConfig& out, const std::string& what, const std::string& slot,
-                       int kind, const std::string& key, const std::string& needs) {
+                       int kind, const std::string& key, const std::string& needs, HandedOn& handed_on) {
   json& v = out.doc.value;
   if (!v.contains("disturbances") || !v["disturbances"].is_object()) return;
   const json& list = v["disturbances"].value(what, json::array());
@@ -52,8 +56,9 @@ void InjectDisturbance(ValidatedConfig& out, const std::string& what, const std:
   if (target.is_null()) target = json::array();
   if (!target.is_array()) return;  // the plug-in's schema reports it
   for (size_t i = 0; i < list.size(); ++i) {
-    out.doc.origin["/" + slot + "/" + key + "/" + std::to_string(target.size())] =
-        out.doc.OriginOf(from + "/" + std::to_string(i));
+    const std::string at = "/" + slot + "/" + key + "/" + std::to_string(target.size());
+    out.doc.origin[at] = out.doc.OriginOf(from + "/" + std::to_string(i));
+    handed_on.push_back({at, from + "/" + std::to_string(i)});
     target.push_back(list[i]);
   }
 }
@@ -78,7 +83,7 @@ const json* BlowingWind(const json& v) {
   return blows ? &d["wind"] : nullptr;
 }
 
-void InjectWind(ValidatedConfig& out) {
+void InjectWind(ValidatedConfig& out, HandedOn& handed_on) {
   json& v = out.doc.value;
   const json* blowing = BlowingWind(v);
   if (blowing == nullptr || !v.contains("som") || !v["som"].is_object()) return;
@@ -100,6 +105,7 @@ void InjectWind(ValidatedConfig& out) {
     out.doc.origin[at + "/" + key] = out.doc.OriginOf(from + "/" + key);
   }
   out.doc.origin[at] = out.doc.OriginOf(from);
+  handed_on.push_back({at, from});
   effects.push_back(std::move(entry));
 }
 
@@ -178,11 +184,12 @@ ValidatedConfig LoadAndValidateOverrides(const fs::path& config_path, const std:
   // /disturbances that a component models are handed to it before validation, so that its
   // own schema checks them: camera blocking -> /sensor/occluders, pushes -> /robot/pushes, the
   // wind -> an effect/wind entry of /som/effects.
+  HandedOn handed_on;
   InjectDisturbance(out, "camera_block", "sensor", CLOTHMPC_KIND_SENSOR, "occluders",
-                    "a sensor that models occluders (e.g. sensor/rgbd_sim)");
+                    "a sensor that models occluders (e.g. sensor/rgbd_sim)", handed_on);
   InjectDisturbance(out, "push", "robot", CLOTHMPC_KIND_ROBOT, "pushes",
-                    "a robot that models pushes (e.g. robot/wam_sim)");
-  InjectWind(out);
+                    "a robot that models pushes (e.g. robot/wam_sim)", handed_on);
+  InjectWind(out, handed_on);
   config::Validator validator([&](const std::string& kind, const std::string& name,
                                   std::string* allowed) -> const json* {
     const loader::Plugin* p = out.registry.Find(loader::KindFromName(kind), name);
@@ -193,7 +200,12 @@ ValidatedConfig LoadAndValidateOverrides(const fs::path& config_path, const std:
     return &p->schema;
   });
   const json schema = require_closed_loop_keys ? ExperimentSchema() : ExperimentSchemaWithoutRequired();
-  const std::vector<config::Issue> issues = validator.Validate(out.doc, schema);
+  std::vector<config::Issue> issues = validator.Validate(out.doc, schema);
+  for (config::Issue& i : issues) {
+    for (const auto& [at, from] : handed_on) {
+      if (i.pointer == at || i.pointer.rfind(at + "/", 0) == 0) i.message += " (handed on from " + from + ")";
+    }
+  }
   if (!issues.empty()) throw InputError(IssueLines(issues));
   return out;
 }

@@ -103,6 +103,7 @@ TEST(Plant, TheWindIsTheSomsWindEffectOnlyWhenItBlows) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("velocity_y_m_per_s = 300"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("--set"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("(handed on from /disturbances/wind)"), std::string::npos) << e.what();
   }
 }
 
