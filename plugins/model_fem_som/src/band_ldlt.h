@@ -4,186 +4,76 @@
 // sparse. No pivoting: D may hold negative or tiny entries, as SimplicialLDLT allows.
 //
 // Row i of L solves L(lo, lo) w = A(i, lo..) by forward substitution (w(k) = L(i, k) D(k),
-// lo = i - bandwidth): one dot product of w with an earlier row of L per entry. One row at a
-// time, that is bound by loading those earlier rows; so kBlock rows are solved together and
-// each earlier row is loaded once for all of them (docs/models.md, the FEM's speed). Every
-// dot product still adds its terms in the order of Eigen's vectorised dot (four interleaved
-// partial sums, then the remainder; see Dot), so the factor is bit for bit the one of the
-// row-at-a-time factorisation, and of the plain path without SSE2.
+// lo = i - bandwidth): one dot product of w with an earlier row of L per entry, its terms
+// added in the order of Eigen's vectorised dot with SSE2 (four interleaved partial sums,
+// then the remainder; band_ldlt.cc). The factor is that row-at-a-time factorisation, bit
+// for bit, computed faster in ways that keep every sum (docs/models.md, the FEM's speed):
+//
+// - the envelope: L is zero left of A's first non-zero of each row (LDLᵀ makes no fill
+//   there), so those entries are not computed, and each dot product skips its leading zero
+//   terms in multiples of 4 counted from the same start: every remaining term lands in the
+//   same partial sum and the remainder is the same. A skipped term is w(k) L(j, k) with
+//   w(k) = ±0 and a finite L(j, k), an exact ±0, which leaves unchanged every partial sum
+//   it would have been added to, unless all of that sum's terms are zero: then at most the
+//   sign of that zero differs, and a zero's sign changes no sum, product or quotient it
+//   enters except in sign again (x + ±0 = x for x ≠ 0, x (±0) and ±0 / x are ±0; it is
+//   never a divisor: Factorise fails on a zero pivot). So for any finite factor every
+//   non-zero entry, every pivot and every solution is the row-at-a-time one;
+// - blocks of 4 W rows for vectors of W lanes (8 with SSE2, 16 with AVX): each earlier row
+//   of L is loaded once for two vectors' rows, the rows i + p, i + p + 4, ... in the lanes
+//   of one vector, so that the lanes start their dot products at the same column modulo 4,
+//   keep the same four partial sums and the same remainder (band_ldlt_blocks.h).
 #ifndef CLOTHMPC_MODEL_FEM_SOM_BAND_LDLT_H_
 #define CLOTHMPC_MODEL_FEM_SOM_BAND_LDLT_H_
 
-#include <algorithm>
 #include <vector>
 
 #include <Eigen/Core>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 namespace clothmpc::fem_som {
 
 class BandLdlt {
  public:
+  /// The vector instructions of the block kernel; every choice gives the same factor.
+  enum class Vectors { kSse2, kAvx };
+  /// AVX when this build has the AVX kernel and the CPU (and OS) support it, else SSE2.
+  static Vectors Widest();
+
   /// An m x m symmetric matrix whose entries (i, j) vanish for |i - j| > bandwidth.
-  void Resize(int m, int bandwidth) {
-    m_ = m;
-    b_ = bandwidth;
-    band_.assign(static_cast<size_t>(m) * (b_ + 1), 0.0);
-    d_.assign(m, 0.0);
-    w_.assign(static_cast<size_t>(b_ + kBlock) * kBlock, 0.0);
-    row_w_.assign(b_ + kBlock, 0.0);
-  }
+  void Resize(int m, int bandwidth);
   int size() const { return m_; }
   int bandwidth() const { return b_; }
 
   /// Storage index of entry (i, j), j <= i <= j + bandwidth (the lower band, row-wise).
   int Index(int i, int j) const { return i * (b_ + 1) + (j - i + b_); }
   double* values() { return band_.data(); }
+  const double* values() const { return band_.data(); }
   size_t num_values() const { return band_.size(); }
+  /// D after Factorise (a factorisation written elsewhere, e.g. a test's reference, fills
+  /// values() with L and this with D before Solve).
+  double* pivots() { return d_.data(); }
+  const double* pivots() const { return d_.data(); }
 
   /// Factorises the matrix held in values() in place. Returns false on a zero pivot.
-  bool Factorise() {
-    for (int i = 0; i < m_; i += kBlock) {
-      if (!FactoriseRows(i, std::min(kBlock, m_ - i))) return false;
-    }
-    return true;
-  }
+  /// Entries left of a row's first non-zero keep their (zero) value.
+  bool Factorise() { return Factorise(Widest()); }
+  bool Factorise(Vectors vectors);
 
   /// Solves (L D Lᵀ) x = rhs in place.
-  void Solve(Eigen::VectorXd& x) const {
-    for (int i = 0; i < m_; ++i) {
-      const double* Li = &band_[static_cast<size_t>(i) * (b_ + 1)];
-      double s = x[i];
-      for (int k = std::max(0, i - b_); k < i; ++k) s -= Li[k - i + b_] * x[k];
-      x[i] = s;
-    }
-    for (int i = 0; i < m_; ++i) x[i] /= d_[i];
-    for (int i = m_ - 1; i >= 0; --i) {
-      const double xi = x[i];
-      const double* Li = &band_[static_cast<size_t>(i) * (b_ + 1)];
-      for (int k = std::max(0, i - b_); k < i; ++k) x[k] -= Li[k - i + b_] * xi;
-    }
-  }
+  void Solve(Eigen::VectorXd& x) const;
 
  private:
-  static constexpr int kBlock = 4;  // rows solved together: 4 rows x 4 partial sums, 8 SSE registers
-
-  // Eigen's packet math vectorises the reduction (a plain loop would need -ffast-math). For
-  // a dot product of length n it adds term k to partial sum k mod 4 for the first 4 ⌊n/4⌋
-  // terms, then ((s0 + s2) + t0) + ((s1 + s3) + t1) with the next pair t0, t1 when n mod 4
-  // >= 2, then the odd last term (Eigen/src/Core/Redux.h, LinearVectorizedTraversal):
-  // FactoriseRows reproduces that order.
-  static double Dot(const double* a, const double* b, int length) {
-    return Eigen::Map<const Eigen::VectorXd>(a, length).dot(Eigen::Map<const Eigen::VectorXd>(b, length));
-  }
-
-  // Rows i .. i + count - 1 (count <= kBlock); row r starts at column lo_r = max(0, i + r - b).
-  bool FactoriseRows(int i, int count) {
-    const int base = std::max(0, i - b_);
-    int lo[kBlock];
-    for (int r = 0; r < kBlock; ++r) lo[r] = r < count ? std::max(0, i + r - b_) : i + r;
-    double* w = w_.data();  // w[(k - base) kBlock + r] = w_r(k), 0 left of lo_r and past count
-    std::fill(w, w + static_cast<size_t>(i + count - base) * kBlock, 0.0);
-    for (int j = base; j < i; ++j) {
-      const double* Lj = Row(j) + (b_ - j);  // Lj[k] = L(j, k), k >= j - b
-      // Row r's terms k < full[r] go to its four partial sums; the rest is its remainder.
-      int full[kBlock], common = j;
-      for (int r = 0; r < kBlock; ++r) {
-        full[r] = j >= lo[r] ? lo[r] + 4 * ((j - lo[r]) / 4) : j;  // inactive rows add zeros
-        common = std::min(common, full[r]);
-      }
-      // partial[q][r]: the terms k = base + q (mod 4) of row r; zeros left of lo_r add nothing.
-      double partial[4][kBlock];
-      int k = base;
-      PartialSums(w, Lj, base, common, partial, k);
-      for (; k < j; ++k) {  // the rows whose full part reaches further
-        const double* wk = w + static_cast<size_t>(k - base) * kBlock;
-        for (int r = 0; r < kBlock; ++r) {
-          if (k < full[r]) partial[(k - base) & 3][r] += wk[r] * Lj[k];
-        }
-      }
-      double* wj = w + static_cast<size_t>(j - base) * kBlock;
-      for (int r = 0; r < count; ++r) {
-        if (j < lo[r]) continue;  // left of row i + r's band
-        double& a = Row(i + r)[j - (i + r) + b_];
-        double s = a;
-        const int length = j - lo[r];
-        if (length > 0) {
-          const int shift = lo[r] - base;  // Eigen's partial sum c is partial[(c + shift) & 3]
-          double lane0 = partial[shift & 3][r] + partial[(2 + shift) & 3][r];
-          double lane1 = partial[(1 + shift) & 3][r] + partial[(3 + shift) & 3][r];
-          const double* wr = w + r;
-          if (length % 4 >= 2) {
-            lane0 += wr[static_cast<size_t>(full[r] - base) * kBlock] * Lj[full[r]];
-            lane1 += wr[static_cast<size_t>(full[r] + 1 - base) * kBlock] * Lj[full[r] + 1];
-          }
-          double dot = lane0 + lane1;
-          if (length % 2 == 1) dot += wr[static_cast<size_t>(j - 1 - base) * kBlock] * Lj[j - 1];
-          s -= dot;
-        }
-        a = s / d_[j];
-        wj[r] = a * d_[j];
-      }
-    }
-    // The block's own triangle and pivots, row after row, as the row-at-a-time factorisation.
-    for (int r = 0; r < count; ++r) {
-      const int row = i + r;
-      double* Li = Row(row);
-      double* wr = row_w_.data();  // wr[k - lo_r] = w_r(k)
-      for (int k = lo[r]; k < std::max(i, lo[r]); ++k) wr[k - lo[r]] = w[static_cast<size_t>(k - base) * kBlock + r];
-      for (int j = std::max(i, lo[r]); j < row; ++j) {
-        const double* Lj = Row(j);
-        double s = Li[j - row + b_];
-        if (j > lo[r]) s -= Dot(wr, &Lj[lo[r] - j + b_], j - lo[r]);
-        const double lij = s / d_[j];
-        Li[j - row + b_] = lij;
-        wr[j - lo[r]] = lij * d_[j];
-      }
-      double dii = Li[b_];
-      if (row > lo[r]) dii -= Dot(wr, &Li[lo[r] - row + b_], row - lo[r]);
-      if (dii == 0.0) return false;
-      d_[row] = dii;
-    }
-    return true;
-  }
-
-  // partial[q][r] = Σ w_r(k) Lj[k] over k in [base, end) with k - base = q (mod 4), each in
-  // increasing k; end - base is a multiple of 4 up to `common`. Leaves k at end.
-  static void PartialSums(const double* w, const double* Lj, int base, int common,
-                          double (&partial)[4][kBlock], int& k) {
-#if defined(__SSE2__)
-    __m128d lo[4], hi[4];  // rows 0-1 and 2-3 of partial[q]
-    for (int q = 0; q < 4; ++q) lo[q] = hi[q] = _mm_setzero_pd();
-    for (; k + 4 <= common; k += 4) {
-      const double* wk = w + static_cast<size_t>(k - base) * kBlock;
-      for (int q = 0; q < 4; ++q) {
-        const __m128d l = _mm_set1_pd(Lj[k + q]);
-        lo[q] = _mm_add_pd(lo[q], _mm_mul_pd(_mm_loadu_pd(wk + q * kBlock), l));
-        hi[q] = _mm_add_pd(hi[q], _mm_mul_pd(_mm_loadu_pd(wk + q * kBlock + 2), l));
-      }
-    }
-    for (int q = 0; q < 4; ++q) {
-      _mm_storeu_pd(&partial[q][0], lo[q]);
-      _mm_storeu_pd(&partial[q][2], hi[q]);
-    }
-#else
-    for (int q = 0; q < 4; ++q) {
-      for (int r = 0; r < kBlock; ++r) partial[q][r] = 0.0;
-    }
-    for (; k + 4 <= common; k += 4) {
-      const double* wk = w + static_cast<size_t>(k - base) * kBlock;
-      for (int q = 0; q < 4; ++q) {
-        for (int r = 0; r < kBlock; ++r) partial[q][r] += wk[q * kBlock + r] * Lj[k + q];
-      }
-    }
-#endif
-  }
-
+  bool FactoriseRowFrom(int row, int j_begin, double* wr);
+  bool SamePhaseInEveryVector(int i, int block) const;
+  int Low(int row) const { return row > b_ ? row - b_ : 0; }
+  // The first column of row's dot products: its band start plus the whole multiples of 4
+  // of zeros left of its envelope.
+  int DotStart(int row) const { return Low(row) + 4 * ((envelope_[row] - Low(row)) / 4); }
   double* Row(int i) { return &band_[static_cast<size_t>(i) * (b_ + 1)]; }
 
   int m_ = 0, b_ = 0;
-  std::vector<double> band_, d_, w_, row_w_;
+  std::vector<double> band_, d_, w_, l_, row_w_;  // w_, l_, row_w_: the blocks' scratch
+  std::vector<int> envelope_;  // column of each row's first non-zero (its diagonal if none)
 };
 
 }  // namespace clothmpc::fem_som

@@ -413,8 +413,8 @@ void FemCloth::AssembleSchur() {
     for (int d = 0; d < 3; ++d) WJ[3 * s + d] = w * J[3 * s + d];
   }
   double* S = schur_.values();
-  // Entries left of a row's first structural non-zero stay 0: the factorisation writes
-  // exact zeros there (L has no fill left of it), so only the rest is cleared.
+  // Entries left of a row's first structural non-zero stay 0: L has no fill left of it, and
+  // the factorisation leaves them (or writes ±0), so only the rest is cleared.
   for (int i = 0; i < m; ++i) std::fill(S + schur_.Index(i, schur_first_[i]), S + schur_.Index(i, i) + 1, 0.0);
   // Node by node, the outer product w_k J(:, k) J(:, k)ᵀ of the node's column: its few J
   // values gathered by axis so that the products over b vectorise. Each entry still sums
@@ -444,7 +444,7 @@ void FemCloth::AssembleSchur() {
   for (int i = 0; i < m; ++i) diag_mean += S[schur_diagonal_[i]];
   diag_mean /= std::max(1, m);
   for (int i = 0; i < m; ++i) S[schur_diagonal_[i]] += 1e-10 * diag_mean + 1e-300;
-  if (!schur_.Factorise()) throw std::runtime_error("FEM projection: factorisation failed");
+  if (!(factorise_schur_ ? factorise_schur_(schur_) : schur_.Factorise())) throw std::runtime_error("FEM projection: factorisation failed");
   ++factorisations_;
 }
 

@@ -7,6 +7,8 @@
 #define CLOTHMPC_MODEL_FEM_SOM_FEM_CLOTH_H_
 
 #include <array>
+#include <functional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -73,6 +75,12 @@ class FemCloth {
   /// Kinetic + gravitational potential energy [J] (inertia ρ, gravity δ).
   double Energy() const;
 
+  /// Replaces the factorisation of the projection's J M⁻¹ Jᵀ: it gets the assembled band in
+  /// values(), leaves L there and D in pivots(), and returns false on a zero pivot. Tests and
+  /// the benchmark run the cloth with a reference factorisation this way; empty (the
+  /// default) is BandLdlt::Factorise.
+  void SetSchurFactorisation(std::function<bool(BandLdlt&)> factorise) { factorise_schur_ = std::move(factorise); }
+
  private:
   void BuildOperators();
   void Factorise(double h);
@@ -125,6 +133,7 @@ class FemCloth {
   Eigen::VectorXd phi_, phi_dot_;
   int last_iterations_ = 0;
   BandLdlt schur_;  // J M⁻¹ Jᵀ, the lower band
+  std::function<bool(BandLdlt&)> factorise_schur_;  // empty: schur_.Factorise()
   int factorisations_ = 0;
 };
 

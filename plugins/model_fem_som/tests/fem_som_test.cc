@@ -1,8 +1,11 @@
 // Physics of the inextensible FEM cloth (docs/method.md §3), each with a stated tolerance.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <random>
 
 #include <Eigen/Dense>
@@ -195,7 +198,7 @@ TEST(FemSom, ExtraNodeMassIsInertiaAndWeight) {
 
 // The row-at-a-time band LDLᵀ that src/band_ldlt.h blocks (each L(i, j) one Eigen dot
 // product of row i's w = L D with row j of L): the blocked factor must equal it bit for bit.
-std::vector<double> RowAtATimeLdlt(std::vector<double> band, int m, int b) {
+std::vector<double> RowAtATimeLdlt(std::vector<double> band, int m, int b, std::vector<double>* pivots = nullptr) {
   std::vector<double> d(m), w(b + 1);
   const auto dot = [](const double* x, const double* y, int n) {
     return Eigen::Map<const Eigen::VectorXd>(x, n).dot(Eigen::Map<const Eigen::VectorXd>(y, n));
@@ -212,7 +215,33 @@ std::vector<double> RowAtATimeLdlt(std::vector<double> band, int m, int b) {
     }
     d[i] = Li[b] - (i > lo ? dot(&w[0], &Li[lo - i + b], i - lo) : 0.0);
   }
+  if (pivots != nullptr) *pivots = d;
   return band;
+}
+
+// That factorisation in place of BandLdlt::Factorise (FemCloth::SetSchurFactorisation).
+bool RowAtATimeFactorisation(BandLdlt& band) {
+  std::vector<double> d;
+  const std::vector<double> l =
+      RowAtATimeLdlt(std::vector<double>(band.values(), band.values() + band.num_values()), band.size(), band.bandwidth(), &d);
+  std::copy(l.begin(), l.end(), band.values());
+  std::copy(d.begin(), d.end(), band.pivots());
+  return std::none_of(d.begin(), d.end(), [](double v) { return v == 0.0; });
+}
+
+// Both kernels of BandLdlt (where the CPU has no AVX, kAvx runs the SSE2 one).
+constexpr BandLdlt::Vectors kBothKernels[] = {BandLdlt::Vectors::kSse2, BandLdlt::Vectors::kAvx};
+
+// Bit patterns, so that even the sign of a zero counts.
+template <class Range>
+std::vector<uint64_t> Bits(const Range& values) {
+  std::vector<uint64_t> bits;
+  for (const double v : values) {
+    uint64_t u;
+    std::memcpy(&u, &v, sizeof u);
+    bits.push_back(u);
+  }
+  return bits;
 }
 
 // The blocked band LDLᵀ against that and against Eigen's dense LDLT, for sizes that are and
@@ -235,9 +264,13 @@ TEST(BandLdlt, BlockedFactorIsTheRowAtATimeOneBitForBit) {
       }
       const std::vector<double> reference =
           RowAtATimeLdlt(std::vector<double>(band.values(), band.values() + band.num_values()), m, b);
-      ASSERT_TRUE(band.Factorise()) << m << " " << b;
-      EXPECT_EQ(std::vector<double>(band.values(), band.values() + band.num_values()), reference)
-          << m << " " << b << " " << indefinite;
+      for (const BandLdlt::Vectors vectors : kBothKernels) {
+        BandLdlt factor = band;
+        ASSERT_TRUE(factor.Factorise(vectors)) << m << " " << b;
+        EXPECT_EQ(Bits(std::vector<double>(factor.values(), factor.values() + factor.num_values())), Bits(reference))
+            << m << " " << b << " " << indefinite << " kernel " << static_cast<int>(vectors);
+      }
+      ASSERT_TRUE(band.Factorise());
       const Eigen::VectorXd rhs = Eigen::VectorXd::NullaryExpr(m, [&] { return uniform(rng); });
       Eigen::VectorXd x = rhs;
       band.Solve(x);
@@ -246,6 +279,99 @@ TEST(BandLdlt, BlockedFactorIsTheRowAtATimeOneBitForBit) {
       EXPECT_LE((x - dense).norm(), 1e-10 * dense.norm()) << m << " " << b << " " << indefinite;
     }
   }
+}
+
+// Rows whose first non-zero lies right of their band start, at every offset modulo 4 (the
+// dot products skip the zeros in multiples of 4), including rows with nothing left of the
+// diagonal and rows whose envelope starts inside the current block of rows.
+TEST(BandLdlt, EnvelopeSkippingFactorIsTheRowAtATimeOneBitForBit) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uniform(-1, 1);
+  for (const auto& [m, b] : std::vector<std::pair<int, int>>{{9, 3}, {40, 7}, {101, 30}, {232, 63}, {415, 80}}) {
+    for (int offset = 0; offset < 4; ++offset) {
+      BandLdlt band;
+      band.Resize(m, b);
+      for (int i = 0; i < m; ++i) {
+        const int lo = std::max(0, i - b);
+        // Gaps of 4 q + offset zeros, some reaching into the diagonal block or the diagonal.
+        const int gap = std::min(i - lo, 4 * static_cast<int>(rng() % 4) + offset + (i % 7 == 0 ? b : 0));
+        for (int j = lo + gap; j <= i; ++j) band.values()[band.Index(i, j)] = i == j ? (b + 2) * (i % 5 == 1 ? -1.0 : 1.0) : uniform(rng);
+      }
+      const std::vector<double> reference =
+          RowAtATimeLdlt(std::vector<double>(band.values(), band.values() + band.num_values()), m, b);
+      for (const BandLdlt::Vectors vectors : kBothKernels) {
+        BandLdlt factor = band;
+        ASSERT_TRUE(factor.Factorise(vectors)) << m << " " << b;
+        const std::vector<double> blocked(factor.values(), factor.values() + factor.num_values());
+        for (size_t e = 0; e < blocked.size(); ++e) {
+          ASSERT_EQ(blocked[e], reference[e]) << m << " " << b << " offset " << offset << " entry " << e << " row "
+                                              << e / (b + 1) << " kernel " << static_cast<int>(vectors);
+        }
+      }
+    }
+  }
+}
+
+// The matrices the projection factorises (J M⁻¹ Jᵀ of n 10 and n 13 swings, whose rows
+// start right of their band at every offset): BandLdlt's factor and pivots are the
+// row-at-a-time ones, every bit of every entry from each row's first non-zero on (left of
+// it both hold zeros, whose sign BandLdlt leaves as assembled).
+TEST(BandLdlt, ProjectionMatricesOfASwingFactoriseBitForBit) {
+  for (const int n : {10, 13}) {
+    Cloth c(n);
+    int compared = 0, rows_with_gaps = 0;
+    c.fem.SetSchurFactorisation([&](BandLdlt& band) {
+      const BandLdlt matrix = band;
+      const bool ok = RowAtATimeFactorisation(band);
+      for (const BandLdlt::Vectors vectors : kBothKernels) {
+        BandLdlt blocked = matrix;
+        EXPECT_TRUE(blocked.Factorise(vectors));
+        const int m = band.size(), b = band.bandwidth();
+        for (int i = 0; i < m; ++i) {
+          const int lo = std::max(0, i - b);
+          int first = lo;
+          while (first < i && blocked.values()[blocked.Index(i, first)] == 0.0) ++first;
+          rows_with_gaps += first > lo;
+          for (int j = lo; j <= i; ++j) {
+            const double got = blocked.values()[blocked.Index(i, j)], want = band.values()[band.Index(i, j)];
+            if (j < first) {
+              EXPECT_EQ(got, 0.0) << "n " << n << " (" << i << ", " << j << ")";
+              EXPECT_EQ(want, 0.0) << "n " << n << " (" << i << ", " << j << ")";
+            } else {
+              EXPECT_EQ(Bits(std::vector<double>{got}), Bits(std::vector<double>{want})) << "n " << n << " (" << i << ", " << j << ")";
+            }
+          }
+        }
+        EXPECT_EQ(Bits(std::vector<double>(blocked.pivots(), blocked.pivots() + m)),
+                  Bits(std::vector<double>(band.pivots(), band.pivots() + m))) << "n " << n;
+      }
+      ++compared;
+      return ok;
+    });
+    for (int k = 1; k <= 10; ++k) c.fem.Step(c.Grasp(0.08 * std::sin(2 * kPi * 0.5 * 0.02 * k), 0.01 * k), 0.02, {});
+    EXPECT_GE(compared, 10 * 5) << "n " << n;
+    // At least half the rows start right of their band (counted once per kernel).
+    EXPECT_GE(rows_with_gaps, compared * c.fem.num_constraints()) << "n " << n;
+    if (HasFailure()) break;
+  }
+}
+
+// A 2 s swing of the n 10 cloth with BandLdlt and with the row-at-a-time factorisation:
+// every state bit for bit the same.
+TEST(FemSom, SwingIsTheOneOfTheRowAtATimeFactorBitForBit) {
+  Cloth fast(10), sse2(10), reference(10);
+  sse2.fem.SetSchurFactorisation([](BandLdlt& band) { return band.Factorise(BandLdlt::Vectors::kSse2); });
+  reference.fem.SetSchurFactorisation(RowAtATimeFactorisation);
+  for (int k = 1; k <= 100; ++k) {
+    const double t = 0.02 * k;
+    const Eigen::VectorXd grasp = fast.Grasp(0.08 * std::sin(2 * kPi * 0.5 * t), 0.03 * std::sin(2 * kPi * 0.3 * t));
+    for (Cloth* c : {&fast, &sse2, &reference}) c->fem.Step(grasp, 0.02, {});
+    for (const Cloth* c : {&fast, &sse2}) {
+      ASSERT_EQ(Bits(c->fem.positions()), Bits(reference.fem.positions())) << "step " << k;
+      ASSERT_EQ(Bits(c->fem.velocities()), Bits(reference.fem.velocities())) << "step " << k;
+    }
+  }
+  EXPECT_GT((fast.fem.positions() - fast.x0.head(300)).cwiseAbs().maxCoeff(), 0.01);  // it did swing
 }
 
 TEST(FemSom, ZeroExtraNodeMassIsBitIdentical) {
