@@ -45,6 +45,7 @@ Sequence Controller::Accept(const double* w_raw) {
   s.made_at_step = step_;
   s.inputs_local = problem_->Inputs(w);
   mesh::CornerPair p = command_W_;
+  s.absolute_W.reserve(s.inputs_local.size());
   for (const Vec6& u : s.inputs_local) {
     const mesh::CornerPair d = mesh::Deinterleave(u);
     p.left_W += R_WL_ * d.left_W;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "clothmpc/common/error.h"
 
@@ -11,6 +12,8 @@ namespace {
 
 // Variable index of step j, coordinate c (c = 2 * axis + corner, corner 0 = L, 1 = R).
 inline int Var(int j, int c) { return 6 * j + c; }
+// The Cartesian axis (0 x, 1 y, 2 z) of variable v: the groups of var_group.
+inline int AxisOf(int v) { return (v % 6) / 2; }
 
 }  // namespace
 
@@ -54,7 +57,7 @@ CornerProblem::CornerProblem(const LinearModel& com, const ProblemOptions& optio
   var_lb_ = Eigen::VectorXd::Constant(n_, -options_.max_step_m);
   var_ub_ = Eigen::VectorXd::Constant(n_, options_.max_step_m);
   var_group_.resize(n_);
-  for (int v = 0; v < n_; ++v) var_group_[v] = (v % 6) / 2;  // axis x, y, z
+  for (int v = 0; v < n_; ++v) var_group_[v] = AxisOf(v);  // axis x, y, z
   con_lb_.resize(num_constraints());
   con_ub_.resize(num_constraints());
   for (int i = 0; i < num_link_; ++i) {
@@ -64,9 +67,86 @@ CornerProblem::CornerProblem(const LinearModel& com, const ProblemOptions& optio
 }
 
 void CornerProblem::BuildHessian(const Vec6& q) {
+  hw_valid_ = false;
   H_ = DRD_;
   for (int c = 0; c < 6; ++c) H_ += q[c] * G_[c];
   H_ *= 2.0;
+  SplitHessianPerAxis();
+}
+
+void CornerProblem::SplitHessianPerAxis() {
+  const int hp = options_.horizon_steps;
+  axis_vars_.assign(3, std::vector<int>());
+  for (int v = 0; v < n_; ++v) axis_vars_[static_cast<size_t>(AxisOf(v))].push_back(v);
+  h_per_axis_ = true;
+  for (int c = 0; c < n_ && h_per_axis_; ++c) {
+    for (int r = 0; r < n_; ++r) {
+      if (AxisOf(r) != AxisOf(c) && H_(r, c) != 0.0) {
+        h_per_axis_ = false;
+        break;
+      }
+    }
+  }
+  axis_blocks_.assign(3, Eigen::MatrixXd());
+  if (!h_per_axis_) return;
+  for (int a = 0; a < 3; ++a) {
+    const std::vector<int>& vars = axis_vars_[static_cast<size_t>(a)];
+    Eigen::MatrixXd& block = axis_blocks_[static_cast<size_t>(a)];
+    block.resize(2 * hp, 2 * hp);
+    for (int k = 0; k < 2 * hp; ++k) {
+      for (int i = 0; i < 2 * hp; ++i) block(i, k) = H_(vars[static_cast<size_t>(i)], vars[static_cast<size_t>(k)]);
+    }
+  }
+  axis_sum_.resize(2 * hp);
+  axis_total_.resize(2 * hp);
+}
+
+// out = H w with the same bits as Eigen's `out.noalias() = H_ * w` (Eigen 3.4's column-major
+// matrix-vector product: per row, the columns in consecutive blocks of block_cols, each block
+// summed from +0 in column order, c = a w_j + c, then added to the row's total, which starts at
+// +0), leaving out the entries between two axes, which are exactly zero: a product 0 w_j = ±0
+// added to a sum never changes it (a sum started at +0 is never -0), so only the axis' own
+// columns count, a third of the work. A non-finite w takes the dense product (0 · inf).
+// problem_test checks the bits against Eigen's product.
+void CornerProblem::HessianTimes(const double* w, Eigen::VectorXd& out) const {
+  const Eigen::Map<const Eigen::VectorXd> wv(w, n_);
+  if (!h_per_axis_ || !wv.allFinite()) {
+    out.noalias() = H_ * wv;
+    return;
+  }
+  out.resize(n_);
+  const int block_cols = n_ < 128 ? n_ : (n_ * static_cast<int>(sizeof(double)) < 32000 ? 16 : 4);
+  for (int a = 0; a < 3; ++a) {
+    const std::vector<int>& vars = axis_vars_[static_cast<size_t>(a)];
+    const Eigen::MatrixXd& block = axis_blocks_[static_cast<size_t>(a)];
+    const int size = static_cast<int>(vars.size());
+    double* total = axis_total_.data();
+    double* sum = axis_sum_.data();
+    std::fill(total, total + size, 0.0);
+    int k = 0;
+    for (int j0 = 0; j0 < n_ && k < size; j0 += block_cols) {
+      const int j1 = std::min(j0 + block_cols, n_);
+      if (vars[static_cast<size_t>(k)] >= j1) continue;  // no column of this axis: adds +0
+      std::fill(sum, sum + size, 0.0);
+      int k_end = k;
+      while (k_end < size && vars[static_cast<size_t>(k_end)] < j1) ++k_end;
+      // Four columns per pass over the rows, added one after the other as above.
+      for (; k + 4 <= k_end; k += 4) {
+        const double w0 = w[vars[static_cast<size_t>(k)]], w1 = w[vars[static_cast<size_t>(k + 1)]];
+        const double w2 = w[vars[static_cast<size_t>(k + 2)]], w3 = w[vars[static_cast<size_t>(k + 3)]];
+        const double *c0 = block.col(k).data(), *c1 = block.col(k + 1).data();
+        const double *c2 = block.col(k + 2).data(), *c3 = block.col(k + 3).data();
+        for (int i = 0; i < size; ++i) sum[i] = c3[i] * w3 + (c2[i] * w2 + (c1[i] * w1 + (c0[i] * w0 + sum[i])));
+      }
+      for (; k < k_end; ++k) {
+        const double wk = w[vars[static_cast<size_t>(k)]];
+        const double* col = block.col(k).data();
+        for (int i = 0; i < size; ++i) sum[i] = col[i] * wk + sum[i];
+      }
+      for (int i = 0; i < size; ++i) total[i] = sum[i] + total[i];
+    }
+    for (int i = 0; i < size; ++i) out[vars[static_cast<size_t>(i)]] = total[i];
+  }
 }
 
 void CornerProblem::Update(const Eigen::VectorXd& x0, const Vec6& u_prev,
@@ -195,8 +275,24 @@ double CornerProblem::Objective(const Eigen::VectorXd& w) const {
 
 Eigen::VectorXd CornerProblem::Gradient(const Eigen::VectorXd& w) const { return H_ * w + g_; }
 
+double CornerProblem::ObjectiveAt(const double* w) const {
+  const Eigen::Map<const Eigen::VectorXd> wv(w, n_);
+  // The same products and sums as Objective: H w is evaluated into a vector either way.
+  HessianTimes(w, hw_);
+  w_of_hw_ = wv;
+  hw_valid_ = true;
+  return 0.5 * wv.dot(hw_) + g_.dot(wv) + c0_;
+}
+
 void CornerProblem::GradientInto(const double* w, double* grad) const {
-  Eigen::Map<Eigen::VectorXd>(grad, n_) = H_ * Eigen::Map<const Eigen::VectorXd>(w, n_) + g_;
+  Eigen::Map<Eigen::VectorXd> out(grad, n_);
+  if (hw_valid_ && std::memcmp(w, w_of_hw_.data(), sizeof(double) * static_cast<size_t>(n_)) == 0) {
+    out = hw_ + g_;  // = H w + g with H w from ObjectiveAt at this very point
+    return;
+  }
+  HessianTimes(w, hw_);
+  out = hw_ + g_;
+  hw_valid_ = false;  // hw_ no longer belongs to w_of_hw_
 }
 
 Eigen::VectorXd CornerProblem::Constraints(const Eigen::VectorXd& w) const {
@@ -227,9 +323,10 @@ Eigen::MatrixXd CornerProblem::Jacobian(const Eigen::VectorXd& w) const {
 
 void CornerProblem::JacobianInto(const double* w, double* jac) const {
   Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jac, num_constraints(), n_);
-  J.setZero();
   Eigen::Vector3d a = d0_;
   for (int i = 0; i < num_link_; ++i) {
+    // Row i is non-zero on the steps 0..i only; the loop below writes every entry of those.
+    J.row(i).tail(n_ - Var(i + 1, 0)).setZero();
     for (int ax = 0; ax < 3; ++ax) a[ax] += w[Var(i, 2 * ax + 1)] - w[Var(i, 2 * ax)];
     for (int j = 0; j <= i; ++j) {
       for (int ax = 0; ax < 3; ++ax) {
@@ -251,17 +348,23 @@ Eigen::MatrixXd CornerProblem::LagrangianHessian(const Eigen::VectorXd& w, doubl
 void CornerProblem::LagrangianHessianInto(const double* /*w*/, double obj_factor, const double* lambda,
                                           double* hess) const {
   Eigen::Map<Eigen::MatrixXd> Hl(hess, n_, n_);
-  Hl = obj_factor * H_;
-  if (num_link_ == 0) return;
+  if (num_link_ == 0) {
+    Hl = obj_factor * H_;
+    return;
+  }
   // ∇² of λ_i ||a_i||²: 2 λ_i S_i'S_i; the pair (step j, step j', same axis) appears in every
   // constraint i > max(j, j') (0-based constraint i covers steps 0..i): weight
   // 2 Λ(max(j, j')) s s' with Λ(m) = Σ_{i >= m} λ_i and s = +1 (R), -1 (L). Every entry gets
-  // one update, so the loops run column by column (the matrix is column-major).
+  // one update, so the loops run column by column (the matrix is column-major), each column
+  // written as obj_factor H first, while it is in cache (the loops cover every column).
   const int hp = options_.horizon_steps;
-  std::vector<double> tail(static_cast<size_t>(hp + 1), 0.0);
+  std::vector<double>& tail = lambda_tail_;
+  tail.assign(static_cast<size_t>(hp + 1), 0.0);
   for (int i = hp - 1; i >= 0; --i) tail[i] = tail[i + 1] + (i < num_link_ ? lambda[i] : 0.0);
   for (int jp = 0; jp < hp; ++jp) {
     for (int ax = 0; ax < 3; ++ax) {
+      Hl.col(Var(jp, 2 * ax)) = obj_factor * H_.col(Var(jp, 2 * ax));
+      Hl.col(Var(jp, 2 * ax + 1)) = obj_factor * H_.col(Var(jp, 2 * ax + 1));
       double* col_l = hess + static_cast<size_t>(Var(jp, 2 * ax)) * n_;
       double* col_r = hess + static_cast<size_t>(Var(jp, 2 * ax + 1)) * n_;
       for (int j = 0; j < hp; ++j) {
@@ -302,7 +405,7 @@ namespace {
 CornerProblem& P(void* user) { return *static_cast<CornerProblem*>(user); }
 
 int32_t EvalF(void* user, const double* w, double* f) {
-  *f = P(user).Objective(Eigen::Map<const Eigen::VectorXd>(w, P(user).num_vars()));
+  *f = P(user).ObjectiveAt(w);
   return std::isfinite(*f) ? 0 : 1;
 }
 int32_t EvalGrad(void* user, const double* w, double* grad) {

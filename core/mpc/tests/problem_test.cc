@@ -12,7 +12,9 @@ namespace {
 
 // A random linear model with the COM's structure on a 3x3 grid: B drives the positions of
 // the upper corners (nodes 6 and 8), C reads the lower corners (nodes 0 and 2).
-LinearModel RandomModel(unsigned seed) {
+// separable: A couples only states of the same axis (the COM's structure), so H is
+// block-diagonal per axis with exact zeros between the axes.
+LinearModel RandomModel(unsigned seed, bool separable = false) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01(0, 1);
   LinearModel m;
@@ -21,7 +23,10 @@ LinearModel RandomModel(unsigned seed) {
   m.ts_s = 0.02;
   m.A = Eigen::MatrixXd::Identity(ns, ns);
   for (int i = 0; i < ns; ++i)
-    for (int j = 0; j < ns; ++j) m.A(i, j) += 0.01 * n01(rng);
+    for (int j = 0; j < ns; ++j) {
+      const double noise = 0.01 * n01(rng);
+      if (!separable || (i / N) % 3 == (j / N) % 3) m.A(i, j) += noise;
+    }
   m.B = Eigen::MatrixXd::Zero(ns, 6);
   const int ul = 6, ur = 8;
   const int cc[6] = {ul, ur, N + ul, N + ur, 2 * N + ul, 2 * N + ur};
@@ -164,6 +169,46 @@ TEST(Problem, LinkConstraintIsTheCornerDistance) {
   for (int j = 0; j < 4; ++j) w[6 * j + 1] = 0.01;
   const Eigen::VectorXd g = prob.Constraints(w);
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(g[i], std::pow(0.3 + 0.01 * (i + 1), 2) - 0.09, 1e-15);
+}
+
+// The callbacks' f and ∇f (ObjectiveAt, GradientInto: H w per axis, shared between f and ∇f
+// at the same point) give the same bits as Eigen's dense products, for horizons below and
+// above Eigen's column blocking (n < 128 in one block, else blocks of 16 columns).
+TEST(Problem, CallbackObjectiveAndGradientAreBitIdenticalToTheDenseProducts) {
+  for (bool separable : {true, false}) {
+    for (int hp : {4, 25, 50}) {
+      Fixture f(hp);
+      f.model = RandomModel(7, separable);
+      ProblemOptions o;
+      o.horizon_steps = hp;
+      CornerProblem prob(f.model, o);
+      prob.Update(f.x0, f.u_prev, f.window, Eigen::Matrix3d::Identity());
+      // The test means something only if H has the zeros between axes it is built on.
+      if (separable) {
+        EXPECT_EQ(prob.hessian()(0, 2), 0.0);
+      } else {
+        EXPECT_NE(prob.hessian()(0, 2), 0.0);
+      }
+      std::mt19937 rng(static_cast<unsigned>(hp));
+      std::normal_distribution<double> n01(0, 1);
+      for (int trial = 0; trial < 5; ++trial) {
+        Eigen::VectorXd w(6 * hp);
+        for (int i = 0; i < w.size(); ++i) w[i] = 0.003 * n01(rng);
+        if (trial == 1) w.setZero();
+        Eigen::VectorXd grad(6 * hp), grad_miss(6 * hp);
+        // ∇f first (not at the last f's point), then f, then ∇f at f's point.
+        prob.GradientInto(w.data(), grad_miss.data());
+        const double fv = prob.ObjectiveAt(w.data());
+        prob.GradientInto(w.data(), grad.data());
+        EXPECT_EQ(fv, prob.Objective(w)) << "hp " << hp << " separable " << separable;
+        const Eigen::VectorXd dense = prob.Gradient(w);
+        for (int i = 0; i < w.size(); ++i) {
+          ASSERT_EQ(grad[i], dense[i]) << "hp " << hp << " separable " << separable << " i " << i;
+          ASSERT_EQ(grad_miss[i], dense[i]) << "hp " << hp << " separable " << separable << " i " << i;
+        }
+      }
+    }
+  }
 }
 
 TEST(Problem, StateBoundRowsArePredictedPositions) {

@@ -75,20 +75,41 @@ void BlockCholesky::Reset(const Partition& partition) {
   L_.resize(static_cast<size_t>(partition.num_groups()));
 }
 
-bool BlockCholesky::FactorGroup(int g, const MatrixXd& block) {
-  MatrixXd& L = L_[static_cast<size_t>(g)];
-  L = block;
+namespace {
+
+// L <- its Cholesky factor in place (lower triangle; the strict upper triangle is left as it
+// was: every solve reads the factor through triangularView<Lower>). max_diag: the largest
+// |diagonal entry| of the matrix factored.
+bool FactorInPlace(MatrixXd& L, double max_diag) {
   Eigen::LLT<Eigen::Ref<MatrixXd>, Eigen::Lower> llt(L);  // in place, lower triangle
   if (llt.info() != Eigen::Success) return false;
   // LLT succeeds on matrices that are positive definite only up to rounding; a pivot that
   // lost all but 1e-13 of its diagonal is treated as not positive definite.
-  double max_diag = 0.0;
-  for (int i = 0; i < block.rows(); ++i) max_diag = std::max(max_diag, std::abs(block(i, i)));
-  for (int i = 0; i < block.rows(); ++i) {
+  for (int i = 0; i < L.rows(); ++i) {
     if (!(L(i, i) * L(i, i) > 1e-13 * max_diag)) return false;
   }
-  L.triangularView<Eigen::StrictlyUpper>().setZero();
   return true;
+}
+
+double MaxAbsDiagonal(const MatrixXd& block) {
+  double max_diag = 0.0;
+  for (int i = 0; i < block.rows(); ++i) max_diag = std::max(max_diag, std::abs(block(i, i)));
+  return max_diag;
+}
+
+}  // namespace
+
+bool BlockCholesky::FactorGroup(int g, const MatrixXd& block) {
+  MatrixXd& L = L_[static_cast<size_t>(g)];
+  L = block;
+  return FactorInPlace(L, MaxAbsDiagonal(block));
+}
+
+bool BlockCholesky::FactorGroupInPlace(int g, MatrixXd& block) {
+  const double max_diag = MaxAbsDiagonal(block);
+  MatrixXd& L = L_[static_cast<size_t>(g)];
+  L.swap(block);  // the factor takes block's storage: no copy
+  return FactorInPlace(L, max_diag);
 }
 
 void BlockCholesky::SolveLGroup(int g, double* x) const {
@@ -245,7 +266,8 @@ void DualActiveSetQp::Delete(int k) {
 void DualActiveSetQp::SolveActive() {
   v_ = vu_;
   if (q_ == 0) return;
-  VectorXd rhs(q_);
+  VectorXd& rhs = rhs_;
+  rhs.resize(q_);
   for (int k = 0; k < q_; ++k) rhs(k) = b_[static_cast<size_t>(k)];
   rhs.noalias() -= X_.leftCols(q_).transpose() * vu_;
   const auto R = R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>();
@@ -339,9 +361,10 @@ void DualActiveSetQp::StartBuffers(const BlockCholesky& chol, const QpData& data
 }
 
 // Rows: equalities are always active; inequalities are checked and added as needed.
-std::vector<int> DualActiveSetQp::SortRows(const QpData& data) {
+const std::vector<int>& DualActiveSetQp::SortRows(const QpData& data) {
   const int m = data.m;
-  std::vector<int> equalities;
+  std::vector<int>& equalities = eq_rows_;
+  equalities.clear();
   ineq_rows_.clear();
   row_scale_.assign(static_cast<size_t>(m), 0.0);
   for (int i = 0; i < m; ++i) {
@@ -373,9 +396,12 @@ void DualActiveSetQp::AddEqualities(const BlockCholesky& chol, const QpData& dat
     }
     chol.L(g).triangularView<Eigen::Lower>().solveInPlace(block);
   }
-  MatrixXd S = MatrixXd::Zero(me, me);
+  // S and its factor keep their storage across solves (the same arithmetic as fresh ones).
+  MatrixXd& S = schur_;
+  S.setZero(me, me);
   S.selfadjointView<Eigen::Lower>().rankUpdate(X_.leftCols(me).transpose());
-  Eigen::LLT<MatrixXd, Eigen::Lower> llt(S);
+  Eigen::LLT<MatrixXd, Eigen::Lower>& llt = schur_llt_;
+  llt.compute(S);
   bool bulk_ok = llt.info() == Eigen::Success;
   if (bulk_ok) {
     const MatrixXd& L = llt.matrixLLT();
@@ -508,7 +534,10 @@ DualActiveSetQp::Status DualActiveSetQp::Solve(const BlockCholesky& chol, const 
   // Goldfarb-Idnani: add the most violated constraint until none is.
   const int limit = 5 * (n_ + data.m) + 50;
   int guard = 0;
-  bool cleaned = false;
+  // v is the exact EQP point of the working set: DropNegativeMultipliers ends with SolveActive,
+  // so the clean re-solve below would repeat it on identical inputs (the common MPC case: the
+  // link's equalities alone, no bound violated, is then one Schur solve, not two).
+  bool cleaned = true;
   for (;;) {
     if (Stop()) return Status::kStopped;
     if (guard > limit) return Status::kIterationLimit;

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 namespace clothmpc::solver_sqp {
@@ -61,6 +62,10 @@ class BlockCholesky {
   /// Factors block g (size(g) x size(g), symmetric). Returns false when it is not positive
   /// definite (the previous factor of that group is then invalid).
   bool FactorGroup(int g, const MatrixXd& block);
+  /// The same without copying block: the factor takes its storage, and block is left holding
+  /// a matrix of its size with unspecified entries. L(g)'s strict upper triangle is unspecified
+  /// either way (only its lower triangle is read).
+  bool FactorGroupInPlace(int g, MatrixXd& block);
   /// x <- L⁻¹ x on a packed vector.
   void SolveL(double* packed) const;
   /// x <- L⁻ᵀ x on a packed vector.
@@ -143,7 +148,7 @@ class DualActiveSetQp {
   // (returned) and inequalities; the working set of the equalities, the fixed variables and the
   // warm start; a dual-feasible start; the most violated inactive constraint.
   void StartBuffers(const BlockCholesky& chol, const QpData& data);
-  std::vector<int> SortRows(const QpData& data);
+  const std::vector<int>& SortRows(const QpData& data);
   void AddEqualities(const BlockCholesky& chol, const QpData& data, const std::vector<int>& equalities);
   void AddWarmStart(const QpData& data);
   void DropNegativeMultipliers();
@@ -175,6 +180,10 @@ class DualActiveSetQp {
   std::vector<int8_t> bound_active_, row_active_;
   std::vector<int> ineq_rows_;
   std::vector<double> row_scale_;  // ||J_i||_1 (inequality rows)
+  std::vector<int> eq_rows_;       // the equality rows (SortRows)
+  MatrixXd schur_;                 // X_E'X_E of the equalities (AddEqualities)
+  Eigen::LLT<MatrixXd, Eigen::Lower> schur_llt_;
+  VectorXd rhs_;                   // SolveActive's right-hand side
 };
 
 }  // namespace clothmpc::solver_sqp

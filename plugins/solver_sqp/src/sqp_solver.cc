@@ -72,9 +72,19 @@ struct Watch {
   static bool Poll(void* self) { return static_cast<Watch*>(self)->Check(); }
 };
 
+// Without a branch per entry (the Jacobian has m x n of them, scanned twice per iteration):
+// |x| <= DBL_MAX is false exactly for ±inf and NaN.
 bool AllFinite(const std::vector<double>& v, size_t count) {
-  for (size_t i = 0; i < count; ++i) {
-    if (!std::isfinite(v[i])) return false;
+  constexpr double kMax = std::numeric_limits<double>::max();
+  const double* x = v.data();
+  size_t i = 0;
+  for (; i + 64 <= count; i += 64) {
+    bool finite = true;
+    for (size_t k = i; k < i + 64; ++k) finite &= std::abs(x[k]) <= kMax;
+    if (!finite) return false;
+  }
+  for (; i < count; ++i) {
+    if (!(std::abs(x[i]) <= kMax)) return false;
   }
   return true;
 }
@@ -100,9 +110,11 @@ void ExtractBlock(const std::vector<double>& W, const Partition& part, int g, Ma
   const std::vector<int>& vars = part.vars(g);
   const int size = part.size(g);
   block.resize(size, size);
+  const int* index = vars.data();
   for (int b = 0; b < size; ++b) {
-    const double* col = W.data() + static_cast<size_t>(vars[static_cast<size_t>(b)]) * n;
-    for (int a = 0; a < size; ++a) block(a, b) = col[vars[static_cast<size_t>(a)]];
+    const double* col = W.data() + static_cast<size_t>(index[b]) * n;
+    double* out = block.col(b).data();
+    for (int a = 0; a < size; ++a) out[a] = col[index[a]];
   }
 }
 
@@ -119,6 +131,8 @@ struct Workspace {
   std::vector<double>& cached_hessian;
   std::vector<int32_t>& cached_groups;
   std::vector<int32_t>& verified_groups;
+  std::vector<int32_t>& partition_groups;
+  RunBuffers& run;
 };
 
 // One SQP solve of the condensed MPC problem: the iterate (w, f, g, ∇f, J, λ), the QP step and
@@ -137,13 +151,17 @@ class SqpRun {
     watch_.start = start;
     watch_.limit_s = p_.time_limit_s;
     ChoosePartition();
-    w_.resize(nn_), w_trial_.resize(nn_), w_soc_.resize(nn_), grad_.resize(nn_), r_.resize(nn_);
-    g_.resize(mm_), g_trial_.resize(mm_), g_soc_.resize(mm_), jd_.resize(mm_);
+    // The buffers are kept across solves (no allocation per solve); each starts as a fresh
+    // one would, zeros and empty.
+    w_.assign(nn_, 0.0), w_trial_.assign(nn_, 0.0), w_soc_.assign(nn_, 0.0), grad_.assign(nn_, 0.0);
+    r_.assign(nn_, 0.0);
+    g_.assign(mm_, 0.0), g_trial_.assign(mm_, 0.0), g_soc_.assign(mm_, 0.0), jd_.assign(mm_, 0.0);
     lambda_.assign(mm_, 0.0), lambda_qp_.assign(mm_, 0.0);
     zeros_.assign(std::max<size_t>(mm_, 1), 0.0), row_inf_.assign(mm_, 0.0);
     ws_.jac.resize(mm_ * nn_);
     ws_.hess.resize(nn_ * nn_);
-    bound_lo_.resize(nn_), bound_hi_.resize(nn_), row_lo_.resize(mm_), row_hi_.resize(mm_);
+    bound_lo_.assign(nn_, 0.0), bound_hi_.assign(nn_, 0.0), row_lo_.assign(mm_, 0.0), row_hi_.assign(mm_, 0.0);
+    warm_.clear(), last_active_.clear();
   }
 
   // The start: the host's guess projected into the box, multipliers from the host, else from
@@ -245,10 +263,15 @@ class SqpRun {
     const bool grouped = (p_.flags & CLOTHMPC_PROBLEM_GROUP_SEPARABLE) != 0 && p_.var_group != nullptr &&
                          p_.num_groups > 1;
     if (grouped) {
-      ws_.partition = Partition::FromGroups(p_.var_group, n_, p_.num_groups);
       groups_key_.assign(p_.var_group, p_.var_group + n_);
+      // The partition depends on var_group alone: the last solve's is kept when it is the same.
+      if (ws_.partition_groups != groups_key_) {
+        ws_.partition = Partition::FromGroups(p_.var_group, n_, p_.num_groups);
+        ws_.partition_groups = groups_key_;
+      }
     } else {
       ws_.partition = Partition::Single(n_);
+      ws_.partition_groups.clear();
       groups_key_.assign(nn_, 0);
     }
     ws_.chol.Reset(ws_.partition);
@@ -278,7 +301,8 @@ class SqpRun {
     rv = Eigen::Map<const VectorXd>(grad_.data(), n_);
     double jl = 0.0;
     if (m_ > 0) {
-      const VectorXd jtl = J.transpose() * Eigen::Map<const VectorXd>(lambda_.data(), m_);
+      VectorXd& jtl = ws_.run.jtl;
+      jtl.noalias() = J.transpose() * Eigen::Map<const VectorXd>(lambda_.data(), m_);
       jl = jtl.lpNorm<Eigen::Infinity>();
       rv += jtl;
       for (int i = 0; i < m_; ++i) row_inf_[i] = J.row(i).lpNorm<Eigen::Infinity>();
@@ -287,9 +311,12 @@ class SqpRun {
     // that cancel in it (W w for a quadratic), so that a gradient at the rounding level of
     // those terms counts as zero.
     const Eigen::Map<const VectorXd> wv(w_.data(), n_);
-    const VectorXd hess_w = have_hessian_
-                                ? VectorXd(Eigen::Map<const MatrixXd>(ws_.hess.data(), n_, n_) * wv)
-                                : VectorXd::Zero(n_);
+    VectorXd& hess_w = ws_.run.hess_w;
+    if (have_hessian_) {
+      hess_w.noalias() = Eigen::Map<const MatrixXd>(ws_.hess.data(), n_, n_) * wv;
+    } else {
+      hess_w.setZero(n_);
+    }
     const double hw = hess_w.lpNorm<Eigen::Infinity>();
     // The size of the terms of f(w) = ½w'Hw + g'w + c0 for a quadratic (c0 is bounded by
     // the others and |f|): f's rounding level, below which a decrease cannot be verified.
@@ -337,7 +364,8 @@ class SqpRun {
   bool Factor() {
     for (int gi = 0; gi < ws_.partition.num_groups(); ++gi) {
       ExtractBlock(ws_.hess, ws_.partition, gi, block_);
-      if (ws_.chol.FactorGroup(gi, block_)) continue;
+      if (ws_.chol.FactorGroupInPlace(gi, block_)) continue;
+      ExtractBlock(ws_.hess, ws_.partition, gi, block_);  // the factorisation consumed it
       ++stats_.hessian_fallbacks;
       if (exact_ && m_ > 0) {
         // The constraint curvature made this block indefinite: use the objective's.
@@ -374,6 +402,7 @@ class SqpRun {
       } else {
         // The host's GROUP_SEPARABLE hint does not hold: factor densely.
         ws_.partition = Partition::Single(n_);
+        ws_.partition_groups.clear();
         ws_.chol.Reset(ws_.partition);
         groups_key_.assign(nn_, 0);
         factor_current_ = false;
@@ -412,8 +441,8 @@ class SqpRun {
     data.J = ws_.jac.data();
     data.row_lo = row_lo_.data();
     data.row_hi = row_hi_.data();
-    std::vector<ActiveItem> qp_warm = settings_.active_set_warm_start ? warm_ : std::vector<ActiveItem>();
-    data.warm = &qp_warm;
+    // warm_ stays as it is while the QP runs (it is replaced after the QP).
+    data.warm = settings_.active_set_warm_start ? &warm_ : nullptr;
     data.stop = &Watch::Poll;
     data.stop_user = &watch_;
     DualActiveSetQp::Status qp_status = DualActiveSetQp::Status::kInfeasible;
@@ -603,16 +632,19 @@ class SqpRun {
   const double *lb_, *ub_, *clb_, *cub_;
   const bool exact_, hessian_constant_, lambda_free_;
   const double acceptable_;
-  std::vector<int32_t> groups_key_;
+  // The solver's RunBuffers under the names of the iteration.
+  RunBuffers& b_ = ws_.run;
+  std::vector<int32_t>& groups_key_ = b_.groups_key;
   bool separability_checked_ = false;
-  std::vector<double> w_, w_trial_, w_soc_, grad_, r_;
-  std::vector<double> g_, g_trial_, g_soc_, jd_, lambda_, lambda_qp_;
-  std::vector<double> zeros_, row_inf_;
-  std::vector<double> bound_lo_, bound_hi_, row_lo_, row_hi_;
+  std::vector<double>&w_ = b_.w, &w_trial_ = b_.w_trial, &w_soc_ = b_.w_soc, &grad_ = b_.grad, &r_ = b_.r;
+  std::vector<double>&g_ = b_.g, &g_trial_ = b_.g_trial, &g_soc_ = b_.g_soc, &jd_ = b_.jd;
+  std::vector<double>&lambda_ = b_.lambda, &lambda_qp_ = b_.lambda_qp;
+  std::vector<double>&zeros_ = b_.zeros, &row_inf_ = b_.row_inf;
+  std::vector<double>&bound_lo_ = b_.bound_lo, &bound_hi_ = b_.bound_hi, &row_lo_ = b_.row_lo, &row_hi_ = b_.row_hi;
   bool have_hessian_ = false, have_objective_hessian_ = false, factor_current_ = false, finite_ = false;
-  MatrixXd block_;
-  VectorXd correction_;
-  std::vector<ActiveItem> warm_, last_active_;
+  MatrixXd& block_ = b_.block;
+  VectorXd& correction_ = b_.correction;
+  std::vector<ActiveItem>&warm_ = b_.warm, &last_active_ = b_.last_active;
   double f_ = 0.0, f_scale_ = 0.0, nu_ = 0.0;  // nu_: the ℓ1 penalty
   int32_t status_ = -1;
   int iterations_ = 0;
@@ -631,7 +663,8 @@ void SqpSolver::DoSolve(const clothmpc_problem& problem, clothmpc_solution& solu
   CheckProblem(view);
   stats_ = SolveStats{};
   const int n = problem.num_vars, m = problem.num_constraints;
-  Workspace ws{jac_, hess_, hess_obj_, partition_, chol_, qp_, cached_hessian_, cached_groups_, verified_groups_};
+  Workspace ws{jac_,           hess_,           hess_obj_,          partition_, chol_, qp_,
+               cached_hessian_, cached_groups_, verified_groups_, partition_groups_, run_};
   SqpRun run(view, settings_, stats_, ws, start);
   // Without the warm start every solve depends on the host's data alone.
   const bool memory_fits = settings_.active_set_warm_start && memory_n_ == n && memory_m_ == m;

@@ -51,6 +51,19 @@ struct SolveStats {
   KktResidual kkt;             ///< at the returned point
 };
 
+/// The vectors of one solve's iterate and QP data, kept by the solver so that a solve of the
+/// same size allocates nothing (every one is re-initialised at the start of a solve).
+struct RunBuffers {
+  std::vector<double> w, w_trial, w_soc, grad, r;
+  std::vector<double> g, g_trial, g_soc, jd, lambda, lambda_qp;
+  std::vector<double> zeros, row_inf;
+  std::vector<double> bound_lo, bound_hi, row_lo, row_hi;
+  std::vector<int32_t> groups_key;
+  std::vector<ActiveItem> warm, last_active;
+  MatrixXd block;
+  VectorXd correction, hess_w, jtl;
+};
+
 /// Solves clothmpc problems; keeps the last multipliers and active set for the next solve.
 /// Called from one thread at a time (ABI contract).
 class SqpSolver final : public sdk::Solver {
@@ -84,7 +97,11 @@ class SqpSolver final : public sdk::Solver {
   std::vector<int32_t> verified_groups_;
 
   std::vector<double> jac_, hess_, hess_obj_;  // work buffers
+  RunBuffers run_;
   Partition partition_;
+  // The var_group partition_ was built from (empty: a single dense group), so that a solve
+  // with the same grouping keeps it.
+  std::vector<int32_t> partition_groups_;
   BlockCholesky chol_;
   DualActiveSetQp qp_;
 };

@@ -107,6 +107,9 @@ class CornerProblem final : public MpcProblem {
   Eigen::MatrixXd LagrangianHessian(const Eigen::VectorXd& w, double obj_factor,
                                     const Eigen::VectorXd& lambda) const;
   // The same into the caller's buffers (the C callbacks: no allocation per evaluation).
+  // ObjectiveAt keeps H w, which GradientInto at the bit-identical point reuses (one thread at
+  // a time, as the ABI's callbacks are called).
+  double ObjectiveAt(const double* w) const;
   void GradientInto(const double* w, double* grad) const;
   void ConstraintsInto(const double* w, double* g) const;
   void JacobianInto(const double* w, double* jac_row_major) const;  ///< m x n, row-major
@@ -136,6 +139,20 @@ class CornerProblem final : public MpcProblem {
   Eigen::MatrixXd DRD_;             // D' 𝓡 D
   Eigen::MatrixXd H_;               // 2 (Γ'𝒬Γ + D'𝓡D)
   Eigen::VectorXd g_;               // linear term
+  // H w at the last point ObjectiveAt saw (w_of_hw_): a solver evaluates f and ∇f at the same
+  // accepted point, and the product is the same bits either way (docs/results.md "Speed of the
+  // MPC solve"). Cleared whenever H changes.
+  mutable Eigen::VectorXd hw_, w_of_hw_;
+  mutable bool hw_valid_ = false;
+  // H per axis when every entry coupling two axes is exactly zero (checked whenever H is
+  // built): H(vars, vars) of each axis, column-major, for HessianTimes.
+  bool h_per_axis_ = false;
+  std::vector<std::vector<int>> axis_vars_;
+  std::vector<Eigen::MatrixXd> axis_blocks_;
+  mutable Eigen::VectorXd axis_sum_, axis_total_;
+  mutable std::vector<double> lambda_tail_;  // LagrangianHessianInto's Λ(m)
+  void SplitHessianPerAxis();
+  void HessianTimes(const double* w, Eigen::VectorXd& out) const;
   double c0_ = 0.0;                 // constant term
   Eigen::Vector3d d0_ = Eigen::Vector3d::Zero();  // p_UR - p_UL of x_0
   Eigen::MatrixXd state_G_;         // state-bound rows: G w + h within [lo, hi]
