@@ -86,7 +86,15 @@ TEST(Plant, TheWindIsTheSomsWindEffectOnlyWhenItBlows) {
   EXPECT_EQ(w["velocity_y_m_per_s"], 3.0);
   EXPECT_EQ(w["t_start_s"], 1.0);
   EXPECT_EQ(w["t_end_s"], 3.0);
-  EXPECT_EQ(w["drag_coefficient"], 1.2);  // the effect's default, the same as /disturbances/wind's
+  // The keys not given take the effect's defaults: the same as the experiment schema's, which
+  // `clothmpc report` reads (the wind's window).
+  const WindSpec calm_spec = ParseExperimentSpec(LoadAndValidate(kConfig, kCalm).doc).disturbances.wind;
+  EXPECT_EQ(w["drag_coefficient"], 1.2);
+  EXPECT_EQ(w["drag_coefficient"], calm_spec.drag_coefficient);
+  EXPECT_EQ(w["air_density_kg_per_m3"], calm_spec.air_density_kg_per_m3);
+  const ValidatedConfig always = LoadAndValidate(kConfig, {R"(/disturbances/wind={"velocity_m_per_s": [1.0, 0.0, 0.0]})"});
+  EXPECT_EQ(always.doc.value["som"]["effects"][0]["t_start_s"], calm_spec.t_start_s);
+  EXPECT_EQ(always.doc.value["som"]["effects"][0]["t_end_s"], calm_spec.t_end_s);
   EXPECT_EQ(windy.doc.OriginOf("/som/effects/0/t_start_s"), windy.doc.OriginOf("/disturbances/wind/t_start_s"));
   // A config written from the validated document and loaded again gets the wind once.
   nlohmann::json as_given = windy.doc.value;
