@@ -112,38 +112,46 @@ TEST(Entry, EveryMessageNamesThePointerTheValueAndWhatIsAllowed) {
             "lut_file, mass_kg, mode, model, n_rows, offset_m, options, substeps");
   // A key that is no plausible typo of any gets no suggestion.
   EXPECT_EQ(ErrorOf([&] { Entry(t, {{"zzzzzz", 4}}); }).find("did you mean"), std::string::npos);
-  EXPECT_EQ(read({{"n_rows", 1}}, [](const Entry& e) { e.Integer("n_rows"); }),
-            "model/test: /n_rows = 1; expected an integer >= 2");
-  EXPECT_EQ(read({{"n_rows", 2.5}}, [](const Entry& e) { e.Integer("n_rows"); }),
-            "model/test: /n_rows = 2.5; expected an integer >= 2");
-  EXPECT_EQ(read({{"n_rows", 3000000000LL}}, [](const Entry& e) { e.Integer("n_rows"); }),
-            "model/test: /n_rows = 3000000000; expected an integer >= 2");
-  EXPECT_EQ(read({{"substeps", 0}}, [](const Entry& e) { e.Integer("substeps"); }),
-            "model/test: /substeps = 0; expected an integer in [1, 1000]");
-  EXPECT_EQ(read({{"mass_kg", 0}}, [](const Entry& e) { e.Number("mass_kg"); }),
-            "model/test: /mass_kg = 0; expected a number > 0");
-  EXPECT_EQ(read({{"mass_kg", "1"}}, [](const Entry& e) { e.Number("mass_kg"); }),
-            "model/test: /mass_kg = \"1\"; expected a number > 0");
-  EXPECT_EQ(read({{"local_frame", 1}}, [](const Entry& e) { e.Boolean("local_frame"); }),
-            "model/test: /local_frame = 1; expected true or false");
-  EXPECT_EQ(read({{"lut_file", 1}}, [](const Entry& e) { e.String("lut_file"); }),
-            "model/test: /lut_file = 1; expected a string");
-  EXPECT_EQ(read({{"mode", "slow"}}, [](const Entry& e) { e.String("mode"); }),
-            "model/test: /mode = \"slow\"; expected one of \"fast\", \"exact\"");
-  EXPECT_EQ(read({{"k", {1, 2}}}, [](const Entry& e) { e.Numbers("k"); }),
-            "model/test: /k = [1,2]; expected an array of 3 numbers, each <= 0");
-  EXPECT_EQ(read({{"k", {0, 2, 0}}}, [](const Entry& e) { e.Numbers("k"); }),
-            "model/test: /k/1 = 2; expected a number <= 0");
-  EXPECT_EQ(read({{"options", 3}}, [](const Entry& e) { e.Object("options"); }),
-            "model/test: /options = 3; expected an object");
-  EXPECT_EQ(read({{"model", {{"plugin", "solver/ipopt"}}}},
-                 [](const Entry& e) { e.Component("model"); }),
-            "model/test: /model = {\"plugin\":\"solver/ipopt\"}; expected a component entry "
-            "{\"plugin\": \"model/<name>\", ...}");
-  EXPECT_EQ(read(json::object(), [](const Entry& e) { e.Number("offset_m"); }),
-            "model/test: /offset_m is missing; expected a number >= 0");
-  EXPECT_EQ(read({{"n_rows", 5}}, [](const Entry& e) { e.Fail("n_rows", "an odd number"); }),
-            "model/test: /n_rows = 5; expected an odd number");
+  // Each case: the entry, what is read from it, the message.
+  struct Case {
+    json entry;
+    std::function<void(const Entry&)> read;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{{"n_rows", 1}}, [](const Entry& e) { e.Integer("n_rows"); },
+       "model/test: /n_rows = 1; expected an integer >= 2"},
+      {{{"n_rows", 2.5}}, [](const Entry& e) { e.Integer("n_rows"); },
+       "model/test: /n_rows = 2.5; expected an integer >= 2"},
+      {{{"n_rows", 3000000000LL}}, [](const Entry& e) { e.Integer("n_rows"); },
+       "model/test: /n_rows = 3000000000; expected an integer >= 2"},
+      {{{"substeps", 0}}, [](const Entry& e) { e.Integer("substeps"); },
+       "model/test: /substeps = 0; expected an integer in [1, 1000]"},
+      {{{"mass_kg", 0}}, [](const Entry& e) { e.Number("mass_kg"); },
+       "model/test: /mass_kg = 0; expected a number > 0"},
+      {{{"mass_kg", "1"}}, [](const Entry& e) { e.Number("mass_kg"); },
+       "model/test: /mass_kg = \"1\"; expected a number > 0"},
+      {{{"local_frame", 1}}, [](const Entry& e) { e.Boolean("local_frame"); },
+       "model/test: /local_frame = 1; expected true or false"},
+      {{{"lut_file", 1}}, [](const Entry& e) { e.String("lut_file"); },
+       "model/test: /lut_file = 1; expected a string"},
+      {{{"mode", "slow"}}, [](const Entry& e) { e.String("mode"); },
+       "model/test: /mode = \"slow\"; expected one of \"fast\", \"exact\""},
+      {{{"k", {1, 2}}}, [](const Entry& e) { e.Numbers("k"); },
+       "model/test: /k = [1,2]; expected an array of 3 numbers, each <= 0"},
+      {{{"k", {0, 2, 0}}}, [](const Entry& e) { e.Numbers("k"); },
+       "model/test: /k/1 = 2; expected a number <= 0"},
+      {{{"options", 3}}, [](const Entry& e) { e.Object("options"); },
+       "model/test: /options = 3; expected an object"},
+      {{{"model", {{"plugin", "solver/ipopt"}}}}, [](const Entry& e) { e.Component("model"); },
+       "model/test: /model = {\"plugin\":\"solver/ipopt\"}; expected a component entry "
+       "{\"plugin\": \"model/<name>\", ...}"},
+      {json::object(), [](const Entry& e) { e.Number("offset_m"); },
+       "model/test: /offset_m is missing; expected a number >= 0"},
+      {{{"n_rows", 5}}, [](const Entry& e) { e.Fail("n_rows", "an odd number"); },
+       "model/test: /n_rows = 5; expected an odd number"},
+  };
+  for (const Case& c : cases) EXPECT_EQ(read(c.entry, c.read), c.message) << c.entry.dump();
 }
 
 TEST(Entry, NestedAndListMessagesCarryTheFullPointer) {

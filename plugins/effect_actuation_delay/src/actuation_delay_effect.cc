@@ -9,24 +9,23 @@
 namespace clothmpc::effects {
 namespace {
 
-// The entry's options; the Param() ones are the learnable parameters, in this order.
+constexpr DelayKeys kKeys{
+    "delay_s", "d, the actuation delay; at most max_delay_s",
+    "max_delay_s", "the longest delay a fit may set (the command history kept), not a parameter"};
+
+// The entry's options; delay_s is the one learnable parameter.
 sdk::OptionTable Options() {
-  return EffectOptions("effect/actuation_delay",
-                       "The grasped corners follow the command delayed by delay_s (linear "
-                       "interpolation of the command history; whole steps exact). Default: no "
-                       "delay.")
-      .Number("delay_s", 0.0, "s", "d, the actuation delay; at most max_delay_s")
-      .Min(0).Max(60).Param()
-      .Number("max_delay_s", 1.0, "s",
-              "the longest delay a fit may set (the command history kept), not a parameter")
-      // At least 1 ns: a history of at least one sample (the schema states the same bound).
-      .Min(1e-9).Max(60);
+  return DelayOptions("effect/actuation_delay",
+                      "The grasped corners follow the command delayed by delay_s (linear "
+                      "interpolation of the command history; whole steps exact). Default: no "
+                      "delay.",
+                      kKeys);
 }
 
 class ActuationDelay final : public DelayEffect<Options, CLOTHMPC_EFFECT_GRASP> {
  public:
   ActuationDelay(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : DelayEffect(entry, "max_delay_s") {}
+      : DelayEffect(entry, kKeys) {}
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const int n = initial.n_rows * initial.n_cols, ul = n - initial.n_cols, ur = n - 1;

@@ -8,25 +8,26 @@
 namespace clothmpc::effects {
 namespace {
 
-// The entry's options; the Param() ones are the learnable parameters, in this order.
+constexpr DelayKeys kKeys{
+    "latency_s", "L, the sensing latency; at most max_latency_s",
+    "max_latency_s", "the longest latency a fit may set (the state history kept), not a parameter"};
+
+// The entry's options; latency_s is the one learnable parameter.
 sdk::OptionTable Options() {
-  return EffectOptions("effect/sensor_latency",
-                       "The model reports the state of latency_s ago (linear interpolation "
-                       "between steps; whole steps exact; the initial state until then). Default: "
-                       "no latency.")
-      .Number("latency_s", 0.0, "s", "L, the sensing latency; at most max_latency_s")
-      .Min(0).Max(60).Param()
-      .Number("max_latency_s", 1.0, "s",
-              "the longest latency a fit may set (the state history kept), not a parameter")
-      // The schema states the physical bound (> 0); the plug-in keeps the tighter check
-      // it always had (>= 1e-9 s, a history of at least one sample).
-      .Min(1e-9).Max(60).Schema({{"minimum", nullptr}, {"exclusiveMinimum", 0}});
+  // The schema states the physical bound of max_latency_s (> 0); the plug-in keeps the
+  // tighter check it always had (>= 1e-9 s, a history of at least one sample).
+  return DelayOptions("effect/sensor_latency",
+                      "The model reports the state of latency_s ago (linear interpolation "
+                      "between steps; whole steps exact; the initial state until then). "
+                      "Default: no latency.",
+                      kKeys)
+      .Schema({{"minimum", nullptr}, {"exclusiveMinimum", 0}});
 }
 
 class SensorLatency final : public DelayEffect<Options, CLOTHMPC_EFFECT_OUTPUT> {
  public:
   SensorLatency(const nlohmann::json& entry, const sdk::Context& /*context*/)
-      : DelayEffect(entry, "max_latency_s") {}
+      : DelayEffect(entry, kKeys) {}
 
   void Reset(const clothmpc_cloth_view& initial) override {
     const size_t n6 = 6 * static_cast<size_t>(initial.n_rows) * initial.n_cols;

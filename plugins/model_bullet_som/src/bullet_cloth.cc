@@ -68,45 +68,63 @@ const std::vector<std::string>& AeroModelNames() {
   return names;
 }
 
+namespace {
+
+// Every learnable parameter once, in the order of the vector: its name (the entry key too), its
+// member and its range. m_kLST = 0 would divide by zero in Bullet's link constants
+// (c0 = (im_a + im_b) / kLST), so the stiffnesses are in (0, 1]; links are switched off with
+// shear_links / bending_links instead.
+struct ParamField {
+  const char* name;
+  double Params::*member;
+  double lo;
+  bool lo_open;
+  double hi;
+  bool hi_open;
+};
+constexpr ParamField kParamFields[kNumParams] = {
+    {"damping_per_s", &Params::damping_per_s, 0.0, false, kInf, false},
+    {"drag_coefficient", &Params::drag_coefficient, 0.0, false, kInf, false},
+    {"lift_coefficient", &Params::lift_coefficient, 0.0, false, kInf, false},
+    {"structural_stiffness", &Params::structural_stiffness, 0.0, true, 1.0, false},
+    {"shear_stiffness", &Params::shear_stiffness, 0.0, true, 1.0, false},
+    {"bending_stiffness", &Params::bending_stiffness, 0.0, true, 1.0, false},
+    {"mass_kg", &Params::mass_kg, 0.0, true, kInf, false},
+};
+
+}  // namespace
+
 const std::vector<std::string>& ParamNames() {
-  static const std::vector<std::string> names = {
-      "damping_per_s",   "drag_coefficient",  "lift_coefficient", "structural_stiffness",
-      "shear_stiffness", "bending_stiffness", "mass_kg"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> all;
+    for (const ParamField& f : kParamFields) all.emplace_back(f.name);
+    return all;
+  }();
   return names;
 }
 
 std::vector<double> ToVector(const Params& p) {
-  return {p.damping_per_s,   p.drag_coefficient,  p.lift_coefficient, p.structural_stiffness,
-          p.shear_stiffness, p.bending_stiffness, p.mass_kg};
+  std::vector<double> v;
+  for (const ParamField& f : kParamFields) v.push_back(p.*f.member);
+  return v;
 }
 
 Params FromVector(const std::vector<double>& v) {
   if (v.size() != static_cast<size_t>(kNumParams)) {
+    std::string names;
+    for (const ParamField& f : kParamFields) names += std::string(names.empty() ? "" : ", ") + f.name;
     Fail("parameter vector of " + std::to_string(v.size()) + " values, expected " +
-         std::to_string(kNumParams) + " (damping_per_s, drag_coefficient, lift_coefficient, "
-         "structural_stiffness, shear_stiffness, bending_stiffness, mass_kg)");
+         std::to_string(kNumParams) + " (" + names + ")");
   }
   Params p;
-  p.damping_per_s = v[0];
-  p.drag_coefficient = v[1];
-  p.lift_coefficient = v[2];
-  p.structural_stiffness = v[3];
-  p.shear_stiffness = v[4];
-  p.bending_stiffness = v[5];
-  p.mass_kg = v[6];
+  for (int i = 0; i < kNumParams; ++i) p.*kParamFields[i].member = v[i];
   return p;
 }
 
 void CheckParams(const Params& p) {
-  CheckRange("parameter damping_per_s", p.damping_per_s, 0.0, false, kInf, false);
-  CheckRange("parameter drag_coefficient", p.drag_coefficient, 0.0, false, kInf, false);
-  CheckRange("parameter lift_coefficient", p.lift_coefficient, 0.0, false, kInf, false);
-  // m_kLST = 0 would divide by zero in Bullet's link constants (c0 = (im_a + im_b)/kLST);
-  // links are switched off with shear_links / bending_links instead.
-  CheckRange("parameter structural_stiffness", p.structural_stiffness, 0.0, true, 1.0, false);
-  CheckRange("parameter shear_stiffness", p.shear_stiffness, 0.0, true, 1.0, false);
-  CheckRange("parameter bending_stiffness", p.bending_stiffness, 0.0, true, 1.0, false);
-  CheckRange("parameter mass_kg", p.mass_kg, 0.0, true, kInf, false);
+  for (const ParamField& f : kParamFields) {
+    CheckRange(std::string("parameter ") + f.name, p.*f.member, f.lo, f.lo_open, f.hi, f.hi_open);
+  }
 }
 
 void CheckOptions(const Options& o) {

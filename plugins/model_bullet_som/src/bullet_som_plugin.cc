@@ -154,13 +154,9 @@ Built ReadEntry(const nlohmann::json& entry) {
   b.options.velocity_iterations = read.Integer("velocity_iterations");
   b.options.drift_iterations = read.Integer("drift_iterations");
 
-  b.params.mass_kg = read.Number("mass_kg");
-  b.params.structural_stiffness = read.Number("structural_stiffness");
-  b.params.shear_stiffness = read.Number("shear_stiffness");
-  b.params.bending_stiffness = read.Number("bending_stiffness");
-  b.params.damping_per_s = read.Number("damping_per_s");
-  b.params.drag_coefficient = read.Number("drag_coefficient");
-  b.params.lift_coefficient = read.Number("lift_coefficient");
+  std::vector<double> params;
+  for (const std::string& key : ParamNames()) params.push_back(read.Number(key));
+  b.params = FromVector(params);
   return b;
 }
 

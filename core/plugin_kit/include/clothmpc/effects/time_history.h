@@ -65,16 +65,37 @@ class TimeHistory {
   std::deque<Sample> samples_;
 };
 
+/// The two options of a delay effect, by name and meaning: the delay d (its one learnable
+/// parameter) and the longest delay a fit may set (the history kept, not a parameter).
+struct DelayKeys {
+  const char* delay;       ///< e.g. "delay_s"
+  const char* delay_text;  ///< its description
+  const char* max;         ///< e.g. "max_delay_s"
+  const char* max_text;    ///< its description
+};
+
+/// Declares a delay effect's options: `keys.delay` in [0, 60] s (default 0: no delay), then
+/// `keys.max` in [1e-9, 60] s (default 1 s; at least 1 ns: a history of at least one sample).
+/// The modifiers that follow change `keys.max`, the last one declared.
+inline sdk::OptionTable DelayOptions(std::string name, std::string description,
+                                     const DelayKeys& keys) {
+  return EffectOptions(std::move(name), std::move(description))
+      .Number(keys.delay, 0.0, "s", keys.delay_text)
+      .Min(0).Max(60).Param()
+      .Number(keys.max, 1.0, "s", keys.max_text)
+      .Min(1e-9).Max(60);
+}
+
 /// The base of the delay effects: parameter 0 is the delay d, at most the fixed setting
 /// `max_key` (the history kept, so a fit cannot ask for more), and the effect's signal is read
 /// back d late from a TimeHistory of that length.
 template <sdk::OptionTable (*Declare)(), uint32_t Hooks>
 class DelayEffect : public KitEffect<Declare, Hooks> {
  protected:
-  /// @throws sdk::Error for a bad entry or a delay above the setting `max_key`.
-  DelayEffect(const nlohmann::json& entry, std::string max_key)
+  /// @throws sdk::Error for a bad entry or a delay above the setting `keys.max`.
+  DelayEffect(const nlohmann::json& entry, const DelayKeys& keys)
       : KitEffect<Declare, Hooks>(entry),
-        max_key_(std::move(max_key)),
+        max_key_(keys.max),
         max_delay_s_(this->Setting(max_key_)) {
     CheckParams("");
   }
