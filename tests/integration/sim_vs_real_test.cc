@@ -95,7 +95,8 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   EXPECT_EQ(header,
             "run,trajectory,ts_s,horizon_steps,vision_weight,real_error_m,sim_error_m,difference_m,within_1cm,"
             "real_a_mpc_m,real_b_robot_m,real_c_cloth_vision_m,real_d_bias_m,sim_a_mpc_m,sim_b_robot_m,sim_c_cloth_vision_m,"
-            "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s");
+            "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s,"
+            "sim_error_with_real_seen_offset_m");
   const auto rows = ReadCsv(out / "report.csv");
   ASSERT_EQ(rows.size(), 1u);
   const auto& row = rows[0];
@@ -138,6 +139,37 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   EXPECT_FALSE(sim_report["differences"]["e_tracking"].contains("unavailable"));
   const json c = ReadJson(out / kExperiment / "comparison.json");
   EXPECT_DOUBLE_EQ(c["real"]["tracking_error_m"].get<double>(), real);
+  // The simulated vision moved by the real vision's constant offset: its report has the real
+  // run's first seen offset (the report's offset of a log without y is vis - TCP; this one has y,
+  // so it is checked on the first row), and its error is the table's column.
+  const json moved = c["sim_with_real_seen_offset"];
+  EXPECT_DOUBLE_EQ(moved["tracking_error_m"].get<double>(), Num(row.at("sim_error_with_real_seen_offset_m")));
+  const auto real_log = ReadCsv(out / kExperiment / "real" / "log.csv");
+  const auto moved_log = ReadCsv(out / kExperiment / "sim_seen_offset" / "log.csv");
+  const auto sim_log = ReadCsv(out / kExperiment / "sim" / "log.csv");
+  ASSERT_FALSE(real_log.empty());
+  ASSERT_FALSE(moved_log.empty());
+  const auto first_seen = [](const std::vector<std::map<std::string, std::string>>& log) {
+    size_t k = 0;
+    while (k < log.size() && (log[k].at("vis_xL_m") == "nan" || log[k].at("tcp_act_x_m") == "nan")) ++k;
+    return k;
+  };
+  const size_t first_real = first_seen(real_log), first_moved = first_seen(moved_log);
+  ASSERT_LT(first_real, real_log.size());
+  ASSERT_LT(first_moved, moved_log.size());
+  ASSERT_EQ(moved_log.size(), sim_log.size());
+  for (const char* axis : {"x", "y", "z"}) {
+    for (const char* corner : {"L", "R"}) {
+      const std::string v = std::string("vis_") + axis + corner + "_m", p = std::string("tcp_act_") + axis + "_m";
+      EXPECT_NEAR(Num(moved_log[first_moved].at(v)) - Num(moved_log[first_moved].at(p)),
+                  Num(real_log[first_real].at(v)) - Num(real_log[first_real].at(p)), 1e-12) << v;
+      // every later state moved by the same, the reference not at all
+      EXPECT_NEAR(Num(moved_log.back().at(v)) - Num(sim_log.back().at(v)), Num(moved_log[first_moved].at(v)) - Num(sim_log[first_moved].at(v)), 1e-12) << v;
+      EXPECT_EQ(moved_log.back().at(std::string("ref_") + axis + corner + "_m"), sim_log.back().at(std::string("ref_") + axis + corner + "_m"));
+    }
+  }
+  // The real vision's offset is centimetres: moved by it, the simulated error grows towards the real.
+  EXPECT_GT(Num(row.at("sim_error_with_real_seen_offset_m")), sim);
 
   // The simulated run: the run's settings, the authors' LUT row (no parameters given), the cloth
   // of the default --cloth, on the deterministic clock.

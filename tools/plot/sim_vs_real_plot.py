@@ -8,7 +8,9 @@ atomically (a temporary file in OUT_DIR, then rename). Left: the simulated run's
 against the real run's, one point per run (numbered as on the right), with the diagonal and
 the band |sim - real| <= 1 cm shaded. Right: per run, the real and the simulated error side
 by side with the decomposition's (a) MPC, (b) robot and (c) cloth + vision parts of each
-(RMSE, mean of the corners) and the constant part of the total (the norm of its mean).
+(RMSE, mean of the corners) and the constant part of the total (the norm of its mean). Hollow
+markers on the left: the simulated error with its vision moved after the fact by the real
+vision's constant offset (sim_error_with_real_seen_offset_m), joined to the simulated point.
 
 Exit status: 0 ok, 2 bad input, 3 numpy or matplotlib cannot be imported.
 """
@@ -55,7 +57,7 @@ def main(argv):
         with open(path, newline="") as f:
             rows = list(csv.DictReader(f))
         for r in rows:
-            for key in ("real_error_m", "sim_error_m"):
+            for key in ("real_error_m", "sim_error_m", "sim_error_with_real_seen_offset_m"):
                 r[key] = number(r[key])
     except (OSError, KeyError, ValueError) as e:
         print(f"sim_vs_real_plot.py: {path}: {e}", file=sys.stderr)
@@ -67,11 +69,13 @@ def main(argv):
     cm = 100.0
     real = np.array([r["real_error_m"] for r in rows]) * cm
     sim = np.array([r["sim_error_m"] for r in rows]) * cm
+    moved = np.array([r["sim_error_with_real_seen_offset_m"] for r in rows]) * cm
     names = [short_name(r["run"]) for r in rows]
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(14, 5.6), gridspec_kw={"width_ratios": [1, 1.6]})
 
     finite = np.isfinite(real) & np.isfinite(sim)
-    top = max(np.nanmax(real[finite]) if finite.any() else 1.0, np.nanmax(sim[finite]) if finite.any() else 1.0) * 1.15
+    top = max(np.nanmax(real[finite]) if finite.any() else 1.0, np.nanmax(sim[finite]) if finite.any() else 1.0,
+              np.nanmax(moved) if np.isfinite(moved).any() else 1.0) * 1.15
     line = np.array([0.0, top])
     ax.fill_between(line, line - BAND_M * cm, line + BAND_M * cm, color="tab:green", alpha=0.15,
                     label="|sim - real| <= 1 cm")
@@ -79,6 +83,11 @@ def main(argv):
     inside = finite & (np.abs(sim - real) <= BAND_M * cm)
     ax.scatter(real[inside], sim[inside], color="tab:green", zorder=3, label="within 1 cm")
     ax.scatter(real[finite & ~inside], sim[finite & ~inside], color="tab:red", zorder=3, label="outside")
+    shown = finite & np.isfinite(moved)
+    for x, y0, y1 in zip(real[shown], sim[shown], moved[shown]):
+        ax.plot([x, x], [y0, y1], color="0.5", lw=0.8, zorder=2)
+    ax.scatter(real[shown], moved[shown], facecolors="none", edgecolors="tab:blue", zorder=3,
+               label="sim + the real vision's constant offset (after the fact)")
     for i, (x, y, ok) in enumerate(zip(real, sim, finite)):
         if ok:  # numbered as the runs of the right panel: names would overlap here
             ax.annotate(str(i + 1), (x, y), textcoords="offset points", xytext=(4, 3), fontsize=8)

@@ -38,10 +38,13 @@ const CommandSpec& SimVsRealSpec() {
       "RMSE||ref - vis||_R), over the vision states from t = 0 (the first command) to the end of\n"
       "the reference (and of the shorter of the two runs): on a real run, the pack's naive_KPI1_m.\n"
       "Beside it, clothmpc report's decomposition of each: (a) MPC, (b) robot, (c) cloth + vision,\n"
-      "(d) total, and for the simulated run (e) tracking and (f) vision error.\n"
+      "(d) total, and for the simulated run (e) tracking and (f) vision error. How much of the\n"
+      "gap is the real vision's constant offset: the simulated error again with its vision moved,\n"
+      "after the fact, by the difference of the two runs' first seen offsets (vis - TCP); the\n"
+      "controller did not react to it, so it splits the gap, it does not predict.\n"
       "DIR (default runs/sim_vs_real) receives per run DIR/<experiment>/run (the simulated run),\n"
-      "real/ and sim/ (the two in the same form, with clothmpc report's report.json and\n"
-      "report.md) and comparison.json, and for all DIR/report.md, report.csv and report.png\n"
+      "real/, sim/ and sim_seen_offset/ (the runs in the same form, with clothmpc report's\n"
+      "report.json and report.md) and comparison.json, and for all DIR/report.md, report.csv and report.png\n"
       "(tools/plot/sim_vs_real_plot.py; --no-plot skips it). A simulated run already in DIR with\n"
       "the same resolved config is not run again. -j N runs N simulations at a time (default 1).\n",
       {{"--all", "", "every run of the data pack's closed_loop/index.csv"},

@@ -237,12 +237,26 @@ json Compare(const Job& j) {
   WriteReportFolder(j.dir / "sim", sim, true, sim_run.cfg.doc.value, sim_kpis);
   const Parts r = FromReport(report::WriteRunReport(j.dir / "real"));
   const Parts s = FromReport(report::WriteRunReport(j.dir / "sim"));
+  // How much of the gap is the real vision's constant offset (the pack README: the real cloth is
+  // seen narrower and higher than it hangs)? The simulated vision moved, after the fact, so that
+  // its first seen offset is the real run's: the controller does not react to the move, so this
+  // splits the gap into that offset and the rest; it is not a prediction.
+  const Vec6 moved_by = SeenOffset(j.real) - SeenOffset(sim);
+  WriteReportFolder(j.dir / "sim_seen_offset", VisionMoved(sim, moved_by), true, sim_run.cfg.doc.value, sim_kpis);
+  const Parts m = FromReport(report::WriteRunReport(j.dir / "sim_seen_offset"));
   const double diff = s.error - r.error;
   const json out = {{"run", Name(j.row)}, {"trajectory", j.row.traj}, {"ts_s", j.row.ts_s}, {"horizon_steps", j.row.hp},
                     {"vision_weight", j.row.w_v},
                     {"naive_kpi1_m_in_index", std::isfinite(j.row.naive_kpi1_m) ? json(j.row.naive_kpi1_m) : json(nullptr)},
                     {"window_s", {j.real.front().t_s, j.real.back().t_s}},
                     {"real", PartsJson(r)}, {"sim", PartsJson(s)},
+                    {"sim_with_real_seen_offset",
+                     {{"tracking_error_m", std::isfinite(m.error) ? json(m.error) : json(nullptr)},
+                      {"d_total_bias_m", std::isfinite(m.d_bias) ? json(m.d_bias) : json(nullptr)},
+                      {"vision_moved_by_m", {{"left", {moved_by[0], moved_by[1], moved_by[2]}},
+                                             {"right", {moved_by[3], moved_by[4], moved_by[5]}}}},
+                      {"note", "post hoc: the simulated vision moved so that its first seen offset (vis - TCP) is the real "
+                               "run's; the controller did not react to it"}}},
                     {"sim_kpi1_m", sim_kpis.value("kpi1_m", json(nullptr))},
                     {"difference_m", std::isfinite(diff) ? json(diff) : json(nullptr)},
                     {"within_1cm", std::isfinite(diff) && std::abs(diff) <= kBandM},
@@ -263,17 +277,21 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
      << "over the vision states at 20 Hz from the first command to the end of the reference (and of the shorter run), "
      << "in mm; the real one is the pack's naive KPI1. (a) MPC, (b) robot, (c) cloth + vision: clothmpc report's "
      << "decomposition (RMSE of the norm, mean of the corners); (d) bias: the norm of the mean of ref - vis (its constant "
-     << "part); (e) ref - y and (f) vis - y: the simulated cloth's true corners.\n\n"
+     << "part); (e) ref - y and (f) vis - y: the simulated cloth's true corners. \"sim + real offset\": the simulated "
+     << "error with its vision moved after the fact by the difference of the two runs' first seen offsets (vis - TCP), "
+     << "the real vision's constant offset; the controller did not react to it.\n\n"
      << "| run | traj | Ts ms | Hp | W_V | real mm | sim mm | sim - real mm | within 1 cm | real (a) | real (b) | real (c) | "
-        "real (d) bias | sim (a) | sim (b) | sim (c) | sim (d) bias | sim (e) | sim (f) |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "real (d) bias | sim (a) | sim (b) | sim (c) | sim (d) bias | sim (e) | sim (f) | sim + real offset | its - real |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   csv << "run,trajectory,ts_s,horizon_steps,vision_weight,real_error_m,sim_error_m,difference_m,within_1cm,"
          "real_a_mpc_m,real_b_robot_m,real_c_cloth_vision_m,real_d_bias_m,sim_a_mpc_m,sim_b_robot_m,sim_c_cloth_vision_m,"
-         "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s\n";
+         "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s,"
+         "sim_error_with_real_seen_offset_m\n";
   auto mm = [](double v) { return Fmt(1e3 * v, "%.1f"); };
   for (const json& c : rows) {
     const json& r = c["real"];
     const json& s = c["sim"];
+    const json& o = c["sim_with_real_seen_offset"];
     const bool within = c["within_1cm"].get<bool>();
     md << "| " << c["run"].get<std::string>() << " | " << c["trajectory"] << " | " << Fmt(1e3 * Get(c, "ts_s"), "%.0f") << " | "
        << c["horizon_steps"] << " | " << Fmt(Get(c, "vision_weight"), "%.2f") << " | " << mm(Get(r, "tracking_error_m")) << " | "
@@ -281,7 +299,8 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
        << " | " << mm(Get(r, "a_mpc_m")) << " | " << mm(Get(r, "b_robot_m")) << " | " << mm(Get(r, "c_cloth_vision_m")) << " | "
        << mm(Get(r, "d_total_bias_m")) << " | " << mm(Get(s, "a_mpc_m")) << " | " << mm(Get(s, "b_robot_m")) << " | "
        << mm(Get(s, "c_cloth_vision_m")) << " | " << mm(Get(s, "d_total_bias_m")) << " | " << mm(Get(s, "e_tracking_m")) << " | "
-       << mm(Get(s, "f_vision_m")) << " |\n";
+       << mm(Get(s, "f_vision_m")) << " | " << mm(Get(o, "tracking_error_m")) << " | "
+       << Fmt(1e3 * (Get(o, "tracking_error_m") - Get(r, "tracking_error_m")), "%+.1f") << " |\n";
     auto e = [](double v) { return std::isfinite(v) ? Exact(v) : std::string(); };
     csv << c["run"].get<std::string>() << "," << c["trajectory"] << "," << Exact(Get(c, "ts_s")) << "," << c["horizon_steps"] << ","
         << Exact(Get(c, "vision_weight")) << "," << e(Get(r, "tracking_error_m")) << "," << e(Get(s, "tracking_error_m")) << ","
@@ -289,7 +308,8 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
         << "," << e(Get(r, "c_cloth_vision_m")) << "," << e(Get(r, "d_total_bias_m")) << "," << e(Get(s, "a_mpc_m")) << ","
         << e(Get(s, "b_robot_m")) << "," << e(Get(s, "c_cloth_vision_m")) << "," << e(Get(s, "d_total_bias_m")) << ","
         << e(Get(s, "e_tracking_m")) << "," << e(Get(s, "f_vision_m")) << "," << e(Get(c, "naive_kpi1_m_in_index")) << ","
-        << r["vision_states"] << "," << s["vision_states"] << "," << e(c["window_s"][1].get<double>()) << "\n";
+        << r["vision_states"] << "," << s["vision_states"] << "," << e(c["window_s"][1].get<double>()) << ","
+        << e(Get(o, "tracking_error_m")) << "\n";
   }
   WriteFileAtomically(out / "report.md", md.str());
   WriteFileAtomically(out / "report.csv", csv.str());

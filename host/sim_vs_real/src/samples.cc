@@ -254,6 +254,28 @@ std::vector<Sample> SimSamples(const fs::path& log_file, const reference::Trajec
   return out;
 }
 
+// The samples' vectors are interleaved [xL xR yL yR zL zR]; an offset is [left xyz; right xyz].
+Vec6 SeenOffset(const std::vector<Sample>& samples) {
+  for (const Sample& s : samples) {
+    if (!s.vis.allFinite() || !s.act.head<3>().allFinite()) continue;
+    Vec6 o;
+    for (int c = 0; c < 2; ++c) {
+      for (int a = 0; a < 3; ++a) o[3 * c + a] = s.vis[2 * a + c] - s.act[a];
+    }
+    return o;
+  }
+  throw RuntimeError("no vision state with a measured TCP: the seen offset (lower corner - TCP) needs both");
+}
+
+std::vector<Sample> VisionMoved(std::vector<Sample> samples, const Vec6& by) {
+  for (Sample& s : samples) {
+    for (int c = 0; c < 2; ++c) {
+      for (int a = 0; a < 3; ++a) s.vis[2 * a + c] += by[3 * c + a];
+    }
+  }
+  return samples;
+}
+
 // A run folder `clothmpc report` reads: config.resolved.json, log.csv, kpis.json (last).
 void WriteReportFolder(const fs::path& dir, const std::vector<Sample>& samples, bool with_y, const json& config, const json& kpis) {
   std::ostringstream csv;

@@ -50,6 +50,13 @@ std::vector<Sample> RealSamples(const fs::path& run, const reference::Trajectory
 /// kStatePeriodS from the first row) up to t_end_s.
 std::vector<Sample> SimSamples(const fs::path& log_file, const reference::Trajectory& reference, double ts_s, double t_end_s);
 
+/// The seen offset of each lower corner, vis − measured TCP position (world frame), at the first
+/// sample that has both: [left; right]. @throws RuntimeError when no sample has both.
+Vec6 SeenOffset(const std::vector<Sample>& samples);
+
+/// `samples` with every vision sample moved by the constant `by` ([left; right], world frame).
+std::vector<Sample> VisionMoved(std::vector<Sample> samples, const Vec6& by);
+
 /// A run folder `clothmpc report` reads: config.resolved.json, log.csv, kpis.json (last).
 void WriteReportFolder(const fs::path& dir, const std::vector<Sample>& samples, bool with_y, const json& config, const json& kpis);
 

@@ -94,5 +94,38 @@ TEST(WriteReportFolder, IsARunFolderThatClothmpcReportReads) {
   EXPECT_FALSE(d.Find("e_tracking")->unavailable.empty());
 }
 
+// The seen offset is read at the first sample with both a vision state and a measured TCP, per
+// corner; moving the vision by the difference of two runs' offsets gives the second run the
+// first's, and moves every later sample by the same.
+TEST(SeenOffset, IsTheFirstCompleteSamplesVisionMinusTcpAndVisionMovedShiftsEverySample) {
+  std::vector<Sample> a(3), b(3);
+  for (int k = 0; k < 3; ++k) {
+    for (std::vector<Sample>* run : {&a, &b}) {
+      Sample& s = (*run)[k];
+      s.t_s = kStatePeriodS * k;
+      s.act << 0.01 * k, -0.4, 0.34, 0, 0, 0, 1;
+      s.des = s.act;
+      s.ref.setConstant(0.1 * k);
+    }
+    a[k].vis << -0.15 + 0.01 * k, 0.15 + 0.01 * k, -0.40, -0.40, -0.05, -0.05;  // [xL xR yL yR zL zR]
+    b[k].vis << -0.13 + 0.01 * k, 0.12 + 0.01 * k, -0.41, -0.39, -0.01, -0.02;
+  }
+  a[0].vis[0] = kNaN;  // the first complete sample of a is its second
+  const Vec6 oa = SeenOffset(a), ob = SeenOffset(b);
+  EXPECT_NEAR(oa[0], -0.15 + 0.01 - 0.01, 1e-15);  // left x: vis - TCP at k = 1
+  EXPECT_NEAR(oa[5], -0.05 - 0.34, 1e-15);         // right z
+  EXPECT_NEAR(ob[3], 0.12 - 0.0, 1e-15);           // right x at k = 0
+  EXPECT_NEAR(ob[1], -0.41 + 0.4, 1e-15);          // left y
+  const std::vector<Sample> moved = VisionMoved(b, oa - ob);
+  EXPECT_LT((SeenOffset(moved) - oa).norm(), 1e-15);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(moved[k].vis[1] - b[k].vis[1], oa[3] - ob[3], 1e-15);  // xR by the right corner's x
+    EXPECT_NEAR(moved[k].vis[4] - b[k].vis[4], oa[2] - ob[2], 1e-15);  // zL by the left corner's z
+    EXPECT_EQ(moved[k].ref, b[k].ref);
+  }
+  std::vector<Sample> none(2);
+  EXPECT_THROW(SeenOffset(none), RuntimeError);
+}
+
 }  // namespace
 }  // namespace clothmpc::sim_vs_real
