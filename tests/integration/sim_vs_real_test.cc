@@ -96,7 +96,7 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
             "run,trajectory,ts_s,horizon_steps,vision_weight,real_error_m,sim_error_m,difference_m,within_1cm,"
             "real_a_mpc_m,real_b_robot_m,real_c_cloth_vision_m,real_d_bias_m,sim_a_mpc_m,sim_b_robot_m,sim_c_cloth_vision_m,"
             "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s,"
-            "sim_error_with_real_seen_offset_m");
+            "sim_error_with_real_seen_offset_m,real_command_lag_s,sim_command_lag_s,real_error_against_reference_late_m");
   const auto rows = ReadCsv(out / "report.csv");
   ASSERT_EQ(rows.size(), 1u);
   const auto& row = rows[0];
@@ -170,6 +170,15 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   }
   // The real vision's offset is centimetres: moved by it, the simulated error grows towards the real.
   EXPECT_GT(Num(row.at("sim_error_with_real_seen_offset_m")), sim);
+  // The real commands trail the reference by tenths of a second; the simulated ones, solved at
+  // once on the deterministic clock, by less than 0.1 s.
+  EXPECT_GT(Num(row.at("real_command_lag_s")), 0.2);
+  EXPECT_LT(Num(row.at("sim_command_lag_s")), 0.1);
+  EXPECT_DOUBLE_EQ(c["command_lag_s"]["real"].get<double>(), Num(row.at("real_command_lag_s")));
+  // Against the reference as late as the real commands follow it, the real error is smaller.
+  EXPECT_LT(Num(row.at("real_error_against_reference_late_m")), real);
+  EXPECT_GT(Num(row.at("real_error_against_reference_late_m")), 0.0);
+  EXPECT_THAT(ReadFile(out / "report.md"), ::testing::HasSubstr("Where the gap goes"));
 
   // The simulated run: the run's settings, the authors' LUT row (no parameters given), the cloth
   // of the default --cloth, on the deterministic clock.

@@ -41,9 +41,11 @@ const CommandSpec& SimVsRealSpec() {
       "(d) total, and for the simulated run (e) tracking and (f) vision error. How much of the\n"
       "gap is the real vision's constant offset: the simulated error again with its vision moved,\n"
       "after the fact, by the difference of the two runs' first seen offsets (vis - TCP); the\n"
-      "controller did not react to it, so it splits the gap, it does not predict.\n"
+      "controller did not react to it, so it splits the gap, it does not predict. And how late\n"
+      "each run's commanded TCP follows the reference (the shift that best aligns it with the\n"
+      "corners' midpoint), with the real error again against the reference that late.\n"
       "DIR (default runs/sim_vs_real) receives per run DIR/<experiment>/run (the simulated run),\n"
-      "real/, sim/ and sim_seen_offset/ (the runs in the same form, with clothmpc report's\n"
+      "real/, sim/, sim_seen_offset/ and real_reference_late/ (the runs in the same form, with clothmpc report's\n"
       "report.json and report.md) and comparison.json, and for all DIR/report.md, report.csv and report.png\n"
       "(tools/plot/sim_vs_real_plot.py; --no-plot skips it). A simulated run already in DIR with\n"
       "the same resolved config is not run again. -j N runs N simulations at a time (default 1).\n",

@@ -90,8 +90,11 @@ Parts FromReport(const json& report) {
   return p;
 }
 
+// A number, or null where it is not finite (JSON has no NaN).
+json NumberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
 json PartsJson(const Parts& p) {
-  auto n = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  const auto n = NumberOrNull;
   return {{"tracking_error_m", n(p.error)}, {"a_mpc_m", n(p.a)}, {"b_robot_m", n(p.b)}, {"c_cloth_vision_m", n(p.c)},
           {"d_total_bias_m", n(p.d_bias)}, {"e_tracking_m", n(p.e)}, {"f_vision_m", n(p.f)}, {"vision_states", p.rows}};
 }
@@ -230,7 +233,7 @@ json RealRunConfig(const Job& j) {
 json Compare(const Job& j) {
   const fs::path run = j.dir / "run";
   const std::vector<Sample> sim = SimSamples(run / "log.csv", j.reference, j.row.ts_s, j.real.back().t_s);
-  const json real_kpis = {{"naive_kpi1_m_in_index", std::isfinite(j.row.naive_kpi1_m) ? json(j.row.naive_kpi1_m) : json(nullptr)}};
+  const json real_kpis = {{"naive_kpi1_m_in_index", NumberOrNull(j.row.naive_kpi1_m)}};
   const runner::RunRecord sim_run = runner::ReadRunRecord(run);
   const json& sim_kpis = sim_run.kpis;
   WriteReportFolder(j.dir / "real", j.real, false, RealRunConfig(j), real_kpis);
@@ -244,21 +247,35 @@ json Compare(const Job& j) {
   const Vec6 moved_by = SeenOffset(j.real) - SeenOffset(sim);
   WriteReportFolder(j.dir / "sim_seen_offset", VisionMoved(sim, moved_by), true, sim_run.cfg.doc.value, sim_kpis);
   const Parts m = FromReport(report::WriteRunReport(j.dir / "sim_seen_offset"));
+  // And how much is the real controller's lag behind its reference (the simulated one has
+  // none)? The real run's error against the reference as late as its commands follow it.
+  const double real_lag_s = CommandLagS(j.real);
+  double real_against_late_reference = kNaN;
+  if (std::isfinite(real_lag_s)) {
+    WriteReportFolder(j.dir / "real_reference_late", ReferenceLate(j.real, j.reference, j.row.ts_s, real_lag_s), false,
+                      RealRunConfig(j), real_kpis);
+    real_against_late_reference = FromReport(report::WriteRunReport(j.dir / "real_reference_late")).error;
+  }
   const double diff = s.error - r.error;
+  const auto n = NumberOrNull;
   const json out = {{"run", Name(j.row)}, {"trajectory", j.row.traj}, {"ts_s", j.row.ts_s}, {"horizon_steps", j.row.hp},
                     {"vision_weight", j.row.w_v},
-                    {"naive_kpi1_m_in_index", std::isfinite(j.row.naive_kpi1_m) ? json(j.row.naive_kpi1_m) : json(nullptr)},
+                    {"naive_kpi1_m_in_index", n(j.row.naive_kpi1_m)},
                     {"window_s", {j.real.front().t_s, j.real.back().t_s}},
                     {"real", PartsJson(r)}, {"sim", PartsJson(s)},
+                    {"command_lag_s", {{"real", n(real_lag_s)}, {"sim", n(CommandLagS(sim))}}},
+                    {"real_against_reference_late",
+                     {{"tracking_error_m", n(real_against_late_reference)},
+                      {"note", "post hoc: the real run's error against the reference command_lag_s.real later"}}},
                     {"sim_with_real_seen_offset",
-                     {{"tracking_error_m", std::isfinite(m.error) ? json(m.error) : json(nullptr)},
-                      {"d_total_bias_m", std::isfinite(m.d_bias) ? json(m.d_bias) : json(nullptr)},
+                     {{"tracking_error_m", n(m.error)},
+                      {"d_total_bias_m", n(m.d_bias)},
                       {"vision_moved_by_m", {{"left", {moved_by[0], moved_by[1], moved_by[2]}},
                                              {"right", {moved_by[3], moved_by[4], moved_by[5]}}}},
                       {"note", "post hoc: the simulated vision moved so that its first seen offset (vis - TCP) is the real "
                                "run's; the controller did not react to it"}}},
                     {"sim_kpi1_m", sim_kpis.value("kpi1_m", json(nullptr))},
-                    {"difference_m", std::isfinite(diff) ? json(diff) : json(nullptr)},
+                    {"difference_m", n(diff)},
                     {"within_1cm", std::isfinite(diff) && std::abs(diff) <= kBandM},
                     {"cloth", sim_run.spec.components.som}};
   WriteFileAtomically(j.dir / "comparison.json", out.dump(2) + "\n");
@@ -279,14 +296,15 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
      << "decomposition (RMSE of the norm, mean of the corners); (d) bias: the norm of the mean of ref - vis (its constant "
      << "part); (e) ref - y and (f) vis - y: the simulated cloth's true corners. \"sim + real offset\": the simulated "
      << "error with its vision moved after the fact by the difference of the two runs' first seen offsets (vis - TCP), "
-     << "the real vision's constant offset; the controller did not react to it.\n\n"
+     << "the real vision's constant offset; the controller did not react to it. Lag: how late the commanded TCP "
+     << "follows the reference (the shift that best aligns it with the corners' midpoint, horizontally), in s.\n\n"
      << "| run | traj | Ts ms | Hp | W_V | real mm | sim mm | sim - real mm | within 1 cm | real (a) | real (b) | real (c) | "
-        "real (d) bias | sim (a) | sim (b) | sim (c) | sim (d) bias | sim (e) | sim (f) | sim + real offset | its - real |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "real (d) bias | sim (a) | sim (b) | sim (c) | sim (d) bias | sim (e) | sim (f) | sim + real offset | its - real | real lag s | sim lag s |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   csv << "run,trajectory,ts_s,horizon_steps,vision_weight,real_error_m,sim_error_m,difference_m,within_1cm,"
          "real_a_mpc_m,real_b_robot_m,real_c_cloth_vision_m,real_d_bias_m,sim_a_mpc_m,sim_b_robot_m,sim_c_cloth_vision_m,"
          "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s,"
-         "sim_error_with_real_seen_offset_m\n";
+         "sim_error_with_real_seen_offset_m,real_command_lag_s,sim_command_lag_s,real_error_against_reference_late_m\n";
   auto mm = [](double v) { return Fmt(1e3 * v, "%.1f"); };
   for (const json& c : rows) {
     const json& r = c["real"];
@@ -300,7 +318,8 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
        << mm(Get(r, "d_total_bias_m")) << " | " << mm(Get(s, "a_mpc_m")) << " | " << mm(Get(s, "b_robot_m")) << " | "
        << mm(Get(s, "c_cloth_vision_m")) << " | " << mm(Get(s, "d_total_bias_m")) << " | " << mm(Get(s, "e_tracking_m")) << " | "
        << mm(Get(s, "f_vision_m")) << " | " << mm(Get(o, "tracking_error_m")) << " | "
-       << Fmt(1e3 * (Get(o, "tracking_error_m") - Get(r, "tracking_error_m")), "%+.1f") << " |\n";
+       << Fmt(1e3 * (Get(o, "tracking_error_m") - Get(r, "tracking_error_m")), "%+.1f") << " | "
+       << Fmt(Get(c, "command_lag_s", "real"), "%.2f") << " | " << Fmt(Get(c, "command_lag_s", "sim"), "%.2f") << " |\n";
     auto e = [](double v) { return std::isfinite(v) ? Exact(v) : std::string(); };
     csv << c["run"].get<std::string>() << "," << c["trajectory"] << "," << Exact(Get(c, "ts_s")) << "," << c["horizon_steps"] << ","
         << Exact(Get(c, "vision_weight")) << "," << e(Get(r, "tracking_error_m")) << "," << e(Get(s, "tracking_error_m")) << ","
@@ -309,7 +328,21 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
         << e(Get(s, "b_robot_m")) << "," << e(Get(s, "c_cloth_vision_m")) << "," << e(Get(s, "d_total_bias_m")) << ","
         << e(Get(s, "e_tracking_m")) << "," << e(Get(s, "f_vision_m")) << "," << e(Get(c, "naive_kpi1_m_in_index")) << ","
         << r["vision_states"] << "," << s["vision_states"] << "," << e(c["window_s"][1].get<double>()) << ","
-        << e(Get(o, "tracking_error_m")) << "\n";
+        << e(Get(o, "tracking_error_m")) << "," << e(Get(c, "command_lag_s", "real")) << ","
+        << e(Get(c, "command_lag_s", "sim")) << "," << e(Get(c, "real_against_reference_late", "tracking_error_m")) << "\n";
+  }
+  md << "\nWhere the gap goes (after the fact, not a prediction): the simulated error with the real vision's constant "
+        "offset, and the real error against the reference as late as the real commands follow it (the simulated "
+        "commands are on time); the last column is what the two leave, in mm.\n\n"
+     << "| run | real | sim | gap | sim + real offset | real lag s | real against the late reference | left |\n"
+     << "|---|---|---|---|---|---|---|---|\n";
+  for (const json& c : rows) {
+    const double real = Get(c["real"], "tracking_error_m"), sim = Get(c["sim"], "tracking_error_m");
+    const double moved = Get(c["sim_with_real_seen_offset"], "tracking_error_m");
+    const double late = Get(c["real_against_reference_late"], "tracking_error_m");
+    md << "| " << c["run"].get<std::string>() << " | " << mm(real) << " | " << mm(sim) << " | " << Fmt(1e3 * (sim - real), "%+.1f")
+       << " | " << mm(moved) << " | " << Fmt(Get(c, "command_lag_s", "real"), "%.2f") << " | " << mm(late) << " | "
+       << Fmt(1e3 * (moved - late), "%+.1f") << " |\n";
   }
   WriteFileAtomically(out / "report.md", md.str());
   WriteFileAtomically(out / "report.csv", csv.str());

@@ -276,6 +276,50 @@ std::vector<Sample> VisionMoved(std::vector<Sample> samples, const Vec6& by) {
   return samples;
 }
 
+double CommandLagS(const std::vector<Sample>& samples, double max_lag_s) {
+  if (samples.size() < 2) return kNaN;
+  const double dt = samples[1].t_s - samples[0].t_s;
+  const int max_shift = static_cast<int>(std::floor(max_lag_s / dt + 1e-9));
+  // Mean square horizontal distance at a shift of `shift` samples, NaN with too few pairs.
+  auto mean_square = [&](int shift) {
+    double sum = 0;
+    int pairs = 0;
+    for (size_t i = static_cast<size_t>(shift); i < samples.size(); ++i) {
+      const Sample& now = samples[i];
+      const Sample& then = samples[i - static_cast<size_t>(shift)];
+      const double mx = 0.5 * (then.ref[0] + then.ref[1]), my = 0.5 * (then.ref[2] + then.ref[3]);
+      const double ex = now.des[0] - mx, ey = now.des[1] - my;
+      if (!std::isfinite(ex) || !std::isfinite(ey)) continue;
+      sum += ex * ex + ey * ey;
+      ++pairs;
+    }
+    return pairs >= 10 ? sum / pairs : kNaN;
+  };
+  std::vector<double> ms;
+  for (int k = 0; k <= max_shift; ++k) ms.push_back(mean_square(k));
+  int best = -1;
+  for (int k = 0; k <= max_shift; ++k) {
+    if (std::isfinite(ms[k]) && (best < 0 || ms[k] < ms[best])) best = k;
+  }
+  if (best < 0) return kNaN;
+  double shift = best;
+  if (best > 0 && best < max_shift && std::isfinite(ms[best - 1]) && std::isfinite(ms[best + 1])) {
+    const double a = ms[best - 1], b = ms[best], c = ms[best + 1], curvature = a - 2 * b + c;
+    if (curvature > 0) shift += 0.5 * (a - c) / curvature;
+  }
+  return shift * dt;
+}
+
+std::vector<Sample> ReferenceLate(std::vector<Sample> samples, const reference::Trajectory& reference, double ts_s,
+                                  double late_s) {
+  const long last = static_cast<long>(reference.size()) - 1;
+  for (Sample& s : samples) {
+    const long row = std::clamp(std::lround((s.t_s - late_s) / ts_s), 0L, last);
+    s.ref = reference.rows[static_cast<size_t>(row)];
+  }
+  return samples;
+}
+
 // A run folder `clothmpc report` reads: config.resolved.json, log.csv, kpis.json (last).
 void WriteReportFolder(const fs::path& dir, const std::vector<Sample>& samples, bool with_y, const json& config, const json& kpis) {
   std::ostringstream csv;

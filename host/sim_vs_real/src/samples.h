@@ -57,6 +57,17 @@ Vec6 SeenOffset(const std::vector<Sample>& samples);
 /// `samples` with every vision sample moved by the constant `by` ([left; right], world frame).
 std::vector<Sample> VisionMoved(std::vector<Sample> samples, const Vec6& by);
 
+/// How late the commanded TCP follows the reference [s]: the shift τ in [0, max_lag_s] that
+/// minimises the RMS horizontal distance between the commanded TCP at t and the reference's
+/// corner midpoint at t − τ (the TCP is above that midpoint when the rigid piece is level), on the
+/// samples' grid and refined by a parabola through the best three; NaN with fewer than 10 pairs.
+double CommandLagS(const std::vector<Sample>& samples, double max_lag_s = 1.5);
+
+/// `samples` compared with the reference `late_s` later: each sample's reference row is
+/// round((t − late_s) / Ts), clamped to the reference (the first row before it starts).
+std::vector<Sample> ReferenceLate(std::vector<Sample> samples, const reference::Trajectory& reference, double ts_s,
+                                  double late_s);
+
 /// A run folder `clothmpc report` reads: config.resolved.json, log.csv, kpis.json (last).
 void WriteReportFolder(const fs::path& dir, const std::vector<Sample>& samples, bool with_y, const json& config, const json& kpis);
 

@@ -127,5 +127,34 @@ TEST(SeenOffset, IsTheFirstCompleteSamplesVisionMinusTcpAndVisionMovedShiftsEver
   EXPECT_THROW(SeenOffset(none), RuntimeError);
 }
 
+// A commanded TCP that follows a moving reference 0.33 s late (between two samples of the 50 ms
+// grid) is found so, within a few ms; on time, 0; the vertical offset of the TCP does not count.
+TEST(CommandLagS, IsTheShiftThatBestAlignsTheCommandWithTheReference) {
+  const auto midpoint_at = [](double t) { return Eigen::Vector2d(0.1 * std::sin(1.3 * t), -0.4 + 0.05 * std::sin(0.7 * t + 1)); };
+  for (double lag : {0.0, 0.33}) {
+    std::vector<Sample> samples(300);
+    for (size_t i = 0; i < samples.size(); ++i) {
+      Sample& s = samples[i];
+      s.t_s = kStatePeriodS * static_cast<double>(i);
+      const Eigen::Vector2d m = midpoint_at(s.t_s), late = midpoint_at(s.t_s - lag);
+      s.ref << m.x() - 0.15, m.x() + 0.15, m.y(), m.y(), -0.05, -0.05;
+      s.des << late.x(), late.y(), 0.34, 0, 0, 0, 1;
+    }
+    EXPECT_NEAR(CommandLagS(samples), lag, 0.005) << lag;
+  }
+  EXPECT_TRUE(std::isnan(CommandLagS(std::vector<Sample>(5))));
+}
+
+TEST(ReferenceLate, TakesTheRowOfTheEarlierTimeClampedToTheReference) {
+  reference::Trajectory ref;
+  for (int k = 0; k < 10; ++k) ref.rows.push_back(Vec6::Constant(k));
+  std::vector<Sample> samples(3);
+  samples[0].t_s = 0.0, samples[1].t_s = 0.11, samples[2].t_s = 0.3;
+  const std::vector<Sample> late = ReferenceLate(samples, ref, 0.02, 0.05);
+  EXPECT_EQ(late[0].ref[0], 0);  // before the reference: its first row
+  EXPECT_EQ(late[1].ref[0], 3);  // (0.11 - 0.05) / 0.02 = 3
+  EXPECT_EQ(late[2].ref[0], 9);  // row 12 or 13, clamped to the last row
+}
+
 }  // namespace
 }  // namespace clothmpc::sim_vs_real
