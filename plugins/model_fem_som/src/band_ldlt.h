@@ -70,6 +70,9 @@ class BandLdlt {
   // of zeros left of its envelope.
   int DotStart(int row) const { return Low(row) + 4 * ((envelope_[row] - Low(row)) / 4); }
   double* Row(int i) { return &band_[static_cast<size_t>(i) * (b_ + 1)]; }
+  const double* Row(int i) const { return &band_[static_cast<size_t>(i) * (b_ + 1)]; }
+  void ForwardSubstitution(double* x) const;  // L y = x
+  void BackSubstitution(double* x) const;     // Lᵀ x = y
 
   int m_ = 0, b_ = 0;
   std::vector<double> band_, d_, w_, l_, row_w_;  // w_, l_, row_w_: the blocks' scratch

@@ -7,6 +7,9 @@
 // i + p + 4, ..., whose bands all start at the same column modulo 4, so that the W lanes
 // add their dot products' terms to the same four partial sums and have the same remainder:
 // every lane follows Eigen's order for its own row (band_ldlt.h) with one instruction.
+// The last block may reach past the matrix's m rows: rows r >= m are the identity's (1 on
+// the diagonal, nothing left of it), in lanes of their own; no row of the matrix reads
+// them, and nothing of them is written back.
 #ifndef CLOTHMPC_MODEL_FEM_SOM_BAND_LDLT_BLOCKS_H_
 #define CLOTHMPC_MODEL_FEM_SOM_BAND_LDLT_BLOCKS_H_
 
@@ -40,25 +43,32 @@ class Block {
   // Copies the block's rows of A into the lanes of l (see l_).
   Block(const BandView& v, int i) : v_(v), i_(i), base_(Low(i, v.b)), end_(i + kRows) {
     int j_begin = i;
-    for (int r = i; r < end_; ++r) j_begin = v.envelope[r] < j_begin ? v.envelope[r] : j_begin;
+    for (int r = i; r < end_; ++r) j_begin = Envelope(r) < j_begin ? Envelope(r) : j_begin;
     j_begin_ = j_begin;
     // Every product left of the block's first envelope column vanishes: the columns start
     // there, in a multiple of 4 from base, so each term keeps its partial sum (k - base) mod 4.
     k_begin_ = base_ + 4 * ((j_begin - base_) / 4);
-    for (size_t e = 0; e < At(end_); ++e) v.w[e] = v.l[e] = 0.0;
+    // l is A, zero outside each row's envelope .. diagonal; w is written column by column
+    // from j_begin on (Factorise), so only its columns before that are cleared here.
+    for (size_t e = 0; e < At(end_); ++e) v.l[e] = 0.0;
+    for (size_t e = 0; e < At(j_begin_); ++e) v.w[e] = 0.0;
     for (int r = i; r < end_; ++r) {
       double* lr = v.l + Lane(r);
+      if (r >= v.m) {  // a row past the matrix: 1 on its diagonal, 0 left of it
+        lr[At(r)] = 1.0;
+        continue;
+      }
       for (int k = v.envelope[r]; k <= r; ++k) lr[At(k)] = Entry(r, k);  // A is 0 left of it
     }
     for (int p = 0; p < 4; ++p) {
       shift_[p] = (Low(i + p, v.b) - base_) & 3;
       first_[p] = i + p;
-      for (int r = i + p; r < end_; r += 4) first_[p] = v.envelope[r] < first_[p] ? v.envelope[r] : first_[p];
+      for (int r = i + p; r < end_; r += 4) first_[p] = Envelope(r) < first_[p] ? Envelope(r) : first_[p];
     }
   }
 
-  // Column after column: L(r, j) for the rows below j, the pivot D(j) at r = j. Copies L
-  // back into the band and returns false on a zero pivot.
+  // Column after column: L(r, j) for the rows below j, the pivot D(j) at r = j; each row's L
+  // goes back into the band at its own column (RowOfL). Returns false on a zero pivot.
   bool Factorise() {
     for (int j = j_begin_; j < end_; ++j) {
       const double* L = RowOfL(j);
@@ -71,15 +81,22 @@ class Block {
       T s[4];  // A(r, j) - dot for every row r
       for (int p = 0; p < 4; ++p) s[p] = V::Zero();
       Dots(j, L, full, active, s);
+      double pivot;  // D(j)
       if (j >= i_) {
         alignas(32) double sj[W];
         V::Store(sj, s[(j - i_) % 4]);
-        if (sj[(j - i_) / 4] == 0.0) return false;
-        v_.pivots[j] = sj[(j - i_) / 4];
+        pivot = sj[(j - i_) / 4];
+        if (pivot == 0.0) return false;
+        if (j < v_.m) v_.pivots[j] = pivot;
+      } else {
+        pivot = v_.pivots[j];
       }
-      const T dj = V::Splat(v_.pivots[j]);
+      const T dj = V::Splat(pivot);
       for (int p = 0; p < 4; ++p) {
-        if (!active[p]) continue;
+        if (!active[p]) {  // its rows' L and w are 0 in column j
+          V::Store(v_.w + At(j) + W * p, V::Zero());
+          continue;
+        }
         const T lij = V::Div(s[p], dj);
         V::Store(v_.l + At(j) + W * p, lij);
         V::Store(v_.w + At(j) + W * p, V::Mul(lij, dj));
@@ -87,24 +104,27 @@ class Block {
       // Rows at or above column j keep w(j) = 0, so that their unused lanes stay small.
       for (int r = i_; r <= j && r < end_; ++r) v_.w[At(j) + Lane(r)] = 0.0;
     }
-    for (int r = i_; r < end_; ++r) {
-      const double* lr = v_.l + Lane(r);
-      for (int j = v_.envelope[r]; j < r; ++j) Entry(r, j) = lr[At(j)];
-    }
     return true;
   }
 
  private:
   double& Entry(int r, int k) const { return v_.band[static_cast<size_t>(r) * (v_.b + 1) + (k - r + v_.b)]; }
   int Lane(int r) const { return W * ((r - i_) & 3) + ((r - i_) >> 2); }
+  int Envelope(int r) const { return r < v_.m ? v_.envelope[r] : r; }
   size_t At(int k) const { return static_cast<size_t>(k - k_begin_) * kRows; }
 
   // L[k - k_begin] = L(j, k): a row of the band, or a row of the block gathered from its lane.
+  // A row of the block is complete when its own column comes: it goes into the band then,
+  // from its envelope on (left of it the band keeps A's zeros), copied from the gathered row.
   const double* RowOfL(int j) const {
     if (j < i_) return &Entry(j, k_begin_);
     const double* lj = v_.l + Lane(j);
-    for (int k = k_begin_; k < j; ++k) v_.row_scratch[k - k_begin_] = lj[At(k)];
-    return v_.row_scratch;
+    double* row = v_.row_scratch;
+    for (int k = k_begin_; k < j; ++k) row[k - k_begin_] = lj[At(k)];
+    if (j < v_.m) {
+      for (int k = v_.envelope[j]; k < j; ++k) Entry(j, k) = row[k - k_begin_];
+    }
+    return row;
   }
 
   T Term(int k, int p, const double* L) const {  // w(k) L(j, k) of vector p; w is 0 left of k_begin

@@ -40,6 +40,13 @@ Eigen::Vector3d Node(const Eigen::VectorXd& phi, int n, int k) {
   return {phi[k], phi[n + k], phi[2 * n + k]};
 }
 
+// One run of a node's outer product: entries (a, b .. b + length - 1), consecutive in the
+// band's storage, each + w (x_a x_b + y_a y_b + z_a z_b) as the entry-by-entry sum had it.
+inline void AddRun(double* __restrict s, const double* __restrict x, const double* __restrict y,
+                   const double* __restrict z, int length, double w, double xa, double ya, double za) {
+  for (int t = 0; t < length; ++t) s[t] += w * (xa * x[t] + ya * y[t] + za * z[t]);
+}
+
 }  // namespace
 
 FemCloth::FemCloth(int n_rows, int n_cols, const Eigen::VectorXd& reference,
@@ -342,10 +349,23 @@ void FemCloth::BuildProjectionPattern() {
   }
   const int slots = static_cast<int>(slot_row_.size());
   while (static_cast<int>(fill_begin_.size()) <= slots) fill_begin_.push_back(static_cast<int>(fill_terms_.size()));
+  node_slot_begin_.assign(1, 0);  // every node's slots (the grasped ones' too), ascending
+  node_slots_.clear();
+  for (int k = 0; k < n; ++k) {
+    node_slots_.insert(node_slots_.end(), column_slots[k].begin(), column_slots[k].end());
+    node_slot_begin_.push_back(static_cast<int>(node_slots_.size()));
+  }
+  row_begin_.assign(m + 1, 0);  // the slots were made row after row
+  for (int s = 0; s < slots; ++s) row_begin_[slot_row_[s] + 1] = s + 1;
+  for (int i = 0; i < m; ++i) row_begin_[i + 1] = std::max(row_begin_[i + 1], row_begin_[i]);
   jac_.assign(3 * static_cast<size_t>(slots), 0.0);
   weighted_jac_.assign(3 * static_cast<size_t>(slots), 0.0);
   UpdateNodeWeights();
+  BuildSchurPattern(column_slots);
+}
 
+void FemCloth::BuildSchurPattern(const std::vector<std::vector<int>>& column_slots) {
+  const int n = num_nodes(), m = num_constraints();
   // S = Σ_d J_d W J_dᵀ: entry (i, j) collects, over the free nodes k both rows touch,
   // w_k Σ_d J_d(i, k) J_d(j, k). Only the lower triangle is stored (SimplicialLDLT reads it).
   // Only the lower band is stored; the bandwidth comes from the constraint order.
@@ -362,21 +382,50 @@ void FemCloth::BuildProjectionPattern() {
   free_nodes_.clear();
   column_begin_.assign(1, 0);
   column_slots_.clear();
-  schur_entry_.clear();
+  schur_runs_.clear();
+  run_begin_.assign(1, 0);
   size_t longest = 0;
   for (int k = 0; k < n; ++k) {
     if (is_fixed_[k]) continue;
     const std::vector<int>& col = column_slots[k];  // slots of one node: ascending rows
     free_nodes_.push_back(k);
-    column_slots_.insert(column_slots_.end(), col.begin(), col.end());
+    // The node's slots with the row between two of its runs of rows as an empty slot (-1,
+    // J = 0; a node's rows come in threes with one-row gaps), so that the outer product's
+    // runs are long (an interior node: 459 entries in 54 runs, was 378 in 135). An empty
+    // slot's entries add w (x_a 0 + y_a 0 + z_a 0) = ±0, which leaves S unchanged bit for
+    // bit: S starts at +0 and a sum is -0 only if both terms are, so S never holds -0 and
+    // S + (±0) is S. Those entries lie in the band (between rows of the node) and, where
+    // left of a row's first structural non-zero (schur_first_), stay +0.
+    std::vector<int> padded, rows;
+    for (const int s : col) {
+      constexpr int kMaxGap = 1;
+      const int row = slot_row_[s];
+      if (!rows.empty() && row - rows.back() - 1 <= kMaxGap) {
+        for (int gap = rows.back() + 1; gap < row; ++gap) {
+          padded.push_back(-1);
+          rows.push_back(gap);
+        }
+      }
+      padded.push_back(s);
+      rows.push_back(row);
+    }
+    column_slots_.insert(column_slots_.end(), padded.begin(), padded.end());
     column_begin_.push_back(static_cast<int>(column_slots_.size()));
-    longest = std::max(longest, col.size());
-    for (size_t a = 0; a < col.size(); ++a) {
+    longest = std::max(longest, padded.size());
+    for (size_t a = 0; a < padded.size(); ++a) {
+      if (padded[a] < 0) continue;
       for (size_t b = 0; b <= a; ++b) {
-        schur_entry_.push_back(schur_.Index(slot_row_[col[a]], slot_row_[col[b]]));
-        first[slot_row_[col[a]]] = std::min(first[slot_row_[col[a]]], slot_row_[col[b]]);
+        if (padded[b] >= 0) first[rows[a]] = std::min(first[rows[a]], rows[b]);
+        // Slots of consecutive rows are consecutive entries of the band's row: one run.
+        const bool extends = b > 0 && rows[b] == rows[b - 1] + 1;
+        if (extends) {
+          ++schur_runs_.back().length;
+        } else {
+          schur_runs_.push_back({schur_.Index(rows[a], rows[b]), static_cast<int>(a), static_cast<int>(b), 1});
+        }
       }
     }
+    run_begin_.push_back(static_cast<int>(schur_runs_.size()));
   }
   column_scratch_.assign(3 * longest, 0.0);
   schur_first_ = std::move(first);
@@ -417,24 +466,26 @@ void FemCloth::AssembleSchur() {
   // the factorisation leaves them (or writes ±0), so only the rest is cleared.
   for (int i = 0; i < m; ++i) std::fill(S + schur_.Index(i, schur_first_[i]), S + schur_.Index(i, i) + 1, 0.0);
   // Node by node, the outer product w_k J(:, k) J(:, k)ᵀ of the node's column: its few J
-  // values gathered by axis so that the products over b vectorise. Each entry still sums
+  // values gathered by axis so that the products over b vectorise, by runs of entries that
+  // are consecutive in the band (BuildProjectionPattern). Each entry still sums
   // w_k (J_x J_x + J_y J_y + J_z J_z) over the nodes in ascending order, as the per-entry
-  // assembly did, so S is bit for bit the same.
-  const int* entry = schur_entry_.data();
+  // assembly did, so S is bit for bit the same (for finite J: an empty slot adds ±0).
+  const SchurRun* runs = schur_runs_.data();
   double *X = column_scratch_.data(), *Y = X + column_scratch_.size() / 3, *Z = Y + column_scratch_.size() / 3;
   for (size_t f = 0; f < free_nodes_.size(); ++f) {
     const int begin = column_begin_[f], count = column_begin_[f + 1] - begin;
     for (int a = 0; a < count; ++a) {
-      const double* j = J + 3 * column_slots_[begin + a];
-      X[a] = j[0];
-      Y[a] = j[1];
-      Z[a] = j[2];
+      const int slot = column_slots_[begin + a];
+      const double* j = J + 3 * (slot < 0 ? 0 : slot);
+      X[a] = slot < 0 ? 0.0 : j[0];
+      Y[a] = slot < 0 ? 0.0 : j[1];
+      Z[a] = slot < 0 ? 0.0 : j[2];
     }
     const double w = node_weight_[free_nodes_[f]];
-    for (int a = 0; a < count; ++a) {
-      const double xa = X[a], ya = Y[a], za = Z[a];
-      for (int b = 0; b <= a; ++b) S[entry[b]] += w * (xa * X[b] + ya * Y[b] + za * Z[b]);
-      entry += a + 1;
+    for (int q = run_begin_[f]; q < run_begin_[f + 1]; ++q) {
+      const SchurRun& run = runs[q];
+      const double xa = X[run.a], ya = Y[run.a], za = Z[run.a];
+      AddRun(S + run.index, X + run.b, Y + run.b, Z + run.b, run.length, w, xa, ya, za);
     }
   }
   // The flat start makes S singular (out-of-plane motion has no first-order effect on the
@@ -450,19 +501,22 @@ void FemCloth::AssembleSchur() {
 
 double FemCloth::Residual(Eigen::VectorXd& r) {
   const int n = num_nodes(), m = num_constraints();
-  const int slots = static_cast<int>(slot_row_.size());
   FillJacobian();
   // The constraints are homogeneous quadratics, so c(φ) = ½ J(φ) φ (Euler): the residual
   // comes from the Jacobian already filled.
-  r.setZero();
+  // Row by row (a row's slots are consecutive), its terms in the order of the axis-by-axis
+  // sum over all slots that r once had: the x terms in slot order, then y, then z, from 0.
   const double* J = jac_.data();
-  for (int d = 0; d < 3; ++d) {
-    const double* x = phi_.data() + d * n;
-    for (int s = 0; s < slots; ++s) r[slot_row_[s]] += 0.5 * J[3 * s + d] * x[slot_node_[s]];
-  }
+  const double* phi = phi_.data();
+  const int* node = slot_node_.data();
   double worst = 0;
   for (int i = 0; i < m; ++i) {
-    r[i] -= constraints_[i].target;
+    double c = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      const double* x = phi + d * n;
+      for (int s = row_begin_[i]; s < row_begin_[i + 1]; ++s) c += 0.5 * J[3 * s + d] * x[node[s]];
+    }
+    r[i] = c - constraints_[i].target;
     worst = std::max(worst, 100.0 * std::abs(r[i]) / constraints_[i].scale);
   }
   return worst;
@@ -470,18 +524,27 @@ double FemCloth::Residual(Eigen::VectorXd& r) {
 
 void FemCloth::NewtonStep(const Eigen::VectorXd& r) {
   const int n = num_nodes();
-  const int slots = static_cast<int>(slot_row_.size());
-  Eigen::VectorXd y = r;
+  Eigen::VectorXd& y = newton_rhs_;
+  y = r;
   schur_.Solve(y);
-  // φ ← φ − M⁻¹ Jᵀ y (M⁻¹ J from the assembly of S at the same φ).
+  // φ ← φ − M⁻¹ Jᵀ y (M⁻¹ J from the assembly of S at the same φ), node by node: each
+  // coordinate takes its slots' terms in ascending slot order, as the loop over the slots
+  // did, without a round trip through memory per term.
   double *px = phi_.data(), *py = px + n, *pz = py + n;
   const double* WJ = weighted_jac_.data();
-  for (int s = 0; s < slots; ++s) {
-    const int k = slot_node_[s];
-    const double ys = y[slot_row_[s]];
-    px[k] -= WJ[3 * s] * ys;
-    py[k] -= WJ[3 * s + 1] * ys;
-    pz[k] -= WJ[3 * s + 2] * ys;
+  const int* row = slot_row_.data();
+  for (int k = 0; k < n; ++k) {
+    double x = px[k], yk = py[k], z = pz[k];
+    for (int q = node_slot_begin_[k]; q < node_slot_begin_[k + 1]; ++q) {
+      const int s = node_slots_[q];
+      const double ys = y[row[s]];
+      x -= WJ[3 * s] * ys;
+      yk -= WJ[3 * s + 1] * ys;
+      z -= WJ[3 * s + 2] * ys;
+    }
+    px[k] = x;
+    py[k] = yk;
+    pz[k] = z;
   }
 }
 

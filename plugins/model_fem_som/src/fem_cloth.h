@@ -88,6 +88,7 @@ class FemCloth {
   void Project(double h);
   double Evaluate(const QuadraticConstraint& c, const Eigen::VectorXd& phi) const;
   void BuildProjectionPattern();
+  void BuildSchurPattern(const std::vector<std::vector<int>>& column_slots);  // node -> its slots
   void FillJacobian();
   void AssembleSchur();
   double Residual(Eigen::VectorXd& r);  // fills J at φ and r = c(φ) - c0; returns the % error
@@ -102,19 +103,27 @@ class FemCloth {
     double coef;
   };
   std::vector<int> slot_row_, slot_node_;
+  std::vector<int> row_begin_;  // row i's slots: [row_begin_[i], row_begin_[i + 1])
+  std::vector<int> node_slot_begin_, node_slots_;  // node k's slots: node_slots_[node_slot_begin_[k] ..]
   std::vector<FillTerm> fill_terms_;  // sorted by slot
   std::vector<int> fill_begin_;       // slot s's terms: [fill_begin_[s], fill_begin_[s + 1])
   // S = Σ_k w_k J(:, k) J(:, k)ᵀ over the free nodes k = free_nodes_[f]: the slots of node k
-  // (ascending rows) are column_slots_[column_begin_[f] .. column_begin_[f + 1]), and
-  // schur_entry_ lists, node after node, the band storage index of every pair (a, b <= a)
-  // of them, in the order the assembly visits them.
-  std::vector<int> free_nodes_, column_begin_, column_slots_, schur_entry_;
+  // (ascending rows, -1 for an empty slot in a one-row gap) are column_slots_[column_begin_[f]
+  // .. column_begin_[f + 1]), and the pairs (a, b <= a) of them, a not empty, in runs of
+  // consecutive rows b at the band storage index of (a, first b), are
+  // schur_runs_[run_begin_[f] .. run_begin_[f + 1]).
+  struct SchurRun {
+    int index, a, b, length;
+  };
+  std::vector<int> free_nodes_, column_begin_, column_slots_, run_begin_;
+  std::vector<SchurRun> schur_runs_;
   std::vector<int> schur_diagonal_;  // storage index of S(i, i)
   std::vector<int> schur_first_;     // column of row i's first structural non-zero
   std::vector<double> jac_;           // J_d[s] at jac_[3 s + d]
   std::vector<double> weighted_jac_;  // M⁻¹ J: w_node(s) J_d[s], same layout
   std::vector<double> column_scratch_;  // one node's J values, by axis
   Eigen::VectorXd node_weight_;        // M⁻¹ per node, 0 for grasped nodes
+  Eigen::VectorXd newton_rhs_;         // the Newton step's right-hand side, then its solution
 
   int n_rows_, n_cols_;
   Eigen::VectorXd reference_;

@@ -219,6 +219,22 @@ std::vector<double> RowAtATimeLdlt(std::vector<double> band, int m, int b, std::
   return band;
 }
 
+// The row-at-a-time solve of L D Lᵀ x = rhs with that factor (each row's forward sum in
+// column order, each x(k)'s back updates from the last row up), which BandLdlt::Solve does
+// four rows at a time: it must give the same x bit for bit.
+Eigen::VectorXd RowAtATimeSolve(const BandLdlt& factor, Eigen::VectorXd x) {
+  const int m = factor.size(), b = factor.bandwidth();
+  const double* band = factor.values();
+  for (int i = 0; i < m; ++i) {
+    for (int k = std::max(0, i - b); k < i; ++k) x[i] -= band[factor.Index(i, k)] * x[k];
+  }
+  for (int i = 0; i < m; ++i) x[i] /= factor.pivots()[i];
+  for (int i = m - 1; i >= 0; --i) {
+    for (int k = std::max(0, i - b); k < i; ++k) x[k] -= band[factor.Index(i, k)] * x[i];
+  }
+  return x;
+}
+
 // That factorisation in place of BandLdlt::Factorise (FemCloth::SetSchurFactorisation).
 bool RowAtATimeFactorisation(BandLdlt& band) {
   std::vector<double> d;
@@ -274,6 +290,7 @@ TEST(BandLdlt, BlockedFactorIsTheRowAtATimeOneBitForBit) {
       const Eigen::VectorXd rhs = Eigen::VectorXd::NullaryExpr(m, [&] { return uniform(rng); });
       Eigen::VectorXd x = rhs;
       band.Solve(x);
+      EXPECT_EQ(Bits(x), Bits(RowAtATimeSolve(band, rhs))) << m << " " << b << " " << indefinite;
       const Eigen::VectorXd dense = A.ldlt().solve(rhs);
       EXPECT_LE((A * x - rhs).norm(), 1e-12 * rhs.norm() * (b + 2)) << m << " " << b << " " << indefinite;
       EXPECT_LE((x - dense).norm(), 1e-10 * dense.norm()) << m << " " << b << " " << indefinite;
@@ -344,6 +361,11 @@ TEST(BandLdlt, ProjectionMatricesOfASwingFactoriseBitForBit) {
         }
         EXPECT_EQ(Bits(std::vector<double>(blocked.pivots(), blocked.pivots() + m)),
                   Bits(std::vector<double>(band.pivots(), band.pivots() + m))) << "n " << n;
+        // And the solve with that factor.
+        Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(m, -1.0, 1.0);
+        const Eigen::VectorXd solved = RowAtATimeSolve(blocked, x);
+        blocked.Solve(x);
+        EXPECT_EQ(Bits(x), Bits(solved)) << "n " << n;
       }
       ++compared;
       return ok;
