@@ -22,6 +22,10 @@ constexpr double kArmijo = 1e-4;
 // Relaxations of an inconsistent linearisation (con_lb - g <= J d <= con_ub - g scaled towards
 // the current values, Powell's device): tried in this order.
 constexpr double kRelaxations[] = {1.0, 0.5, 0.1, 0.01};
+// A full step accepted by the merit function that leaves the rows violated by more than this
+// (Σ violation, in the rows' units: m² for the rigid link) is corrected once more, when the
+// correction lowers the merit further (see SqpRun::MeritStep).
+constexpr double kCorrectAcceptedAbove = 0.1;
 
 std::string Prefix() { return sdk::TableOf<Options>().plugin_name() + ": "; }
 
@@ -584,6 +588,17 @@ class SqpRun {
       if (ok && (phit <= phi0 + kArmijo * alpha * dphi || rounding_level)) {
         accepted = true;
         f_new = ft;
+        // A full step along the linearised link can leave the corners far from the link's
+        // length (the violation after it is the step's own curvature term, up to 1 m² at
+        // n 7, Hp 50): the correction, cheap on the QP's factors, then often lands much
+        // nearer, and the iterations that would restore the link are saved. It is kept when
+        // it lowers the merit below the plain step's.
+        double f_soc = 0.0;
+        if (alpha == 1.0 && theta == 1.0 && m_ > 0 && ViolationSum(g_trial_) > kCorrectAcceptedAbove &&
+            SecondOrderCorrection(phit - kArmijo * dphi, dphi, f_soc)) {
+          f_new = f_soc;
+          used_soc = true;
+        }
         break;
       }
       if (alpha == 1.0 && theta == 1.0 && ok && m_ > 0 && SecondOrderCorrection(phi0, dphi, f_new)) {

@@ -6,7 +6,8 @@
 // axis for the MPC), solves the QP sub-problem (box + linearised rows) with the dual active-set
 // method of block_qp.h warm-started from the last active set, and steps along the QP direction
 // with an ℓ1 merit line search (with a second-order correction against the Maratos effect of
-// the curved rigid-link constraint).
+// the curved rigid-link constraint, also applied to an accepted full step that leaves the link
+// far from its length).
 //
 // Stopping rule, on the scaled KKT residual (all three terms <= tol):
 //   stationarity  max_j |r_j| / σ over the variables not at a bound with a multiplier of the
