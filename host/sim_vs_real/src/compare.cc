@@ -294,13 +294,10 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
      << "over the vision states at 20 Hz from the first command to the end of the reference (and of the shorter run), "
      << "in mm; the real one is the pack's naive KPI1. (a) MPC, (b) robot, (c) cloth + vision: clothmpc report's "
      << "decomposition (RMSE of the norm, mean of the corners); (d) bias: the norm of the mean of ref - vis (its constant "
-     << "part); (e) ref - y and (f) vis - y: the simulated cloth's true corners. \"sim + real offset\": the simulated "
-     << "error with its vision moved after the fact by the difference of the two runs' first seen offsets (vis - TCP), "
-     << "the real vision's constant offset; the controller did not react to it. Lag: how late the commanded TCP "
-     << "follows the reference (the shift that best aligns it with the corners' midpoint, horizontally), in s.\n\n"
+     << "part); (e) ref - y and (f) vis - y: the simulated cloth's true corners.\n\n"
      << "| run | traj | Ts ms | Hp | W_V | real mm | sim mm | sim - real mm | within 1 cm | real (a) | real (b) | real (c) | "
-        "real (d) bias | sim (a) | sim (b) | sim (c) | sim (d) bias | sim (e) | sim (f) | sim + real offset | its - real | real lag s | sim lag s |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "real (d) bias | sim (a) | sim (b) | sim (c) | sim (d) bias | sim (e) | sim (f) |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   csv << "run,trajectory,ts_s,horizon_steps,vision_weight,real_error_m,sim_error_m,difference_m,within_1cm,"
          "real_a_mpc_m,real_b_robot_m,real_c_cloth_vision_m,real_d_bias_m,sim_a_mpc_m,sim_b_robot_m,sim_c_cloth_vision_m,"
          "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s,"
@@ -309,7 +306,7 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
   for (const json& c : rows) {
     const json& r = c["real"];
     const json& s = c["sim"];
-    const json& o = c["sim_with_real_seen_offset"];
+    const json& o = c["sim_with_real_seen_offset"];  // the CSV has the split of the second table too
     const bool within = c["within_1cm"].get<bool>();
     md << "| " << c["run"].get<std::string>() << " | " << c["trajectory"] << " | " << Fmt(1e3 * Get(c, "ts_s"), "%.0f") << " | "
        << c["horizon_steps"] << " | " << Fmt(Get(c, "vision_weight"), "%.2f") << " | " << mm(Get(r, "tracking_error_m")) << " | "
@@ -317,9 +314,7 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
        << " | " << mm(Get(r, "a_mpc_m")) << " | " << mm(Get(r, "b_robot_m")) << " | " << mm(Get(r, "c_cloth_vision_m")) << " | "
        << mm(Get(r, "d_total_bias_m")) << " | " << mm(Get(s, "a_mpc_m")) << " | " << mm(Get(s, "b_robot_m")) << " | "
        << mm(Get(s, "c_cloth_vision_m")) << " | " << mm(Get(s, "d_total_bias_m")) << " | " << mm(Get(s, "e_tracking_m")) << " | "
-       << mm(Get(s, "f_vision_m")) << " | " << mm(Get(o, "tracking_error_m")) << " | "
-       << Fmt(1e3 * (Get(o, "tracking_error_m") - Get(r, "tracking_error_m")), "%+.1f") << " | "
-       << Fmt(Get(c, "command_lag_s", "real"), "%.2f") << " | " << Fmt(Get(c, "command_lag_s", "sim"), "%.2f") << " |\n";
+       << mm(Get(s, "f_vision_m")) << " |\n";
     auto e = [](double v) { return std::isfinite(v) ? Exact(v) : std::string(); };
     csv << c["run"].get<std::string>() << "," << c["trajectory"] << "," << Exact(Get(c, "ts_s")) << "," << c["horizon_steps"] << ","
         << Exact(Get(c, "vision_weight")) << "," << e(Get(r, "tracking_error_m")) << "," << e(Get(s, "tracking_error_m")) << ","
@@ -331,17 +326,20 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
         << e(Get(o, "tracking_error_m")) << "," << e(Get(c, "command_lag_s", "real")) << ","
         << e(Get(c, "command_lag_s", "sim")) << "," << e(Get(c, "real_against_reference_late", "tracking_error_m")) << "\n";
   }
-  md << "\nWhere the gap goes (after the fact, not a prediction): the simulated error with the real vision's constant "
-        "offset, and the real error against the reference as late as the real commands follow it (the simulated "
-        "commands are on time); the last column is what the two leave, in mm.\n\n"
-     << "| run | real | sim | gap | sim + real offset | real lag s | real against the late reference | left |\n"
-     << "|---|---|---|---|---|---|---|---|\n";
+  md << "\nWhere the gap goes (after the fact, not a prediction), in mm: \"sim + real offset\", the simulated error with "
+        "its vision moved by the difference of the two runs' first seen offsets (vis - TCP), the real vision's constant "
+        "offset, to which the controller did not react; the lag, how late each run's commanded TCP follows the reference "
+        "(the shift that best aligns it with the corners' midpoint, horizontally), in s; the real error against the "
+        "reference that late; and what the two leave.\n\n"
+     << "| run | real | sim | gap | sim + real offset | real lag s | sim lag s | real against the late reference | left |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
   for (const json& c : rows) {
     const double real = Get(c["real"], "tracking_error_m"), sim = Get(c["sim"], "tracking_error_m");
     const double moved = Get(c["sim_with_real_seen_offset"], "tracking_error_m");
     const double late = Get(c["real_against_reference_late"], "tracking_error_m");
     md << "| " << c["run"].get<std::string>() << " | " << mm(real) << " | " << mm(sim) << " | " << Fmt(1e3 * (sim - real), "%+.1f")
-       << " | " << mm(moved) << " | " << Fmt(Get(c, "command_lag_s", "real"), "%.2f") << " | " << mm(late) << " | "
+       << " | " << mm(moved) << " | " << Fmt(Get(c, "command_lag_s", "real"), "%.2f") << " | "
+       << Fmt(Get(c, "command_lag_s", "sim"), "%.2f") << " | " << mm(late) << " | "
        << Fmt(1e3 * (moved - late), "%+.1f") << " |\n";
   }
   WriteFileAtomically(out / "report.md", md.str());
