@@ -96,7 +96,8 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
             "run,trajectory,ts_s,horizon_steps,vision_weight,real_error_m,sim_error_m,difference_m,within_1cm,"
             "real_a_mpc_m,real_b_robot_m,real_c_cloth_vision_m,real_d_bias_m,sim_a_mpc_m,sim_b_robot_m,sim_c_cloth_vision_m,"
             "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s,"
-            "sim_error_with_real_seen_offset_m,real_command_lag_s,sim_command_lag_s,real_error_against_reference_late_m");
+            "sim_error_with_real_seen_offset_m,real_command_lag_s,sim_command_lag_s,real_error_against_reference_late_m,"
+            "real_seen_lower_width_m,sim_seen_lower_width_m");
   const auto rows = ReadCsv(out / "report.csv");
   ASSERT_EQ(rows.size(), 1u);
   const auto& row = rows[0];
@@ -125,9 +126,11 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
                         "sim_b_robot_m", "sim_c_cloth_vision_m", "sim_d_bias_m", "sim_e_tracking_m", "sim_f_vision_m"}) {
     EXPECT_GT(Num(row.at(c)), 0.0) << c;
   }
-  // The simulated camera is mm-accurate at its capture times; the vision as published trails the
-  // cloth by its 0.1 s latency and the 10 Hz hold, about a centimetre here, less than the total.
-  EXPECT_LT(Num(row.at("sim_f_vision_m")), 0.02);
+  // The simulated camera sees the lower corners about 1.6 cm in and up from the true ones (the
+  // lost outline, 6 px at 1.4 m) and the vision as published trails the cloth by its 0.1 s
+  // latency and the 10 Hz hold, about a centimetre here: together less than the total.
+  EXPECT_GT(Num(row.at("sim_f_vision_m")), 0.015);
+  EXPECT_LT(Num(row.at("sim_f_vision_m")), 0.035);
   EXPECT_LT(Num(row.at("sim_f_vision_m")), sim);
   const int real_states = std::stoi(row.at("real_vision_states")), sim_states = std::stoi(row.at("sim_vision_states"));
   EXPECT_GT(real_states, 350);
@@ -179,6 +182,15 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   EXPECT_LT(Num(row.at("real_error_against_reference_late_m")), real);
   EXPECT_GT(Num(row.at("real_error_against_reference_late_m")), 0.0);
   EXPECT_THAT(ReadFile(out / "report.md"), ::testing::HasSubstr("Where the gap goes"));
+  // The simulated camera segments as the real one did, measured on the open-loop sessions (6
+  // px of the outline lost); this run has no camera_pose.csv, so the camera stays the config's.
+  // At rest it sees the lower edge about as narrow as the real camera did (0.261 m; the cloth is
+  // 0.30 m, 0.297 m without the lost outline).
+  EXPECT_EQ(c["sim_camera"]["segmentation_erosion_px"], 6);
+  EXPECT_THAT(c["sim_camera"]["pose_from"].get<std::string>(), ::testing::HasSubstr("no camera_pose.csv"));
+  const double real_width = Num(row.at("real_seen_lower_width_m")), sim_width = Num(row.at("sim_seen_lower_width_m"));
+  EXPECT_LT(sim_width, 0.285);
+  EXPECT_NEAR(sim_width, real_width, 0.02);
 
   // The simulated run: the run's settings, the authors' LUT row (no parameters given), the cloth
   // of the default --cloth, on the deterministic clock.
@@ -189,6 +201,7 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   EXPECT_EQ(cfg["controller"]["horizon_steps"], 20);
   EXPECT_DOUBLE_EQ(cfg["observer"]["vision_weight"].get<double>(), 0.1);
   EXPECT_EQ(cfg["clock"], "deterministic");
+  EXPECT_EQ(cfg["sensor"]["segmentation_erosion_px"], 6);
   EXPECT_EQ(cfg["som"]["plugin"], "model/bullet_som");
   EXPECT_EQ(cfg["som"]["n_rows"], 10);
   for (const char* m : {"com", "bsom"}) {

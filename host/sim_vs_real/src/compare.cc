@@ -112,7 +112,41 @@ struct Job {
   bool simulated_before = false;
   std::string error;   ///< the simulated run failed: why
   double sim_wall_s = 0;
+  json camera;         ///< where the simulated camera was and how it segmented (comparison.json)
 };
+
+// The real segmentation's lost outline, in pixels per side: the median over the pack's two
+// open-loop sessions (32 recordings of the 0.30 m cloth at rest, 0.98 m and 1.21 m from the
+// camera; `ctest -R SeenBand`, docs/recordings.md "The camera's view of the cloth"), data that
+// none of the closed-loop runs compared here is part of.
+constexpr int kRealSegmentationErosionPx = 6;
+
+// The simulated camera as the real one was: at the run's calibrated pose (the pack's
+// camera_pose.csv) when it has one, and seeing the cloth through a segmentation that misses
+// its outline as the real one did. Only for the simulated Kinect (another sensor is left as the
+// config has it). Returns the overrides, fills `camera` with what was done.
+std::vector<config::Override> RealCamera(const fs::path& pack_dir, json& camera) {
+  std::vector<config::Override> o;
+  CameraPose pose;
+  const fs::path file = pack_dir / "camera_pose.csv";
+  if (RecordedCameraPose(pack_dir, &pose)) {
+    const Eigen::Vector3d& p = pose.position_m;
+    const Eigen::Matrix3d& R = pose.rotation;
+    std::string rows = "[";
+    for (int i = 0; i < 3; ++i) {
+      rows += std::string(i ? "," : "") + "[" + Exact(R(i, 0)) + "," + Exact(R(i, 1)) + "," + Exact(R(i, 2)) + "]";
+    }
+    o.push_back({"/sensor/camera_position_m=[" + Exact(p.x()) + "," + Exact(p.y()) + "," + Exact(p.z()) + "]", file.string()});
+    o.push_back({"/sensor/camera_rotation_rows=" + rows + "]", file.string()});
+    camera["pose_from"] = file.string();
+  } else {
+    camera["pose_from"] = "the config's /sensor (the run has no camera_pose.csv)";
+  }
+  o.push_back({"/sensor/segmentation_erosion_px=" + std::to_string(kRealSegmentationErosionPx),
+               "clothmpc sim-vs-real (the real segmentation's lost outline, measured on the open-loop sessions)"});
+  camera["segmentation_erosion_px"] = kRealSegmentationErosionPx;
+  return o;
+}
 
 std::string Name(const ClosedLoopIndexRow& r) { return r.session + "/" + r.experiment; }
 
@@ -275,6 +309,8 @@ json Compare(const Job& j) {
                       {"note", "post hoc: the simulated vision moved so that its first seen offset (vis - TCP) is the real "
                                "run's; the controller did not react to it"}}},
                     {"sim_kpi1_m", sim_kpis.value("kpi1_m", json(nullptr))},
+                    {"sim_camera", j.camera},
+                    {"seen_lower_width_m", {{"real", n(SeenLowerWidthM(j.real))}, {"sim", n(SeenLowerWidthM(sim))}}},
                     {"difference_m", n(diff)},
                     {"within_1cm", std::isfinite(diff) && std::abs(diff) <= kBandM},
                     {"cloth", sim_run.spec.components.som}};
@@ -301,7 +337,8 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
   csv << "run,trajectory,ts_s,horizon_steps,vision_weight,real_error_m,sim_error_m,difference_m,within_1cm,"
          "real_a_mpc_m,real_b_robot_m,real_c_cloth_vision_m,real_d_bias_m,sim_a_mpc_m,sim_b_robot_m,sim_c_cloth_vision_m,"
          "sim_d_bias_m,sim_e_tracking_m,sim_f_vision_m,naive_kpi1_m_in_index,real_vision_states,sim_vision_states,window_end_s,"
-         "sim_error_with_real_seen_offset_m,real_command_lag_s,sim_command_lag_s,real_error_against_reference_late_m\n";
+         "sim_error_with_real_seen_offset_m,real_command_lag_s,sim_command_lag_s,real_error_against_reference_late_m,"
+         "real_seen_lower_width_m,sim_seen_lower_width_m\n";
   auto mm = [](double v) { return Fmt(1e3 * v, "%.1f"); };
   for (const json& c : rows) {
     const json& r = c["real"];
@@ -324,7 +361,8 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
         << e(Get(s, "e_tracking_m")) << "," << e(Get(s, "f_vision_m")) << "," << e(Get(c, "naive_kpi1_m_in_index")) << ","
         << r["vision_states"] << "," << s["vision_states"] << "," << e(c["window_s"][1].get<double>()) << ","
         << e(Get(o, "tracking_error_m")) << "," << e(Get(c, "command_lag_s", "real")) << ","
-        << e(Get(c, "command_lag_s", "sim")) << "," << e(Get(c, "real_against_reference_late", "tracking_error_m")) << "\n";
+        << e(Get(c, "command_lag_s", "sim")) << "," << e(Get(c, "real_against_reference_late", "tracking_error_m")) << ","
+        << e(Get(c, "seen_lower_width_m", "real")) << "," << e(Get(c, "seen_lower_width_m", "sim")) << "\n";
   }
   md << "\nWhere the gap goes (after the fact, not a prediction), in mm: \"sim + real offset\", the simulated error with "
         "its vision moved by the difference of the two runs' first seen offsets (vis - TCP), the real vision's constant "
@@ -407,7 +445,17 @@ std::vector<Job> PrepareJobs(const Request& r, json& cloth_entry) {
         {"/com=" + model_lut, "clothmpc sim-vs-real (the authors' LUT row)"},
         {"/bsom=" + model_lut, "clothmpc sim-vs-real (the authors' LUT row)"},
         {"/som=" + cloth_entry.dump(), r.cloth.string()}};
-    for (const std::string& s : r.sets) o.push_back({s, "--set"});
+    std::vector<config::Override> user;
+    for (const std::string& s : r.sets) user.push_back({s, "--set"});
+    // The camera before the user's --set, so that --set /sensor/... has the last word.
+    std::vector<config::Override> probe = o;
+    probe.insert(probe.end(), user.begin(), user.end());
+    const json sensor = runner::LoadAndValidateOverrides(r.config, probe).doc.value.value("sensor", json::object());
+    if (sensor.value("plugin", "") == "sensor/rgbd_sim") {
+      const std::vector<config::Override> camera = RealCamera(j.pack_dir, j.camera);
+      o.insert(o.end(), camera.begin(), camera.end());
+    }
+    o.insert(o.end(), user.begin(), user.end());
     std::unique_ptr<runner::Experiment> ex = runner::Build(runner::LoadAndValidateOverrides(r.config, o));
     for (const config::Override& x : o) j.sets.push_back(x.assignment);
     j.resolved = ex->cfg.doc.value;

@@ -276,6 +276,60 @@ std::vector<Sample> VisionMoved(std::vector<Sample> samples, const Vec6& by) {
   return samples;
 }
 
+bool RecordedCameraPose(const fs::path& run, CameraPose* pose) {
+  const fs::path file = run / "camera_pose.csv";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return false;
+  const Table t(file, "the calibrated camera pose T_C^W (rec_ns, px, py, pz, qx, qy, qz, qw)");
+  const size_t last = t.rows() - 1;
+  Eigen::Quaterniond q(t.At(last, t.Col("qw")), t.At(last, t.Col("qx")), t.At(last, t.Col("qy")), t.At(last, t.Col("qz")));
+  const Eigen::Vector3d p(t.At(last, t.Col("px")), t.At(last, t.Col("py")), t.At(last, t.Col("pz")));
+  if (!p.allFinite() || !q.coeffs().allFinite() || q.norm() < 0.5) {
+    throw InputError(file.string() + ":" + std::to_string(last + 2) + ": not a pose (a finite position and a unit quaternion)");
+  }
+  pose->position_m = p;
+  pose->rotation = q.normalized().toRotationMatrix();
+  return true;
+}
+
+double SeenBandPx(const fs::path& mesh_csv, double cloth_width_m, double fx_px, int frames) {
+  const Table t(mesh_csv, "a raw vision mesh (rec_ns, stamp_ns, seq, n, x0.., y.., z..)");
+  const int n = static_cast<int>(t.At(0, t.Col("n")));
+  const size_t x0 = t.Col("x0"), y0 = t.Col("y0"), z0 = t.Col("z0");
+  // The corners of the raw order, whatever the image orientation: nodes 0, n-1, n(n-1), n²-1.
+  const int corner[4] = {0, n - 1, n * (n - 1), n * n - 1};
+  double side_sum = 0, depth_sum = 0;
+  int used = 0;
+  for (size_t r = 0; r < t.rows() && used < frames; ++r) {
+    Eigen::Vector3d c[4];
+    bool seen = true;
+    for (int k = 0; k < 4; ++k) {
+      const size_t i = static_cast<size_t>(corner[k]);
+      c[k] = Eigen::Vector3d(t.At(r, x0 + i), t.At(r, y0 + i), t.At(r, z0 + i));
+      seen = seen && c[k].allFinite();
+    }
+    if (!seen) continue;
+    side_sum += ((c[0] - c[1]).norm() + (c[2] - c[3]).norm() + (c[0] - c[2]).norm() + (c[1] - c[3]).norm()) / 4;
+    depth_sum += (c[0].z() + c[1].z() + c[2].z() + c[3].z()) / 4;
+    ++used;
+  }
+  if (used == 0) return kNaN;
+  return fx_px * (cloth_width_m - side_sum / used) / 2 / (depth_sum / used);
+}
+
+double SeenLowerWidthM(const std::vector<Sample>& samples, int count) {
+  double sum = 0;
+  int used = 0;
+  for (const Sample& s : samples) {
+    if (used == count) break;
+    const Eigen::Vector3d l(s.vis[0], s.vis[2], s.vis[4]), r(s.vis[1], s.vis[3], s.vis[5]);
+    if (!l.allFinite() || !r.allFinite()) continue;
+    sum += (l - r).norm();
+    ++used;
+  }
+  return used > 0 ? sum / used : kNaN;
+}
+
 double CommandLagS(const std::vector<Sample>& samples, double max_lag_s) {
   if (samples.size() < 2) return kNaN;
   const double dt = samples[1].t_s - samples[0].t_s;

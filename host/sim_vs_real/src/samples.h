@@ -68,6 +68,28 @@ double CommandLagS(const std::vector<Sample>& samples, double max_lag_s = 1.5);
 std::vector<Sample> ReferenceLate(std::vector<Sample> samples, const reference::Trajectory& reference, double ts_s,
                                   double late_s);
 
+/// The camera pose a real run was calibrated to (camera_pose.csv, the last row, as the pack's
+/// README says to use it): T_C^W as a position and the rotation's rows. false when the run has
+/// no camera_pose.csv (cl10 of 2021-07-14). @throws InputError for a malformed file (FILE:LINE).
+struct CameraPose {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+};
+bool RecordedCameraPose(const fs::path& run, CameraPose* pose);
+
+/// How much smaller than the cloth the camera's segmentation sees it, in pixels per side: over
+/// the first `frames` frames of a raw vision mesh file (the pack's `*_mesh.csv` or
+/// mesh_camera.csv: rec_ns, stamp_ns, seq, n, x0.., y.., z.. in the camera frame) whose four
+/// corner nodes are all seen, the mean of the mesh's four side lengths s and of the corners'
+/// depth z; band = fx (width − s) / 2 / z. The cloth at rest before the motion starts: a
+/// segmentation that misses its outline by k pixels sees it k pixels smaller on every side
+/// (sensor/rgbd_sim `segmentation_erosion_px`). NaN when no frame has the four corners.
+double SeenBandPx(const fs::path& mesh_csv, double cloth_width_m, double fx_px, int frames = 10);
+
+/// The width of the lower edge the vision sees (|vis_L − vis_R|) averaged over the first
+/// `count` samples that have it; NaN when none does.
+double SeenLowerWidthM(const std::vector<Sample>& samples, int count = 10);
+
 /// A run folder `clothmpc report` reads: config.resolved.json, log.csv, kpis.json (last).
 void WriteReportFolder(const fs::path& dir, const std::vector<Sample>& samples, bool with_y, const json& config, const json& kpis);
 

@@ -4,7 +4,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -12,6 +14,7 @@
 #include <vector>
 
 #include "clothmpc/common/error.h"
+#include "clothmpc/common/paths.h"
 #include "clothmpc/report/error_decomposition.h"
 #include "clothmpc/sim_vs_real/closed_loop_index.h"
 #include "samples.h"
@@ -154,6 +157,95 @@ TEST(ReferenceLate, TakesTheRowOfTheEarlierTimeClampedToTheReference) {
   EXPECT_EQ(late[0].ref[0], 0);  // before the reference: its first row
   EXPECT_EQ(late[1].ref[0], 3);  // (0.11 - 0.05) / 0.02 = 3
   EXPECT_EQ(late[2].ref[0], 9);  // row 12 or 13, clamped to the last row
+}
+
+TEST(RecordedCameraPose, IsTheLastRowAsARotationAndNoFileIsNoPose) {
+  const fs::path dir = Folder("camera_pose");
+  CameraPose pose;
+  EXPECT_FALSE(RecordedCameraPose(dir, &pose));
+  // A quarter turn about x (the camera looking along world +y), slightly off unit length.
+  const double c = std::sqrt(0.5) * 1.0001;
+  std::ofstream(dir / "camera_pose.csv") << "rec_ns,px,py,pz,qx,qy,qz,qw\n"
+                                          << "1,9,9,9,0,0,0,1\n"
+                                          << "2,-0.08,-1.6,0.13," << -c << ",0,0," << c << "\n";
+  ASSERT_TRUE(RecordedCameraPose(dir, &pose));
+  EXPECT_EQ(pose.position_m, Eigen::Vector3d(-0.08, -1.6, 0.13));
+  Eigen::Matrix3d want;
+  want << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // the authors' T_RC: camera z (depth) along world +y
+  EXPECT_LT((pose.rotation - want).norm(), 1e-12);
+  EXPECT_LT((pose.rotation * pose.rotation.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  std::ofstream(dir / "camera_pose.csv") << "rec_ns,px,py,pz,qx,qy,qz,qw\n1,0,0,0,0,0,0,0\n";
+  try {
+    RecordedCameraPose(dir, &pose);
+    ADD_FAILURE() << "a zero quaternion was taken";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("camera_pose.csv:2: not a pose"));
+  }
+}
+
+// A raw mesh of a 0.27 m square 1.2 m in front of the camera: 1.5 cm short of 0.30 m per side,
+// 525 x 0.015 / 1.2 = 6.5625 px; a frame with a hidden corner is skipped, the others averaged.
+TEST(SeenBandPx, IsTheSideShortfallInPixelsAtTheClothsDepth) {
+  const fs::path dir = Folder("seen_band");
+  const int n = 3;
+  std::ofstream out(dir / "mesh.csv");
+  out << "rec_ns,stamp_ns,seq,n";
+  for (const char* a : {"x", "y", "z"}) {
+    for (int k = 0; k < n * n; ++k) out << "," << a << k;
+  }
+  out << "\n";
+  for (int f = 0; f < 3; ++f) {
+    out << f << "," << f << "," << f << "," << n;
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int k = 0; k < n * n; ++k) {
+        const int a = k % n, b = k / n;  // raw order: a down the image, b across
+        const double v = axis == 0 ? -0.135 + 0.135 * b : axis == 1 ? -0.135 + 0.135 * a : 1.2;
+        if (f == 0 && axis == 2 && k == n - 1) {
+          out << ",nan";  // frame 0: a corner without depth
+        } else {
+          out << "," << v;
+        }
+      }
+    }
+    out << "\n";
+  }
+  out.close();
+  EXPECT_NEAR(SeenBandPx(dir / "mesh.csv", 0.30, 525.0), 525.0 * 0.015 / 1.2, 1e-9);
+  EXPECT_NEAR(SeenBandPx(dir / "mesh.csv", 0.27, 525.0), 0.0, 1e-9);
+}
+
+TEST(SeenLowerWidthM, IsTheMeanLowerEdgeOfTheFirstCompleteSamples) {
+  std::vector<Sample> s(4);
+  for (int k = 0; k < 4; ++k) s[k].vis << -0.13, 0.13 + 0.01 * k, -0.4, -0.4, 0, 0;
+  s[0].vis[5] = kNaN;
+  EXPECT_NEAR(SeenLowerWidthM(s, 2), 0.275, 1e-12);  // samples 1 and 2: 0.27 and 0.28
+  EXPECT_TRUE(std::isnan(SeenLowerWidthM(std::vector<Sample>(2))));
+}
+
+// The band sim-vs-real gives its simulated camera (compare.cc kRealSegmentationErosionPx): the
+// real segmentation's, measured on the pack's two open-loop sessions (the cloth at rest before
+// each motion), none of which is a closed-loop run that sim-vs-real compares.
+TEST(SeenBand, TheRealSegmentationMissesAboutSixPixelsOfTheClothsOutline) {
+  const fs::path data = DataDir();
+  ASSERT_FALSE(data.empty()) << "the authors' data pack is missing ($CLOTHMPC_DATA, else ../shared/data); this test did not run";
+  std::vector<double> bands;
+  for (const char* session : {"valid_2021_05_27", "train_2021_06_23"}) {
+    for (const fs::directory_entry& e : fs::directory_iterator(data / "cloth_id" / session)) {
+      const std::string name = e.path().filename().string();
+      if (name.size() < 9 || name.substr(name.size() - 9) != "_mesh.csv" || name.find("calibration") != std::string::npos) continue;
+      const double band = SeenBandPx(e.path(), 0.30, 525.0);
+      std::printf("%s/%s: %.2f px\n", session, name.c_str(), band);
+      ASSERT_TRUE(std::isfinite(band)) << name;
+      bands.push_back(band);
+    }
+  }
+  ASSERT_EQ(bands.size(), 32u);  // 11 of 2021-05-27 (n 10), 21 of 2021-06-23 (n 4, 7, 13)
+  std::sort(bands.begin(), bands.end());
+  const double median = bands[bands.size() / 2];
+  std::printf("median over %zu recordings: %.2f px (range %.2f to %.2f)\n", bands.size(), median, bands.front(), bands.back());
+  EXPECT_NEAR(median, 6.0, 0.5);
+  EXPECT_GT(bands.front(), 3.0);
+  EXPECT_LT(bands.back(), 12.0);
 }
 
 }  // namespace

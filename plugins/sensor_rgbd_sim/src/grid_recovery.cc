@@ -119,4 +119,39 @@ RecoveredMesh RecoverGrid(const DepthImage& img, const Intrinsics& cam,
   return out;
 }
 
+void ErodeClothMask(DepthImage& img, int k) {
+  const int w = img.u1 - img.u0, h = img.v1 - img.v0;
+  if (k <= 0 || w <= 0 || h <= 0) return;
+  // inside[i]: the pixel and every pixel within k along the pass's axis are cloth (outside the
+  // region of interest counts as not cloth). First along u, from the labels; then along v,
+  // from the first pass: together the (2k+1) x (2k+1) square.
+  std::vector<uint8_t> along_u(static_cast<size_t>(w) * h), both(static_cast<size_t>(w) * h);
+  const auto run_count = [k](int length, const auto& is_set, const auto& write) {
+    // count of set cells in the window [x - k, x + k] ∩ [0, length), kept as a running sum.
+    int count = 0;
+    for (int x = 0; x < std::min(k, length); ++x) count += is_set(x);
+    for (int x = 0; x < length; ++x) {
+      if (x + k < length) count += is_set(x + k);
+      if (x - k - 1 >= 0) count -= is_set(x - k - 1);
+      write(x, count == 2 * k + 1);
+    }
+  };
+  for (int v = 0; v < h; ++v) {
+    run_count(
+        w, [&](int u) { return img.label[img.index(img.u0 + u, img.v0 + v)] == kCloth ? 1 : 0; },
+        [&](int u, bool all) { along_u[static_cast<size_t>(v) * w + u] = all; });
+  }
+  for (int u = 0; u < w; ++u) {
+    run_count(
+        h, [&](int v) { return static_cast<int>(along_u[static_cast<size_t>(v) * w + u]); },
+        [&](int v, bool all) { both[static_cast<size_t>(v) * w + u] = all; });
+  }
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      uint8_t& label = img.label[img.index(img.u0 + u, img.v0 + v)];
+      if (label == kCloth && !both[static_cast<size_t>(v) * w + u]) label = kNothing;
+    }
+  }
+}
+
 }  // namespace clothmpc::rgbd_sim

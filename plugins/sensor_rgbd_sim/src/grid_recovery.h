@@ -47,6 +47,14 @@ struct RecoveredMesh {
 RecoveredMesh RecoverGrid(const DepthImage& image, const Intrinsics& camera,
                           const RecoveryOptions& options);
 
+/// A segmentation that loses the cloth's outline: every cloth pixel with a non-cloth pixel
+/// (or the edge of the region of interest) within `erosion_px` along u and along v (the
+/// (2k+1) x (2k+1) square around it) is relabelled kNothing. A colour segmentation misses the
+/// shaded, mixed pixels along the cloth's edge, so the mesh fitted to its mask is smaller than
+/// the cloth by about that band on every side (docs/simulation.md, "The camera"). 0: unchanged.
+/// Two passes of a running count (along u, then along v): O(pixels of the ROI) for any k.
+void ErodeClothMask(DepthImage& image, int erosion_px);
+
 }  // namespace clothmpc::rgbd_sim
 
 #endif  // CLOTHMPC_RGBD_SIM_GRID_RECOVERY_H_

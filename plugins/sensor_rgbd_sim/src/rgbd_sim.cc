@@ -132,6 +132,12 @@ const sdk::OptionTable& Table() {
                    "rays are cast only inside the projected bounding box of the cloth grown by "
                    "this margin")
           .Min(0).Max(10000).Unit("px")
+          .Integer("segmentation_erosion_px", d.segmentation_erosion_px,
+                   "the segmentation misses the cloth's outline: cloth pixels within this many "
+                   "pixels (along u or v) of a non-cloth pixel are not cloth, so the mesh comes "
+                   "out smaller than the cloth by about that band per side (the authors' camera "
+                   "saw the 0.30 m cloth 0.26-0.29 m wide; docs/simulation.md)")
+          .Min(0).Max(50).Unit("px")
           .Integer("width_px", d.camera.width_px, "image width (Kinect v1: 640)")
           .Min(16).Max(8192).Unit("px");
   return table;
@@ -220,6 +226,7 @@ Options ParseOptions(const nlohmann::json& entry) {
   o.n_cols = read.Integer("n_cols");
   o.depth_window_half_px = read.Integer("depth_window_half_px");
   o.roi_margin_px = read.Integer("roi_margin_px");
+  o.segmentation_erosion_px = read.Integer("segmentation_erosion_px");
   o.ray_packet = read.Integer("ray_packet");
   if (o.ray_packet != 1 && o.ray_packet != 4 && o.ray_packet != 8 && o.ray_packet != 16) {
     read.Fail("ray_packet", "one of 1, 4, 8, 16");
@@ -316,6 +323,7 @@ RecoveredMesh RgbdSim::Render(const mesh::Grid& grid, const Eigen::Matrix3Xd& p_
       }
     }
   }
+  ErodeClothMask(image_, options_.segmentation_erosion_px);
   RecoveryOptions ro;
   ro.n_rows = options_.n_rows > 0 ? options_.n_rows : grid.n_rows;
   ro.n_cols = options_.n_cols > 0 ? options_.n_cols : (options_.n_rows > 0 ? options_.n_rows : grid.n_cols);

@@ -56,6 +56,7 @@ struct Options {
   int n_rows = 0;  ///< 0 = the cloth's
   int n_cols = 0;  ///< 0 = n_rows (or the cloth's when both are 0)
   int depth_window_half_px = 2;
+  int segmentation_erosion_px = 0;  ///< the mask's outline lost (grid_recovery.h ErodeClothMask)
   int roi_margin_px = 4;
   int ray_packet = 16;
   std::vector<Occluder> occluders;

@@ -114,6 +114,39 @@ TEST(RgbdSimGeometry, NoiselessFlatClothIsRecoveredWithinTwoPixels) {
   EXPECT_LT(e.corners_max_m, 1.5e-3);
 }
 
+// A segmentation that loses a band of k pixels along the cloth's outline sees the cloth smaller
+// by k pixels per side: at 1 m (1.9 mm per pixel) k = 5 takes 9.5 mm off each edge, so the
+// lower corners come out about 9.5 mm higher and 9.5 mm further in, and the width 19 mm less.
+TEST(RgbdSimGeometry, AnErodedSegmentationSeesTheClothSmallerByTheBandOnEverySide) {
+  const Eigen::VectorXd truth = FlatCloth();
+  const int n = kGrid.num_nodes();
+  RgbdSim exact(Noiseless(), 1);
+  const vision::VisionSample s0 = CaptureToWorld(exact, truth, 0.0);
+  ASSERT_TRUE(s0.usable) << s0.reason;
+  for (int k : {3, 5, 8}) {
+    Options o = Noiseless();
+    o.segmentation_erosion_px = k;
+    RgbdSim sim(o, 1);
+    const vision::VisionSample s = CaptureToWorld(sim, truth, 0.0);
+    ASSERT_TRUE(s.usable) << s.reason;
+    const double band = k * 1.0 / o.camera.fx_px;  // metres at the cloth's 1 m depth
+    const Eigen::Vector3d l0 = mesh::NodePosition(s0.state, n, kGrid.lower_left());
+    const Eigen::Vector3d r0 = mesh::NodePosition(s0.state, n, kGrid.lower_right());
+    const Eigen::Vector3d l = mesh::NodePosition(s.state, n, kGrid.lower_left());
+    const Eigen::Vector3d r = mesh::NodePosition(s.state, n, kGrid.lower_right());
+    const Eigen::Vector3d ul = mesh::NodePosition(s.state, n, kGrid.upper_left());
+    std::printf("erosion %d px: lower corners up %.2f / %.2f mm, in %.2f / %.2f mm (band %.2f mm)\n", k,
+                1e3 * (l.z() - l0.z()), 1e3 * (r.z() - r0.z()), 1e3 * (l.x() - l0.x()), 1e3 * (r0.x() - r.x()),
+                1e3 * band);
+    // Within a pixel (1.9 mm) of the band, per axis and corner.
+    for (double moved : {l.z() - l0.z(), r.z() - r0.z(), l.x() - l0.x(), r0.x() - r.x()}) {
+      EXPECT_NEAR(moved, band, 1.9e-3);
+    }
+    EXPECT_NEAR((r0 - l0).norm() - (r - l).norm(), 2 * band, 2 * 1.9e-3);
+    EXPECT_NEAR(mesh::NodePosition(s0.state, n, kGrid.upper_left()).z() - ul.z(), band, 1.9e-3);
+  }
+}
+
 TEST(RgbdSimGeometry, NoiselessSwungCurvedClothIsRecoveredWithinFourMillimetres) {
   RgbdSim sim(Noiseless(), 1);
   for (double angle : {0.3, 0.6}) {
@@ -539,7 +572,7 @@ TEST(RgbdSimPlugin, ThroughTheCVtable) {
   EXPECT_STREQ(p.d->name, "sensor/rgbd_sim");
   EXPECT_EQ(p.d->kind, CLOTHMPC_KIND_SENSOR);
   EXPECT_EQ(p.d->abi_major, CLOTHMPC_ABI_MAJOR);
-  EXPECT_EQ(nlohmann::json::parse(p.d->params_schema_json)["properties"].size(), 23u);
+  EXPECT_EQ(nlohmann::json::parse(p.d->params_schema_json)["properties"].size(), 24u);
 
   // Bad configs: the key, the value and what is allowed.
   EXPECT_EQ(CreateError(p, R"({"ray_packet": 3})"),
