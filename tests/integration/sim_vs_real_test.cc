@@ -127,10 +127,10 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
     EXPECT_GT(Num(row.at(c)), 0.0) << c;
   }
   // The simulated camera sees the lower corners about 1.6 cm in and up from the true ones (the
-  // lost outline, 6 px at 1.4 m) and the vision as published trails the cloth by its 0.1 s
-  // latency and the 10 Hz hold, about a centimetre here: together less than the total.
-  EXPECT_GT(Num(row.at("sim_f_vision_m")), 0.015);
-  EXPECT_LT(Num(row.at("sim_f_vision_m")), 0.035);
+  // lost outline, 6 px at 1.4 m), and the vision as published trails the cloth by the real
+  // meshes' 0.29 s age and the 10 Hz hold: together 2-5 cm here, less than the total.
+  EXPECT_GT(Num(row.at("sim_f_vision_m")), 0.02);
+  EXPECT_LT(Num(row.at("sim_f_vision_m")), 0.05);
   EXPECT_LT(Num(row.at("sim_f_vision_m")), sim);
   const int real_states = std::stoi(row.at("real_vision_states")), sim_states = std::stoi(row.at("sim_vision_states"));
   EXPECT_GT(real_states, 350);
@@ -187,6 +187,8 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   // At rest it sees the lower edge about as narrow as the real camera did (0.261 m; the cloth is
   // 0.30 m, 0.297 m without the lost outline).
   EXPECT_EQ(c["sim_camera"]["segmentation_erosion_px"], 6);
+  EXPECT_DOUBLE_EQ(c["sim_camera"]["latency_s"].get<double>(), 0.29);
+  EXPECT_EQ(c["sim_camera"]["stamp"], "publish");
   EXPECT_THAT(c["sim_camera"]["pose_from"].get<std::string>(), ::testing::HasSubstr("no camera_pose.csv"));
   const double real_width = Num(row.at("real_seen_lower_width_m")), sim_width = Num(row.at("sim_seen_lower_width_m"));
   EXPECT_LT(sim_width, 0.285);
@@ -202,6 +204,8 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   EXPECT_DOUBLE_EQ(cfg["observer"]["vision_weight"].get<double>(), 0.1);
   EXPECT_EQ(cfg["clock"], "deterministic");
   EXPECT_EQ(cfg["sensor"]["segmentation_erosion_px"], 6);
+  EXPECT_DOUBLE_EQ(cfg["sensor"]["latency_s"].get<double>(), 0.29);
+  EXPECT_EQ(cfg["sensor"]["stamp"], "publish");
   EXPECT_EQ(cfg["som"]["plugin"], "model/bullet_som");
   EXPECT_EQ(cfg["som"]["n_rows"], 10);
   for (const char* m : {"com", "bsom"}) {

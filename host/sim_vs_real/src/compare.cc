@@ -120,10 +120,15 @@ struct Job {
 // camera; `ctest -R SeenBand`, docs/recordings.md "The camera's view of the cloth"), data that
 // none of the closed-loop runs compared here is part of.
 constexpr int kRealSegmentationErosionPx = 6;
+// How old the cloth a real mesh shows is when it is published, and stamped (its stamp is its
+// reception in every mesh of the closed-loop runs): the median over the 2021-06-23 open-loop
+// session, 0.288 s (0.20-0.32 s over 21 recordings), from the grasped corners against the
+// measured TCP (`ctest -R SeenAge`), to the 10 ms.
+constexpr double kRealVisionAgeS = 0.29;
 
 // The simulated camera as the real one was: at the run's calibrated pose (the pack's
-// camera_pose.csv) when it has one, and seeing the cloth through a segmentation that misses
-// its outline as the real one did. Only for the simulated Kinect (another sensor is left as the
+// camera_pose.csv) when it has one, seeing the cloth through a segmentation that misses its
+// outline as the real one did, its meshes as old when published and stamped when published. Only for the simulated Kinect (another sensor is left as the
 // config has it). Returns the overrides, fills `camera` with what was done.
 std::vector<config::Override> RealCamera(const fs::path& pack_dir, json& camera) {
   std::vector<config::Override> o;
@@ -144,7 +149,12 @@ std::vector<config::Override> RealCamera(const fs::path& pack_dir, json& camera)
   }
   o.push_back({"/sensor/segmentation_erosion_px=" + std::to_string(kRealSegmentationErosionPx),
                "clothmpc sim-vs-real (the real segmentation's lost outline, measured on the open-loop sessions)"});
+  o.push_back({"/sensor/latency_s=" + Exact(kRealVisionAgeS),
+               "clothmpc sim-vs-real (the real meshes' age when published, measured on the 2021-06-23 session)"});
+  o.push_back({"/sensor/stamp=\"publish\"", "clothmpc sim-vs-real (the real meshes are stamped when published)"});
   camera["segmentation_erosion_px"] = kRealSegmentationErosionPx;
+  camera["latency_s"] = kRealVisionAgeS;
+  camera["stamp"] = "publish";
   return o;
 }
 

@@ -276,20 +276,110 @@ std::vector<Sample> VisionMoved(std::vector<Sample> samples, const Vec6& by) {
   return samples;
 }
 
-bool RecordedCameraPose(const fs::path& run, CameraPose* pose) {
-  const fs::path file = run / "camera_pose.csv";
-  std::error_code ec;
-  if (!fs::exists(file, ec)) return false;
-  const Table t(file, "the calibrated camera pose T_C^W (rec_ns, px, py, pz, qx, qy, qz, qw)");
+CameraPose ReadCameraPose(const fs::path& file) {
+  const Table t(file, "a calibrated camera pose T_C^W (rec_ns, px, py, pz, qx, qy, qz, qw)");
   const size_t last = t.rows() - 1;
   Eigen::Quaterniond q(t.At(last, t.Col("qw")), t.At(last, t.Col("qx")), t.At(last, t.Col("qy")), t.At(last, t.Col("qz")));
   const Eigen::Vector3d p(t.At(last, t.Col("px")), t.At(last, t.Col("py")), t.At(last, t.Col("pz")));
   if (!p.allFinite() || !q.coeffs().allFinite() || q.norm() < 0.5) {
     throw InputError(file.string() + ":" + std::to_string(last + 2) + ": not a pose (a finite position and a unit quaternion)");
   }
-  pose->position_m = p;
-  pose->rotation = q.normalized().toRotationMatrix();
+  CameraPose pose;
+  pose.position_m = p;
+  pose.rotation = q.normalized().toRotationMatrix();
+  return pose;
+}
+
+bool RecordedCameraPose(const fs::path& run, CameraPose* pose) {
+  const fs::path file = run / "camera_pose.csv";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return false;
+  *pose = ReadCameraPose(file);
   return true;
+}
+
+double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const CameraPose& T_WC, double max_s) {
+  const Table mesh(mesh_csv, "a raw vision mesh (rec_ns, stamp_ns, seq, n, x0.., y.., z..)");
+  const Table tcp(tcp_csv, "the measured TCP (rec_ns, stamp_ns, seq, px..qw)");
+  const size_t ms = mesh.Col("stamp_ns"), ts = tcp.Col("stamp_ns");
+  const size_t px = tcp.Col("px"), py = tcp.Col("py"), pz = tcp.Col("pz");
+  const size_t qx = tcp.Col("qx"), qy = tcp.Col("qy"), qz = tcp.Col("qz"), qw = tcp.Col("qw");
+  const double t0 = mesh.At(0, ms);
+  // The grasp's midpoint from each TCP pose: 0.09 m along the TCP's z (u_TCP's semantics, the
+  // pack's README: p = mid + 0.09 Z_L with R_TCP = [Y_L X_L -Z_L]); rows whose stamp does not
+  // advance are skipped.
+  std::vector<double> tt;
+  std::vector<Eigen::Vector3d> tp;
+  for (size_t r = 0; r < tcp.rows(); ++r) {
+    const double t = (tcp.At(r, ts) - t0) * 1e-9;
+    if (!tt.empty() && !(t > tt.back())) continue;
+    const Eigen::Quaterniond q(tcp.At(r, qw), tcp.At(r, qx), tcp.At(r, qy), tcp.At(r, qz));
+    const Eigen::Vector3d p(tcp.At(r, px), tcp.At(r, py), tcp.At(r, pz));
+    if (!p.allFinite() || !q.coeffs().allFinite() || q.norm() < 0.5) continue;
+    tt.push_back(t);
+    tp.push_back(p + 0.09 * q.normalized().toRotationMatrix().col(2));
+  }
+  auto tcp_at = [&](double t, Eigen::Vector3d* p) {
+    if (tt.empty() || t < tt.front() || t > tt.back()) return false;
+    const size_t i = static_cast<size_t>(std::upper_bound(tt.begin(), tt.end(), t) - tt.begin());
+    if (i == tt.size()) {
+      *p = tp.back();
+      return true;
+    }
+    const double a = (t - tt[i - 1]) / (tt[i] - tt[i - 1]);
+    *p = (1 - a) * tp[i - 1] + a * tp[i];
+    return true;
+  };
+  // The grasped corners' midpoint of every frame with the four corners seen.
+  const int n = static_cast<int>(mesh.At(0, mesh.Col("n")));
+  const size_t x0 = mesh.Col("x0"), y0 = mesh.Col("y0"), z0 = mesh.Col("z0");
+  const int corner[4] = {0, n - 1, n * (n - 1), n * n - 1};
+  std::vector<double> ft;
+  std::vector<Eigen::Vector3d> mid;
+  for (size_t r = 0; r < mesh.rows(); ++r) {
+    Eigen::Vector3d c[4];
+    bool seen = true;
+    for (int k = 0; k < 4; ++k) {
+      const size_t i = static_cast<size_t>(corner[k]);
+      c[k] = T_WC.rotation * Eigen::Vector3d(mesh.At(r, x0 + i), mesh.At(r, y0 + i), mesh.At(r, z0 + i)) + T_WC.position_m;
+      seen = seen && c[k].allFinite();
+    }
+    if (!seen) continue;
+    std::sort(c, c + 4, [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return a.z() > b.z(); });
+    ft.push_back((mesh.At(r, ms) - t0) * 1e-9);
+    mid.push_back(0.5 * (c[0] + c[1]));
+  }
+  // The spread of mid(t) - TCP(t - τ) about its mean, over the frames both cover.
+  auto spread = [&](double tau) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> e;
+    for (size_t k = 0; k < ft.size(); ++k) {
+      Eigen::Vector3d p;
+      if (!tcp_at(ft[k] - tau, &p)) continue;
+      e.push_back(mid[k] - p);
+      sum += e.back();
+    }
+    if (e.size() < 20) return kNaN;
+    const Eigen::Vector3d mean = sum / static_cast<double>(e.size());
+    double sq = 0;
+    for (const Eigen::Vector3d& d : e) sq += (d - mean).squaredNorm();
+    return sq / static_cast<double>(e.size());
+  };
+  const double step = 0.005;
+  const int steps = static_cast<int>(std::floor(max_s / step + 1e-9));
+  std::vector<double> v;
+  for (int k = 0; k <= steps; ++k) v.push_back(spread(k * step));
+  int best = -1;
+  for (int k = 0; k <= steps; ++k) {
+    if (std::isfinite(v[k]) && (best < 0 || v[k] < v[best])) best = k;
+  }
+  if (best < 0) return kNaN;
+  double shift = best;
+  if (best > 0 && best < steps && std::isfinite(v[best - 1]) && std::isfinite(v[best + 1])) {
+    const double curvature = v[best - 1] - 2 * v[best] + v[best + 1];
+    if (curvature > 0) shift += 0.5 * (v[best - 1] - v[best + 1]) / curvature;
+  }
+  return shift * step;
 }
 
 double SeenBandPx(const fs::path& mesh_csv, double cloth_width_m, double fx_px, int frames) {

@@ -76,6 +76,18 @@ struct CameraPose {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
 };
 bool RecordedCameraPose(const fs::path& run, CameraPose* pose);
+/// The last row of a camera pose file of the pack (camera_pose.csv, n<n>_calibration_campose.csv).
+CameraPose ReadCameraPose(const fs::path& file);
+
+/// How old the cloth a raw vision mesh shows is at its stamp [s], measured on the grasped
+/// corners, which move with the measured TCP: the shift τ in [0, max_s] for which the midpoint
+/// of the mesh's two upper corners (world frame through `T_WC`; the corners of the raw order,
+/// the upper two by height) minus the grasp's midpoint from the measured TCP pose at t − τ
+/// (0.09 m along the TCP's z, as u_TCP is defined) varies least (its mean,
+/// the grasp offset, removed), on a 5 ms grid refined by a parabola. `mesh_csv`: rec_ns,
+/// stamp_ns, seq, n, x0.., y.., z.. (camera frame); `tcp_csv`: rec_ns, stamp_ns, seq, px..qw.
+/// NaN with fewer than 20 usable frames.
+double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const CameraPose& T_WC, double max_s = 0.8);
 
 /// How much smaller than the cloth the camera's segmentation sees it, in pixels per side: over
 /// the first `frames` frames of a raw vision mesh file (the pack's `*_mesh.csv` or

@@ -222,6 +222,46 @@ TEST(SeenLowerWidthM, IsTheMeanLowerEdgeOfTheFirstCompleteSamples) {
   EXPECT_TRUE(std::isnan(SeenLowerWidthM(std::vector<Sample>(2))));
 }
 
+// A grasp moving on a curve, seen by a camera whose meshes show it 0.27 s before their stamps
+// (a constant grasp offset on top, frames at jittered times): the age is found within 5 ms.
+TEST(VisionAgeS, IsHowOldTheGraspTheMeshShowsIsAtItsStamp) {
+  const fs::path dir = Folder("vision_age");
+  const auto tcp_at = [](double t) { return Eigen::Vector3d(0.1 * std::sin(1.1 * t), -0.4 + 0.05 * std::sin(0.6 * t), 0.3 + 0.04 * std::cos(0.9 * t)); };
+  {
+    std::ofstream tcp(dir / "tcp.csv");
+    tcp << "rec_ns,stamp_ns,seq,px,py,pz,qx,qy,qz,qw\n";
+    for (int k = 0; k <= 400; ++k) {
+      const double t = 0.05 * k;
+      const Eigen::Vector3d p = tcp_at(t);
+      tcp << static_cast<long long>(t * 1e9) << "," << static_cast<long long>(t * 1e9) << "," << k << "," << p.x() << "," << p.y() << ","
+          << p.z() << ",0,0,0,1\n";
+    }
+  }
+  {
+    std::ofstream mesh(dir / "mesh.csv");
+    const int n = 2;
+    mesh << "rec_ns,stamp_ns,seq,n";
+    for (const char* a : {"x", "y", "z"}) {
+      for (int k = 0; k < n * n; ++k) mesh << "," << a << k;
+    }
+    mesh << "\n";
+    double t = 1.0;
+    for (int f = 0; t < 19.0; ++f, t += 0.08 + 0.045 * ((f * 7) % 10) / 10.0) {
+      const Eigen::Vector3d g = tcp_at(t - 0.27) + Eigen::Vector3d(0, 0.01, -0.09);  // the grasped corners' midpoint
+      // corners: upper two at the grasp +- 0.15 m in x, lower two 0.3 m below
+      const Eigen::Vector3d c[4] = {g + Eigen::Vector3d(-0.15, 0, 0), g + Eigen::Vector3d(-0.15, 0, -0.3),
+                                    g + Eigen::Vector3d(0.15, 0, 0), g + Eigen::Vector3d(0.15, 0, -0.3)};
+      mesh << static_cast<long long>(t * 1e9) << "," << static_cast<long long>(t * 1e9) << "," << f << "," << n;
+      for (int a = 0; a < 3; ++a) {
+        for (int k = 0; k < 4; ++k) mesh << "," << c[k][a];
+      }
+      mesh << "\n";
+    }
+  }
+  CameraPose identity;
+  EXPECT_NEAR(VisionAgeS(dir / "mesh.csv", dir / "tcp.csv", identity), 0.27, 0.005);
+}
+
 // The band sim-vs-real gives its simulated camera (compare.cc kRealSegmentationErosionPx): the
 // real segmentation's, measured on the pack's two open-loop sessions (the cloth at rest before
 // each motion), none of which is a closed-loop run that sim-vs-real compares.
@@ -246,6 +286,42 @@ TEST(SeenBand, TheRealSegmentationMissesAboutSixPixelsOfTheClothsOutline) {
   EXPECT_NEAR(median, 6.0, 0.5);
   EXPECT_GT(bands.front(), 3.0);
   EXPECT_LT(bands.back(), 12.0);
+}
+
+// The age sim-vs-real gives its simulated camera (compare.cc kRealVisionAgeS): on the pack's
+// 2021-06-23 open-loop session, the only one with the measured TCP beside the meshes, how old
+// the grasp the mesh shows is at its stamp. The closed-loop runs are printed beside, as a check.
+TEST(SeenAge, TheRealMeshesShowTheGraspAboutThreeTenthsOfASecondBeforeTheirStamp) {
+  const fs::path data = DataDir();
+  ASSERT_FALSE(data.empty()) << "the authors' data pack is missing ($CLOTHMPC_DATA, else ../shared/data); this test did not run";
+  const fs::path session = data / "cloth_id" / "train_2021_06_23";
+  std::vector<double> ages;
+  for (const fs::directory_entry& e : fs::directory_iterator(session)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() < 9 || name.substr(name.size() - 9) != "_mesh.csv" || name.find("calibration") != std::string::npos) continue;
+    const std::string stem = name.substr(0, name.size() - 9);
+    const std::string n = stem.substr(0, stem.find('_'));
+    const double age = VisionAgeS(e.path(), session / (stem + "_tcp.csv"), ReadCameraPose(session / (n + "_calibration_campose.csv")));
+    std::printf("train_2021_06_23/%s: %.3f s\n", stem.c_str(), age);
+    ASSERT_TRUE(std::isfinite(age)) << stem;
+    ages.push_back(age);
+  }
+  ASSERT_EQ(ages.size(), 21u);
+  std::sort(ages.begin(), ages.end());
+  const double median = ages[ages.size() / 2];
+  std::printf("median over %zu recordings: %.3f s (range %.3f to %.3f)\n", ages.size(), median, ages.front(), ages.back());
+  EXPECT_NEAR(median, 0.29, 0.02);
+  EXPECT_GT(ages.front(), 0.2);
+  EXPECT_LT(ages.back(), 0.4);
+  for (const char* run : {"session_2021_07_14/cl8_traj10_ts20_hp25_feedback_w20", "session_2021_07_15/cl5_traj10_ts15_hp30_w50"}) {
+    const fs::path dir = data / "closed_loop" / run;
+    CameraPose pose;
+    ASSERT_TRUE(RecordedCameraPose(dir, &pose)) << run;
+    const double age = VisionAgeS(dir / "mesh_camera.csv", dir / "tcp.csv", pose);
+    std::printf("%s (closed loop, a check): %.3f s\n", run, age);
+    EXPECT_GT(age, 0.15) << run;
+    EXPECT_LT(age, 0.45) << run;
+  }
 }
 
 }  // namespace

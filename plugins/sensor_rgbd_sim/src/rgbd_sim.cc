@@ -138,6 +138,11 @@ const sdk::OptionTable& Table() {
                    "out smaller than the cloth by about that band per side (the authors' camera "
                    "saw the 0.30 m cloth 0.26-0.29 m wide; docs/simulation.md)")
           .Min(0).Max(50).Unit("px")
+          .Enum("stamp", d.stamp_at_publish ? "publish" : "capture", {"capture", "publish"},
+                "the mesh's header stamp, which the host takes as its capture time: capture = "
+                "the acquisition time (the paper's vision node); publish = the delivery time, "
+                "as the authors' recorded meshes are stamped (their B-SOM then sees no delay to "
+                "make up; docs/simulation.md)")
           .Integer("width_px", d.camera.width_px, "image width (Kinect v1: 640)")
           .Min(16).Max(8192).Unit("px");
   return table;
@@ -227,6 +232,7 @@ Options ParseOptions(const nlohmann::json& entry) {
   o.depth_window_half_px = read.Integer("depth_window_half_px");
   o.roi_margin_px = read.Integer("roi_margin_px");
   o.segmentation_erosion_px = read.Integer("segmentation_erosion_px");
+  o.stamp_at_publish = read.String("stamp") == "publish";
   o.ray_packet = read.Integer("ray_packet");
   if (o.ray_packet != 1 && o.ray_packet != 4 && o.ray_packet != 8 && o.ray_packet != 16) {
     read.Fail("ray_packet", "one of 1, 4, 8, 16");
@@ -376,6 +382,7 @@ bool RgbdSim::Poll(double t_now_s, Frame& frame) {
   PendingFrame& front = queue_.front();
   frame.capture_time_s = front.capture_time_s;
   frame.delivery_time_s = front.delivery_time_s;
+  frame.stamp_s = options_.stamp_at_publish ? front.delivery_time_s : front.capture_time_s;
   frame.mesh = front.mesh.get();  // waits for its render; rethrows what the render threw
   queue_.pop_front();
   return true;

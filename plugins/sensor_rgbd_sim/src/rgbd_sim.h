@@ -57,6 +57,10 @@ struct Options {
   int n_cols = 0;  ///< 0 = n_rows (or the cloth's when both are 0)
   int depth_window_half_px = 2;
   int segmentation_erosion_px = 0;  ///< the mask's outline lost (grid_recovery.h ErodeClothMask)
+  /// The mesh's header stamp: its acquisition time (the paper's vision node) or the time it is
+  /// published (the authors' segmentation node as recorded: stamp = reception in every mesh of
+  /// the pack's closed-loop runs), which the host then takes for the capture time.
+  bool stamp_at_publish = false;
   int roi_margin_px = 4;
   int ray_packet = 16;
   std::vector<Occluder> occluders;
@@ -75,6 +79,7 @@ Options ParseOptions(const nlohmann::json& entry);
 struct Frame {
   double capture_time_s = 0.0;
   double delivery_time_s = 0.0;
+  double stamp_s = 0.0;  ///< the header stamp: capture_time_s, or delivery_time_s (stamp_at_publish)
   RecoveredMesh mesh;
 };
 

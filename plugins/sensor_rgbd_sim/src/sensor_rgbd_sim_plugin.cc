@@ -33,7 +33,7 @@ class RgbdSimSensor final : public sdk::Sensor {
       throw sdk::Error("sensor/rgbd_sim: poll: measurement buffer holds " +
                        std::to_string(out.capacity_nodes) + " nodes, need " + std::to_string(n));
     }
-    out.capture_time_s = frame_.capture_time_s;
+    out.capture_time_s = frame_.stamp_s;  // what the mesh's header says (Options::stamp_at_publish)
     out.delivery_time_s = frame_.delivery_time_s;
     out.n_rows = m.n_rows;
     out.n_cols = m.n_cols;

@@ -350,7 +350,7 @@ TEST(RgbdSimOccluder, ABoxInFrontOfTheClothSpoilsTheMeshOnlyDuringItsWindow) {
 // ---------------------------------------------------------------------------------------------
 
 struct Received {
-  double capture, delivery, polled;
+  double capture, delivery, polled, stamp;
 };
 
 std::vector<Received> RunClock(const Options& o, double ts, int steps,
@@ -363,7 +363,7 @@ std::vector<Received> RunClock(const Options& o, double ts, int steps,
     sim.Sense(kGrid, x.data(), k * ts);
     Frame f;
     while (sim.Poll(k * ts, f)) {
-      out.push_back({f.capture_time_s, f.delivery_time_s, k * ts});
+      out.push_back({f.capture_time_s, f.delivery_time_s, k * ts, f.stamp_s});
       if (meshes) {
         vision::VisionChain chain;
         chain.SetCameraPose(sim.X_WC().matrix());
@@ -409,6 +409,35 @@ TEST(RgbdSimClock, CapturesOnTheCameraClockDeliveredAfterTheLatencyAtThePublishR
     if (i > 0) {
       EXPECT_NEAR(odd[i].capture - odd[i - 1].capture, 1.0 / 7.0, 1.0 / 30.0 + 1e-9);
     }
+  }
+}
+
+// The header stamp: the acquisition time by default; with stamp "publish" the delivery time,
+// as the authors' segmentation node stamped its meshes, and the frames themselves unchanged.
+TEST(RgbdSimClock, TheStampIsTheCaptureTimeOrWithStampPublishTheDeliveryTime) {
+  Options o = Noiseless();
+  o.latency_s = 0.29;
+  const Eigen::VectorXd x = FlatCloth();
+  const std::vector<Received> capture = RunClock(o, 0.02, 100, [&](double) { return x; });
+  o.stamp_at_publish = true;
+  const std::vector<Received> publish = RunClock(o, 0.02, 100, [&](double) { return x; });
+  ASSERT_EQ(capture.size(), publish.size());
+  ASSERT_GE(capture.size(), 15u);
+  for (size_t i = 0; i < capture.size(); ++i) {
+    EXPECT_EQ(capture[i].stamp, capture[i].capture);
+    EXPECT_EQ(publish[i].stamp, publish[i].delivery);
+    EXPECT_NEAR(publish[i].delivery - publish[i].capture, 0.29, 1e-12);
+    EXPECT_EQ(publish[i].capture, capture[i].capture);
+  }
+  nlohmann::json entry = {{"stamp", "publish"}};
+  EXPECT_TRUE(ParseOptions(entry).stamp_at_publish);
+  entry["stamp"] = "acquisition";
+  try {
+    ParseOptions(entry);
+    ADD_FAILURE() << "stamp \"acquisition\" was taken";
+  } catch (const std::exception& e) {
+    EXPECT_THAT(e.what(), HasSubstr("stamp"));
+    EXPECT_THAT(e.what(), HasSubstr("publish"));
   }
 }
 
@@ -572,7 +601,7 @@ TEST(RgbdSimPlugin, ThroughTheCVtable) {
   EXPECT_STREQ(p.d->name, "sensor/rgbd_sim");
   EXPECT_EQ(p.d->kind, CLOTHMPC_KIND_SENSOR);
   EXPECT_EQ(p.d->abi_major, CLOTHMPC_ABI_MAJOR);
-  EXPECT_EQ(nlohmann::json::parse(p.d->params_schema_json)["properties"].size(), 24u);
+  EXPECT_EQ(nlohmann::json::parse(p.d->params_schema_json)["properties"].size(), 25u);
 
   // Bad configs: the key, the value and what is allowed.
   EXPECT_EQ(CreateError(p, R"({"ray_packet": 3})"),
