@@ -276,6 +276,23 @@ std::vector<Sample> VisionMoved(std::vector<Sample> samples, const Vec6& by) {
   return samples;
 }
 
+// The index of the least finite value of `v` refined by a parabola through it and its two
+// neighbours (a fractional index); NaN when no value is finite.
+double RefinedArgmin(const std::vector<double>& v) {
+  const int last = static_cast<int>(v.size()) - 1;
+  int best = -1;
+  for (int k = 0; k <= last; ++k) {
+    if (std::isfinite(v[k]) && (best < 0 || v[k] < v[best])) best = k;
+  }
+  if (best < 0) return kNaN;
+  double at = best;
+  if (best > 0 && best < last && std::isfinite(v[best - 1]) && std::isfinite(v[best + 1])) {
+    const double a = v[best - 1], b = v[best], c = v[best + 1], curvature = a - 2 * b + c;
+    if (curvature > 0) at += 0.5 * (a - c) / curvature;
+  }
+  return at;
+}
+
 CameraPose ReadCameraPose(const fs::path& file) {
   const Table t(file, "a calibrated camera pose T_C^W (rec_ns, px, py, pz, qx, qy, qz, qw)");
   const size_t last = t.rows() - 1;
@@ -369,17 +386,7 @@ double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Camer
   const int steps = static_cast<int>(std::floor(max_s / step + 1e-9));
   std::vector<double> v;
   for (int k = 0; k <= steps; ++k) v.push_back(spread(k * step));
-  int best = -1;
-  for (int k = 0; k <= steps; ++k) {
-    if (std::isfinite(v[k]) && (best < 0 || v[k] < v[best])) best = k;
-  }
-  if (best < 0) return kNaN;
-  double shift = best;
-  if (best > 0 && best < steps && std::isfinite(v[best - 1]) && std::isfinite(v[best + 1])) {
-    const double curvature = v[best - 1] - 2 * v[best] + v[best + 1];
-    if (curvature > 0) shift += 0.5 * (v[best - 1] - v[best + 1]) / curvature;
-  }
-  return shift * step;
+  return RefinedArgmin(v) * step;
 }
 
 double SeenBandPx(const fs::path& mesh_csv, double cloth_width_m, double fx_px, int frames) {
@@ -441,17 +448,7 @@ double CommandLagS(const std::vector<Sample>& samples, double max_lag_s) {
   };
   std::vector<double> ms;
   for (int k = 0; k <= max_shift; ++k) ms.push_back(mean_square(k));
-  int best = -1;
-  for (int k = 0; k <= max_shift; ++k) {
-    if (std::isfinite(ms[k]) && (best < 0 || ms[k] < ms[best])) best = k;
-  }
-  if (best < 0) return kNaN;
-  double shift = best;
-  if (best > 0 && best < max_shift && std::isfinite(ms[best - 1]) && std::isfinite(ms[best + 1])) {
-    const double a = ms[best - 1], b = ms[best], c = ms[best + 1], curvature = a - 2 * b + c;
-    if (curvature > 0) shift += 0.5 * (a - c) / curvature;
-  }
-  return shift * dt;
+  return RefinedArgmin(ms) * dt;
 }
 
 std::vector<Sample> ReferenceLate(std::vector<Sample> samples, const reference::Trajectory& reference, double ts_s,

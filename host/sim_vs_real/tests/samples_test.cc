@@ -262,6 +262,19 @@ TEST(VisionAgeS, IsHowOldTheGraspTheMeshShowsIsAtItsStamp) {
   EXPECT_NEAR(VisionAgeS(dir / "mesh.csv", dir / "tcp.csv", identity), 0.27, 0.005);
 }
 
+// The raw meshes of a session of the pack's cloth_id/ (not its calibration), sorted by name.
+std::vector<fs::path> SessionMeshes(const fs::path& session) {
+  std::vector<fs::path> files;
+  for (const fs::directory_entry& e : fs::directory_iterator(session)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() > 9 && name.substr(name.size() - 9) == "_mesh.csv" && name.find("calibration") == std::string::npos) {
+      files.push_back(e.path());
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
 // The band sim-vs-real gives its simulated camera (compare.cc kRealSegmentationErosionPx): the
 // real segmentation's, measured on the pack's two open-loop sessions (the cloth at rest before
 // each motion), none of which is a closed-loop run that sim-vs-real compares.
@@ -270,12 +283,10 @@ TEST(SeenBand, TheRealSegmentationMissesAboutSixPixelsOfTheClothsOutline) {
   ASSERT_FALSE(data.empty()) << "the authors' data pack is missing ($CLOTHMPC_DATA, else ../shared/data); this test did not run";
   std::vector<double> bands;
   for (const char* session : {"valid_2021_05_27", "train_2021_06_23"}) {
-    for (const fs::directory_entry& e : fs::directory_iterator(data / "cloth_id" / session)) {
-      const std::string name = e.path().filename().string();
-      if (name.size() < 9 || name.substr(name.size() - 9) != "_mesh.csv" || name.find("calibration") != std::string::npos) continue;
-      const double band = SeenBandPx(e.path(), 0.30, 525.0);
-      std::printf("%s/%s: %.2f px\n", session, name.c_str(), band);
-      ASSERT_TRUE(std::isfinite(band)) << name;
+    for (const fs::path& mesh : SessionMeshes(data / "cloth_id" / session)) {
+      const double band = SeenBandPx(mesh, 0.30, 525.0);
+      std::printf("%s/%s: %.2f px\n", session, mesh.filename().c_str(), band);
+      ASSERT_TRUE(std::isfinite(band)) << mesh;
       bands.push_back(band);
     }
   }
@@ -296,12 +307,11 @@ TEST(SeenAge, TheRealMeshesShowTheGraspAboutThreeTenthsOfASecondBeforeTheirStamp
   ASSERT_FALSE(data.empty()) << "the authors' data pack is missing ($CLOTHMPC_DATA, else ../shared/data); this test did not run";
   const fs::path session = data / "cloth_id" / "train_2021_06_23";
   std::vector<double> ages;
-  for (const fs::directory_entry& e : fs::directory_iterator(session)) {
-    const std::string name = e.path().filename().string();
-    if (name.size() < 9 || name.substr(name.size() - 9) != "_mesh.csv" || name.find("calibration") != std::string::npos) continue;
+  for (const fs::path& mesh : SessionMeshes(session)) {
+    const std::string name = mesh.filename().string();
     const std::string stem = name.substr(0, name.size() - 9);
     const std::string n = stem.substr(0, stem.find('_'));
-    const double age = VisionAgeS(e.path(), session / (stem + "_tcp.csv"), ReadCameraPose(session / (n + "_calibration_campose.csv")));
+    const double age = VisionAgeS(mesh, session / (stem + "_tcp.csv"), ReadCameraPose(session / (n + "_calibration_campose.csv")));
     std::printf("train_2021_06_23/%s: %.3f s\n", stem.c_str(), age);
     ASSERT_TRUE(std::isfinite(age)) << stem;
     ages.push_back(age);
