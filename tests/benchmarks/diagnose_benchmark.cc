@@ -71,6 +71,8 @@ const std::vector<EffectCase>& Cases() {
 struct Bench {
   std::string trajectory;  ///< relative to the source folder (a --set path is the CLI's cwd's)
   int n_rows = 5;
+  /// The FEM's projection tolerance [%]; 0 = fem5.json's (0.01, the suite's: docs/discrepancy.md).
+  double tolerance_percent = 0;
 };
 
 std::string Quoted(const json& j) { return "'" + j.dump() + "'"; }
@@ -85,7 +87,8 @@ void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint
   const json hidden = c.draw(gen);
   const std::string cfg = "configs/diagnose/fem5.json";
   std::string sets = " --set /reference/trajectory=" + Quoted(json(b.trajectory)) + " --set /som/n_rows=" +
-                     std::to_string(b.n_rows) + " --set /sensor/n_rows=" + std::to_string(b.n_rows);
+                     std::to_string(b.n_rows) + " --set /sensor/n_rows=" + std::to_string(b.n_rows) +
+                     (b.tolerance_percent > 0 ? " --set /som/tolerance_percent=" + json(b.tolerance_percent).dump() : "");
   double named = 0, rel = 0, closed = 0, before = 0, after = 0, oracle = 0, frames = 0, diagnose_s = 0;
   for (auto _ : state) {
     const fs::path dir = FreshDir("bench_diagnose");
@@ -217,9 +220,13 @@ const int kRegistered = [] {
   }
   // The user's wait (docs/discrepancy.md, "Speed"): one round of the full library with the
   // CLI's defaults (the base re-fitted first) at -j 2, on the probe and on the paper's 25 s
-  // trajectory, at the paper's n 10; the counter diagnose_s is the figure.
+  // trajectory, at the paper's n 10; the counter diagnose_s is the figure. With the suite's
+  // FEM (tolerance 0.01 %) and with the paper's SOM as it ships (the FEM's default, 0.1 %).
   for (const auto& [bench_name, bench] : std::vector<std::pair<std::string, Bench>>{
-           {"probe_n10", {"configs/diagnose/probe_traj.json", 10}}, {"traj10_n10", {"configs/trajectories/traj10.json", 10}}}) {
+           {"probe_n10", {"configs/diagnose/probe_traj.json", 10}},
+           {"traj10_n10", {"configs/trajectories/traj10.json", 10}},
+           {"probe_n10_tol0.1", {"configs/diagnose/probe_traj.json", 10, 0.1}},
+           {"traj10_n10_tol0.1", {"configs/trajectories/traj10.json", 10, 0.1}}}) {
     const EffectCase c = Cases()[0];
     const std::string name = "speed/" + c.name + "/" + bench_name + "/j:2";
     benchmark::RegisterBenchmark(name.c_str(), [c, bench = bench](benchmark::State& st) {
