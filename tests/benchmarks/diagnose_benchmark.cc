@@ -138,6 +138,13 @@ void Diagnose(benchmark::State& state, const EffectCase& c, const Bench& b, uint
   state.counters["diagnose_s"] = diagnose_s;  // the diagnose command alone (wall), without synth and the oracle
 }
 
+// Each cross case's diagnoses at -j N (CLOTHMPC_BENCH_JOBS, default 2: the benchmark runs alone;
+// the diagnosis is the same at any -j, measured on a case: 26 s at -j 2, 47 s at -j 1).
+int BenchJobs() {
+  const char* s = std::getenv("CLOTHMPC_BENCH_JOBS");
+  return s != nullptr && std::atoi(s) > 0 ? std::atoi(s) : 2;
+}
+
 // The cross-model set (cross_model_cases.h): one iteration = synth on the truth SOM, diagnose
 // with the other SOM. Counters: exact (1 when exactly the hidden effects are named, none on a
 // clean case), observable (the hidden effect fitted on the base passes the rules), within_tol
@@ -150,7 +157,7 @@ void Cross(benchmark::State& state, const clothmpc::testing::cross::Case& c) {
   cross::Outcome o;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    o = cross::Run(c);
+    o = cross::Run(c, 3, BenchJobs());
     o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!o.error.empty()) {
       state.SkipWithError(o.error.c_str());

@@ -151,8 +151,9 @@ inline std::string Quoted(const json& j) { return "'" + j.dump() + "'"; }
 
 inline bool IsLag(const std::string& p) { return p == "effect/actuation_delay" || p == "effect/sensor_latency"; }
 
-/// Runs one case: synth on the truth, diagnose with the base, and reads the outcome.
-inline Outcome Run(const Case& c, int max_effects = 3) {
+/// Runs one case: synth on the truth, diagnose with the base (`jobs` candidates at a time: the
+/// same diagnosis at any -j), and reads the outcome.
+inline Outcome Run(const Case& c, int max_effects = 3, int jobs = 1) {
   Outcome o;
   std::mt19937_64 gen(c.seed * 1000 + 7);
   for (const std::string& p : c.hidden) o.hidden.push_back(EffectNamed(p).draw(gen));
@@ -177,7 +178,7 @@ inline Outcome Run(const Case& c, int max_effects = 3) {
     recordings += " --recording '" + rec.string() + "'";
   }
   const CliResult d = RunCli("diagnose " + base + recordings + " --out '" + (dir / "diag").string() +
-                             "' --max-effects " + std::to_string(max_effects) + " --no-plot --quiet -j 1");
+                             "' --max-effects " + std::to_string(max_effects) + " --no-plot --quiet -j " + std::to_string(jobs));
   if (d.exit_code != 0) {
     o.error = "diagnose: " + d.err;
     return o;
@@ -240,7 +241,7 @@ inline Outcome Run(const Case& c, int max_effects = 3) {
   o.oracle = o.before;
   if (!c.hidden.empty()) {
     const CliResult orc = RunCli("diagnose " + base + " --set /som/effects=" + Quoted(o.hidden) + recordings + " --out '" +
-                                 (dir / "oracle").string() + "' --max-effects 0 --no-plot --quiet");
+                                 (dir / "oracle").string() + "' --max-effects 0 --no-plot --quiet -j " + std::to_string(jobs));
     if (orc.exit_code == 0) o.oracle = ReadJson(dir / "oracle" / "diagnosis.json")["heldout_rmse_before_m"]["mesh"].get<double>();
   }
   if (!c.hidden.empty() && o.before > o.oracle) o.gap_closed = (o.before - o.after) / (o.before - o.oracle);
