@@ -206,7 +206,7 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   EXPECT_EQ(cfg["sensor"]["segmentation_erosion_px"], 6);
   EXPECT_DOUBLE_EQ(cfg["sensor"]["latency_s"].get<double>(), 0.29);
   EXPECT_EQ(cfg["sensor"]["stamp"], "publish");
-  EXPECT_EQ(cfg["som"]["plugin"], "model/bullet_som");
+  EXPECT_EQ(cfg["som"]["plugin"], "model/fem_som");  // the paper's SOM, as configs/default.json has it
   EXPECT_EQ(cfg["som"]["n_rows"], 10);
   for (const char* m : {"com", "bsom"}) {
     EXPECT_EQ(cfg[m]["plugin"], "model/linear_com") << m;

@@ -30,12 +30,13 @@ const CommandSpec& SimVsRealSpec() {
       "simulated WAM and RGB-D camera, the vision chain, EMA + B-SOM, the MPC with the linear COM)\n"
       "runs with the run's trajectory (the pack's ref_<k>), Ts, Hp and W_V, the COM and B-SOM n 4\n"
       "with the authors' LUT row for that Ts, and the cloth = /som of the --cloth config (default\n"
-      "configs/validation/bullet_som_n10.json), on the deterministic clock. The simulated\n"
-      "camera (sensor/rgbd_sim) is placed at the run's calibrated pose (its camera_pose.csv, when\n"
-      "the pack has one) and sees the cloth as the real one did, both measured on the pack's\n"
-      "open-loop sessions: 6 px of the cloth's outline lost (segmentation_erosion_px), each mesh\n"
-      "0.29 s old when published and stamped then (latency_s, stamp \"publish\").\n"
-      "--set overrides anything of the simulated run (after those). Both runs are then put in the same form: at each vision\n"
+      "configs/validation/fem_som_n10.json: the paper's SOM, as configs/default.json has it), on\n"
+      "the deterministic clock. The simulated camera (sensor/rgbd_sim) is placed at the run's\n"
+      "calibrated pose (its camera_pose.csv, when the pack has one) and sees the cloth as the real\n"
+      "one did, both measured on the pack's open-loop sessions: 6 px of the cloth's outline lost\n"
+      "(segmentation_erosion_px), each mesh 0.29 s old when published and stamped then\n"
+      "(latency_s, stamp \"publish\"). --set overrides anything of the simulated run (after\n"
+      "those). Both runs are then put in the same form: at each vision\n"
       "state as update_som published it (20 Hz, the latest sample; the simulated run's log\n"
       "sampled at 20 Hz), the reference row of that time, the commanded and the measured TCP.\n"
       "The tracking error of each is KPI1's formula on the vision, 1/2 (RMSE||ref - vis||_L +\n"
@@ -54,7 +55,7 @@ const CommandSpec& SimVsRealSpec() {
       "(tools/plot/sim_vs_real_plot.py; --no-plot skips it). A simulated run already in DIR with\n"
       "the same resolved config is not run again. -j N runs N simulations at a time (default 1).\n",
       {{"--all", "", "every run of the data pack's closed_loop/index.csv"},
-       {"--cloth", "CONFIG", "the cloth: /som of CONFIG (default configs/validation/bullet_som_n10.json)"},
+       {"--cloth", "CONFIG", "the cloth: /som of CONFIG (default configs/validation/fem_som_n10.json)"},
        {"--config", "CONFIG", "the simulated scheme (default configs/default.json)"},
        kSetFlag,
        {"--out", "DIR", "the output folder (default runs/sim_vs_real)"},
@@ -70,7 +71,7 @@ int SimVsRealCommand(const ParsedArgs& args) {
   sim_vs_real::Request r;
   r.runs = positional;
   r.sets = args.All("--set");
-  r.cloth = args.Get("--cloth", (ProjectDir() / "configs" / "validation" / "bullet_som_n10.json").string());
+  r.cloth = args.Get("--cloth", (ProjectDir() / "configs" / "validation" / "fem_som_n10.json").string());
   r.config = args.Get("--config", (ProjectDir() / "configs" / "default.json").string());
   r.out = args.Get("--out", (fs::path("runs") / "sim_vs_real").string());
   r.all = args.Has("--all");
