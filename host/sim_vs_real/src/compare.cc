@@ -132,11 +132,11 @@ constexpr double kRealVisionAgeS = 0.29;
 // config has it). Returns the overrides, fills `camera` with what was done.
 std::vector<config::Override> RealCamera(const fs::path& pack_dir, json& camera) {
   std::vector<config::Override> o;
-  CameraPose pose;
+  Eigen::Isometry3d pose;
   const fs::path file = pack_dir / "camera_pose.csv";
   if (RecordedCameraPose(pack_dir, &pose)) {
-    const Eigen::Vector3d& p = pose.position_m;
-    const Eigen::Matrix3d& R = pose.rotation;
+    const Eigen::Vector3d p = pose.translation();
+    const Eigen::Matrix3d R = pose.linear();
     std::string rows = "[";
     for (int i = 0; i < 3; ++i) {
       rows += std::string(i ? "," : "") + "[" + Exact(R(i, 0)) + "," + Exact(R(i, 1)) + "," + Exact(R(i, 2)) + "]";

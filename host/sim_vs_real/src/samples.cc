@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/common/atomic_file.h"
+#include "clothmpc/recording/pack_import.h"
 #include "clothmpc/common/csv.h"
 #include "clothmpc/common/error.h"
 #include "clothmpc/common/input_file.h"
@@ -293,29 +294,15 @@ double RefinedArgmin(const std::vector<double>& v) {
   return at;
 }
 
-CameraPose ReadCameraPose(const fs::path& file) {
-  const Table t(file, "a calibrated camera pose T_C^W (rec_ns, px, py, pz, qx, qy, qz, qw)");
-  const size_t last = t.rows() - 1;
-  Eigen::Quaterniond q(t.At(last, t.Col("qw")), t.At(last, t.Col("qx")), t.At(last, t.Col("qy")), t.At(last, t.Col("qz")));
-  const Eigen::Vector3d p(t.At(last, t.Col("px")), t.At(last, t.Col("py")), t.At(last, t.Col("pz")));
-  if (!p.allFinite() || !q.coeffs().allFinite() || q.norm() < 0.5) {
-    throw InputError(file.string() + ":" + std::to_string(last + 2) + ": not a pose (a finite position and a unit quaternion)");
-  }
-  CameraPose pose;
-  pose.position_m = p;
-  pose.rotation = q.normalized().toRotationMatrix();
-  return pose;
-}
-
-bool RecordedCameraPose(const fs::path& run, CameraPose* pose) {
+bool RecordedCameraPose(const fs::path& run, Eigen::Isometry3d* X_WC) {
   const fs::path file = run / "camera_pose.csv";
   std::error_code ec;
   if (!fs::exists(file, ec)) return false;
-  *pose = ReadCameraPose(file);
+  *X_WC = recording::ReadCameraPose(file);
   return true;
 }
 
-double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const CameraPose& T_WC, double max_s) {
+double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double max_s) {
   const Table mesh(mesh_csv, "a raw vision mesh (rec_ns, stamp_ns, seq, n, x0.., y.., z..)");
   const Table tcp(tcp_csv, "the measured TCP (rec_ns, stamp_ns, seq, px..qw)");
   const size_t ms = mesh.Col("stamp_ns"), ts = tcp.Col("stamp_ns");
@@ -358,7 +345,7 @@ double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Camer
     bool seen = true;
     for (int k = 0; k < 4; ++k) {
       const size_t i = static_cast<size_t>(corner[k]);
-      c[k] = T_WC.rotation * Eigen::Vector3d(mesh.At(r, x0 + i), mesh.At(r, y0 + i), mesh.At(r, z0 + i)) + T_WC.position_m;
+      c[k] = X_WC * Eigen::Vector3d(mesh.At(r, x0 + i), mesh.At(r, y0 + i), mesh.At(r, z0 + i));
       seen = seen && c[k].allFinite();
     }
     if (!seen) continue;

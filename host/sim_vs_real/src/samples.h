@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "clothmpc/reference/trajectory.h"
@@ -68,26 +69,20 @@ double CommandLagS(const std::vector<Sample>& samples, double max_lag_s = 1.5);
 std::vector<Sample> ReferenceLate(std::vector<Sample> samples, const reference::Trajectory& reference, double ts_s,
                                   double late_s);
 
-/// The camera pose a real run was calibrated to (camera_pose.csv, the last row, as the pack's
-/// README says to use it): T_C^W as a position and the rotation's rows. false when the run has
-/// no camera_pose.csv (cl10 of 2021-07-14). @throws InputError for a malformed file (FILE:LINE).
-struct CameraPose {
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-};
-bool RecordedCameraPose(const fs::path& run, CameraPose* pose);
-/// The last row of a camera pose file of the pack (camera_pose.csv, n<n>_calibration_campose.csv).
-CameraPose ReadCameraPose(const fs::path& file);
+/// The camera pose a real run was calibrated to, T_C^W (camera_pose.csv, read by
+/// recording::ReadCameraPose: the last row, as the pack's README says to use it). false when
+/// the run has no camera_pose.csv (cl10 of 2021-07-14). @throws InputError for a malformed file.
+bool RecordedCameraPose(const fs::path& run, Eigen::Isometry3d* X_WC);
 
 /// How old the cloth a raw vision mesh shows is at its stamp [s], measured on the grasped
 /// corners, which move with the measured TCP: the shift τ in [0, max_s] for which the midpoint
-/// of the mesh's two upper corners (world frame through `T_WC`; the corners of the raw order,
+/// of the mesh's two upper corners (world frame through `X_WC`; the corners of the raw order,
 /// the upper two by height) minus the grasp's midpoint from the measured TCP pose at t − τ
 /// (0.09 m along the TCP's z, as u_TCP is defined) varies least (its mean,
 /// the grasp offset, removed), on a 5 ms grid refined by a parabola. `mesh_csv`: rec_ns,
 /// stamp_ns, seq, n, x0.., y.., z.. (camera frame); `tcp_csv`: rec_ns, stamp_ns, seq, px..qw.
 /// NaN with fewer than 20 usable frames.
-double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const CameraPose& T_WC, double max_s = 0.8);
+double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double max_s = 0.8);
 
 /// How much smaller than the cloth the camera's segmentation sees it, in pixels per side: over
 /// the first `frames` frames of a raw vision mesh file (the pack's `*_mesh.csv` or

@@ -15,6 +15,7 @@
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/common/paths.h"
+#include "clothmpc/recording/pack_import.h"
 #include "clothmpc/report/error_decomposition.h"
 #include "clothmpc/sim_vs_real/closed_loop_index.h"
 #include "samples.h"
@@ -159,9 +160,9 @@ TEST(ReferenceLate, TakesTheRowOfTheEarlierTimeClampedToTheReference) {
   EXPECT_EQ(late[2].ref[0], 9);  // row 12 or 13, clamped to the last row
 }
 
-TEST(RecordedCameraPose, IsTheLastRowAsARotationAndNoFileIsNoPose) {
+TEST(RecordedCameraPose, IsTheLastRowAndNoFileIsNoPose) {
   const fs::path dir = Folder("camera_pose");
-  CameraPose pose;
+  Eigen::Isometry3d pose;
   EXPECT_FALSE(RecordedCameraPose(dir, &pose));
   // A quarter turn about x (the camera looking along world +y), slightly off unit length.
   const double c = std::sqrt(0.5) * 1.0001;
@@ -169,18 +170,12 @@ TEST(RecordedCameraPose, IsTheLastRowAsARotationAndNoFileIsNoPose) {
                                           << "1,9,9,9,0,0,0,1\n"
                                           << "2,-0.08,-1.6,0.13," << -c << ",0,0," << c << "\n";
   ASSERT_TRUE(RecordedCameraPose(dir, &pose));
-  EXPECT_EQ(pose.position_m, Eigen::Vector3d(-0.08, -1.6, 0.13));
+  EXPECT_EQ(pose.translation(), Eigen::Vector3d(-0.08, -1.6, 0.13));
   Eigen::Matrix3d want;
   want << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // the authors' T_RC: camera z (depth) along world +y
-  EXPECT_LT((pose.rotation - want).norm(), 1e-12);
-  EXPECT_LT((pose.rotation * pose.rotation.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_LT((pose.linear() - want).norm(), 1e-12);
   std::ofstream(dir / "camera_pose.csv") << "rec_ns,px,py,pz,qx,qy,qz,qw\n1,0,0,0,0,0,0,0\n";
-  try {
-    RecordedCameraPose(dir, &pose);
-    ADD_FAILURE() << "a zero quaternion was taken";
-  } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("camera_pose.csv:2: not a pose"));
-  }
+  EXPECT_THROW(RecordedCameraPose(dir, &pose), InputError);
 }
 
 // A raw mesh of a 0.27 m square 1.2 m in front of the camera: 1.5 cm short of 0.30 m per side,
@@ -258,8 +253,7 @@ TEST(VisionAgeS, IsHowOldTheGraspTheMeshShowsIsAtItsStamp) {
       mesh << "\n";
     }
   }
-  CameraPose identity;
-  EXPECT_NEAR(VisionAgeS(dir / "mesh.csv", dir / "tcp.csv", identity), 0.27, 0.005);
+  EXPECT_NEAR(VisionAgeS(dir / "mesh.csv", dir / "tcp.csv", Eigen::Isometry3d::Identity()), 0.27, 0.005);
 }
 
 // The raw meshes of a session of the pack's cloth_id/ (not its calibration), sorted by name.
@@ -311,7 +305,7 @@ TEST(SeenAge, TheRealMeshesShowTheGraspAboutThreeTenthsOfASecondBeforeTheirStamp
     const std::string name = mesh.filename().string();
     const std::string stem = name.substr(0, name.size() - 9);
     const std::string n = stem.substr(0, stem.find('_'));
-    const double age = VisionAgeS(mesh, session / (stem + "_tcp.csv"), ReadCameraPose(session / (n + "_calibration_campose.csv")));
+    const double age = VisionAgeS(mesh, session / (stem + "_tcp.csv"), recording::ReadCameraPose(session / (n + "_calibration_campose.csv")));
     std::printf("train_2021_06_23/%s: %.3f s\n", stem.c_str(), age);
     ASSERT_TRUE(std::isfinite(age)) << stem;
     ages.push_back(age);
@@ -325,7 +319,7 @@ TEST(SeenAge, TheRealMeshesShowTheGraspAboutThreeTenthsOfASecondBeforeTheirStamp
   EXPECT_LT(ages.back(), 0.4);
   for (const char* run : {"session_2021_07_14/cl8_traj10_ts20_hp25_feedback_w20", "session_2021_07_15/cl5_traj10_ts15_hp30_w50"}) {
     const fs::path dir = data / "closed_loop" / run;
-    CameraPose pose;
+    Eigen::Isometry3d pose;
     ASSERT_TRUE(RecordedCameraPose(dir, &pose)) << run;
     const double age = VisionAgeS(dir / "mesh_camera.csv", dir / "tcp.csv", pose);
     std::printf("%s (closed loop, a check): %.3f s\n", run, age);
