@@ -51,7 +51,7 @@ RecoveredMesh RecoverGrid(const DepthImage& image, const Intrinsics& camera,
 /// (or the edge of the region of interest) within `erosion_px` along u and along v (the
 /// (2k+1) x (2k+1) square around it) is relabelled kNothing. A colour segmentation misses the
 /// shaded, mixed pixels along the cloth's edge, so the mesh fitted to its mask is smaller than
-/// the cloth by about that band on every side (docs/simulation.md, "The camera"). 0: unchanged.
+/// the cloth by about that band on every side (docs/simulation.md, "The lost outline"). 0: unchanged.
 /// Two passes of a running count (along u, then along v): O(pixels of the ROI) for any k.
 void ErodeClothMask(DepthImage& image, int erosion_px);
 
