@@ -371,6 +371,38 @@ TEST(Cli, ImportWithoutACameraPoseOrMeshRecordingsSaysSoAndWritesNothing) {
   EXPECT_FALSE(fs::exists(d / "none_out"));
 }
 
+// --with-tcp: the measured TCP beside each mesh into tcp.csv; a mesh without one is one line,
+// exit 2, nothing written.
+TEST(Cli, ImportWithTcpTakesTheMeasuredTcpOrSaysItIsMissing) {
+  const fs::path d = FreshDir("import_with_tcp");
+  const fs::path session = d / "session";
+  fs::create_directories(session);
+  WriteFile(session / "n4_traj8_1_mesh.csv", PackMesh(30, 0.05));
+  WriteFile(session / "n4_calibration_campose.csv", kCampose);
+  const CliResult missing = RunCli("import '" + session.string() + "' --out '" + (d / "out").string() + "' --no-trim --with-tcp");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_EQ(missing.err, (session / "n4_traj8_1_mesh.csv").string() +
+                             ": --with-tcp: no n4_traj8_1_tcp.csv beside it (the pack's measured TCP; the validation session has none)\n");
+  EXPECT_FALSE(fs::exists(d / "out"));
+  // The mesh's stamps: PackMesh's (read back from the file).
+  const std::string mesh = ReadFile(session / "n4_traj8_1_mesh.csv");
+  const std::string row1 = mesh.substr(mesh.find('\n') + 1);
+  const long long t0 = std::stoll(row1.substr(row1.find(',') + 1));
+  std::string tcp = "rec_ns,stamp_ns,seq,px,py,pz,qx,qy,qz,qw\n";
+  for (int k = -2; k < 62; ++k) {
+    const long long st = t0 + k * 50000000LL;
+    tcp += std::to_string(st) + "," + std::to_string(st) + "," + std::to_string(k + 2) + ",0.1,-0.4,0.3,0,0,0,1\n";
+  }
+  WriteFile(session / "n4_traj8_1_tcp.csv", tcp);
+  const CliResult ok = RunCli("import '" + session.string() + "' --out '" + (d / "out").string() + "' --no-trim --with-tcp");
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_TRUE(fs::exists(d / "out" / "n4_traj8_1" / "tcp.csv"));
+  EXPECT_THAT(ReadFile(d / "out" / "n4_traj8_1" / "meta.json"), ::testing::HasSubstr("n4_traj8_1_tcp.csv"));
+  const CliResult replay = RunCli("replay configs/validation/fem_som_n4.json --recording '" + (d / "out" / "n4_traj8_1").string() +
+                                  "' --drive tcp --no-horizon --out '" + (d / "replay").string() + "'");
+  EXPECT_EQ(replay.exit_code, 0) << replay.err;
+}
+
 TEST(Cli, ImportOutlierStepSaysHowMuchItReplaced) {
   const fs::path d = FreshDir("import_outliers");
   WriteFile(d / "n4_calibration_campose.csv", kCampose);

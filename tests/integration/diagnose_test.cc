@@ -389,5 +389,26 @@ TEST(DiagnoseReplay, CommandDriveSeesTheLagTheMeshDriveHides) {
   fs::remove_all(dir);
 }
 
+// Driven by the measured TCP (a recording with tcp.csv and no command, as the pack's
+// 2021-06-23 session imported with --with-tcp), a lag between the drive and the mesh is the
+// sensing's: the cloth cannot lag the arm that holds it. A hidden sensor latency is named as
+// one, not as a command-to-mesh lag.
+TEST(DiagnoseDrive, DrivenByTheTcpALagIsTheSensings) {
+  const fs::path dir = FreshDir("diagnose_tcp_drive");
+  const CliResult s = RunCli("synth configs/diagnose/fem5.json --out '" + (dir / "rec").string() +
+                             "' --seed 3 --with-tcp --set '/som/effects=[{\"plugin\": \"effect/sensor_latency\", \"latency_s\": 0.1}]'");
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  fs::remove(dir / "rec" / "grasp.csv");
+  const CliResult r = RunCli("diagnose configs/diagnose/fem5.json --recording '" + (dir / "rec").string() + "' --drive tcp --out '" +
+                             (dir / "diag").string() + "' --max-effects 1 --no-plot --quiet --no-refit");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json d = ReadJson(dir / "diag" / "diagnosis.json");
+  ExpectOnly(d, "effect/sensor_latency");
+  ExpectNear(Fitted(d, "effect/sensor_latency", "latency_s"), 0.1, 0.15, 0.006, "latency");
+  EXPECT_THAT(d["verdict"].get<std::string>(), Not(HasSubstr("command-to-mesh")));
+  EXPECT_THAT(d["rounds"][0].dump(), HasSubstr("driven by the measured TCP"));
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace clothmpc::testing

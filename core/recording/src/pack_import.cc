@@ -359,6 +359,80 @@ Recording Process(const Recording& raw, const Eigen::Isometry3d& X_WC, const Pac
   return r;
 }
 
+fs::path PackTcpFileFor(const fs::path& mesh_csv) {
+  const std::string name = mesh_csv.filename().string();
+  const std::string suffix = "_mesh.csv";
+  if (name.size() <= suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) return {};
+  return mesh_csv.parent_path() / (name.substr(0, name.size() - suffix.size()) + "_tcp.csv");
+}
+
+Track ReadPackTcp(const fs::path& tcp_csv, const fs::path& mesh_csv, const Recording& processed) {
+  // The mesh's first stamp: the origin of its frame times (ReadPackMesh).
+  long long mesh_t0 = 0;
+  {
+    CheckInputFile(mesh_csv, kMaxTableFileBytes, "a data-pack mesh CSV file");
+    std::ifstream in(mesh_csv);
+    std::string line;
+    std::getline(in, line);
+    if (!std::getline(in, line)) throw InputError(mesh_csv.string() + ":2: no frames");
+    const std::vector<std::string> f = Split(Trimmed(line));
+    if (f.size() < 2) throw InputError(mesh_csv.string() + ":2: expected rec_ns,stamp_ns,...");
+    mesh_t0 = std::strtoll(f[1].c_str(), nullptr, 10);
+  }
+  CsvOptions o;
+  o.has_header = true;
+  const NumericTable t = ReadNumericCsv(tcp_csv, o);
+  const std::vector<std::string> want{"rec_ns", "stamp_ns", "seq", "px", "py", "pz", "qx", "qy", "qz", "qw"};
+  if (t.header != want) throw InputError(tcp_csv.string() + ":1: expected the columns rec_ns,stamp_ns,seq,px,py,pz,qx,qy,qz,qw");
+  // The frames' times after Process: a trim kept [kept_from_s, kept_to_s] and padded `pad`
+  // still samples before it, so a time t of the raw frames is now t - kept_from_s + pad dt.
+  const double first = processed.t_s.front(), last = processed.t_s.back();
+  double shift = 0, recorded_first = first, recorded_last = last;  // the frames that are not padding
+  for (const nlohmann::json& step : processed.meta.value("processing", nlohmann::json::array())) {
+    if (step.value("step", "") == "trim") {
+      const double from = step["kept_from_s"].get<double>(), to = step["kept_to_s"].get<double>();
+      shift = -from + step["pad"].get<double>() * processed.UniformStep();
+      recorded_first = from + shift, recorded_last = to + shift;
+    }
+  }
+  std::vector<double> times;
+  std::vector<Eigen::Matrix<double, 1, 7>> rows;
+  double period = 0;
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    const std::vector<double>& v = t.rows[r];
+    // stamp_ns as read (a double: sub-microsecond rounding at 1.6e18 ns, far below a TCP period)
+    const double at = (v[1] - static_cast<double>(mesh_t0)) * 1e-9 + shift;
+    Eigen::Matrix<double, 1, 7> pose;
+    pose << v[3], v[4], v[5], v[6], v[7], v[8], v[9];
+    if (!pose.allFinite()) throw InputError(tcp_csv.string() + ":" + std::to_string(r + 2) + ": a pose value is not a finite number");
+    if (!times.empty() && !(at > times.back())) continue;
+    if (!times.empty()) period = std::max(period, at - times.back());
+    times.push_back(at);
+    rows.push_back(pose);
+  }
+  if (times.size() < 2) throw InputError(tcp_csv.string() + ": fewer than 2 poses");
+  // The recorded frames must be covered (to a TCP period or two); a trim's padding, still
+  // samples outside the recorded span, gets the held first and last poses.
+  if (times.front() > recorded_first + 2 * period || times.back() < recorded_last - 2 * period) {
+    throw InputError(tcp_csv.string() + ": covers " + std::to_string(times.front()) + " s to " + std::to_string(times.back()) +
+                     " s of " + mesh_csv.filename().string() + "'s frames, which run from " + std::to_string(recorded_first) +
+                     " s to " + std::to_string(recorded_last) + " s; expected a TCP over every frame");
+  }
+  Track track;
+  if (times.front() > first) {
+    times.insert(times.begin(), first);
+    rows.insert(rows.begin(), rows.front());
+  }
+  if (times.back() < last) {
+    times.push_back(last);
+    rows.push_back(rows.back());
+  }
+  track.t_s = times;
+  track.values.resize(static_cast<Eigen::Index>(rows.size()), 7);
+  for (size_t i = 0; i < rows.size(); ++i) track.values.row(static_cast<Eigen::Index>(i)) = rows[i];
+  return track;
+}
+
 fs::path CameraPoseFileFor(const fs::path& mesh_csv, int n) {
   const fs::path campose = mesh_csv.parent_path() / ("n" + std::to_string(n) + "_calibration_campose.csv");
   std::error_code ec;

@@ -1,6 +1,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -297,6 +299,75 @@ TEST(PackImport, ProcessingResamplesTrimsAndPads) {
   EXPECT_GT((r.positions.col(50) - r.positions.col(51)).norm(), 0.0);
   // World frame: the cloth hangs in front of the robot (y about -0.4) with z up.
   EXPECT_NEAR(r.positions.row(169).mean(), -0.4, 0.2);
+}
+
+// The measured TCP beside a pack mesh, on the mesh's times after the processing: a 2 x 2 mesh
+// whose nodes move between 1 s and 2 s of its 3 s, a TCP whose x is 0.01 t (t since the mesh's
+// first stamp), resampled to 20 ms and trimmed: every TCP sample keeps x = 0.01 (t - shift) with
+// the trim's shift, and the padding gets the held first and last poses.
+TEST(PackImport, TheMeasuredTcpFollowsTheMeshsTimesThroughTheTrim) {
+  const fs::path d = Temp("pack_tcp");
+  fs::create_directories(d);
+  const long long t0 = 1624000000000000000LL;
+  {
+    std::ofstream m(d / "n2_traj8_1_mesh.csv");
+    m << "rec_ns,stamp_ns,seq,n";
+    for (const char* a : {"x", "y", "z"}) {
+      for (int k = 0; k < 4; ++k) m << "," << a << k;
+    }
+    m << "\n";
+    for (int f = 0; f <= 30; ++f) {
+      const double t = 0.1 * f, dx = 0.2 * std::clamp(t - 1.0, 0.0, 1.0);
+      m << t0 + f * 100000000LL << "," << t0 + f * 100000000LL << "," << f << ",2";
+      const double x[4] = {-0.15 + dx, -0.15 + dx, 0.15 + dx, 0.15 + dx}, y[4] = {-0.15, 0.15, -0.15, 0.15};
+      for (double v : x) m << "," << v;
+      for (double v : y) m << "," << v;
+      for (int k = 0; k < 4; ++k) m << ",1.2";
+      m << "\n";
+    }
+  }
+  const auto write_tcp = [&](double from_s, double to_s) {
+    std::ofstream tcp(d / "n2_traj8_1_tcp.csv");
+    tcp << "rec_ns,stamp_ns,seq,px,py,pz,qx,qy,qz,qw\n";
+    int k = 0;
+    for (double t = from_s; t <= to_s + 1e-9; t += 0.05, ++k) {
+      const long long st = t0 + std::llround(t * 1e9);
+      tcp << st << "," << st << "," << k << "," << 0.01 * t << ",-0.4,0.3,0,0,0,1\n";
+      if (k == 7) tcp << st << "," << st << "," << k << ",9,9,9,0,0,0,1\n";  // a repeated stamp: left out
+    }
+  };
+  write_tcp(-0.2, 3.2);
+  EXPECT_EQ(PackTcpFileFor(d / "n2_traj8_1_mesh.csv"), d / "n2_traj8_1_tcp.csv");
+  EXPECT_TRUE(PackTcpFileFor(d / "take.csv").empty());
+  const Recording raw = ReadPackMesh(d / "n2_traj8_1_mesh.csv");
+  PackProcessing steps;
+  steps.transform = false;
+  steps.resample_ts_s = 0.02;
+  steps.trim_pad = 5;
+  const Recording r = Process(raw, Eigen::Isometry3d::Identity(), steps);
+  const nlohmann::json trim = r.meta["processing"].back();
+  ASSERT_EQ(trim["step"], "trim");
+  const double shift = -trim["kept_from_s"].get<double>() + 5 * 0.02;
+  const Track tcp = ReadPackTcp(d / "n2_traj8_1_tcp.csv", d / "n2_traj8_1_mesh.csv", r);
+  ASSERT_GE(tcp.t_s.size(), 10u);
+  EXPECT_LE(tcp.t_s.front(), r.t_s.front());
+  EXPECT_GE(tcp.t_s.back(), r.t_s.back());
+  for (size_t i = 0; i < tcp.t_s.size(); ++i) {
+    // The stamps are read as doubles: 256 ns of resolution at 1.6e18 ns, 1e-6 s here at most.
+    EXPECT_NEAR(tcp.values(static_cast<Eigen::Index>(i), 0), 0.01 * (tcp.t_s[i] - shift), 0.01 * 1e-6) << i;
+    EXPECT_EQ(tcp.values(static_cast<Eigen::Index>(i), 6), 1.0);
+    if (i > 0) EXPECT_GT(tcp.t_s[i], tcp.t_s[i - 1]);
+  }
+  // A TCP that stops before the motion ends does not cover the frames.
+  write_tcp(-0.2, 1.5);
+  try {
+    ReadPackTcp(d / "n2_traj8_1_tcp.csv", d / "n2_traj8_1_mesh.csv", r);
+    ADD_FAILURE() << "a TCP over half the frames was taken";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("n2_traj8_1_tcp.csv: covers"));
+    EXPECT_THAT(e.what(), HasSubstr("expected a TCP over every frame"));
+  }
+  fs::remove_all(d);
 }
 
 TEST(Metrics, RewardWeighsRowsLikeTheAuthors) {

@@ -36,7 +36,7 @@ struct Args {
 };
 
 const char* const kSwitches[] = {"--no-reorder", "--no-nan-fill", "--no-transform", "--drop-swapped", "--outliers",
-                                 "--no-trim"};
+                                 "--no-trim", "--with-tcp"};
 
 Args ReadArgs(const ParsedArgs& p) {
   Args a;
@@ -196,6 +196,15 @@ int Import(const Args& a) {
     const Eigen::Isometry3d X_WC = steps.transform ? recording::ReadCameraPose(campose) : Eigen::Isometry3d::Identity();
     recording::Recording r = recording::Process(raw, X_WC, steps);
     if (!campose.empty()) r.meta["camera_pose_file"] = campose.string();
+    if (Has(a, "--with-tcp")) {
+      const fs::path tcp = recording::PackTcpFileFor(mesh_csv);
+      if (tcp.empty() || !fs::is_regular_file(tcp, ec)) {
+        throw InputError(mesh_csv.string() + ": --with-tcp: no " + (tcp.empty() ? std::string("<name>_tcp.csv (the mesh is not named <name>_mesh.csv)") : tcp.filename().string()) +
+                         " beside it (the pack's measured TCP; the validation session has none)");
+      }
+      r.tcp = recording::ReadPackTcp(tcp, mesh_csv, r);
+      r.meta["tcp_file"] = tcp.string();
+    }
     done.emplace_back(out, std::move(r));
   }
   if (!skipped.empty()) std::cerr << "clothmpc import: " << source.string() << ": " << skipped << "\n";
@@ -218,7 +227,7 @@ const CommandSpec& ImportSpec() {
       "recordings into the canonical format (a ROS 1 bag: import --rosbag)",
       {{"SOURCE --out DIR",
         {"--campose", "--no-reorder", "--no-nan-fill", "--no-transform", "--drop-swapped", "--outliers", "--smoothing",
-         "--ts", "--resize", "--no-trim"},
+         "--ts", "--resize", "--no-trim", "--with-tcp"},
         true},
        {"REC_DIR --out DIR", {"--trim-s", "--ts", "--resize"}, true}},
       "Converts the authors' open-loop recordings (data pack cloth_id/<session>/<n>_traj<T>_<k>_mesh.csv:\n"
@@ -230,7 +239,7 @@ const CommandSpec& ImportSpec() {
       "of n<n>_calibration_campose.csv (the same mesh size n) next to it; --campose FILE gives it\n"
       "for recordings named otherwise. Processing (the authors'), each step named and optional:\n"
       "--no-reorder, --no-nan-fill, --no-transform, --drop-swapped, --outliers, --smoothing, --ts,\n"
-      "--resize, --no-trim (below).\n"
+      "--resize, --no-trim (below); --with-tcp adds the measured TCP.\n"
       "A ROS 1 bag (the authors' closed-loop bags, or a run with /output/rosbag): clothmpc import\n"
       "--rosbag FILE.bag --out DIR; see clothmpc import --rosbag --help.\n"
       "A canonical recording folder (meta.json; e.g. another simulator's or a camera's, with any\n"
@@ -256,7 +265,10 @@ const CommandSpec& ImportSpec() {
        {"--no-trim", "",
         "keep the still start and end (default: trim, pad 50 still samples;\n"
         "needs --ts)"},
-       {"--trim-s", "BEGIN:END", "a canonical recording folder only: keep the frames in [BEGIN, END] s"}},
+       {"--trim-s", "BEGIN:END", "a canonical recording folder only: keep the frames in [BEGIN, END] s"},
+       {"--with-tcp", "",
+        "also the measured TCP: <name>_tcp.csv beside <name>_mesh.csv into tcp.csv, on\n"
+        "the mesh's times (moved with the trim, held over its padding); 2021-06-23 only"}},
       ""};
   return spec;
 }

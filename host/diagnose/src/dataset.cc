@@ -38,6 +38,10 @@ void CheckTrackCovers(const std::string& name, const recording::Recording& r, ru
 
 }  // namespace
 
+bool Dataset::driven_by_tcp() const {
+  return !drives.empty() && std::all_of(drives.begin(), drives.end(), [](runner::Drive d) { return d == runner::Drive::kTcp; });
+}
+
 int Dataset::num_heldout_blocks() const {
   int n = 0;
   for (const Block& b : blocks) n += b.heldout ? 1 : 0;
@@ -88,18 +92,22 @@ double NoiseSigmaAt(const Eigen::MatrixXd& p, const std::vector<double>& t_s) {
 
 namespace {
 
-// --align-command: the mean offset of both corners at frame 0 (mesh upper corners - command),
-// added to every command of the recording.
+// --align-command: the mean offset of both corners at frame 0 (mesh upper corners - the
+// driving path: the command, or the corners of the measured TCP), added to every sample of that
+// path (a TCP's position; both corners move with it).
 Eigen::Vector3d AlignCommand(recording::Recording& r, runner::Drive drive, const AlignOptions& options) {
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-  if (options.align_command_offset && drive == runner::Drive::kCommand) {
-    // The mean offset of both corners at frame 0: mesh upper corners - command.
+  if (options.align_command_offset && (drive == runner::Drive::kCommand || drive == runner::Drive::kTcp)) {
     const Eigen::MatrixXd u = runner::DrivingCorners(r, drive, options.tcp_offset_m);
     const Eigen::MatrixXd m = runner::DrivingCorners(r, runner::Drive::kMesh);
     offset = 0.5 * ((m.col(0).head<3>() - u.col(0).head<3>()) + (m.col(0).tail<3>() - u.col(0).tail<3>()));
-    for (Eigen::Index k = 0; k < r.grasp->values.rows(); ++k) {
-      r.grasp->values.row(k).head<3>() += offset.transpose();
-      r.grasp->values.row(k).tail<3>() += offset.transpose();
+    if (drive == runner::Drive::kCommand) {
+      for (Eigen::Index k = 0; k < r.grasp->values.rows(); ++k) {
+        r.grasp->values.row(k).head<3>() += offset.transpose();
+        r.grasp->values.row(k).tail<3>() += offset.transpose();
+      }
+    } else {
+      for (Eigen::Index k = 0; k < r.tcp->values.rows(); ++k) r.tcp->values.row(k).head<3>() += offset.transpose();
     }
   }
   return offset;
@@ -173,6 +181,7 @@ Dataset Align(const std::vector<std::string>& names, const std::vector<recording
   d.tcp_offset_m = options.tcp_offset_m;
   d.start = options.start;
   d.all_have_tcp = !recordings.empty();
+  d.all_have_grasp = !recordings.empty();
   if (!(options.block_s >= 2 * ts_s)) {
     throw InputError("--block-s " + std::to_string(options.block_s) + ": expected at least two steps (" +
                      std::to_string(2 * ts_s) + " s)");
@@ -205,6 +214,7 @@ Dataset Align(const std::vector<std::string>& names, const std::vector<recording
     }
     const Eigen::Vector3d offset = AlignCommand(r, drive, options);
     d.all_have_tcp = d.all_have_tcp && r.tcp.has_value();
+    d.all_have_grasp = d.all_have_grasp && r.grasp.has_value();
     const int T = r.num_frames();
     if (T < 3) throw InputError(names[i] + ": " + std::to_string(T) + " frames; expected at least 3");
     CheckTrackCovers(names[i], r, drive);

@@ -116,7 +116,22 @@ void Choose(Round& round, const Dataset& data, const DecisionSettings& s) {
       if (round.fits[i].plugin == other) oi = static_cast<int>(i);
     }
     const bool tie = oi >= 0 && round.fits[static_cast<size_t>(oi)].scores.heldout_mse <= w->scores.heldout_mse * (1 + s.lag_tie_tolerance);
-    if (data.all_have_tcp && round.located.has_tcp_lags) {
+    if (data.driven_by_tcp()) {
+      // The model is driven by the measured arm: the cloth cannot lag the arm that holds it
+      // (an actuation delay of the TCP is not a physical effect), so a lag between the drive
+      // and the mesh is the sensing's.
+      const std::string want = "effect/sensor_latency";
+      if (want != w->plugin && oi >= 0 && round.fits[static_cast<size_t>(oi)].significant) {
+        pick = oi;
+        w = &round.fits[static_cast<size_t>(pick)];
+        pick_reason = "";
+      }
+      lag_note = want == w->plugin
+                     ? std::string("; the model is driven by the measured TCP, which the cloth cannot lag, so the fitted ") +
+                           Fmt("%.1f ms", FittedLag(*w) * 1e3) + " lag is the sensing's (sensor latency)"
+                     : std::string("; the model is driven by the measured TCP, so a lag would be the sensing's, but "
+                                   "effect/sensor_latency was not significant");
+    } else if (data.all_have_tcp && round.located.has_tcp_lags) {
       // With the measured arm path: a lag between command and arm is the robot's (actuation
       // delay); a lag between the arm and the mesh is the sensing's (sensor latency).
       const double lag = FittedLag(*w), robot = round.located.lag_command_to_tcp_s;

@@ -194,7 +194,7 @@ void AddRecording(const Dataset& data, size_t i, const runner::ReplayResult& rep
     ++s.frames;
   }
   s.lag_sum += CrossCorrelation(v_real, v_model, s.max_lag) * static_cast<double>(T);
-  if (data.all_have_tcp) {
+  if (data.all_have_tcp && data.all_have_grasp) {
     const Eigen::MatrixXd cmd = runner::DrivingCorners(data.recordings[i], runner::Drive::kCommand);
     const Eigen::MatrixXd tcp = runner::DrivingCorners(data.recordings[i], runner::Drive::kTcp, data.tcp_offset_m);
     const Eigen::MatrixXd upper = runner::DrivingCorners(data.recordings[i], runner::Drive::kMesh);
@@ -292,7 +292,7 @@ void SummariseDynamics(const Dataset& data, const ResidualSums& s, const std::ve
   j["lag_s"] = L.lag_s;
   j["lag_correlation_at_0"] = L.lag_curve[max_lag];
   j["lag_correlation_at_peak"] = L.lag_curve.maxCoeff();
-  if (data.all_have_tcp) {
+  if (data.all_have_tcp && data.all_have_grasp) {
     L.has_tcp_lags = true;
     L.lag_command_to_tcp_s = PeakLag(s.lag_ct_sum / total_T, max_lag) * dt;
     L.lag_tcp_to_mesh_s = PeakLag(s.lag_tm_sum / total_T, max_lag) * dt;

@@ -51,6 +51,19 @@ Recording ReadPackMesh(const std::filesystem::path& mesh_csv);
 /// authors' pipeline at strong in-plane rotations).
 bool ReorderFrame(Eigen::Ref<Eigen::VectorXd> frame, int n);
 
+/// The measured TCP of a pack recording (`<n>_traj<T>_<k>_tcp.csv` beside its mesh: rec_ns,
+/// stamp_ns, seq, px..qw, world frame) as the recording's tcp track, on the times of
+/// `processed`, the mesh after Process: stamp_ns relative to the mesh file's first stamp, moved
+/// as a trim moved the frames (meta.json processing "trim": kept_from_s, pad) and held at its
+/// first and last pose so that it covers every frame. Rows whose stamp does not advance are
+/// left out (the WAM's driver repeats a stamp now and then).
+/// @throws InputError "FILE:LINE: ..." for a malformed file, or when the TCP starts after the
+/// first kept frame or ends before the last (more than one TCP period).
+Track ReadPackTcp(const std::filesystem::path& tcp_csv, const std::filesystem::path& mesh_csv, const Recording& processed);
+
+/// `<stem>_tcp.csv` beside `<stem>_mesh.csv` (empty when the mesh file is not named so).
+std::filesystem::path PackTcpFileFor(const std::filesystem::path& mesh_csv);
+
 /// Runs the chosen processing on a raw recording; `camera_pose` is used by `transform`.
 Recording Process(const Recording& raw, const Eigen::Isometry3d& camera_pose,
                   const PackProcessing& steps);

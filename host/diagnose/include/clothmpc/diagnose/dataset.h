@@ -63,6 +63,10 @@ struct Dataset {
   double tcp_offset_m = 0.09;
   runner::Start start = runner::Start::kFlat;
   bool all_have_tcp = false;
+  bool all_have_grasp = false;  ///< grasp.csv (the command) on every recording
+  /// Every recording is driven by its measured TCP: the cloth cannot lag the arm that holds it,
+  /// so a lag between the drive and the mesh is the sensing's (decide.cc).
+  bool driven_by_tcp() const;
   int num_heldout_blocks() const;
 };
 
