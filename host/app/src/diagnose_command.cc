@@ -197,8 +197,9 @@ const CommandSpec& DiagnoseSpec() {
       "the white vision noise per coordinate (default: estimated from 4th divided differences).\n"
       "--start: replays start from the cloth hanging flat from the driving corners (default: a noisy\n"
       "frame 0 would be an inextensible model's rest shape) or from frame 0 (the authors').\n"
-      "--align-command shifts each command to start at frame 0's upper corners (a camera calibration\n"
-      "offset). DIR gets augmented_config.json (the config with the effects, for clothmpc run),\n"
+      "--align-command shifts the driving path (the command, or the TCP with --drive tcp) to start at\n"
+      "frame 0's upper corners (a camera calibration offset). Driven by the TCP, a lag is named the\n"
+      "sensing's (the cloth cannot lag the arm that holds it). DIR gets augmented_config.json (the config with the effects, for clothmpc run),\n"
       "diagnosis.json, fits.csv, rmse.csv, round<k>_{heatmap,spectra,lag}.csv and diagnosis.png/pdf\n"
       "(tools/plot/diagnose_plot.py). -j N fits N candidates at once. --max-evaluations N: BOBYQA's\n"
       "budget per candidate after a coarse scan (default: the library's settings).\n",
@@ -211,7 +212,7 @@ const CommandSpec& DiagnoseSpec() {
        {"--block-s", "S", "the length of the fitting and held-out blocks [s] (default 0.4)"},
        {"--drive", "auto|mesh|command|tcp", "what drives the model (default auto: grasp.csv when present)"},
        {"--start", "flat|frame0", "the replays' start (default flat)"},
-       {"--align-command", "", "shift each command to start at frame 0's upper corners"},
+       {"--align-command", "", "shift the command (or the TCP) to start at frame 0's upper corners"},
        {"--refit", "NAME", "a model parameter fitted with the base and every candidate (replaces the library's list)",
         true},
        {"--no-refit", "", "fit no model parameter"},
