@@ -229,6 +229,25 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
 int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
 // A cloth that is not a cloth config: one line naming the file, exit 2, nothing written.
+// The real camera's settings go to the simulated Kinect only: a scheme with another sensor keeps
+// its own entry (nothing of sensor/rgbd_sim's is set on it), and comparison.json says no camera
+// was set.
+TEST(SimVsReal, AnotherSensorKeepsItsOwnSettings) {
+  ASSERT_TRUE(fs::exists(DataPack() / kRun / "som_state_4x4.csv"))
+      << "the authors' data pack is missing (looked at " << DataPack() << "); this test did not run";
+  const fs::path out = FreshDir("sim_vs_real_ideal");
+  const CliResult r = RunCli("sim-vs-real " + kExperiment + " --no-plot --out '" + out.string() +
+                             "' --set '/sensor={\"plugin\": \"sensor/ideal\"}'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json cfg = ReadJson(out / kExperiment / "run" / "config.resolved.json");
+  EXPECT_EQ(cfg["sensor"]["plugin"], "sensor/ideal");
+  EXPECT_FALSE(cfg["sensor"].contains("segmentation_erosion_px"));
+  EXPECT_FALSE(cfg["sensor"].contains("stamp"));
+  const json c = ReadJson(out / kExperiment / "comparison.json");
+  EXPECT_TRUE(c["sim_camera"].is_null() || c["sim_camera"].empty()) << c["sim_camera"];
+  fs::remove_all(out);
+}
+
 TEST(SimVsReal, ABadClothIsOneLineAndWritesNothing) {
   const fs::path dir = FreshDir("sim_vs_real_cloth");
   const CliResult missing = RunCli("sim-vs-real --all --cloth " + (dir / "nope.json").string() + " --out " + (dir / "out").string());
