@@ -269,6 +269,14 @@ std::vector<fs::path> SessionMeshes(const fs::path& session) {
   return files;
 }
 
+// Sorts `values` and prints their median and range; returns the (upper) median.
+double PrintedMedian(std::vector<double>& values, const char* format) {
+  std::sort(values.begin(), values.end());
+  const double median = values[values.size() / 2];
+  std::printf(format, values.size(), median, values.front(), values.back());
+  return median;
+}
+
 // The band sim-vs-real gives its simulated camera (compare.cc kRealSegmentationErosionPx): the
 // real segmentation's, measured on the pack's two open-loop sessions (the cloth at rest before
 // each motion), none of which is a closed-loop run that sim-vs-real compares.
@@ -285,10 +293,7 @@ TEST(SeenBand, TheRealSegmentationMissesAboutSixPixelsOfTheClothsOutline) {
     }
   }
   ASSERT_EQ(bands.size(), 32u);  // 11 of 2021-05-27 (n 10), 21 of 2021-06-23 (n 4, 7, 13)
-  std::sort(bands.begin(), bands.end());
-  const double median = bands[bands.size() / 2];
-  std::printf("median over %zu recordings: %.2f px (range %.2f to %.2f)\n", bands.size(), median, bands.front(), bands.back());
-  EXPECT_NEAR(median, 6.0, 0.5);
+  EXPECT_NEAR(PrintedMedian(bands, "median over %zu recordings: %.2f px (range %.2f to %.2f)\n"), 6.0, 0.5);
   EXPECT_GT(bands.front(), 3.0);
   EXPECT_LT(bands.back(), 12.0);
 }
@@ -311,10 +316,7 @@ TEST(SeenAge, TheRealMeshesShowTheGraspAboutThreeTenthsOfASecondBeforeTheirStamp
     ages.push_back(age);
   }
   ASSERT_EQ(ages.size(), 21u);
-  std::sort(ages.begin(), ages.end());
-  const double median = ages[ages.size() / 2];
-  std::printf("median over %zu recordings: %.3f s (range %.3f to %.3f)\n", ages.size(), median, ages.front(), ages.back());
-  EXPECT_NEAR(median, 0.29, 0.02);
+  EXPECT_NEAR(PrintedMedian(ages, "median over %zu recordings: %.3f s (range %.3f to %.3f)\n"), 0.29, 0.02);
   EXPECT_GT(ages.front(), 0.2);
   EXPECT_LT(ages.back(), 0.4);
   for (const char* run : {"session_2021_07_14/cl8_traj10_ts20_hp25_feedback_w20", "session_2021_07_15/cl5_traj10_ts15_hp30_w50"}) {
