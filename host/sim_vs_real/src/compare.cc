@@ -117,8 +117,8 @@ struct Job {
 
 // The real segmentation's lost outline, in pixels per side: the median over the pack's two
 // open-loop sessions (32 recordings of the 0.30 m cloth at rest, 0.98 m and 1.21 m from the
-// camera; `ctest -R SeenBand`, docs/recordings.md "The camera's view of the cloth"), data that
-// none of the closed-loop runs compared here is part of.
+// camera; `ctest -R SeenBand`, docs/simulation.md "The lost outline"), data that none of the
+// closed-loop runs compared here is part of.
 constexpr int kRealSegmentationErosionPx = 6;
 // How old the cloth a real mesh shows is when it is published, and stamped (its stamp is its
 // reception in every mesh of the closed-loop runs): the median over the 2021-06-23 open-loop
@@ -128,8 +128,9 @@ constexpr double kRealVisionAgeS = 0.29;
 
 // The simulated camera as the real one was: at the run's calibrated pose (the pack's
 // camera_pose.csv) when it has one, seeing the cloth through a segmentation that misses its
-// outline as the real one did, its meshes as old when published and stamped when published. Only for the simulated Kinect (another sensor is left as the
-// config has it). Returns the overrides, fills `camera` with what was done.
+// outline as the real one did, its meshes as old when published and stamped when published.
+// Only for the simulated Kinect (another sensor is left as the config has it). Returns the
+// overrides; fills `camera` with what was done (comparison.json's sim_camera).
 std::vector<config::Override> RealCamera(const fs::path& pack_dir, json& camera) {
   std::vector<config::Override> o;
   Eigen::Isometry3d pose;
