@@ -187,6 +187,9 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   // At rest it sees the lower edge about as narrow as the real camera did (0.261 m; the cloth is
   // 0.30 m, 0.297 m without the lost outline).
   EXPECT_EQ(c["sim_camera"]["segmentation_erosion_px"], 6);
+  EXPECT_THAT(ReadFile(out / "report.md"), ::testing::HasSubstr("Simulated camera: the real one as measured on the pack's open-loop "
+                                                                "sessions, 6 px of the cloth's outline lost, meshes 0.29 s old"));
+  EXPECT_THAT(ReadFile(out / "report.md"), ::testing::HasSubstr("at the run's calibrated pose on 0 of the 1 runs"));
   EXPECT_DOUBLE_EQ(c["sim_camera"]["latency_s"].get<double>(), 0.29);
   EXPECT_EQ(c["sim_camera"]["stamp"], "publish");
   EXPECT_THAT(c["sim_camera"]["pose_from"].get<std::string>(), ::testing::HasSubstr("no camera_pose.csv"));
@@ -245,6 +248,7 @@ TEST(SimVsReal, AnotherSensorKeepsItsOwnSettings) {
   EXPECT_FALSE(cfg["sensor"].contains("stamp"));
   const json c = ReadJson(out / kExperiment / "comparison.json");
   EXPECT_TRUE(c["sim_camera"].is_null() || c["sim_camera"].empty()) << c["sim_camera"];
+  EXPECT_THAT(ReadFile(out / "report.md"), ::testing::HasSubstr("Simulated camera: the config's /sensor as it is"));
   fs::remove_all(out);
 }
 

@@ -334,6 +334,26 @@ double Get(const json& j, const char* a, const char* b = nullptr) {
   return v.is_number() ? v.get<double>() : kNaN;
 }
 
+// What the simulated camera was, for report.md: the real camera's settings when they were set
+// (the same on every run but the pose), else that the config's camera was kept.
+std::string CameraLine(const std::vector<json>& rows) {
+  int posed = 0, set = 0;
+  json any;
+  for (const json& c : rows) {
+    const json& cam = c.value("sim_camera", json());
+    if (!cam.is_object() || !cam.contains("segmentation_erosion_px")) continue;
+    ++set;
+    any = cam;
+    posed += cam.value("pose_from", "").find("camera_pose.csv") != std::string::npos &&
+             cam.value("pose_from", "").find("no camera_pose.csv") == std::string::npos;
+  }
+  if (set == 0) return "Simulated camera: the config's /sensor as it is (not the simulated Kinect, or no run).\n\n";
+  return "Simulated camera: the real one as measured on the pack's open-loop sessions, " +
+         std::to_string(any["segmentation_erosion_px"].get<int>()) + " px of the cloth's outline lost, meshes " +
+         Fmt(any["latency_s"].get<double>(), "%.2f") + " s old when published and stamped then; at the run's calibrated pose on " +
+         std::to_string(posed) + " of the " + std::to_string(set) + " runs (the others: the config's); comparison.json sim_camera.\n\n";
+}
+
 void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::string& cloth_label, bool quiet) {
   std::ostringstream md, csv;
   md << "# Does the simulated scheme predict the real one? (clothmpc sim-vs-real)\n\n"
@@ -342,7 +362,7 @@ void WriteTables(const fs::path& out, const std::vector<json>& rows, const std::
      << "in mm; the real one is the pack's naive KPI1. (a) MPC, (b) robot, (c) cloth + vision: clothmpc report's "
      << "decomposition (RMSE of the norm, mean of the corners); (d) bias: the norm of the mean of ref - vis (its constant "
      << "part); (e) ref - y and (f) vis - y: the simulated cloth's true corners.\n\n"
-     << "| run | traj | Ts ms | Hp | W_V | real mm | sim mm | sim - real mm | within 1 cm | real (a) | real (b) | real (c) | "
+     << CameraLine(rows) << "| run | traj | Ts ms | Hp | W_V | real mm | sim mm | sim - real mm | within 1 cm | real (a) | real (b) | real (c) | "
         "real (d) bias | sim (a) | sim (b) | sim (c) | sim (d) bias | sim (e) | sim (f) |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   csv << "run,trajectory,ts_s,horizon_steps,vision_weight,real_error_m,sim_error_m,difference_m,within_1cm,"
