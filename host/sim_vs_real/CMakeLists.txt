@@ -8,6 +8,6 @@ clothmpc_add_package(sim_vs_real SOURCES src/closed_loop_index.cc src/samples.cc
 if(CLOTHMPC_BUILD_TESTS)
   clothmpc_add_test(sim_vs_real_samples_test SOURCES tests/samples_test.cc
     LINK clothmpc_sim_vs_real clothmpc::report clothmpc::reference clothmpc::recording clothmpc::common LABELS sim_vs_real
-    DATA_PACK "SeenBand[.]" "SeenAge[.]")
+    DATA_PACK "SeenBand[.]" "SeenAge[.]" "SeenWander[.]")
   target_include_directories(sim_vs_real_samples_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 endif()

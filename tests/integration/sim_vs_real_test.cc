@@ -192,6 +192,8 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   EXPECT_THAT(ReadFile(out / "report.md"), ::testing::HasSubstr("at the run's calibrated pose on 0 of the 1 runs"));
   EXPECT_DOUBLE_EQ(c["sim_camera"]["latency_s"].get<double>(), 0.29);
   EXPECT_EQ(c["sim_camera"]["stamp"], "publish");
+  EXPECT_DOUBLE_EQ(c["sim_camera"]["segmentation_wander_m"][0].get<double>(), 0.012);
+  EXPECT_DOUBLE_EQ(c["sim_camera"]["segmentation_wander_correlation_s"].get<double>(), 0.12);
   EXPECT_THAT(c["sim_camera"]["pose_from"].get<std::string>(), ::testing::HasSubstr("no camera_pose.csv"));
   const double real_width = Num(row.at("real_seen_lower_width_m")), sim_width = Num(row.at("sim_seen_lower_width_m"));
   EXPECT_LT(sim_width, 0.285);
@@ -209,6 +211,7 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
   EXPECT_EQ(cfg["sensor"]["segmentation_erosion_px"], 6);
   EXPECT_DOUBLE_EQ(cfg["sensor"]["latency_s"].get<double>(), 0.29);
   EXPECT_EQ(cfg["sensor"]["stamp"], "publish");
+  EXPECT_EQ(cfg["sensor"]["segmentation_wander_m"], json::parse("[0.012, 0.009, 0.006]"));
   EXPECT_EQ(cfg["som"]["plugin"], "model/fem_som");  // the paper's SOM, as configs/default.json has it
   EXPECT_EQ(cfg["som"]["n_rows"], 10);
   for (const char* m : {"com", "bsom"}) {

@@ -125,6 +125,11 @@ constexpr int kRealSegmentationErosionPx = 6;
 // session, 0.288 s (0.20-0.32 s over 21 recordings), from the grasped corners against the
 // measured TCP (`ctest -R SeenAge`), to the 10 ms.
 constexpr double kRealVisionAgeS = 0.29;
+// What is left of the seen grasp's error once that age is out, per camera axis (x right, y
+// down, z depth) and its correlation time: the medians over the same 21 recordings, 12.0, 8.8
+// and 5.8 mm and 0.12 s (`ctest -R SeenWander`), to the millimetre and the 10 ms.
+constexpr double kRealVisionWanderM[3] = {0.012, 0.009, 0.006};
+constexpr double kRealVisionWanderCorrelationS = 0.12;
 
 // The simulated camera as the real one was: at the run's calibrated pose (the pack's
 // camera_pose.csv) when it has one, seeing the cloth through a segmentation that misses its
@@ -153,9 +158,16 @@ std::vector<config::Override> RealCamera(const fs::path& pack_dir, json& camera)
   o.push_back({"/sensor/latency_s=" + Exact(kRealVisionAgeS),
                "clothmpc sim-vs-real (the real meshes' age when published, measured on the 2021-06-23 session)"});
   o.push_back({"/sensor/stamp=\"publish\"", "clothmpc sim-vs-real (the real meshes are stamped when published)"});
+  const std::string wander = "[" + Exact(kRealVisionWanderM[0]) + "," + Exact(kRealVisionWanderM[1]) + "," + Exact(kRealVisionWanderM[2]) + "]";
+  o.push_back({"/sensor/segmentation_wander_m=" + wander,
+               "clothmpc sim-vs-real (the real meshes' wander against the measured TCP, 2021-06-23)"});
+  o.push_back({"/sensor/segmentation_wander_correlation_s=" + Exact(kRealVisionWanderCorrelationS),
+               "clothmpc sim-vs-real (the real meshes' wander against the measured TCP, 2021-06-23)"});
   camera["segmentation_erosion_px"] = kRealSegmentationErosionPx;
   camera["latency_s"] = kRealVisionAgeS;
   camera["stamp"] = "publish";
+  camera["segmentation_wander_m"] = json::parse(wander);
+  camera["segmentation_wander_correlation_s"] = kRealVisionWanderCorrelationS;
   return o;
 }
 
@@ -350,7 +362,10 @@ std::string CameraLine(const std::vector<json>& rows) {
   if (set == 0) return "Simulated camera: the config's /sensor as it is (not the simulated Kinect, or no run).\n\n";
   return "Simulated camera: the real one as measured on the pack's open-loop sessions, " +
          std::to_string(any["segmentation_erosion_px"].get<int>()) + " px of the cloth's outline lost, meshes " +
-         Fmt(any["latency_s"].get<double>(), "%.2f") + " s old when published and stamped then; at the run's calibrated pose on " +
+         Fmt(any["latency_s"].get<double>(), "%.2f") + " s old when published and stamped then, wandering by (" +
+         Fmt(1e3 * any["segmentation_wander_m"][0].get<double>(), "%.0f") + ", " + Fmt(1e3 * any["segmentation_wander_m"][1].get<double>(), "%.0f") +
+         ", " + Fmt(1e3 * any["segmentation_wander_m"][2].get<double>(), "%.0f") + ") mm over " +
+         Fmt(any["segmentation_wander_correlation_s"].get<double>(), "%.2f") + " s; at the run's calibrated pose on " +
          std::to_string(posed) + " of the " + std::to_string(set) + " runs (the others: the config's); comparison.json sim_camera.\n\n";
 }
 

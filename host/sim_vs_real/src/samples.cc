@@ -302,44 +302,67 @@ bool RecordedCameraPose(const fs::path& run, Eigen::Isometry3d* X_WC) {
   return true;
 }
 
-double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double max_s) {
+namespace {
+
+// The grasp as the mesh shows it (the midpoint of its two upper corners, world frame, at each
+// frame with the four corners seen) and as the measured TCP places it (0.09 m along the TCP's
+// z, as u_TCP is defined: the pack's README), both on times from the mesh's first stamp.
+struct GraspTracks {
+  std::vector<double> frame_t, tcp_t;
+  std::vector<Eigen::Vector3d> frame_mid, tcp_mid;
+
+  bool TcpAt(double t, Eigen::Vector3d* p) const {
+    if (tcp_t.empty() || t < tcp_t.front() || t > tcp_t.back()) return false;
+    const size_t i = static_cast<size_t>(std::upper_bound(tcp_t.begin(), tcp_t.end(), t) - tcp_t.begin());
+    if (i == tcp_t.size()) {
+      *p = tcp_mid.back();
+      return true;
+    }
+    const double a = (t - tcp_t[i - 1]) / (tcp_t[i] - tcp_t[i - 1]);
+    *p = (1 - a) * tcp_mid[i - 1] + a * tcp_mid[i];
+    return true;
+  }
+  /// mesh midpoint(t) - TCP midpoint(t - age) at every frame both cover, its mean removed;
+  /// `times` gets the frames' times.
+  std::vector<Eigen::Vector3d> Residuals(double age, std::vector<double>* times = nullptr) const {
+    std::vector<Eigen::Vector3d> e;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < frame_t.size(); ++k) {
+      Eigen::Vector3d p;
+      if (!TcpAt(frame_t[k] - age, &p)) continue;
+      e.push_back(frame_mid[k] - p);
+      sum += e.back();
+      if (times != nullptr) times->push_back(frame_t[k]);
+    }
+    if (!e.empty()) {
+      const Eigen::Vector3d mean = sum / static_cast<double>(e.size());
+      for (Eigen::Vector3d& d : e) d -= mean;
+    }
+    return e;
+  }
+};
+
+GraspTracks ReadGraspTracks(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC) {
   const Table mesh(mesh_csv, "a raw vision mesh (rec_ns, stamp_ns, seq, n, x0.., y.., z..)");
   const Table tcp(tcp_csv, "the measured TCP (rec_ns, stamp_ns, seq, px..qw)");
   const size_t ms = mesh.Col("stamp_ns"), ts = tcp.Col("stamp_ns");
   const size_t px = tcp.Col("px"), py = tcp.Col("py"), pz = tcp.Col("pz");
   const size_t qx = tcp.Col("qx"), qy = tcp.Col("qy"), qz = tcp.Col("qz"), qw = tcp.Col("qw");
   const double t0 = mesh.At(0, ms);
-  // The grasp's midpoint from each TCP pose: 0.09 m along the TCP's z (u_TCP's semantics, the
-  // pack's README: p = mid + 0.09 Z_L with R_TCP = [Y_L X_L -Z_L]); rows whose stamp does not
-  // advance are skipped.
-  std::vector<double> tt;
-  std::vector<Eigen::Vector3d> tp;
+  GraspTracks g;
+  // Rows whose stamp does not advance are skipped (the WAM's driver repeats one now and then).
   for (size_t r = 0; r < tcp.rows(); ++r) {
     const double t = (tcp.At(r, ts) - t0) * 1e-9;
-    if (!tt.empty() && !(t > tt.back())) continue;
+    if (!g.tcp_t.empty() && !(t > g.tcp_t.back())) continue;
     const Eigen::Quaterniond q(tcp.At(r, qw), tcp.At(r, qx), tcp.At(r, qy), tcp.At(r, qz));
     const Eigen::Vector3d p(tcp.At(r, px), tcp.At(r, py), tcp.At(r, pz));
     if (!p.allFinite() || !q.coeffs().allFinite() || q.norm() < 0.5) continue;
-    tt.push_back(t);
-    tp.push_back(p + 0.09 * q.normalized().toRotationMatrix().col(2));
+    g.tcp_t.push_back(t);
+    g.tcp_mid.push_back(p + 0.09 * q.normalized().toRotationMatrix().col(2));
   }
-  auto tcp_at = [&](double t, Eigen::Vector3d* p) {
-    if (tt.empty() || t < tt.front() || t > tt.back()) return false;
-    const size_t i = static_cast<size_t>(std::upper_bound(tt.begin(), tt.end(), t) - tt.begin());
-    if (i == tt.size()) {
-      *p = tp.back();
-      return true;
-    }
-    const double a = (t - tt[i - 1]) / (tt[i] - tt[i - 1]);
-    *p = (1 - a) * tp[i - 1] + a * tp[i];
-    return true;
-  };
-  // The grasped corners' midpoint of every frame with the four corners seen.
   const int n = static_cast<int>(mesh.At(0, mesh.Col("n")));
   const size_t x0 = mesh.Col("x0"), y0 = mesh.Col("y0"), z0 = mesh.Col("z0");
   const int corner[4] = {0, n - 1, n * (n - 1), n * n - 1};
-  std::vector<double> ft;
-  std::vector<Eigen::Vector3d> mid;
   for (size_t r = 0; r < mesh.rows(); ++r) {
     Eigen::Vector3d c[4];
     bool seen = true;
@@ -350,23 +373,22 @@ double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen
     }
     if (!seen) continue;
     std::sort(c, c + 4, [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return a.z() > b.z(); });
-    ft.push_back((mesh.At(r, ms) - t0) * 1e-9);
-    mid.push_back(0.5 * (c[0] + c[1]));
+    g.frame_t.push_back((mesh.At(r, ms) - t0) * 1e-9);
+    g.frame_mid.push_back(0.5 * (c[0] + c[1]));
   }
-  // The spread of mid(t) - TCP(t - τ) about its mean, over the frames both cover.
+  return g;
+}
+
+}  // namespace
+
+double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double max_s) {
+  const GraspTracks g = ReadGraspTracks(mesh_csv, tcp_csv, X_WC);
+  // The spread of the residual about its mean, over the frames both cover.
   auto spread = [&](double tau) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    std::vector<Eigen::Vector3d> e;
-    for (size_t k = 0; k < ft.size(); ++k) {
-      Eigen::Vector3d p;
-      if (!tcp_at(ft[k] - tau, &p)) continue;
-      e.push_back(mid[k] - p);
-      sum += e.back();
-    }
+    const std::vector<Eigen::Vector3d> e = g.Residuals(tau);
     if (e.size() < 20) return kNaN;
-    const Eigen::Vector3d mean = sum / static_cast<double>(e.size());
     double sq = 0;
-    for (const Eigen::Vector3d& d : e) sq += (d - mean).squaredNorm();
+    for (const Eigen::Vector3d& d : e) sq += d.squaredNorm();
     return sq / static_cast<double>(e.size());
   };
   const double step = 0.005;
@@ -374,6 +396,33 @@ double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen
   std::vector<double> v;
   for (int k = 0; k <= steps; ++k) v.push_back(spread(k * step));
   return RefinedArgmin(v) * step;
+}
+
+VisionWander VisionWanderAt(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double age_s) {
+  const GraspTracks g = ReadGraspTracks(mesh_csv, tcp_csv, X_WC);
+  std::vector<double> t;
+  const std::vector<Eigen::Vector3d> world = g.Residuals(age_s, &t);
+  VisionWander w;
+  if (world.size() < 20) return w;
+  // In the camera frame (x right, y down, z depth), where the segmentation errs.
+  std::vector<Eigen::Vector3d> e;
+  for (const Eigen::Vector3d& d : world) e.push_back(X_WC.linear().transpose() * d);
+  std::vector<double> dt;
+  Eigen::Vector3d sq = Eigen::Vector3d::Zero(), lag = Eigen::Vector3d::Zero();
+  for (size_t k = 0; k < e.size(); ++k) {
+    sq += e[k].cwiseAbs2();
+    if (k > 0) {
+      lag += e[k].cwiseProduct(e[k - 1]);
+      dt.push_back(t[k] - t[k - 1]);
+    }
+  }
+  w.sigma_m = (sq / static_cast<double>(e.size())).cwiseSqrt();
+  std::nth_element(dt.begin(), dt.begin() + static_cast<long>(dt.size() / 2), dt.end());
+  const double step = dt[dt.size() / 2];
+  // The correlation from one frame to the next, over the three axes, as exp(-step / tau).
+  const double rho = lag.sum() / sq.sum();
+  w.correlation_s = rho > 0 && rho < 1 ? -step / std::log(rho) : 0.0;
+  return w;
 }
 
 double SeenBandPx(const fs::path& mesh_csv, double cloth_width_m, double fx_px, int frames) {

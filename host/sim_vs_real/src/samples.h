@@ -84,6 +84,18 @@ bool RecordedCameraPose(const fs::path& run, Eigen::Isometry3d* X_WC);
 /// NaN with fewer than 20 usable frames.
 double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double max_s = 0.8);
 
+/// What is left of the grasp's error once its age is taken out: the residual of VisionAgeS at
+/// `age_s` (mean removed) in the camera frame (x right, y down, z depth), its RMS per axis and
+/// its correlation time (the correlation from one frame to the next, over the three axes, as
+/// exp(-Δt / τ) at the median frame interval; 0 when it does not decay that way). Zero with
+/// fewer than 20 usable frames. It is the segmentation's wander and whatever else moves the
+/// seen grasp against the arm's (the calibration's rotation error, the grasp itself).
+struct VisionWander {
+  Eigen::Vector3d sigma_m = Eigen::Vector3d::Zero();
+  double correlation_s = 0;
+};
+VisionWander VisionWanderAt(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double age_s);
+
 /// How much smaller than the cloth the camera's segmentation sees it, in pixels per side: over
 /// the first `frames` frames of a raw vision mesh file (the pack's `*_mesh.csv` or
 /// mesh_camera.csv: rec_ns, stamp_ns, seq, n, x0.., y.., z.. in the camera frame) whose four

@@ -330,5 +330,30 @@ TEST(SeenAge, TheRealMeshesShowTheGraspAboutThreeTenthsOfASecondBeforeTheirStamp
   }
 }
 
+// The wander sim-vs-real gives its simulated camera (compare.cc kRealVisionWander*): on the
+// same session, once the 0.29 s age is taken out, how much the grasp the mesh shows still moves
+// against the measured one, per camera axis, and how long that lasts.
+TEST(SeenWander, TheRealMeshesGraspWandersAboutACentimetreForASixthOfASecond) {
+  const fs::path data = DataDir();
+  ASSERT_FALSE(data.empty()) << "the authors' data pack is missing ($CLOTHMPC_DATA, else ../shared/data); this test did not run";
+  const fs::path session = data / "cloth_id" / "train_2021_06_23";
+  std::vector<double> sx, sy, sz, tau;
+  for (const fs::path& mesh : SessionMeshes(session)) {
+    const std::string name = mesh.filename().string();
+    const std::string stem = name.substr(0, name.size() - 9);
+    const std::string n = stem.substr(0, stem.find('_'));
+    const VisionWander w = VisionWanderAt(mesh, session / (stem + "_tcp.csv"),
+                                          recording::ReadCameraPose(session / (n + "_calibration_campose.csv")), 0.29);
+    std::printf("train_2021_06_23/%s: sigma (%.1f, %.1f, %.1f) mm, %.3f s\n", stem.c_str(), 1e3 * w.sigma_m.x(), 1e3 * w.sigma_m.y(),
+                1e3 * w.sigma_m.z(), w.correlation_s);
+    sx.push_back(w.sigma_m.x()), sy.push_back(w.sigma_m.y()), sz.push_back(w.sigma_m.z()), tau.push_back(w.correlation_s);
+  }
+  ASSERT_EQ(sx.size(), 21u);
+  EXPECT_NEAR(PrintedMedian(sx, "camera x: median over %zu recordings %.4f m (range %.4f to %.4f)\n"), 0.012, 0.003);
+  EXPECT_NEAR(PrintedMedian(sy, "camera y: median over %zu recordings %.4f m (range %.4f to %.4f)\n"), 0.009, 0.003);
+  EXPECT_NEAR(PrintedMedian(sz, "camera z: median over %zu recordings %.4f m (range %.4f to %.4f)\n"), 0.006, 0.003);
+  EXPECT_NEAR(PrintedMedian(tau, "correlation: median over %zu recordings %.3f s (range %.3f to %.3f)\n"), 0.16, 0.08);
+}
+
 }  // namespace
 }  // namespace clothmpc::sim_vs_real

@@ -138,6 +138,16 @@ const sdk::OptionTable& Table() {
                    "out smaller than the cloth by about that band per side (the authors' camera "
                    "saw the 0.30 m cloth 0.26-0.29 m wide; docs/simulation.md)")
           .Min(0).Max(50).Unit("px")
+          .Number("segmentation_wander_correlation_s", d.segmentation_wander_correlation_s, "s",
+                  "the wander's correlation time (first-order Gauss-Markov); 0 = independent per "
+                  "mesh")
+          .Min(0).Max(60)
+          .Numbers("segmentation_wander_m", Json3(d.segmentation_wander_m), "m",
+                   "the segmentation's wander: every published mesh moved as a whole by an offset "
+                   "(camera frame x, y, z; sigma per axis) that drifts with "
+                   "segmentation_wander_correlation_s (the authors' meshes against the measured "
+                   "TCP; docs/simulation.md)")
+          .Items(3, 3)
           .Enum("stamp", d.stamp_at_publish ? "publish" : "capture", {"capture", "publish"},
                 "the mesh's header stamp, which the host takes as its capture time: capture = "
                 "the acquisition time (the paper's vision node); publish = the delivery time, "
@@ -233,6 +243,9 @@ Options ParseOptions(const nlohmann::json& entry) {
   o.roi_margin_px = read.Integer("roi_margin_px");
   o.segmentation_erosion_px = read.Integer("segmentation_erosion_px");
   o.stamp_at_publish = read.String("stamp") == "publish";
+  o.segmentation_wander_m = Vec3(read, "segmentation_wander_m", d.segmentation_wander_m);
+  if ((o.segmentation_wander_m.array() < 0).any()) read.Fail("segmentation_wander_m", read.Raw("segmentation_wander_m"), "an array of 3 numbers >= 0");
+  o.segmentation_wander_correlation_s = read.Number("segmentation_wander_correlation_s");
   o.ray_packet = read.Integer("ray_packet");
   if (o.ray_packet != 1 && o.ray_packet != 4 && o.ray_packet != 8 && o.ray_packet != 16) {
     read.Fail("ray_packet", "one of 1, 4, 8, 16");
@@ -264,7 +277,7 @@ Options ParseOptions(const nlohmann::json& entry) {
 }
 
 RgbdSim::RgbdSim(const Options& options, uint64_t seed)
-    : options_(options), X_WC_(options.X_WC()), X_CW_(X_WC_.inverse()), rng_(seed) {}
+    : options_(options), X_WC_(options.X_WC()), X_CW_(X_WC_.inverse()), rng_(seed), wander_rng_(seed ^ 0x9e3779b97f4a7c15ULL) {}
 
 RgbdSim::~RgbdSim() { Wait(); }
 
@@ -334,7 +347,18 @@ RecoveredMesh RgbdSim::Render(const mesh::Grid& grid, const Eigen::Matrix3Xd& p_
   ro.n_rows = options_.n_rows > 0 ? options_.n_rows : grid.n_rows;
   ro.n_cols = options_.n_cols > 0 ? options_.n_cols : (options_.n_rows > 0 ? options_.n_rows : grid.n_cols);
   ro.window_half_px = options_.depth_window_half_px;
-  return RecoverGrid(image_, options_.camera, ro);
+  RecoveredMesh mesh = RecoverGrid(image_, options_.camera, ro);
+  const Eigen::Vector3d& sigma = options_.segmentation_wander_m;
+  if (sigma.squaredNorm() > 0 && mesh.n_rows > 0) {
+    // e_l = a e_{l-1} + sqrt(1 - a^2) sigma n_l, a = exp(-dt / tau): stationary at sigma.
+    const double tau = options_.segmentation_wander_correlation_s;
+    const double a = tau > 0 && std::isfinite(wander_t_s_) ? std::exp(-(t_s - wander_t_s_) / tau) : 0.0;
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    for (int i = 0; i < 3; ++i) wander_[i] = a * wander_[i] + std::sqrt(1 - a * a) * sigma[i] * gauss(wander_rng_);
+    wander_t_s_ = t_s;
+    mesh.p_C.colwise() += wander_;
+  }
+  return mesh;
 }
 
 void RgbdSim::Sense(const mesh::Grid& grid, const double* state, double t_s) {

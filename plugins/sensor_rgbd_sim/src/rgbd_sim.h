@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <future>
 #include <memory>
 #include <random>
@@ -61,6 +62,11 @@ struct Options {
   /// published (the authors' segmentation node as recorded: stamp = reception in every mesh of
   /// the pack's closed-loop runs), which the host then takes for the capture time.
   bool stamp_at_publish = false;
+  /// The segmentation's wander: every published mesh moved as a whole by an offset (camera
+  /// frame, σ per axis) that follows a first-order Gauss-Markov process in time with this
+  /// correlation time (0: independent per mesh). Default none.
+  Eigen::Vector3d segmentation_wander_m = Eigen::Vector3d::Zero();
+  double segmentation_wander_correlation_s = 0.0;
   int roi_margin_px = 4;
   int ray_packet = 16;
   std::vector<Occluder> occluders;
@@ -145,6 +151,9 @@ class RgbdSim {
   Options options_;
   Eigen::Isometry3d X_WC_, X_CW_;
   std::mt19937_64 rng_;
+  std::mt19937_64 wander_rng_;  // its own stream: the depth noise is the same with or without it
+  Eigen::Vector3d wander_ = Eigen::Vector3d::Zero();
+  double wander_t_s_ = std::numeric_limits<double>::quiet_NaN();
   std::unique_ptr<EmbreeRenderer> renderer_;
   mesh::Grid renderer_grid_;
   DepthImage image_;

@@ -147,6 +147,41 @@ TEST(RgbdSimGeometry, AnErodedSegmentationSeesTheClothSmallerByTheBandOnEverySid
   }
 }
 
+// The segmentation's wander moves every published mesh as a whole: 300 meshes 0.1 s apart of
+// a still cloth, σ (10, 5, 8) mm and 0.2 s: the offsets' spread per camera axis within 20 % of
+// σ and their correlation from one mesh to the next near exp(-0.1 / 0.2) = 0.61; by default
+// none (the mesh is the same bit for bit).
+TEST(RgbdSimGeometry, TheSegmentationsWanderMovesTheMeshAsAWholeWithTheGivenSpreadAndMemory) {
+  const Eigen::VectorXd x = FlatCloth();
+  const Eigen::Matrix3Xd p = Positions(x, kGrid.num_nodes());
+  RgbdSim exact(Noiseless(), 1);
+  const RecoveredMesh still = exact.Capture(kGrid, p, 0.0);
+  Options o = Noiseless();
+  o.segmentation_wander_m = Eigen::Vector3d(0.010, 0.005, 0.008);
+  o.segmentation_wander_correlation_s = 0.2;
+  RgbdSim sim(o, 1);
+  std::vector<Eigen::Vector3d> e;
+  for (int l = 0; l < 300; ++l) {
+    const RecoveredMesh m = sim.Capture(kGrid, p, 0.1 * l);
+    const Eigen::Vector3d d = m.p_C.col(0) - still.p_C.col(0);
+    EXPECT_LT((m.p_C.colwise() - d - still.p_C).cwiseAbs().maxCoeff(), 1e-12) << "moved as a whole";
+    e.push_back(d);
+  }
+  for (int i = 0; i < 3; ++i) {
+    double s2 = 0, c = 0;
+    for (size_t l = 0; l < e.size(); ++l) {
+      s2 += e[l][i] * e[l][i];
+      if (l > 0) c += e[l][i] * e[l - 1][i];
+    }
+    const double sd = std::sqrt(s2 / e.size()), rho = c / s2;
+    std::printf("wander axis %d: sd %.2f mm (sigma %.2f), lag-1 correlation %.2f\n", i, 1e3 * sd, 1e3 * o.segmentation_wander_m[i], rho);
+    EXPECT_NEAR(sd, o.segmentation_wander_m[i], 0.2 * o.segmentation_wander_m[i]) << i;
+    EXPECT_NEAR(rho, std::exp(-0.1 / 0.2), 0.12) << i;
+  }
+  RgbdSim none(Noiseless(), 1);
+  EXPECT_EQ((none.Capture(kGrid, p, 0.5).p_C - still.p_C).cwiseAbs().maxCoeff(), 0.0);
+}
+
 TEST(RgbdSimGeometry, NoiselessSwungCurvedClothIsRecoveredWithinFourMillimetres) {
   RgbdSim sim(Noiseless(), 1);
   for (double angle : {0.3, 0.6}) {
@@ -601,7 +636,7 @@ TEST(RgbdSimPlugin, ThroughTheCVtable) {
   EXPECT_STREQ(p.d->name, "sensor/rgbd_sim");
   EXPECT_EQ(p.d->kind, CLOTHMPC_KIND_SENSOR);
   EXPECT_EQ(p.d->abi_major, CLOTHMPC_ABI_MAJOR);
-  EXPECT_EQ(nlohmann::json::parse(p.d->params_schema_json)["properties"].size(), 25u);
+  EXPECT_EQ(nlohmann::json::parse(p.d->params_schema_json)["properties"].size(), 27u);
 
   // Bad configs: the key, the value and what is allowed.
   EXPECT_EQ(CreateError(p, R"({"ray_packet": 3})"),
