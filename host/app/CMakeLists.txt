@@ -24,7 +24,7 @@ target_sources(clothmpc_app_commands PRIVATE src/plot_command.cc)
 # clothmpc replay-closed-loop: the controller and B-SOM on the authors' real closed-loop runs.
 target_sources(clothmpc_app_commands PRIVATE src/replay_closed_loop_command.cc src/closed_loop_run.cc)
 # clothmpc sim-vs-real: the simulated scheme run as each real closed-loop run, both errors the same way.
-target_sources(clothmpc_app_commands PRIVATE src/sim_vs_real_command.cc)
+target_sources(clothmpc_app_commands PRIVATE src/sim_vs_real_command.cc src/camera_check_command.cc)
 target_link_libraries(clothmpc_app_commands PUBLIC clothmpc::sim_vs_real)
 # ROS 1 bags: clothmpc import --rosbag, and /output/rosbag (core/rosbag_io).
 target_sources(clothmpc_app_commands PRIVATE src/rosbag_command.cc)

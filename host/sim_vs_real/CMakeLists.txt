@@ -2,7 +2,7 @@
 # their simulated twins (`clothmpc sim-vs-real`, docs/recordings.md "Simulated against real"): both
 # put in the same form, the tracking error of each the same way, clothmpc report's decomposition of
 # both (host/report), the tables.
-clothmpc_add_package(sim_vs_real SOURCES src/closed_loop_index.cc src/samples.cc src/compare.cc
+clothmpc_add_package(sim_vs_real SOURCES src/closed_loop_index.cc src/samples.cc src/compare.cc src/camera_check.cc
   PUBLIC nlohmann_json::nlohmann_json
   PRIVATE clothmpc::report clothmpc::runner clothmpc::reference clothmpc::recording clothmpc::config clothmpc::common Eigen3::Eigen)
 if(CLOTHMPC_BUILD_TESTS)

@@ -84,7 +84,7 @@ target_compile_definitions(integration_replay_closed_loop_test PRIVATE CLOTHMPC_
 # tracking errors the same way (the real one against the pack's naive_KPI1_m), resume, bad input.
 clothmpc_add_test(integration_sim_vs_real_test SOURCES sim_vs_real_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "integration;sim_vs_real"
-  DATA_PACK "SimVsReal[.]OneRealRun" "SimVsReal[.]AnUnknownRun" "SimVsReal[.]AnotherSensor")
+  DATA_PACK "SimVsReal[.]OneRealRun" "SimVsReal[.]AnUnknownRun" "SimVsReal[.]AnotherSensor" "CameraCheck[.]ThePacks")
 add_dependencies(integration_sim_vs_real_test clothmpc clothmpc_model_linear_com clothmpc_model_fem_som clothmpc_model_bullet_som
   clothmpc_solver_sqp clothmpc_observer_bsom clothmpc_observer_ema clothmpc_robot_wam_sim clothmpc_sensor_rgbd_sim clothmpc_sensor_ideal)
 target_compile_definitions(integration_sim_vs_real_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")

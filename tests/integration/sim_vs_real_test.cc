@@ -234,7 +234,6 @@ TEST(SimVsReal, OneRealRunItsErrorIsThePacksNaiveKpi1AndTheTableHasItsColumns) {
 
 int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
-// A cloth that is not a cloth config: one line naming the file, exit 2, nothing written.
 // The real camera's settings go to the simulated Kinect only: a scheme with another sensor keeps
 // its own entry (nothing of sensor/rgbd_sim's is set on it), and comparison.json says no camera
 // was set.
@@ -255,6 +254,44 @@ TEST(SimVsReal, AnotherSensorKeepsItsOwnSettings) {
   fs::remove_all(out);
 }
 
+// clothmpc camera-check on the pack's 2021-06-23 session: the band, the age and the wander that
+// sim-vs-real gives its simulated camera, and the settings as JSON.
+TEST(CameraCheck, ThePacksTrainingSessionGivesTheSimulatedCamerasSettings) {
+  const fs::path session = DataPack() / "cloth_id" / "train_2021_06_23";
+  ASSERT_TRUE(fs::exists(session)) << "the authors' data pack is missing (looked at " << DataPack() << "); this test did not run";
+  const fs::path out = FreshDir("camera_check");
+  const CliResult r = RunCli("camera-check '" + session.string() + "' --out '" + (out / "camera.json").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, ::testing::HasSubstr("median over 22 recordings: band 6.45 px; over the 22 with a TCP: age 0.289 s"));
+  const json j = ReadJson(out / "camera.json");
+  EXPECT_EQ(j["format"], "clothmpc-camera-check/1");
+  EXPECT_EQ(j["sensor"]["segmentation_erosion_px"], 6);
+  EXPECT_DOUBLE_EQ(j["sensor"]["latency_s"].get<double>(), 0.29);
+  EXPECT_EQ(j["sensor"]["stamp"], "publish");
+  EXPECT_EQ(j["sensor"]["segmentation_wander_m"], json::parse("[0.012, 0.009, 0.006]"));
+  EXPECT_DOUBLE_EQ(j["sensor"]["segmentation_wander_correlation_s"].get<double>(), 0.12);
+  EXPECT_EQ(j["recordings"].size(), 22u);
+  fs::remove_all(out);
+}
+
+// Not a folder, or a folder without mesh recordings: one line, exit 2, nothing written.
+TEST(CameraCheck, BadInputIsOneLineAndWritesNothing) {
+  const fs::path dir = FreshDir("camera_check_bad");
+  const CliResult none = RunCli("camera-check '" + (dir / "nope").string() + "' --out '" + (dir / "c.json").string() + "'");
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_EQ(none.err, (dir / "nope").string() + ": not a folder; expected a session of pack mesh recordings\n");
+  fs::create_directories(dir / "empty");
+  const CliResult empty = RunCli("camera-check '" + (dir / "empty").string() + "' --out '" + (dir / "c.json").string() + "'");
+  EXPECT_EQ(empty.exit_code, 2);
+  EXPECT_EQ(Lines(empty.err), 1) << empty.err;
+  const CliResult width = RunCli("camera-check '" + (dir / "empty").string() + "' --cloth-width-m 0");
+  EXPECT_EQ(width.exit_code, 2);
+  EXPECT_EQ(width.err, "--cloth-width-m 0: expected a number > 0\n");
+  EXPECT_FALSE(fs::exists(dir / "c.json"));
+  fs::remove_all(dir);
+}
+
+// A cloth that is not a cloth config: one line naming the file, exit 2, nothing written.
 TEST(SimVsReal, ABadClothIsOneLineAndWritesNothing) {
   const fs::path dir = FreshDir("sim_vs_real_cloth");
   const CliResult missing = RunCli("sim-vs-real --all --cloth " + (dir / "nope.json").string() + " --out " + (dir / "out").string());

@@ -18,6 +18,7 @@ const std::vector<Command>& Commands() {
       {"report", &ReportSpec, &ReportCommand},
       {"replay-closed-loop", &ReplayClosedLoopSpec, &ReplayClosedLoopCommand},
       {"sim-vs-real", &SimVsRealSpec, &SimVsRealCommand},
+      {"camera-check", &CameraCheckSpec, &CameraCheckCommand},
       {"learn model", &LearnModelSpec, &LearnModelCommand},
       {"learn controller", &LearnControllerSpec, &LearnControllerCommand},
       {"sweep", &SweepSpec, &SweepCommand},

@@ -58,6 +58,8 @@ const CommandSpec& ReportSpec();
 int ReportCommand(const ParsedArgs& args);
 const CommandSpec& ReplayClosedLoopSpec();
 int ReplayClosedLoopCommand(const ParsedArgs& args);
+const CommandSpec& CameraCheckSpec();
+int CameraCheckCommand(const ParsedArgs& args);
 const CommandSpec& SimVsRealSpec();
 int SimVsRealCommand(const ParsedArgs& args);
 const CommandSpec& LearnModelSpec();

@@ -146,7 +146,7 @@ TEST(Commands, KeysSelectTheSubcommandsAndTheBagImport) {
   std::set<std::string> keys;
   for (const Command& c : Commands()) EXPECT_TRUE(keys.insert(c.key).second) << c.key;
   EXPECT_EQ(CommandList(),
-            "commands: run, validate, plugins, import, replay, synth, diagnose, report, replay-closed-loop, sim-vs-real, "
+            "commands: run, validate, plugins, import, replay, synth, diagnose, report, replay-closed-loop, sim-vs-real, camera-check, "
             "learn, sweep, plot, view, schema");
   EXPECT_THAT(TopUsage(), HasSubstr(CommandList()));
 }
