@@ -65,7 +65,7 @@ int CameraCheckCommand(const ParsedArgs& args) {
       std::printf("%-28s %9.2f %8.3f %8.1f %7.1f %7.1f %10.3f\n", r.recording.c_str(), r.band_px, r.age_s, 1e3 * r.wander_m[0],
                   1e3 * r.wander_m[1], 1e3 * r.wander_m[2], r.wander_correlation_s);
     } else {
-      std::printf("%-28s %9.2f %8s %24s %10s\n", r.recording.c_str(), r.band_px, "-", "- (no tcp)", "-");
+      std::printf("%-28s %9.2f %8s %24s %10s\n", r.recording.c_str(), r.band_px, "-", "- (no usable tcp)", "-");
     }
   }
   std::printf("median over %zu recordings: band %.2f px", c.rows.size(), c.band_px);

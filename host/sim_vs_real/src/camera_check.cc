@@ -30,15 +30,20 @@ CameraCheck MeasureCamera(const fs::path& session, double cloth_width_m, double 
   for (const fs::path& mesh : s.meshes) {
     CameraCheckRow row;
     row.recording = recording::PackRecordingName(mesh);
-    row.band_px = SeenBandPx(mesh, cloth_width_m, fx_px);
-    band.push_back(row.band_px);
+    row.band_px = SeenBandPx(mesh, cloth_width_m, fx_px);  // NaN: no frame with the four corners seen
+    if (std::isfinite(row.band_px)) band.push_back(row.band_px);
     const fs::path tcp = recording::PackTcpFileFor(mesh);
     std::error_code ec;
     if (!tcp.empty() && fs::is_regular_file(tcp, ec)) {
       const recording::Recording raw = recording::ReadPackMesh(mesh);
       const Eigen::Isometry3d X_WC = recording::ReadCameraPose(recording::CameraPoseFileFor(mesh, raw.grid.n_rows));
-      row.has_tcp = true;
       row.age_s = VisionAgeS(mesh, tcp, X_WC);
+      // Too few frames with the four corners seen over the TCP's span: no age, no wander.
+      if (!std::isfinite(row.age_s)) {
+        out.rows.push_back(row);
+        continue;
+      }
+      row.has_tcp = true;
       const VisionWander w = VisionWanderAt(mesh, tcp, X_WC, row.age_s);
       for (int i = 0; i < 3; ++i) row.wander_m[i] = w.sigma_m[i];
       row.wander_correlation_s = w.correlation_s;

@@ -17,7 +17,7 @@ namespace clothmpc::sim_vs_real {
 struct CameraCheckRow {
   std::string recording;
   double band_px = 0;            ///< the outline lost per side at rest
-  bool has_tcp = false;          ///< <name>_tcp.csv beside <name>_mesh.csv
+  bool has_tcp = false;          ///< <name>_tcp.csv beside <name>_mesh.csv, and 20 frames over it
   double age_s = 0;              ///< how old the grasp the mesh shows is at its stamp
   double wander_m[3] = {0, 0, 0};  ///< RMS along the camera's x, y, z once the age is out
   double wander_correlation_s = 0;
