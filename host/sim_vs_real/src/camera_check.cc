@@ -30,26 +30,24 @@ CameraCheck MeasureCamera(const fs::path& session, double cloth_width_m, double 
   for (const fs::path& mesh : s.meshes) {
     CameraCheckRow row;
     row.recording = recording::PackRecordingName(mesh);
-    row.band_px = SeenBandPx(mesh, cloth_width_m, fx_px);  // NaN: no frame with the four corners seen
+    const recording::Recording raw = recording::ReadPackMesh(mesh);
+    row.band_px = SeenBandPx(raw, cloth_width_m, fx_px);  // NaN: no frame with the four corners seen
     if (std::isfinite(row.band_px)) band.push_back(row.band_px);
     const fs::path tcp = recording::PackTcpFileFor(mesh);
     std::error_code ec;
     if (!tcp.empty() && fs::is_regular_file(tcp, ec)) {
-      const recording::Recording raw = recording::ReadPackMesh(mesh);
       const Eigen::Isometry3d X_WC = recording::ReadCameraPose(recording::CameraPoseFileFor(mesh, raw.grid.n_rows));
-      row.age_s = VisionAgeS(mesh, tcp, X_WC);
+      const VisionTiming v = VisionAgeAndWander(mesh, tcp, X_WC);
+      row.age_s = v.age_s;
       // Too few frames with the four corners seen over the TCP's span: no age, no wander.
-      if (!std::isfinite(row.age_s)) {
-        out.rows.push_back(row);
-        continue;
+      if (std::isfinite(row.age_s)) {
+        row.has_tcp = true;
+        for (int i = 0; i < 3; ++i) row.wander_m[i] = v.wander.sigma_m[i];
+        row.wander_correlation_s = v.wander.correlation_s;
+        age.push_back(row.age_s), wx.push_back(v.wander.sigma_m.x()), wy.push_back(v.wander.sigma_m.y());
+        wz.push_back(v.wander.sigma_m.z()), tau.push_back(v.wander.correlation_s);
+        ++out.with_tcp;
       }
-      row.has_tcp = true;
-      const VisionWander w = VisionWanderAt(mesh, tcp, X_WC, row.age_s);
-      for (int i = 0; i < 3; ++i) row.wander_m[i] = w.sigma_m[i];
-      row.wander_correlation_s = w.correlation_s;
-      age.push_back(row.age_s), wx.push_back(w.sigma_m.x()), wy.push_back(w.sigma_m.y()), wz.push_back(w.sigma_m.z());
-      tau.push_back(w.correlation_s);
-      ++out.with_tcp;
     }
     out.rows.push_back(row);
   }

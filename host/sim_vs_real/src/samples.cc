@@ -381,8 +381,9 @@ GraspTracks ReadGraspTracks(const fs::path& mesh_csv, const fs::path& tcp_csv, c
 
 }  // namespace
 
-double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double max_s) {
-  const GraspTracks g = ReadGraspTracks(mesh_csv, tcp_csv, X_WC);
+namespace {
+
+double AgeOf(const GraspTracks& g, double max_s) {
   // The spread of the residual about its mean, over the frames both cover.
   auto spread = [&](double tau) {
     const std::vector<Eigen::Vector3d> e = g.Residuals(tau);
@@ -398,8 +399,7 @@ double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen
   return RefinedArgmin(v) * step;
 }
 
-VisionWander VisionWanderAt(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double age_s) {
-  const GraspTracks g = ReadGraspTracks(mesh_csv, tcp_csv, X_WC);
+VisionWander WanderOf(const GraspTracks& g, const Eigen::Isometry3d& X_WC, double age_s) {
   std::vector<double> t;
   const std::vector<Eigen::Vector3d> world = g.Residuals(age_s, &t);
   VisionWander w;
@@ -425,20 +425,36 @@ VisionWander VisionWanderAt(const fs::path& mesh_csv, const fs::path& tcp_csv, c
   return w;
 }
 
-double SeenBandPx(const fs::path& mesh_csv, double cloth_width_m, double fx_px, int frames) {
-  const Table t(mesh_csv, "a raw vision mesh (rec_ns, stamp_ns, seq, n, x0.., y.., z..)");
-  const int n = static_cast<int>(t.At(0, t.Col("n")));
-  const size_t x0 = t.Col("x0"), y0 = t.Col("y0"), z0 = t.Col("z0");
+}  // namespace
+
+double VisionAgeS(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double max_s) {
+  return AgeOf(ReadGraspTracks(mesh_csv, tcp_csv, X_WC), max_s);
+}
+
+VisionWander VisionWanderAt(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double age_s) {
+  return WanderOf(ReadGraspTracks(mesh_csv, tcp_csv, X_WC), X_WC, age_s);
+}
+
+VisionTiming VisionAgeAndWander(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC) {
+  const GraspTracks g = ReadGraspTracks(mesh_csv, tcp_csv, X_WC);
+  VisionTiming v;
+  v.age_s = AgeOf(g, 0.8);
+  if (std::isfinite(v.age_s)) v.wander = WanderOf(g, X_WC, v.age_s);
+  return v;
+}
+
+double SeenBandPx(const recording::Recording& raw, double cloth_width_m, double fx_px, int frames) {
+  const int n = raw.grid.n_rows, N = raw.grid.num_nodes();
   // The corners of the raw order, whatever the image orientation: nodes 0, n-1, n(n-1), n²-1.
   const int corner[4] = {0, n - 1, n * (n - 1), n * n - 1};
   double side_sum = 0, depth_sum = 0;
   int used = 0;
-  for (size_t r = 0; r < t.rows() && used < frames; ++r) {
+  for (int t = 0; t < raw.num_frames() && used < frames; ++t) {
     Eigen::Vector3d c[4];
     bool seen = true;
     for (int k = 0; k < 4; ++k) {
-      const size_t i = static_cast<size_t>(corner[k]);
-      c[k] = Eigen::Vector3d(t.At(r, x0 + i), t.At(r, y0 + i), t.At(r, z0 + i));
+      const int i = corner[k];
+      c[k] = Eigen::Vector3d(raw.positions(i, t), raw.positions(N + i, t), raw.positions(2 * N + i, t));
       seen = seen && c[k].allFinite();
     }
     if (!seen) continue;

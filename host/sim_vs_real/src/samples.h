@@ -13,6 +13,8 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "clothmpc/recording/recording.h"
+
 #include "clothmpc/reference/trajectory.h"
 
 namespace clothmpc::sim_vs_real {
@@ -96,14 +98,21 @@ struct VisionWander {
 };
 VisionWander VisionWanderAt(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC, double age_s);
 
+/// Both from one reading of the two files: the age (VisionAgeS) and the wander at that age.
+struct VisionTiming {
+  double age_s = kNaN;
+  VisionWander wander;
+};
+VisionTiming VisionAgeAndWander(const fs::path& mesh_csv, const fs::path& tcp_csv, const Eigen::Isometry3d& X_WC);
+
 /// How much smaller than the cloth the camera's segmentation sees it, in pixels per side: over
-/// the first `frames` frames of a raw vision mesh file (the pack's `*_mesh.csv` or
-/// mesh_camera.csv: rec_ns, stamp_ns, seq, n, x0.., y.., z.. in the camera frame) whose four
-/// corner nodes are all seen, the mean of the mesh's four side lengths s and of the corners'
-/// depth z; band = fx (width − s) / 2 / z. The cloth at rest before the motion starts: a
-/// segmentation that misses its outline by k pixels sees it k pixels smaller on every side
-/// (sensor/rgbd_sim `segmentation_erosion_px`). NaN when no frame has the four corners.
-double SeenBandPx(const fs::path& mesh_csv, double cloth_width_m, double fx_px, int frames = 10);
+/// the first `frames` frames of a raw vision mesh (recording::ReadPackMesh of the pack's
+/// `*_mesh.csv` or mesh_camera.csv: camera frame, raw order) whose four corner nodes are all
+/// seen, the mean of the mesh's four side lengths s and of the corners' depth z; band =
+/// fx (width − s) / 2 / z. The cloth at rest before the motion starts: a segmentation that
+/// misses its outline by k pixels sees it k pixels smaller on every side (sensor/rgbd_sim
+/// `segmentation_erosion_px`). NaN when no frame has the four corners.
+double SeenBandPx(const recording::Recording& raw_mesh, double cloth_width_m, double fx_px, int frames = 10);
 
 /// The width of the lower edge the vision sees (|vis_L − vis_R|) averaged over the first
 /// `count` samples that have it; NaN when none does.

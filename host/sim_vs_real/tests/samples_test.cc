@@ -205,8 +205,9 @@ TEST(SeenBandPx, IsTheSideShortfallInPixelsAtTheClothsDepth) {
     out << "\n";
   }
   out.close();
-  EXPECT_NEAR(SeenBandPx(dir / "mesh.csv", 0.30, 525.0), 525.0 * 0.015 / 1.2, 1e-9);
-  EXPECT_NEAR(SeenBandPx(dir / "mesh.csv", 0.27, 525.0), 0.0, 1e-9);
+  const recording::Recording raw = recording::ReadPackMesh(dir / "mesh.csv");
+  EXPECT_NEAR(SeenBandPx(raw, 0.30, 525.0), 525.0 * 0.015 / 1.2, 1e-9);
+  EXPECT_NEAR(SeenBandPx(raw, 0.27, 525.0), 0.0, 1e-9);
 }
 
 TEST(SeenLowerWidthM, IsTheMeanLowerEdgeOfTheFirstCompleteSamples) {
@@ -286,7 +287,7 @@ TEST(SeenBand, TheRealSegmentationMissesAboutSixPixelsOfTheClothsOutline) {
   std::vector<double> bands;
   for (const char* session : {"valid_2021_05_27", "train_2021_06_23"}) {
     for (const fs::path& mesh : SessionMeshes(data / "cloth_id" / session)) {
-      const double band = SeenBandPx(mesh, 0.30, 525.0);
+      const double band = SeenBandPx(recording::ReadPackMesh(mesh), 0.30, 525.0);
       std::printf("%s/%s: %.2f px\n", session, mesh.filename().c_str(), band);
       ASSERT_TRUE(std::isfinite(band)) << mesh;
       bands.push_back(band);
