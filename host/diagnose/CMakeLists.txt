@@ -3,7 +3,7 @@
 # measurement disagree, name the missing effect from a library of effect plug-ins (fit, held-out
 # score, significance), add it to the config, report; and synthetic recordings with hidden effects.
 clothmpc_add_package(diagnose SOURCES src/dataset.cc src/locate.cc src/candidates.cc src/stats.cc
-  src/name.cc src/decide.cc src/magnitude.cc src/report.cc src/synth.cc
+  src/name.cc src/decide.cc src/magnitude.cc src/stability.cc src/report.cc src/synth.cc
   PUBLIC clothmpc::runner clothmpc::recording clothmpc::mesh nlohmann_json::nlohmann_json
   PRIVATE clothmpc::learn clothmpc::common clothmpc::vision clothmpc::config)
 if(CLOTHMPC_BUILD_TESTS)

@@ -343,6 +343,67 @@ TEST(DiagnoseInput, BadInputIsOneLineAndWritesNothing) {
   fs::remove_all(dir);
 }
 
+// A stiffness box written for the cloth (bending: up to 0.2125 m g L / h², which grows as the mesh
+// gets finer) can lie almost wholly where the base cannot integrate the effect: the force is held
+// over a step, and on the FEM SOM n 10 at Ts 20 ms bending diverges above about 0.1 N/m of a box
+// up to 10 N/m. Before the rounds the box is cut where the base's replay starts to flutter
+// (stable_upper). Checked by plain replays of the whole probe, not by the criterion the cut
+// uses: at the cut value the replay stays within a centimetre of the data, at twice it does
+// not. The Bullet SOM n 5 integrates the whole shear box, which stays as written.
+TEST(DiagnoseBoxes, AStiffnessBoxEndsWhereTheBaseDiverges) {
+  const fs::path dir = FreshDir("diagnose_stable_boxes");
+  const std::string n10 = " --set /som/n_rows=10 --set /sensor/n_rows=10 --set /som/tolerance_percent=0.1";
+  ASSERT_EQ(RunCli("synth configs/diagnose/fem5.json" + n10 + " --out '" + (dir / "rec").string() + "'").exit_code, 0);
+  const CliResult d = RunCli("diagnose configs/diagnose/fem5.json" + n10 + " --recording '" + (dir / "rec").string() + "' --out '" +
+                             (dir / "d").string() + "' --max-effects 0 --no-plot -j 2");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_THAT(d.err, HasSubstr("effect/bending bending_stiffness_n_per_m: the box ends at"));
+  const json boxes = ReadJson(dir / "d" / "diagnosis.json")["stable_boxes"];
+  ASSERT_EQ(boxes.size(), 2u) << boxes;
+  json bending;
+  for (const json& b : boxes) {
+    if (b["plugin"] == "effect/bending") bending = b;
+  }
+  ASSERT_FALSE(bending.is_null()) << boxes;
+  const double upper = bending["upper"].get<double>(), box = bending["box_upper"].get<double>();
+  EXPECT_LT(upper, box / 20) << bending;
+  EXPECT_GT(upper, 0.0);
+  // The start held, the cut value held, every value above the cut diverged.
+  const std::vector<double> values = bending["values"];
+  const std::vector<bool> diverged = bending["diverged"];
+  ASSERT_EQ(values.size(), diverged.size());
+  EXPECT_FALSE(diverged[0]);
+  for (size_t i = 1; i < values.size(); ++i) EXPECT_EQ(diverged[i], values[i] > upper) << values[i] << " against the cut " << upper;
+  auto replay_rmse = [&](double k, const std::string& name) {
+    const CliResult r = RunCli("replay configs/diagnose/fem5.json" + n10 + " --set '/som/effects=[{\"plugin\": \"effect/bending\", " +
+                               "\"bending_stiffness_n_per_m\": " + json(k).dump() + "}]' --recording '" + (dir / "rec").string() +
+                               "' --no-horizon --out '" + (dir / name).string() + "'");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return ReadJson(dir / name / "replay.json")["lower_corner_rmse_m"].get<double>();
+  };
+  EXPECT_LT(replay_rmse(upper, "at_cut"), 0.01);
+  EXPECT_GT(replay_rmse(2 * upper, "twice_the_cut"), 0.03);
+  // The Bullet base integrates the whole shear box: it stays as the library writes it.
+  ASSERT_EQ(RunCli("synth configs/diagnose/bullet5.json --out '" + (dir / "brec").string() + "'").exit_code, 0);
+  ASSERT_EQ(RunCli("diagnose configs/diagnose/bullet5.json --recording '" + (dir / "brec").string() + "' --out '" + (dir / "bd").string() +
+                   "' --max-effects 0 --no-plot --quiet -j 2").exit_code, 0);
+  for (const json& b : ReadJson(dir / "bd" / "diagnosis.json")["stable_boxes"]) {
+    if (b["plugin"] != "effect/shear") continue;
+    EXPECT_EQ(b["upper"], b["box_upper"]) << b;
+    EXPECT_EQ(b["diverged"], json::array({false, false})) << b;
+  }
+  // A library whose stable_upper is not a boolean: one line with its pointer, exit 2, nothing written.
+  WriteFile(dir / "lib.json", R"({"format": "clothmpc-diagnose-candidates/1", "candidates": [{"plugin": "effect/bending", "parameters": )"
+                              R"({"bending_stiffness_n_per_m": {"lower": 0, "upper": 1, "start": 0, "stable_upper": "yes"}}}]})");
+  const CliResult bad = RunCli("diagnose configs/diagnose/fem5.json --recording '" + (dir / "brec").string() + "' --out '" +
+                               (dir / "bad").string() + "' --candidates '" + (dir / "lib.json").string() + "'");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("/candidates/0/parameters/bending_stiffness_n_per_m/stable_upper = \"yes\""));
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  fs::remove_all(dir);
+}
+
 // A base that fits before it accuses: with the default re-fit (the library's refit_by_model,
 // the FEM's damping alpha_per_s) a hidden drag on the same FEM is taken up by the base's own
 // damping (both resist the cloth's velocity; on the probe, mostly along the normal), so drag is

@@ -342,6 +342,42 @@ TEST_F(Effects, AWrappedModelListsItsEffectsParametersAfterItsOwn) {
   EXPECT_EQ(model->Params(), p);
 }
 
+// A replay asked to stop where the model accelerates beyond a bound (the stability probe of
+// clothmpc diagnose) stops at the first such frame and covers exactly the frames it replayed, the
+// same frames as the whole replay; without a bound, or one no frame reaches, it is the whole replay.
+TEST_F(Effects, AReplayStopsWhereTheModelAcceleratesBeyondTheBound) {
+  const recording::Recording rec = Swing(5, 1.0, 0.6);
+  const fs::path cfg = WriteConfig(dir_, "fem.json", {{"som", FemModel()}});
+  const runner::ValidatedConfig v = runner::LoadAndValidate(cfg, {}, false);
+  auto model = runner::CreateModel(v, "/som", kTs);
+  const runner::ReplayResult whole = runner::Replay(*model, rec);
+  EXPECT_FALSE(whole.stopped);
+  ASSERT_EQ(whole.model.cols(), rec.num_frames());
+  // The largest mesh RMS acceleration of the whole replay, from its frames.
+  const int n = whole.grid.num_nodes();
+  double peak = 0;
+  int peak_frame = -1;
+  for (int t = 2; t < rec.num_frames(); ++t) {
+    const double a = (whole.model.col(t) - 2 * whole.model.col(t - 1) + whole.model.col(t - 2)).norm() / std::sqrt(n) / (kTs * kTs);
+    if (a > peak) peak = a, peak_frame = t;
+  }
+  ASSERT_GT(peak, 0.0);
+  runner::ReplayOptions o;
+  o.stop_above_acceleration_m_per_s2 = 0.999 * peak;
+  const runner::ReplayResult stopped = runner::Replay(*model, rec, o);
+  EXPECT_TRUE(stopped.stopped);
+  EXPECT_LE(stopped.model.cols(), peak_frame + 1);
+  EXPECT_EQ(stopped.t_s.size(), static_cast<size_t>(stopped.model.cols()));
+  EXPECT_EQ(stopped.real.cols(), stopped.model.cols());
+  EXPECT_EQ(stopped.lower_corner_error_m.size(), static_cast<size_t>(stopped.model.cols()));
+  EXPECT_EQ(stopped.model, whole.model.leftCols(stopped.model.cols()));
+  o.stop_above_acceleration_m_per_s2 = 2 * peak;
+  const runner::ReplayResult unreached = runner::Replay(*model, rec, o);
+  EXPECT_FALSE(unreached.stopped);
+  EXPECT_EQ(unreached.model, whole.model);
+  EXPECT_EQ(unreached.reward, whole.reward);
+}
+
 TEST_F(Effects, LearnModelRecoversAnActuationDelay) {
   // The data: the linear model replayed with a 50 ms delay (2.5 steps), recorded with the
   // commanded (not the delayed) upper corners, as a camera would see a cloth that lags its

@@ -38,9 +38,13 @@ class Checker {
     return v.get<double>();
   }
   FreeParameter Param(const std::string& name, const json& p, const std::string& at, bool need_start) const {
-    OnlyKeys(p, at, {"lower", "upper", "start", "relative_to", "why"});
+    OnlyKeys(p, at, {"lower", "upper", "start", "relative_to", "stable_upper", "why"});
     FreeParameter f;
     f.name = name;
+    if (p.contains("stable_upper")) {
+      if (!p["stable_upper"].is_boolean()) Fail(at + "/stable_upper", p["stable_upper"], "expected true or false");
+      f.stable_upper = p["stable_upper"].get<bool>();
+    }
     if (p.contains("relative_to")) {
       const auto& known = KnownScales();
       if (!p["relative_to"].is_string() || std::find(known.begin(), known.end(), p["relative_to"].get<std::string>()) == known.end()) {

@@ -6,7 +6,10 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <atomic>
+#include <memory>
 #include <mutex>
+#include <thread>
 
 #include <Eigen/Geometry>
 
@@ -17,6 +20,7 @@
 #include "clothmpc/sdk/abi.h"
 #include "decide.h"
 #include "magnitude.h"
+#include "stability.h"
 
 namespace clothmpc::diagnose {
 namespace {
@@ -30,78 +34,119 @@ bool ModelHasKey(const runner::ValidatedConfig& cfg, const json& entry, const st
   return p != nullptr && p->schema.contains("properties") && p->schema["properties"].contains(key);
 }
 
-// Fits the slots of `entry` on the fitting windows (BOBYQA on the box normalised to [0, 1]).
-// With `scan_pool` (outside the candidates' own parallel loop) the first scan's points are
-// replayed in parallel, one model per worker; every point's score, and so the fit, is the same
-// as one after the other.
-Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::string& pointer, const json& entry,
-           std::vector<Slot> slots, long max_evaluations, learn::ThreadPool* scan_pool = nullptr) {
-  Fit f;
-  const Clock::time_point t0 = Clock::now();
-  const uint64_t seed = runner::ParseExperimentSpec(cfg.doc).seed;
-  // One model for the fit; the scan's other workers get theirs below, only when there is a scan.
-  std::vector<std::unique_ptr<loader::ModelComponent>> models;
-  models.push_back(runner::CreateModel(cfg, pointer, data.ts_s, entry, seed));
-  loader::ModelComponent* model = models[0].get();
-  const std::vector<std::string> names = model->ParamNames();
-  const Eigen::VectorXd full0 = model->Params();
-  const Eigen::Index d = static_cast<Eigen::Index>(slots.size());
-  std::vector<Eigen::Index> idx;
-  Eigen::VectorXd lo(d), hi(d), x0(d);
-  for (Eigen::Index j = 0; j < d; ++j) {
-    Slot& s = slots[static_cast<size_t>(j)];
-    const auto it = std::find(names.begin(), names.end(), s.wrapped_name);
-    if (it == names.end()) throw InputError(model->name() + " has no parameter " + s.wrapped_name + " to fit");
-    idx.push_back(static_cast<Eigen::Index>(it - names.begin()));
-    if (std::isnan(s.start)) s.start = std::clamp(full0[idx.back()], s.lower, s.upper);
-    lo[j] = s.lower, hi[j] = s.upper;
-    x0[j] = (s.start - s.lower) / (s.upper - s.lower);
+// What a fit searches: the slots of `entry` on their box normalised to [0, 1], scored by a
+// replay on the fitting windows. Slots without a start get the model's value (clamped).
+class FitSpace {
+ public:
+  FitSpace(const runner::ValidatedConfig& cfg, const Dataset& data, const std::string& pointer, const json& entry,
+           std::vector<Slot>& slots)
+      : cfg_(cfg), data_(data), pointer_(pointer), entry_(entry), seed_(runner::ParseExperimentSpec(cfg.doc).seed) {
+    model_ = NewModel();
+    const std::vector<std::string> names = model_->ParamNames();
+    full0_ = model_->Params();
+    const Eigen::Index d = static_cast<Eigen::Index>(slots.size());
+    lo_.resize(d), hi_.resize(d), x0_.resize(d);
+    for (Eigen::Index j = 0; j < d; ++j) {
+      Slot& s = slots[static_cast<size_t>(j)];
+      const auto it = std::find(names.begin(), names.end(), s.wrapped_name);
+      if (it == names.end()) throw InputError(model_->name() + " has no parameter " + s.wrapped_name + " to fit");
+      idx_.push_back(static_cast<Eigen::Index>(it - names.begin()));
+      if (std::isnan(s.start)) s.start = std::clamp(full0_[idx_.back()], s.lower, s.upper);
+      lo_[j] = s.lower, hi_[j] = s.upper;
+      x0_[j] = (s.start - s.lower) / (s.upper - s.lower);
+    }
   }
-  auto physical = [&](const Eigen::VectorXd& x) { return Eigen::VectorXd(lo + x.cwiseProduct(hi - lo)); };
-  auto apply = [&](loader::ModelComponent& m, const Eigen::VectorXd& x) {
-    const Eigen::VectorXd th = physical(x);
-    Eigen::VectorXd full = full0;
-    for (Eigen::Index j = 0; j < d; ++j) full[idx[static_cast<size_t>(j)]] = th[j];
+  Eigen::Index dims() const { return x0_.size(); }
+  const Eigen::VectorXd& start() const { return x0_; }
+  loader::ModelComponent& model() { return *model_; }
+  std::unique_ptr<loader::ModelComponent> NewModel() const { return runner::CreateModel(cfg_, pointer_, data_.ts_s, entry_, seed_); }
+  Eigen::VectorXd Physical(const Eigen::VectorXd& x) const { return lo_ + x.cwiseProduct(hi_ - lo_); }
+  void Apply(loader::ModelComponent& m, const Eigen::VectorXd& x) const {
+    const Eigen::VectorXd th = Physical(x);
+    Eigen::VectorXd full = full0_;
+    for (Eigen::Index j = 0; j < dims(); ++j) full[idx_[static_cast<size_t>(j)]] = th[j];
     m.SetParams(full);
-  };
-  auto score = [&](loader::ModelComponent& m, const Eigen::VectorXd& x) -> double {
+  }
+  /// The reward of x: minus the fitting windows' MSE [cm²]; -inf when the model refuses x or diverges.
+  double Score(loader::ModelComponent& m, const Eigen::VectorXd& x) const {
     try {
-      apply(m, x);
-      const Scores s = Score(data, ReplayAll(m, data));
+      Apply(m, x);
+      const Scores s = diagnose::Score(data_, ReplayAll(m, data_));
       return s.finite ? -s.fit_mse * 1e4 : -std::numeric_limits<double>::infinity();  // cm²
     } catch (const RuntimeError&) {
       return -std::numeric_limits<double>::infinity();  // the model refused θ or diverged
     }
-  };
+  }
+
+ private:
+  const runner::ValidatedConfig& cfg_;
+  const Dataset& data_;
+  std::string pointer_;
+  json entry_;
+  uint64_t seed_;
+  std::unique_ptr<loader::ModelComponent> model_;
+  Eigen::VectorXd full0_, lo_, hi_, x0_;
+  std::vector<Eigen::Index> idx_;
+};
+
+// A coarse scan first (the start and 3 + 3d points of a Halton sequence over the box): an open-loop
+// replay error is not smooth in the parameters at the millimetre level (the inextensible cloth
+// amplifies small differences), which can stop BOBYQA's trust region at its first steps; the
+// scan puts it in the right basin. Every point but the first (the start) depends on d alone.
+std::vector<Eigen::VectorXd> ScanPoints(const Eigen::VectorXd& start) {
+  const Eigen::Index d = start.size();
+  std::vector<Eigen::VectorXd> points = {start};
+  const int primes[] = {2, 3, 5, 7, 11, 13, 17, 19};
+  for (int i = 1; i <= 3 + 3 * d; ++i) {
+    Eigen::VectorXd x(d);
+    for (Eigen::Index j = 0; j < d; ++j) {
+      const int b = primes[j % 8];
+      double h = 1, r = 0;
+      for (int k = i; k > 0; k /= b) h /= b, r += h * (k % b);
+      x[j] = r;
+    }
+    points.push_back(x);
+  }
+  return points;
+}
+
+// Fits the slots of `entry` on the fitting windows (the scan, then BOBYQA on the normalised box).
+// With `scan_pool` (outside the candidates' own parallel loop) the scan's points are replayed in
+// parallel, one model per worker; `prescanned` holds scores of scan points replayed before (NaN:
+// not yet). Every point's score, and so the fit, is the same as one after the other.
+Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::string& pointer, const json& entry,
+           std::vector<Slot> slots, long max_evaluations, learn::ThreadPool* scan_pool = nullptr,
+           const std::vector<double>* prescanned = nullptr) {
+  Fit f;
+  const Clock::time_point t0 = Clock::now();
+  FitSpace space(cfg, data, pointer, entry, slots);
+  loader::ModelComponent* model = &space.model();
+  const Eigen::Index d = space.dims();
+  Eigen::VectorXd x0 = space.start();
   Eigen::VectorXd best = x0;
   if (d > 0) {
-    const learn::RewardFunction reward = [&](const Eigen::VectorXd& x, int) { return score(*model, x); };
-    // A coarse scan first (the start and 3 + 3d points of a Halton sequence over the box): an
-    // open-loop replay error is not smooth in the parameters at the millimetre level (the
-    // inextensible cloth amplifies small differences), which can stop BOBYQA's trust region
-    // at its first steps; the scan puts it in the right basin.
-    std::vector<Eigen::VectorXd> points = {x0};
-    const int primes[] = {2, 3, 5, 7, 11, 13, 17, 19};
-    for (int i = 1; i <= 3 + 3 * d; ++i) {
-      Eigen::VectorXd x(d);
-      for (Eigen::Index j = 0; j < d; ++j) {
-        const int b = primes[j % 8];
-        double h = 1, r = 0;
-        for (int k = i; k > 0; k /= b) h /= b, r += h * (k % b);
-        x[j] = r;
+    const learn::RewardFunction reward = [&](const Eigen::VectorXd& x, int) { return space.Score(*model, x); };
+    const std::vector<Eigen::VectorXd> points = ScanPoints(x0);
+    std::vector<double> scanned(points.size(), kNaN);
+    std::vector<int> todo;
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (prescanned != nullptr && i < prescanned->size() && !std::isnan((*prescanned)[i])) {
+        scanned[i] = (*prescanned)[i];
+      } else {
+        todo.push_back(static_cast<int>(i));
       }
-      points.push_back(x);
     }
-    std::vector<double> scanned(points.size());
     if (scan_pool != nullptr && scan_pool->num_workers() > 1) {
-      while (static_cast<int>(models.size()) < scan_pool->num_workers()) {
-        models.push_back(runner::CreateModel(cfg, pointer, data.ts_s, entry, seed));
-      }
-      scan_pool->ForEach(static_cast<int>(points.size()), [&](int i, int w) {
-        scanned[static_cast<size_t>(i)] = score(*models[static_cast<size_t>(w)], points[static_cast<size_t>(i)]);
+      // One model per worker: the fit's own for worker 0.
+      std::vector<std::unique_ptr<loader::ModelComponent>> others;
+      for (int w = 1; w < scan_pool->num_workers(); ++w) others.push_back(space.NewModel());
+      scan_pool->ForEach(static_cast<int>(todo.size()), [&](int k, int w) {
+        loader::ModelComponent& m = w == 0 ? *model : *others[static_cast<size_t>(w - 1)];
+        const int i = todo[static_cast<size_t>(k)];
+        scanned[static_cast<size_t>(i)] = space.Score(m, points[static_cast<size_t>(i)]);
       });
     } else {
-      for (size_t i = 0; i < points.size(); ++i) scanned[i] = score(*model, points[i]);
+      for (int i : todo) scanned[static_cast<size_t>(i)] = space.Score(*model, points[static_cast<size_t>(i)]);
     }
     double best_reward = scanned[0];
     for (size_t i = 1; i < points.size(); ++i) {
@@ -119,10 +164,10 @@ Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::s
     best = r.best_reward >= best_reward ? r.best_theta : x0;
     f.evaluations = r.evaluations + static_cast<long>(points.size());
   }
-  apply(*model, best);
+  space.Apply(*model, best);
   f.replays = ReplayAll(*model, data);
   f.scores = Score(data, f.replays);
-  f.theta = physical(best);
+  f.theta = space.Physical(best);
   f.slots = slots;
   f.entry = entry;
   for (Eigen::Index j = 0; j < d; ++j) {
@@ -135,16 +180,6 @@ Fit RunFit(const runner::ValidatedConfig& cfg, const Dataset& data, const std::s
   }
   f.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   return f;
-}
-
-// The candidate's entry: its fixed keys ("auto" filled), its parameters at their starts.
-json EffectEntry(const Candidate& c, double cloth_mass_kg) {
-  json e = {{"plugin", c.plugin}};
-  for (auto it = c.fixed.begin(); it != c.fixed.end(); ++it) {
-    e[it.key()] = it.value() == "auto" && it.key() == "cloth_mass_kg" ? json(cloth_mass_kg) : it.value();
-  }
-  for (const FreeParameter& p : c.params) e[p.name] = p.start;
-  return e;
 }
 
 // Wrapped-model prefix of the effect at `index` of `effects` (a repeated effect gets _2, ...).
@@ -245,27 +280,42 @@ void ConfirmTogether(const runner::ValidatedConfig& cfg, const Dataset& data, co
 
 namespace {
 
-// Candidate c added to the current model and fitted (the effects found so far held at their
-// values, the re-fitted model parameters starting from the current fit), then judged.
-Fit FitCandidate(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
-                 const Fit& current, const Candidate& c, const Located& located) {
-  json entry = current.entry;
-  entry["effects"].push_back(EffectEntry(c, opt.cloth_mass_kg));
-  const size_t at = entry["effects"].size() - 1;
+// Candidate c added to a model (its entry, and its slots with their current values `theta`):
+// the entry with c's effect at its starts, the model's own re-fitted slots starting from theta
+// (the effects found so far held at their values), then c's parameters.
+struct FitInputs {
+  json entry;
   std::vector<Slot> slots;
-  for (size_t j = 0; j < current.slots.size(); ++j) {
-    if (current.slots[j].effect >= 0) continue;
-    slots.push_back(current.slots[j]);
-    slots.back().start = current.theta[static_cast<Eigen::Index>(j)];
+};
+FitInputs CandidateInputs(const json& model_entry, const std::vector<Slot>& model_slots, const Eigen::VectorXd& theta,
+                          const Candidate& c, double cloth_mass_kg) {
+  FitInputs in{model_entry, {}};
+  if (!in.entry.contains("effects")) in.entry["effects"] = json::array();
+  in.entry["effects"].push_back(EffectEntry(c, cloth_mass_kg));
+  const size_t at = in.entry["effects"].size() - 1;
+  for (size_t j = 0; j < model_slots.size(); ++j) {
+    if (model_slots[j].effect >= 0) continue;
+    in.slots.push_back(model_slots[j]);
+    in.slots.back().start = theta[static_cast<Eigen::Index>(j)];
   }
-  const std::string prefix = PrefixAt(entry["effects"], at);
+  const std::string prefix = PrefixAt(in.entry["effects"], at);
   for (const FreeParameter& p : c.params) {
-    slots.push_back({prefix + "." + p.name, static_cast<int>(at), p.name, p.lower, p.upper, p.start});
+    in.slots.push_back({prefix + "." + p.name, static_cast<int>(at), p.name, p.lower, p.upper, p.start});
   }
+  return in;
+}
+
+// Candidate c added to the current model and fitted, then judged. `prescanned`: scores of its
+// scan points replayed before (Prescan), or null.
+Fit FitCandidate(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
+                 const Fit& current, const Candidate& c, const Located& located, const std::vector<double>* prescanned) {
+  FitInputs in = CandidateInputs(current.entry, current.slots, current.theta, c, opt.cloth_mass_kg);
+  json& entry = in.entry;
+  std::vector<Slot>& slots = in.slots;
   Fit f;
   std::string error;
   try {
-    f = RunFit(cfg, data, opt.pointer, entry, slots, lib.settings.max_evaluations);
+    f = RunFit(cfg, data, opt.pointer, entry, slots, lib.settings.max_evaluations, nullptr, prescanned);
   } catch (const std::exception& e) {
     // A model that refuses this effect (e.g. a linear model and a grasp effect it cannot
     // hold) is this candidate's failure, not the run's.
@@ -311,35 +361,114 @@ void Polish(const runner::ValidatedConfig& cfg, const Dataset& data, const Libra
   }
 }
 
-// The base, with the listed model parameters re-fitted (so that a candidate is compared with a
-// base that had the same chance).
-Fit FitBase(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
-            const json& base_entry, learn::ThreadPool& pool) {
-  json base = base_entry;
-  if (!base.contains("effects")) base["effects"] = json::array();
+// The model parameters re-fitted with the base and every candidate (library.refit_model), at
+// the model's own values.
+std::vector<Slot> ModelSlots(const Library& lib) {
   std::vector<Slot> model_slots;
   for (const std::string& name : lib.refit_model) {
     for (const FreeParameter& p : lib.model_parameters) {
       if (p.name == name) model_slots.push_back({name, -1, name, p.lower, p.upper, kNaN});
     }
   }
+  return model_slots;
+}
+
+// The base, with the listed model parameters re-fitted (so that a candidate is compared with a
+// base that had the same chance).
+Fit FitBase(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt,
+            const json& base_entry, learn::ThreadPool& pool) {
+  json base = base_entry;
+  if (!base.contains("effects")) base["effects"] = json::array();
+  const std::vector<Slot> model_slots = ModelSlots(lib);
   if (opt.progress) *opt.progress << "diagnose: fitting the base model (" << model_slots.size() << " re-fitted parameters)\n";
   Fit current = RunFit(cfg, data, opt.pointer, base, model_slots, lib.settings.max_evaluations, &pool);
   current.label = "base model";
   return current;
 }
 
+// The candidates not in `entry` yet, in the library's order.
+std::vector<const Candidate*> Untried(const Library& lib, const json& entry) {
+  std::vector<const Candidate*> todo;
+  for (const Candidate& c : lib.candidates) {
+    bool present = false;
+    if (entry.contains("effects")) {
+      for (const json& e : entry["effects"]) present = present || e.value("plugin", "") == c.plugin;
+    }
+    if (!present) todo.push_back(&c);
+  }
+  return todo;
+}
+
+// Round 1's scan points, but the first of each candidate (its start, which holds the base's
+// fitted values), replayed on a thread of their own while the base is fitted: the base's
+// BOBYQA runs one evaluation after another and leaves the other cores idle, and these points
+// depend only on the candidate and its box. Stop() ends after the point in hand; the points not
+// reached are replayed in round 1 as before, so the diagnosis is the same either way.
+class Prescan {
+ public:
+  Prescan(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt, const json& base_entry,
+          std::vector<const Candidate*> todo)
+      : todo_(std::move(todo)), scores_(todo_.size()) {
+    thread_ = std::thread([this, &cfg, &data, &lib, &opt, base_entry] {
+      const std::vector<Slot> model_slots = ModelSlots(lib);
+      const Eigen::VectorXd unknown = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model_slots.size()), kNaN);
+      for (size_t k = 0; k < todo_.size(); ++k) {
+        try {
+          FitInputs in = CandidateInputs(base_entry, model_slots, unknown, *todo_[k], opt.cloth_mass_kg);
+          FitSpace space(cfg, data, opt.pointer, in.entry, in.slots);
+          const std::vector<Eigen::VectorXd> points = ScanPoints(space.start());
+          scores_[k].assign(points.size(), kNaN);
+          for (size_t i = 1; i < points.size(); ++i) {
+            if (stop_) return;
+            scores_[k][i] = space.Score(space.model(), points[i]);
+          }
+        } catch (const std::exception&) {
+          // A candidate the model refuses: its fit in round 1 says so.
+        }
+      }
+    });
+  }
+  Prescan(const Prescan&) = delete;
+  Prescan& operator=(const Prescan&) = delete;
+  ~Prescan() { Stop(); }
+  void Stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  /// After Stop(): the scores for candidate c (NaN where not replayed), or null.
+  const std::vector<double>* For(const Candidate* c) const {
+    for (size_t k = 0; k < todo_.size(); ++k) {
+      if (todo_[k] == c && !scores_[k].empty()) return &scores_[k];
+    }
+    return nullptr;
+  }
+
+ private:
+  std::vector<const Candidate*> todo_;
+  std::vector<std::vector<double>> scores_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
 }  // namespace
 
-Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& lib, const DiagnoseOptions& opt) {
+Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, const Library& library, const DiagnoseOptions& opt) {
   Diagnosis out;
   out.scales = opt.scales;
-  out.refit_model = lib.refit_model;
+  out.refit_model = library.refit_model;
   out.base_entry = runner::ParseExperimentSpec(cfg.doc).components.At(opt.pointer);
   // -j N: the candidates of a round are fitted in parallel; the fits outside the rounds (the
   // base, the polish, the check of the named effects together) scan their first points in parallel.
   learn::ThreadPool pool(std::max(1, opt.threads));
-  Fit current = FitBase(cfg, data, lib, opt, out.base_entry, pool);
+  // The candidates' stiffness boxes end where the base, as configured, still integrates them.
+  const Library lib = StableBoxes(cfg, data, library, opt, out.base_entry, pool, out.edges);
+  Fit current;
+  std::unique_ptr<Prescan> prescan;
+  {
+    if (opt.threads > 1 && opt.max_effects >= 1) prescan = std::make_unique<Prescan>(cfg, data, lib, opt, out.base_entry, Untried(lib, out.base_entry));
+    current = FitBase(cfg, data, lib, opt, out.base_entry, pool);
+    if (prescan) prescan->Stop();
+  }
   out.before = current;
   std::mutex progress_mutex;
   for (int r = 1; r <= opt.max_effects; ++r) {
@@ -347,17 +476,12 @@ Diagnosis Diagnose(const runner::ValidatedConfig& cfg, const Dataset& data, cons
     round.index = r;
     round.current = current;
     round.located = Locate(data, current.replays);
-    std::vector<const Candidate*> todo;
-    for (const Candidate& c : lib.candidates) {
-      bool present = false;
-      for (const json& e : current.entry["effects"]) present = present || e.value("plugin", "") == c.plugin;
-      if (!present) todo.push_back(&c);
-    }
+    const std::vector<const Candidate*> todo = Untried(lib, current.entry);
     if (todo.empty()) break;
     round.fits.resize(todo.size());
     pool.ForEach(static_cast<int>(todo.size()), [&](int i, int) {
       const Candidate& c = *todo[static_cast<size_t>(i)];
-      Fit f = FitCandidate(cfg, data, lib, opt, current, c, round.located);
+      Fit f = FitCandidate(cfg, data, lib, opt, current, c, round.located, r == 1 && prescan ? prescan->For(&c) : nullptr);
       if (opt.progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
         char buf[200];

@@ -155,6 +155,15 @@ json DiagnosisJson(const Diagnosis& d, const Dataset& data, const ReportInputs& 
   j["model_ts_s"] = data.ts_s;
   j["frames_uniform_at_model_step"] = data.uniform_frames;
   j["cloth_scales"] = {{"mass_kg", d.scales.mass_kg}, {"width_m", d.scales.width_m}, {"cells", d.scales.cells}};
+  json edges = json::array();
+  for (const StableEdge& e : d.edges) {
+    json rmse = json::array();
+    for (double r : e.rmse_m) rmse.push_back(std::isfinite(r) ? json(r) : json(nullptr));
+    edges.push_back({{"plugin", e.plugin}, {"parameter", e.key}, {"box_upper", e.box_upper}, {"upper", e.upper},
+                     {"stretch_s", e.stretch_s}, {"diverged_above_acceleration_m_per_s2", e.limit_m_per_s2}, {"values", e.values}, {"rmse_m", rmse},
+                     {"diverged", e.diverged}});
+  }
+  j["stable_boxes"] = edges;
   j["refit_model"] = d.refit_model;
   j["base_refit"] = Parameters(d.before);
   json effects = json::array(), rounds = json::array();
@@ -250,6 +259,12 @@ std::string DiagnosisText(const Diagnosis& d, const Dataset& data, const ReportI
   for (size_t i = 0; i < data.names.size(); ++i) {
     o << "  " << data.names[i] << ": " << data.recordings[i].num_frames() << " frames, driven by "
       << runner::DriveName(data.drives[i]) << (data.recordings[i].tcp ? ", tcp.csv" : "") << "\n";
+  }
+  for (const StableEdge& e : d.edges) {
+    if (e.upper == e.box_upper) continue;
+    std::snprintf(buf, sizeof(buf), "  box of %s %s: up to %.4g, not %.4g (the base's replay diverges above it: stable_upper)\n",
+                  e.plugin.c_str(), e.key.c_str(), e.upper, e.box_upper);
+    o << buf;
   }
   for (const Round& r : d.rounds) {
     o << "round " << r.index << ": where the current model (held-out RMSE " << Mm(std::sqrt(r.current.scores.heldout_mse))

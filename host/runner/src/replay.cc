@@ -217,6 +217,18 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
     model.Step(g, dt);
     ++out.model_steps;
   };
+  // Frames replayed: all, unless the model's acceleration at frame t - 1 (from frames t - 2,
+  // t - 1, t) crosses options.stop_above_acceleration_m_per_s2.
+  int replayed = T;
+  auto stop_at = [&](int t) {
+    if (options.stop_above_acceleration_m_per_s2 <= 0 || t < 2) return false;
+    const double h1 = rec.t_s[t - 1] - rec.t_s[t - 2], h2 = rec.t_s[t] - rec.t_s[t - 1];
+    const Eigen::VectorXd a = 2 / (h1 + h2) * ((out.model.col(t) - out.model.col(t - 1)) / h2 - (out.model.col(t - 1) - out.model.col(t - 2)) / h1);
+    if (!(a.squaredNorm() / n > options.stop_above_acceleration_m_per_s2 * options.stop_above_acceleration_m_per_s2)) return false;
+    replayed = t + 1;
+    out.stopped = true;
+    return true;
+  };
   if (out.per_frame) {
     // Uniform samples: every step is the recording's step exactly (differences of the rounded
     // times would differ from it in the last bits, and a stiff model amplifies that).
@@ -224,6 +236,7 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
     for (int t = 1; t < T; ++t) {
       step_to(out.input.col(t), uniform > 0 ? uniform : rec.t_s[t] - rec.t_s[t - 1]);
       out.model.col(t) = model.State().head(3 * n);
+      if (stop_at(t)) break;
     }
   } else {
     // The model's own grid t_0 + k Ts up to the last frame; each frame between two steps gets
@@ -245,7 +258,14 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
       // steps[k - 1] < t_s[t] <= steps[k] (or t_s[t] at step 0)
       const double w = k == 0 ? 1.0 : std::clamp((rec.t_s[t] - steps[static_cast<size_t>(k - 1)]) / h, 0.0, 1.0);
       out.model.col(t) = (1 - w) * before + w * after;
+      if (stop_at(t)) break;
     }
+  }
+  if (out.stopped) {
+    out.t_s.resize(static_cast<size_t>(replayed));
+    out.real.conservativeResize(Eigen::NoChange, replayed);
+    out.model.conservativeResize(Eigen::NoChange, replayed);
+    out.input.conservativeResize(Eigen::NoChange, replayed);
   }
   out.reward = recording::RowWeightedReward(out.real, out.model, out.grid);
   out.node_rmse_m = recording::NodeRmse(out.real, out.model, n);
@@ -257,7 +277,7 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
     out.rigid_lower_corner_rmse_m = RigidLowerCornerRmse(out.real, out.input, out.grid);
     out.skill_vs_rigid = out.rigid_lower_corner_rmse_m > 0 ? 1 - out.lower_corner_rmse_m / out.rigid_lower_corner_rmse_m : 0;
   }
-  for (int t = 0; t < T; ++t) {
+  for (int t = 0; t < replayed; ++t) {
     double e = 0;
     for (int k : {ll, lr}) {
       e += 0.5 * Eigen::Vector3d(out.real(k, t) - out.model(k, t), out.real(n + k, t) - out.model(n + k, t),

@@ -24,6 +24,11 @@ struct FreeParameter {
   double lower = 0, upper = 1, start = 0;
   /// "" (absolute) or a cloth quantity the bounds and start are multiples of (ClothScale).
   std::string relative_to;
+  /// The upper end is lowered, before the rounds, to the largest value at which the base model
+  /// still integrates the effect (stability.h): a stiffness held over a step of Ts as a force
+  /// diverges above ω Ts of order 1, which no measured cloth is and which costs a diverging
+  /// replay per evaluation.
+  bool stable_upper = false;
 };
 
 /// The cloth quantities a box can be relative to, for one cloth of mass m [kg] and width L [m]

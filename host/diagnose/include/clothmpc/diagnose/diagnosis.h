@@ -85,6 +85,16 @@ struct MagnitudeRange {
   std::vector<double> factors, mse_ratio, p_value;  ///< the profile (held-out MSE / the fit's)
 };
 
+/// A box's upper end lowered to where the base model still integrates the effect (stability.h).
+struct StableEdge {
+  std::string plugin, key;
+  double box_upper = 0;  ///< the library's (scaled to the cloth)
+  double upper = 0;      ///< the one used: box_upper when it held, else the largest value that held
+  double stretch_s = 0, limit_m_per_s2 = 0;  ///< the stretch tested, and the mesh's RMS acceleration that counts as diverged
+  std::vector<double> values, rmse_m;  ///< every value tested, in order (the start first), its mesh RMSE over the frames replayed
+  std::vector<bool> diverged;          ///< per value: an acceleration beyond limit_m_per_s2 (the replay stopped there), or a failed replay
+};
+
 struct Diagnosis {
   std::vector<Round> rounds;
   std::vector<Dropped> dropped;
@@ -92,6 +102,7 @@ struct Diagnosis {
   std::vector<std::string> refit_model;  ///< the model parameters fitted with the base
   Fit before, after;  ///< the base (re-fitted when refit_model is set) and the final model
   std::vector<MagnitudeRange> ranges;  ///< one per named effect of `after`, in its order
+  std::vector<StableEdge> edges;       ///< one per candidate parameter marked stable_upper
   nlohmann::json base_entry;
 };
 

@@ -66,6 +66,11 @@ struct ReplayOptions {
   Drive drive = Drive::kAuto;
   Start start = Start::kFrame0;
   double tcp_offset_m = 0.09;  ///< Δh, the rigid piece (docs/architecture.md "Frames and units"), for kTcp
+  /// > 0: the replay stops at the first frame where the model's mesh, in RMS over its nodes,
+  /// accelerates faster than this [m/s²] (the second divided difference of three consecutive
+  /// frames; ReplayResult::stopped, and every result covers the frames replayed): a stability
+  /// probe need not replay a model that flutters at its own step to the end.
+  double stop_above_acceleration_m_per_s2 = 0;
 };
 
 struct ReplayResult {
@@ -87,6 +92,7 @@ struct ReplayResult {
   double model_ts_s = 0;           ///< the model's step
   bool per_frame = true;           ///< one step per frame (else on the model's own grid)
   int model_steps = 0;             ///< steps the model took
+  bool stopped = false;            ///< ReplayOptions::stop_above_acceleration_m_per_s2 was crossed (t_s, real, model end there)
 };
 
 /// The rigid no-model baseline: `real` (3N x T) with each lower corner replaced by its driving
