@@ -404,6 +404,31 @@ TEST(DiagnoseBoxes, AStiffnessBoxEndsWhereTheBaseDiverges) {
   fs::remove_all(dir);
 }
 
+// -j N changes when, not what: the base's scan in parallel, round 1's scan points replayed while
+// the base is fitted, the candidates fitted side by side. The diagnosis at -j 2 is the one at
+// -j 1, number for number (only the wall times and the output folder differ).
+TEST(DiagnoseParallel, TheSameDiagnosisAtJ1AndJ2) {
+  const fs::path dir = FreshDir("diagnose_parallel");
+  const std::string hidden = R"([{"plugin": "effect/hem_mass", "extra_mass_kg": 0.01}])";
+  ASSERT_EQ(RunCli("synth configs/diagnose/fem5.json --out '" + (dir / "rec").string() + "' --seed 5 --set '/som/effects=" + hidden + "'")
+                .exit_code, 0);
+  json d[2];
+  for (int j : {1, 2}) {
+    const fs::path out = dir / ("j" + std::to_string(j));
+    const CliResult r = RunCli("diagnose configs/diagnose/fem5.json --recording '" + (dir / "rec").string() + "' --out '" + out.string() +
+                               "' --max-effects 1 --no-plot --quiet -j " + std::to_string(j));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    d[j - 1] = ReadJson(out / "diagnosis.json");
+    d[j - 1].erase("augmented_config");
+    for (json& round : d[j - 1]["rounds"]) {
+      for (json& c : round["candidates"]) c.erase("wall_s");
+    }
+  }
+  EXPECT_EQ(d[0], d[1]);
+  EXPECT_FALSE(d[0]["effects"].empty()) << d[0]["verdict"];
+  fs::remove_all(dir);
+}
+
 // A base that fits before it accuses: with the default re-fit (the library's refit_by_model,
 // the FEM's damping alpha_per_s) a hidden drag on the same FEM is taken up by the base's own
 // damping (both resist the cloth's velocity; on the probe, mostly along the normal), so drag is

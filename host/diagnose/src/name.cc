@@ -412,7 +412,9 @@ class Prescan {
     thread_ = std::thread([this, &cfg, &data, &lib, &opt, base_entry] {
       const std::vector<Slot> model_slots = ModelSlots(lib);
       const Eigen::VectorXd unknown = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(model_slots.size()), kNaN);
-      for (size_t k = 0; k < todo_.size(); ++k) {
+      // The last candidates first: the round hands candidates out in the library's order, so
+      // the last ones run at its end, where one worker may be left alone with them.
+      for (size_t k = todo_.size(); k-- > 0;) {
         try {
           FitInputs in = CandidateInputs(base_entry, model_slots, unknown, *todo_[k], opt.cloth_mass_kg);
           FitSpace space(cfg, data, opt.pointer, in.entry, in.slots);
