@@ -1,6 +1,8 @@
 #include "stability.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -21,8 +23,9 @@ json EffectEntry(const Candidate& c, double cloth_mass_kg) {
 
 namespace {
 
-// The first kStabilityStretchS of recording 0 (at least two frames): a replay of it is the
-// first part of the whole replay, step for step.
+// The first kStabilityStretchS of recording 0, resampled at the model's step (one step per
+// frame, so that a flutter at the step is seen in the frames; the frames are interpolated, which
+// is harmless for a probe of the model's own motion).
 recording::Recording Stretch(const recording::Recording& r, double ts_s) {
   return recording::Resample(r, ts_s, r.t_s.front(), std::min(r.t_s.back(), r.t_s.front() + kStabilityStretchS));
 }
