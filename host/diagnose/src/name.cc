@@ -1,12 +1,12 @@
 #include "clothmpc/diagnose/name.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <map>
-#include <atomic>
 #include <memory>
 #include <mutex>
 #include <thread>
