@@ -244,6 +244,57 @@ TEST(Cli, SolvesPastTheHardLimitAreDroppedAndTheRobotHolds) {
   EXPECT_EQ(k["max_step_m"], 0.0);             // so the corners held still
 }
 
+// The same scheme on the deterministic clock with a modelled solve time (/controller/solve_time_s):
+// every solve takes 50 ms of the robot's computer (2.5 steps at Ts 20 ms), so a sequence made
+// at step k is played from step k + 3, the optimiser takes the requests of steps 0, 3, 6, ...,
+// and the run is reproducible. Past the hard limit every solve is dropped.
+TEST(Cli, AModelledSolveTimePlaysEachSequenceLateAndReproducibly) {
+  const fs::path dir = FreshDir("modelled");
+  WriteFile(dir / "short.json", R"({"format": "clothmpc-trajectory/1",
+    "start": {"left_m": [-0.15, -0.4, -0.05], "right_m": [0.15, -0.4, -0.05]},
+    "segments": [{"hold": 5}, {"move_m": [0.0, -0.03, 0.03], "steps": 40}, {"hold": 10}]})");
+  WriteFile(dir / "modelled.json", std::string(R"({"extends": ")") + CLOTHMPC_SOURCE_DIR +
+                                       "/configs/sim_lin.json\", \"reference\": {\"trajectory\": \"short.json\"}}");
+  const std::string config = (dir / "modelled.json").string();
+  for (const char* out : {"a", "b"}) {
+    const CliResult r = RunCli("run " + config + " --set /controller/solve_time_s=0.05 -q --out " + (dir / out).string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const nlohmann::json k = ReadJson(dir / "a" / "kpis.json");
+  const int steps = k["steps"].get<int>();
+  EXPECT_EQ(k["timeouts"], 0);
+  EXPECT_EQ(k["solves"].get<int>(), (steps - 1) / 3);  // the last one still running at the end
+  const auto log = ReadLog(dir / "a" / "log.csv");
+  for (size_t i = 0; i < log.at("step").size(); ++i) {
+    const int step = static_cast<int>(log.at("step")[i]);
+    if (step < 3) {
+      EXPECT_EQ(log.at("sequence_id")[i], -1) << step;  // nothing has arrived yet: the start is held
+      continue;
+    }
+    // The sequence made at the last multiple of 3 before this step, from its first element.
+    EXPECT_EQ(log.at("fallback")[i], step % 3 == 0 ? 0 : 1) << step;
+    EXPECT_EQ(log.at("sequence_index")[i], step % 3) << step;
+  }
+  auto a = ReadLog(dir / "a" / "log.csv"), b = ReadLog(dir / "b" / "log.csv");
+  a.erase("compute_s");
+  b.erase("compute_s");
+  EXPECT_TRUE(a == b);
+  // Past the hard limit (Ts Hp / 4 = 125 ms) nothing ever arrives and the corners hold.
+  const CliResult late = RunCli("run " + config + " --set /controller/solve_time_s=0.2 -q --out " + (dir / "late").string());
+  ASSERT_EQ(late.exit_code, 0) << late.err;
+  const nlohmann::json kl = ReadJson(dir / "late" / "kpis.json");
+  EXPECT_GT(kl["timeouts"], 0);
+  EXPECT_EQ(kl["timeouts"], kl["solves"]);
+  EXPECT_EQ(kl["fallback_steps"], kl["steps"]);
+  EXPECT_EQ(kl["max_step_m"], 0.0);
+  // A modelled solve time on the wall clock is a second clock: refused, nothing written.
+  const CliResult wall = RunCli("run " + config + " --set /controller/solve_time_s=0.05 --set /clock=wall -q --out " +
+                                (dir / "wall").string());
+  EXPECT_EQ(wall.exit_code, 2);
+  EXPECT_THAT(wall.err, ::testing::HasSubstr("/controller/solve_time_s"));
+  EXPECT_FALSE(fs::exists(dir / "wall"));
+}
+
 TEST(Cli, ImportAndReplayARealRecording) {
   const fs::path mesh = DataPack() / "cloth_id" / "train_2021_06_23" / "n4_traj8_1_mesh.csv";
   ASSERT_TRUE(fs::exists(mesh)) << "the authors' data pack is missing (looked at " << DataPack() << ")";

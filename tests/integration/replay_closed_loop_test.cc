@@ -46,6 +46,60 @@ TEST(ReplayClosedLoop, TheControllerOnARealRunCommandsWhatTheAuthorsNodeCommande
   EXPECT_LT(s["tcp_orientation_rmse_deg"].get<double>(), 5.0);
 }
 
+// The authors' optimiser with a modelled solve time (/controller/solve_time_s): at Ts 25 ms a
+// 50 ms solve takes the requests of every second step and its sequence is played from the
+// step it arrives at; past the hard limit (Ts Hp / 4 = 125 ms) every solve is dropped and the
+// command never leaves the arm's start.
+TEST(ReplayClosedLoop, AModelledSolveTimeTakesEverySecondRequestAndDropsThosePastTheLimit) {
+  ASSERT_TRUE(fs::exists(DataPack() / kRun / "u_tcp.csv"))
+      << "the authors' data pack is missing (looked at " << DataPack() << "); this test did not run";
+  const fs::path out = FreshDir("replay_cl_modelled");
+  const std::string run = "replay-closed-loop '" + (DataPack() / kRun).string() + "' --set /solver/plugin=solver/sqp --quiet";
+  const CliResult r = RunCli(run + " --set /controller/solve_time_s=0.05 --out '" + (out / "late").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = ReadJson(out / "late" / "summary.json");
+  EXPECT_DOUBLE_EQ(s["solve_time_s"].get<double>(), 0.05);
+  EXPECT_EQ(s["dropped_solves"], 0);
+  std::istringstream csv(ReadFile(out / "late" / "steps.csv"));
+  std::string line;
+  std::getline(csv, line);
+  int k = 0, solved = 0, solved_odd = 0;
+  double first_x = 0;
+  bool moved = false;
+  for (; std::getline(csv, line); ++k) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    const bool solved_here = f[f.size() - 2] == "1";
+    solved += solved_here;
+    solved_odd += solved_here && k % 2 == 1;
+    const double x = std::stod(f[1]);
+    if (k == 0) first_x = x;
+    moved = moved || std::abs(x - first_x) > 1e-3;
+  }
+  EXPECT_EQ(solved, (k + 1) / 2);
+  EXPECT_EQ(solved_odd, 0);
+  EXPECT_TRUE(moved);
+  const CliResult dropped = RunCli(run + " --set /controller/solve_time_s=0.2 --out '" + (out / "dropped").string() + "'");
+  ASSERT_EQ(dropped.exit_code, 0) << dropped.err;
+  const nlohmann::json d = ReadJson(out / "dropped" / "summary.json");
+  EXPECT_GT(d["dropped_solves"].get<int>(), 100);
+  std::istringstream held(ReadFile(out / "dropped" / "steps.csv"));
+  std::getline(held, line);
+  std::vector<std::string> start;
+  int same = 0, rows = 0;
+  while (std::getline(held, line)) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    const std::vector<std::string> ours(f.begin() + 1, f.begin() + 4);  // ours_px, ours_py, ours_pz
+    if (rows++ == 0) start = ours;
+    same += ours == start;
+  }
+  EXPECT_GT(rows, 900);
+  EXPECT_EQ(same, rows);  // every command is the arm's start
+}
+
 // A path is read as named: one that does not exist is refused, even when it ends in the
 // session/run name of a pack run (it used to replay the pack's copy and exit 0).
 TEST(ReplayClosedLoop, ANamedPathIsReadOrRefusedNeverReplacedByThePacksCopy) {
@@ -210,14 +264,14 @@ TEST(ReplayClosedLoop, APackRunWrittenAsABagReplaysFromTheBagAloneToItsReadmeRow
     std::snprintf(b, sizeof b, fmt, v);
     return std::string(b);
   };
-  // docs/recordings.md "Replay of the real closed-loop runs": | ... | 1413 | 32.9 | 102.9 | 0.50 | 19.2 | 1.07 | 73.7 | 373 / 566 |
+  // docs/recordings.md "Replay of the real closed-loop runs": | ... | 1413 | 32.7 | 102.9 | 0.48 | 19.1 | 1.00 | 73.7 | 373 / 566 |
   const std::string row = std::to_string(s["steps"].get<int>()) + " | " + f(1e3 * s["tcp_position_rmse_m"].get<double>(), "%.1f") +
                           " | " + f(1e3 * s["tcp_position_max_m"].get<double>(), "%.1f") + " | " + f(s["best_lag_s"].get<double>(), "%.2f") +
                           " | " + f(1e3 * s["tcp_position_rmse_at_best_lag_m"].get<double>(), "%.1f") + " | " +
                           f(s["tcp_orientation_rmse_deg"].get<double>(), "%.2f") + " | " +
                           f(1e3 * s["estimate_vs_vision_rmse_m"].get<double>(), "%.1f") + " | " +
                           std::to_string(s["feedback_accepted"].get<int>()) + " / " + std::to_string(s["vision_samples"].get<int>());
-  EXPECT_EQ(row, "1413 | 32.9 | 102.9 | 0.50 | 19.2 | 1.07 | 73.7 | 373 / 566");
+  EXPECT_EQ(row, "1413 | 32.7 | 102.9 | 0.48 | 19.1 | 1.00 | 73.7 | 373 / 566");
   EXPECT_EQ(s["trajectory"], 10);
   EXPECT_EQ(s["horizon_steps"], 25);
   fs::remove_all(dir);

@@ -57,6 +57,7 @@ json ReplayOne(const RunSource& run, const fs::path& config, const std::vector<s
   const double ts_s = ex->ts_s;
   const json trajectory = ex->spec.reference.trajectory_as_given;
   const int hp = ex->problem_options.horizon_steps;
+  const double solve_time_s = ex->spec.controller.solve_time_s;
   const json& observer = ex->spec.components.observer;
   const json w_v = observer.contains("vision_weight") ? observer["vision_weight"] : json();
   const runner::ClosedLoopReplayResult r = runner::ReplayClosedLoop(*ex, rec);
@@ -83,6 +84,7 @@ json ReplayOne(const RunSource& run, const fs::path& config, const std::vector<s
                         {"estimate_vs_vision_rmse_m", r.estimate_vs_vision_rmse_m},
                         {"vision_samples", r.vision_samples}, {"feedback_accepted", r.accepted}, {"feedback_late", r.late},
                         {"feedback_far", r.far}, {"feedback_invalid", r.invalid}, {"solver_failures", r.solver_failures},
+                        {"dropped_solves", r.dropped_solves}, {"solve_time_s", solve_time_s},
                         {"kpi2_s", r.kpi2_s}, {"config", fs::absolute(config).lexically_normal().string()}};
   std::error_code ec;
   fs::create_directories(out, ec);

@@ -92,7 +92,7 @@ class Loop final : public ControlSteps {
     const Clock::time_point t_start = Clock::now();
     started_ = t_start;
     // The optimiser thread of the wall clock refers to this loop, not to the scheduler.
-    Scheduler(ex_.num_steps, ex_.ts_s, ex_.spec.wall_clock, time_align_, hard_limit_s_)
+    Scheduler(ex_.num_steps, ex_.ts_s, ex_.spec.wall_clock, time_align_, hard_limit_s_, ex_.spec.controller.solve_time_s)
         .Run(*this, kpis_.kpis());
     Kpis& kpis = kpis_.kpis();
     kpis.wall_time_s = Seconds(Clock::now() - t_start);

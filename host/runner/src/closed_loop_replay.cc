@@ -3,11 +3,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/mesh/mesh.h"
 #include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/modelled_optimiser.h"
+#include "clothmpc/runner/sequence_player.h"
 #include "clothmpc/runner/plant.h"
 #include "clothmpc/mpc/controller.h"
 
@@ -147,6 +150,14 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
   size_t next = 0;
   while (next + 1 < rec.vision.size() && rec.vision[next + 1].delivery_s <= 0) ++next;
   const int steps = static_cast<int>(rec.commands.size());
+  // The authors' optimiser node: its solves take /controller/solve_time_s on the robot's
+  // computer (0: each is played at its own step), over the hard limit they are dropped.
+  const double timeout = ex.spec.controller.timeout_s;
+  ModelledOptimiser optimiser(ex.spec.controller.solve_time_s, ts,
+                              timeout > 0 ? timeout : ts * ex.problem_options.horizon_steps / 4.0);
+  SequencePlayer player(controller.horizon());
+  std::optional<mpc::Sequence> in_flight;
+  int arrives = -1;
   for (int k = 0; k < steps; ++k) {
     const double t = k * ts;
     ReplayStep row;
@@ -156,37 +167,56 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     for (; next < rec.vision.size() && rec.vision[next].delivery_s <= t; ++next) {
       CorrectWith(ex, rec.vision[next], t, grids, buffers, sums, last_vision, out, row);
     }
-    // 2. Plan from the estimate (the C++ node's alignment: window rows k..k+Hp).
-    mpc::PlanRequest req;
-    req.step = k;
-    req.command_W = command;
-    req.u_prev_local = u_prev_local;
-    req.window_W = reference::Window(ex.trajectory, k + ex.lead, controller.horizon() + 1);
-    req.x_com_W = mesh::ToGrid(ex.observer->Estimate(est_grid.state_size()), est_grid, com_grid);
-    const Clock::time_point t0 = Clock::now();
-    const clothmpc_problem problem = controller.Prepare(req, 0.0, nullptr, nullptr);
-    clothmpc_solution sol{};
-    sol.struct_size = sizeof(sol);
-    sol.w = w.data();
-    sol.multipliers = problem.num_constraints > 0 ? lambda.data() : nullptr;
-    ex.solver->Solve(problem, sol);
-    row.compute_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    sums.solve_sum += row.compute_s;
-    ++sums.solves;
-    bool finite = true;
-    for (int i = 0; i < problem.num_vars; ++i) finite = finite && std::isfinite(w[i]);
-    row.solved = finite && (sol.status == CLOTHMPC_SOLVE_OPTIMAL || sol.status == CLOTHMPC_SOLVE_ACCEPTABLE);
-    mesh::CornerPair cmd = command;
-    Vec6 u_local = Vec6::Zero();
-    if (row.solved) {
-      const mpc::Sequence s = controller.Accept(w.data());
-      cmd = s.absolute_W.front();
-      u_local = s.inputs_local.front();
-    } else {
-      ++out.solver_failures;  // hold, as the node does when no new sequence arrives
-      controller.ResetWarmStart();
+    // 2. A sequence the optimiser has finished by now plays from its first element (the
+    //    authors' node; with no modelled solve time, the one planned at this step).
+    if (in_flight && arrives <= k) {
+      player.Adopt(std::move(*in_flight), k, /*time_align=*/false);
+      in_flight.reset();
     }
-    // 3. The command as the TCP pose the node published, beside the recorded one.
+    // 3. Plan from the estimate (the C++ node's alignment: window rows k..k+Hp) when the
+    //    optimiser is free.
+    if (optimiser.Free(k)) {
+      mpc::PlanRequest req;
+      req.step = k;
+      req.command_W = command;
+      req.u_prev_local = u_prev_local;
+      req.window_W = reference::Window(ex.trajectory, k + ex.lead, controller.horizon() + 1);
+      req.x_com_W = mesh::ToGrid(ex.observer->Estimate(est_grid.state_size()), est_grid, com_grid);
+      const Clock::time_point t0 = Clock::now();
+      const clothmpc_problem problem = controller.Prepare(req, 0.0, nullptr, nullptr);
+      clothmpc_solution sol{};
+      sol.struct_size = sizeof(sol);
+      sol.w = w.data();
+      sol.multipliers = problem.num_constraints > 0 ? lambda.data() : nullptr;
+      ex.solver->Solve(problem, sol);
+      row.compute_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      sums.solve_sum += row.compute_s;
+      ++sums.solves;
+      bool finite = true;
+      for (int i = 0; i < problem.num_vars; ++i) finite = finite && std::isfinite(w[i]);
+      row.solved = finite && (sol.status == CLOTHMPC_SOLVE_OPTIMAL || sol.status == CLOTHMPC_SOLVE_ACCEPTABLE);
+      arrives = optimiser.Take(k);
+      if (!row.solved) {
+        ++out.solver_failures;  // nothing is published: the node plays on what it has
+        controller.ResetWarmStart();
+      } else {
+        mpc::Sequence s = controller.Accept(w.data());
+
+        if (arrives >= 0) {
+          in_flight = std::move(s);
+          if (arrives <= k) {
+            player.Adopt(std::move(*in_flight), k, /*time_align=*/false);
+            in_flight.reset();
+          }
+        } else {
+          ++out.dropped_solves;
+        }
+      }
+    }
+    const PlayedStep played = player.Next(command, sums.solves > 0);
+    const mesh::CornerPair cmd = played.corners;
+    const Vec6 u_local = played.input_local;
+    // 4. The command as the TCP pose the node published, beside the recorded one.
     const Eigen::Isometry3d X = mesh::TcpFromCorners(cmd, tcp_offset);
     const Eigen::Isometry3d& R = rec.commands[static_cast<size_t>(k)].X_WT;
     row.ours_p = X.translation();
@@ -195,7 +225,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     sums.err2 += (row.ours_p - row.recorded_p).squaredNorm();
     sums.rot2 += row.orientation_error_rad * row.orientation_error_rad;
     out.tcp_position_max_m = std::max(out.tcp_position_max_m, (row.ours_p - row.recorded_p).norm());
-    // 4. The B-SOM advances with the command it was given (u_bef -> u_abs, §2.3 step 5).
+    // 5. The B-SOM advances with the command it was given (u_bef -> u_abs, §2.3 step 5).
     ex.observer->Predict(ToSdkGrasp(cmd), t + ts);
     row.estimate_lower = LowerCornersOf(ex.observer->Estimate(est_grid.state_size()), est_grid);
     row.vision_lower = last_vision;

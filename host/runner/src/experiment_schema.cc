@@ -97,6 +97,8 @@ json ControllerSection() {
         "description": "hard limit of one solve in wall-clock mode; 0 = T_s H_p / 4 as the paper"},
       "time_align_sequences": {"type": "boolean", "default": false,
         "description": "play a late sequence from the element of the current step instead of from its first (the authors play it from the first)"},
+      "solve_time_s": {"type": "number", "minimum": 0, "maximum": 10, "default": 0.0, "unit": "s",
+        "description": "deterministic clock: the time one solve is taken to last on the robot's computer (its sequence plays from the first step at or after it, the optimiser takes the newest request when free, a solve at or past the hard limit is dropped); 0 = every solve is waited for and played at once"},
       "tcp_offset_m": {"type": "number", "default": 0.09, "unit": "m",
         "description": "Δh of eq. (2_localoffset): the rigid piece between the TCP and the corner line"}
     }}

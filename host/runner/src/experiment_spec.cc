@@ -130,6 +130,7 @@ ControllerSpec ParseController(const config::Document& doc) {
                                                                              : mpc::WarmStart::kShifted;
   c.timeout_s = Get<double>(v, "/controller/timeout_s");
   c.time_align_sequences = Get<bool>(v, "/controller/time_align_sequences");
+  c.solve_time_s = Get<double>(v, "/controller/solve_time_s");
   c.tcp_offset_m = Get<double>(v, "/controller/tcp_offset_m");
   CheckController(doc, c);
   return c;
@@ -222,6 +223,12 @@ ExperimentSpec ParseExperimentSpec(const config::Document& doc) {
   s.wall_clock = Get<std::string>(v, "/clock") == "wall";
   s.reference = ParseReference(doc);
   s.controller = ParseController(doc);
+  if (s.wall_clock && s.controller.solve_time_s > 0) {
+    // The wall clock's solves take the time they take; a modelled one would be a second clock.
+    throw InputError(config::FormatIssue(doc, "/controller/solve_time_s", config::ValueText(v["controller"]["solve_time_s"]),
+                                         "a modelled solve time is for /clock \"deterministic\" (the wall clock "
+                                         "measures its solves); set it to 0 or the clock to \"deterministic\""));
+  }
   s.vision = ParseVision(doc);
   s.disturbances = ParseDisturbances(v);
   s.output = ParseOutput(v);

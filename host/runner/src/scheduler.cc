@@ -1,5 +1,7 @@
 #include "scheduler.h"
 
+#include "clothmpc/runner/modelled_optimiser.h"
+
 #include <algorithm>
 #include <condition_variable>
 #include <exception>
@@ -15,6 +17,8 @@ void Scheduler::Run(ControlSteps& steps, Kpis& kpis) {
   kpis.steps = kpis.steps_planned = num_steps_;
   if (wall_) {
     RunWall(steps, kpis);
+  } else if (solve_time_s_ > 0) {
+    RunModelled(steps, kpis);
   } else {
     RunDeterministic(steps, kpis);
   }
@@ -28,6 +32,38 @@ void Scheduler::RunDeterministic(ControlSteps& steps, Kpis& kpis) {
     SolveOutcome s = steps.Solve(req, 0.0, nullptr);
     steps.Finished(s);
     steps.Step(k, s.usable ? &s.sequence : nullptr, false, &s);
+  }
+}
+
+// The deterministic clock with a modelled solve time: each solve still runs inline (the run
+// stays reproducible), but its sequence reaches the loop when the robot's computer would have
+// finished it, and the optimiser takes no request until then.
+void Scheduler::RunModelled(ControlSteps& steps, Kpis& kpis) {
+  ModelledOptimiser optimiser(solve_time_s_, ts_s_, hard_limit_s_);
+  std::optional<SolveOutcome> in_flight;
+  int arrives = -1;
+  for (int k = 0; k < num_steps_; ++k) {
+    if (steps.Interrupted(k)) break;
+    std::optional<SolveOutcome> finished;
+    if (in_flight && arrives <= k) {
+      finished = std::move(in_flight);
+      in_flight.reset();
+      steps.Finished(*finished);
+    }
+    if (optimiser.Free(k)) {
+      const mpc::PlanRequest req = steps.Request(k);
+      SolveOutcome s = steps.Solve(req, 0.0, nullptr);
+      arrives = optimiser.Take(k);
+      if (arrives < 0) {  // past the hard limit: dropped, as the authors' node drops it
+        s.usable = false;
+        s.timed_out = true;
+        steps.Finished(s);
+      } else {
+        in_flight = std::move(s);
+      }
+    }
+    mpc::Sequence* fresh = finished && finished->usable ? &finished->sequence : nullptr;
+    steps.Step(k, fresh, time_align_, finished ? &*finished : nullptr);
   }
 }
 

@@ -55,8 +55,11 @@ class ControlSteps {
 class Scheduler {
  public:
   /// @param wall the wall clock (else deterministic); `time_align` and `hard_limit_s` apply to it.
-  Scheduler(int num_steps, double ts_s, bool wall, bool time_align, double hard_limit_s)
-      : num_steps_(num_steps), ts_s_(ts_s), wall_(wall), time_align_(time_align), hard_limit_s_(hard_limit_s) {}
+  /// `solve_time_s` (deterministic clock only): the modelled solve time (ModelledOptimiser); 0 =
+  /// every solve is waited for.
+  Scheduler(int num_steps, double ts_s, bool wall, bool time_align, double hard_limit_s, double solve_time_s = 0)
+      : num_steps_(num_steps), ts_s_(ts_s), wall_(wall), time_align_(time_align), hard_limit_s_(hard_limit_s),
+        solve_time_s_(solve_time_s) {}
 
   /// Runs every step (or until interrupted); sets kpis.steps, steps_planned and, when a solve
   /// never returned, solver_abandoned (the thread is left running: `steps` must outlive it).
@@ -64,12 +67,14 @@ class Scheduler {
 
  private:
   void RunDeterministic(ControlSteps& steps, Kpis& kpis);
+  void RunModelled(ControlSteps& steps, Kpis& kpis);
   void RunWall(ControlSteps& steps, Kpis& kpis);
 
   int num_steps_;
   double ts_s_;
   bool wall_, time_align_;
   double hard_limit_s_;
+  double solve_time_s_;
 };
 
 }  // namespace clothmpc::runner

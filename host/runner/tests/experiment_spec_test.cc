@@ -212,5 +212,19 @@ TEST_F(ExperimentSpecTest, CombinationsTheSchemaCannotStateAreInputErrorsOfThePa
   EXPECT_THROW(ParseExperimentSpec(Load({"/vision/camera_pose=\"somewhere\""}).doc), InputError);
 }
 
+TEST_F(ExperimentSpecTest, AModelledSolveTimeIsForTheDeterministicClockOnly) {
+  EXPECT_EQ(ParseExperimentSpec(Load().doc).controller.solve_time_s, 0.0);
+  EXPECT_EQ(ParseExperimentSpec(Load({"/controller/solve_time_s=0.06"}).doc).controller.solve_time_s, 0.06);
+  const ValidatedConfig wall = Load({"/controller/solve_time_s=0.06", "/clock=\"wall\""});
+  try {
+    ParseExperimentSpec(wall.doc);
+    FAIL() << "a modelled solve time on the wall clock parsed";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/controller/solve_time_s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("deterministic"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(Load({"/controller/solve_time_s=-0.01"}), InputError);
+}
+
 }  // namespace
 }  // namespace clothmpc::runner

@@ -10,7 +10,9 @@
 #include "clothmpc/runner/command_guard.h"
 #include "clothmpc/runner/host_step.h"
 #include "clothmpc/runner/kpi_accumulator.h"
+#include "clothmpc/runner/modelled_optimiser.h"
 #include "clothmpc/runner/sequence_player.h"
+#include "../src/scheduler.h"
 
 namespace clothmpc::runner {
 namespace {
@@ -120,6 +122,78 @@ TEST(SequencePlayer, TimeAlignmentStartsALateSequenceAtTheCurrentStep) {
   const PlayedStep late = p.Next(Level(), true);
   EXPECT_TRUE(late.held);
   EXPECT_EQ(late.sequence_id, 2);
+}
+
+TEST(ModelledOptimiser, ASolveArrivesAtTheFirstStepAfterItsTimeAndKeepsTheOptimiserBusyTillThen) {
+  ModelledOptimiser waited(0.0, 0.02, 0.125);
+  EXPECT_TRUE(waited.Free(0));
+  EXPECT_EQ(waited.Take(0), 0);  // no modelled time: played at its own step
+  EXPECT_TRUE(waited.Free(1));
+  ModelledOptimiser short_solve(0.005, 0.02, 0.125);
+  EXPECT_EQ(short_solve.Take(3), 4);  // shorter than a step: read at the next one
+  EXPECT_FALSE(short_solve.Free(3));
+  EXPECT_TRUE(short_solve.Free(4));
+  ModelledOptimiser slow(0.1, 0.02, 0.125);
+  EXPECT_EQ(slow.Take(0), 5);  // exactly 5 steps
+  EXPECT_FALSE(slow.Free(4));
+  EXPECT_TRUE(slow.Free(5));
+  EXPECT_EQ(slow.Take(5), 10);
+  ModelledOptimiser between(0.03, 0.02, 0.125);
+  EXPECT_EQ(between.Take(0), 2);
+}
+
+TEST(ModelledOptimiser, ASolveAtOrPastTheHardLimitIsDroppedAndTheNextIsTakenAtTheLimit) {
+  ModelledOptimiser o(0.125, 0.02, 0.125);
+  EXPECT_TRUE(o.dropping());
+  EXPECT_EQ(o.Take(0), -1);
+  EXPECT_FALSE(o.Free(6));
+  EXPECT_TRUE(o.Free(7));  // 0.125 s = 6.25 steps: the first step after it
+}
+
+// A loop that records when each request is made and which sequence each step plays.
+class FakeSteps final : public ControlSteps {
+ public:
+  bool Interrupted(int) override { return false; }
+  mpc::PlanRequest Request(int k) override {
+    requested.push_back(k);
+    mpc::PlanRequest r;
+    r.step = k;
+    return r;
+  }
+  SolveOutcome Solve(const mpc::PlanRequest& request, double, StopContext*) override {
+    SolveOutcome s;
+    s.usable = true;
+    s.sequence.id = request.step;
+    s.sequence.made_at_step = request.step;
+    return s;
+  }
+  void Finished(const SolveOutcome& s) override { finished.push_back(s.timed_out ? -1 - s.sequence.id : s.sequence.id); }
+  void Step(int k, mpc::Sequence* fresh, bool, const SolveOutcome*) override {
+    adopted.push_back(fresh != nullptr ? fresh->made_at_step : -1);
+    (void)k;
+  }
+  std::vector<int> requested, finished, adopted;
+};
+
+TEST(Scheduler, WithAModelledSolveTimeEachSequenceArrivesLateAndTheOptimiserSkipsTheRequestsMeanwhile) {
+  FakeSteps steps;
+  Kpis kpis;
+  Scheduler(8, 0.02, /*wall=*/false, /*time_align=*/false, /*hard_limit_s=*/0.125, /*solve_time_s=*/0.05).Run(steps, kpis);
+  // 0.05 s = 2.5 steps: a solve taken at k arrives at k + 3, when the next request is taken.
+  EXPECT_EQ(steps.requested, (std::vector<int>{0, 3, 6}));
+  EXPECT_EQ(steps.adopted, (std::vector<int>{-1, -1, -1, 0, -1, -1, 3, -1}));
+  EXPECT_EQ(steps.finished, (std::vector<int>{0, 3}));  // the solve of step 6 was still running
+
+  FakeSteps waited;
+  Scheduler(4, 0.02, false, false, 0.125, 0.0).Run(waited, kpis);
+  EXPECT_EQ(waited.requested, (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(waited.adopted, (std::vector<int>{0, 1, 2, 3}));
+
+  FakeSteps dropped;
+  Scheduler(8, 0.02, false, false, 0.06, 0.08).Run(dropped, kpis);  // every solve past the limit
+  EXPECT_EQ(dropped.requested, (std::vector<int>{0, 3, 6}));
+  EXPECT_EQ(dropped.adopted, std::vector<int>(8, -1));
+  EXPECT_EQ(dropped.finished, (std::vector<int>{-1, -4, -7}));
 }
 
 TEST(KpiAccumulator, CountsSolvesTimeoutsFailuresAndTheFirstError) {

@@ -58,6 +58,7 @@ struct ClosedLoopReplayResult {
   /// blended in): how well the B-SOM predicted what the camera then saw.
   double estimate_vs_vision_rmse_m = 0;
   int vision_samples = 0, accepted = 0, late = 0, far = 0, invalid = 0, solver_failures = 0;
+  int dropped_solves = 0;  ///< solves past the hard limit (a modelled solve time at or above it)
   double kpi2_s = 0;
 };
 

@@ -66,6 +66,7 @@ struct ControllerSpec {
   mpc::WarmStart warm_start = mpc::WarmStart::kShifted;
   double timeout_s = 0;          ///< 0 = T_s H_p / 4 (the paper)
   bool time_align_sequences = false;
+  double solve_time_s = 0;       ///< deterministic clock: the modelled solve time (0 = waited for)
   double tcp_offset_m = 0;       ///< Δh of eq. (2_localoffset)
 };
 

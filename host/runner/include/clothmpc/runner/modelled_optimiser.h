@@ -1,0 +1,57 @@
+// The optimiser of the paper's real-time scheme (Sec. III-C; the authors' two nodes, docs/method.md
+// §2.3) on the deterministic clock, with a modelled solve time: a solve taken at step k lasts
+// solve_s on the robot's computer, its sequence reaches the loop at the first step at or after
+// t_k + solve_s and is played from its first element (planned from the command of step k - 1),
+// the optimiser is busy until then and takes the newest request when free, and a solve that
+// reaches the hard limit T_s H_p / 4 is dropped (the optimiser takes the next request at once).
+// With solve_s = 0 every solve is waited for: taken and played at the same step.
+//
+// Why: on the robot a solve takes tens of milliseconds, and a sequence that arrives d steps late
+// starts from the command of d steps before, so the command moves back at every arrival and the
+// loop tracks more slowly than the same controller solving at once (the real runs' commands
+// trail the reference by 0.15-0.8 s; docs/recordings.md "The real node's solve time").
+#ifndef CLOTHMPC_RUNNER_MODELLED_OPTIMISER_H_
+#define CLOTHMPC_RUNNER_MODELLED_OPTIMISER_H_
+
+namespace clothmpc::runner {
+
+class ModelledOptimiser {
+ public:
+  /// @param solve_s the modelled duration of every solve (>= 0); @param hard_limit_s > 0.
+  ModelledOptimiser(double solve_s, double ts_s, double hard_limit_s)
+      : solve_s_(solve_s), ts_s_(ts_s), hard_limit_s_(hard_limit_s) {}
+
+  /// Whether the optimiser is free to take step k's request.
+  bool Free(int k) const { return k >= free_step_; }
+
+  /// Takes step k's request (Free(k) must hold). Returns the step at which its sequence reaches
+  /// the loop, or -1 when the solve is dropped at the hard limit.
+  int Take(int k) {
+    if (solve_s_ >= hard_limit_s_) {
+      free_step_ = FirstStepAtOrAfter(k, hard_limit_s_);
+      return -1;
+    }
+    const int arrives = FirstStepAtOrAfter(k, solve_s_);
+    free_step_ = arrives;
+    return arrives;
+  }
+
+  bool dropping() const { return solve_s_ >= hard_limit_s_; }
+
+ private:
+  // The first step whose time is at or after t_k + d (k itself for d = 0, else at least k + 1:
+  // the loop reads a finished sequence at the start of a step).
+  int FirstStepAtOrAfter(int k, double d) const {
+    if (d <= 0) return k;
+    int steps = static_cast<int>(d / ts_s_ - 1e-9);
+    if (steps * ts_s_ < d - 1e-12) ++steps;
+    return k + (steps < 1 ? 1 : steps);
+  }
+
+  double solve_s_, ts_s_, hard_limit_s_;
+  int free_step_ = 0;
+};
+
+}  // namespace clothmpc::runner
+
+#endif  // CLOTHMPC_RUNNER_MODELLED_OPTIMISER_H_
