@@ -122,7 +122,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadConfig{"unknown_key", R"("controller": {"horizon": 20})",
                   "/controller/horizon = 20; unknown key (did you mean \"horizon_steps\"?); allowed keys: "
                   "adaptive_q, horizon_steps, kappa, link_tolerance_m2, max_step_m, parametrisation, "
-                  "penalty, q, r, rigid_link, state_bounds, tcp_offset_m, time_align_sequences, timeout_s, ts_s, warm_start, workspace"},
+                  "penalty, q, r, rigid_link, solve_time_s, state_bounds, tcp_offset_m, time_align_sequences, timeout_s, ts_s, warm_start, workspace"},
         BadConfig{"wrong_type", R"("controller": {"horizon_steps": "25"})",
                   "/controller/horizon_steps = \"25\"; expected an integer in [1, 500]"},
         BadConfig{"out_of_range", R"("controller": {"horizon_steps": 0})",
