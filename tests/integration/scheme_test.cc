@@ -124,6 +124,24 @@ TEST(Scheme, IdealSensorReproducesTheSomCornersExactly) {
   }
 }
 
+// Meshes stamped when published (the authors' camera: sim-vs-real's) reach the B-SOM within a
+// step of their stamp, so it blends them without bringing them forward and its grasped
+// corners move by W_V times the vision's error. The MPC plans from the command, where the
+// gripper holds them: every commanded corner pair keeps the rigid link (it broke by up to
+// 1.5 cm when the plan started from the blended corners), and the B-SOM's corners did move.
+TEST(Scheme, CornersBlendedFromVisionNeverBreakTheCommandedLink) {
+  const fs::path out = FreshDir("scheme_blend");
+  const CliResult r = RunCli("run configs/default.json" + std::string(kFast) +
+                             " --set '/sensor/stamp=\"publish\"' --set /sensor/latency_s=0.29"
+                             " --set /sensor/segmentation_wander_m=[0.012,0.009,0.006] --set /observer/vision_weight=0.5"
+                             " --set /reference/trajectory=6 --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json k = ReadJson(out / "kpis.json");
+  EXPECT_GT(k["feedback_accepted"].get<int>(), 20);
+  EXPECT_EQ(k["solver_failures"], 0);
+  EXPECT_LT(k["max_link_error_m"].get<double>(), 1e-8);
+}
+
 TEST(Scheme, NoiselessCameraSeesTheSomCornersWithinTwoMillimetres) {
   const fs::path out = FreshDir("scheme_noiseless");
   const CliResult r = RunCli("run configs/default.json" + std::string(kFast) +
