@@ -264,14 +264,14 @@ TEST(ReplayClosedLoop, APackRunWrittenAsABagReplaysFromTheBagAloneToItsReadmeRow
     std::snprintf(b, sizeof b, fmt, v);
     return std::string(b);
   };
-  // docs/recordings.md "Replay of the real closed-loop runs": | ... | 1413 | 32.7 | 102.9 | 0.48 | 19.1 | 1.00 | 73.7 | 373 / 566 |
+  // docs/recordings.md "Replay of the real closed-loop runs": | ... | 1413 | 32.5 | 102.9 | 0.48 | 19.0 | 1.02 | 73.5 | 375 / 566 |
   const std::string row = std::to_string(s["steps"].get<int>()) + " | " + f(1e3 * s["tcp_position_rmse_m"].get<double>(), "%.1f") +
                           " | " + f(1e3 * s["tcp_position_max_m"].get<double>(), "%.1f") + " | " + f(s["best_lag_s"].get<double>(), "%.2f") +
                           " | " + f(1e3 * s["tcp_position_rmse_at_best_lag_m"].get<double>(), "%.1f") + " | " +
                           f(s["tcp_orientation_rmse_deg"].get<double>(), "%.2f") + " | " +
                           f(1e3 * s["estimate_vs_vision_rmse_m"].get<double>(), "%.1f") + " | " +
                           std::to_string(s["feedback_accepted"].get<int>()) + " / " + std::to_string(s["vision_samples"].get<int>());
-  EXPECT_EQ(row, "1413 | 32.7 | 102.9 | 0.48 | 19.1 | 1.00 | 73.7 | 373 / 566");
+  EXPECT_EQ(row, "1413 | 32.5 | 102.9 | 0.48 | 19.0 | 1.02 | 73.5 | 375 / 566");
   EXPECT_EQ(s["trajectory"], 10);
   EXPECT_EQ(s["horizon_steps"], 25);
   fs::remove_all(dir);

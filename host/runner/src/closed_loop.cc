@@ -40,10 +40,6 @@ Vec6 LowerCorners(const Eigen::VectorXd& x, const mesh::Grid& g) {
                            mesh::NodePosition(x, n, g.lower_right())});
 }
 
-// Below this an estimate's upper corner is at the command to the rounding of the B-SOM's
-// bring-forward (MakeRequest).
-constexpr double kRoundingM = 1e-9;
-
 bool Usable(int status) {
   return status == CLOTHMPC_SOLVE_OPTIMAL || status == CLOTHMPC_SOLVE_ACCEPTABLE;
 }
@@ -127,26 +123,7 @@ class Loop final : public ControlSteps {
     req.u_prev_local = u_prev_local_;
     req.window_W = reference::Window(ex_.trajectory, k + ex_.lead, controller_->horizon() + 1);
     req.x_com_W = mesh::ToGrid(feedback_->Estimate(), feedback_->grid(), com_grid_);
-    // The COM's upper corners are its input, held by the gripper at the command: the MPC plans
-    // its displacements from there and keeps the rigid link there (the link rows take the
-    // corner distance of x_0). With a filter (or no observer) the measured corners lag the
-    // command on a real arm, and the MPC would keep adding displacements to a command already
-    // ahead (wind-up): they are set to the command. The B-SOM holds them at the command after
-    // each step, and a sample it brings forward ends there too, to rounding; but a sample it
-    // blends without bringing it forward (delivered within a step of its stamp, as meshes
-    // stamped when published are) moves them by W_V times the vision's error, and planned
-    // from there the commanded corners broke the link by up to 1.5 cm (sim-vs-real, cl5 of
-    // 07-15). Such corners are set to the command too; a difference below 1 nm is the
-    // bring-forward's rounding and is left as it is, so that those runs stay bit for bit as
-    // they were (docs/architecture.md, step 7).
-    const int n = com_grid_.num_nodes();
-    const bool estimator = feedback_->estimator();
-    for (const auto& [node, p] : {std::pair<int, Eigen::Vector3d>{com_grid_.upper_left(), command_.left_W},
-                                  std::pair<int, Eigen::Vector3d>{com_grid_.upper_right(), command_.right_W}}) {
-      const Eigen::Vector3d seen(req.x_com_W[node], req.x_com_W[n + node], req.x_com_W[2 * n + node]);
-      if (estimator && (seen - p).lpNorm<Eigen::Infinity>() <= kRoundingM) continue;
-      for (int a = 0; a < 3; ++a) req.x_com_W[a * n + node] = p[a];
-    }
+    SetUpperCornersToCommand(req.x_com_W, com_grid_, command_, feedback_->estimator());
     if (options_.record_requests != nullptr) options_.record_requests->push_back(req);
     return req;
   }

@@ -9,6 +9,7 @@
 #include "clothmpc/mesh/frames.h"
 #include "clothmpc/mesh/mesh.h"
 #include "clothmpc/runner/closed_loop.h"
+#include "clothmpc/runner/command_guard.h"
 #include "clothmpc/runner/modelled_optimiser.h"
 #include "clothmpc/runner/sequence_player.h"
 #include "clothmpc/runner/plant.h"
@@ -182,6 +183,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
       req.u_prev_local = u_prev_local;
       req.window_W = reference::Window(ex.trajectory, k + ex.lead, controller.horizon() + 1);
       req.x_com_W = mesh::ToGrid(ex.observer->Estimate(est_grid.state_size()), est_grid, com_grid);
+      SetUpperCornersToCommand(req.x_com_W, com_grid, command, oi.role == CLOTHMPC_OBSERVER_ESTIMATOR);
       const Clock::time_point t0 = Clock::now();
       const clothmpc_problem problem = controller.Prepare(req, 0.0, nullptr, nullptr);
       clothmpc_solution sol{};

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <string>
+#include <utility>
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/config/schema.h"
@@ -32,6 +33,18 @@ GuardedCommand GuardCommand(const mesh::CornerPair& from, const mesh::CornerPair
     }
   }
   return out;
+}
+
+void SetUpperCornersToCommand(Eigen::VectorXd& x_com_W, const mesh::Grid& com_grid, const mesh::CornerPair& command,
+                              bool estimator) {
+  constexpr double kRoundingM = 1e-9;  // the B-SOM's bring-forward, to rounding
+  const int n = com_grid.num_nodes();
+  for (const auto& [node, p] : {std::pair<int, Eigen::Vector3d>{com_grid.upper_left(), command.left_W},
+                                std::pair<int, Eigen::Vector3d>{com_grid.upper_right(), command.right_W}}) {
+    const Eigen::Vector3d seen(x_com_W[node], x_com_W[n + node], x_com_W[2 * n + node]);
+    if (estimator && (seen - p).lpNorm<Eigen::Infinity>() <= kRoundingM) continue;
+    for (int a = 0; a < 3; ++a) x_com_W[a * n + node] = p[a];
+  }
 }
 
 Workspace ReadWorkspace(const WorkspaceSpec& spec, const config::Document& doc, const mesh::CornerPair& start) {

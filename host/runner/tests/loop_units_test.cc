@@ -70,6 +70,33 @@ TEST(CommandGuard, ShortensAStepOutOfTheBoxAlongItsDirection) {
   EXPECT_NEAR(g.corners.right_W[0] - from.right_W[0], 0.002, kTol);
 }
 
+TEST(CommandGuard, ThePlannedUpperCornersAreTheCommandUnlessABSomHoldsThemThereToRounding) {
+  const mesh::Grid g{4, 4};
+  const int n = g.num_nodes();
+  const mesh::CornerPair cmd = Level();
+  auto state = [&](const Vector3d& off_left) {
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(6 * n);
+    for (int a = 0; a < 3; ++a) {
+      x[a * n + g.upper_left()] = cmd.left_W[a] + off_left[a];
+      x[a * n + g.upper_right()] = cmd.right_W[a];
+    }
+    return x;
+  };
+  // A B-SOM's corner off by rounding is left bit for bit; off by a blended millimetre, set.
+  Eigen::VectorXd rounding = state(Vector3d(1e-12, 0, 0));
+  SetUpperCornersToCommand(rounding, g, cmd, /*estimator=*/true);
+  EXPECT_EQ(rounding[g.upper_left()], cmd.left_W[0] + 1e-12);
+  Eigen::VectorXd blended = state(Vector3d(0.001, -0.002, 0.0005));
+  SetUpperCornersToCommand(blended, g, cmd, true);
+  for (int a = 0; a < 3; ++a) EXPECT_EQ(blended[a * n + g.upper_left()], cmd.left_W[a]) << a;
+  // A filter's (or no observer's) corners are always the command; other nodes are untouched.
+  Eigen::VectorXd filtered = state(Vector3d(1e-12, 0, 0));
+  filtered[0] = 0.123;
+  SetUpperCornersToCommand(filtered, g, cmd, false);
+  EXPECT_EQ(filtered[g.upper_left()], cmd.left_W[0]);
+  EXPECT_EQ(filtered[0], 0.123);
+}
+
 TEST(SequencePlayer, ProposesTheLastCommandUntilTheFirstSequenceAndCountsThatAsHeldOnlyAfterASolve) {
   SequencePlayer p(3);
   const PlayedStep before = p.Next(Level(), false);  // the wall clock's start: no solve finished yet

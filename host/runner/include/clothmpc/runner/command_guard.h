@@ -9,6 +9,7 @@
 
 #include "clothmpc/config/config.h"
 #include "clothmpc/mesh/frames.h"
+#include "clothmpc/mesh/mesh.h"
 #include "clothmpc/runner/experiment_spec.h"
 
 namespace clothmpc::runner {
@@ -34,6 +35,18 @@ struct GuardedCommand {
 /// clamping each world axis could break the local one). A pure function.
 GuardedCommand GuardCommand(const mesh::CornerPair& from, const mesh::CornerPair& proposed, double max_step_m,
                             const Workspace& box);
+
+/// The COM state the MPC plans from, with its upper corners at `command`: they are the COM's
+/// input, held there by the gripper; the MPC's displacements start there and the rigid link is
+/// kept there (the link rows take the corner distance of x_0). With a filter or no observer
+/// (`estimator` false) the measured corners lag the command on a real arm (the MPC would add
+/// displacements to a command already ahead): always set. A B-SOM (`estimator`) holds them at
+/// the command after each step and a sample it brings forward ends there to rounding, left as
+/// it is below 1 nm (so those runs stay bit for bit); a sample it blends without bringing it
+/// forward moves them by W_V times the vision's error, and planned from there the commanded
+/// corners broke the link by up to 1.5 cm (docs/architecture.md, step 7): set.
+void SetUpperCornersToCommand(Eigen::VectorXd& x_com_W, const mesh::Grid& com_grid, const mesh::CornerPair& command,
+                              bool estimator);
 
 /// The box of /controller/workspace (`spec`; not enabled: no box), checked to hold `start`.
 /// `doc` only names where the box was written. @throws InputError naming /controller/workspace
