@@ -169,11 +169,14 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
       CorrectWith(ex, rec.vision[next], t, grids, buffers, sums, last_vision, out, row);
     }
     // 2. A sequence the optimiser has finished by now plays from its first element (the
-    //    authors' node; with no modelled solve time, the one planned at this step).
-    if (in_flight && arrives <= k) {
-      player.Adopt(std::move(*in_flight), k, /*time_align=*/false);
-      in_flight.reset();
-    }
+    //    authors' node; with no modelled solve time, the one planned at this step, below).
+    auto adopt_arrived = [&] {
+      if (in_flight && arrives <= k) {
+        player.Adopt(std::move(*in_flight), k, /*time_align=*/false);
+        in_flight.reset();
+      }
+    };
+    adopt_arrived();
     // 3. Plan from the estimate (the C++ node's alignment: window rows k..k+Hp) when the
     //    optimiser is free.
     if (optimiser.Free(k)) {
@@ -203,17 +206,13 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
         controller.ResetWarmStart();
       } else {
         mpc::Sequence s = controller.Accept(w.data());
-
         if (arrives >= 0) {
           in_flight = std::move(s);
-          if (arrives <= k) {
-            player.Adopt(std::move(*in_flight), k, /*time_align=*/false);
-            in_flight.reset();
-          }
         } else {
           ++out.dropped_solves;
         }
       }
+      adopt_arrived();
     }
     const PlayedStep played = player.Next(command, sums.solves > 0);
     const mesh::CornerPair cmd = played.corners;

@@ -171,7 +171,6 @@ TEST(ModelledOptimiser, ASolveArrivesAtTheFirstStepAfterItsTimeAndKeepsTheOptimi
 
 TEST(ModelledOptimiser, ASolveAtOrPastTheHardLimitIsDroppedAndTheNextIsTakenAtTheLimit) {
   ModelledOptimiser o(0.125, 0.02, 0.125);
-  EXPECT_TRUE(o.dropping());
   EXPECT_EQ(o.Take(0), -1);
   EXPECT_FALSE(o.Free(6));
   EXPECT_TRUE(o.Free(7));  // 0.125 s = 6.25 steps: the first step after it

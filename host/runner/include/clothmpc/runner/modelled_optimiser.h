@@ -9,7 +9,7 @@
 // Why: on the robot a solve takes tens of milliseconds, and a sequence that arrives d steps late
 // starts from the command of d steps before, so the command moves back at every arrival and the
 // loop tracks more slowly than the same controller solving at once (the real runs' commands
-// trail the reference by 0.15-0.8 s; docs/recordings.md "The real node's solve time").
+// trail the reference by 0.15-0.8 s; docs/recordings.md "The real node's box and solve time").
 #ifndef CLOTHMPC_RUNNER_MODELLED_OPTIMISER_H_
 #define CLOTHMPC_RUNNER_MODELLED_OPTIMISER_H_
 
@@ -35,8 +35,6 @@ class ModelledOptimiser {
     free_step_ = arrives;
     return arrives;
   }
-
-  bool dropping() const { return solve_s_ >= hard_limit_s_; }
 
  private:
   // The first step whose time is at or after t_k + d (k itself for d = 0, else at least k + 1:
