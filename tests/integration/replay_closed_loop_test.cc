@@ -44,6 +44,9 @@ TEST(ReplayClosedLoop, TheControllerOnARealRunCommandsWhatTheAuthorsNodeCommande
   EXPECT_LT(s["tcp_position_rmse_m"].get<double>(), 0.08);
   EXPECT_GT(s["tcp_position_rmse_m"].get<double>(), 0.0);
   EXPECT_LT(s["tcp_orientation_rmse_deg"].get<double>(), 5.0);
+  // Planned from the commanded corners, every command keeps the rigid link (planned from the
+  // B-SOM's blended corners, this run's broke it by 5.5 mm; docs/architecture.md, step 7).
+  EXPECT_LT(s["max_link_error_m"].get<double>(), 1e-8);
 }
 
 // The authors' optimiser with a modelled solve time (/controller/solve_time_s): at Ts 25 ms a

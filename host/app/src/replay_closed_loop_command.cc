@@ -78,7 +78,7 @@ json ReplayOne(const RunSource& run, const fs::path& config, const std::vector<s
   const json summary = {{"run", run.name}, {"source", run.label}, {"trajectory", trajectory}, {"ts_s", ts_s},
                         {"horizon_steps", hp}, {"vision_weight", w_v}, {"steps", r.steps.size()},
                         {"tcp_position_rmse_m", r.tcp_position_rmse_m}, {"tcp_position_max_m", r.tcp_position_max_m},
-                        {"tcp_orientation_rmse_deg", r.tcp_orientation_rmse_deg},
+                        {"tcp_orientation_rmse_deg", r.tcp_orientation_rmse_deg}, {"max_link_error_m", r.max_link_error_m},
                         {"best_lag_steps", r.best_lag_steps}, {"best_lag_s", r.best_lag_steps * ts_s},
                         {"tcp_position_rmse_at_best_lag_m", r.tcp_position_rmse_at_best_lag_m},
                         {"estimate_vs_vision_rmse_m", r.estimate_vs_vision_rmse_m},

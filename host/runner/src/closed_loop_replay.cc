@@ -226,6 +226,8 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     sums.err2 += (row.ours_p - row.recorded_p).squaredNorm();
     sums.rot2 += row.orientation_error_rad * row.orientation_error_rad;
     out.tcp_position_max_m = std::max(out.tcp_position_max_m, (row.ours_p - row.recorded_p).norm());
+    out.max_link_error_m = std::max(out.max_link_error_m,
+                                    std::abs((cmd.right_W - cmd.left_W).norm() - ex.problem_options.link_length_m));
     // 5. The B-SOM advances with the command it was given (u_bef -> u_abs, §2.3 step 5).
     ex.observer->Predict(ToSdkGrasp(cmd), t + ts);
     row.estimate_lower = LowerCornersOf(ex.observer->Estimate(est_grid.state_size()), est_grid);

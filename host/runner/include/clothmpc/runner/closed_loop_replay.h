@@ -49,6 +49,8 @@ struct ReplayStep {
 struct ClosedLoopReplayResult {
   std::vector<ReplayStep> steps;
   double tcp_position_rmse_m = 0, tcp_position_max_m = 0, tcp_orientation_rmse_deg = 0;
+  /// The largest | |p_R - p_L| - L | of our commanded corners (the rigid link, L the cloth's width).
+  double max_link_error_m = 0;
   /// The recorded commands lag a synchronous controller (the authors' optimiser ran in its
   /// own process and its sequences were applied on reception): the shift of the recorded
   /// commands, in steps, that best matches ours (0..2 s searched), and the RMSE there.
