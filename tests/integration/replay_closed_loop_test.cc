@@ -7,6 +7,8 @@
 
 #include <filesystem>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "cli_runner.h"
 
@@ -18,6 +20,13 @@ namespace fs = std::filesystem;
 const fs::path kRun = fs::path("closed_loop") / "session_2021_07_14" / "cl10_traj12_ts25_hp20_feedback_w10";
 
 int Lines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
+
+std::vector<std::string> Fields(const std::string& csv_line) {
+  std::vector<std::string> f;
+  std::stringstream ls(csv_line);
+  for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+  return f;
+}
 
 TEST(ReplayClosedLoop, TheControllerOnARealRunCommandsWhatTheAuthorsNodeCommanded) {
   ASSERT_TRUE(fs::exists(DataPack() / kRun / "u_tcp.csv"))
@@ -70,9 +79,7 @@ TEST(ReplayClosedLoop, AModelledSolveTimeTakesEverySecondRequestAndDropsThosePas
   double first_x = 0;
   bool moved = false;
   for (; std::getline(csv, line); ++k) {
-    std::vector<std::string> f;
-    std::stringstream ls(line);
-    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    const std::vector<std::string> f = Fields(line);
     const bool solved_here = f[f.size() - 2] == "1";
     solved += solved_here;
     solved_odd += solved_here && k % 2 == 1;
@@ -92,9 +99,7 @@ TEST(ReplayClosedLoop, AModelledSolveTimeTakesEverySecondRequestAndDropsThosePas
   std::vector<std::string> start;
   int same = 0, rows = 0;
   while (std::getline(held, line)) {
-    std::vector<std::string> f;
-    std::stringstream ls(line);
-    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    const std::vector<std::string> f = Fields(line);
     const std::vector<std::string> ours(f.begin() + 1, f.begin() + 4);  // ours_px, ours_py, ours_pz
     if (rows++ == 0) start = ours;
     same += ours == start;

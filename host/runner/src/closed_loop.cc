@@ -78,8 +78,7 @@ class Loop final : public ControlSteps {
     player_ = SequencePlayer(controller_->horizon());
     command_ = UpperCorners(x_som0, som_grid);
     initial_error_ = LowerCorners(x_som0, som_grid) - r0;
-    const double timeout = controller.timeout_s;
-    hard_limit_s_ = timeout > 0 ? timeout : ex.ts_s * ex.problem_options.horizon_steps / 4.0;
+    hard_limit_s_ = ex.HardLimitS();
     box_ = ReadWorkspace(controller.workspace, ex.cfg.doc, command_);
 
     feedback_ = std::make_unique<Feedback>(ex, x_som0, som_grid, init, tcp_offset_m_, options.tap);

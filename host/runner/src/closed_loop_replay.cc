@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <utility>
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/mesh/frames.h"
@@ -153,12 +154,8 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
   const int steps = static_cast<int>(rec.commands.size());
   // The authors' optimiser node: its solves take /controller/solve_time_s on the robot's
   // computer (0: each is played at its own step), over the hard limit they are dropped.
-  const double timeout = ex.spec.controller.timeout_s;
-  ModelledOptimiser optimiser(ex.spec.controller.solve_time_s, ts,
-                              timeout > 0 ? timeout : ts * ex.problem_options.horizon_steps / 4.0);
+  ModelledOptimiser<mpc::Sequence> optimiser(ex.spec.controller.solve_time_s, ts, ex.HardLimitS());
   SequencePlayer player(controller.horizon());
-  std::optional<mpc::Sequence> in_flight;
-  int arrives = -1;
   for (int k = 0; k < steps; ++k) {
     const double t = k * ts;
     ReplayStep row;
@@ -171,10 +168,7 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
     // 2. A sequence the optimiser has finished by now plays from its first element (the
     //    authors' node; with no modelled solve time, the one planned at this step, below).
     auto adopt_arrived = [&] {
-      if (in_flight && arrives <= k) {
-        player.Adopt(std::move(*in_flight), k, /*time_align=*/false);
-        in_flight.reset();
-      }
+      if (std::optional<mpc::Sequence> s = optimiser.Arrived(k)) player.Adopt(std::move(*s), k, /*time_align=*/false);
     };
     adopt_arrived();
     // 3. Plan from the estimate (the C++ node's alignment: window rows k..k+Hp) when the
@@ -200,17 +194,15 @@ ClosedLoopReplayResult ReplayClosedLoop(Experiment& ex, const ClosedLoopRecordin
       bool finite = true;
       for (int i = 0; i < problem.num_vars; ++i) finite = finite && std::isfinite(w[i]);
       row.solved = finite && (sol.status == CLOTHMPC_SOLVE_OPTIMAL || sol.status == CLOTHMPC_SOLVE_ACCEPTABLE);
-      arrives = optimiser.Take(k);
+      const bool kept = optimiser.Take(k);
       if (!row.solved) {
         ++out.solver_failures;  // nothing is published: the node plays on what it has
         controller.ResetWarmStart();
+      } else if (kept) {
+        optimiser.Hold(controller.Accept(w.data()));
       } else {
-        mpc::Sequence s = controller.Accept(w.data());
-        if (arrives >= 0) {
-          in_flight = std::move(s);
-        } else {
-          ++out.dropped_solves;
-        }
+        controller.Accept(w.data());  // the warm start, as the node's optimiser keeps it
+        ++out.dropped_solves;
       }
       adopt_arrived();
     }

@@ -39,27 +39,19 @@ void Scheduler::RunDeterministic(ControlSteps& steps, Kpis& kpis) {
 // stays reproducible), but its sequence reaches the loop when the robot's computer would have
 // finished it, and the optimiser takes no request until then.
 void Scheduler::RunModelled(ControlSteps& steps, Kpis& kpis) {
-  ModelledOptimiser optimiser(solve_time_s_, ts_s_, hard_limit_s_);
-  std::optional<SolveOutcome> in_flight;
-  int arrives = -1;
+  ModelledOptimiser<SolveOutcome> optimiser(solve_time_s_, ts_s_, hard_limit_s_);
   for (int k = 0; k < num_steps_; ++k) {
     if (steps.Interrupted(k)) break;
-    std::optional<SolveOutcome> finished;
-    if (in_flight && arrives <= k) {
-      finished = std::move(in_flight);
-      in_flight.reset();
-      steps.Finished(*finished);
-    }
+    std::optional<SolveOutcome> finished = optimiser.Arrived(k);
+    if (finished) steps.Finished(*finished);
     if (optimiser.Free(k)) {
-      const mpc::PlanRequest req = steps.Request(k);
-      SolveOutcome s = steps.Solve(req, 0.0, nullptr);
-      arrives = optimiser.Take(k);
-      if (arrives < 0) {  // past the hard limit: dropped, as the authors' node drops it
+      SolveOutcome s = steps.Solve(steps.Request(k), 0.0, nullptr);
+      if (optimiser.Take(k)) {
+        optimiser.Hold(std::move(s));
+      } else {  // past the hard limit: dropped, as the authors' node drops it
         s.usable = false;
         s.timed_out = true;
         steps.Finished(s);
-      } else {
-        in_flight = std::move(s);
       }
     }
     mpc::Sequence* fresh = finished && finished->usable ? &finished->sequence : nullptr;

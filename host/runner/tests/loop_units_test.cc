@@ -151,27 +151,47 @@ TEST(SequencePlayer, TimeAlignmentStartsALateSequenceAtTheCurrentStep) {
   EXPECT_EQ(late.sequence_id, 2);
 }
 
+// The step at which what `o` holds arrives (-1: not within 20 steps of `from`).
+int ArrivalStep(ModelledOptimiser<int>& o, int from) {
+  for (int k = from; k < from + 20; ++k) {
+    if (o.Arrived(k)) return k;
+  }
+  return -1;
+}
+
 TEST(ModelledOptimiser, ASolveArrivesAtTheFirstStepAfterItsTimeAndKeepsTheOptimiserBusyTillThen) {
-  ModelledOptimiser waited(0.0, 0.02, 0.125);
+  ModelledOptimiser<int> waited(0.0, 0.02, 0.125);
   EXPECT_TRUE(waited.Free(0));
-  EXPECT_EQ(waited.Take(0), 0);  // no modelled time: played at its own step
+  ASSERT_TRUE(waited.Take(0));
+  waited.Hold(7);
+  EXPECT_EQ(waited.Arrived(0), std::optional<int>(7));  // no modelled time: played at its own step
+  EXPECT_FALSE(waited.Arrived(1));                      // once
   EXPECT_TRUE(waited.Free(1));
-  ModelledOptimiser short_solve(0.005, 0.02, 0.125);
-  EXPECT_EQ(short_solve.Take(3), 4);  // shorter than a step: read at the next one
+  ModelledOptimiser<int> short_solve(0.005, 0.02, 0.125);
+  ASSERT_TRUE(short_solve.Take(3));
+  short_solve.Hold(1);
   EXPECT_FALSE(short_solve.Free(3));
+  EXPECT_EQ(ArrivalStep(short_solve, 3), 4);  // shorter than a step: read at the next one
   EXPECT_TRUE(short_solve.Free(4));
-  ModelledOptimiser slow(0.1, 0.02, 0.125);
-  EXPECT_EQ(slow.Take(0), 5);  // exactly 5 steps
+  ModelledOptimiser<int> slow(0.1, 0.02, 0.125);
+  ASSERT_TRUE(slow.Take(0));
+  slow.Hold(1);
   EXPECT_FALSE(slow.Free(4));
+  EXPECT_EQ(ArrivalStep(slow, 0), 5);  // exactly 5 steps
   EXPECT_TRUE(slow.Free(5));
-  EXPECT_EQ(slow.Take(5), 10);
-  ModelledOptimiser between(0.03, 0.02, 0.125);
-  EXPECT_EQ(between.Take(0), 2);
+  ASSERT_TRUE(slow.Take(5));
+  slow.Hold(2);
+  EXPECT_EQ(ArrivalStep(slow, 5), 10);
+  ModelledOptimiser<int> between(0.03, 0.02, 0.125);
+  ASSERT_TRUE(between.Take(0));
+  between.Hold(1);
+  EXPECT_EQ(ArrivalStep(between, 0), 2);
 }
 
 TEST(ModelledOptimiser, ASolveAtOrPastTheHardLimitIsDroppedAndTheNextIsTakenAtTheLimit) {
-  ModelledOptimiser o(0.125, 0.02, 0.125);
-  EXPECT_EQ(o.Take(0), -1);
+  ModelledOptimiser<int> o(0.125, 0.02, 0.125);
+  EXPECT_FALSE(o.Take(0));
+  EXPECT_EQ(ArrivalStep(o, 0), -1);
   EXPECT_FALSE(o.Free(6));
   EXPECT_TRUE(o.Free(7));  // 0.125 s = 6.25 steps: the first step after it
 }

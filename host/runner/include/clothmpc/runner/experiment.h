@@ -100,6 +100,11 @@ struct Experiment {
   std::unique_ptr<loader::ObserverComponent> observer;
   std::unique_ptr<loader::RobotComponent> robot;
   std::unique_ptr<loader::SensorComponent> sensor;
+
+  /// The hard limit of one solve: /controller/timeout_s, else T_s H_p / 4 (paper Sec. III-C).
+  double HardLimitS() const {
+    return spec.controller.timeout_s > 0 ? spec.controller.timeout_s : ts_s * problem_options.horizon_steps / 4.0;
+  }
 };
 
 /// Creates the components. Creation failures are input errors naming the config entry.

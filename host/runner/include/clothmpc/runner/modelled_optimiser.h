@@ -13,8 +13,13 @@
 #ifndef CLOTHMPC_RUNNER_MODELLED_OPTIMISER_H_
 #define CLOTHMPC_RUNNER_MODELLED_OPTIMISER_H_
 
+#include <optional>
+#include <utility>
+
 namespace clothmpc::runner {
 
+/// `T` is what a solve hands the loop (its outcome, or the sequence alone).
+template <typename T>
 class ModelledOptimiser {
  public:
   /// @param solve_s the modelled duration of every solve (>= 0); @param hard_limit_s > 0.
@@ -24,16 +29,26 @@ class ModelledOptimiser {
   /// Whether the optimiser is free to take step k's request.
   bool Free(int k) const { return k >= free_step_; }
 
-  /// Takes step k's request (Free(k) must hold). Returns the step at which its sequence reaches
-  /// the loop, or -1 when the solve is dropped at the hard limit.
-  int Take(int k) {
+  /// Takes step k's request (Free(k) must hold): the optimiser is busy until the solve ends.
+  /// False when the solve is dropped at the hard limit; else Hold() keeps what it gives.
+  bool Take(int k) {
     if (solve_s_ >= hard_limit_s_) {
       free_step_ = FirstStepAtOrAfter(k, hard_limit_s_);
-      return -1;
+      return false;
     }
-    const int arrives = FirstStepAtOrAfter(k, solve_s_);
-    free_step_ = arrives;
-    return arrives;
+    arrives_ = free_step_ = FirstStepAtOrAfter(k, solve_s_);
+    return true;
+  }
+
+  /// What the solve just taken gives the loop when it arrives.
+  void Hold(T item) { in_flight_ = std::move(item); }
+
+  /// What has arrived by step k (once), else nothing.
+  std::optional<T> Arrived(int k) {
+    if (!in_flight_ || arrives_ > k) return std::nullopt;
+    std::optional<T> out = std::move(in_flight_);
+    in_flight_.reset();
+    return out;
   }
 
  private:
@@ -47,7 +62,8 @@ class ModelledOptimiser {
   }
 
   double solve_s_, ts_s_, hard_limit_s_;
-  int free_step_ = 0;
+  int free_step_ = 0, arrives_ = 0;
+  std::optional<T> in_flight_;
 };
 
 }  // namespace clothmpc::runner
