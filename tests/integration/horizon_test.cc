@@ -171,6 +171,58 @@ TEST_F(Horizon, AnOutputEffectHasNoSetStateAndTheHorizonResetsAtEveryStart) {
   EXPECT_THROW(runner::HorizonReplay(*m, Rigid(4, 1.0, 0.3), o), InputError);
 }
 
+// A still cloth in a shape the linear COM does not hold (flat: the COM sags), turned 30 degrees
+// about the vertical and moved 10 cm between two holds. From the frames themselves (`state`) the
+// COM falls away from the measured shape at every start; in deviation from its own rest shape it
+// predicts both holds, the second in a pose it never settled in (b turns with the grasp: right
+// for a model that turns with its grasp, as the COM in its local frame and the SOMs do).
+TEST_F(Horizon, TheDeviationStartPredictsAStillClothInAnyPoseWhateverShapeTheModelHolds) {
+  const int n = 4, N = n * n;
+  const double hold_s = 1.0, move_s = 2.0;
+  recording::Recording r;
+  r.grid = {n, n};
+  const Eigen::VectorXd x0 = mesh::FlatMesh(r.grid, 0.3, 0.3, Eigen::Vector3d(0, -0.4, 0.2), 0.0);
+  const Eigen::Vector3d mid(0, -0.4, 0.35);  // the midpoint of the upper corners
+  const int frames = static_cast<int>(std::lround((2 * hold_s + move_s) / kTs)) + 1;
+  r.positions.resize(3 * N, frames);
+  for (int t = 0; t < frames; ++t) {
+    const double s = std::clamp((t * kTs - hold_s) / move_s, 0.0, 1.0), ramp = 0.5 * (1 - std::cos(M_PI * s));
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(ramp * M_PI / 6, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Vector3d shift(0.1 * ramp, 0, 0);
+    r.t_s.push_back(t * kTs);
+    for (int k = 0; k < N; ++k) {
+      const Eigen::Vector3d p = R * (Eigen::Vector3d(x0[k], x0[N + k], x0[2 * N + k]) - mid) + mid + shift;
+      for (int a = 0; a < 3; ++a) r.positions(a * N + k, t) = p[a];
+    }
+  }
+  json turning = LinearModel();
+  turning["local_frame"] = true;
+  auto com = Model(turning);
+  runner::HorizonOptions o;
+  o.horizon_s = 0.3;
+  o.every_s = 0.1;
+  const runner::HorizonResult state = runner::HorizonReplay(*com, r, o);
+  o.start = runner::HorizonStartMode::kDeviation;
+  const runner::HorizonResult dev = runner::HorizonReplay(*com, r, o);
+  EXPECT_GT(dev.deviation_rms_m, 5e-3) << "the flat frame is not the COM's hanging shape";
+  int still = 0;
+  for (size_t i = 0; i < dev.starts.size(); ++i) {
+    const double t = dev.starts[i].t_s;
+    if (!(t + o.horizon_s < hold_s - 1e-9 || t > hold_s + move_s + 1e-9)) continue;  // a window in a hold
+    ++still;
+    EXPECT_LT(dev.starts[i].model.at_horizon_m, 1e-4) << "t " << t;
+    EXPECT_GT(state.starts[i].model.at_horizon_m, 3e-3) << "t " << t << ": from the frame itself the COM sags";
+  }
+  EXPECT_EQ(still, 14);  // 7 starts in each hold
+  const json j = runner::HorizonJson(dev);
+  EXPECT_EQ(j["start"], "deviation");
+  EXPECT_GT(j["settle_s"].get<double>(), 0.0);
+  // An estimate cannot be set through an output effect: refused, as for the observer.
+  json late = turning;
+  late["effects"] = {{{"plugin", "effect/sensor_latency"}, {"latency_s", 0.04}}};
+  EXPECT_THROW(runner::HorizonReplay(*Model(late), r, o), InputError);
+}
+
 TEST_F(Horizon, AnObserverAtFullVisionWeightStartsFromTheFrames) {
   const recording::Recording truth = FemTruth();
   auto fem = Model({{"plugin", "model/fem_som"}, {"n_rows", 5}});
@@ -211,7 +263,7 @@ TEST_F(Horizon, ReplayWritesTheHorizonFirstAndRefusesBadOptions) {
   };
   for (const Bad& b : {Bad{"--horizon-s 0", "--horizon-s 0: expected a horizon in (0, 60] s"},
                        Bad{"--horizon-s x", "--horizon-s x"}, Bad{"--horizon-every-s -1", "expected a spacing"},
-                       Bad{"--horizon-start soon", "expected state, reset, offset or observer"},
+                       Bad{"--horizon-start soon", "expected state, reset, offset, observer or deviation"},
                        Bad{"--velocity fast", "expected backward, central or zero"},
                        Bad{"--horizon-s 5", "spans 1.500 s; a horizon of 5.000 s needs a longer one"}}) {
     const fs::path out = dir_ / "bad";

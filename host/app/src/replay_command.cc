@@ -200,9 +200,12 @@ const CommandSpec& ReplaySpec() {
       "--horizon-start: state (default: set_state, the rest shape stays that of the first\n"
       "reset), reset (the start frame also becomes the rest shape) or offset (the model's own\n"
       "open-loop trajectory moved by the lower-corner offset measured at the start: an output\n"
-      "disturbance held over the window, as offset-free MPC does) or observer (the B-SOM's\n"
+      "disturbance held over the window, as offset-free MPC does), observer (the B-SOM's\n"
       "estimate: the model runs along the recording with every frame blended in at the config's\n"
-      "/observer/vision_weight W_V, x <- (1 - W_V) x + W_V x_frame, and each window starts from it).\n"
+      "/observer/vision_weight W_V, x <- (1 - W_V) x + W_V x_frame, and each window starts from it)\n"
+      "or deviation (the model in deviation from its own rest shape: b = the first frame minus the\n"
+      "model's shape settled under the first grasp; each window starts from the frame minus b and\n"
+      "the prediction adds b back, turned with the grasp's local frame).\n"
       "\n"
       "Then the open-loop replay:\n"
       "Drives the model of the config entry --model (default /som) open loop from frame 0 at rest\n"
@@ -219,7 +222,7 @@ const CommandSpec& ReplaySpec() {
        {"--horizon-s", "H", "the horizon [s] (default: the config's Hp Ts)"},
        {"--horizon-every-s", "S", "the spacing of the horizon's start frames [s] (default 0.1; 0 = every frame)"},
        {"--velocity", "V", "backward (default), central or zero: the start velocity from the frames"},
-       {"--horizon-start", "M", "state (default), reset, offset or observer"},
+       {"--horizon-start", "M", "state (default), reset, offset, observer or deviation"},
        {"--no-horizon", "", "only the open-loop replay"},
        kSetFlag,
        {"--out", "DIR", "the output folder (default runs/replay_<recording name>)"}},

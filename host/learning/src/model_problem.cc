@@ -65,7 +65,7 @@ const json& LearnSchema() {
       "horizon_s": {"type": "number", "minimum": 0.01, "maximum": 5, "default": 0.5, "unit": "s", "description": "H, the MPC's Hp Ts"},
       "every_s": {"type": "number", "minimum": 0, "maximum": 5, "default": 0.1, "unit": "s", "description": "spacing of the start frames (0 = every frame)"},
       "velocity": {"type": "string", "enum": ["backward", "central", "zero"], "default": "backward", "description": "the start velocity from the frames"},
-      "start": {"type": "string", "enum": ["state", "reset", "offset"], "default": "state", "description": "what each window starts from (clothmpc replay --horizon-start)"}}},
+      "start": {"type": "string", "enum": ["state", "reset", "offset", "deviation"], "default": "state", "description": "what each window starts from (clothmpc replay --horizon-start)"}}},
     "reps": {"type": "object", "default": {}, "properties": {
       "epsilon": {"type": "number", "exclusiveMinimum": 0, "default": 0.5, "description": "KL bound of the dual"},
       "min_reward": {"type": "number", "default": -1000, "description": "rewards are saturated below at this (minRwd)"},

@@ -34,7 +34,8 @@ HorizonStartMode ParseHorizonStart(const std::string& name) {
   if (name == "reset") return HorizonStartMode::kReset;
   if (name == "offset") return HorizonStartMode::kOffset;
   if (name == "observer") return HorizonStartMode::kObserver;
-  throw InputError("--horizon-start " + name + ": expected state, reset, offset or observer");
+  if (name == "deviation") return HorizonStartMode::kDeviation;
+  throw InputError("--horizon-start " + name + ": expected state, reset, offset, observer or deviation");
 }
 
 const char* HorizonStartName(HorizonStartMode m) {
@@ -43,6 +44,7 @@ const char* HorizonStartName(HorizonStartMode m) {
     case HorizonStartMode::kReset: return "reset";
     case HorizonStartMode::kOffset: return "offset";
     case HorizonStartMode::kObserver: return "observer";
+    case HorizonStartMode::kDeviation: return "deviation";
   }
   return "?";
 }
@@ -79,6 +81,21 @@ Eigen::Vector3d Node(const Eigen::MatrixXd& positions, int n, int k, Eigen::Inde
 
 Eigen::Vector3d NodeOf(const Eigen::VectorXd& p, int n, int k) { return {p[k], p[n + k], p[2 * n + k]}; }
 
+// R applied to every node of a 3n vector of node displacements (x block, y block, z block).
+Eigen::VectorXd Turned(const Eigen::VectorXd& b, int n, const Eigen::Matrix3d& R) {
+  Eigen::VectorXd out(3 * n);
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d v = R * NodeOf(b, n, k);
+    out[k] = v.x(), out[n + k] = v.y(), out[2 * n + k] = v.z();
+  }
+  return out;
+}
+
+// The grasp's local frame (the MPC's, mesh::LocalFrame) of driving corners (xL, yL, zL, xR, yR, zR).
+Eigen::Matrix3d GraspFrame(const Eigen::VectorXd& corners) {
+  return mesh::LocalFrame({corners.head<3>(), corners.segment<3>(3)});
+}
+
 // One step of h with the grasped corners ending at `corners` (xL, yL, zL, xR, yR, zR).
 void StepTo(loader::ModelComponent& model, const Eigen::VectorXd& corners, double h) {
   clothmpc_grasp g{};
@@ -88,6 +105,41 @@ void StepTo(loader::ModelComponent& model, const Eigen::VectorXd& corners, doubl
     g.right_W[a] = corners[3 + a];
   }
   model.Step(g, h);
+}
+
+// kDeviation: the shape the model holds under a fixed grasp, from `x0`: stepped with the grasp
+// held until it is still (no node moves more than kStillM in a step nor faster than kStillM per
+// second: a discrete model's first step from rest may move nothing). A model that is not still
+// after kSettleMaxS of model time (a mode with little damping keeps ringing) gives its mean shape
+// over the last kMeanS, which for a linear model converges on its equilibrium; settle_s says so.
+constexpr double kStillM = 1e-7, kSettleMaxS = 30.0, kMeanS = 10.0;
+Eigen::VectorXd SettledShape(loader::ModelComponent& model, const Eigen::VectorXd& x0, const Eigen::VectorXd& corners,
+                             double h, int n, double* settle_s) {
+  model.Reset(x0);
+  Eigen::VectorXd last = model.State().head(3 * n);
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(3 * n);
+  long mean_steps = 0;
+  const long steps = static_cast<long>(std::ceil(kSettleMaxS / h - 1e-9));
+  const long mean_from = steps - static_cast<long>(std::ceil(kMeanS / h - 1e-9));
+  for (long k = 1; k <= steps; ++k) {
+    StepTo(model, corners, h);
+    const Eigen::VectorXd state = model.State();
+    if (!state.allFinite()) {
+      throw InputError(model.name() + " diverged while settling under the first grasp (--horizon-start deviation)");
+    }
+    const double moved = (state.head(3 * n) - last).lpNorm<Eigen::Infinity>();
+    last = state.head(3 * n);
+    if (moved <= kStillM && state.tail(3 * n).lpNorm<Eigen::Infinity>() <= kStillM) {
+      *settle_s = static_cast<double>(k) * h;
+      return last;
+    }
+    if (k > mean_from) {
+      mean += last;
+      ++mean_steps;
+    }
+  }
+  *settle_s = static_cast<double>(steps) * h;
+  return mean / static_cast<double>(std::max(1L, mean_steps));
 }
 
 // The state measured at frame i: its positions, velocities by the chosen differences.
@@ -270,6 +322,20 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
   }
   out.start = options.start;
   if (out.start == HorizonStartMode::kState && !model.SetsState()) out.start = HorizonStartMode::kReset;
+  // kDeviation: b, what the first frame has that the model's own shape under the first grasp
+  // has not, in the grasp's first local frame; every window adds it back turned with the grasp.
+  Eigen::VectorXd bias;
+  Eigen::Matrix3d R_first_WL = Eigen::Matrix3d::Identity();
+  if (out.start == HorizonStartMode::kDeviation) {
+    if (!model.SetsState()) throw InputError(model.name() + " has no set_state; --horizon-start deviation needs it");
+    const Eigen::VectorXd settled = SettledShape(model, x0, U.col(0), h, n, &out.settle_s);
+    out.model_steps += static_cast<int>(std::lround(out.settle_s / h));
+    R_first_WL = GraspFrame(U.col(0));
+    bias = Turned(rec.positions.col(0) - settled, n, R_first_WL.transpose());
+    out.deviation_rms_m = std::sqrt(bias.squaredNorm() / n);
+  }
+  // b in world at driving corners `corners`.
+  auto bias_at = [&](const Eigen::VectorXd& corners) { return Turned(bias, n, GraspFrame(corners)); };
   // kOffset: the model's own trajectory along the whole recording, once.
   Eigen::MatrixXd open_loop;
   if (out.start == HorizonStartMode::kOffset) {
@@ -289,8 +355,10 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
   std::vector<double> step_times(static_cast<size_t>(K));
   for (int i : starts) {
     const double ti = rec.t_s[i];
-    const Eigen::VectorXd x = MeasuredState(rec, n, i, options.velocity);
-    if (out.start == HorizonStartMode::kState) {
+    Eigen::VectorXd x = MeasuredState(rec, n, i, options.velocity);
+    const bool deviation = out.start == HorizonStartMode::kDeviation;
+    if (deviation) x.head(3 * n) -= bias_at(U.col(i));
+    if (out.start == HorizonStartMode::kState || deviation) {
       model.SetState(x);
     } else if (out.start == HorizonStartMode::kReset) {
       model.Reset(x);
@@ -298,6 +366,7 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
       model.SetState(estimate[static_cast<size_t>(i)]);
     }
     if (out.start != HorizonStartMode::kOffset) S.col(0) = model.State().head(3 * n);
+    if (deviation) S.col(0) += bias_at(U.col(i));
     for (long k = 0; k < K; ++k) step_times[static_cast<size_t>(k)] = ti + static_cast<double>(k + 1) * h;
     const Eigen::MatrixXd drive_k = out.start == HorizonStartMode::kOffset
                                         ? Eigen::MatrixXd()
@@ -306,6 +375,7 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
       StepTo(model, drive_k.col(k), h);
       ++out.model_steps;
       S.col(k + 1) = model.State().head(3 * n);
+      if (deviation) S.col(k + 1) += bias_at(drive_k.col(k));
     }
     Sums m, r, cv;
     const int last = ScoreWindow(c, i, S, open_loop, out.start, m, r, cv);
@@ -340,8 +410,12 @@ nlohmann::json HorizonJson(const HorizonResult& r) {
                                     ? "reset at every start: each start frame's positions and velocities are also the rest shape"
                                     : r.start == HorizonStartMode::kOffset
                                           ? "offset: the model's open-loop trajectory, its lower corners moved by the offset measured at the start"
-                                          : "observer: the B-SOM's estimate, every frame blended in with the vision weight"},
+                                          : r.start == HorizonStartMode::kObserver
+                                                ? "observer: the B-SOM's estimate, every frame blended in with the vision weight"
+                                                : "deviation: each start frame minus b, the first frame's difference to the model's shape settled under the first grasp, b added back to the prediction, turned with the grasp"},
           {"vision_weight", r.vision_weight},
+          {"deviation_rms_m", r.deviation_rms_m},
+          {"settle_s", r.settle_s},
           {"model_ts_s", r.model_ts_s},
           {"model", score(r.model)},
           {"rigid", score(r.rigid)},

@@ -42,13 +42,21 @@ enum class HorizonStartMode {
   kOffset,  ///< the model's own open-loop state along the recording, its lower corners moved by
             ///< the offset measured at the start (an output disturbance held over the window, as
             ///< offset-free MPC does): scores the predicted displacement, like the rigid one
-  kObserver ///< the B-SOM's estimate (paper Sec. III-C): the model runs along the recording and
-            ///< every frame is blended in, x <- (1 - W_V) x + W_V x_frame; each window starts from
-            ///< the estimate at its frame. A frame is never the model's state outright, so a shape
-            ///< the model cannot hold (the vision grid is not the cloth's material) is not forced
+  kObserver,  ///< the B-SOM's estimate (paper Sec. III-C): the model runs along the recording and
+              ///< every frame is blended in, x <- (1 - W_V) x + W_V x_frame; each window starts
+              ///< from the estimate at its frame. A frame is never the model's state outright, so a
+              ///< shape the model cannot hold (the vision grid is not the cloth's material) is not
+              ///< forced
+  kDeviation  ///< the model in deviation from its own rest shape: b = (first frame) - (the
+              ///< model's shape settled under the first grasp), the static shape the model gets
+              ///< wrong; each window starts from the frame minus b and predicts the model plus b,
+              ///< b turned with the grasp's local frame (offset-free MPC's constant disturbance on
+              ///< the state). A cloth at rest under any grasp pose is then predicted exactly,
+              ///< whatever shape the model holds
 };
 
-/// "state", "reset", "offset", "observer". @throws InputError naming the allowed values.
+/// "state", "reset", "offset", "observer", "deviation". @throws InputError naming the allowed
+/// values.
 HorizonStartMode ParseHorizonStart(const std::string& name);
 const char* HorizonStartName(HorizonStartMode m);
 
@@ -81,6 +89,8 @@ struct HorizonResult {
   VelocityEstimate velocity = VelocityEstimate::kBackward;
   HorizonStartMode start = HorizonStartMode::kState;  ///< as run (kState falls back to kReset)
   double vision_weight = 0;  ///< W_V of kObserver
+  /// kDeviation: RMS over the nodes of b [m] and how long the model took to settle [s].
+  double deviation_rms_m = 0, settle_s = 0;
   double model_ts_s = 0;
   int model_steps = 0;
   HorizonScore model, rigid, constant_velocity;  ///< pooled over every start
