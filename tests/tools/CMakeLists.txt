@@ -1,0 +1,6 @@
+# The Python tools in tools/ that report measurements, tested on recordings the test makes.
+find_program(CLOTHMPC_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_test(NAME tools_horizon_ceiling_test
+  COMMAND ${CLOTHMPC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/horizon_ceiling_test.py
+    --tool ${PROJECT_SOURCE_DIR}/tools/horizon_ceiling --work ${CMAKE_CURRENT_BINARY_DIR}/horizon_ceiling_test)
+set_tests_properties(tools_horizon_ceiling_test PROPERTIES LABELS "horizon;tools" TIMEOUT 300)

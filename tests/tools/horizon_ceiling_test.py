@@ -1,0 +1,136 @@
+#!/usr/bin/env python3
+"""tools/horizon_ceiling on recordings made here, with a camera's irregular frame times and
+noise: a pendulum-like cloth (its lower corners lag and swing, a linear response to the grasp)
+is predicted much better than by the rigid baseline; a cloth that moves rigidly with its grasp
+leaves nothing to predict, and the tool says so; bad input is one line, exit 2, nothing written.
+"""
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import unittest
+
+import numpy as np
+
+ARGS = None
+
+
+def write_recording(folder, t, lower, upper):
+    """A 2 x 2 canonical recording: row 0 the lower corners, row 1 the grasped ones."""
+    os.makedirs(folder, exist_ok=True)
+    nodes = [lower[:, 0:3], lower[:, 3:6], upper[:, 0:3], upper[:, 3:6]]
+    with open(os.path.join(folder, "meta.json"), "w") as f:
+        json.dump({"format": "clothmpc-recording/1", "frame": "world", "frames": len(t), "n_rows": 2, "n_cols": 2,
+                   "units": "m, s", "source": "horizon_ceiling_test"}, f)
+    header = ["t_s"] + ["%s%d" % (a, k) for a in "xyz" for k in range(4)]
+    rows = [[t[i]] + [nodes[k][i, a] for a in range(3) for k in range(4)] for i in range(len(t))]
+    np.savetxt(os.path.join(folder, "mesh.csv"), np.array(rows), delimiter=",", header=",".join(header), comments="",
+               fmt="%.9g")
+
+
+def pendulum(seed, rigid=False, duration_s=20.0):
+    """The grasp translates along a smooth random path; each lower corner hangs 0.3 m below and
+    swings horizontally as a damped pendulum driven by the grasp's acceleration (0.8 Hz, damping
+    ratio 0.15). Seen at frame times jittered 40-60 ms with 1 mm of noise."""
+    rng = np.random.default_rng(seed)
+    dt = 1e-3
+    ts = np.arange(0, duration_s, dt)
+    path = np.zeros((len(ts), 3))
+    for a in range(3):
+        for _ in range(3):
+            f, amp, ph = rng.uniform(0.15, 0.7), rng.uniform(0.01, 0.04), rng.uniform(0, 2 * math.pi)
+            path[:, a] += amp * (np.sin(2 * math.pi * f * ts + ph) - math.sin(ph))
+    acc = np.gradient(np.gradient(path, dt, axis=0), dt, axis=0)
+    w, zeta = 2 * math.pi * 0.8, 0.15
+    z, v = np.zeros(3), np.zeros(3)
+    swing = np.zeros_like(path)
+    for i in range(len(ts)):
+        a = -w * w * z - 2 * zeta * w * v - acc[i]
+        a[2] = 0.0  # horizontal swing only
+        v = v + dt * a
+        z = z + dt * v
+        swing[i] = z
+    if rigid:
+        swing[:] = 0.0
+    frames = [0.0]
+    while frames[-1] < duration_s - 0.1:
+        frames.append(frames[-1] + rng.uniform(0.04, 0.06))
+    idx = np.minimum((np.array(frames) / dt).astype(int), len(ts) - 1)
+    left0, right0 = np.array([-0.15, -0.4, 0.5]), np.array([0.15, -0.4, 0.5])
+    drop = np.array([0.0, 0.0, -0.3])
+    up = np.hstack([left0 + path[idx], right0 + path[idx]])
+    low = np.hstack([left0 + drop + path[idx] + swing[idx], right0 + drop + path[idx] + swing[idx]])
+    if not rigid:
+        low = low + rng.normal(0, 1e-3, low.shape)
+        up = up + rng.normal(0, 1e-3, up.shape)
+    return np.array(frames), low, up
+
+
+def run(*args):
+    return subprocess.run([sys.executable, ARGS.tool] + list(args), capture_output=True, text=True)
+
+
+class HorizonCeiling(unittest.TestCase):
+    def setUp(self):
+        self.work = os.path.join(ARGS.work, self._testMethodName)
+        shutil.rmtree(self.work, ignore_errors=True)
+        os.makedirs(self.work)
+
+    def session(self, name, seeds, rigid=False):
+        d = os.path.join(self.work, name)
+        for s in seeds:
+            write_recording(os.path.join(d, "rec%d" % s), *pendulum(s, rigid))
+        return d
+
+    def test_a_swinging_cloth_is_predicted_far_better_than_rigid(self):
+        train, held = self.session("train", range(1, 7)), self.session("held", range(11, 14))
+        out = os.path.join(self.work, "ceiling.json")
+        p = run("--train", train, "--held-out", "swing=" + held, "--groups", "--out", out)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        with open(out) as f:
+            r = json.load(f)
+        s = r["held_out"]["swing"]
+        self.assertEqual(s["recordings"], 3)
+        self.assertGreater(s["rigid_m"], 0.01, "the swing must be worth predicting")
+        self.assertGreater(s["skill"], 0.6, p.stdout)
+        self.assertEqual(s["beats_rigid"], 3)
+        # The grasp's motion over the window drives the swing: it predicts part of it alone, and
+        # every group leaves the rest to the others (no group alone does as well as all).
+        self.assertGreater(s["groups"]["upper corners over the window"]["alone"], 0.3, p.stdout)
+        for label, g in s["groups"].items():
+            self.assertLess(g["alone"], s["skill"], label)
+        self.assertIn("swing", p.stdout)
+
+    def test_a_rigid_cloth_leaves_nothing_to_predict(self):
+        train, held = self.session("train", range(1, 4), rigid=True), self.session("held", [21], rigid=True)
+        p = run("--train", train, "--held-out", "rigid=" + held)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("n/a (the rigid baseline is exact)", p.stdout)
+
+    def test_bad_input_is_one_line_exit_2_and_writes_nothing(self):
+        train = self.session("train", [1, 2])
+        t, low, up = pendulum(3)
+        t[40] = t[38]  # a frame that goes back in time
+        bad = os.path.join(self.work, "bad", "rec")
+        write_recording(bad, t, low, up)
+        out = os.path.join(self.work, "never.json")
+        for args, message in [(["--train", train, "--held-out", "b=" + bad], "mesh.csv:42: t_s ="),
+                              (["--train", train, "--held-out", "nonsense"], "expected NAME=DIR"),
+                              (["--train", train, "--held-out", "x=" + os.path.join(self.work, "none")], "no such"),
+                              (["--train", train, "--held-out", "x=" + train, "--horizon-s", "0"], "expected a horizon")]:
+            p = run(*(args + ["--out", out]))
+            self.assertEqual(p.returncode, 2, p.stderr)
+            self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
+            self.assertIn(message, p.stderr)
+            self.assertFalse(os.path.exists(out))
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--tool", required=True)
+    ap.add_argument("--work", required=True)
+    ARGS, rest = ap.parse_known_args()
+    unittest.main(argv=[sys.argv[0]] + rest)
