@@ -23,6 +23,7 @@
 // requests: the "solves" counter says how many the median is over.
 //
 //   bench_mpc --benchmark_filter='solver:sqp/n:4/hp:25/link:on'
+//   CLOTHMPC_BENCH_SOLVER='{"plugin": "solver/sqp", "tol": 1e-6}' bench_mpc --benchmark_filter='solver:custom/'
 #include <time.h>
 
 #include <algorithm>
@@ -247,12 +248,22 @@ void RunCase(benchmark::State& state, const Case& c) {
 }
 
 std::vector<Case> Cases() {
-  const std::vector<std::pair<std::string, json>> solvers = {
+  std::vector<std::pair<std::string, json>> solvers = {
       {"sqp", {{"plugin", "solver/sqp"}}},
       {"sqp-nomem", {{"plugin", "solver/sqp"}, {"active_set_warm_start", false}}},
       {"ipopt", {{"plugin", "solver/ipopt"}}},
       {"nlopt", {{"plugin", "solver/nlopt"}}},
   };
+  // CLOTHMPC_BENCH_SOLVER: one more solver entry (a JSON object, e.g. {"plugin": "solver/sqp",
+  // "tol": 1e-6}), the rows "solver:custom/...", to time a solver's options on the same requests.
+  if (const char* env = std::getenv("CLOTHMPC_BENCH_SOLVER"); env != nullptr && *env != '\0') {
+    const json entry = json::parse(env, nullptr, false);
+    if (!entry.is_object() || !entry.contains("plugin")) {
+      std::fprintf(stderr, "CLOTHMPC_BENCH_SOLVER=%s: expected a JSON object with \"plugin\"\n", env);
+      std::exit(2);
+    }
+    solvers.emplace_back("custom", entry);
+  }
   std::vector<Case> cases;
   for (const auto& [label, entry] : solvers) {
     for (int n : {4, 7, 10}) {
