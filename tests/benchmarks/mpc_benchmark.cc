@@ -5,8 +5,11 @@
 // The requests are recorded once per n from the default closed loop (configs/sim_lin.json:
 // traj 6, n 4, Ts 20 ms, Hp 25, rigid link; n 7 is configs/paper/sim_lin_traj6.json with
 // /com/n_rows = /som/n_rows = 7 and the authors' LUT from the data pack; n 10 the same with
-// n_rows 10 and the LUT's n 7 row, Ts 20 ms, written out: the LUT has no n 10 row) with
-// RunOptions::record_requests. Each configuration replays 400 consecutive requests (steps
+// n_rows 10 and the LUT's n 7 row, Ts 20 ms, written out: the LUT has no n 10 row; "n:7-ts10"
+// is the n 7 loop at Ts 10 ms with the LUT's row of that Ts) with RunOptions::record_requests.
+// The n 7 loop at Ts 20 ms does not work (its increments sit at the 5 cm box and flip sign on
+// half the steps, KPI1 28 mm against 2.3 at Ts 10 ms), nor does n 10 (KPI1 0.47 m): those rows
+// time solves of a loop that fails (docs/results.md, "Speed of the MPC solve"). Each configuration replays 400 consecutive requests (steps
 // kFirst..kFirst+399, cycling) with the reference window rebuilt for its Hp
 // (reference::Window), one request per benchmark iteration:
 //  - warm: the controller keeps its warm start (the previous solution shifted) and the solver
@@ -69,12 +72,15 @@ struct Recording {
   std::vector<mpc::PlanRequest> requests;
 };
 
-const Recording& Record(int n) {
-  static std::map<int, std::unique_ptr<Recording>> cache;
-  auto found = cache.find(n);
+const Recording& Record(int n, int ts_ms) {
+  static std::map<std::pair<int, int>, std::unique_ptr<Recording>> cache;
+  auto found = cache.find({n, ts_ms});
   if (found != cache.end()) return *found->second;
   const fs::path configs = fs::path(CLOTHMPC_SOURCE_DIR) / "configs";
   std::vector<std::string> overrides;
+  // Ts 10 ms: the same loop at the LUT's row of that Ts (n 7: a loop that tracks, KPI1 2.3 mm,
+  // where the Ts 20 ms row's saturates the box every step: docs/results.md).
+  if (ts_ms != 20) overrides.push_back("/controller/ts_s=" + std::to_string(ts_ms / 1000.0));
   for (const char* model : {"/com", "/som"}) {
     overrides.push_back(std::string(model) + "/n_rows=" + std::to_string(n));
     if (n != 10) continue;
@@ -87,13 +93,13 @@ const Recording& Record(int n) {
     overrides.push_back(std::string(model) + "/delta_l0z_m=0.241072613515986");
   }
   runner::ValidatedConfig cfg =
-      n == 4 ? runner::LoadAndValidate(configs / "sim_lin.json", {})
-             : runner::LoadAndValidate(configs / "paper" / "sim_lin_traj6.json", overrides);
+      n == 4 && ts_ms == 20 ? runner::LoadAndValidate(configs / "sim_lin.json", {})
+                            : runner::LoadAndValidate(configs / "paper" / "sim_lin_traj6.json", overrides);
   auto rec = std::make_unique<Recording>();
   rec->ex = runner::Build(std::move(cfg));
   runner::RunOptions options;
   options.record_requests = &rec->requests;
-  std::fprintf(stderr, "recording the closed loop of n %d with %s ...\n", n,
+  std::fprintf(stderr, "recording the closed loop of n %d, Ts %d ms with %s ...\n", n, ts_ms,
                rec->ex->cfg.doc.value["solver"]["plugin"].get<std::string>().c_str());
   runner::RunClosedLoop(*rec->ex, options);
   // The COM's matrices at the state the loop started from (they do not depend on it).
@@ -110,7 +116,7 @@ const Recording& Record(int n) {
                              " requests; the benchmark replays " + std::to_string(kCount) +
                              " from " + std::to_string(kFirst));
   }
-  return *cache.emplace(n, std::move(rec)).first->second;
+  return *cache.emplace(std::make_pair(n, ts_ms), std::move(rec)).first->second;
 }
 
 const loader::Registry& Plugins() {
@@ -126,11 +132,13 @@ struct Case {
   std::string solver;  // row label
   json entry;          // component entry
   int n = 4;
+  int ts_ms = 20;  ///< the recorded loop's Ts (and LUT row); 20 is left out of the name
   int hp = 25;
   bool link = true;
   bool warm = true;
   std::string Name() const {
-    return "mpc/solver:" + solver + "/n:" + std::to_string(n) + "/hp:" + std::to_string(hp) +
+    return "mpc/solver:" + solver + "/n:" + std::to_string(n) + (ts_ms == 20 ? "" : "-ts" + std::to_string(ts_ms)) +
+           "/hp:" + std::to_string(hp) +
            "/link:" + (link ? "on" : "off") + "/" + (warm ? "warm" : "cold");
   }
 };
@@ -149,7 +157,7 @@ Replay& Setup(const Case& c) {
   static std::map<std::string, std::unique_ptr<Replay>> cache;
   auto found = cache.find(c.Name());
   if (found != cache.end()) return *found->second;
-  const Recording& rec = Record(c.n);
+  const Recording& rec = Record(c.n, c.ts_ms);
   auto r = std::make_unique<Replay>();
   mpc::ProblemOptions options = rec.ex->problem_options;
   options.horizon_steps = c.hp;
@@ -266,7 +274,7 @@ std::vector<Case> Cases() {
   }
   std::vector<Case> cases;
   for (const auto& [label, entry] : solvers) {
-    for (int n : {4, 7, 10}) {
+    for (const auto& [n, ts_ms] : std::vector<std::pair<int, int>>{{4, 20}, {7, 20}, {10, 20}, {7, 10}}) {
       for (int hp : {10, 15, 25, 50}) {
         for (bool link : {true, false}) {
           for (bool warm : {true, false}) {
@@ -274,6 +282,7 @@ std::vector<Case> Cases() {
             c.solver = label;
             c.entry = entry;
             c.n = n;
+            c.ts_ms = ts_ms;
             c.hp = hp;
             c.link = link;
             c.warm = warm;
