@@ -324,14 +324,13 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
   if (out.start == HorizonStartMode::kState && !model.SetsState()) out.start = HorizonStartMode::kReset;
   // kDeviation: b, what the first frame has that the model's own shape under the first grasp
   // has not, in the grasp's first local frame; every window adds it back turned with the grasp.
+  const bool deviation = out.start == HorizonStartMode::kDeviation;
   Eigen::VectorXd bias;
-  Eigen::Matrix3d R_first_WL = Eigen::Matrix3d::Identity();
-  if (out.start == HorizonStartMode::kDeviation) {
+  if (deviation) {
     if (!model.SetsState()) throw InputError(model.name() + " has no set_state; --horizon-start deviation needs it");
     const Eigen::VectorXd settled = SettledShape(model, x0, U.col(0), h, n, &out.settle_s);
     out.model_steps += static_cast<int>(std::lround(out.settle_s / h));
-    R_first_WL = GraspFrame(U.col(0));
-    bias = Turned(rec.positions.col(0) - settled, n, R_first_WL.transpose());
+    bias = Turned(rec.positions.col(0) - settled, n, GraspFrame(U.col(0)).transpose());
     out.deviation_rms_m = std::sqrt(bias.squaredNorm() / n);
   }
   // b in world at driving corners `corners`.
@@ -356,7 +355,6 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
   for (int i : starts) {
     const double ti = rec.t_s[i];
     Eigen::VectorXd x = MeasuredState(rec, n, i, options.velocity);
-    const bool deviation = out.start == HorizonStartMode::kDeviation;
     if (deviation) x.head(3 * n) -= bias_at(U.col(i));
     if (out.start == HorizonStartMode::kState || deviation) {
       model.SetState(x);
@@ -391,6 +389,28 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
   return out;
 }
 
+namespace {
+
+// replay.json's "start_state": what each window started from.
+const char* StartDescription(HorizonStartMode m) {
+  switch (m) {
+    case HorizonStartMode::kState:
+      return "set_state: each start frame's positions and velocities, the rest shape of the first reset";
+    case HorizonStartMode::kReset:
+      return "reset at every start: each start frame's positions and velocities are also the rest shape";
+    case HorizonStartMode::kOffset:
+      return "offset: the model's open-loop trajectory, its lower corners moved by the offset measured at the start";
+    case HorizonStartMode::kObserver:
+      return "observer: the B-SOM's estimate, every frame blended in with the vision weight";
+    case HorizonStartMode::kDeviation:
+      return "deviation: each start frame minus b, the first frame's difference to the model's shape settled under "
+             "the first grasp, b added back to the prediction, turned with the grasp";
+  }
+  return "?";
+}
+
+}  // namespace
+
 nlohmann::json HorizonJson(const HorizonResult& r) {
   auto score = [](const HorizonScore& s) {
     return nlohmann::json{{"at_horizon_m", s.at_horizon_m}, {"over_horizon_m", s.over_horizon_m}};
@@ -404,15 +424,7 @@ nlohmann::json HorizonJson(const HorizonResult& r) {
           {"mean_lead_s", r.starts.empty() ? 0.0 : lead / static_cast<double>(r.starts.size())},
           {"velocity", VelocityEstimateName(r.velocity)},
           {"start", HorizonStartName(r.start)},
-          {"start_state", r.start == HorizonStartMode::kState
-                              ? "set_state: each start frame's positions and velocities, the rest shape of the first reset"
-                              : r.start == HorizonStartMode::kReset
-                                    ? "reset at every start: each start frame's positions and velocities are also the rest shape"
-                                    : r.start == HorizonStartMode::kOffset
-                                          ? "offset: the model's open-loop trajectory, its lower corners moved by the offset measured at the start"
-                                          : r.start == HorizonStartMode::kObserver
-                                                ? "observer: the B-SOM's estimate, every frame blended in with the vision weight"
-                                                : "deviation: each start frame minus b, the first frame's difference to the model's shape settled under the first grasp, b added back to the prediction, turned with the grasp"},
+          {"start_state", StartDescription(r.start)},
           {"vision_weight", r.vision_weight},
           {"deviation_rms_m", r.deviation_rms_m},
           {"settle_s", r.settle_s},
