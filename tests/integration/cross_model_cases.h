@@ -149,6 +149,17 @@ struct Outcome {
 
 inline std::string Quoted(const json& j) { return "'" + j.dump() + "'"; }
 
+/// A hidden effect's entry with the same physical magnitude on a mesh of `to_cells` quads per
+/// row: the bending's k_b is a second-difference stiffness, B / h² for a rigidity B, so it scales
+/// with (to_cells / from_cells)²; every other effect's parameters do not depend on the mesh.
+inline json OnMesh(json entry, int from_cells, int to_cells) {
+  if (entry.value("plugin", "") == "effect/bending" && entry.contains("bending_stiffness_n_per_m")) {
+    const double r = static_cast<double>(to_cells) / from_cells;
+    entry["bending_stiffness_n_per_m"] = entry["bending_stiffness_n_per_m"].get<double>() * r * r;
+  }
+  return entry;
+}
+
 inline bool IsLag(const std::string& p) { return p == "effect/actuation_delay" || p == "effect/sensor_latency"; }
 
 /// Runs one case: synth on the truth, diagnose with the base (`jobs` candidates at a time: the
@@ -235,12 +246,15 @@ inline Outcome Run(const Case& c, int max_effects = 3, int jobs = 1) {
       o.truth_in_range = o.truth_factor >= o.range_low && o.truth_factor <= o.range_high;
     }
   }
-  // The oracle: the base with the hidden effects inserted at their true values (its own
-  // parameters re-fitted as the workflow does), as in the same-model suite. Across models the
-  // true magnitude need not be the base's best, so a fit can end below it (gap closed > 1).
+  // The oracle: the base with the hidden effects inserted at their true values, on its own mesh
+  // (OnMesh: the same rigidity, not the same k_b), its own parameters re-fitted as the workflow
+  // does, as in the same-model suite. Across models the true magnitude need not be the base's
+  // best, so a fit can end below it (gap closed > 1).
   o.oracle = o.before;
   if (!c.hidden.empty()) {
-    const CliResult orc = RunCli("diagnose " + base + " --set /som/effects=" + Quoted(o.hidden) + recordings + " --out '" +
+    json on_base = json::array();
+    for (const json& e : o.hidden) on_base.push_back(OnMesh(e, c.direction.truth_cells, c.direction.base_cells));
+    const CliResult orc = RunCli("diagnose " + base + " --set /som/effects=" + Quoted(on_base) + recordings + " --out '" +
                                  (dir / "oracle").string() + "' --max-effects 0 --no-plot --quiet -j " + std::to_string(jobs));
     if (orc.exit_code == 0) o.oracle = ReadJson(dir / "oracle" / "diagnosis.json")["heldout_rmse_before_m"]["mesh"].get<double>();
   }
