@@ -40,6 +40,16 @@ class ExperimentSpecTest : public ::testing::Test {
     fs::remove_all(dir_, ec);
   }
   ValidatedConfig Load(const std::vector<std::string>& sets = {}) const { return LoadAndValidate(config_, sets); }
+  // The InputError of f() ("" when it throws none).
+  template <typename F>
+  static std::string InputErrorOf(F&& f) {
+    try {
+      f();
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  }
 
   fs::path dir_, config_;
 };
@@ -189,24 +199,16 @@ TEST_F(ExperimentSpecTest, EverySectionSet) {
 }
 
 TEST_F(ExperimentSpecTest, ABadValueIsRefusedByTheSchemaBeforeTheParse) {
-  try {
-    Load({"/controller/horizon_steps=0"});
-    FAIL() << "horizon_steps 0 validated";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("/controller/horizon_steps"), std::string::npos) << e.what();
-  }
+  const std::string e = InputErrorOf([&] { Load({"/controller/horizon_steps=0"}); });
+  EXPECT_NE(e.find("/controller/horizon_steps"), std::string::npos) << "horizon_steps 0: " << e;
   EXPECT_THROW(Load({"/controller/ts_s=2"}), InputError);
   EXPECT_THROW(Load({"/output/progress=\"loud\""}), InputError);
 }
 
 TEST_F(ExperimentSpecTest, CombinationsTheSchemaCannotStateAreInputErrorsOfTheParse) {
   const ValidatedConfig tcp = Load({"/controller/parametrisation=\"tcp_pose\"", "/controller/rigid_link=false"});
-  try {
-    ParseExperimentSpec(tcp.doc);
-    FAIL() << "tcp_pose without the rigid link parsed";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("/controller/parametrisation"), std::string::npos) << e.what();
-  }
+  const std::string e = InputErrorOf([&] { ParseExperimentSpec(tcp.doc); });
+  EXPECT_NE(e.find("/controller/parametrisation"), std::string::npos) << "tcp_pose without the rigid link: " << e;
   const ValidatedConfig box = Load({R"(/controller/workspace={"min_m":[0,0,0],"max_m":[0,1,1]})"});
   EXPECT_THROW(ParseExperimentSpec(box.doc), InputError);
   EXPECT_THROW(ParseExperimentSpec(Load({"/vision/camera_pose=\"somewhere\""}).doc), InputError);
@@ -216,13 +218,9 @@ TEST_F(ExperimentSpecTest, AModelledSolveTimeIsForTheDeterministicClockOnly) {
   EXPECT_EQ(ParseExperimentSpec(Load().doc).controller.solve_time_s, 0.0);
   EXPECT_EQ(ParseExperimentSpec(Load({"/controller/solve_time_s=0.06"}).doc).controller.solve_time_s, 0.06);
   const ValidatedConfig wall = Load({"/controller/solve_time_s=0.06", "/clock=\"wall\""});
-  try {
-    ParseExperimentSpec(wall.doc);
-    FAIL() << "a modelled solve time on the wall clock parsed";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("/controller/solve_time_s"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("deterministic"), std::string::npos) << e.what();
-  }
+  const std::string e = InputErrorOf([&] { ParseExperimentSpec(wall.doc); });
+  EXPECT_NE(e.find("/controller/solve_time_s"), std::string::npos) << "a modelled solve time on the wall clock: " << e;
+  EXPECT_NE(e.find("deterministic"), std::string::npos) << e;
   EXPECT_THROW(Load({"/controller/solve_time_s=-0.01"}), InputError);
 }
 
