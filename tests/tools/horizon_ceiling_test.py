@@ -2,7 +2,8 @@
 """tools/horizon_ceiling on recordings made here, with a camera's irregular frame times and
 noise: a pendulum-like cloth (its lower corners lag and swing, a linear response to the grasp)
 is predicted much better than by the rigid baseline; a cloth that moves rigidly with its grasp
-leaves nothing to predict, and the tool says so; bad input is one line, exit 2, nothing written.
+leaves nothing to predict, and the tool says so; open loop (the grasp alone) the swing is still
+predicted; bad input is one line, exit 2, nothing written.
 """
 import argparse
 import json
@@ -16,6 +17,9 @@ import unittest
 import numpy as np
 
 ARGS = None
+# Open loop the map sees one second of the grasp; the swing decays in 1/(zeta w) = 1.3 s, so part
+# of it is older than that (measured: 0.59).
+OPEN_LOOP_SKILL = 0.4
 
 
 def write_recording(folder, t, lower, upper):
@@ -104,6 +108,19 @@ class HorizonCeiling(unittest.TestCase):
             self.assertLess(g["alone"], s["skill"], label)
         self.assertIn("swing", p.stdout)
 
+    def test_open_loop_the_grasp_alone_predicts_the_swing(self):
+        train, held = self.session("train", range(1, 7)), self.session("held", range(11, 14))
+        out = os.path.join(self.work, "open_loop.json")
+        p = run("--train", train, "--held-out", "swing=" + held, "--open-loop", "--out", out)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        with open(out) as f:
+            r = json.load(f)
+        self.assertEqual(r["score"], "open loop")
+        self.assertEqual(r["ridge_from"], "cv")
+        s = r["held_out"]["swing"]
+        self.assertGreater(s["rigid_m"], 0.01)
+        self.assertGreater(s["skill"], OPEN_LOOP_SKILL, p.stdout)
+
     def test_a_rigid_cloth_leaves_nothing_to_predict(self):
         train, held = self.session("train", range(1, 4), rigid=True), self.session("held", [21], rigid=True)
         p = run("--train", train, "--held-out", "rigid=" + held)
@@ -120,7 +137,8 @@ class HorizonCeiling(unittest.TestCase):
         for args, message in [(["--train", train, "--held-out", "b=" + bad], "mesh.csv:42: t_s ="),
                               (["--train", train, "--held-out", "nonsense"], "expected NAME=DIR"),
                               (["--train", train, "--held-out", "x=" + os.path.join(self.work, "none")], "no such"),
-                              (["--train", train, "--held-out", "x=" + train, "--horizon-s", "0"], "expected a horizon")]:
+                              (["--train", train, "--held-out", "x=" + train, "--horizon-s", "0"], "expected a horizon"),
+                              (["--train", train, "--held-out", "x=" + train, "--ridge", "lots"], "expected a number >= 0 or cv")]:
             p = run(*(args + ["--out", out]))
             self.assertEqual(p.returncode, 2, p.stderr)
             self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
