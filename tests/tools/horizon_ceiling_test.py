@@ -89,37 +89,36 @@ class HorizonCeiling(unittest.TestCase):
             write_recording(os.path.join(d, "rec%d" % s), *pendulum(s, rigid))
         return d
 
-    def test_a_swinging_cloth_is_predicted_far_better_than_rigid(self):
+    def swing(self, *flags):
+        """The tool on six swinging training recordings and three held out: (result, stdout)."""
         train, held = self.session("train", range(1, 7)), self.session("held", range(11, 14))
         out = os.path.join(self.work, "ceiling.json")
-        p = run("--train", train, "--held-out", "swing=" + held, "--groups", "--out", out)
+        p = run("--train", train, "--held-out", "swing=" + held, "--out", out, *flags)
         self.assertEqual(p.returncode, 0, p.stderr)
         with open(out) as f:
-            r = json.load(f)
+            return json.load(f), p.stdout
+
+    def test_a_swinging_cloth_is_predicted_far_better_than_rigid(self):
+        r, stdout = self.swing("--groups")
         s = r["held_out"]["swing"]
         self.assertEqual(s["recordings"], 3)
         self.assertGreater(s["rigid_m"], 0.01, "the swing must be worth predicting")
-        self.assertGreater(s["skill"], 0.6, p.stdout)
+        self.assertGreater(s["skill"], 0.6, stdout)
         self.assertEqual(s["beats_rigid"], 3)
         # The grasp's motion over the window drives the swing: it predicts part of it alone, and
         # every group leaves the rest to the others (no group alone does as well as all).
-        self.assertGreater(s["groups"]["upper corners over the window"]["alone"], 0.3, p.stdout)
+        self.assertGreater(s["groups"]["upper corners over the window"]["alone"], 0.3, stdout)
         for label, g in s["groups"].items():
             self.assertLess(g["alone"], s["skill"], label)
-        self.assertIn("swing", p.stdout)
+        self.assertIn("swing", stdout)
 
     def test_open_loop_the_grasp_alone_predicts_the_swing(self):
-        train, held = self.session("train", range(1, 7)), self.session("held", range(11, 14))
-        out = os.path.join(self.work, "open_loop.json")
-        p = run("--train", train, "--held-out", "swing=" + held, "--open-loop", "--out", out)
-        self.assertEqual(p.returncode, 0, p.stderr)
-        with open(out) as f:
-            r = json.load(f)
+        r, stdout = self.swing("--open-loop")
         self.assertEqual(r["score"], "open loop")
         self.assertEqual(r["ridge_from"], "cv")
         s = r["held_out"]["swing"]
         self.assertGreater(s["rigid_m"], 0.01)
-        self.assertGreater(s["skill"], OPEN_LOOP_SKILL, p.stdout)
+        self.assertGreater(s["skill"], OPEN_LOOP_SKILL, stdout)
 
     def test_a_rigid_cloth_leaves_nothing_to_predict(self):
         train, held = self.session("train", range(1, 4), rigid=True), self.session("held", [21], rigid=True)
