@@ -65,18 +65,21 @@ TEST_P(Cross, NamedExactlyOrNothingOnAClean) {
 
 // One SOM at both meshes (FEM n 10 truth, FEM n 5 base): the bending's rigidity B = k_b h² is
 // the magnitude the two meshes share, to within 1.2-1.6 times (docs/discrepancy.md, "Magnitudes"),
-// where the Bullet truth's bending is fitted at about 4 times B. The oracle is not asserted here:
-// it inserts the truth's k_b, which on the coarser mesh is another rigidity.
+// where the Bullet truth's bending is fitted at about 4 times B; and the fit closes the gap to the
+// oracle, the base with the hidden rigidity on its own mesh (cross::OnMesh: 8.88 mm both, seed 1).
 TEST(CrossMesh, OneModelAtTwoMeshesSharesTheBendingRigidity) {
   const cross::Case c{{"fem10_to_fem5", "fem10_truth", "fem5_base", 9, 4}, {"effect/bending"}, 1, false};
   const cross::Outcome o = cross::Run(c);
   ASSERT_TRUE(o.error.empty()) << o.error;
-  std::printf("[cross] fem10_to_fem5 bending seed 1: hidden %s; rel. error %.3f (truth x%.2f of the fit, range x%.2f to x%.2f)\n",
-              o.hidden.dump().c_str(), o.rel_error, o.truth_factor, o.range_low, o.range_high);
+  std::printf("[cross] fem10_to_fem5 bending seed 1: hidden %s; rel. error %.3f (truth x%.2f of the fit, range x%.2f to x%.2f); "
+              "held-out mesh RMSE %.2f -> %.2f mm (oracle %.2f)\n",
+              o.hidden.dump().c_str(), o.rel_error, o.truth_factor, o.range_low, o.range_high, o.before * 1e3, o.after * 1e3,
+              o.oracle * 1e3);
   EXPECT_TRUE(o.exact) << "verdict: " << o.verdict;
   EXPECT_LT(o.after, o.before);
   EXPECT_LT(o.rel_error, 0.7) << "B = k_b h^2 should carry over between the meshes of one model";
   EXPECT_TRUE(o.truth_in_range) << "truth at x" << o.truth_factor << " of the fit, the range x" << o.range_low << " to x" << o.range_high;
+  EXPECT_GE(o.gap_closed, 0.5) << "before " << o.before * 1e3 << " after " << o.after * 1e3 << " oracle " << o.oracle * 1e3 << " mm";
 }
 
 INSTANTIATE_TEST_SUITE_P(
