@@ -6,9 +6,11 @@
 // traj 6, n 4, Ts 20 ms, Hp 25, rigid link; n 7 is configs/paper/sim_lin_traj6.json with
 // /com/n_rows = /som/n_rows = 7 and the authors' LUT from the data pack; n 10 the same with
 // n_rows 10 and the LUT's n 7 row, Ts 20 ms, written out: the LUT has no n 10 row; "n:7-ts10"
-// is the n 7 loop at Ts 10 ms with the LUT's row of that Ts) with RunOptions::record_requests.
+// is the n 7 loop at Ts 10 ms with the LUT's row of that Ts; "n:10-ts10" the n 10 loop with
+// that row written out, recorded at Hp 50) with RunOptions::record_requests.
 // The n 7 loop at Ts 20 ms does not work (its increments sit at the 5 cm box and flip sign on
-// half the steps, KPI1 28 mm against 2.3 at Ts 10 ms), nor does n 10 (KPI1 0.47 m): those rows
+// half the steps, KPI1 28 mm against 2.3 at Ts 10 ms), nor does n 10 at Ts 20 ms (KPI1 0.47 m; at Ts 10 ms
+// and Hp 50 it tracks, KPI1 10.2 mm): those rows
 // time solves of a loop that fails (docs/results.md, "Speed of the MPC solve"). Each configuration replays 400 consecutive requests (steps
 // kFirst..kFirst+399, cycling) with the reference window rebuilt for its Hp
 // (reference::Window), one request per benchmark iteration:
@@ -81,11 +83,22 @@ const Recording& Record(int n, int ts_ms) {
   // Ts 10 ms: the same loop at the LUT's row of that Ts (n 7: a loop that tracks, KPI1 2.3 mm,
   // where the Ts 20 ms row's saturates the box every step: docs/results.md).
   if (ts_ms != 20) overrides.push_back("/controller/ts_s=" + std::to_string(ts_ms / 1000.0));
+  // n 10 at Ts 10 ms: recorded at Hp 50, where it tracks (KPI1 10.2 mm, 0 failures, 1 SQP
+  // iteration per solve); at the config's Hp 25 the same loop fails (KPI1 0.45 m, 60 failed solves).
+  if (n == 10 && ts_ms == 10) overrides.push_back("/controller/horizon_steps=50");
   for (const char* model : {"/com", "/som"}) {
     overrides.push_back(std::string(model) + "/n_rows=" + std::to_string(n));
     if (n != 10) continue;
     // The LUT has rows for n 4 and 7 only (docs/method.md §1.8): n 10 takes the n 7 row of
-    // Ts 20 ms, written out.
+    // its Ts, written out.
+    if (ts_ms == 10) {
+      overrides.push_back(std::string(model) +
+                          "/stiffness_n_per_m=[-158.660823064454,-101.557234099259,-295.835820532978]");
+      overrides.push_back(std::string(model) +
+                          "/damping_n_s_per_m=[-3.25292489651444,-2.94978411015342,-3.95719901343738]");
+      overrides.push_back(std::string(model) + "/delta_l0z_m=0.097232721019398");
+      continue;
+    }
     overrides.push_back(std::string(model) +
                         "/stiffness_n_per_m=[-33.7226490079406,-61.250953266567,-112.666988350644]");
     overrides.push_back(std::string(model) +
@@ -274,7 +287,7 @@ std::vector<Case> Cases() {
   }
   std::vector<Case> cases;
   for (const auto& [label, entry] : solvers) {
-    for (const auto& [n, ts_ms] : std::vector<std::pair<int, int>>{{4, 20}, {7, 20}, {10, 20}, {7, 10}}) {
+    for (const auto& [n, ts_ms] : std::vector<std::pair<int, int>>{{4, 20}, {7, 20}, {10, 20}, {7, 10}, {10, 10}}) {
       for (int hp : {10, 15, 25, 50}) {
         for (bool link : {true, false}) {
           for (bool warm : {true, false}) {

@@ -487,6 +487,30 @@ TEST(SqpOnTheClosedLoop, SolvesEveryHorizonOfTheBenchmark) {
   }
 }
 
+// The n 10 loop of bench_mpc's rows "n:10-ts10": the LUT's n 7 row of Ts 10 ms written out on a
+// 10 x 10 mesh, COM and SOM alike, at Hp 50 (docs/results.md, "An n 10 loop that tracks"). The
+// benchmark times its requests as those of a working loop; this holds it to that.
+TEST(SqpInTheClosedLoop, TracksTheBenchmarksN10LoopAtHp50) {
+  std::vector<std::string> overrides = {"/solver/plugin=solver/sqp", "/controller/ts_s=0.01",
+                                        "/controller/horizon_steps=50"};
+  for (const std::string model : {"/com", "/som"}) {
+    overrides.push_back(model + "/n_rows=10");
+    overrides.push_back(model + "/stiffness_n_per_m=[-158.660823064454,-101.557234099259,-295.835820532978]");
+    overrides.push_back(model + "/damping_n_s_per_m=[-3.25292489651444,-2.94978411015342,-3.95719901343738]");
+    overrides.push_back(model + "/delta_l0z_m=0.097232721019398");
+  }
+  auto ex = runner::Build(runner::LoadAndValidate(
+      fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "paper" / "sim_lin_traj6.json", overrides));
+  const runner::Kpis k = runner::RunClosedLoop(*ex, runner::RunOptions{}).kpis;
+  EXPECT_EQ(k.solver_failures, 0);
+  EXPECT_EQ(k.fallback_steps, 0);
+  EXPECT_EQ(k.solves, k.steps);
+  // 10.16 mm (Ipopt: the same to 0.04 µm), most of it the first 0.1 s while the 10 kg mesh
+  // settles; the Ts 20 ms n 10 loop of the other rows ends at 0.47 m.
+  EXPECT_LT(k.kpi1_m, 0.012);
+  EXPECT_LE(k.max_link_error_m, 1e-9);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The box active: ubound 0.5 mm per step, about the corners' speed along most of the loop
 // (up to 100 of the 150 bounds active).
