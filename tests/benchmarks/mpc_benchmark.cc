@@ -21,8 +21,8 @@
 //    and active set unless active_set_warm_start is false: see the "sqp-nomem" rows).
 // Google Benchmark's Time/CPU columns are the mean per solve; the counters give the median
 // of the per-solve CPU time (process CPU clock, so helper threads of a solver count) and
-// wall time, the 90th percentile, failures (not OPTIMAL/ACCEPTABLE) and the mean iteration
-// count. Each configuration is primed with up to 20 untimed solves (0.2 s at most). MinTime
+// wall time, the median wall time inside the solver plug-in alone (its solve_time_s), the 90th
+// percentile, failures (not OPTIMAL/ACCEPTABLE) and the mean iteration count. Each configuration is primed with up to 20 untimed solves (0.2 s at most). MinTime
 // bounds each configuration (CLOTHMPC_BENCH_MIN_TIME_S, default 1 s), so a slow solver (Ipopt
 // beyond Hp 15, NLopt beyond Hp 10: down to 1 solve of 2-3.5 s at Hp 50) runs fewer than 400
 // requests: the "solves" counter says how many the median is over.
@@ -192,8 +192,9 @@ Replay& Setup(const Case& c) {
 }
 
 // Solves the configuration's next request (Prepare + solve + Accept); returns the solver's
-// iteration count and whether the solution was usable.
-bool SolveNext(Replay& r, const Case& c, int* iterations) {
+// iteration count, the wall time inside the solver plug-in (clothmpc_solution::solve_time_s)
+// and whether the solution was usable.
+bool SolveNext(Replay& r, const Case& c, int* iterations, double* solver_s) {
   if (r.next == 0 && c.warm) r.controller->ResetWarmStart();  // wrapped around
   const mpc::PlanRequest& req = r.requests[r.next];
   r.next = (r.next + 1) % r.requests.size();
@@ -213,6 +214,7 @@ bool SolveNext(Replay& r, const Case& c, int* iterations) {
     r.controller->ResetWarmStart();
   }
   *iterations = sol.iterations;
+  *solver_s = sol.solve_time_s;
   return usable;
 }
 
@@ -240,28 +242,34 @@ void RunCase(benchmark::State& state, const Case& c) {
     // or 0.2 s, so that a slow solver is not primed for minutes.
     const auto t0 = std::chrono::steady_clock::now();
     int it = 0;
+    double solver_s = 0.0;
     for (int k = 0;
          k < 20 && std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(200); ++k) {
-      SolveNext(r, c, &it);
+      SolveNext(r, c, &it, &solver_s);
     }
     r.primed = true;
   }
-  std::vector<double> cpu, wall;
+  std::vector<double> cpu, wall, solver;
   double iterations = 0;
   int failures = 0;
   for (auto _ : state) {
     int it = 0;
+    double solver_s = 0.0;
     const double cpu0 = ProcessCpuSeconds();
     const auto wall0 = std::chrono::steady_clock::now();
-    failures += SolveNext(r, c, &it) ? 0 : 1;
+    failures += SolveNext(r, c, &it, &solver_s) ? 0 : 1;
     const auto wall1 = std::chrono::steady_clock::now();
     cpu.push_back(ProcessCpuSeconds() - cpu0);
     wall.push_back(std::chrono::duration<double>(wall1 - wall0).count());
+    solver.push_back(solver_s);
     iterations += it;
   }
   const double solves = static_cast<double>(cpu.size());
   state.counters["median_cpu_ms"] = 1e3 * Percentile(cpu, 0.5);
   state.counters["median_wall_ms"] = 1e3 * Percentile(wall, 0.5);
+  // The part inside the plug-in (the rest: the host's Prepare, which updates the condensed
+  // problem for the request, and Accept).
+  state.counters["median_solver_wall_ms"] = 1e3 * Percentile(solver, 0.5);
   state.counters["p90_cpu_ms"] = 1e3 * Percentile(cpu, 0.9);
   state.counters["solves"] = solves;
   state.counters["failures"] = failures;
