@@ -4,3 +4,7 @@ add_test(NAME tools_horizon_ceiling_test
   COMMAND ${CLOTHMPC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/horizon_ceiling_test.py
     --tool ${PROJECT_SOURCE_DIR}/tools/horizon_ceiling --work ${CMAKE_CURRENT_BINARY_DIR}/horizon_ceiling_test)
 set_tests_properties(tools_horizon_ceiling_test PROPERTIES LABELS "horizon;tools" TIMEOUT 300)
+add_test(NAME tools_frames_at_grasp_width_test
+  COMMAND ${CLOTHMPC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/frames_at_grasp_width_test.py
+    --tool ${PROJECT_SOURCE_DIR}/tools/frames_at_grasp_width --work ${CMAKE_CURRENT_BINARY_DIR}/frames_at_grasp_width_test)
+set_tests_properties(tools_frames_at_grasp_width_test PROPERTIES LABELS "horizon;tools" TIMEOUT 120)
