@@ -6,7 +6,6 @@ not. On all frames the tool reproduces replay.json's two figures; on the kept fr
 exactly the whole-edge span and scores the model there; bad input is one line, exit 2, nothing
 written.
 """
-import argparse
 import json
 import math
 import os
@@ -17,7 +16,9 @@ import unittest
 
 import numpy as np
 
-ARGS = None
+import tool_test_support
+from tool_test_support import Args as ARGS
+
 WIDTH = 0.30
 
 
@@ -118,24 +119,15 @@ class FramesAtGraspWidth(unittest.TestCase):
         for args in ([os.path.join(self.work, "nothing")], [replay, "--min-fraction", "1.5"],
                      [replay, "--grasp-width-m", "0"]):
             p = self.run_tool(*(args + ["--out", out]))
-            self.assertEqual(p.returncode, 2, args)
-            self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
-            self.assertFalse(os.path.exists(out))
+            tool_test_support.assert_refused(self, p, out)
         # A replay whose recording is gone.
         with open(os.path.join(replay, "replay.json")) as f:
             j = json.load(f)
         j["recording"] = os.path.join(self.work, "gone")
         with open(os.path.join(replay, "replay.json"), "w") as f:
             json.dump(j, f)
-        p = self.run_tool(replay, "--out", out)
-        self.assertEqual(p.returncode, 2)
-        self.assertIn("gone", p.stderr)
-        self.assertFalse(os.path.exists(out))
+        tool_test_support.assert_refused(self, self.run_tool(replay, "--out", out), out, "gone")
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--tool", required=True)
-    ap.add_argument("--work", required=True)
-    ARGS, rest = ap.parse_known_args()
-    unittest.main(argv=[sys.argv[0]] + rest)
+    tool_test_support.main()

@@ -5,7 +5,6 @@ is predicted much better than by the rigid baseline; a cloth that moves rigidly 
 leaves nothing to predict, and the tool says so; open loop (the grasp alone) the swing is still
 predicted; bad input is one line, exit 2, nothing written.
 """
-import argparse
 import json
 import math
 import os
@@ -16,7 +15,9 @@ import unittest
 
 import numpy as np
 
-ARGS = None
+import tool_test_support
+from tool_test_support import Args as ARGS
+
 # Open loop the map sees one second of the grasp; the swing decays in 1/(zeta w) = 1.3 s, so part
 # of it is older than that (measured: 0.59).
 OPEN_LOOP_SKILL = 0.4
@@ -139,15 +140,8 @@ class HorizonCeiling(unittest.TestCase):
                               (["--train", train, "--held-out", "x=" + train, "--horizon-s", "0"], "expected a horizon"),
                               (["--train", train, "--held-out", "x=" + train, "--ridge", "lots"], "expected a number >= 0 or cv")]:
             p = run(*(args + ["--out", out]))
-            self.assertEqual(p.returncode, 2, p.stderr)
-            self.assertEqual(len(p.stderr.strip().splitlines()), 1, p.stderr)
-            self.assertIn(message, p.stderr)
-            self.assertFalse(os.path.exists(out))
+            tool_test_support.assert_refused(self, p, out, message)
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--tool", required=True)
-    ap.add_argument("--work", required=True)
-    ARGS, rest = ap.parse_known_args()
-    unittest.main(argv=[sys.argv[0]] + rest)
+    tool_test_support.main()
