@@ -121,6 +121,37 @@ class HorizonCeiling(unittest.TestCase):
         self.assertGreater(s["rigid_m"], 0.01)
         self.assertGreater(s["skill"], OPEN_LOOP_SKILL, stdout)
 
+    def test_frames_whose_grasped_edge_collapsed_are_left_out(self):
+        # Held-out recordings seen edge-on from 8 to 12 s: the measured upper corners 0.15 m apart
+        # instead of 0.30 (tools/frames_at_grasp_width), the lower ones with them.
+        train = self.session("train", range(1, 7))
+        held = os.path.join(self.work, "held")
+        for seed in range(11, 14):
+            t, low, up = pendulum(seed)
+            span = (t >= 8.0) & (t <= 12.0)
+            for m in (low, up):
+                mid = 0.5 * (m[span, 0:3] + m[span, 3:6])
+                m[span, 0:3] = mid + 0.5 * (m[span, 0:3] - mid)
+                m[span, 3:6] = mid + 0.5 * (m[span, 3:6] - mid)
+            write_recording(os.path.join(held, "rec%d" % seed), t, low, up)
+        out = os.path.join(self.work, "c.json")
+        results = {}
+        for edge in ("0", "0.27"):
+            p = run("--train", train, "--held-out", "edge_on=" + held, "--min-edge-m", edge, "--out", out)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            with open(out) as f:
+                results[edge] = json.load(f)
+        every, kept = results["0"]["held_out"]["edge_on"], results["0.27"]["held_out"]["edge_on"]
+        self.assertEqual(results["0.27"]["min_edge_m"], 0.27)
+        # The windows that start or end in the span, 4.5 s of starts 0.1-0.15 s apart (the first
+        # frame 0.1 s after the last start, the frames 40-60 ms apart), leave each recording.
+        for a, b in zip(every["per_recording"], kept["per_recording"]):
+            self.assertGreaterEqual(a["starts"] - b["starts"], 4.5 / 0.15 - 1, a["recording"])
+            self.assertLessEqual(a["starts"] - b["starts"], 4.5 / 0.1 + 1, a["recording"])
+        # The swing is predicted where the camera saw the cloth, not across the collapse.
+        self.assertGreater(kept["skill"], 0.6)
+        self.assertLess(every["skill"], kept["skill"])
+
     def test_a_rigid_cloth_leaves_nothing_to_predict(self):
         train, held = self.session("train", range(1, 4), rigid=True), self.session("held", [21], rigid=True)
         p = run("--train", train, "--held-out", "rigid=" + held)
@@ -138,6 +169,7 @@ class HorizonCeiling(unittest.TestCase):
                               (["--train", train, "--held-out", "nonsense"], "expected NAME=DIR"),
                               (["--train", train, "--held-out", "x=" + os.path.join(self.work, "none")], "no such"),
                               (["--train", train, "--held-out", "x=" + train, "--horizon-s", "0"], "expected a horizon"),
+                              (["--train", train, "--held-out", "x=" + train, "--min-edge-m", "-1"], "expected a length"),
                               (["--train", train, "--held-out", "x=" + train, "--ridge", "lots"], "expected a number >= 0 or cv")]:
             p = run(*(args + ["--out", out]))
             tool_test_support.assert_refused(self, p, out, message)
