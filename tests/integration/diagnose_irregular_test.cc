@@ -2,7 +2,8 @@
 // times jittered and with gaps, a command track at its own rate. The model steps at its own Ts
 // and is compared at each frame's own time (the model interpolated, never the data); the noise
 // is estimated on the irregular frames; a canonical recording is trimmed, resampled and resized
-// only when asked; bad timing is one line, exit 2, nothing written.
+// only when asked, and its frames with a narrow grasped edge dropped; bad timing is one line,
+// exit 2, nothing written.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -117,6 +118,59 @@ TEST(IrregularFrames, ImportTrimsResamplesAndResizesACanonicalRecordingWhenAsked
   // Nothing asked, nothing changed: the frames are the camera's.
   ASSERT_EQ(RunCli("import '" + (dir / "rec").string() + "' --out '" + (dir / "same").string() + "'").exit_code, 0);
   EXPECT_EQ(FrameTimes(dir / "same" / "mesh.csv"), FrameTimes(dir / "rec" / "mesh.csv"));
+  fs::remove_all(dir);
+}
+
+// Rewrites mesh.csv with the grasped edge of frames [first, last) shortened to `edge_m` along x
+// (the top row's right corner moved towards its left one), as a camera sees a cloth turned
+// edge-on. A 5 x 5 mesh: the top row's corners are nodes 20 and 24.
+void NarrowTheEdge(const fs::path& csv, size_t first, size_t last, double edge_m) {
+  std::ifstream in(csv);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  for (size_t k = first; k < last; ++k) {
+    std::vector<std::string> cells;
+    std::stringstream row(lines.at(k + 1));
+    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
+    cells.at(1 + 24) = std::to_string(std::stod(cells.at(1 + 20)) + edge_m);
+    cells.at(1 + 25 + 24) = cells.at(1 + 25 + 20);
+    cells.at(1 + 50 + 24) = cells.at(1 + 50 + 20);
+    std::string joined;
+    for (size_t c = 0; c < cells.size(); ++c) joined += (c ? "," : "") + cells[c];
+    lines[k + 1] = joined;
+  }
+  std::ostringstream out;
+  for (const std::string& l : lines) out << l << "\n";
+  WriteFile(csv, out.str());
+}
+
+TEST(IrregularFrames, ImportDropsTheFramesWhoseGraspedEdgeIsNarrowAndKeepsTheGaps) {
+  const fs::path dir = FreshDir("irregular_edge");
+  ASSERT_EQ(RunCli("synth configs/diagnose/fem5.json --out '" + (dir / "rec").string() + "'" + kCamera).exit_code, 0);
+  NarrowTheEdge(dir / "rec" / "mesh.csv", 20, 30, 0.05);
+  const std::vector<double> t = FrameTimes(dir / "rec" / "mesh.csv");
+  const CliResult i = RunCli("import '" + (dir / "rec").string() + "' --out '" + (dir / "kept").string() + "' --min-edge-m 0.2");
+  ASSERT_EQ(i.exit_code, 0) << i.err;
+  const json meta = ReadJson(dir / "kept" / "meta.json");
+  ASSERT_EQ(meta["processing"].back()["step"], "drop_narrow_edge");
+  EXPECT_EQ(meta["processing"].back()["frames_dropped"], 10);
+  std::vector<double> expected(t.begin(), t.begin() + 20);
+  expected.insert(expected.end(), t.begin() + 30, t.end());
+  EXPECT_EQ(FrameTimes(dir / "kept" / "mesh.csv"), expected);  // the camera's times, with the gap
+  EXPECT_TRUE(fs::exists(dir / "kept" / "grasp.csv"));
+  // Every command reads the gap: the model steps through it, compared at the frames left.
+  const CliResult r = RunCli("replay configs/diagnose/fem5.json --recording '" + (dir / "kept").string() + "' --out '" +
+                             (dir / "r").string() + "' --no-horizon");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadJson(dir / "r" / "replay.json")["frames"], static_cast<int>(expected.size()));
+  // An edge every frame is narrower than, a length that is none: one line, exit 2, nothing written.
+  for (const std::string& bad : {std::string(" --min-edge-m 5"), std::string(" --min-edge-m -1")}) {
+    const CliResult b = RunCli("import '" + (dir / "rec").string() + "' --out '" + (dir / "never").string() + "'" + bad);
+    EXPECT_EQ(b.exit_code, 2) << bad;
+    EXPECT_THAT(b.err, HasSubstr("--min-edge-m")) << bad;
+    EXPECT_EQ(std::count(b.err.begin(), b.err.end(), '\n'), 1) << b.err;
+    EXPECT_FALSE(fs::exists(dir / "never"));
+  }
   fs::remove_all(dir);
 }
 

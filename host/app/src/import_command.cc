@@ -32,6 +32,7 @@ struct Args {
   double ts = 0;
   int resize = 0;
   double trim_begin_s = 0, trim_end_s = -1;  // --trim-s A:B (end < 0: none)
+  double min_edge_m = 0;                      // --min-edge-m L (0: keep every frame)
   std::vector<std::string> switches;
 };
 
@@ -67,6 +68,14 @@ Args ReadArgs(const ParsedArgs& p) {
       throw InputError("--trim-s " + v + ": expected BEGIN:END in seconds with 0 <= BEGIN < END");
     }
   }
+  if (p.Has("--min-edge-m")) {
+    const std::string v = p.Get("--min-edge-m");
+    char* end = nullptr;
+    a.min_edge_m = std::strtod(v.c_str(), &end);
+    if (*end != '\0' || !(a.min_edge_m > 0) || a.min_edge_m > 10) {
+      throw InputError("--min-edge-m " + v + ": expected a length in (0, 10] m");
+    }
+  }
   if (p.Has("--resize")) {
     const std::string v = p.Get("--resize");
     char* end = nullptr;
@@ -80,7 +89,37 @@ bool Has(const Args& a, const char* flag) {
   return std::find(a.switches.begin(), a.switches.end(), flag) != a.switches.end();
 }
 
-// A canonical recording, explicitly: trim to a span, resample to a uniform step, resize.
+// The recording with only the frames `keep` (increasing indices); the tracks as they are.
+recording::Recording KeepFrames(const recording::Recording& r, const std::vector<int>& keep) {
+  recording::Recording t = r;
+  t.t_s.clear();
+  t.positions.resize(r.positions.rows(), static_cast<Eigen::Index>(keep.size()));
+  for (size_t j = 0; j < keep.size(); ++j) {
+    t.t_s.push_back(r.t_s[static_cast<size_t>(keep[j])]);
+    t.positions.col(static_cast<Eigen::Index>(j)) = r.positions.col(keep[j]);
+  }
+  return t;
+}
+
+// The frames whose grasped edge (the top row's two corners: the last row of the canonical order)
+// is at least min_edge_m long. The grasp holds those corners a fixed distance apart, so a frame
+// much narrower than that is the camera's view of a cloth turned edge-on, or a folded mesh fit,
+// not a shape of the cloth (docs/horizon.md, "Frames the camera got wrong").
+std::vector<int> FramesWithWholeEdge(const recording::Recording& r, double min_edge_m) {
+  const int n = r.grid.n_rows * r.grid.n_cols;
+  const int left = n - r.grid.n_cols, right = n - 1;
+  std::vector<int> keep;
+  for (int t = 0; t < r.num_frames(); ++t) {
+    const Eigen::VectorXd& p = r.positions.col(t);
+    const Eigen::Vector3d edge(p[right] - p[left], p[n + right] - p[n + left], p[2 * n + right] - p[2 * n + left]);
+    if (edge.norm() >= min_edge_m) keep.push_back(t);
+  }
+  return keep;
+}
+
+// A canonical recording, explicitly: trim to a span, resample to a uniform step, resize, drop the
+// frames whose grasped edge is narrower than --min-edge-m (last, so that nothing interpolates
+// across them: the recording keeps the gaps, which every command reads).
 int ImportCanonical(const Args& a, const fs::path& source) {
   recording::Recording r = recording::Read(source);
   json processing = r.meta.contains("processing") && r.meta["processing"].is_array() ? r.meta["processing"] : json::array();
@@ -94,13 +133,7 @@ int ImportCanonical(const Args& a, const fs::path& source) {
                        " frames of " + source.string() + " (its frames span " + Num(r.t_s.front(), "%g") + " to " + Num(r.t_s.back(), "%g") +
                        " s); expected at least 3");
     }
-    recording::Recording t = r;
-    t.t_s.clear();
-    t.positions.resize(r.positions.rows(), static_cast<Eigen::Index>(keep.size()));
-    for (size_t j = 0; j < keep.size(); ++j) {
-      t.t_s.push_back(r.t_s[static_cast<size_t>(keep[j])]);
-      t.positions.col(static_cast<Eigen::Index>(j)) = r.positions.col(keep[j]);
-    }
+    recording::Recording t = KeepFrames(r, keep);
     for (std::optional<recording::Track>* track : {&t.grasp, &t.tcp}) {
       if (!*track) continue;
       recording::Track cut;
@@ -127,6 +160,17 @@ int ImportCanonical(const Args& a, const fs::path& source) {
   if (a.resize > 0) {
     r = recording::ToGrid(r, {a.resize, a.resize});
     processing.push_back({{"step", "resize"}, {"n_rows", a.resize}, {"n_cols", a.resize}});
+  }
+  if (a.min_edge_m > 0) {
+    const std::vector<int> keep = FramesWithWholeEdge(r, a.min_edge_m);
+    if (keep.size() < 3) {
+      throw InputError("--min-edge-m " + Num(a.min_edge_m, "%g") + ": keeps " + std::to_string(keep.size()) + " frames of " +
+                       source.string() + "; expected at least 3");
+    }
+    const int dropped = r.num_frames() - static_cast<int>(keep.size());
+    r = KeepFrames(r, keep);
+    processing.push_back({{"step", "drop_narrow_edge"}, {"min_edge_m", a.min_edge_m}, {"frames_dropped", dropped},
+                          {"frames_kept", static_cast<int>(keep.size())}});
   }
   r.meta["processing"] = processing;
   r.meta["imported_from"] = source.string();
@@ -157,6 +201,7 @@ int Import(const Args& a) {
   if (fs::is_regular_file(source / "meta.json", ec)) return ImportCanonical(a, source);
   if (steps.trim && steps.resample_ts_s <= 0) throw InputError("trimming needs a uniform step: give --ts S, or --no-trim");
   if (a.trim_end_s >= 0) throw InputError("--trim-s: only for a canonical recording folder (meta.json); the pack's recordings trim with --ts");
+  if (a.min_edge_m > 0) throw InputError("--min-edge-m: only for a canonical recording folder (meta.json); import the pack's recording first, then its folder");
   std::string skipped;  // the session's other files, said once the import has succeeded
   if (fs::is_directory(source, ec)) {
     // A mesh recording is known by its header, not its name: the other files of a session
@@ -229,7 +274,7 @@ const CommandSpec& ImportSpec() {
         {"--campose", "--no-reorder", "--no-nan-fill", "--no-transform", "--drop-swapped", "--outliers", "--smoothing",
          "--ts", "--resize", "--no-trim", "--with-tcp"},
         true},
-       {"REC_DIR --out DIR", {"--trim-s", "--ts", "--resize"}, true}},
+       {"REC_DIR --out DIR", {"--trim-s", "--ts", "--resize", "--min-edge-m"}, true}},
       "Converts the authors' open-loop recordings (data pack cloth_id/<session>/<n>_traj<T>_<k>_mesh.csv:\n"
       "camera frame, raw vision order) into the canonical recording format (meta.json + mesh.csv).\n"
       "SOURCE is one mesh CSV, or a session folder: every file in it whose first line is the pack's\n"
@@ -244,11 +289,13 @@ const CommandSpec& ImportSpec() {
       "--rosbag FILE.bag --out DIR; see clothmpc import --rosbag --help.\n"
       "A canonical recording folder (meta.json; e.g. another simulator's or a camera's, with any\n"
       "frame times): clothmpc import REC_DIR --out DIR [--trim-s BEGIN:END] [--ts S] [--resize N]\n"
-      "keeps the frames in [BEGIN, END] s, resamples them to a uniform step S (linear in time,\n"
-      "from the first kept frame) and resizes the mesh to N x N, each only when asked and in that\n"
-      "order; grasp.csv and tcp.csv are kept (trimmed to the same span); meta.json's processing\n"
-      "lists what was done. clothmpc replay, diagnose and learn model also read such recordings\n"
-      "as they are.\n",
+      "[--min-edge-m L] keeps the frames in [BEGIN, END] s, resamples them to a uniform step S\n"
+      "(linear in time, from the first kept frame), resizes the mesh to N x N and drops the frames\n"
+      "whose grasped edge (the last row's two corners) is shorter than L (the grasp holds it at a\n"
+      "fixed width: a narrower frame is a cloth seen edge-on or a folded mesh fit; the gaps stay),\n"
+      "each only when asked and in that order; grasp.csv and tcp.csv are kept (trimmed to the\n"
+      "same span); meta.json's processing lists what was done. clothmpc replay, diagnose and\n"
+      "learn model also read such recordings as they are.\n",
       {{"--out", "DIR", "the recording folder (a session: one folder per recording in it)"},
        {"--campose", "FILE", "the camera pose (default: n<n>_calibration_campose.csv next to the recording)"},
        {"--no-reorder", "", "keep the raw vision order"},
@@ -266,6 +313,9 @@ const CommandSpec& ImportSpec() {
         "keep the still start and end (default: trim, pad 50 still samples;\n"
         "needs --ts)"},
        {"--trim-s", "BEGIN:END", "a canonical recording folder only: keep the frames in [BEGIN, END] s"},
+       {"--min-edge-m", "L",
+        "a canonical recording folder only: drop the frames whose grasped edge is shorter\n"
+        "than L [m] (e.g. 0.27: 90 % of the authors' 0.30 m grasp), after the other steps"},
        {"--with-tcp", "",
         "also the measured TCP: <name>_tcp.csv beside <name>_mesh.csv into tcp.csv, on\n"
         "the mesh's times (moved with the trim, held over its padding); 2021-06-23 only"}},
