@@ -121,13 +121,25 @@ TEST(IrregularFrames, ImportTrimsResamplesAndResizesACanonicalRecordingWhenAsked
   fs::remove_all(dir);
 }
 
+// A CSV file's lines, and the file written back from them.
+std::vector<std::string> Lines(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+
+void WriteLines(const fs::path& csv, const std::vector<std::string>& lines) {
+  std::ostringstream out;
+  for (const std::string& l : lines) out << l << "\n";
+  WriteFile(csv, out.str());
+}
+
 // Rewrites mesh.csv with the grasped edge of frames [first, last) shortened to `edge_m` along x
 // (the top row's right corner moved towards its left one), as a camera sees a cloth turned
 // edge-on. A 5 x 5 mesh: the top row's corners are nodes 20 and 24.
 void NarrowTheEdge(const fs::path& csv, size_t first, size_t last, double edge_m) {
-  std::ifstream in(csv);
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  std::vector<std::string> lines = Lines(csv);
   for (size_t k = first; k < last; ++k) {
     std::vector<std::string> cells;
     std::stringstream row(lines.at(k + 1));
@@ -139,9 +151,7 @@ void NarrowTheEdge(const fs::path& csv, size_t first, size_t last, double edge_m
     for (size_t c = 0; c < cells.size(); ++c) joined += (c ? "," : "") + cells[c];
     lines[k + 1] = joined;
   }
-  std::ostringstream out;
-  for (const std::string& l : lines) out << l << "\n";
-  WriteFile(csv, out.str());
+  WriteLines(csv, lines);
 }
 
 TEST(IrregularFrames, ImportDropsTheFramesWhoseGraspedEdgeIsNarrowAndKeepsTheGaps) {
@@ -176,14 +186,10 @@ TEST(IrregularFrames, ImportDropsTheFramesWhoseGraspedEdgeIsNarrowAndKeepsTheGap
 
 // Rewrites mesh.csv with frame `k`'s time set to `t`.
 void SetFrameTime(const fs::path& csv, size_t k, double t) {
-  std::ifstream in(csv);
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  std::vector<std::string> lines = Lines(csv);
   std::string& line = lines.at(k + 1);
   line = std::to_string(t) + line.substr(line.find(','));
-  std::ostringstream out;
-  for (const std::string& l : lines) out << l << "\n";
-  WriteFile(csv, out.str());
+  WriteLines(csv, lines);
 }
 
 TEST(IrregularFrames, BadTimingIsOneLineExit2AndWritesNothing) {
