@@ -110,7 +110,7 @@ std::vector<int> FramesWithWholeEdge(const recording::Recording& r, double min_e
   const int left = n - r.grid.n_cols, right = n - 1;
   std::vector<int> keep;
   for (int t = 0; t < r.num_frames(); ++t) {
-    const Eigen::VectorXd& p = r.positions.col(t);
+    const auto p = r.positions.col(t);
     const Eigen::Vector3d edge(p[right] - p[left], p[n + right] - p[n + left], p[2 * n + right] - p[2 * n + left]);
     if (edge.norm() >= min_edge_m) keep.push_back(t);
   }
