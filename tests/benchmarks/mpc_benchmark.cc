@@ -50,6 +50,7 @@
 #include "clothmpc/reference/trajectory.h"
 #include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/runner/experiment.h"
+#include "../integration/test_models.h"
 
 namespace clothmpc {
 namespace {
@@ -74,37 +75,36 @@ struct Recording {
   std::vector<mpc::PlanRequest> requests;
 };
 
-const Recording& Record(int n, int ts_ms) {
-  static std::map<std::pair<int, int>, std::unique_ptr<Recording>> cache;
-  auto found = cache.find({n, ts_ms});
-  if (found != cache.end()) return *found->second;
-  const fs::path configs = fs::path(CLOTHMPC_SOURCE_DIR) / "configs";
+// The --set overrides of configs/paper/sim_lin_traj6.json for the recorded loop of n and Ts.
+std::vector<std::string> LoopOverrides(int n, int ts_ms) {
+  // n 10 at Ts 10 ms: the n 7 row written out, recorded at Hp 50, where it tracks (KPI1 10.2 mm,
+  // 0 failures, 1 SQP iteration per solve); at the config's Hp 25 the same loop fails (KPI1
+  // 0.45 m, 60 failed solves).
+  if (n == 10 && ts_ms == 10) return testing::N10LoopOverrides();
   std::vector<std::string> overrides;
   // Ts 10 ms: the same loop at the LUT's row of that Ts (n 7: a loop that tracks, KPI1 2.3 mm,
   // where the Ts 20 ms row's saturates the box every step: docs/results.md).
   if (ts_ms != 20) overrides.push_back("/controller/ts_s=" + std::to_string(ts_ms / 1000.0));
-  // n 10 at Ts 10 ms: recorded at Hp 50, where it tracks (KPI1 10.2 mm, 0 failures, 1 SQP
-  // iteration per solve); at the config's Hp 25 the same loop fails (KPI1 0.45 m, 60 failed solves).
-  if (n == 10 && ts_ms == 10) overrides.push_back("/controller/horizon_steps=50");
   for (const char* model : {"/com", "/som"}) {
     overrides.push_back(std::string(model) + "/n_rows=" + std::to_string(n));
     if (n != 10) continue;
-    // The LUT has rows for n 4 and 7 only (docs/method.md §1.8): n 10 takes the n 7 row of
-    // its Ts, written out.
-    if (ts_ms == 10) {
-      overrides.push_back(std::string(model) +
-                          "/stiffness_n_per_m=[-158.660823064454,-101.557234099259,-295.835820532978]");
-      overrides.push_back(std::string(model) +
-                          "/damping_n_s_per_m=[-3.25292489651444,-2.94978411015342,-3.95719901343738]");
-      overrides.push_back(std::string(model) + "/delta_l0z_m=0.097232721019398");
-      continue;
-    }
+    // The LUT has rows for n 4 and 7 only (docs/method.md §1.8): n 10 at Ts 20 ms takes the n 7
+    // row of that Ts, written out.
     overrides.push_back(std::string(model) +
                         "/stiffness_n_per_m=[-33.7226490079406,-61.250953266567,-112.666988350644]");
     overrides.push_back(std::string(model) +
                         "/damping_n_s_per_m=[-1.30517830699542,-1.57344986235728,-2.37441170020562]");
     overrides.push_back(std::string(model) + "/delta_l0z_m=0.241072613515986");
   }
+  return overrides;
+}
+
+const Recording& Record(int n, int ts_ms) {
+  static std::map<std::pair<int, int>, std::unique_ptr<Recording>> cache;
+  auto found = cache.find({n, ts_ms});
+  if (found != cache.end()) return *found->second;
+  const fs::path configs = fs::path(CLOTHMPC_SOURCE_DIR) / "configs";
+  const std::vector<std::string> overrides = LoopOverrides(n, ts_ms);
   runner::ValidatedConfig cfg =
       n == 4 && ts_ms == 20 ? runner::LoadAndValidate(configs / "sim_lin.json", {})
                             : runner::LoadAndValidate(configs / "paper" / "sim_lin_traj6.json", overrides);

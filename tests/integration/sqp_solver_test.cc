@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "block_qp.h"
+#include "test_models.h"
 #include "clothmpc/loader/components.h"
 #include "clothmpc/loader/registry.h"
 #include "clothmpc/mpc/controller.h"
@@ -491,14 +492,8 @@ TEST(SqpOnTheClosedLoop, SolvesEveryHorizonOfTheBenchmark) {
 // 10 x 10 mesh, COM and SOM alike, at Hp 50 (docs/results.md, "An n 10 loop that tracks"). The
 // benchmark times its requests as those of a working loop; this holds it to that.
 TEST(SqpInTheClosedLoop, TracksTheBenchmarksN10LoopAtHp50) {
-  std::vector<std::string> overrides = {"/solver/plugin=solver/sqp", "/controller/ts_s=0.01",
-                                        "/controller/horizon_steps=50"};
-  for (const std::string model : {"/com", "/som"}) {
-    overrides.push_back(model + "/n_rows=10");
-    overrides.push_back(model + "/stiffness_n_per_m=[-158.660823064454,-101.557234099259,-295.835820532978]");
-    overrides.push_back(model + "/damping_n_s_per_m=[-3.25292489651444,-2.94978411015342,-3.95719901343738]");
-    overrides.push_back(model + "/delta_l0z_m=0.097232721019398");
-  }
+  std::vector<std::string> overrides = testing::N10LoopOverrides();
+  overrides.push_back("/solver/plugin=solver/sqp");
   auto ex = runner::Build(runner::LoadAndValidate(
       fs::path(CLOTHMPC_SOURCE_DIR) / "configs" / "paper" / "sim_lin_traj6.json", overrides));
   const runner::Kpis k = runner::RunClosedLoop(*ex, runner::RunOptions{}).kpis;
