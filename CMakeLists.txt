@@ -38,6 +38,7 @@ endif()
 
 include(cmake/clothmpc_workspace.cmake)
 include(cmake/clothmpc_plugin.cmake)
+include(cmake/clothmpc_simd.cmake)
 
 # Core packages, in dependency order.
 add_subdirectory(core/sdk)

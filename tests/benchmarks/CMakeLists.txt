@@ -8,6 +8,12 @@ if(CLOTHMPC_BUILD_BENCHMARKS)
   # The plug-ins the recorded closed loop and the replays load from <bin>/../lib/clothmpc/plugins.
   add_dependencies(bench_mpc clothmpc_solver_sqp clothmpc_solver_ipopt clothmpc_solver_nlopt
     clothmpc_model_linear_com clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
+  if(CLOTHMPC_SQP_NATIVE_PLUGIN)
+    # The rows solver:sqp-native: solver/sqp with its kernels built for this processor.
+    target_compile_definitions(bench_mpc PRIVATE
+      CLOTHMPC_SOLVER_SQP_NATIVE_PATH="${CLOTHMPC_SQP_NATIVE_PLUGIN}")
+    add_dependencies(bench_mpc clothmpc_solver_sqp_native)
+  endif()
 endif()
 
 # bench_effects: one model step plain and wrapped with effects (the wrapper's cost).

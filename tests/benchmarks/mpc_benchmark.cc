@@ -144,6 +144,7 @@ const loader::Registry& Plugins() {
 struct Case {
   std::string solver;  // row label
   json entry;          // component entry
+  std::string plugin_file;  ///< load the plug-in from this file, not from the plug-in folder
   int n = 4;
   int ts_ms = 20;  ///< the recorded loop's Ts (and LUT row); 20 is left out of the name
   int hp = 25;
@@ -179,8 +180,10 @@ Replay& Setup(const Case& c) {
       rec.com, options, c.warm ? mpc::WarmStart::kShifted : mpc::WarmStart::kReference);
   json context = rec.ex->context;
   context["role"] = "solver";
-  r->solver =
-      loader::Create<loader::SolverComponent>(Plugins(), CLOTHMPC_KIND_SOLVER, c.entry, context);
+  r->solver = c.plugin_file.empty()
+                  ? loader::Create<loader::SolverComponent>(Plugins(), CLOTHMPC_KIND_SOLVER, c.entry, context)
+                  : std::make_unique<loader::SolverComponent>(loader::LoadPluginFile(c.plugin_file),
+                                                             c.entry, context);
   for (int k = kFirst; k < kFirst + kCount; ++k) {
     mpc::PlanRequest req = rec.requests[static_cast<size_t>(k)];
     req.window_W = reference::Window(rec.ex->trajectory, req.step + rec.ex->lead, c.hp + 1);
@@ -277,11 +280,21 @@ void RunCase(benchmark::State& state, const Case& c) {
 }
 
 std::vector<Case> Cases() {
-  std::vector<std::pair<std::string, json>> solvers = {
-      {"sqp", {{"plugin", "solver/sqp"}}},
-      {"sqp-nomem", {{"plugin", "solver/sqp"}, {"active_set_warm_start", false}}},
-      {"ipopt", {{"plugin", "solver/ipopt"}}},
-      {"nlopt", {{"plugin", "solver/nlopt"}}},
+  struct Solver {
+    std::string label;
+    json entry;
+    std::string plugin_file;
+  };
+  std::vector<Solver> solvers = {
+      {"sqp", {{"plugin", "solver/sqp"}}, ""},
+#ifdef CLOTHMPC_SOLVER_SQP_NATIVE_PATH
+      // solver/sqp with its kernels built for this processor (AVX2 + FMA; CLOTHMPC_SIMD), on the
+      // same requests in the same process as the configured build above.
+      {"sqp-native", {{"plugin", "solver/sqp"}}, CLOTHMPC_SOLVER_SQP_NATIVE_PATH},
+#endif
+      {"sqp-nomem", {{"plugin", "solver/sqp"}, {"active_set_warm_start", false}}, ""},
+      {"ipopt", {{"plugin", "solver/ipopt"}}, ""},
+      {"nlopt", {{"plugin", "solver/nlopt"}}, ""},
   };
   // CLOTHMPC_BENCH_SOLVER: one more solver entry (a JSON object, e.g. {"plugin": "solver/sqp",
   // "tol": 1e-6}), the rows "solver:custom/...", to time a solver's options on the same requests.
@@ -291,10 +304,10 @@ std::vector<Case> Cases() {
       std::fprintf(stderr, "CLOTHMPC_BENCH_SOLVER=%s: expected a JSON object with \"plugin\"\n", env);
       std::exit(2);
     }
-    solvers.emplace_back("custom", entry);
+    solvers.push_back({"custom", entry, ""});
   }
   std::vector<Case> cases;
-  for (const auto& [label, entry] : solvers) {
+  for (const auto& [label, entry, plugin_file] : solvers) {
     for (const auto& [n, ts_ms] : std::vector<std::pair<int, int>>{{4, 20}, {7, 20}, {10, 20}, {7, 10}, {10, 10}}) {
       for (int hp : {10, 15, 25, 50}) {
         for (bool link : {true, false}) {
@@ -302,6 +315,7 @@ std::vector<Case> Cases() {
             Case c;
             c.solver = label;
             c.entry = entry;
+            c.plugin_file = plugin_file;
             c.n = n;
             c.ts_ms = ts_ms;
             c.hp = hp;

@@ -33,3 +33,12 @@ get_property(shipped_plugins GLOBAL PROPERTY CLOTHMPC_SHIPPED_PLUGINS)
 add_dependencies(clothmpc_conformance ${shipped_plugins})
 install(TARGETS clothmpc_conformance RUNTIME DESTINATION bin)
 install(FILES entries.json DESTINATION share/clothmpc/conformance)
+
+# The same suite on solver/sqp with its kernels built for this processor (AVX2 + FMA), which the
+# plug-in folder does not hold unless CLOTHMPC_SIMD says so (plugins/solver_sqp/CMakeLists.txt).
+if(CLOTHMPC_SQP_NATIVE_PLUGIN)
+  add_test(NAME conformance_solver_sqp_native COMMAND clothmpc_conformance)
+  set_tests_properties(conformance_solver_sqp_native PROPERTIES
+    ENVIRONMENT "CLOTHMPC_CONFORMANCE_PLUGINS=${CLOTHMPC_SQP_NATIVE_PLUGIN}" LABELS conformance)
+  add_dependencies(clothmpc_conformance clothmpc_solver_sqp_native)
+endif()

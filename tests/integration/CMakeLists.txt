@@ -215,7 +215,8 @@ target_compile_definitions(integration_validation_table_test PRIVATE CLOTHMPC_BI
 
 # solver/sqp on the MPC problems of the closed loop of configs/sim_lin.json, which the host runs
 # once per test process (the recorded requests), against Ipopt and a dense reference; also its
-# QP, stops, settings and C ABI. It links the plug-in's core library (block_qp.h, sqp_solver.h).
+# QP, stops, settings and C ABI. It links the plug-in's core library and uses the solver through
+# the handle the plug-in exports (sqp_entry.h), since it shares Eigen objects with the host.
 # The ABI tests load the built plug-ins by their paths (Ipopt is a reference); the closed loop
 # loads its plug-ins from <bin>/../lib/clothmpc/plugins.
 clothmpc_add_test(solver_sqp_test SOURCES sqp_solver_test.cc
@@ -225,3 +226,9 @@ target_compile_definitions(solver_sqp_test PRIVATE
   CLOTHMPC_SOLVER_IPOPT_PATH="$<TARGET_FILE:clothmpc_solver_ipopt>")
 add_dependencies(solver_sqp_test clothmpc_solver_sqp clothmpc_solver_ipopt
   clothmpc_model_linear_com clothmpc_observer_none clothmpc_robot_ideal clothmpc_sensor_ideal)
+if(CLOTHMPC_SQP_NATIVE_PLUGIN)
+  # The build of solver/sqp with its kernels for this processor, against the configured one.
+  target_compile_definitions(solver_sqp_test PRIVATE
+    CLOTHMPC_SOLVER_SQP_NATIVE_PATH="${CLOTHMPC_SQP_NATIVE_PLUGIN}")
+  add_dependencies(solver_sqp_test clothmpc_solver_sqp_native)
+endif()

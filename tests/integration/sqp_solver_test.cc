@@ -19,14 +19,13 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "block_qp.h"
 #include "test_models.h"
 #include "clothmpc/loader/components.h"
 #include "clothmpc/loader/registry.h"
 #include "clothmpc/mpc/controller.h"
 #include "clothmpc/runner/closed_loop.h"
 #include "clothmpc/runner/experiment.h"
-#include "sqp_solver.h"
+#include "sqp_entry.h"
 
 namespace clothmpc::solver_sqp {
 namespace {
@@ -126,10 +125,12 @@ Result SolveWith(sdk::Solver& solver, const clothmpc_problem& view) {
   return r;
 }
 
-std::unique_ptr<SqpSolver> MakeSqp(const json& extra = json::object()) {
+// Through the handle the plug-in exports (sqp_entry.h): this file shares Eigen objects with the
+// host, which is compiled for the x86-64 baseline, and the solver's kernels may not be.
+std::unique_ptr<SqpSolverHandle> MakeSqp(const json& extra = json::object()) {
   json entry = {{"plugin", "solver/sqp"}};
   entry.update(extra);
-  return std::make_unique<SqpSolver>(entry, sdk::Context{});
+  return std::make_unique<SqpSolverHandle>(entry, sdk::Context{});
 }
 
 // Ipopt through its plug-in with the objective scaled by 1e6 (tests/conformance: ipopt_scaled),
@@ -866,6 +867,48 @@ TEST(SqpPlugin, SolvesThroughTheAbiAndReportsMisuse) {
       loader::SolverComponent(plugin, {{"plugin", "solver/sqp"}, {"tol", -1}}, json::object()),
       std::exception);
 }
+
+// ---------------------------------------------------------------------------------------------
+// The build with the kernels for this processor (CLOTHMPC_SIMD, plugins/solver_sqp/CMakeLists.txt).
+// ---------------------------------------------------------------------------------------------
+
+#ifdef CLOTHMPC_SOLVER_SQP_NATIVE_PATH
+// Both builds reach the same KKT point of each request: FMA and 4-wide sums change the rounding,
+// never the solution beyond the solver's tolerance (the closed loop then amplifies that rounding:
+// docs/results.md). The cost and the link are the problem's, so the two are held to the dense
+// reference's tolerances against each other.
+TEST(SqpNativeBuild, ReachesTheSameSolutionsAsTheConfiguredBuild) {
+  const std::shared_ptr<const loader::Plugin> configured =
+      loader::LoadPluginFile(CLOTHMPC_SOLVER_SQP_PATH);
+  const std::shared_ptr<const loader::Plugin> native =
+      loader::LoadPluginFile(CLOTHMPC_SOLVER_SQP_NATIVE_PATH);
+  ASSERT_EQ(native->name, "solver/sqp");
+  loader::SolverComponent a(configured, {{"plugin", "solver/sqp"}}, {{"role", "solver"}});
+  loader::SolverComponent b(native, {{"plugin", "solver/sqp"}}, {{"role", "solver"}});
+  int solved = 0;
+  for (int step : Sample(0, 7)) {
+    SCOPED_TRACE("request " + std::to_string(step));
+    const auto mpc = Prepare(Options(), step);
+    Result ra, rb;
+    for (auto [solver, r] : {std::pair{&a, &ra}, std::pair{&b, &rb}}) {
+      r->w = Eigen::VectorXd::Zero(mpc->view.num_vars);
+      r->lambda = Eigen::VectorXd::Zero(mpc->view.num_constraints);
+      r->solution.struct_size = sizeof(clothmpc_solution);
+      r->solution.w = r->w.data();
+      r->solution.multipliers = r->lambda.data();
+      solver->Solve(mpc->view, r->solution);
+    }
+    ASSERT_EQ(ra.solution.status, CLOTHMPC_SOLVE_OPTIMAL);
+    ASSERT_EQ(rb.solution.status, CLOTHMPC_SOLVE_OPTIMAL);
+    ExpectSameCost(mpc->problem(), rb.w, rb.solution.objective, ra.solution.objective, 1e-9,
+                   "the configured build");
+    EXPECT_LE((ra.w - rb.w).lpNorm<Eigen::Infinity>(), 1e-9);
+    EXPECT_LE(mpc->problem().MaxLinkError(rb.w), 1e-8);
+    ++solved;
+  }
+  EXPECT_GE(solved, 90);
+}
+#endif
 
 }  // namespace
 }  // namespace clothmpc::solver_sqp

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "clothmpc/sdk/problem_view.h"
+#include "sqp_entry.h"
 
 namespace clothmpc::solver_sqp {
 namespace {
@@ -698,5 +699,17 @@ void SqpSolver::DoSolve(const clothmpc_problem& problem, clothmpc_solution& solu
   }
   run.WriteSolution(solution, start);
 }
+
+void SqpSolverDeleter::operator()(SqpSolver* solver) const { delete solver; }
+
+SqpSolverPtr MakeSqpSolver(const nlohmann::json& config, const sdk::Context& context) {
+  return SqpSolverPtr(new SqpSolver(config, context));
+}
+
+void RunSqpSolver(SqpSolver& solver, const clothmpc_problem& problem, clothmpc_solution& solution) {
+  solver.DoSolve(problem, solution);
+}
+
+const SolveStats& SqpStats(const SqpSolver& solver) { return solver.last_stats(); }
 
 }  // namespace clothmpc::solver_sqp

@@ -29,28 +29,9 @@
 #include "block_qp.h"
 #include "clothmpc/sdk/plugin.h"
 #include "settings.h"
+#include "solve_stats.h"
 
 namespace clothmpc::solver_sqp {
-
-/// The scaled KKT residual of a point (see the file comment).
-struct KktResidual {
-  double stationarity = 0.0;
-  double feasibility = 0.0;
-  double complementarity = 0.0;
-  double max() const;
-};
-
-/// What the last solve did, beyond clothmpc_solution (for tests and benchmarks).
-struct SolveStats {
-  int iterations = 0;
-  int qp_changes = 0;         ///< active-set changes summed over the QP sub-problems
-  int hessian_fallbacks = 0;  ///< blocks factored as ∇²f or with a diagonal shift
-  int second_order_corrections = 0;
-  int backtracks = 0;
-  int groups = 0;              ///< blocks the Hessian was factored in (1: dense)
-  bool factor_reused = false;  ///< a constant Hessian's factor was kept from the last solve
-  KktResidual kkt;             ///< at the returned point
-};
 
 /// The vectors of one solve's iterate and QP data, kept by the solver so that a solve of the
 /// same size allocates nothing (every one is re-initialised at the start of a solve).

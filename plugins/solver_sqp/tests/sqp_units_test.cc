@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "block_qp.h"
+#include "cpu_check.h"
 #include "sqp_solver.h"
 
 namespace clothmpc::solver_sqp {
@@ -47,6 +48,26 @@ TEST(SqpSettings, RejectsBadEntriesNamingTheKey) {
             "solver/sqp: /active_set_warm_start = 1; expected true or false.");
   EXPECT_EQ(CreateError(json::array()),
             "solver/sqp: the component entry is []; expected a JSON object.");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The processor check of a build for AVX2 + FMA (CLOTHMPC_SIMD).
+// ---------------------------------------------------------------------------------------------
+
+TEST(CpuCheck, NamesWhatTheProcessorLacksForTheBuild) {
+  EXPECT_EQ(MissingInstructions(true, false, false), "AVX2 and FMA");
+  EXPECT_EQ(MissingInstructions(true, true, false), "FMA");
+  EXPECT_EQ(MissingInstructions(true, false, true), "AVX2");
+  EXPECT_EQ(MissingInstructions(true, true, true), "");
+  // A baseline build needs nothing.
+  EXPECT_EQ(MissingInstructions(false, false, false), "");
+}
+
+TEST(CpuCheck, TheMachineThatBuiltTheKernelsRunsThem) {
+  // With CLOTHMPC_SIMD=auto the kernels are built for what this machine has, so the plug-in's
+  // check passes wherever the suite runs on its build machine.
+  EXPECT_NO_THROW(RequireBuiltInstructions());
+  EXPECT_STREQ(BuiltInstructions(), CLOTHMPC_SIMD_AVX2_FMA ? "AVX2 + FMA" : "x86-64 baseline");
 }
 
 // ---------------------------------------------------------------------------------------------
