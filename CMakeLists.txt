@@ -71,7 +71,7 @@ if(CLOTHMPC_BUILD_TESTS)
   # binary from the source folder), compiled once for the twenty test programs that use it.
   add_library(clothmpc_test_cli_runner STATIC tests/integration/cli_runner.cc)
   target_include_directories(clothmpc_test_cli_runner PUBLIC ${PROJECT_SOURCE_DIR}/tests/integration)
-  target_link_libraries(clothmpc_test_cli_runner PUBLIC nlohmann_json::nlohmann_json)
+  target_link_libraries(clothmpc_test_cli_runner PUBLIC nlohmann_json::nlohmann_json GTest::gtest)
   target_compile_definitions(clothmpc_test_cli_runner PRIVATE
     CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>" CLOTHMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   clothmpc_set_warnings(clothmpc_test_cli_runner)

@@ -2,9 +2,14 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <sstream>
+#include <vector>
+
+#include <gtest/gtest.h>
 
 namespace clothmpc::testing {
 namespace fs = std::filesystem;
@@ -20,11 +25,42 @@ nlohmann::json ReadJson(const fs::path& p) { return nlohmann::json::parse(ReadFi
 
 void WriteFile(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
+namespace {
+
+// The folders FreshDir made in this process. At exit they are removed when every test of the
+// process passed, and kept (and named) when one failed, so that a developer's /tmp does not fill
+// with the suite's runs (about 5 GB after a few hundred suites) and a failure can be inspected.
+std::mutex made_mutex;
+std::vector<fs::path>& Made() {
+  static std::vector<fs::path>* made = new std::vector<fs::path>;  // outlives static destruction
+  return *made;
+}
+
+void RemoveMadeIfPassed() {
+  const std::lock_guard<std::mutex> lock(made_mutex);
+  // Runs before gtest's UnitTest is destroyed (it was made before the first FreshDir registered
+  // this handler). A benchmark linking this file has no failed test.
+  const bool passed = ::testing::UnitTest::GetInstance()->Passed();
+  for (const fs::path& d : Made()) {
+    if (passed) {
+      std::error_code ignored;
+      fs::remove_all(d, ignored);
+    } else if (fs::exists(d)) {
+      std::fprintf(stderr, "kept for inspection: %s\n", d.c_str());
+    }
+  }
+}
+
+}  // namespace
+
 fs::path FreshDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() /
                      ("clothmpc_it_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(d);
   fs::create_directories(d);
+  const std::lock_guard<std::mutex> lock(made_mutex);
+  if (Made().empty()) std::atexit(RemoveMadeIfPassed);
+  Made().push_back(d);
   return d;
 }
 

@@ -23,7 +23,8 @@ CliResult RunCli(const std::string& args, const std::string& env = "");
 /// The same from `working_dir` (RunCli runs from the source folder).
 CliResult RunCliIn(const std::filesystem::path& working_dir, const std::string& args, const std::string& env = "");
 
-/// A fresh, empty temporary folder for one test.
+/// A fresh, empty temporary folder for one test; removed when the process exits with every test
+/// passed, kept (and named on stderr) when one failed.
 std::filesystem::path FreshDir(const std::string& name);
 
 std::string ReadFile(const std::filesystem::path& p);

@@ -4,6 +4,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <system_error>
 
 #include "clothmpc/common/error.h"
 #include "clothmpc/reference/trajectory.h"
@@ -62,8 +64,20 @@ TEST(Trajectory, WindowHoldsTheLastRow) {
   EXPECT_EQ(w[3][0], 4);
 }
 
+// A file in the temporary folder that is removed when the test ends, however it ends.
+struct TempFile {
+  fs::path path;
+  explicit TempFile(const std::string& name)
+      : path(fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()) + ".json")) {}
+  ~TempFile() {
+    std::error_code ignored;
+    fs::remove(path, ignored);
+  }
+};
+
 TEST(Trajectory, ArcAndYawSegments) {
-  const fs::path p = fs::temp_directory_path() / ("clothmpc_traj_" + std::to_string(::getpid()) + ".json");
+  const TempFile file("clothmpc_traj");
+  const fs::path& p = file.path;
   std::ofstream(p) << R"({"format": "clothmpc-trajectory/1", "start": {"left_m": [-0.15, 0, 0], "right_m": [0.15, 0, 0]},
     "segments": [{"arc": {"plane": "yz", "radius_m": 0.15, "from_deg": 0, "to_deg": 90}, "steps": 10},
                  {"yaw_deg": 90, "about": "centre", "steps": 9}]})";
@@ -79,7 +93,8 @@ TEST(Trajectory, ArcAndYawSegments) {
 }
 
 TEST(Trajectory, BadSegmentsArePinned) {
-  const fs::path p = fs::temp_directory_path() / ("clothmpc_traj_bad_" + std::to_string(::getpid()) + ".json");
+  const TempFile file("clothmpc_traj_bad");
+  const fs::path& p = file.path;
   std::ofstream(p) << R"({"format": "clothmpc-trajectory/1", "start": {"left_m": [0,0,0], "right_m": [0.3,0,0]},
     "segments": [{"hold": 3}, {"move_m": [0, 0, 0.1], "steps": 0}]})";
   try {
