@@ -68,6 +68,11 @@ const std::vector<std::string>& AeroModelNames() {
   return names;
 }
 
+const std::vector<std::string>& MassDistributionNames() {
+  static const std::vector<std::string> names = {"uniform", "area"};
+  return names;
+}
+
 namespace {
 
 // Every learnable parameter once, in the order of the vector: its name (the entry key too), its
@@ -134,6 +139,10 @@ void CheckOptions(const Options& o) {
   CheckInteger("position_iterations", o.position_iterations, 1, 10000);
   CheckInteger("velocity_iterations", o.velocity_iterations, 0, 10000);
   CheckInteger("drift_iterations", o.drift_iterations, 0, 10000);
+  const int distribution = static_cast<int>(o.mass_distribution);
+  if (distribution < 0 || distribution >= static_cast<int>(MassDistributionNames().size())) {
+    Fail("mass_distribution = " + std::to_string(distribution) + " is not a mass distribution");
+  }
   const int model = static_cast<int>(o.aero_model);
   if (model < 0 || model >= static_cast<int>(AeroModelNames().size())) {
     Fail("aero_model = " + std::to_string(model) + " is not a Bullet aerodynamic model");
@@ -479,18 +488,28 @@ void BulletCloth::SetParams(const Params& params) {
     m->m_kAST = stiffness[kind];  // area/angular: unused by links, kept equal for clarity
     m->m_kVST = 1;                // volume: unused by a cloth
   }
-  // Equal masses M/N on every free node (the grasped corners stay kinematic). Written into
-  // m_im directly: btSoftBody::setMass() would flag updateConstants(), which resets every
-  // rest length to the current (deformed) length.
+  // The node masses of the mass distribution on every free node (the grasped corners stay
+  // kinematic). Written into m_im directly: btSoftBody::setMass() would flag updateConstants(),
+  // which resets every rest length to the current (deformed) length.
   const int n = num_nodes();
   const int kul = options_.grid.upper_left(), kur = options_.grid.upper_right();
   const bool extra = extra_mass_kg_.size() == n;
+  const bool area = options_.mass_distribution == MassDistribution::kArea;
+  const int n_rows = options_.grid.n_rows, n_cols = options_.grid.n_cols;
   for (int k = 0; k < n; ++k) {
-    // An extra point mass (set_node_mass: a hem) adds to the node's own M/N; Bullet applies
+    // An extra point mass (set_node_mass: a hem) adds to the node's own mass; Bullet applies
     // gravity as an acceleration, so it brings its weight as well as its inertia.
-    body->m_nodes[k].m_im = (k == kul || k == kur) ? 0.0
-                            : extra                ? 1.0 / (params.mass_kg / n + extra_mass_kg_[k])
-                                                   : n / params.mass_kg;
+    if (k == kul || k == kur) {
+      body->m_nodes[k].m_im = 0.0;
+    } else if (area) {
+      const int r = k / n_cols, c = k % n_cols;
+      const double w = (r == 0 || r == n_rows - 1 ? 0.5 : 1.0) * (c == 0 || c == n_cols - 1 ? 0.5 : 1.0);
+      const double own = params.mass_kg * w / ((n_rows - 1) * (n_cols - 1));
+      body->m_nodes[k].m_im = 1.0 / (own + (extra ? extra_mass_kg_[k] : 0.0));
+    } else {
+      // The uniform expressions as they always were, so that a uniform cloth keeps its bits.
+      body->m_nodes[k].m_im = extra ? 1.0 / (params.mass_kg / n + extra_mass_kg_[k]) : n / params.mass_kg;
+    }
   }
   body->updateLinkConstants();  // c0 = (im_a + im_b)/kLST, c1 = rest length^2
 }

@@ -73,6 +73,19 @@ Params FromVector(const std::vector<double>& values);
 /// "model/bullet_som: parameter mass_kg = -1; expected a number > 0".
 void CheckParams(const Params& params);
 
+/// How the cloth's mass is spread over the nodes.
+enum class MassDistribution {
+  /// M/N on every node (Bullet's btSoftBody convention): the edges carry as much as the inside,
+  /// so the same cloth at another resolution has another mass distribution.
+  kUniform = 0,
+  /// Each node its share of the cloth's area, M w / ((n_r - 1)(n_c - 1)) with w = 1 inside, 1/2
+  /// on an edge, 1/4 at a corner, as the FEM SOM lumps its masses: the same cloth at any mesh.
+  kArea = 1,
+};
+
+/// The names of MassDistribution, in its order ("uniform", "area").
+const std::vector<std::string>& MassDistributionNames();
+
 /// What is fixed when the model is made (a new value needs a new model).
 struct Options {
   mesh::Grid grid{10, 10};          ///< n_rows x n_cols, each >= 3
@@ -85,6 +98,7 @@ struct Options {
   int position_iterations = 4;      ///< m_cfg.piterations, >= 1 (the link solver)
   int velocity_iterations = 0;      ///< m_cfg.viterations, >= 0
   int drift_iterations = 0;         ///< m_cfg.diterations, >= 0
+  MassDistribution mass_distribution = MassDistribution::kUniform;
 };
 
 /// Checks the options. @throws sdk::Error naming the field, its value and the allowed range.

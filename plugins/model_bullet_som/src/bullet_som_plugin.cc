@@ -6,7 +6,8 @@
 //
 // | config key / parameter | Bullet field | physical property | unit | range (default) |
 // |---|---|---|---|---|
-// | `mass_kg` (param) | `Node::m_im = N / mass_kg` on every free node | total mass of the cloth, M/N per node (corners included in N; their share is carried by the gripper) | kg | > 0 (0.018: 0.3 m x 0.3 m at 0.2 kg/m^2) |
+// | `mass_kg` (param) | `Node::m_im = N / mass_kg` on every free node (`uniform`) | total mass of the cloth, M/N per node (corners included in N; their share is carried by the gripper) | kg | > 0 (0.018: 0.3 m x 0.3 m at 0.2 kg/m^2) |
+// | `mass_distribution` | `Node::m_im` of every free node | `uniform`: M/N each (Bullet's convention: the edges as heavy as the inside); `area`: each node its share of the area, M w / ((n_r-1)(n_c-1)), w = 1 inside, 1/2 on an edge, 1/4 at a corner (the FEM SOM's lumping: the same cloth at any mesh) | enum | uniform, area (uniform) |
 // | `gravity_m_per_s2` | `btSoftBodyWorldInfo::m_gravity = (0, 0, -g)` (and the world's) | gravity along world -z | m/s^2 | >= 0 (9.81) |
 // | `structural_stiffness` (param) | `Material::m_kLST` of the row and column links | stretch resistance: fraction of a link's length error removed per position iteration (position-based, not a spring constant) | 1 | (0, 1] (1) |
 // | `shear_stiffness` (param) | `m_kLST` of the two diagonals of every quad | in-plane shear resistance | 1 | (0, 1] (0.5) |
@@ -75,9 +76,15 @@ const sdk::OptionTable& Table() {
           .Integer("n_cols", 0, "nodes per row; 0 = n_rows (square mesh); else >= 3")
           .Range(3, 1000).OrZero("= n_rows")
           .Number("mass_kg", dp.mass_kg, "kg",
-                  "total mass of the cloth, spread equally over all nodes (M/N each); default "
-                  "0.3 m x 0.3 m at 0.2 kg/m^2. Learnable.")
+                  "total mass of the cloth, spread over the nodes as mass_distribution says; "
+                  "default 0.3 m x 0.3 m at 0.2 kg/m^2. Learnable.")
           .Above(0)
+          .Enum("mass_distribution", MassDistributionNames()[static_cast<size_t>(d.mass_distribution)],
+                MassDistributionNames(),
+                "how mass_kg is spread over the nodes: uniform = M/N each (Bullet's "
+                "convention; the edges as heavy as the inside, so another mesh is another "
+                "cloth); area = each node its share of the cloth's area (1 inside, 1/2 on an "
+                "edge, 1/4 at a corner, of M/((n_rows-1)(n_cols-1))), as the FEM SOM lumps it")
           .Number("gravity_m_per_s2", d.gravity_m_per_s2, "m/s^2", "gravity, along world -z")
           .Min(0)
           .Integer("substeps", d.substeps,
@@ -148,6 +155,7 @@ Built ReadEntry(const nlohmann::json& entry) {
   b.options.shear_links = read.Boolean("shear_links");
   b.options.bending_links = read.Boolean("bending_links");
   b.options.aero_model = static_cast<AeroModel>(read.Choice("aero_model"));
+  b.options.mass_distribution = static_cast<MassDistribution>(read.Choice("mass_distribution"));
   b.options.air_density_kg_per_m3 = read.Number("air_density_kg_per_m3");
   b.options.gravity_m_per_s2 = read.Number("gravity_m_per_s2");
   b.options.position_iterations = read.Integer("position_iterations");

@@ -873,10 +873,11 @@ TEST_F(BulletSomPlugin, ConfigErrorsArePinned) {
       {{{"n_row", 10}},
        "/n_row is not a known key (did you mean \"n_rows\"?); known: aero_model, "
        "air_density_kg_per_m3, bending_links, bending_stiffness, damping_per_s, "
-       "drag_coefficient, drift_iterations, gravity_m_per_s2, lift_coefficient, mass_kg, "
+       "drag_coefficient, drift_iterations, gravity_m_per_s2, lift_coefficient, mass_distribution, mass_kg, "
        "n_cols, n_rows, position_iterations, shear_links, shear_stiffness, "
        "structural_stiffness, substeps, velocity_iterations"},
       {{{"n_rows", 2}}, "/n_rows = 2; expected an integer in [3, 1000]"},
+      {{{"mass_distribution", "lumped"}}, "/mass_distribution = \"lumped\"; expected one of \"uniform\", \"area\""},
       {{{"n_rows", 10.5}}, "/n_rows = 10.5; expected an integer in [3, 1000]"},
       {{{"n_cols", 2}}, "/n_cols = 2; expected 0 (= n_rows) or an integer in [3, 1000]"},
       {{{"substeps", 0}}, "/substeps = 0; expected an integer in [1, 100000]"},
@@ -941,6 +942,55 @@ TEST(BulletSomMass, ExtraNodeMassIsInertiaAndWeight) {
   }
   EXPECT_GE((hem.State() - flat.State()).cwiseAbs().maxCoeff(), 1e-3);
   EXPECT_THROW(hem.SetExtraNodeMass(Eigen::VectorXd::Constant(n, -1)), sdk::Error);
+}
+
+// mass_distribution "area": each node its share of the cloth's area (1 inside, 1/2 on an edge,
+// 1/4 at a corner of M/((n_r-1)(n_c-1))), as the FEM SOM lumps it, so that a 5 x 5 and a 9 x 9
+// mesh are one cloth: swung alike, their lower corners follow each other more closely than with
+// Bullet's M/N on every node, whose edges (a fifth of a 5 x 5's mass on its bottom row against
+// an eighth of the cloth's area) make the coarse cloth bottom-heavy.
+TEST(BulletSomMass, AreaDistributionIsTheSameClothAtAnyMesh) {
+  Options area5 = Square(5);
+  area5.mass_distribution = MassDistribution::kArea;
+  BulletCloth a5(area5, Params{});
+  a5.ResetFlat(kWidth);
+  const double cell = Params{}.mass_kg / 16;
+  EXPECT_NEAR(1.0 / a5.InverseMass(12), cell, 1e-15);         // inside
+  EXPECT_NEAR(1.0 / a5.InverseMass(2), cell / 2, 1e-15);      // bottom edge
+  EXPECT_NEAR(1.0 / a5.InverseMass(0), cell / 4, 1e-15);      // bottom corner
+  EXPECT_NEAR(1.0 / a5.InverseMass(10), cell / 2, 1e-15);     // side edge
+  EXPECT_EQ(a5.InverseMass(a5.grid().upper_left()), 0.0);      // grasped: kinematic
+  double free_mass = 0.0;
+  for (int k = 0; k < a5.num_nodes(); ++k) {
+    if (a5.InverseMass(k) > 0) free_mass += 1.0 / a5.InverseMass(k);
+  }
+  EXPECT_NEAR(free_mass, Params{}.mass_kg - 2 * cell / 4, 1e-15);  // the corners' share: the gripper's
+
+  // The lower corners of the two meshes under the same swing, RMS over 4 s.
+  auto lower_corner_gap = [](MassDistribution distribution) {
+    Options coarse = Square(5), fine = Square(9);
+    coarse.mass_distribution = fine.mass_distribution = distribution;
+    BulletCloth c(coarse, Params{}), f(fine, Params{});
+    c.ResetFlat(kWidth);
+    f.ResetFlat(kWidth);
+    const mesh::CornerPair start = UpperCorners(c, c.State());
+    double sum = 0.0;
+    int count = 0;
+    for (int s = 1; s <= 200; ++s) {
+      const mesh::CornerPair g = Swing(start, 0.02 * s);
+      c.Step(g, 0.02);
+      f.Step(g, 0.02);
+      for (const auto& [kc, kf] : {std::pair{0, 0}, std::pair{4, 8}}) {
+        sum += (Position(c.State(), c.num_nodes(), kc) - Position(f.State(), f.num_nodes(), kf)).squaredNorm();
+        ++count;
+      }
+    }
+    return std::sqrt(sum / count);
+  };
+  const double uniform = lower_corner_gap(MassDistribution::kUniform);
+  const double area = lower_corner_gap(MassDistribution::kArea);
+  std::printf("lower corners, 5 x 5 against 9 x 9, RMS: uniform %.2f mm, area %.2f mm\n", 1e3 * uniform, 1e3 * area);
+  EXPECT_LT(area, 0.8 * uniform);
 }
 
 }  // namespace
