@@ -6,7 +6,7 @@
 #           27.53 mm with the kernels below (docs/results.md, "Speed of the MPC solve");
 #   native  AVX2 + FMA when the compiler and the machine that builds have them (else the
 #           baseline): the build for a robot's control computer, whose solves then run about
-#           a fifth faster (n 4, Hp 25: 0.068-0.071 ms against 0.083-0.085);
+#           a fifth faster (n 4, Hp 25: 0.068-0.070 ms against 0.084-0.089; docs/results.md);
 #   avx2    AVX2 + FMA without looking at this machine (a build for another such computer).
 # A plug-in whose kernels are built for AVX2 checks the processor before they run and refuses
 # with a clear error on one without it, rather than dying on an illegal instruction.
