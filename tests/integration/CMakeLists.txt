@@ -1,3 +1,13 @@
+# The end-to-end tests' temporary folders: removed when a test process passed, kept when it failed
+# (the probe is a gtest program of its own, since that is decided at its exit).
+add_executable(fresh_dir_probe fresh_dir_probe.cc)
+target_link_libraries(fresh_dir_probe PRIVATE clothmpc_test_cli_runner GTest::gtest)
+set_target_properties(fresh_dir_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
+clothmpc_set_warnings(fresh_dir_probe)
+clothmpc_add_test(fresh_dir_test SOURCES fresh_dir_test.cc LINK clothmpc_test_cli_runner LABELS integration)
+add_dependencies(fresh_dir_test fresh_dir_probe)
+target_compile_definitions(fresh_dir_test PRIVATE CLOTHMPC_FRESH_DIR_PROBE="$<TARGET_FILE:fresh_dir_probe>")
+
 # The CLI end to end, on the shipped configs and the authors' data.
 clothmpc_add_test(integration_cli_test SOURCES cli_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS integration
