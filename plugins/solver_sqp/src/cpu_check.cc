@@ -10,8 +10,6 @@ std::string MissingInstructions(bool built_for_avx2_fma, bool has_avx2, bool has
   return has_avx2 ? "FMA" : "AVX2";
 }
 
-const char* BuiltInstructions() { return CLOTHMPC_SIMD_AVX2_FMA ? "AVX2 + FMA" : "x86-64 baseline"; }
-
 void RequireBuiltInstructions() {
 #if CLOTHMPC_SIMD_AVX2_FMA
   __builtin_cpu_init();

@@ -12,9 +12,6 @@ namespace clothmpc::solver_sqp {
 /// "AVX2", "FMA" or "" (nothing missing; always "" for a build that does not use them).
 std::string MissingInstructions(bool built_for_avx2_fma, bool has_avx2, bool has_fma);
 
-/// The kernels' instruction sets as built: "AVX2 + FMA" or "x86-64 baseline".
-const char* BuiltInstructions();
-
 /// @throws sdk::Error when this processor lacks an instruction set the kernels were built for,
 ///         naming it and the build option that makes a build without it.
 void RequireBuiltInstructions();

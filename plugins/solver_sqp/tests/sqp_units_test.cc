@@ -67,7 +67,6 @@ TEST(CpuCheck, TheMachineThatBuiltTheKernelsRunsThem) {
   // With CLOTHMPC_SIMD=auto the kernels are built for what this machine has, so the plug-in's
   // check passes wherever the suite runs on its build machine.
   EXPECT_NO_THROW(RequireBuiltInstructions());
-  EXPECT_STREQ(BuiltInstructions(), CLOTHMPC_SIMD_AVX2_FMA ? "AVX2 + FMA" : "x86-64 baseline");
 }
 
 // ---------------------------------------------------------------------------------------------
