@@ -3,7 +3,8 @@
 noise: a pendulum-like cloth (its lower corners lag and swing, a linear response to the grasp)
 is predicted much better than by the rigid baseline; a cloth that moves rigidly with its grasp
 leaves nothing to predict, and the tool says so; open loop (the grasp alone) the swing is still
-predicted; bad input is one line, exit 2, nothing written.
+predicted; a cloth whose lower corners rise with the square of their swing is predicted better
+by the kernel map than by the linear one; bad input is one line, exit 2, nothing written.
 """
 import json
 import math
@@ -36,10 +37,18 @@ def write_recording(folder, t, lower, upper):
                fmt="%.9g")
 
 
-def pendulum(seed, rigid=False, duration_s=20.0):
+# A lower corner that rises by RISE_PER_M2 |s|^2 when its swing is s [m] (a pendulum rises by
+# |s|^2 / 2L; this one, exaggerated, so that the rise is centimetres as the swing is).
+RISE_PER_M2 = 20.0
+
+
+def pendulum(seed, rigid=False, duration_s=20.0, rise_only=False):
     """The grasp translates along a smooth random path; each lower corner hangs 0.3 m below and
     swings horizontally as a damped pendulum driven by the grasp's acceleration (0.8 Hz, damping
-    ratio 0.15). Seen at frame times jittered 40-60 ms with 1 mm of noise."""
+    ratio 0.15). Seen at frame times jittered 40-60 ms with 1 mm of noise. With rise_only, the
+    lower corners keep their horizontal place and rise by RISE_PER_M2 |swing|^2 instead: a
+    response even in the swing, which a linear map of the grasp's motion predicts only through the
+    rise it sees now."""
     rng = np.random.default_rng(seed)
     dt = 1e-3
     ts = np.arange(0, duration_s, dt)
@@ -60,6 +69,10 @@ def pendulum(seed, rigid=False, duration_s=20.0):
         swing[i] = z
     if rigid:
         swing[:] = 0.0
+    if rise_only:
+        rise = RISE_PER_M2 * np.sum(swing ** 2, 1)
+        swing[:] = 0.0
+        swing[:, 2] = rise
     frames = [0.0]
     while frames[-1] < duration_s - 0.1:
         frames.append(frames[-1] + rng.uniform(0.04, 0.06))
@@ -84,10 +97,10 @@ class HorizonCeiling(unittest.TestCase):
         shutil.rmtree(self.work, ignore_errors=True)
         os.makedirs(self.work)
 
-    def session(self, name, seeds, rigid=False):
+    def session(self, name, seeds, rigid=False, rise_only=False):
         d = os.path.join(self.work, name)
         for s in seeds:
-            write_recording(os.path.join(d, "rec%d" % s), *pendulum(s, rigid))
+            write_recording(os.path.join(d, "rec%d" % s), *pendulum(s, rigid, rise_only=rise_only))
         return d
 
     def swing(self, *flags):
@@ -152,6 +165,28 @@ class HorizonCeiling(unittest.TestCase):
         self.assertGreater(kept["skill"], 0.6)
         self.assertLess(every["skill"], kept["skill"])
 
+    def test_a_response_even_in_the_swing_needs_the_kernel_map(self):
+        train = self.session("train", range(1, 7), rise_only=True)
+        held = self.session("held", range(11, 14), rise_only=True)
+        results, stdout = {}, {}
+        for name, flags in (("linear", []), ("kernel", ["--kernel"])):
+            out = os.path.join(self.work, name + ".json")
+            p = run("--train", train, "--held-out", "rise=" + held, "--out", out, *flags)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            stdout[name] = p.stdout
+            with open(out) as f:
+                results[name] = json.load(f)
+        linear, kernel = results["linear"]["held_out"]["rise"], results["kernel"]["held_out"]["rise"]
+        self.assertEqual(results["kernel"]["predictor"], "gaussian kernel ridge")
+        self.assertEqual(results["linear"]["predictor"], "linear")
+        self.assertGreater(linear["rigid_m"], 0.003, "the rise must be worth predicting")
+        # The same baseline on the same starts: only the map differs.
+        self.assertAlmostEqual(linear["rigid_m"], kernel["rigid_m"], places=12)
+        # The linear map keeps what persists (the rise now is part of its input); the kernel map
+        # also predicts how the rise changes (measured: +0.53 and +0.66).
+        self.assertGreater(kernel["skill"], linear["skill"] + 0.08, stdout["kernel"])
+        self.assertIn("cross-validated", stdout["kernel"])
+
     def test_a_rigid_cloth_leaves_nothing_to_predict(self):
         train, held = self.session("train", range(1, 4), rigid=True), self.session("held", [21], rigid=True)
         p = run("--train", train, "--held-out", "rigid=" + held)
@@ -170,7 +205,8 @@ class HorizonCeiling(unittest.TestCase):
                               (["--train", train, "--held-out", "x=" + os.path.join(self.work, "none")], "no such"),
                               (["--train", train, "--held-out", "x=" + train, "--horizon-s", "0"], "expected a horizon"),
                               (["--train", train, "--held-out", "x=" + train, "--min-edge-m", "-1"], "expected a length"),
-                              (["--train", train, "--held-out", "x=" + train, "--ridge", "lots"], "expected a number >= 0 or cv")]:
+                              (["--train", train, "--held-out", "x=" + train, "--ridge", "lots"], "expected a number >= 0 or cv"),
+                              (["--train", train, "--held-out", "x=" + train, "--kernel", "--groups"], "takes no --groups")]:
             p = run(*(args + ["--out", out]))
             tool_test_support.assert_refused(self, p, out, message)
 
