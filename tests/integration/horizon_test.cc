@@ -56,6 +56,35 @@ recording::Recording Rigid(int n, double move_s, double hold_s) {
   return r;
 }
 
+// An n x n cloth (0.3 m wide) held tilted, its lower edge 0.15 m out along the normal (as a
+// cloth pushed by a swing or held by a stiff hem is), turning rigidly with its grasp about the
+// vertical through the grasp's midpoint, by up to 60 degrees over move_s, then held; while it
+// turns, the midpoint drifts 5 cm sideways. (A cloth hanging straight down would not show a
+// turn: its lower corners stay below the upper ones.)
+recording::Recording Turning(int n, double move_s, double hold_s) {
+  recording::Recording r;
+  r.grid = {n, n};
+  const int frames = static_cast<int>(std::lround((move_s + hold_s) / kTs)) + 1, N = n * n;
+  const Eigen::Vector3d mid(0, -0.4, 0.2);
+  const Eigen::VectorXd x0 = mesh::FlatMesh(r.grid, 0.3, 0.3, mid - Eigen::Vector3d(0, 0, 0.15), 0.0);
+  r.positions.resize(3 * N, frames);
+  for (int t = 0; t < frames; ++t) {
+    const double s = std::min(t * kTs, move_s);
+    const double ramp = 0.5 * (1 - std::cos(M_PI * s / move_s));
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 3 * ramp, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Vector3d drift(0.05 * ramp, 0, 0);
+    r.t_s.push_back(t * kTs);
+    for (int k = 0; k < N; ++k) {
+      const Eigen::Vector3d flat(x0[k], x0[N + k], x0[2 * N + k]);
+      const Eigen::Vector3d tilted = flat + Eigen::Vector3d(0, 0.5 * (flat.z() - mid.z()), 0);
+      const Eigen::Vector3d p = mid + drift + R * (tilted - mid);
+      for (int a = 0; a < 3; ++a) r.positions(a * N + k, t) = p[a];
+    }
+  }
+  r.meta = {{"source", "horizon_test"}};
+  return r;
+}
+
 class Horizon : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -100,6 +129,32 @@ TEST_F(Horizon, TheRigidBaselineIsExactWhenTheClothMovesWithTheGrasp) {
   const json j = runner::HorizonJson(r);
   EXPECT_EQ(j["start"], "state");
   EXPECT_FALSE(j["model_beats_rigid"].get<bool>());
+}
+
+TEST_F(Horizon, TheTurningBaselineIsExactWhenTheClothTurnsWithTheGraspAndTheRigidOneIsNot) {
+  auto com = Model(LinearModel());
+  const recording::Recording rec = Turning(4, 2.0, 0.5);
+  ASSERT_NEAR(rec.positions(mesh::Grid{4, 4}.lower_left(), 0), -0.15, 1e-12) << "the flat cloth as the test assumes";
+  runner::HorizonOptions o;
+  o.horizon_s = 0.3;
+  const runner::HorizonResult h = runner::HorizonReplay(*com, rec, o);
+  EXPECT_LT(h.turning.at_horizon_m, 1e-12);
+  EXPECT_LT(h.turning.over_horizon_m, 1e-12);
+  EXPECT_GT(h.rigid.at_horizon_m, 5e-3) << "the lower corners swing round with the turn: a fixed offset misses it";
+  EXPECT_LT(h.skill_vs_turning(), 0);
+  const json j = runner::HorizonJson(h);
+  EXPECT_FALSE(j["model_beats_turning_rigid"].get<bool>());
+  EXPECT_DOUBLE_EQ(j["turning_rigid"]["at_horizon_m"].get<double>(), h.turning.at_horizon_m);
+  // Open loop from frame 0, as clothmpc replay scores it: the same.
+  const runner::ReplayResult r = runner::Replay(*com, rec);
+  EXPECT_LT(r.turning_lower_corner_rmse_m, 1e-12);
+  EXPECT_GT(r.rigid_lower_corner_rmse_m, 0.05) << "60 degrees turn each lower corner's 0.15 m offset by 0.15 m";
+  EXPECT_LT(r.skill_vs_turning, 0);
+  // Where the grasp has no line (both corners at one point), nothing turns: the rigid baseline.
+  Eigen::VectorXd together = Eigen::VectorXd::Zero(6), moved(6);
+  moved << 0.1, 0.0, 0.0, 0.1, 0.0, 0.0;
+  const Eigen::Vector3d lower(0.0, 0.0, -0.3);
+  EXPECT_TRUE(runner::TurningRigidAt(together, moved, lower, 0).isApprox(Eigen::Vector3d(0.1, 0.0, -0.3)));
 }
 
 TEST_F(Horizon, TheTrueModelPredictsItsOwnMotionAndBeatsTheLinearComOnIt) {
@@ -257,7 +312,11 @@ TEST_F(Horizon, ReplayWritesTheHorizonFirstAndRefusesBadOptions) {
   std::ifstream csv(dir_ / "out" / "horizon.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header, "t_start_s,lead_s,model_at_m,rigid_at_m,constant_velocity_at_m,model_over_m,rigid_over_m,constant_velocity_over_m");
+  EXPECT_EQ(header, "t_start_s,lead_s,model_at_m,rigid_at_m,constant_velocity_at_m,model_over_m,rigid_over_m,constant_velocity_over_m,"
+                    "turning_rigid_at_m,turning_rigid_over_m");
+  EXPECT_NE(ok.out.find("rigid turning with the grasp"), std::string::npos) << ok.out;
+  EXPECT_LT(j["horizon"]["turning_rigid"]["at_horizon_m"].get<double>(), 1e-12) << "no turn: the same as rigid";
+  EXPECT_LT(j["turning_baseline"]["lower_corner_rmse_m"].get<double>(), 1e-12);
   struct Bad {
     std::string flags, says;
   };
@@ -313,6 +372,10 @@ TEST_F(Horizon, LearnModelOnTheHorizonShipsAConfigThatReplaysToItsReward) {
   EXPECT_LT(learned["horizon_rms_m"].get<double>(), initial["horizon_rms_m"].get<double>());
   EXPECT_TRUE(learned.contains("horizon_rigid_rms_m"));
   EXPECT_TRUE(result["validation"][0].contains("rigid_lower_corner_rmse_m"));
+  // The recording does not turn: the turning baseline is the rigid one.
+  EXPECT_NEAR(learned["horizon_turning_rigid_rms_m"].get<double>(), learned["horizon_rigid_rms_m"].get<double>(), 1e-9);
+  EXPECT_NEAR(result["validation"][0]["turning_lower_corner_rmse_m"].get<double>(),
+              result["validation"][0]["rigid_lower_corner_rmse_m"].get<double>(), 1e-9);
   // The shipped config replays (as the linear COM at /com) to the learning's own reward.
   const fs::path fitted = dir_ / "learned" / "fitted.json";
   const json f = json::parse(std::ifstream(fitted));

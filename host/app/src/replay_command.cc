@@ -166,15 +166,19 @@ int Replay(const Args& a) {
               r.grid.n_cols, static_cast<int>(r.t_s.size()), dt * 1e3);
   if (hr) {
     std::printf("  at the horizon %.2f s (%zu starts, velocity %s): lower corners %.2f cm; rigid %.2f cm (skill %+.2f), "
-                "constant velocity %.2f cm (skill %+.2f)%s\n",
+                "constant velocity %.2f cm (skill %+.2f), rigid turning with the grasp %.2f cm (skill %+.2f)%s\n",
                 hr->horizon_s, hr->starts.size(), runner::VelocityEstimateName(hr->velocity), hr->model.at_horizon_m * 100,
                 hr->rigid.at_horizon_m * 100, hr->skill_vs_rigid(), hr->constant_velocity.at_horizon_m * 100,
-                hr->skill_vs_constant_velocity(), hr->skill_vs_rigid() > 0 ? "" : " (the model does NOT beat the rigid baseline)");
+                hr->skill_vs_constant_velocity(), hr->turning.at_horizon_m * 100, hr->skill_vs_turning(),
+                hr->skill_vs_rigid() <= 0 ? " (the model does NOT beat the rigid baseline)"
+                : hr->skill_vs_turning() <= 0 ? " (the model does NOT beat the turning rigid baseline)" : "");
   }
   std::printf("  open loop from frame 0: reward %.4f cm^2, lower-corner RMSE %.2f cm\n", r.reward, r.lower_corner_rmse_m * 100);
   std::printf("  no-model baseline (lower corners rigid with the grasp): %.2f cm; skill %+.2f%s\n",
               r.rigid_lower_corner_rmse_m * 100, r.skill_vs_rigid,
               r.skill_vs_rigid > 0 ? "" : " (the model does NOT beat the baseline)");
+  std::printf("  rigid, turning with the grasp: %.2f cm; skill %+.2f%s\n", r.turning_lower_corner_rmse_m * 100,
+              r.skill_vs_turning, r.skill_vs_turning > 0 ? "" : " (the model does NOT beat it)");
   std::printf("  wrote %s/{replay.json, replay.csv, node_error.csv%s}\n", out.string().c_str(), hr ? ", horizon.csv" : "");
   return 0;
 }
@@ -194,9 +198,10 @@ const CommandSpec& ReplaySpec() {
       "frame), the state estimated from\n"
       "the recording (that frame's positions; velocities by --velocity backward (default), central\n"
       "or zero differences), rolled H ahead (default the config's Hp Ts) driven as below, the\n"
-      "lower corners scored at each frame of the window; beside it two no-model predictors on the\n"
-      "same frames, rigid (the lower corners keep their offset to the upper ones) and constant\n"
-      "velocity, and the skill 1 - model/baseline (horizon.csv: one row per start).\n"
+      "lower corners scored at each frame of the window; beside it three no-model predictors on\n"
+      "the same frames, rigid (the lower corners keep their offset to the upper ones), constant\n"
+      "velocity, and rigid turning with the grasp (the offset kept in the grasp's local frame),\n"
+      "and the skill 1 - model/baseline (horizon.csv: one row per start).\n"
       "--horizon-start: state (default: set_state, the rest shape stays that of the first\n"
       "reset), reset (the start frame also becomes the rest shape) or offset (the model's own\n"
       "open-loop trajectory moved by the lower-corner offset measured at the start: an output\n"

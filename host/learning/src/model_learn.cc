@@ -45,18 +45,21 @@ using Clock = std::chrono::steady_clock;
 // Pooled held-out scores of one θ: open loop and at the horizon, each beside its baseline.
 struct ValidationSummary {
   double open_loop = 0, open_loop_rigid = 0;      // sums of per-recording RMSE [m]
-  double at_h2 = 0, rigid_at_h2 = 0, cv_at_h2 = 0;  // sums of per-recording MSE at the horizon [m^2]
+  double open_loop_turning = 0;                   // sum of per-recording RMSE [m]
+  double at_h2 = 0, rigid_at_h2 = 0, cv_at_h2 = 0, turning_at_h2 = 0;  // sums of per-recording MSE at the horizon [m^2]
   int recordings = 0, horizons = 0, beats_open_loop = 0, beats_at_h = 0;
   void Add(const runner::ReplayResult& r, const runner::HorizonResult* h) {
     ++recordings;
     open_loop += r.lower_corner_rmse_m;
     open_loop_rigid += r.rigid_lower_corner_rmse_m;
+    open_loop_turning += r.turning_lower_corner_rmse_m;
     beats_open_loop += r.skill_vs_rigid > 0;
     if (h == nullptr) return;
     ++horizons;
     at_h2 += h->model.at_horizon_m * h->model.at_horizon_m;
     rigid_at_h2 += h->rigid.at_horizon_m * h->rigid.at_horizon_m;
     cv_at_h2 += h->constant_velocity.at_horizon_m * h->constant_velocity.at_horizon_m;
+    turning_at_h2 += h->turning.at_horizon_m * h->turning.at_horizon_m;
     beats_at_h += h->skill_vs_rigid() > 0;
   }
   json Json() const {
@@ -64,7 +67,9 @@ struct ValidationSummary {
               {"open_loop_mean_rmse_m", open_loop / recordings},
               {"open_loop_rigid_mean_rmse_m", open_loop_rigid / recordings},
               {"open_loop_skill_of_means", open_loop_rigid > 0 ? 1 - open_loop / open_loop_rigid : 0.0},
-              {"open_loop_beats_rigid_on", beats_open_loop}};
+              {"open_loop_beats_rigid_on", beats_open_loop},
+              {"open_loop_turning_rigid_mean_rmse_m", open_loop_turning / recordings},
+              {"open_loop_skill_of_means_vs_turning_rigid", open_loop_turning > 0 ? 1 - open_loop / open_loop_turning : 0.0}};
     if (horizons > 0) {
       const double m = std::sqrt(at_h2 / horizons), r = std::sqrt(rigid_at_h2 / horizons), c = std::sqrt(cv_at_h2 / horizons);
       j["horizon_rms_m"] = m;
@@ -72,6 +77,9 @@ struct ValidationSummary {
       j["horizon_constant_velocity_rms_m"] = c;
       j["horizon_skill_vs_rigid"] = r > 0 ? 1 - m / r : 0.0;
       j["horizon_skill_vs_constant_velocity"] = c > 0 ? 1 - m / c : 0.0;
+      const double turning = std::sqrt(turning_at_h2 / horizons);
+      j["horizon_turning_rigid_rms_m"] = turning;
+      j["horizon_skill_vs_turning_rigid"] = turning > 0 ? 1 - m / turning : 0.0;
       j["horizon_beats_rigid_on"] = beats_at_h;
     }
     return j;
@@ -222,6 +230,8 @@ json Validate(const Problem& p, Rollouts& rollouts, const Eigen::VectorXd& theta
                 {"lower_corner_rmse_m_learned", after[i].lower_corner_rmse_m},
                 {"rigid_lower_corner_rmse_m", after[i].rigid_lower_corner_rmse_m},
                 {"skill_initial", before[i].skill_vs_rigid}, {"skill_learned", after[i].skill_vs_rigid},
+                {"turning_lower_corner_rmse_m", after[i].turning_lower_corner_rmse_m},
+                {"skill_vs_turning_learned", after[i].skill_vs_turning},
                 {"reward_cm2_initial", before[i].reward}, {"reward_cm2_learned", after[i].reward},
                 {"horizon_learned", runner::HorizonJson(ha[i])}};
     if (!hb.empty()) row["horizon_initial"] = runner::HorizonJson(hb[i]);

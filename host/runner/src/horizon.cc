@@ -57,6 +57,10 @@ double HorizonResult::skill_vs_constant_velocity() const {
   return constant_velocity.at_horizon_m > 0 ? 1 - model.at_horizon_m / constant_velocity.at_horizon_m : 0;
 }
 
+double HorizonResult::skill_vs_turning() const {
+  return turning.at_horizon_m > 0 ? 1 - model.at_horizon_m / turning.at_horizon_m : 0;
+}
+
 namespace {
 
 // Sums of squared corner errors and their counts, at and over the horizon.
@@ -228,11 +232,11 @@ std::vector<int> StartFrames(const HorizonContext& c) {
 }
 
 // The model's lower corners over one window (S: its positions at the window's steps, or, for
-// kOffset, its open-loop trajectory moved by the offset at the start) and the two baselines',
+// kOffset, its open-loop trajectory moved by the offset at the start) and the three baselines',
 // each scored at every frame of the window and at its last. Returns the last frame scored, -1
 // when the window holds none (a gap longer than H).
 int ScoreWindow(const HorizonContext& c, int i, const Eigen::MatrixXd& S, const Eigen::MatrixXd& open_loop, HorizonStartMode start,
-                Sums& m, Sums& r, Sums& cv_sums) {
+                Sums& m, Sums& r, Sums& cv_sums, Sums& turning_sums) {
   const recording::Recording& rec = c.rec;
   const int n = c.n;
   const int ll = c.grid.lower_left(), lr = c.grid.lower_right();
@@ -240,7 +244,7 @@ int ScoreWindow(const HorizonContext& c, int i, const Eigen::MatrixXd& S, const 
   const double ti = rec.t_s[i];
   const Eigen::VectorXd x = MeasuredState(rec, n, i, c.options.velocity);
   int last = -1;
-  std::vector<std::array<double, 3>> last_errors;  // model, rigid, cv at the window's last frame
+  std::vector<std::array<double, 4>> last_errors;  // model, rigid, cv, turning at the window's last frame
   for (int j = i + 1; j < c.T && rec.t_s[j] <= ti + c.H + 1e-9; ++j) {
     const double s = (rec.t_s[j] - ti) / c.h;
     const long k = std::clamp(static_cast<long>(std::ceil(s - 1e-9)), 1L, K);
@@ -256,15 +260,19 @@ int ScoreWindow(const HorizonContext& c, int i, const Eigen::MatrixXd& S, const 
           start == HorizonStartMode::kOffset ? Eigen::Vector3d(Li - Node(open_loop, n, lower, i)) : Eigen::Vector3d::Zero();
       const Eigen::Vector3d rigid = c.U.col(j).segment<3>(side) + (Li - c.U.col(i).segment<3>(side));
       const Eigen::Vector3d cv = Li + NodeOf(x.tail(3 * n), n, lower) * (rec.t_s[j] - ti);
+      const Eigen::Vector3d turning = TurningRigidAt(c.U.col(i), c.U.col(j), Li, side);
       const double em = (NodeOf(pm, n, lower) + offset - real).squaredNorm();
       const double er = (rigid - real).squaredNorm(), ec = (cv - real).squaredNorm();
+      const double et = (turning - real).squaredNorm();
       m.over += em;
       r.over += er;
       cv_sums.over += ec;
+      turning_sums.over += et;
       m.n_over += 1;
       r.n_over += 1;
       cv_sums.n_over += 1;
-      last_errors.push_back({em, er, ec});
+      turning_sums.n_over += 1;
+      last_errors.push_back({em, er, ec, et});
     }
     last = j;
   }
@@ -273,9 +281,11 @@ int ScoreWindow(const HorizonContext& c, int i, const Eigen::MatrixXd& S, const 
     m.at += e[0];
     r.at += e[1];
     cv_sums.at += e[2];
+    turning_sums.at += e[3];
     m.n_at += 1;
     r.n_at += 1;
     cv_sums.n_at += 1;
+    turning_sums.n_at += 1;
   }
   return last;
 }
@@ -349,7 +359,7 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
 
   // Each window: the model from the start frame's state, K steps driven as in the replay.
   const long K = static_cast<long>(std::ceil(H / h - 1e-9));
-  Sums pooled_model, pooled_rigid, pooled_cv;
+  Sums pooled_model, pooled_rigid, pooled_cv, pooled_turning;
   Eigen::MatrixXd S(3 * n, K + 1);
   std::vector<double> step_times(static_cast<size_t>(K));
   for (int i : starts) {
@@ -375,17 +385,19 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
       S.col(k + 1) = model.State().head(3 * n);
       if (deviation) S.col(k + 1) += bias_at(drive_k.col(k));
     }
-    Sums m, r, cv;
-    const int last = ScoreWindow(c, i, S, open_loop, out.start, m, r, cv);
+    Sums m, r, cv, turning;
+    const int last = ScoreWindow(c, i, S, open_loop, out.start, m, r, cv, turning);
     if (last < 0) continue;  // no frame inside this window (a gap longer than H)
-    out.starts.push_back({ti, rec.t_s[last] - ti, m.Score(), r.Score(), cv.Score()});
+    out.starts.push_back({ti, rec.t_s[last] - ti, m.Score(), r.Score(), cv.Score(), turning.Score()});
     pooled_model.Add(m);
     pooled_rigid.Add(r);
     pooled_cv.Add(cv);
+    pooled_turning.Add(turning);
   }
   out.model = pooled_model.Score();
   out.rigid = pooled_rigid.Score();
   out.constant_velocity = pooled_cv.Score();
+  out.turning = pooled_turning.Score();
   return out;
 }
 
@@ -432,11 +444,14 @@ nlohmann::json HorizonJson(const HorizonResult& r) {
           {"model", score(r.model)},
           {"rigid", score(r.rigid)},
           {"constant_velocity", score(r.constant_velocity)},
+          {"turning_rigid", score(r.turning)},
           {"skill_vs_rigid", r.skill_vs_rigid()},
           {"skill_over_horizon_vs_rigid", skill_over},
           {"skill_vs_constant_velocity", r.skill_vs_constant_velocity()},
+          {"skill_vs_turning_rigid", r.skill_vs_turning()},
           {"model_beats_rigid", r.skill_vs_rigid() > 0},
-          {"model_beats_constant_velocity", r.skill_vs_constant_velocity() > 0}};
+          {"model_beats_constant_velocity", r.skill_vs_constant_velocity() > 0},
+          {"model_beats_turning_rigid", r.skill_vs_turning() > 0}};
 }
 
 void WriteHorizonCsv(const std::filesystem::path& dir, const HorizonResult& r) {
@@ -444,12 +459,15 @@ void WriteHorizonCsv(const std::filesystem::path& dir, const HorizonResult& r) {
   std::filesystem::create_directories(dir, ec);
   if (ec) throw RuntimeError(dir.string() + ": cannot create folder: " + ec.message());
   std::ostringstream csv;
-  csv << "t_start_s,lead_s,model_at_m,rigid_at_m,constant_velocity_at_m,model_over_m,rigid_over_m,constant_velocity_over_m\n";
-  char buf[256];
+  // The turning baseline's two columns come last: readers of the earlier columns keep their places.
+  csv << "t_start_s,lead_s,model_at_m,rigid_at_m,constant_velocity_at_m,model_over_m,rigid_over_m,constant_velocity_over_m,"
+         "turning_rigid_at_m,turning_rigid_over_m\n";
+  char buf[320];
   for (const HorizonStart& s : r.starts) {
-    std::snprintf(buf, sizeof(buf), "%.6f,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", s.t_s, s.lead_s, s.model.at_horizon_m,
-                  s.rigid.at_horizon_m, s.constant_velocity.at_horizon_m, s.model.over_horizon_m,
-                  s.rigid.over_horizon_m, s.constant_velocity.over_horizon_m);
+    std::snprintf(buf, sizeof(buf), "%.6f,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", s.t_s, s.lead_s,
+                  s.model.at_horizon_m, s.rigid.at_horizon_m, s.constant_velocity.at_horizon_m, s.model.over_horizon_m,
+                  s.rigid.over_horizon_m, s.constant_velocity.over_horizon_m, s.turning.at_horizon_m,
+                  s.turning.over_horizon_m);
     csv << buf;
   }
   WriteFileAtomically(dir / "horizon.csv", csv.str());

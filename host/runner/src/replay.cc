@@ -155,7 +155,39 @@ Eigen::MatrixXd RigidBaseline(const Eigen::MatrixXd& real, const Eigen::MatrixXd
   return rigid;
 }
 
+Eigen::Vector3d TurningRigidAt(const Eigen::VectorXd& corners_from, const Eigen::VectorXd& corners_to,
+                               const Eigen::Vector3d& lower_from, int side) {
+  const Eigen::Vector3d upper_from = corners_from.segment<3>(side), upper_to = corners_to.segment<3>(side);
+  Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();
+  try {
+    turn = mesh::LocalFrame({corners_to.head<3>(), corners_to.segment<3>(3)}) *
+           mesh::LocalFrame({corners_from.head<3>(), corners_from.segment<3>(3)}).transpose();
+  } catch (const RuntimeError&) {
+    // A frame without a grasp line (corners together, or one above the other): nothing to turn by.
+  }
+  return upper_to + turn * (lower_from - upper_from);
+}
+
 namespace {
+
+// The turning rigid baseline's lower-corner RMSE over the frames, from frame 0, pooled as
+// recording::LowerCornerRmse pools the model's (each corner's RMS 3D error, then their RMS).
+double TurningLowerCornerRmse(const Eigen::MatrixXd& real, const Eigen::MatrixXd& input, const mesh::Grid& grid) {
+  const int n = grid.num_nodes();
+  const double frames = static_cast<double>(real.cols());
+  double rmse[2];
+  int side = 0;
+  for (int lower : {grid.lower_left(), grid.lower_right()}) {
+    const Eigen::Vector3d lower0(real(lower, 0), real(n + lower, 0), real(2 * n + lower, 0));
+    double sum = 0;
+    for (Eigen::Index t = 0; t < real.cols(); ++t) {
+      const Eigen::Vector3d at(real(lower, t), real(n + lower, t), real(2 * n + lower, t));
+      sum += (at - TurningRigidAt(input.col(0), input.col(t), lower0, 3 * side)).squaredNorm();
+    }
+    rmse[side++] = std::sqrt(sum / frames);
+  }
+  return std::sqrt(0.5 * (rmse[0] * rmse[0] + rmse[1] * rmse[1]));
+}
 
 // The rigid baseline's lower-corner RMSE without forming its 3N x T matrix: the same figure
 // as recording::LowerCornerRmse(real, RigidBaseline(real, input, grid), grid), term by term.
@@ -276,6 +308,9 @@ ReplayResult Replay(loader::ModelComponent& model, const recording::Recording& r
     // or the TCP's.
     out.rigid_lower_corner_rmse_m = RigidLowerCornerRmse(out.real, out.input, out.grid);
     out.skill_vs_rigid = out.rigid_lower_corner_rmse_m > 0 ? 1 - out.lower_corner_rmse_m / out.rigid_lower_corner_rmse_m : 0;
+    out.turning_lower_corner_rmse_m = TurningLowerCornerRmse(out.real, out.input, out.grid);
+    out.skill_vs_turning =
+        out.turning_lower_corner_rmse_m > 0 ? 1 - out.lower_corner_rmse_m / out.turning_lower_corner_rmse_m : 0;
   }
   for (int t = 0; t < replayed; ++t) {
     double e = 0;
@@ -340,6 +375,12 @@ void WriteReplay(const std::filesystem::path& dir, const ReplayResult& r, const 
                    {"lower_corner_rmse_m", r.rigid_lower_corner_rmse_m},
                    {"skill", r.skill_vs_rigid},
                    {"model_beats_baseline", r.skill_vs_rigid > 0}};
+  j["turning_baseline"] = {
+      {"name", "rigid, turning with the grasp: each lower corner keeps frame 0's offset to its driving upper corner "
+               "in the grasp's local frame"},
+      {"lower_corner_rmse_m", r.turning_lower_corner_rmse_m},
+      {"skill", r.skill_vs_turning},
+      {"model_beats_baseline", r.skill_vs_turning > 0}};
   j["mesh_rmse_m"] = std::sqrt(r.node_rmse_m.squaredNorm() / n);
   j["node_rmse_m"] = std::vector<double>(r.node_rmse_m.data(), r.node_rmse_m.data() + n);
   j["frames"] = r.t_s.size();

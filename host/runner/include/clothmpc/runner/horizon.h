@@ -82,6 +82,7 @@ struct HorizonStart {
   double t_s = 0;             ///< the start frame's time
   double lead_s = 0;          ///< time from the start to the window's last frame
   HorizonScore model, rigid, constant_velocity;  ///< of this window alone
+  HorizonScore turning;  ///< the rigid baseline turned with the grasp (TurningRigidAt)
 };
 
 struct HorizonResult {
@@ -94,10 +95,16 @@ struct HorizonResult {
   double model_ts_s = 0;
   int model_steps = 0;
   HorizonScore model, rigid, constant_velocity;  ///< pooled over every start
+  /// The rigid baseline turned with the grasp: each lower corner keeps its offset to its upper
+  /// corner in the grasp's local frame (mesh::LocalFrame), so a cloth that turns with the robot's
+  /// wrist costs it nothing. A sceptic's second zero-parameter predictor: a cloth model turns
+  /// with its grasp too, and must beat this to show it predicts anything but the turn.
+  HorizonScore turning;
   std::vector<HorizonStart> starts;
   /// 1 - model / baseline at the horizon (> 0: the model predicts better than it).
   double skill_vs_rigid() const;
   double skill_vs_constant_velocity() const;
+  double skill_vs_turning() const;
 };
 
 /// Scores `model` on `rec` at the horizon (see the top of this file). The recording is brought
@@ -106,7 +113,7 @@ struct HorizonResult {
 HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Recording& rec,
                             const HorizonOptions& options);
 
-/// The "horizon" object of replay.json: pooled scores, both baselines, skills, the settings.
+/// The "horizon" object of replay.json: pooled scores, the baselines, skills, the settings.
 nlohmann::json HorizonJson(const HorizonResult& r);
 
 /// Writes horizon.csv (one row per start: t, lead, the three predictors at and over the

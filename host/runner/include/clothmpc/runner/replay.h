@@ -89,6 +89,10 @@ struct ReplayResult {
   double rigid_lower_corner_rmse_m = 0;
   /// 1 - lower_corner_rmse_m / rigid_lower_corner_rmse_m (> 0: better than the baseline).
   double skill_vs_rigid = 0;
+  /// The same baseline turned with the grasp (TurningRigidAt from frame 0), and the skill
+  /// against it.
+  double turning_lower_corner_rmse_m = 0;
+  double skill_vs_turning = 0;
   double model_ts_s = 0;           ///< the model's step
   bool per_frame = true;           ///< one step per frame (else on the model's own grid)
   int model_steps = 0;             ///< steps the model took
@@ -98,6 +102,15 @@ struct ReplayResult {
 /// The rigid no-model baseline: `real` (3N x T) with each lower corner replaced by its driving
 /// upper corner (`input`, 6 x T: xL, yL, zL, xR, yR, zR) plus their offset at frame 0.
 Eigen::MatrixXd RigidBaseline(const Eigen::MatrixXd& real, const Eigen::MatrixXd& input, const mesh::Grid& grid);
+
+/// The turning rigid baseline: a lower corner at `lower_from` when its upper corner was at
+/// `upper_from`, predicted where that offset lands, in the grasp's local frame (mesh::LocalFrame
+/// of the driving corners, xL, yL, zL, xR, yR, zR), when the upper corner is at `upper_to`:
+/// upper_to + R_to R_fromᵀ (lower_from - upper_from). `side` 0 is the left corner, 3 the right.
+/// Where either frame is undefined (the corners coincide or stand vertically) the offset is
+/// kept as it is (the rigid baseline).
+Eigen::Vector3d TurningRigidAt(const Eigen::VectorXd& corners_from, const Eigen::VectorXd& corners_to,
+                               const Eigen::Vector3d& lower_from, int side);
 
 /// Replays `model` on `rec`: one step per frame when the frames are uniform at the model's
 /// step (StepsPerFrame), else on the model's own step grid (see the top of this file).
