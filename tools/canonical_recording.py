@@ -25,6 +25,26 @@ def recording_folders(path):
 
 def load(folder):
     """Times, lower corners and upper corners (T x 6: xL yL zL xR yR zR), world frame."""
+    t, P, cols = load_mesh(folder)
+    n = P.shape[2]
+    # Canonical order: row 0 is the lower edge, the last row holds the grasped corners.
+    corners = lambda a, b: np.concatenate([P[:, :, a], P[:, :, b]], axis=1)
+    return t, corners(0, cols - 1), corners(n - cols, n - 1)
+
+
+def sub_mesh(folder, size):
+    """Times and a size x size sub-mesh (T x size x size x 3, world frame; row 0 the lower edge),
+    the nodes nearest to evenly spaced rows and columns of the recorded mesh, corners included."""
+    t, P, cols = load_mesh(folder)
+    rows = P.shape[2] // cols
+    ri = [int(round(k * (rows - 1) / float(size - 1))) for k in range(size)]
+    ci = [int(round(k * (cols - 1) / float(size - 1))) for k in range(size)]
+    grid = P.transpose(0, 2, 1).reshape(len(t), rows, cols, 3)
+    return t, grid[:, ri][:, :, ci]
+
+
+def load_mesh(folder):
+    """Times, every node (T x 3 x N: x, y, z rows of the nodes in canonical order) and n_cols."""
     meta_path, mesh_path = os.path.join(folder, "meta.json"), os.path.join(folder, "mesh.csv")
     try:
         with open(meta_path) as f:
@@ -47,10 +67,7 @@ def load(folder):
                        (mesh_path, back[0] + 3, t[back[0] + 1], t[back[0]]))
     if not np.all(np.isfinite(data)):
         raise BadInput("%s: a non-finite value; import the recording with clothmpc import (NaN fill)" % mesh_path)
-    P = data[:, 1:].reshape(len(t), 3, n)
-    # Canonical order: row 0 is the lower edge, the last row holds the grasped corners.
-    corners = lambda a, b: np.concatenate([P[:, :, a], P[:, :, b]], axis=1)
-    return t, corners(0, cols - 1), corners(n - cols, n - 1)
+    return t, data[:, 1:].reshape(len(t), 3, n), cols
 
 
 def edge_whole(up, min_edge_m):

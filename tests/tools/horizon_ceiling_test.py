@@ -126,6 +126,14 @@ class HorizonCeiling(unittest.TestCase):
             self.assertLess(g["alone"], s["skill"], label)
         self.assertIn("swing", stdout)
 
+    def test_the_whole_mesh_as_features_keeps_the_swing_predicted(self):
+        # The 2 x 2 recordings' "sub-mesh" repeats their four nodes: 96 more features, the same
+        # information, still a swing predicted far better than rigid.
+        r, stdout = self.swing("--mesh-features")
+        self.assertTrue(r["mesh_features"])
+        self.assertEqual(r["features"], 60 + 96)
+        self.assertGreater(r["held_out"]["swing"]["skill"], 0.6, stdout)
+
     def test_open_loop_the_grasp_alone_predicts_the_swing(self):
         r, stdout = self.swing("--open-loop")
         self.assertEqual(r["score"], "open loop")
@@ -206,7 +214,9 @@ class HorizonCeiling(unittest.TestCase):
                               (["--train", train, "--held-out", "x=" + train, "--horizon-s", "0"], "expected a horizon"),
                               (["--train", train, "--held-out", "x=" + train, "--min-edge-m", "-1"], "expected a length"),
                               (["--train", train, "--held-out", "x=" + train, "--ridge", "lots"], "expected a number >= 0 or cv"),
-                              (["--train", train, "--held-out", "x=" + train, "--kernel", "--groups"], "takes no --groups")]:
+                              (["--train", train, "--held-out", "x=" + train, "--kernel", "--groups"], "takes no --groups"),
+                              (["--train", train, "--held-out", "x=" + train, "--mesh-features", "--open-loop"],
+                               "takes no --open-loop")]:
             p = run(*(args + ["--out", out]))
             tool_test_support.assert_refused(self, p, out, message)
 
