@@ -155,38 +155,55 @@ Eigen::MatrixXd RigidBaseline(const Eigen::MatrixXd& real, const Eigen::MatrixXd
   return rigid;
 }
 
+namespace {
+
+// R_WL of driving corners (xL, yL, zL, xR, yR, zR), or false where the grasp has no line (the
+// corners together, or one above the other).
+bool GraspFrame(const Eigen::VectorXd& corners, Eigen::Matrix3d* R) {
+  try {
+    *R = mesh::LocalFrame({corners.head<3>(), corners.segment<3>(3)});
+    return true;
+  } catch (const RuntimeError&) {
+    return false;
+  }
+}
+
+// The turn R_to R_fromᵀ between two grasp frames; the identity where either is undefined.
+Eigen::Matrix3d Turn(bool from_ok, const Eigen::Matrix3d& R_from, const Eigen::VectorXd& corners_to) {
+  Eigen::Matrix3d R_to;
+  if (!from_ok || !GraspFrame(corners_to, &R_to)) return Eigen::Matrix3d::Identity();
+  return R_to * R_from.transpose();
+}
+
+}  // namespace
+
 Eigen::Vector3d TurningRigidAt(const Eigen::VectorXd& corners_from, const Eigen::VectorXd& corners_to,
                                const Eigen::Vector3d& lower_from, int side) {
-  const Eigen::Vector3d upper_from = corners_from.segment<3>(side), upper_to = corners_to.segment<3>(side);
-  Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();
-  try {
-    turn = mesh::LocalFrame({corners_to.head<3>(), corners_to.segment<3>(3)}) *
-           mesh::LocalFrame({corners_from.head<3>(), corners_from.segment<3>(3)}).transpose();
-  } catch (const RuntimeError&) {
-    // A frame without a grasp line (corners together, or one above the other): nothing to turn by.
-  }
-  return upper_to + turn * (lower_from - upper_from);
+  Eigen::Matrix3d R_from;
+  const bool from_ok = GraspFrame(corners_from, &R_from);
+  return corners_to.segment<3>(side) + Turn(from_ok, R_from, corners_to) * (lower_from - corners_from.segment<3>(side));
 }
 
 namespace {
 
 // The turning rigid baseline's lower-corner RMSE over the frames, from frame 0, pooled as
-// recording::LowerCornerRmse pools the model's (each corner's RMS 3D error, then their RMS).
+// recording::LowerCornerRmse pools the model's (each corner's RMS 3D error, then their RMS); the
+// grasp's frame computed once per frame for both corners (TurningRigidAt's formula).
 double TurningLowerCornerRmse(const Eigen::MatrixXd& real, const Eigen::MatrixXd& input, const mesh::Grid& grid) {
   const int n = grid.num_nodes();
-  const double frames = static_cast<double>(real.cols());
-  double rmse[2];
-  int side = 0;
-  for (int lower : {grid.lower_left(), grid.lower_right()}) {
-    const Eigen::Vector3d lower0(real(lower, 0), real(n + lower, 0), real(2 * n + lower, 0));
-    double sum = 0;
-    for (Eigen::Index t = 0; t < real.cols(); ++t) {
-      const Eigen::Vector3d at(real(lower, t), real(n + lower, t), real(2 * n + lower, t));
-      sum += (at - TurningRigidAt(input.col(0), input.col(t), lower0, 3 * side)).squaredNorm();
+  const int lower[2] = {grid.lower_left(), grid.lower_right()};
+  auto node = [&](int k, Eigen::Index t) { return Eigen::Vector3d(real(k, t), real(n + k, t), real(2 * n + k, t)); };
+  const Eigen::Vector3d offset0[2] = {node(lower[0], 0) - input.col(0).head<3>(), node(lower[1], 0) - input.col(0).segment<3>(3)};
+  Eigen::Matrix3d R0;
+  const bool frame0 = GraspFrame(input.col(0), &R0);
+  double sum[2] = {0, 0};
+  for (Eigen::Index t = 0; t < real.cols(); ++t) {
+    const Eigen::Matrix3d turn = Turn(frame0, R0, input.col(t));
+    for (int s = 0; s < 2; ++s) {
+      sum[s] += (node(lower[s], t) - input.col(t).segment<3>(3 * s) - turn * offset0[s]).squaredNorm();
     }
-    rmse[side++] = std::sqrt(sum / frames);
   }
-  return std::sqrt(0.5 * (rmse[0] * rmse[0] + rmse[1] * rmse[1]));
+  return std::sqrt(0.5 * (sum[0] + sum[1]) / static_cast<double>(real.cols()));
 }
 
 // The rigid baseline's lower-corner RMSE without forming its 3N x T matrix: the same figure
