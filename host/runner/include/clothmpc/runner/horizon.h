@@ -4,10 +4,12 @@
 // a recording: from each start frame it sets the state estimated from the recording (positions
 // of that frame, velocities by differences of frames), rolls the model H ahead driven by the
 // recorded upper corners, and scores the lower corners at each frame of the window (t_i, t_i+H]
-// against what the camera saw. Two no-model predictors are scored on the same frames:
+// against what the camera saw. Three no-model predictors are scored on the same frames:
 //   rigid:             L(t) = U(t) + (L(t_i) - U(t_i)): the lower corners keep their offset to
 //                      the driving upper corners ("the cloth moves with the grasp");
-//   constant velocity: L(t) = L(t_i) + v_L(t_i) (t - t_i), with the model's start velocity.
+//   constant velocity: L(t) = L(t_i) + v_L(t_i) (t - t_i), with the model's start velocity;
+//   turning rigid:     L(t) = U(t) + R(t) R(t_i)ᵀ (L(t_i) - U(t_i)), R the grasp's local frame
+//                      (mesh::LocalFrame): the offset turns with the grasp, as a cloth model's does.
 // The model starts each window from set_state (ABI 1.4), so its rest shape stays the one its
 // first reset gave it; a model without set_state is reset at every start (its rest shape is then
 // each start frame, which replay.json says).
@@ -116,8 +118,8 @@ HorizonResult HorizonReplay(loader::ModelComponent& model, const recording::Reco
 /// The "horizon" object of replay.json: pooled scores, the baselines, skills, the settings.
 nlohmann::json HorizonJson(const HorizonResult& r);
 
-/// Writes horizon.csv (one row per start: t, lead, the three predictors at and over the
-/// horizon) atomically into `dir`.
+/// Writes horizon.csv (one row per start: t, lead, the model and the three baselines at and over
+/// the horizon) atomically into `dir`.
 void WriteHorizonCsv(const std::filesystem::path& dir, const HorizonResult& r);
 
 }  // namespace clothmpc::runner

@@ -103,12 +103,12 @@ struct ReplayResult {
 /// upper corner (`input`, 6 x T: xL, yL, zL, xR, yR, zR) plus their offset at frame 0.
 Eigen::MatrixXd RigidBaseline(const Eigen::MatrixXd& real, const Eigen::MatrixXd& input, const mesh::Grid& grid);
 
-/// The turning rigid baseline: a lower corner at `lower_from` when its upper corner was at
-/// `upper_from`, predicted where that offset lands, in the grasp's local frame (mesh::LocalFrame
-/// of the driving corners, xL, yL, zL, xR, yR, zR), when the upper corner is at `upper_to`:
-/// upper_to + R_to R_fromᵀ (lower_from - upper_from). `side` 0 is the left corner, 3 the right.
-/// Where either frame is undefined (the corners coincide or stand vertically) the offset is
-/// kept as it is (the rigid baseline).
+/// The turning rigid baseline: where a lower corner seen at `lower_from` while the driving
+/// corners (xL, yL, zL, xR, yR, zR) were `corners_from` is predicted when they are `corners_to`,
+/// its offset to its upper corner u kept in the grasp's local frame R (mesh::LocalFrame):
+/// u_to + R_to R_fromᵀ (lower_from - u_from). `side` 0 is the left corner, 3 the right. Where
+/// either frame is undefined (the corners coincide or stand vertically) the offset is kept as it
+/// is (the rigid baseline).
 Eigen::Vector3d TurningRigidAt(const Eigen::VectorXd& corners_from, const Eigen::VectorXd& corners_to,
                                const Eigen::Vector3d& lower_from, int side);
 
