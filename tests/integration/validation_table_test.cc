@@ -99,7 +99,8 @@ TEST(ValidationTable, BaselineAndSkillPerRecordingAndPooledPerSession) {
   std::string header;
   const std::vector<Row> rows = ReadCsv(d / "out" / "validation.csv", &header);
   EXPECT_EQ(header, "session,model,recording,lower_corner_rmse_m,mesh_rmse_m,reward_cm2,baseline_rmse_m,skill,beats_baseline,recordings,"
-                    "horizon_s,horizon_model_m,horizon_rigid_m,horizon_constant_velocity_m,horizon_skill,horizon_beats_rigid");
+                    "horizon_s,horizon_model_m,horizon_rigid_m,horizon_constant_velocity_m,horizon_skill,horizon_beats_rigid,"
+                    "turning_baseline_rmse_m,skill_vs_turning,horizon_turning_rigid_m,horizon_skill_vs_turning");
   ASSERT_EQ(rows.size(), 2u * 2 + 2 * 1 + 2 * 2);  // per recording and model, plus a pooled row per session and model
   std::map<std::string, std::vector<const Row*>> per;  // session/model -> its recordings' rows
   std::map<std::string, const Row*> pooled;
@@ -114,6 +115,8 @@ TEST(ValidationTable, BaselineAndSkillPerRecordingAndPooledPerSession) {
     EXPECT_NEAR(D(row, "skill"), 1 - D(row, "lower_corner_rmse_m") / D(row, "baseline_rmse_m"), 1e-4 * std::abs(D(row, "skill")) + 1e-6);
     EXPECT_EQ(row.at("beats_baseline"), D(row, "skill") > 0 ? "1" : "0");
     EXPECT_EQ(row.at("recordings"), "1");
+    EXPECT_NEAR(D(row, "skill_vs_turning"), 1 - D(row, "lower_corner_rmse_m") / D(row, "turning_baseline_rmse_m"),
+                1e-4 * std::abs(D(row, "skill_vs_turning")) + 1e-6);
   }
   for (const std::string key : {"synA/match", "synA/lifted", "synB/match", "synB/lifted"}) {
     ASSERT_TRUE(pooled.count(key)) << key;
@@ -155,6 +158,11 @@ TEST(ValidationTable, BaselineAndSkillPerRecordingAndPooledPerSession) {
   ASSERT_EQ(poolA.size(), 6u) << md;
   EXPECT_EQ(poolA[3], "+1.00 (beats 2/2)");
   EXPECT_THAT(poolA[5], HasSubstr("✗ (beats 0/2)"));
+  // Against the baseline turning with the grasp: the model that made the recordings still beats it.
+  const std::vector<std::string> turnA = Cells(md, "**pooled, against the rigid baseline turning with the grasp**");
+  ASSERT_EQ(turnA.size(), 6u) << md;
+  EXPECT_EQ(turnA[3], "+1.00 (beats 2/2)");
+  EXPECT_THAT(md, HasSubstr("| rigid turning with the grasp | skill against it |"));
   EXPECT_THAT(md, HasSubstr("## synA ("));
   EXPECT_THAT(md, HasSubstr("## synB ("));
   EXPECT_THAT(md, HasSubstr("| **pooled** (1 recording) |"));
