@@ -8,3 +8,7 @@ add_test(NAME tools_frames_at_grasp_width_test
   COMMAND ${CLOTHMPC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/frames_at_grasp_width_test.py
     --tool ${PROJECT_SOURCE_DIR}/tools/frames_at_grasp_width --work ${CMAKE_CURRENT_BINARY_DIR}/frames_at_grasp_width_test)
 set_tests_properties(tools_frames_at_grasp_width_test PROPERTIES LABELS "horizon;tools" TIMEOUT 120)
+add_test(NAME tools_skill_plot_test
+  COMMAND ${CLOTHMPC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/skill_plot_test.py
+    --tool ${PROJECT_SOURCE_DIR}/tools/plot/skill_plot.py --work ${CMAKE_CURRENT_BINARY_DIR}/skill_plot_test)
+set_tests_properties(tools_skill_plot_test PROPERTIES LABELS "horizon;tools;plot" TIMEOUT 120)
