@@ -9,15 +9,10 @@ written.
 import json
 import math
 import os
-import shutil
-import subprocess
-import sys
-import unittest
 
 import numpy as np
 
 import tool_test_support
-from tool_test_support import Args as ARGS
 
 WIDTH = 0.30
 
@@ -63,14 +58,9 @@ def write_replay(folder, recording, t, real, model, rigid):
                    "baseline": {"lower_corner_rmse_m": rmse(rigid)}}, f)
 
 
-class FramesAtGraspWidth(unittest.TestCase):
-    def setUp(self):
-        self.work = os.path.join(ARGS.work, self.id().split(".")[-1])
-        shutil.rmtree(self.work, ignore_errors=True)
-        os.makedirs(self.work)
-
+class FramesAtGraspWidth(tool_test_support.ToolTest):
     def run_tool(self, *args):
-        return subprocess.run([sys.executable, ARGS.tool] + list(args), capture_output=True, text=True)
+        return tool_test_support.run_tool(*args)
 
     def make(self):
         collapsed = np.zeros(200, dtype=bool)

@@ -9,15 +9,10 @@ by the kernel map than by the linear one; bad input is one line, exit 2, nothing
 import json
 import math
 import os
-import shutil
-import subprocess
-import sys
-import unittest
 
 import numpy as np
 
 import tool_test_support
-from tool_test_support import Args as ARGS
 
 # Open loop the map sees one second of the grasp; the swing decays in 1/(zeta w) = 1.3 s, so part
 # of it is older than that (measured: 0.59).
@@ -87,16 +82,10 @@ def pendulum(seed, rigid=False, duration_s=20.0, rise_only=False):
     return np.array(frames), low, up
 
 
-def run(*args):
-    return subprocess.run([sys.executable, ARGS.tool] + list(args), capture_output=True, text=True)
+run = tool_test_support.run_tool
 
 
-class HorizonCeiling(unittest.TestCase):
-    def setUp(self):
-        self.work = os.path.join(ARGS.work, self._testMethodName)
-        shutil.rmtree(self.work, ignore_errors=True)
-        os.makedirs(self.work)
-
+class HorizonCeiling(tool_test_support.ToolTest):
     def session(self, name, seeds, rigid=False, rise_only=False):
         d = os.path.join(self.work, name)
         for s in seeds:

@@ -5,13 +5,8 @@ does not stop it, and bad input is one line, exit 2, nothing written."""
 import csv
 import json
 import os
-import shutil
-import subprocess
-import sys
-import unittest
 
 import tool_test_support
-from tool_test_support import Args as ARGS
 
 COLUMNS = ["model", "session", "recordings", "horizon_model_m", "horizon_rigid_m", "horizon_cv_m", "horizon_skill",
            "horizon_skill_cv", "horizon_turning_m", "horizon_skill_turning", "horizon_beats_turning", "open_loop_turning_m",
@@ -30,16 +25,10 @@ def row(model, session, horizon_skill, open_loop_skill):
             "open_loop_beats": 2}
 
 
-def run(*args):
-    return subprocess.run([sys.executable, ARGS.tool] + list(args), capture_output=True, text=True)
+run = tool_test_support.run_tool
 
 
-class SkillPlot(unittest.TestCase):
-    def setUp(self):
-        self.work = os.path.join(ARGS.work, self._testMethodName)
-        shutil.rmtree(self.work, ignore_errors=True)
-        os.makedirs(self.work)
-
+class SkillPlot(tool_test_support.ToolTest):
     def report(self, rows, columns=COLUMNS):
         with open(os.path.join(self.work, "report.csv"), "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
