@@ -230,6 +230,9 @@ TEST(ValidationTable, APackRecordingWithTheGaussianRecipe) {
   // The paper's figure: 1.5 cm; the authors' LUT row with the Gaussian recipe here 1.61 cm.
   EXPECT_NEAR(D(rows[0], "lower_corner_rmse_m"), 0.0161, 0.0005);
   EXPECT_GT(D(rows[0], "baseline_rmse_m"), 0.005);
+  // The no-model baselines on the same frames: rigid 1.56 cm, turning with the grasp 1.28 cm.
+  EXPECT_NEAR(D(rows[0], "baseline_rmse_m"), 0.0156, 0.0005);
+  EXPECT_NEAR(D(rows[0], "turning_baseline_rmse_m"), 0.0128, 0.0005);
   EXPECT_EQ(rows[1].at("recording"), "pooled");
   EXPECT_EQ(rows[1].at("lower_corner_rmse_m"), rows[0].at("lower_corner_rmse_m"));
   const nlohmann::json meta = ReadJson(d / "out" / "one" / "recordings" / "n10_traj8_1" / "meta.json");
