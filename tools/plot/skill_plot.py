@@ -115,11 +115,12 @@ def main(argv):
     fig, axes = plt.subplots(len(sessions), 2, figsize=(13, 1.6 + 0.42 * len(rows)), squeeze=False)
     styles = ["--", "-."]
 
-    def line(ax, x, text, top=True, **style):
-        """A vertical reference line, its value written at the top (or the bottom) of the panel."""
+    def line(ax, x, text, at=1.0, **style):
+        """A vertical reference line, its value written beside it, from `at` (axes fraction) down,
+        or up from the bottom when `at` is 0 (so that lines close together keep their labels apart)."""
         ax.axvline(x, **style)
-        ax.annotate(text, (x, 1.0 if top else 0.0), xycoords=("data", "axes fraction"), xytext=(2, -2 if top else 2),
-                    textcoords="offset points", rotation=90, va="top" if top else "bottom", ha="left", fontsize=7,
+        ax.annotate(text, (x, at), xycoords=("data", "axes fraction"), xytext=(2, 2 if at == 0 else -2),
+                    textcoords="offset points", rotation=90, va="bottom" if at == 0 else "top", ha="left", fontsize=7,
                     color=style.get("color", "black"))
 
     for i, session in enumerate(sessions):
@@ -136,7 +137,7 @@ def main(argv):
                 if not math.isfinite(v) or v < FLOOR:
                     ax.text(FLOOR + 0.02, yy, "diverged" if not math.isfinite(v) else "%.2f" % v, va="center", fontsize=8)
             ax.axvline(0, color="black", lw=1)
-            line(ax, GOALS[score], "goal %.2f" % GOALS[score], top=False, color="tab:green", lw=2)
+            line(ax, GOALS[score], "goal %.2f" % GOALS[score], at=0, color="tab:green", lw=2)
             turn = [sc[score][2] for _, sc in models if math.isfinite(sc[score][2])]
             if turn:
                 line(ax, turn[0], "turning baseline %+.2f" % turn[0], color="tab:red", ls=":", lw=1.5)
@@ -144,7 +145,8 @@ def main(argv):
             for label, s, skills_by_session in ceilings:
                 if s == score and skills_by_session.get(session) is not None:
                     v = skills_by_session[session]
-                    line(ax, v, "%s %+.2f" % (label, v), color="tab:purple", ls=styles[n % len(styles)], lw=1.5)
+                    line(ax, v, "%s %+.2f" % (label, v), at=1.0 - 0.4 * (n % 2), color="tab:purple",
+                         ls=styles[n % len(styles)], lw=1.5)
                     n += 1
             ax.set_yticks(y)
             ax.set_yticklabels([m for m, _ in models], fontsize=8)
