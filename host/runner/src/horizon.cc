@@ -252,6 +252,7 @@ int ScoreWindow(const HorizonContext& c, int i, const Eigen::MatrixXd& S, const 
     const Eigen::VectorXd pm = start == HorizonStartMode::kOffset ? Eigen::VectorXd(open_loop.col(j))
                                                                    : Eigen::VectorXd((1 - w) * S.col(k - 1) + w * S.col(k));
     last_errors.clear();
+    const Eigen::Matrix3d turn = GraspTurn(c.U.col(i), c.U.col(j));  // the turning baseline's, both corners
     for (const auto& [lower, side] : {std::pair<int, int>{ll, 0}, {lr, 3}}) {
       const Eigen::Vector3d real = Node(rec.positions, n, lower, j);
       const Eigen::Vector3d Li = Node(rec.positions, n, lower, i);
@@ -260,7 +261,7 @@ int ScoreWindow(const HorizonContext& c, int i, const Eigen::MatrixXd& S, const 
           start == HorizonStartMode::kOffset ? Eigen::Vector3d(Li - Node(open_loop, n, lower, i)) : Eigen::Vector3d::Zero();
       const Eigen::Vector3d rigid = c.U.col(j).segment<3>(side) + (Li - c.U.col(i).segment<3>(side));
       const Eigen::Vector3d cv = Li + NodeOf(x.tail(3 * n), n, lower) * (rec.t_s[j] - ti);
-      const Eigen::Vector3d turning = TurningRigidAt(c.U.col(i), c.U.col(j), Li, side);
+      const Eigen::Vector3d turning = c.U.col(j).segment<3>(side) + turn * (Li - c.U.col(i).segment<3>(side));
       const double em = (NodeOf(pm, n, lower) + offset - real).squaredNorm();
       const double er = (rigid - real).squaredNorm(), ec = (cv - real).squaredNorm();
       const double et = (turning - real).squaredNorm();

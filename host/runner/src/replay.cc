@@ -177,11 +177,15 @@ Eigen::Matrix3d Turn(bool from_ok, const Eigen::Matrix3d& R_from, const Eigen::V
 
 }  // namespace
 
-Eigen::Vector3d TurningRigidAt(const Eigen::VectorXd& corners_from, const Eigen::VectorXd& corners_to,
-                               const Eigen::Vector3d& lower_from, int side) {
+Eigen::Matrix3d GraspTurn(const Eigen::VectorXd& corners_from, const Eigen::VectorXd& corners_to) {
   Eigen::Matrix3d R_from;
   const bool from_ok = GraspFrame(corners_from, &R_from);
-  return corners_to.segment<3>(side) + Turn(from_ok, R_from, corners_to) * (lower_from - corners_from.segment<3>(side));
+  return Turn(from_ok, R_from, corners_to);
+}
+
+Eigen::Vector3d TurningRigidAt(const Eigen::VectorXd& corners_from, const Eigen::VectorXd& corners_to,
+                               const Eigen::Vector3d& lower_from, int side) {
+  return corners_to.segment<3>(side) + GraspTurn(corners_from, corners_to) * (lower_from - corners_from.segment<3>(side));
 }
 
 namespace {

@@ -112,6 +112,11 @@ Eigen::MatrixXd RigidBaseline(const Eigen::MatrixXd& real, const Eigen::MatrixXd
 Eigen::Vector3d TurningRigidAt(const Eigen::VectorXd& corners_from, const Eigen::VectorXd& corners_to,
                                const Eigen::Vector3d& lower_from, int side);
 
+/// R_to R_fromᵀ, the turn of the grasp's local frame between two poses of the driving corners
+/// (TurningRigidAt's, for callers that turn both corners by it); the identity where either frame
+/// is undefined.
+Eigen::Matrix3d GraspTurn(const Eigen::VectorXd& corners_from, const Eigen::VectorXd& corners_to);
+
 /// Replays `model` on `rec`: one step per frame when the frames are uniform at the model's
 /// step (StepsPerFrame), else on the model's own step grid (see the top of this file).
 /// @throws InputError when options.drive needs a track the recording lacks.
