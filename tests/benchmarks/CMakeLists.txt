@@ -32,9 +32,10 @@ if(CLOTHMPC_BUILD_BENCHMARKS AND CLOTHMPC_BUILD_TESTS)
   add_executable(bench_diagnose diagnose_benchmark.cc)
   target_link_libraries(bench_diagnose PRIVATE clothmpc_test_cli_runner benchmark::benchmark)
   target_include_directories(bench_diagnose PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+  target_compile_definitions(bench_diagnose PRIVATE CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
   clothmpc_set_warnings(bench_diagnose)
   add_dependencies(bench_diagnose clothmpc clothmpc_model_fem_som clothmpc_model_bullet_som clothmpc_model_linear_com clothmpc_sensor_rgbd_sim
     clothmpc_solver_sqp clothmpc_observer_none clothmpc_robot_ideal clothmpc_effect_drag clothmpc_effect_wind
     clothmpc_effect_actuation_delay clothmpc_effect_sensor_latency clothmpc_effect_hem_mass clothmpc_effect_bending
-    clothmpc_effect_shear clothmpc_effect_sag_offset clothmpc_effect_gripper_compliance)
+    clothmpc_effect_shear clothmpc_effect_sag_offset clothmpc_effect_gripper_compliance clothmpc_model_xpbd_cloth)
 endif()

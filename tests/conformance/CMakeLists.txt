@@ -42,3 +42,10 @@ if(CLOTHMPC_SQP_NATIVE_PLUGIN)
     ENVIRONMENT "CLOTHMPC_CONFORMANCE_PLUGINS=${CLOTHMPC_SQP_NATIVE_PLUGIN}" LABELS conformance)
   add_dependencies(clothmpc_conformance clothmpc_solver_sqp_native)
 endif()
+
+# The same suite on the test-only third cloth of the cross-model set (tests/fixtures): the data
+# it makes come from a model held to every model plug-in's contract.
+add_test(NAME conformance_model_xpbd_cloth COMMAND clothmpc_conformance)
+set_tests_properties(conformance_model_xpbd_cloth PROPERTIES
+  ENVIRONMENT "CLOTHMPC_CONFORMANCE_PLUGINS=$<TARGET_FILE:clothmpc_model_xpbd_cloth>" LABELS "conformance;cross_model")
+add_dependencies(clothmpc_conformance clothmpc_model_xpbd_cloth)

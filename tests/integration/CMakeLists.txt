@@ -201,8 +201,9 @@ target_compile_definitions(integration_diagnose_irregular_test PRIVATE CLOTHMPC_
 
 clothmpc_add_test(integration_diagnose_cross_test SOURCES diagnose_cross_test.cc
   LINK clothmpc_test_cli_runner nlohmann_json::nlohmann_json LABELS "diagnose;integration;cross_model")
-add_dependencies(integration_diagnose_cross_test ${CLOTHMPC_DIAGNOSE_TEST_DEPENDS})
-target_compile_definitions(integration_diagnose_cross_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>")
+add_dependencies(integration_diagnose_cross_test ${CLOTHMPC_DIAGNOSE_TEST_DEPENDS} clothmpc_model_xpbd_cloth)
+target_compile_definitions(integration_diagnose_cross_test PRIVATE CLOTHMPC_BIN="$<TARGET_FILE:clothmpc>"
+  CLOTHMPC_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/fixtures/test_plugins")
 
 # Prediction at the MPC's horizon and the model ABI's set_state: recordings made in the test
 # (a cloth moving rigidly with its grasp, the FEM SOM's own motion), no data pack.

@@ -111,14 +111,25 @@ inline const Effect& EffectNamed(const std::string& plugin) {
   throw std::runtime_error("no cross-model effect " + plugin);
 }
 
-/// A direction: which SOM makes the data and which diagnoses it.
+/// A direction: which cloth makes the data and which diagnoses it.
 struct Direction {
-  std::string name, truth, base;  ///< configs/diagnose/cross/<truth|base>.json
+  std::string name, truth, base;  ///< configs/diagnose/cross/<base>.json; the truth's config below
   int truth_cells = 9, base_cells = 4;  ///< quads per row: n 10 and n 5
+  bool third_cloth = false;  ///< the truth is the test-only XPBD cloth (tests/fixtures/cross/)
+  /// The truth's config, relative to the source folder.
+  std::string TruthConfig() const {
+    return third_cloth ? "tests/fixtures/cross/" + truth + ".json" : "configs/diagnose/cross/" + truth + ".json";
+  }
+  /// The environment synth needs for the truth: the test plug-in folder for the third cloth.
+  std::string TruthEnv() const { return third_cloth ? "CLOTHMPC_PLUGIN_PATH='" CLOTHMPC_TEST_PLUGIN_DIR "'" : ""; }
 };
+/// Bullet's soft body against the FEM each way, and a third simulator (model/xpbd_cloth, written
+/// for these tests only: XPBD in small steps, compliant distance constraints) against both.
 inline const std::vector<Direction>& Directions() {
-  static const std::vector<Direction> d = {{"bullet10_to_fem5", "bullet10_truth", "fem5_base", 9, 4},
-                                           {"fem10_to_bullet5", "fem10_truth", "bullet5_base", 9, 4}};
+  static const std::vector<Direction> d = {{"bullet10_to_fem5", "bullet10_truth", "fem5_base", 9, 4, false},
+                                           {"fem10_to_bullet5", "fem10_truth", "bullet5_base", 9, 4, false},
+                                           {"xpbd10_to_fem5", "xpbd10_truth", "fem5_base", 9, 4, true},
+                                           {"xpbd10_to_bullet5", "xpbd10_truth", "bullet5_base", 9, 4, true}};
   return d;
 }
 
@@ -171,7 +182,7 @@ inline Outcome Run(const Case& c, int max_effects = 3, int jobs = 1) {
   std::string tag = c.direction.name;
   for (const std::string& p : c.hidden) tag += "_" + p.substr(p.find('/') + 1);
   const std::filesystem::path dir = FreshDir("cross_" + tag + "_" + std::to_string(c.seed));
-  const std::string truth = "configs/diagnose/cross/" + c.direction.truth + ".json";
+  const std::string truth = c.direction.TruthConfig();
   const std::string base = "configs/diagnose/cross/" + c.direction.base + ".json";
   // A session of two recordings of the same cloth (another camera clock, another noise): one
   // 6 s probe gives 7 held-out blocks, where one bad block already keeps the one-sided Wilcoxon
@@ -181,7 +192,8 @@ inline Outcome Run(const Case& c, int max_effects = 3, int jobs = 1) {
     const std::filesystem::path rec = dir / ("rec" + std::to_string(k));
     const CliResult s = RunCli("synth " + truth + " --out '" + rec.string() + "' --seed " + std::to_string(c.seed + 500 * k) +
                                " --frame-interval-s 0.08:0.125 --drop-fraction 0.02 --node-noise-m 0.003" +
-                               (c.with_tcp ? " --with-tcp" : "") + " --set /som/effects=" + Quoted(o.hidden));
+                               (c.with_tcp ? " --with-tcp" : "") + " --set /som/effects=" + Quoted(o.hidden),
+                               c.direction.TruthEnv());
     if (s.exit_code != 0) {
       o.error = "synth: " + s.err;
       return o;

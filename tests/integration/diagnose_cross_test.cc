@@ -86,7 +86,9 @@ INSTANTIATE_TEST_SUITE_P(
     Diagnose, Cross,
     ::testing::Values(Param{"bullet10_to_fem5", {}}, Param{"fem10_to_bullet5", {}},
                       Param{"bullet10_to_fem5", {"effect/hem_mass"}}, Param{"fem10_to_bullet5", {"effect/sensor_latency"}},
-                      Param{"bullet10_to_fem5", {"effect/hem_mass", "effect/sensor_latency"}}),
+                      Param{"bullet10_to_fem5", {"effect/hem_mass", "effect/sensor_latency"}},
+                      // The third cloth (tests/fixtures/test_plugins/xpbd_cloth.h) against both bases.
+                      Param{"xpbd10_to_fem5", {}}, Param{"xpbd10_to_bullet5", {}}, Param{"xpbd10_to_fem5", {"effect/wind"}}),
     [](const ::testing::TestParamInfo<Param>& info) {
       std::string n = info.param.direction;
       for (const std::string& h : info.param.hidden) n += "_" + h.substr(h.find('/') + 1);
