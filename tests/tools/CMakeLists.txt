@@ -12,3 +12,7 @@ add_test(NAME tools_skill_plot_test
   COMMAND ${CLOTHMPC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/skill_plot_test.py
     --tool ${PROJECT_SOURCE_DIR}/tools/plot/skill_plot.py --work ${CMAKE_CURRENT_BINARY_DIR}/skill_plot_test)
 set_tests_properties(tools_skill_plot_test PROPERTIES LABELS "horizon;tools;plot" TIMEOUT 120)
+add_test(NAME tools_cross_summary_test
+  COMMAND ${CLOTHMPC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/cross_summary_test.py
+    --tool ${PROJECT_SOURCE_DIR}/tools/diagnose/cross_summary.py --work ${CMAKE_CURRENT_BINARY_DIR}/cross_summary_test)
+set_tests_properties(tools_cross_summary_test PROPERTIES LABELS "diagnose;tools" TIMEOUT 60)

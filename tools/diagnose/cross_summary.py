@@ -5,11 +5,11 @@ usage: tools/diagnose/cross_summary.py BENCH.json|BENCH.txt [...]
 
 Reads the Google Benchmark output of `bench_diagnose --benchmark_filter=cross/` (its JSON file,
 or its console text, e.g. of a run stopped before the end) and prints, per
-direction and over both, the goal's measures: no effect named on a clean case; among the
+direction and over all of them, the goal's measures: no effect named on a clean case; among the
 single-effect cases, how many are observable (the hidden effect, fitted on the base, passes the
 rules) and how many of those are named exactly; the median held-out gap closed above the oracle;
 the fitted magnitudes within the same-model tolerance and the truth inside the magnitude range
-the diagnosis states; and the pairs. Then one Markdown row per
+the diagnosis states, and which fits are outside the tolerance; and the pairs. Then one Markdown row per
 run. Exit 2 with one line for a file that is not such output.
 """
 import json
@@ -95,6 +95,12 @@ def summary(runs, title):
         print(f"  gap closed above the oracle (observable): median {100 * statistics.median(gaps):.0f} %, "
               f"min {100 * min(gaps):.0f} %, max {100 * max(gaps):.0f} %")
     print(f"  fitted within the same-model tolerance (named exactly): {pct(len(tol), len(exact_obs))}")
+    outside = [r for r in exact_obs if not r["within_tol"]]
+    if outside:
+        print("  outside the tolerance: " + ", ".join(
+            f"{r['case']} seed {r['seed']}" + (f" ({r['direction']})" if len({x['direction'] for x in runs}) > 1 else "")
+            + ("" if r["rel_error"] is None or r["rel_error"] != r["rel_error"] else f" {100 * r['rel_error']:.0f} %")
+            for r in outside))
     ranged = [r for r in exact_obs if r.get("in_range") is not None]
     if ranged:
         inside = [r for r in ranged if r["in_range"]]
@@ -116,7 +122,9 @@ def main():
     runs = load(sys.argv[1:])
     for d in sorted({r["direction"] for r in runs}):
         summary([r for r in runs if r["direction"] == d], d)
-    summary(runs, "both directions")
+    directions = len({r["direction"] for r in runs})
+    if directions > 1:
+        summary(runs, "both directions" if directions == 2 else f"all {directions} directions")
     print()
     print("| direction | case | seed | named | observable | exact | rel. error | range (truth) × fitted | before → after (oracle) [mm] | gap closed |")
     print("|---|---|---|---|---|---|---|---|---|---|")
