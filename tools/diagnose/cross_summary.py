@@ -96,9 +96,10 @@ def summary(runs, title):
               f"min {100 * min(gaps):.0f} %, max {100 * max(gaps):.0f} %")
     print(f"  fitted within the same-model tolerance (named exactly): {pct(len(tol), len(exact_obs))}")
     outside = [r for r in exact_obs if not r["within_tol"]]
+    several = len({r["direction"] for r in runs}) > 1
     if outside:
         print("  outside the tolerance: " + ", ".join(
-            f"{r['case']} seed {r['seed']}" + (f" ({r['direction']})" if len({x['direction'] for x in runs}) > 1 else "")
+            f"{r['case']} seed {r['seed']}" + (f" ({r['direction']})" if several else "")
             + ("" if r["rel_error"] is None or r["rel_error"] != r["rel_error"] else f" {100 * r['rel_error']:.0f} %")
             for r in outside))
     ranged = [r for r in exact_obs if r.get("in_range") is not None]
